@@ -1,0 +1,13 @@
+"""The project's error classes: one root, each subclass also the built-in it resembles."""
+
+
+class SortieError(Exception):
+    """Root of every error sortie raises on purpose."""
+
+
+class ModelError(SortieError, ValueError):
+    """An aircraft table file or aircraft name is invalid."""
+
+
+class TrimError(SortieError, RuntimeError):
+    """JSBSim's trimmer found no equilibrium at the requested condition."""
