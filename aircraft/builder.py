@@ -19,6 +19,17 @@ _JSBSIM_WATTS_PER_HP = 745.7
 _JSBSIM_FTLBF_PER_S_PER_HP = 550.0
 _NEWTONS_PER_LBF = 4.4482216152605
 _FORCE_UNITS_TO_N = {"N": 1.0, "LBS": _NEWTONS_PER_LBF}
+# Exact conversions into JSBSim's own units. JSBSim's built-in KG*M2 factor is rounded (9e-5
+# relative), so the builder converts and records the source value beside each number.
+_KG_PER_LB = 0.45359237
+_M_PER_FT = 0.3048
+_KG_PER_SLUG = _KG_PER_LB * 9.80665 / _M_PER_FT
+_TO_JSBSIM_UNITS = {  # source unit -> (JSBSim unit, factor)
+    "KG": ("LBS", 1.0 / _KG_PER_LB),
+    "KG*M2": ("SLUG*FT2", 1.0 / (_KG_PER_SLUG * _M_PER_FT**2)),
+    "M": ("FT", 1.0 / _M_PER_FT),
+    "M2": ("FT2", 1.0 / _M_PER_FT**2),
+}
 _AXIS_SCALE = {  # axis -> (output property, reference length or None for forces)
     "DRAG": ("aero/force/D_lbs", None),
     "SIDE": ("aero/force/Y_lbs", None),
@@ -277,7 +288,12 @@ def _orientation() -> ET.Element:
 
 
 def _quantity(parent: ET.Element, tag: str, entry: dict) -> None:
-    _text(parent, tag, repr(float(entry["value"])), unit=entry["unit"])
+    value, unit = float(entry["value"]), entry["unit"]
+    if unit in _TO_JSBSIM_UNITS:
+        jsbsim_unit, factor = _TO_JSBSIM_UNITS[unit]
+        parent.append(ET.Comment(f" {tag}: {value!r} {unit} ({entry.get('source', 'source table')}) "))
+        value, unit = value * factor, jsbsim_unit
+    _text(parent, tag, repr(value), unit=unit)
 
 
 def _clip(parent: ET.Element, low: float, high: float) -> None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from aircraft.expressions import formula_symbols
+from aircraft.expressions import formula_symbols, formula_to_xml
 from sortie.errors import ModelError
 
 AIRCRAFT_DIR = Path(__file__).resolve().parent
@@ -199,6 +199,7 @@ def _check_formula_symbols(table: AircraftTable) -> None:
                     f"{table.path}: coefficient {coefficient.name}: formula {formula!r} uses "
                     f"{', '.join(sorted(unknown))}, not defined in [symbols] or by an earlier coefficient"
                 )
+            formula_to_xml(formula, {name: name for name in known}, where=f"{table.path}: {coefficient.name}")
         known.add(coefficient.name)
 
 

@@ -20,9 +20,12 @@
     <note>Assumption: Thrust coefficient C_T(M) = 1 (turbojet, Box 2.1); the engine delivers sigma*C_T*eta of Tm along body x through the CG.</note>
   </fileheader>
   <metrics>
-    <wingarea unit="M2">37.16</wingarea>
-    <wingspan unit="M">11.405</wingspan>
-    <chord unit="M">3.511</chord>
+    <!-- wingarea: 37.16 M2 (Table 2.1) -->
+    <wingarea unit="FT2">399.98691108493324</wingarea>
+    <!-- wingspan: 11.405 M (Table 2.1) -->
+    <wingspan unit="FT">37.41797900262467</wingspan>
+    <!-- chord: 3.511 M (Table 2.1) -->
+    <chord unit="FT">11.519028871391075</chord>
     <location name="AERORP" unit="M">
       <x>0.0</x>
       <y>0.0</y>
@@ -40,11 +43,16 @@
     </location>
   </metrics>
   <mass_balance>
-    <ixx unit="KG*M2">31181.88</ixx>
-    <iyy unit="KG*M2">205113.07</iyy>
-    <izz unit="KG*M2">230400.22</izz>
-    <ixz unit="KG*M2">0.0</ixz>
-    <emptywt unit="KG">15118.35</emptywt>
+    <!-- ixx: 31181.88 KG*M2 (Table 2.1) -->
+    <ixx unit="SLUG*FT2">22998.574431305777</ixx>
+    <!-- iyy: 205113.07 KG*M2 (Table 2.1) -->
+    <iyy unit="SLUG*FT2">151283.63675405819</iyy>
+    <!-- izz: 230400.22 KG*M2 (Table 2.1) -->
+    <izz unit="SLUG*FT2">169934.4814571548</izz>
+    <!-- ixz: 0.0 KG*M2 (not given; assumed 0) -->
+    <ixz unit="SLUG*FT2">0.0</ixz>
+    <!-- emptywt: 15118.35 KG (Table 2.1) -->
+    <emptywt unit="LBS">33330.25641502744</emptywt>
     <location name="CG" unit="M">
       <x>0.0</x>
       <y>0.0</y>

@@ -19,9 +19,12 @@
     <note>Assumption: Rates are non-dimensional as in Table 2.6: p b/2V, q c/2V, r b/2V with V the true airspeed and the aerodynamic body rates.</note>
   </fileheader>
   <metrics>
-    <wingarea unit="M2">20.07</wingarea>
-    <wingspan unit="M">11.0</wingspan>
-    <chord unit="M">1.829</chord>
+    <!-- wingarea: 20.07 M2 (Table 2.5) -->
+    <wingarea unit="FT2">216.03168206336412</wingarea>
+    <!-- wingspan: 11.0 M (Table 2.5) -->
+    <wingspan unit="FT">36.08923884514435</wingspan>
+    <!-- chord: 1.829 M (Table 2.5) -->
+    <chord unit="FT">6.000656167979002</chord>
     <location name="AERORP" unit="M">
       <x>0.0</x>
       <y>0.0</y>
@@ -39,11 +42,16 @@
     </location>
   </metrics>
   <mass_balance>
-    <ixx unit="KG*M2">2304.9</ixx>
-    <iyy unit="KG*M2">16809.0</iyy>
-    <izz unit="KG*M2">18436.0</izz>
-    <ixz unit="KG*M2">0.0</ixz>
-    <emptywt unit="KG">2718.0</emptywt>
+    <!-- ixx: 2304.9 KG*M2 (Table 2.5) -->
+    <ixx unit="SLUG*FT2">1700.006997869169</ixx>
+    <!-- iyy: 16809.0 KG*M2 (Table 2.5) -->
+    <iyy unit="SLUG*FT2">12397.682167201554</iyy>
+    <!-- izz: 18436.0 KG*M2 (Table 2.5) -->
+    <izz unit="SLUG*FT2">13597.695784075664</izz>
+    <!-- ixz: 0.0 KG*M2 (not given; assumed 0) -->
+    <ixz unit="SLUG*FT2">0.0</ixz>
+    <!-- emptywt: 2718.0 KG (Table 2.5) -->
+    <emptywt unit="LBS">5992.164286184972</emptywt>
     <location name="CG" unit="M">
       <x>0.0</x>
       <y>0.0</y>

@@ -1,0 +1,13 @@
+"""Shared fixtures: JSBSim instances of the project's aircraft."""
+
+from __future__ import annotations
+
+import pytest
+
+from runner.fdm import create_fdm
+
+
+@pytest.fixture
+def make_fdm():
+    """Factory for JSBSim instances (by aircraft name and integration rate [Hz])."""
+    return create_fdm
