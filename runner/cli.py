@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 
 from sortie.errors import SortieError
@@ -25,9 +26,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _exit_status(exc: SortieError) -> int:
-    from sortie.errors import ModelError
+    from sortie.errors import ModelError, ScenarioError
 
-    return EXIT_BAD_INPUT if isinstance(exc, ModelError) else EXIT_FAILURE
+    return EXIT_BAD_INPUT if isinstance(exc, (ModelError, ScenarioError)) else EXIT_FAILURE
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -48,7 +49,68 @@ def _parser() -> argparse.ArgumentParser:
     trim.add_argument("--heading-deg", type=float, default=0.0, help="true heading [deg] (default 0)")
     trim.add_argument("--json", action="store_true", help="print the result as JSON")
     trim.set_defaults(handler=_trim)
+    run = commands.add_parser("run", help="fly scenario files; one run directory each")
+    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (TOML)")
+    run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
+    run.set_defaults(handler=_run)
+
+    validate = commands.add_parser("validate", help="check scenario files without running them")
+    validate.add_argument("files", nargs="+", metavar="FILE", help="scenario files (TOML)")
+    validate.set_defaults(handler=_validate)
     return parser
+
+
+def _run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from runner.run import check_scenario, run_scenario
+    from runner.scenario import load_scenario
+
+    scenarios = [load_scenario(path) for path in args.files]  # nothing runs from a half-valid list
+    for scenario in scenarios:
+        check_scenario(scenario)
+    console = Console(stderr=True, quiet=args.quiet)
+    results = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
+                  TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
+        for scenario in scenarios:
+            task = progress.add_task(scenario.name, total=scenario.duration_s, sim="")
+            started = time.perf_counter()
+
+            def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
+                speed = sim_s / max(time.perf_counter() - started, 1e-9)
+                progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
+
+            results.append(run_scenario(scenario, args.out, on_progress=report))
+            progress.remove_task(task)
+    table = Table(title="sortie run")
+    for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
+        table.add_column(column)
+    for result in results:
+        record = result.record
+        table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
+                      f"{record.wall_time_s:.2f}", str(result.run_dir))
+    Console(quiet=args.quiet).print(table)
+    failed = [r for r in results if r.record.status in ("failed", "interrupted")]
+    return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from runner.run import check_scenario
+    from runner.scenario import load_scenario
+
+    status = EXIT_OK
+    for path in args.files:
+        try:
+            check_scenario(load_scenario(path))
+            print(f"{path}: ok")
+        except SortieError as exc:
+            print(f"{path}: {exc}", file=sys.stderr)
+            status = EXIT_BAD_INPUT
+    return status
 
 
 def _build_aircraft(args: argparse.Namespace) -> int:

@@ -11,3 +11,7 @@ class ModelError(SortieError, ValueError):
 
 class TrimError(SortieError, RuntimeError):
     """JSBSim's trimmer found no equilibrium at the requested condition."""
+
+
+class ScenarioError(SortieError, ValueError):
+    """A scenario file is invalid: unknown, missing or ill-typed key, or inconsistent contents."""

@@ -1,0 +1,826 @@
+"""Scenario files (TOML): what to fly, parsed into frozen dataclasses and checked strictly.
+
+The file layout is documented in ``docs/scenarios.md``. Every error is a
+:class:`~sortie.errors.ScenarioError` whose message names the file, the key path, the value and
+what was expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from sortie.errors import ScenarioError
+
+KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
+
+# JSBSim's simulation/integrator/{rate,position}/{rotational,translational} codes (0 = none).
+INTEGRATOR_CODES = {
+    "rectangular": 1,
+    "trapezoidal": 2,
+    "adams-bashforth-2": 3,
+    "adams-bashforth-3": 4,
+    "adams-bashforth-4": 5,
+    "buss1": 6,
+    "buss2": 7,
+    "local-linearization": 8,
+}
+INTEGRATOR_KEYS = ("rotational", "translational", "rotational_position", "translational_position")
+DEFAULT_INTEGRATORS = MappingProxyType(
+    {"rotational": "adams-bashforth-2", "translational": "adams-bashforth-2"}
+)
+TRIM_NAMES = ("level", "full", "longitudinal", "ground", "turn", "pullup", "none")
+CHANNEL_TARGETS = {
+    "elevator": "fcs/elevator-cmd-norm",
+    "aileron": "fcs/aileron-cmd-norm",
+    "rudder": "fcs/rudder-cmd-norm",
+    "throttle": "fcs/throttle-cmd-norm",
+}
+SURFACE_CHANNELS = ("elevator", "aileron", "rudder")  # the channels that accept degrees
+SHAPES = ("pulse", "step", "doublet", "3211", "ramp", "sine", "chirp", "piecewise")
+UNITS = ("deg", "norm")
+DEFAULT_LOG_RATE_HZ = 50.0
+OPERATORS = ("<", "<=", ">", ">=", "==", "!=")
+
+
+def _empty_mapping() -> Mapping[str, float]:
+    return MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """The state to trim about. Exactly one of ``mach`` / ``vt_fps`` is set (airspeed_kts -> vt_fps)."""
+
+    altitude_ft: float
+    mach: float | None
+    vt_fps: float | None  # true airspeed [ft/s]
+    heading_deg: float = 0.0
+    gamma_deg: float = 0.0
+    latitude_deg: float = 0.0
+    longitude_deg: float = 0.0
+    cg_shift_x_in: float = 0.0  # shift of the CG aft (+) along structural x [in]
+    mass_scale: float = 1.0  # multiplies the empty weight
+    thrust_scale: float = 1.0  # propulsion/thrust-scale (sortie models only)
+    properties: Mapping[str, float] = field(default_factory=_empty_mapping)  # set before trim
+
+
+@dataclass(frozen=True)
+class InputSignal:
+    """A test input added to a JSBSim property on top of its trim value."""
+
+    name: str
+    target: str  # JSBSim property the input is added to
+    channel: str | None  # "elevator" | "aileron" | "rudder" | "throttle", or None for a raw property
+    shape: str  # one of SHAPES
+    amplitude: float  # in ``unit`` (0.0 for piecewise, whose values carry the size)
+    unit: str  # "deg" (surface degrees) | "norm" (normalised command, or the raw property's unit)
+    start_s: float | None  # None when start_on is given
+    start_on: str | None  # name of the event that starts it
+    duration_s: float  # whole length (ramp: rise time); math.inf for a step without one
+    frequency_hz: float | None = None  # sine
+    start_frequency_hz: float | None = None  # chirp
+    end_frequency_hz: float | None = None  # chirp
+    times_s: tuple[float, ...] = ()  # piecewise breakpoints relative to start, increasing
+    values: tuple[float, ...] = ()  # piecewise values at the breakpoints, in ``unit``
+
+
+@dataclass(frozen=True)
+class Condition:
+    """``PROPERTY OP NUMBER``, e.g. ``position/h-agl-ft < 50``."""
+
+    property: str
+    operator: str  # one of OPERATORS
+    value: float
+    text: str  # as written
+
+    def evaluate(self, property_value: float) -> bool:
+        """Whether the condition holds for the property's current value."""
+        return _OPERATOR_FUNCTIONS[self.operator](property_value, self.value)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happens at a time or when a condition first holds."""
+
+    name: str
+    at_s: float | None  # exactly one of at_s / when
+    when: Condition | None
+    set_properties: Mapping[str, float]  # TOML key "set"
+    start_inputs: tuple[str, ...]  # names of inputs to start
+    end_run: bool = False
+
+
+@dataclass(frozen=True)
+class StopConditions:
+    """When a run stops before its duration."""
+
+    ground_contact: bool = True
+    alpha_range_deg: tuple[float, float] | None = None  # None: the aircraft model's own range
+    divergence: bool = True  # NaN or a state beyond sane bounds
+    max_rate_rad_s: float = 10.0  # divergence bound on |p|, |q|, |r|
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """What is recorded and how often."""
+
+    rate_hz: float = 50.0  # divides the integration rate
+    signals: tuple[str, ...] = ()  # empty: the runner's default list; else exactly these
+    extra_signals: tuple[str, ...] = ()  # TOML key "add": appended to the default list
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """A validated scenario file."""
+
+    name: str
+    description: str
+    aircraft: str
+    duration_s: float
+    rate_hz: float = 120.0  # integration rate [Hz]
+    integrators: Mapping[str, str] = field(default_factory=lambda: DEFAULT_INTEGRATORS)
+    initial: InitialCondition
+    trim: str = "level"  # one of TRIM_NAMES
+    log: LogSpec
+    inputs: tuple[InputSignal, ...] = ()
+    events: tuple[Event, ...] = ()
+    stop: StopConditions
+    source_path: Path | None
+    source_text: str  # the file's text, for hashing
+
+    def scenario_hash(self) -> str:
+        """SHA-256 of the scenario file's text."""
+        return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
+
+    def to_dict(self) -> dict:
+        """The scenario as JSON-serialisable data (infinite durations as the string "inf")."""
+        return _to_plain(self)
+
+
+_OPERATOR_FUNCTIONS = {
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+}
+
+# Valid keys per table: name -> required.
+_TOP_KEYS = {"scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "stop": False}
+_SCENARIO_KEYS = {
+    "name": True, "description": True, "aircraft": True, "duration_s": True,
+    "rate_hz": False, "integrators": False, "trim": False,
+}
+_INITIAL_KEYS = {
+    "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
+    "heading_deg": False, "gamma_deg": False, "latitude_deg": False, "longitude_deg": False,
+    "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False,
+}
+_SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
+_LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
+_STOP_KEYS = {"ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False}
+_EVENT_KEYS = {"name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "end_run": False}
+_INPUT_COMMON_KEYS = ("name", "channel", "property", "shape", "start_s", "start_on")
+# Keys each shape takes besides the common ones (the amplitude pair counts as one choice).
+_SHAPE_KEYS = {
+    "pulse": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "step": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "doublet": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "3211": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "ramp": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "sine": ("duration_s", "amplitude_deg", "amplitude_norm", "frequency_hz"),
+    "chirp": ("duration_s", "amplitude_deg", "amplitude_norm", "start_frequency_hz", "end_frequency_hz"),
+    "piecewise": ("times_s", "values_deg", "values_norm"),
+}
+_INPUT_KEYS = tuple(dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(), ())))
+
+# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
+_PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
+_CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
+_MISSING = object()
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Parameters
+    ----------
+    path
+        The scenario's TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read, is not TOML, or has an unknown, missing, ill-typed or
+        inconsistent key; the message names the file, the key path, the value and what was expected.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the scenario file ({exc.strerror or exc})") from None
+    return _parse(text, str(path), path)
+
+
+def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Validate a scenario given as TOML text; ``source`` names it in error messages.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`load_scenario`.
+    """
+    return _parse(text, source, None)
+
+
+def validate_properties(scenario: Scenario, known: Iterable[str]) -> None:
+    """Check every JSBSim property the scenario names against the aircraft's property catalogue.
+
+    Checked: ``initial.properties`` keys (anything under ``ic/`` is always allowed there), input
+    targets, event ``set`` keys, event condition properties and log signals. An index ``[0]``
+    is dropped before the check (JSBSim's catalogue omits it), as is a catalogue entry's access
+    suffix such as `` (RW)``.
+
+    Parameters
+    ----------
+    scenario
+        A parsed scenario.
+    known
+        Property names of the loaded aircraft (e.g. from ``FGFDMExec.query_property_catalog("")``).
+
+    Raises
+    ------
+    ScenarioError
+        One line per unknown property, each with its key path and the nearest known names.
+    """
+    catalogue = {_catalogue_name(name) for name in known}
+    catalogue.discard("")
+    named: list[tuple[str, str]] = []  # (key path, property)
+    for prop in scenario.initial.properties:
+        if not prop.startswith("ic/"):
+            named.append((f"initial.properties.{_quote_key(prop)}", prop))
+    for i, signal in enumerate(scenario.inputs):
+        named.append((f"inputs[{i}].{'channel' if signal.channel else 'property'}", signal.target))
+    for i, event in enumerate(scenario.events):
+        for prop in event.set_properties:
+            named.append((f"events[{i}].set.{_quote_key(prop)}", prop))
+        if event.when is not None:
+            named.append((f"events[{i}].when", event.when.property))
+    for key, signals in (("signals", scenario.log.signals), ("add", scenario.log.extra_signals)):
+        for i, prop in enumerate(signals):
+            named.append((f"log.{key}[{i}]", prop))
+
+    sorted_catalogue = sorted(catalogue)
+    problems = []
+    for where, prop in named:
+        if _strip_zero_index(prop) in catalogue:
+            continue
+        near = difflib.get_close_matches(_strip_zero_index(prop), sorted_catalogue, n=3, cutoff=0.6)
+        hint = f"nearest: {', '.join(near)}" if near else "no similar name"
+        problems.append(f"{where}: value {prop!r} is not a property of aircraft {scenario.aircraft!r}; {hint}")
+    if problems:
+        source = str(scenario.source_path) if scenario.source_path else f"<scenario {scenario.name!r}>"
+        raise ScenarioError(f"{source}: " + f"\n{source}: ".join(problems))
+
+
+def _catalogue_name(name: str) -> str:
+    name = name.strip()
+    if name.endswith(")") and " (" in name:  # query_property_catalog lists "name (RW)"
+        name = name[: name.rindex(" (")]
+    return _strip_zero_index(name)
+
+
+def _strip_zero_index(name: str) -> str:
+    return name.replace("[0]", "")
+
+
+# ----------------------------------------------------------------------------------------------
+# Parsing
+
+
+def _parse(text: str, source: str, source_path: Path | None) -> Scenario:
+    if not isinstance(text, str):
+        raise ScenarioError(f"{source}: expected the scenario as text, got {type(text).__name__}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: not valid TOML (nested too deeply)") from None
+    return _Parser(source).scenario(data, text, source_path)
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _quote_key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_\-]+", key) else '"' + key.replace('"', '\\"') + '"'
+
+
+def _join(names: Iterable[str]) -> str:
+    return ", ".join(repr(n) for n in names)
+
+
+class _Parser:
+    """Reads the TOML data of one scenario; every check raises ScenarioError naming ``source``."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    # -- generic checks ------------------------------------------------------------------------
+
+    def fail(self, where: str, message: str) -> ScenarioError:
+        return ScenarioError(f"{self.source}: {where}: {message}")
+
+    def bad_value(self, where: str, value: Any, problem: str, expected: str) -> ScenarioError:
+        return self.fail(where, f"value {_show(value)} {problem}; expected {expected}")
+
+    def table(self, value: Any, where: str, keys: Mapping[str, bool], label: str) -> dict[str, Any]:
+        """Check ``value`` is a table with only ``keys`` (name -> required) and all required ones."""
+        if not isinstance(value, dict):
+            raise self.bad_value(where, value, "is not a table", f"a table with keys {', '.join(keys)}")
+        for key, item in value.items():
+            if key not in keys:
+                near = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                raise self.fail(
+                    self.path(where, key),
+                    f"unknown key {key!r} (value {_show(item)}); {hint}valid keys in {label}: {', '.join(keys)}",
+                )
+        for key, required in keys.items():
+            if required and key not in value:
+                raise self.fail(self.path(where, key), f"missing required key {key!r} in {label}")
+        return value
+
+    @staticmethod
+    def path(where: str, key: str) -> str:
+        key = _quote_key(key)
+        return f"{where}.{key}" if where else key
+
+    def number(
+        self,
+        table: Mapping[str, Any],
+        key: str,
+        where: str,
+        default: Any = _MISSING,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        low_open: bool = False,
+        allow_inf: bool = False,
+    ) -> Any:
+        """A number from ``table[key]`` (ints become floats), or ``default`` when absent."""
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}")
+            return default
+        return self.as_number(table[key], self.path(where, key), low=low, high=high, low_open=low_open,
+                              allow_inf=allow_inf)
+
+    def as_number(
+        self,
+        value: Any,
+        where: str,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        low_open: bool = False,
+        allow_inf: bool = False,
+    ) -> float:
+        expected = "a finite number" if not allow_inf else "a number (inf allowed)"
+        if low is not None and high is not None:
+            expected += f" in {'(' if low_open else '['}{low:g}, {high:g}]"
+        elif low is not None:
+            expected += f" {'>' if low_open else '>='} {low:g}"
+        elif high is not None:
+            expected += f" <= {high:g}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            kind = "is a boolean, not a number" if isinstance(value, bool) else "is not a number"
+            raise self.bad_value(where, value, kind, expected)
+        try:
+            number = float(value)
+        except OverflowError:
+            raise self.bad_value(where, value, "is too large", expected) from None
+        if math.isnan(number) or (math.isinf(number) and not allow_inf):
+            raise self.bad_value(where, value, "is not finite", expected)
+        if low is not None and (number < low or (low_open and number == low)):
+            raise self.bad_value(where, value, "is out of range", expected)
+        if high is not None and number > high:
+            raise self.bad_value(where, value, "is out of range", expected)
+        return number
+
+    def string(self, table: Mapping[str, Any], key: str, where: str, default: Any = _MISSING,
+               *, non_empty: bool = True) -> Any:
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}")
+            return default
+        value = table[key]
+        where = self.path(where, key)
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", "a string")
+        if non_empty and not value.strip():
+            raise self.bad_value(where, value, "is empty", "a non-empty string")
+        return value
+
+    def choice(self, table: Mapping[str, Any], key: str, where: str, choices: Iterable[str],
+               default: Any = _MISSING) -> Any:
+        choices = tuple(choices)
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}; one of {_join(choices)}")
+            return default
+        value = table[key]
+        if not isinstance(value, str) or value not in choices:
+            raise self.bad_value(self.path(where, key), value, "is not a valid choice", f"one of {_join(choices)}")
+        return value
+
+    def boolean(self, table: Mapping[str, Any], key: str, where: str, default: bool) -> bool:
+        if key not in table:
+            return default
+        value = table[key]
+        if not isinstance(value, bool):
+            raise self.bad_value(self.path(where, key), value, "is not a boolean", "true or false")
+        return value
+
+    def array(self, table: Mapping[str, Any], key: str, where: str) -> list[Any]:
+        value = table.get(key, [])
+        if not isinstance(value, list):
+            raise self.bad_value(self.path(where, key), value, "is not an array", "an array [...]")
+        return value
+
+    def property_name(self, value: Any, where: str) -> str:
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", "a JSBSim property name")
+        if not _PROPERTY_RE.fullmatch(value):
+            raise self.bad_value(where, value, "is not a property name",
+                                 "a JSBSim property name such as 'fcs/elevator-cmd-norm' or 'propulsion/engine[1]/thrust-lbs'")
+        return value
+
+    def property_names(self, table: Mapping[str, Any], key: str, where: str) -> tuple[str, ...]:
+        items = self.array(table, key, where)
+        where = self.path(where, key)
+        return tuple(self.property_name(item, f"{where}[{i}]") for i, item in enumerate(items))
+
+    def property_values(self, table: Mapping[str, Any], key: str, where: str) -> Mapping[str, float]:
+        if key not in table:
+            return MappingProxyType({})
+        where = self.path(where, key)
+        value = table[key]
+        if not isinstance(value, dict):
+            raise self.bad_value(where, value, "is not a table", 'a table of property = number, e.g. { "ic/phi-deg" = 0.0 }')
+        result = {}
+        for prop, number in value.items():
+            item_where = self.path(where, prop)
+            self.property_name(prop, item_where)
+            result[prop] = self.as_number(number, item_where)
+        return MappingProxyType(result)
+
+    def exactly_one(self, table: Mapping[str, Any], keys: tuple[str, ...], where: str,
+                    required: bool = True) -> str | None:
+        given = [k for k in keys if k in table]
+        if len(given) > 1:
+            shown = ", ".join(f"{k} = {_show(table[k])}" for k in given)
+            raise self.fail(where, f"give exactly one of {', '.join(keys)}; got {shown}")
+        if not given:
+            if required:
+                raise self.fail(where, f"missing key: give exactly one of {', '.join(keys)}")
+            return None
+        return given[0]
+
+    # -- sections ------------------------------------------------------------------------------
+
+    def scenario(self, data: dict[str, Any], text: str, source_path: Path | None) -> Scenario:
+        self.table(data, "", _TOP_KEYS, "the scenario file")
+        head = self.table(data["scenario"], "scenario", _SCENARIO_KEYS, "[scenario]")
+        name = self.string(head, "name", "scenario")
+        description = self.string(head, "description", "scenario", non_empty=False)
+        aircraft = self.string(head, "aircraft", "scenario")
+        duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)
+        rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=0.0, low_open=True)
+        integrators = self.integrators(head)
+        trim = self.choice(head, "trim", "scenario", TRIM_NAMES, "level")
+
+        initial = self.initial(data["initial"])
+        log = self.log(data.get("log", {}), rate_hz)
+        inputs = [self.input_signal(item, i, duration_s, rate_hz)
+                  for i, item in enumerate(self.array(data, "inputs", ""))]
+        events = [self.event(item, i, duration_s) for i, item in enumerate(self.array(data, "events", ""))]
+        stop = self.stop(data.get("stop", {}))
+        inputs_t, events_t = self.link(inputs, events)
+        return Scenario(
+            name=name, description=description, aircraft=aircraft, duration_s=duration_s,
+            rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
+            inputs=inputs_t, events=events_t, stop=stop, source_path=source_path, source_text=text,
+        )
+
+    def integrators(self, head: Mapping[str, Any]) -> Mapping[str, str]:
+        if "integrators" not in head:
+            return DEFAULT_INTEGRATORS
+        where = "scenario.integrators"
+        given = self.table(head["integrators"], where, dict.fromkeys(INTEGRATOR_KEYS, False),
+                           "scenario.integrators")
+        result = dict(DEFAULT_INTEGRATORS)
+        for key in given:
+            result[key] = self.choice(given, key, where, INTEGRATOR_CODES)
+        return MappingProxyType(result)
+
+    def initial(self, value: Any) -> InitialCondition:
+        where = "initial"
+        table = self.table(value, where, _INITIAL_KEYS, "[initial]")
+        speed_key = self.exactly_one(table, _SPEED_KEYS, where)
+        speed = self.number(table, speed_key, where, low=0.0)
+        mach = speed if speed_key == "mach" else None
+        vt_fps = {"mach": None, "airspeed_kts": speed * KTS_TO_FPS, "vt_fps": speed}[speed_key]
+        return InitialCondition(
+            altitude_ft=self.number(table, "altitude_ft", where),
+            mach=mach,
+            vt_fps=vt_fps,
+            heading_deg=self.number(table, "heading_deg", where, 0.0),
+            gamma_deg=self.number(table, "gamma_deg", where, 0.0, low=-90.0, high=90.0),
+            latitude_deg=self.number(table, "latitude_deg", where, 0.0, low=-90.0, high=90.0),
+            longitude_deg=self.number(table, "longitude_deg", where, 0.0, low=-180.0, high=360.0),
+            cg_shift_x_in=self.number(table, "cg_shift_x_in", where, 0.0),
+            mass_scale=self.number(table, "mass_scale", where, 1.0, low=0.0, low_open=True),
+            thrust_scale=self.number(table, "thrust_scale", where, 1.0, low=0.0),
+            properties=self.property_values(table, "properties", where),
+        )
+
+    def log(self, value: Any, integration_rate_hz: float) -> LogSpec:
+        where = "log"
+        table = self.table(value, where, _LOG_KEYS, "[log]")
+        if "signals" in table and "add" in table:
+            raise self.fail(where, "give signals (exactly these) or add (appended to the default list), not both")
+        if "rate_hz" in table:
+            rate_hz = self.number(table, "rate_hz", where, low=0.0, low_open=True)
+            ratio = integration_rate_hz / rate_hz
+            if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                divisors = [integration_rate_hz / n for n in range(1, 9)]
+                raise self.bad_value(
+                    "log.rate_hz", table["rate_hz"],
+                    f"does not divide the integration rate (scenario.rate_hz = {integration_rate_hz:g} Hz)",
+                    "scenario.rate_hz / log.rate_hz to be a whole number, e.g. log.rate_hz one of "
+                    + ", ".join(f"{d:g}" for d in divisors),
+                )
+        else:
+            # 50 Hz when that divides the integration rate, else the highest lower rate that does.
+            rate_hz = integration_rate_hz / math.ceil(integration_rate_hz / DEFAULT_LOG_RATE_HZ - 1e-9)
+        return LogSpec(
+            rate_hz=rate_hz,
+            signals=self.property_names(table, "signals", where),
+            extra_signals=self.property_names(table, "add", where),
+        )
+
+    def stop(self, value: Any) -> StopConditions:
+        where = "stop"
+        table = self.table(value, where, _STOP_KEYS, "[stop]")
+        alpha_range: tuple[float, float] | None = None
+        if "alpha_range_deg" in table:
+            pair = table["alpha_range_deg"]
+            pair_where = "stop.alpha_range_deg"
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise self.bad_value(pair_where, pair, "is not a pair", "[low, high] in degrees, low < high")
+            low, high = (self.as_number(v, f"{pair_where}[{i}]") for i, v in enumerate(pair))
+            if not low < high:
+                raise self.bad_value(pair_where, pair, "is not increasing", "[low, high] with low < high")
+            alpha_range = (low, high)
+        return StopConditions(
+            ground_contact=self.boolean(table, "ground_contact", where, True),
+            alpha_range_deg=alpha_range,
+            divergence=self.boolean(table, "divergence", where, True),
+            max_rate_rad_s=self.number(table, "max_rate_rad_s", where, 10.0, low=0.0, low_open=True),
+        )
+
+    def input_signal(self, value: Any, index: int, scenario_duration_s: float, rate_hz: float) -> InputSignal:
+        where = f"inputs[{index}]"
+        table = self.table(value, where, dict.fromkeys(_INPUT_KEYS, False), "[[inputs]]")
+        shape = self.choice(table, "shape", where, SHAPES)
+        allowed = _INPUT_COMMON_KEYS + _SHAPE_KEYS[shape]
+        for key in table:
+            if key not in allowed:
+                raise self.fail(
+                    self.path(where, key),
+                    f"key {key!r} (value {_show(table[key])}) does not apply to shape {shape!r}; "
+                    f"keys for {shape}: {', '.join(allowed)}",
+                )
+
+        source_key = self.exactly_one(table, ("channel", "property"), where)
+        if source_key == "channel":
+            channel = self.choice(table, "channel", where, CHANNEL_TARGETS)
+            target = CHANNEL_TARGETS[channel]
+        else:
+            channel = None
+            target = self.property_name(table["property"], f"{where}.property")
+
+        start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
+        start_s = start_on = None
+        if start_key == "start_s":
+            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+        elif start_key == "start_on":
+            start_on = self.string(table, "start_on", where)
+
+        if shape == "piecewise":
+            unit_key = self.exactly_one(table, ("values_deg", "values_norm"), where)
+            unit = unit_key.removeprefix("values_")
+            self.check_unit(unit, unit_key, channel, where)
+            times_s, values = self.breakpoints(table, unit_key, where)
+            amplitude = 0.0
+            duration_s = times_s[-1]
+            kwargs: dict[str, Any] = {"times_s": times_s, "values": values}
+        else:
+            unit_key = self.exactly_one(table, ("amplitude_deg", "amplitude_norm"), where)
+            unit = unit_key.removeprefix("amplitude_")
+            self.check_unit(unit, unit_key, channel, where)
+            amplitude = self.number(table, unit_key, where)
+            if shape == "step":
+                duration_s = self.number(table, "duration_s", where, math.inf, low=0.0, low_open=True, allow_inf=True)
+            else:
+                duration_s = self.number(table, "duration_s", where, low=0.0, low_open=True)
+            kwargs = {}
+            nyquist = rate_hz / 2.0
+            for key in ("frequency_hz", "start_frequency_hz", "end_frequency_hz"):
+                if key in _SHAPE_KEYS[shape]:
+                    frequency = self.number(table, key, where, low=0.0, low_open=True)
+                    if frequency >= nyquist:
+                        raise self.bad_value(
+                            self.path(where, key), table[key],
+                            f"is not below half the integration rate (scenario.rate_hz = {rate_hz:g} Hz)",
+                            f"a frequency < {nyquist:g} Hz",
+                        )
+                    kwargs[key] = frequency
+
+        name = self.string(table, "name", where, f"{channel or target}-{shape}-{index}")
+        return InputSignal(
+            name=name, target=target, channel=channel, shape=shape, amplitude=amplitude, unit=unit,
+            start_s=start_s, start_on=start_on, duration_s=duration_s, **kwargs,
+        )
+
+    def check_unit(self, unit: str, key: str, channel: str | None, where: str) -> None:
+        if unit == "deg" and channel not in SURFACE_CHANNELS:
+            what = f"channel {channel!r}" if channel else "a raw property"
+            raise self.fail(
+                self.path(where, key),
+                f"degrees are only for the {', '.join(SURFACE_CHANNELS)} channels, not {what}; "
+                f"use {key.replace('_deg', '_norm')} (the command's own unit)",
+            )
+
+    def breakpoints(self, table: Mapping[str, Any], values_key: str, where: str
+                    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        if "times_s" not in table:
+            raise self.fail(self.path(where, "times_s"), "missing required key 'times_s' for shape 'piecewise'")
+        times = self.array(table, "times_s", where)
+        values = self.array(table, values_key, where)
+        times_where, values_where = self.path(where, "times_s"), self.path(where, values_key)
+        if not times:
+            raise self.bad_value(times_where, times, "is empty", "at least one breakpoint time [s]")
+        if len(times) != len(values):
+            raise self.fail(
+                where,
+                f"times_s has {len(times)} entries but {values_key} has {len(values)}; expected the same number",
+            )
+        times_s = tuple(self.as_number(t, f"{times_where}[{i}]", low=0.0) for i, t in enumerate(times))
+        for i in range(1, len(times_s)):
+            if not times_s[i] > times_s[i - 1]:
+                raise self.bad_value(
+                    f"{times_where}[{i}]", times[i], f"is not after times_s[{i - 1}] = {times_s[i - 1]:g}",
+                    "strictly increasing times",
+                )
+        return times_s, tuple(self.as_number(v, f"{values_where}[{i}]") for i, v in enumerate(values))
+
+    def event(self, value: Any, index: int, scenario_duration_s: float) -> Event:
+        where = f"events[{index}]"
+        table = self.table(value, where, _EVENT_KEYS, "[[events]]")
+        name = self.string(table, "name", where)
+        trigger = self.exactly_one(table, ("at_s", "when"), where)
+        at_s = when = None
+        if trigger == "at_s":
+            at_s = self.number(table, "at_s", where, low=0.0, high=scenario_duration_s)
+        else:
+            when = self.condition(table["when"], f"{where}.when")
+        start_inputs = self.array(table, "start_inputs", where)
+        for i, item in enumerate(start_inputs):
+            if not isinstance(item, str):
+                raise self.bad_value(f"{where}.start_inputs[{i}]", item, "is not a string", "the name of an input")
+        return Event(
+            name=name, at_s=at_s, when=when,
+            set_properties=self.property_values(table, "set", where),
+            start_inputs=tuple(start_inputs),
+            end_run=self.boolean(table, "end_run", where, False),
+        )
+
+    def condition(self, value: Any, where: str) -> Condition:
+        expected = "'PROPERTY OP NUMBER' with OP one of < <= > >= == !=, e.g. 'position/h-agl-ft < 50'"
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", expected)
+        match = _CONDITION_RE.fullmatch(value)
+        if not match:
+            raise self.bad_value(where, value, "is not a condition", expected)
+        prop = match["property"]
+        if not _PROPERTY_RE.fullmatch(prop):
+            raise self.bad_value(where, value, f"does not start with a property name ({prop!r} is not one)", expected)
+        try:
+            number = float(match["value"])
+        except ValueError:
+            raise self.bad_value(where, value, f"does not end with a number ({match['value']!r} is not one)",
+                                 expected) from None
+        if not math.isfinite(number):
+            raise self.bad_value(where, value, "compares with a number that is not finite", expected)
+        return Condition(property=prop, operator=match["operator"], value=number, text=value)
+
+    # -- cross-checks --------------------------------------------------------------------------
+
+    def link(self, inputs: list[InputSignal], events: list[Event]
+             ) -> tuple[tuple[InputSignal, ...], tuple[Event, ...]]:
+        """Check names and who starts what; fill start_on / start_inputs so both sides agree."""
+        input_index = self.unique_names(inputs, "inputs")
+        event_index = self.unique_names(events, "events")
+        started_by: dict[str, str] = {}  # input name -> event name, from events' start_inputs
+        for e, event in enumerate(events):
+            for i, input_name in enumerate(event.start_inputs):
+                where = f"events[{e}].start_inputs[{i}]"
+                if input_name not in input_index:
+                    raise self.bad_value(where, input_name, "names no input",
+                                         f"one of the input names {_join(input_index) or '(none defined)'}")
+                if input_name in started_by:
+                    raise self.bad_value(where, input_name,
+                                         f"is already started by event {started_by[input_name]!r}",
+                                         "each input started by at most one event")
+                started_by[input_name] = event.name
+
+        linked_inputs = []
+        for i, signal in enumerate(inputs):
+            where = f"inputs[{i}]"
+            by_event = started_by.get(signal.name)
+            if signal.start_on is not None:
+                if signal.start_on not in event_index:
+                    raise self.bad_value(f"{where}.start_on", signal.start_on, "names no event",
+                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                if by_event is not None and by_event != signal.start_on:
+                    raise self.bad_value(f"{where}.start_on", signal.start_on,
+                                         f"disagrees with event {by_event!r}, whose start_inputs lists {signal.name!r}",
+                                         "one event starting each input")
+            elif signal.start_s is not None:
+                if by_event is not None:
+                    raise self.bad_value(f"{where}.start_s", signal.start_s,
+                                         f"conflicts with event {by_event!r}, whose start_inputs lists {signal.name!r}",
+                                         "start_s or an event, not both")
+            elif by_event is None:
+                raise self.fail(
+                    where,
+                    f"input {signal.name!r} never starts; give start_s, start_on, or list it in an event's start_inputs",
+                )
+            else:
+                signal = dataclasses.replace(signal, start_on=by_event)
+            linked_inputs.append(signal)
+
+        linked_events = []
+        for event in events:
+            starts = tuple(s.name for s in linked_inputs if s.start_on == event.name)
+            linked_events.append(dataclasses.replace(event, start_inputs=starts))
+        return tuple(linked_inputs), tuple(linked_events)
+
+    def unique_names(self, items: list[Any], key: str) -> dict[str, int]:
+        index: dict[str, int] = {}
+        for i, item in enumerate(items):
+            if item.name in index:
+                raise self.bad_value(f"{key}[{i}].name", item.name, f"is also the name of {key}[{index[item.name]}]",
+                                     f"unique names among [[{key}]]")
+            index[item.name] = i
+        return index
+
+
+# ----------------------------------------------------------------------------------------------
+# Output
+
+
+def _to_plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        plain = {f.name: _to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        if isinstance(value, Scenario):
+            plain["scenario_hash"] = value.scenario_hash()
+        return plain
+    if isinstance(value, Mapping):
+        return {str(k): _to_plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_to_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
+    return value

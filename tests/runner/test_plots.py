@@ -1,0 +1,135 @@
+"""The run figure: one PNG in the textbook's panel layout, whatever subset of signals was logged."""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.figure import Figure
+
+from runner.plots import _draw_run, plot_run
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def full_trace(n: int = 501) -> pd.DataFrame:
+    time_s = np.linspace(0.0, 10.0, n)
+    wave = np.sin(2.0 * np.pi * 0.3 * time_s)
+    return pd.DataFrame(
+        {
+            "time_s": time_s,
+            "fcs/elevator-pos-rad": np.radians(-2.0 + 1.5 * wave),
+            "fcs/aileron-pos-deg": 3.0 * wave,
+            "fcs/rudder-pos-deg": -1.0 * wave,
+            "fcs/throttle-cmd-norm": np.full(n, 0.62),
+            "velocities/mach": 0.6 + 0.01 * wave,
+            "aero/alpha-deg": 4.0 + wave,
+            "velocities/q-rad_sec": 0.05 * wave,
+            "flight-path/gamma-deg": 0.5 * wave,
+            "velocities/p-rad_sec": 0.1 * wave,
+            "velocities/r-rad_sec": -0.02 * wave,
+            "aero/beta-deg": 0.2 * wave,
+            "attitude/phi-deg": 10.0 * wave,
+            "position/h-sl-ft": 20000.0 + 50.0 * wave,
+            "position/distance-from-start-lat-mt": 190.0 * time_s,
+            "position/distance-from-start-lon-mt": 5.0 * time_s**2,
+        }
+    )
+
+
+def png_size(path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def panel_texts(ax) -> list[str]:
+    return [text.get_text() for text in ax.texts]
+
+
+def test_a_full_trace_makes_a_png(tmp_path):
+    events = [("doublet start", 1.0), ("doublet end", 3.0)]
+    path = plot_run(full_trace(), "F-18 low alpha: elevator doublet", tmp_path / "run.png", events)
+
+    assert path == tmp_path / "run.png"
+    assert png_size(path) == (1600, 1200)  # 16 x 12 in at 100 dpi
+    assert path.stat().st_size > 50_000  # eleven panels of lines, not a blank page
+    assert [p.name for p in tmp_path.iterdir()] == ["run.png"]  # no temporary file left
+
+
+def test_a_trace_missing_most_signals_still_plots(tmp_path):
+    trace = pd.DataFrame({"time_s": [0.0, 0.02, 0.04], "aero/alpha-deg": [4.0, 4.1, 4.3]})
+    path = plot_run(trace, "alpha only", tmp_path / "sub" / "run.png")
+    width, height = png_size(path)
+    assert (width, height) == (1600, 1200)
+
+    axes = _draw_run(Figure(), trace, "alpha only", [])
+    assert set(axes) == {"controls", "mach", "alpha", "q", "gamma", "p", "r", "beta", "phi", "altitude", "track"}
+    for key, ax in axes.items():
+        logged = key == "alpha"
+        assert any(text.startswith("not logged") for text in panel_texts(ax)) is not logged, key
+        assert len(ax.lines) == int(logged), key
+
+
+def test_rates_and_radian_angles_are_shown_in_degrees():
+    trace = full_trace(11)
+    axes = _draw_run(Figure(), trace, "units", [])
+
+    np.testing.assert_allclose(axes["q"].lines[0].get_ydata(), np.degrees(trace["velocities/q-rad_sec"]), rtol=1e-12)
+    np.testing.assert_allclose(axes["p"].lines[0].get_ydata(), np.degrees(trace["velocities/p-rad_sec"]), rtol=1e-12)
+    np.testing.assert_allclose(axes["r"].lines[0].get_ydata(), np.degrees(trace["velocities/r-rad_sec"]), rtol=1e-12)
+    elevator = axes["controls"].lines[0]
+    assert elevator.get_label() == "elevator (fcs/elevator-pos-rad)"
+    np.testing.assert_allclose(elevator.get_ydata(), -2.0 + 1.5 * np.sin(2 * np.pi * 0.3 * trace["time_s"]), rtol=1e-12)
+    np.testing.assert_allclose(axes["alpha"].lines[0].get_ydata(), trace["aero/alpha-deg"])  # already degrees
+
+
+def test_panels_are_labelled_with_units():
+    axes = _draw_run(Figure(), full_trace(11), "labels", [])
+    assert axes["q"].get_ylabel() == "q [deg/s]"
+    assert axes["altitude"].get_ylabel() == "altitude [ft]"
+    assert axes["controls"].get_ylabel() == "surface position [deg]"
+    assert all(axes[key].get_xlabel() == "time [s]" for key in axes if key != "track")
+    assert (axes["track"].get_xlabel(), axes["track"].get_ylabel()) == ("east of start [m]", "north of start [m]")
+    throttle_axis = [ax for ax in axes["controls"].figure.axes if ax.get_ylabel() == "throttle command [-]"]
+    assert len(throttle_axis) == 1
+    np.testing.assert_allclose(throttle_axis[0].lines[0].get_ydata(), 0.62)
+
+
+def test_events_are_vertical_lines_labelled_once():
+    events = [("doublet start", 1.0), ("not a time", math.nan), ("doublet end", 3.0)]
+    axes = _draw_run(Figure(), full_trace(11), "events", events)
+
+    for key in ("controls", "mach", "phi", "altitude"):
+        vertical = [line for line in axes[key].lines if list(line.get_xdata()) in ([1.0, 1.0], [3.0, 3.0])]
+        assert len(vertical) == 2, key
+    assert {"doublet start", "doublet end"} <= {text.strip() for text in panel_texts(axes["controls"])}
+    assert not any("doublet" in text for text in panel_texts(axes["alpha"]))
+
+
+def test_ground_track_is_east_against_north():
+    trace = full_trace(11)
+    axes = _draw_run(Figure(), trace, "track", [])
+    track = axes["track"].lines[0]
+    np.testing.assert_array_equal(track.get_xdata(), trace["position/distance-from-start-lon-mt"])
+    np.testing.assert_array_equal(track.get_ydata(), trace["position/distance-from-start-lat-mt"])
+
+
+def test_plotting_leaves_pyplot_and_the_backend_alone(tmp_path):
+    import matplotlib.pyplot as plt
+
+    backend, figures = matplotlib.get_backend(), plt.get_fignums()
+    plot_run(full_trace(11), "no leaks", tmp_path / "run.png")
+    assert matplotlib.get_backend() == backend
+    assert plt.get_fignums() == figures
+
+
+def test_a_trace_without_time_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="no 'time_s' column"):
+        plot_run(pd.DataFrame({"aero/alpha-deg": [1.0]}), "no time", tmp_path / "run.png")
+    assert not any(tmp_path.iterdir())

@@ -1,0 +1,101 @@
+"""The runner: outputs of a run, determinism, and nothing lost when a run is interrupted."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from runner.run import run_scenario
+from runner.scenario import load_scenario, parse_scenario
+from runner.trace_writer import read_trace
+from sortie.errors import ScenarioError
+
+PULSE = Path(__file__).resolve().parents[2] / "scenarios" / "f18-elevator-pulse.toml"
+
+
+def test_run_directory_holds_trace_record_and_plot(tmp_path):
+    result = run_scenario(load_scenario(PULSE), tmp_path)
+    run_dir = tmp_path / "f18-elevator-pulse"
+    assert {p.name for p in run_dir.iterdir()} == {"trace.parquet", "run.json", "plot.png"}
+    trace = pd.read_parquet(run_dir / "trace.parquet")
+    assert trace.columns[0] == "time_s" and "aero/alpha-deg" in trace.columns
+    assert trace["time_s"].iloc[-1] == pytest.approx(200.0)
+    assert len(trace) == 200 * 40 + 1  # 40 Hz default log rate at 120 Hz integration
+    record = json.loads((run_dir / "run.json").read_text())
+    assert record["status"] == "completed" and record["stop_reason"] == "end time"
+    assert record["scenario_hash"] == load_scenario(PULSE).scenario_hash()
+    assert len(record["aircraft_hash"]) == 64 and record["jsbsim_version"].startswith("1.3")
+    assert record["trim"]["state"]["mach"] == pytest.approx(0.3)
+    assert result.trace.equals(trace)
+
+
+def test_input_is_applied_on_top_of_the_trimmed_command(tmp_path):
+    trace = run_scenario(load_scenario(PULSE), tmp_path).trace
+    elevator = trace["fcs/elevator-pos-deg"]
+    trimmed = elevator.iloc[0]
+    during = elevator[(trace["time_s"] > 1.5) & (trace["time_s"] < 2.9)]
+    assert during.to_numpy() == pytest.approx(trimmed + 2.0, abs=1e-9)  # 2 deg of surface, exactly
+    assert elevator.iloc[-1] == pytest.approx(trimmed, abs=1e-12)
+
+
+def test_same_scenario_gives_bit_identical_traces(tmp_path):
+    first = run_scenario(load_scenario(PULSE), tmp_path / "a").trace
+    second = run_scenario(load_scenario(PULSE), tmp_path / "b").trace
+    pd.testing.assert_frame_equal(first, second, check_exact=True)
+
+
+def test_condition_event_and_stop(tmp_path):
+    scenario = parse_scenario(PULSE.read_text().replace("[[inputs]]", '''[[events]]
+name = "dive"
+when = "aero/alpha-deg < 0"
+end_run = true
+
+[[inputs]]'''), "pulse-with-event")
+    result = run_scenario(scenario, tmp_path)
+    assert result.record.status == "stopped" and result.record.stop_reason == "event: dive"
+    fired = [e for e in result.record.events if e.name == "dive"]
+    assert len(fired) == 1 and 1.0 < fired[0].time_s < 3.0
+    assert result.trace["time_s"].iloc[-1] == pytest.approx(fired[0].time_s)
+
+
+def test_unknown_property_is_rejected_before_running(tmp_path):
+    scenario = parse_scenario(PULSE.read_text().replace('[log]\nrate_hz = 40.0', '[log]\nrate_hz = 40.0\nadd = ["aero/alpha-degs"]'))
+    with pytest.raises(ScenarioError, match="aero/alpha-deg"):
+        run_scenario(scenario, tmp_path)
+    assert not (tmp_path / "f18-elevator-pulse").exists()
+
+
+def test_sigterm_leaves_trace_and_record(tmp_path):
+    slow = tmp_path / "long.toml"
+    slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
+    process = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", str(slow), "--out", str(tmp_path), "--quiet"])
+    parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
+    deadline = time.time() + 60
+    while not (parts.is_dir() and any(parts.glob("part-*.parquet"))) and time.time() < deadline:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=60) == 1
+    run_dir = tmp_path / "f18-elevator-pulse"
+    record = json.loads((run_dir / "run.json").read_text())
+    assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")
+    trace = read_trace(run_dir)
+    assert len(trace) > 2500 and trace["time_s"].iloc[-1] == pytest.approx(record["end_time_s"], abs=0.05)
+
+
+def test_cli_run_and_validate(tmp_path, capsys):
+    assert main(["validate", str(PULSE)]) == EXIT_OK
+    assert main(["run", str(PULSE), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
+    assert (tmp_path / "f18-elevator-pulse" / "trace.parquet").is_file()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(PULSE.read_text().replace('trim = "level"', 'trim = "levle"'))
+    assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
+    assert "levle" in capsys.readouterr().err
