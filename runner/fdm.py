@@ -17,7 +17,7 @@ import jsbsim
 from aircraft import AIRCRAFT_DIR
 from sortie.errors import ModelError
 
-JSBSIM_ROOT = Path(jsbsim.get_default_root_dir()) if hasattr(jsbsim, "get_default_root_dir") else Path(jsbsim.__file__).parent
+JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
 DEFAULT_RATE_HZ = 120.0
 _LIBC = ctypes.CDLL(None)
 

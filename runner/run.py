@@ -101,8 +101,9 @@ def run_scenario(
     """
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
-    validate_properties(scenario, _catalogue(fdm))
-    signals = _logged_signals(scenario, fdm)
+    catalogue = _catalogue(fdm)
+    validate_properties(scenario, catalogue)
+    signals = _logged_signals(scenario, catalogue)
     surface_maps = _surface_maps(model, scenario)
 
     run_dir = Path(out_dir) / scenario.name
@@ -158,7 +159,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     alpha = fdm.get_property_manager().get_node("aero/alpha-deg")
     rates = [fdm.get_property_manager().get_node(f"velocities/{a}-rad_sec") for a in "pqr"]
     agl = fdm.get_property_manager().get_node("position/h-agl-ft")
-    alpha_range = scenario.stop.alpha_range_deg or _model_alpha_range(model)
+    alpha_range = scenario.stop.alpha_range_deg or _model_alpha_range_deg(fdm)
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
     pending = list(scenario.events)
@@ -300,18 +301,15 @@ def _apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> N
     fdm.run_ic()
 
 
-def _model_alpha_range(model: AircraftModel) -> tuple[float, float] | None:
-    if model.origin != "sortie":
-        return None
-    table = load_aircraft_table(model.name)
-    ranges = [c.alpha_range_deg for c in table.coefficients if c.axis and c.alpha_range_deg]
-    return (min(r[0] for r in ranges), max(r[1] for r in ranges)) if ranges else None
+def _model_alpha_range_deg(fdm) -> tuple[float, float] | None:
+    """The model's declared angle-of-attack range (JSBSim's ``<alphalimits>``), if it has one."""
+    low, high = (math.degrees(fdm[f"aero/alpha-{end}-rad"]) for end in ("min", "max"))
+    return (low, high) if high > low else None
 
 
-def _logged_signals(scenario: Scenario, fdm) -> tuple[str, ...]:
+def _logged_signals(scenario: Scenario, catalogue: set[str]) -> tuple[str, ...]:
     if scenario.log.signals:
         return scenario.log.signals
-    catalogue = _catalogue(fdm)
     chosen = [s for s in DEFAULT_SIGNALS if s in catalogue]
     return tuple(dict.fromkeys(chosen + list(scenario.log.extra_signals)))
 

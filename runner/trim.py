@@ -183,7 +183,7 @@ def _explain_failure(
         reasons.append(
             f"the condition needs {needed_throttle:.3f} x full throttle, more thrust than the engine gives"
         )
-    elif needed_throttle is None or needed_throttle <= 1.0:
+    else:
         pitch = fdm["fcs/pitch-trim-cmd-norm"] + fdm["fcs/elevator-cmd-norm"]
         alpha_deg = fdm["aero/alpha-deg"]
         if abs(pitch) >= 1.0 - SATURATION_MARGIN:
