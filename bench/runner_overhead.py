@@ -1,8 +1,11 @@
-"""Runner overhead: sortie's runner on the 200-s elevator pulse against a bare ``fdm.run()`` loop.
+"""Runner overhead: sortie's runner against a bare ``fdm.run()`` loop, in one process.
 
-Both fly the same model at the same rate for the same simulated time in this one process; the
-ratio (runner wall time / bare loop wall time) is printed. Target: <= 1.25.
-Usage: python bench/runner_overhead.py [--repeat N]
+For each scenario both fly the same model at the same rate for the same simulated time from the
+same trimmed state; the ratio (runner wall time / bare loop wall time) is printed. The runner's
+time includes its trim, trace (default signals) and run.json writes; the plot is not included.
+Target for the 200-s F-18 elevator pulse: <= 1.25.
+
+Usage: python bench/runner_overhead.py [--repeat N] [SCENARIO ...]
 """
 
 from __future__ import annotations
@@ -12,43 +15,45 @@ import tempfile
 import time
 from pathlib import Path
 
-from runner.fdm import create_fdm
-from runner.run import run_scenario
+from runner.fdm import create_fdm, resolve_aircraft
+from runner.run import apply_initial_condition, run_scenario
 from runner.scenario import load_scenario
-from runner.trim import TRIM_MODE_NAMES, start_engines, trim_fdm
+from runner.trim import TRIM_MODE_NAMES, trim_fdm
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "f18-elevator-pulse.toml"
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_SCENARIOS = (ROOT / "scenarios" / "f18-elevator-pulse.toml",
+                     ROOT / "bench" / "scenarios" / "c172p-elevator-pulse.toml")
 
 
 def bare_loop_s(scenario) -> float:
-    fdm = create_fdm(scenario.aircraft, scenario.rate_hz)
-    fdm["ic/h-sl-ft"], fdm["ic/mach"] = scenario.initial.altitude_ft, scenario.initial.mach
-    start_engines(fdm)
-    fdm.run_ic()
-    trim_fdm(fdm, TRIM_MODE_NAMES[scenario.trim], scenario.aircraft, "bench")
-    steps = round(scenario.duration_s * scenario.rate_hz)
+    model = resolve_aircraft(scenario.aircraft)
+    fdm = create_fdm(model, scenario.rate_hz)
+    apply_initial_condition(fdm, scenario, model)
+    trim_fdm(fdm, TRIM_MODE_NAMES[scenario.trim], model.name, "bench")
+    run = fdm.run
     started = time.perf_counter()
-    for _ in range(steps):
-        fdm.run()
+    for _ in range(round(scenario.duration_s * scenario.rate_hz)):
+        run()
     return time.perf_counter() - started
 
 
 def runner_s(scenario, out: Path) -> float:
-    return run_scenario(scenario, out).record.wall_time_s
+    return run_scenario(scenario, out, plot=False).record.wall_time_s
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=5, help="runs of each; the fastest counts")
+    parser.add_argument("scenarios", nargs="*", type=Path, default=DEFAULT_SCENARIOS)
     args = parser.parse_args()
-    scenario = load_scenario(SCENARIO)
-    with tempfile.TemporaryDirectory() as out:
-        bare = min(bare_loop_s(scenario) for _ in range(args.repeat))
-        runner = min(runner_s(scenario, Path(out)) for _ in range(args.repeat))
-    steps = round(scenario.duration_s * scenario.rate_hz)
-    print(f"bare fdm.run() loop: {bare:.3f} s ({1e6 * bare / steps:.2f} us/step)")
-    print(f"sortie runner:       {runner:.3f} s ({1e6 * runner / steps:.2f} us/step, trim, trace, run.json)")
-    print(f"ratio runner/bare:   {runner / bare:.2f} (target <= 1.25)")
+    for path in args.scenarios:
+        scenario = load_scenario(path)
+        steps = round(scenario.duration_s * scenario.rate_hz)
+        with tempfile.TemporaryDirectory() as out:
+            bare = min(bare_loop_s(scenario) for _ in range(args.repeat))
+            runner = min(runner_s(scenario, Path(out)) for _ in range(args.repeat))
+        print(f"{scenario.name}: bare loop {1e6 * bare / steps:.2f} us/step, runner {1e6 * runner / steps:.2f} "
+              f"us/step, ratio {runner / bare:.2f}")
 
 
 if __name__ == "__main__":

@@ -31,15 +31,20 @@ from runner.trim import TRIM_MODE_NAMES, start_engines, trim_fdm
 from sortie import __version__
 from sortie.errors import ScenarioError
 
-DEFAULT_SIGNALS = (
-    "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
-    "fcs/throttle-cmd-norm",
-    "fcs/elevator-pos-deg", "fcs/aileron-pos-deg", "fcs/left-aileron-pos-deg", "fcs/rudder-pos-deg",
-    "velocities/mach", "velocities/vt-fps", "aero/alpha-deg", "aero/beta-deg",
-    "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
-    "attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg", "flight-path/gamma-deg",
-    "position/h-sl-ft", "position/h-agl-ft",
-    "position/distance-from-start-lat-mt", "position/distance-from-start-lon-mt",
+# Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
+# group lists alternatives, the first the model has is taken.
+DEFAULT_SIGNAL_CHOICES = (
+    ("fcs/elevator-cmd-norm",), ("fcs/pitch-trim-cmd-norm",), ("fcs/aileron-cmd-norm",),
+    ("fcs/rudder-cmd-norm",), ("fcs/throttle-cmd-norm",),
+    ("fcs/elevator-pos-deg",), ("fcs/aileron-pos-deg", "fcs/aileron-pos-rad", "fcs/left-aileron-pos-deg"),
+    ("fcs/rudder-pos-deg",),
+    *((name,) for name in (
+        "velocities/mach", "velocities/vt-fps", "aero/alpha-deg", "aero/beta-deg",
+        "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+        "attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg", "flight-path/gamma-deg",
+        "position/h-sl-ft", "position/h-agl-ft",
+        "position/distance-from-start-lat-mt", "position/distance-from-start-lon-mt",
+    )),
 )
 INTEGRATOR_PROPERTIES = {
     "rotational": "simulation/integrator/rate/rotational",
@@ -81,6 +86,7 @@ def run_scenario(
     scenario: Scenario,
     out_dir: Path | str = "runs",
     on_progress: Callable[[float, float], None] | None = None,
+    plot: bool = True,
 ) -> RunResult:
     """Fly ``scenario`` and write its run directory ``out_dir/<scenario name>``.
 
@@ -92,6 +98,8 @@ def run_scenario(
         Parent folder of the run directory.
     on_progress
         Called about ten times per simulated second with (simulated time [s], duration [s]).
+    plot
+        Draw ``plot.png`` (the slowest part of a short run: about 1 s).
 
     Raises
     ------
@@ -141,13 +149,14 @@ def run_scenario(
         record.wall_time_s = time.perf_counter() - started
         record.write(run_dir)
     trace = read_trace(run_dir)
-    plot_run(trace, f"{scenario.name} ({model.name})", run_dir / "plot.png",
-             [(e.name, e.time_s) for e in record.events])
+    if plot:
+        plot_run(trace, f"{scenario.name} ({model.name})", run_dir / "plot.png",
+                 [(e.name, e.time_s) for e in record.events])
     return RunResult(run_dir=run_dir, record=record, trace=trace)
 
 
 def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, writer, record, run_dir, on_progress) -> None:
-    _apply_initial_condition(fdm, scenario, model)
+    apply_initial_condition(fdm, scenario, model)
     mode = TRIM_MODE_NAMES[scenario.trim]
     condition = f"the initial condition of {scenario.source_path or scenario.name}"
     record.trim = trim_fdm(fdm, mode, model.name, condition).to_dict()
@@ -155,64 +164,112 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     record.events.append(EventRecord("trim", 0.0, scenario.trim))
     record.write(run_dir)
 
-    nodes = [fdm.get_property_manager().get_node(name) for name in signals]
-    alpha = fdm.get_property_manager().get_node("aero/alpha-deg")
-    rates = [fdm.get_property_manager().get_node(f"velocities/{a}-rad_sec") for a in "pqr"]
-    agl = fdm.get_property_manager().get_node("position/h-agl-ft")
-    alpha_range = scenario.stop.alpha_range_deg or _model_alpha_range_deg(fdm)
+    manager = fdm.get_property_manager()
+    read_signals = [manager.get_node(name).get_double_value for name in signals]
+    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm))
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
-    pending = list(scenario.events)
+    timed = sorted((e for e in scenario.events if e.at_s is not None), key=lambda e: e.at_s)
+    conditional = [e for e in scenario.events if e.when is not None]
 
+    dt = 1.0 / scenario.rate_hz
     steps = round(scenario.duration_s * scenario.rate_hz)
     log_every = round(scenario.rate_hz / scenario.log.rate_hz)
     progress_every = max(1, round(scenario.rate_hz / 10))
-    dt = 1.0 / scenario.rate_hz
-    stop = ""
-    for step in range(steps + 1):
+    next_log, next_progress = 0, progress_every
+    run, append = fdm.run, writer.append
+    step, stop = 0, ""
+    while True:
         t = step * dt
-        for event in list(pending):
-            if (event.at_s is not None and t >= event.at_s - 1e-9) or (
-                event.when is not None and event.when.evaluate(fdm[event.when.property])
-            ):
-                pending.remove(event)
-                for prop, value in event.set_properties.items():
-                    fdm[prop] = value
-                for name in event.start_inputs:
-                    by_name[name].start_s = t
-                record.events.append(EventRecord(event.name, t, event.when.text if event.when else ""))
-                if event.end_run:
-                    stop = f"event: {event.name}"
+        while timed and t >= timed[0].at_s - 1e-9:
+            stop = _fire(timed.pop(0), t, fdm, by_name, record) or stop
+        if conditional:
+            for event in [e for e in conditional if e.when.evaluate(fdm[e.when.property])]:
+                conditional.remove(event)
+                stop = _fire(event, t, fdm, by_name, record) or stop
+        busy = False
         for active in inputs:
-            active.apply(t)
-        if step % log_every == 0:
-            writer.append([t] + [node.get_double_value() for node in nodes])
-            stop = stop or _stop_reason(scenario, alpha, alpha_range, rates, agl)
-        if stop:
+            if active.live:
+                busy = active.apply(t) or busy
+        if step == next_log:
+            row = [t]
+            row += [read() for read in read_signals]
+            append(row)
+            stop = stop or monitor.check()
+            next_log += log_every
+        if stop or step == steps:
+            stop = stop or "end time"
             break
-        if step == steps:
-            stop = "end time"
-            break
-        fdm.run()
-        if on_progress is not None and step % progress_every == 0:
-            on_progress(fdm.get_sim_time() - t0, scenario.duration_s)
+        # Steps with no input changing, no condition to watch and nothing to log, report or
+        # start are flown as one tight run of fdm.run() calls: the per-step hot path.
+        quiet_steps = 1
+        if not (busy or conditional):
+            boundary = min(next_log, next_progress, steps)
+            if timed:
+                boundary = min(boundary, _first_step_at(timed[0].at_s, dt))
+            for waiting in inputs:
+                if waiting.start_s is not None and waiting.start_s > t:
+                    boundary = min(boundary, _first_step_at(waiting.start_s, dt))
+            quiet_steps = max(1, boundary - step)
+        for _ in range(quiet_steps):
+            run()
+        step += quiet_steps
+        if step >= next_progress:
+            next_progress += progress_every
+            if on_progress is not None:
+                on_progress(fdm.get_sim_time() - t0, scenario.duration_s)
     record.status = "completed" if stop == "end time" else "stopped"
     record.stop_reason = stop
 
 
-def _stop_reason(scenario: Scenario, alpha, alpha_range, rates, agl) -> str:
-    alpha_deg = alpha.get_double_value()
-    if scenario.stop.divergence:
-        if math.isnan(alpha_deg) or any(math.isnan(r.get_double_value()) for r in rates):
-            return "divergence: NaN in the state"
-        fastest = max(abs(r.get_double_value()) for r in rates)
-        if fastest > scenario.stop.max_rate_rad_s:
-            return f"divergence: body rate {fastest:.2f} rad/s > {scenario.stop.max_rate_rad_s:g} rad/s"
-    if alpha_range is not None and not alpha_range[0] <= alpha_deg <= alpha_range[1]:
-        return f"alpha out of range: {alpha_deg:.2f} deg outside {alpha_range[0]:g}..{alpha_range[1]:g} deg"
-    if scenario.stop.ground_contact and agl.get_double_value() <= 0.0 and scenario.trim != "ground":
-        return "ground contact"
-    return ""
+def _fire(event, t: float, fdm, by_name, record) -> str:
+    """Carry out an event; return the stop reason it gives ("" if none)."""
+    for prop, value in event.set_properties.items():
+        fdm[prop] = value
+    for name in event.start_inputs:
+        by_name[name].start_s = t
+    record.events.append(EventRecord(event.name, t, event.when.text if event.when else ""))
+    return f"event: {event.name}" if event.end_run else ""
+
+
+def _next_multiple(step: int, every: int) -> int:
+    return (step // every + 1) * every
+
+
+def _first_step_at(time_s: float, dt: float) -> int:
+    """The first step whose time reaches ``time_s`` (with the same tolerance as the event check)."""
+    return max(0, math.ceil((time_s - 1e-9) / dt - 1e-9))
+
+
+class _StopMonitor:
+    """The scenario's stop conditions, checked at every logged sample."""
+
+    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg) -> None:
+        manager = fdm.get_property_manager()
+        self.stop = scenario.stop
+        self.alpha = manager.get_node("aero/alpha-deg").get_double_value
+        self.rates = [manager.get_node(f"velocities/{a}-rad_sec").get_double_value for a in "pqr"]
+        self.agl = manager.get_node("position/h-agl-ft").get_double_value
+        self.alpha_range = scenario.stop.alpha_range_deg or model_alpha_range_deg
+        self.watch_ground = scenario.stop.ground_contact and scenario.trim != "ground"
+
+    def check(self) -> str:
+        """The stop reason at the current state, or "" (comparisons written so NaN fails them)."""
+        alpha_deg = self.alpha()
+        if self.stop.divergence:
+            limit = self.stop.max_rate_rad_s
+            p, q, r = (read() for read in self.rates)
+            if not (abs(p) <= limit and abs(q) <= limit and abs(r) <= limit and alpha_deg == alpha_deg):
+                if math.isnan(alpha_deg) or math.isnan(p + q + r):
+                    return "divergence: NaN in the state"
+                fastest = max(abs(p), abs(q), abs(r))
+                return f"divergence: body rate {fastest:.2f} rad/s > {limit:g} rad/s"
+        low_high = self.alpha_range
+        if low_high is not None and not low_high[0] <= alpha_deg <= low_high[1]:
+            return f"alpha out of range: {alpha_deg:.2f} deg outside {low_high[0]:g}..{low_high[1]:g} deg"
+        if self.watch_ground and self.agl() <= 0.0:
+            return "ground contact"
+        return ""
 
 
 class _ActiveInput:
@@ -221,6 +278,10 @@ class _ActiveInput:
     def __init__(self, signal_: InputSignal, fdm, surface_maps) -> None:
         self.signal = signal_
         self.start_s = signal_.start_s
+        self.done = False
+        # after this time since its start the input holds its value (a step of no end: at once)
+        step_forever = signal_.shape == "step" and math.isinf(signal_.duration_s)
+        self.changes_until_s = 0.0 if step_forever else signal_.duration_s
         self.node = fdm.get_property_manager().get_node(signal_.target)
         self.base = self.node.get_double_value()
         self.to_command = None
@@ -230,13 +291,21 @@ class _ActiveInput:
             trimmed_deg = deflection_map.to_deg(trimmed_total)
             self.to_command = lambda offset_deg: deflection_map.to_command(trimmed_deg + offset_deg) - trimmed_total
 
-    def apply(self, t: float) -> None:
+    @property
+    def live(self) -> bool:
+        """Whether the input may still change its target (started or not yet)."""
+        return not self.done
+
+    def apply(self, t: float) -> bool:
+        """Set the target for time ``t``; return whether the input will change again later."""
         if self.start_s is None or t < self.start_s:
-            return
+            return False
         offset = input_offset(self.signal, t - self.start_s)
         if self.to_command is not None:
             offset = self.to_command(offset)
         self.node.set_double_value(self.base + offset)
+        self.done = t - self.start_s >= self.changes_until_s
+        return not self.done
 
 
 @dataclass(frozen=True)
@@ -272,7 +341,8 @@ def _surface_maps(model: AircraftModel, scenario: Scenario) -> dict[str, _Deflec
     }
 
 
-def _apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> None:
+def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> None:
+    """Set integrators, initial condition and overrides of ``scenario`` and run JSBSim's IC."""
     ic = scenario.initial
     for key, name in scenario.integrators.items():
         fdm[INTEGRATOR_PROPERTIES[key]] = INTEGRATOR_CODES[name]
@@ -310,7 +380,8 @@ def _model_alpha_range_deg(fdm) -> tuple[float, float] | None:
 def _logged_signals(scenario: Scenario, catalogue: set[str]) -> tuple[str, ...]:
     if scenario.log.signals:
         return scenario.log.signals
-    chosen = [s for s in DEFAULT_SIGNALS if s in catalogue]
+    chosen = [next(name for name in group if name in catalogue)
+              for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group)]
     return tuple(dict.fromkeys(chosen + list(scenario.log.extra_signals)))
 
 

@@ -1,6 +1,6 @@
 """Write a run's trace incrementally, so that a killed run keeps every chunk it flushed.
 
-Rows go into a preallocated float64 buffer; a full buffer becomes one Parquet chunk file in
+Rows go into an in-memory buffer; a full buffer becomes one Parquet chunk file in
 ``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``. Every file
 is written under a temporary name in its final folder, fsynced and then renamed, so a file under
 a final name is always whole.
@@ -12,6 +12,7 @@ import contextlib
 import os
 import re
 import shutil
+import time
 import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -40,6 +41,9 @@ class TraceWriter:
         verbatim (``"aero/alpha-deg"``).
     rows_per_chunk
         Rows buffered in memory before they are written as one chunk file [-].
+    flush_interval_s
+        Wall-clock time [s] after which buffered rows are written as a chunk even if fewer
+        than ``rows_per_chunk``: what a killed process can lose is bounded in time as well.
 
     Raises
     ------
@@ -49,7 +53,8 @@ class TraceWriter:
         ``run_dir`` already holds a trace or trace chunks.
     """
 
-    def __init__(self, run_dir: Path, columns: Sequence[str], rows_per_chunk: int = 2500):
+    def __init__(self, run_dir: Path, columns: Sequence[str], rows_per_chunk: int = 20000,
+                 flush_interval_s: float = 1.0):
         columns = list(columns)
         _check_columns(columns)
         if rows_per_chunk < 1:
@@ -68,8 +73,12 @@ class TraceWriter:
         self._ncols = len(columns)
         self._schema = pa.schema([pa.field(name, pa.float64()) for name in columns])
         self._rows_per_chunk = int(rows_per_chunk)
-        self._buffer: np.ndarray | None = np.empty((self._rows_per_chunk, self._ncols), np.float64)
+        # A flat list of the buffered values: extending a list is the cheapest per-row work in
+        # Python; the conversion to an array happens once per chunk.
+        self._buffer: list[float] | None = []
         self._n = 0
+        self._flush_interval_s = float(flush_interval_s)
+        self._next_flush_s = time.monotonic() + self._flush_interval_s
         self._rows_flushed = 0
         self._parts = 0
 
@@ -105,18 +114,16 @@ class TraceWriter:
             raise ValueError(f"trace writer for {self._run_dir} is closed")
         if len(row) != self._ncols:
             raise ValueError(f"trace row has {len(row)} values, the trace has {self._ncols} columns")
-        n = self._n
-        buffer[n] = row
-        n += 1
-        self._n = n
-        if n == self._rows_per_chunk:
+        buffer.extend(row)
+        self._n += 1
+        if self._n == self._rows_per_chunk or (self._n % 64 == 0 and time.monotonic() >= self._next_flush_s):
             self.flush()
 
     def flush(self) -> None:
         """Write the buffered rows as the next chunk file; nothing when the buffer is empty."""
         if self._buffer is None or self._n == 0:
             return
-        columns = np.ascontiguousarray(self._buffer[: self._n].T)
+        columns = np.array(self._buffer, dtype=np.float64).reshape(self._n, self._ncols).T.copy()
         table = pa.Table.from_arrays([pa.array(values) for values in columns], schema=self._schema)
         part_path = self._parts_dir / f"part-{self._parts + 1:06d}.parquet"
         with atomic_write(part_path) as file:
@@ -124,6 +131,8 @@ class TraceWriter:
         self._parts += 1
         self._rows_flushed += self._n
         self._n = 0
+        self._buffer.clear()
+        self._next_flush_s = time.monotonic() + self._flush_interval_s
 
     def close(self) -> Path:
         """Flush, merge the chunks into ``trace.parquet`` and remove ``trace.parts/``.
@@ -136,12 +145,16 @@ class TraceWriter:
         if self._buffer is None:
             return self._trace_path
         self.flush()
-        with atomic_write(self._trace_path) as file:
-            with pq.ParquetWriter(file, self._schema) as writer:
-                if not self._parts:
-                    writer.write_table(self._schema.empty_table())
-                for part in _complete_parts(self._parts_dir):
-                    writer.write_table(pq.read_table(part, schema=self._schema))
+        parts = _complete_parts(self._parts_dir)
+        if len(parts) == 1:  # a whole file already: it becomes the trace as it is
+            os.replace(parts[0], self._trace_path)
+        else:
+            with atomic_write(self._trace_path) as file:
+                with pq.ParquetWriter(file, self._schema) as writer:
+                    if not parts:
+                        writer.write_table(self._schema.empty_table())
+                    for part in parts:
+                        writer.write_table(pq.read_table(part, schema=self._schema))
         # trace.parquet is whole from here on; read_trace prefers it to any chunk left behind
         self._buffer = None
         shutil.rmtree(self._parts_dir)

@@ -105,10 +105,32 @@ def test_chunks_are_written_under_a_temporary_name_then_renamed(tmp_path, monkey
     assert os.path.basename(src).startswith(".part-000001.parquet.") and src.endswith(".tmp")
     assert calls.index(replaces[0]) > 0 and calls[calls.index(replaces[0]) - 1][0] == "fsync"
 
-    writer.close()
+    writer.close()  # a single whole chunk is renamed into place: the trace is never half-written
     _, src, dst = [call for call in calls if call[0] == "replace"][-1]
     assert dst == tmp_path / "trace.parquet"
+    assert src == tmp_path / "trace.parts" / "part-000001.parquet"
+
+
+def test_several_chunks_are_merged_under_a_temporary_name(tmp_path, monkeypatch):
+    calls = []
+    real_replace = os.replace
+    monkeypatch.setattr(os, "replace", lambda src, dst: (calls.append((src, dst)), real_replace(src, dst))[1])
+    writer = TraceWriter(tmp_path, COLUMNS, rows_per_chunk=4)
+    for row in sample_rows(10):
+        writer.append(row)
+    writer.close()
+    src, dst = calls[-1]
+    assert dst == tmp_path / "trace.parquet"
     assert os.path.basename(src).startswith(".trace.parquet.") and src.endswith(".tmp")
+    assert len(read_trace(tmp_path)) == 10
+
+
+def test_rows_are_flushed_after_the_wall_clock_interval(tmp_path):
+    writer = TraceWriter(tmp_path, COLUMNS, rows_per_chunk=10**6, flush_interval_s=0.0)
+    for row in sample_rows(64):
+        writer.append(row)
+    assert len(list((tmp_path / "trace.parts").glob("part-*.parquet"))) == 1  # without reaching rows_per_chunk
+    writer.close()
 
 
 def test_a_chunk_that_fails_mid_write_never_takes_the_final_name(tmp_path, monkeypatch):
