@@ -20,14 +20,14 @@ from pathlib import Path
 import jsbsim
 import pandas as pd
 
-from aircraft import list_aircraft_tables, load_aircraft_table
+from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraft_table
 from runner.fdm import AircraftModel, create_fdm, resolve_aircraft
 from runner.inputs import input_offset
 from runner.plots import plot_run
 from runner.run_record import EventRecord, RunRecord
 from runner.scenario import INTEGRATOR_CODES, InputSignal, Scenario, validate_properties
 from runner.trace_writer import TraceWriter, read_trace
-from runner.trim import TRIM_MODE_NAMES, start_engines, trim_fdm
+from runner.trim import THRUST_SCALE_PROPERTY, TRIM_MODE_NAMES, start_engines, trim_fdm
 from sortie import __version__
 from sortie.errors import ScenarioError
 
@@ -78,7 +78,9 @@ def check_scenario(scenario: Scenario) -> None:
         What is wrong, naming the file, key and value.
     """
     model = resolve_aircraft(scenario.aircraft)
-    validate_properties(scenario, _catalogue(create_fdm(model, scenario.rate_hz)))
+    catalogue = _catalogue(create_fdm(model, scenario.rate_hz))
+    validate_properties(scenario, catalogue)
+    _check_overrides(model, scenario, catalogue)
     _surface_maps(model, scenario)
 
 
@@ -111,19 +113,28 @@ def run_scenario(
     fdm = create_fdm(model, scenario.rate_hz)
     catalogue = _catalogue(fdm)
     validate_properties(scenario, catalogue)
+    _check_overrides(model, scenario, catalogue)
     signals = _logged_signals(scenario, catalogue)
     surface_maps = _surface_maps(model, scenario)
 
-    run_dir = Path(out_dir) / scenario.name
-    run_dir.mkdir(parents=True, exist_ok=True)
-    for stale in ("trace.parquet", "run.json", "plot.png"):  # a rerun replaces the previous run
-        (run_dir / stale).unlink(missing_ok=True)
-    shutil.rmtree(run_dir / "trace.parts", ignore_errors=True)
-    record = RunRecord(
-        scenario_name=scenario.name,
-        scenario_path=str(scenario.source_path) if scenario.source_path else None,
-        scenario_hash=scenario.scenario_hash(),
-        scenario=scenario.to_dict(),
+    record = new_run_record(scenario.name, scenario.source_path, scenario.scenario_hash(), scenario.to_dict(), model)
+    clock = _ScenarioClock(fdm)
+
+    def fly(writer: TraceWriter, run_dir: Path) -> None:
+        _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress)
+
+    return record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s,
+                      f"{scenario.name} ({model.name})" if plot else None)
+
+
+def new_run_record(name: str, source_path: Path | None, source_hash: str, source: dict,
+                   model: AircraftModel) -> RunRecord:
+    """The record of a run about to start: what is flown, on what, by which versions."""
+    return RunRecord(
+        scenario_name=name,
+        scenario_path=str(source_path) if source_path else None,
+        scenario_hash=source_hash,
+        scenario=source,
         aircraft=model.name,
         aircraft_file=str(model.xml_path),
         aircraft_hash=model.file_hash(),
@@ -131,36 +142,67 @@ def run_scenario(
         sortie_version=__version__,
         started_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
     )
+
+
+def record_run(
+    run_dir: Path,
+    record: RunRecord,
+    signals: tuple[str, ...],
+    fly: Callable[[TraceWriter, Path], None],
+    sim_time_s: Callable[[], float],
+    plot_title: str | None,
+) -> RunResult:
+    """Run ``fly`` with the run directory's trace writer and record, keeping all on any exit.
+
+    ``fly`` logs into the writer and sets the record's status and stop reason; an exception,
+    Ctrl-C or SIGTERM inside it ends the run as "failed" or "interrupted" with the trace so far.
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for stale in ("trace.parquet", "run.json", "plot.png"):  # a rerun replaces the previous run
+        (run_dir / stale).unlink(missing_ok=True)
+    shutil.rmtree(run_dir / "trace.parts", ignore_errors=True)
     record.write(run_dir)
     started = time.perf_counter()
     previous_handler = signal.signal(signal.SIGTERM, _raise_interrupted)
     try:
-        with TraceWriter(run_dir, ("time_s",) + signals) as writer:
-            _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, on_progress)
+        with TraceWriter(run_dir, ("time_s",) + tuple(signals)) as writer:
+            fly(writer, run_dir)
     except (Interrupted, KeyboardInterrupt):
-        record.status, record.stop_reason = "interrupted", f"interrupted at t = {fdm.get_sim_time():.3f} s"
-    except ScenarioError:
-        raise
+        record.status, record.stop_reason = "interrupted", f"interrupted at t = {sim_time_s():.3f} s"
     except Exception as exc:  # the run failed: keep what it had and say why
         record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
     finally:
         signal.signal(signal.SIGTERM, previous_handler)
-        record.end_time_s = fdm.get_sim_time()
+        record.end_time_s = sim_time_s()
         record.wall_time_s = time.perf_counter() - started
         record.write(run_dir)
     trace = read_trace(run_dir)
-    if plot:
-        plot_run(trace, f"{scenario.name} ({model.name})", run_dir / "plot.png",
-                 [(e.name, e.time_s) for e in record.events])
+    if plot_title is not None:
+        plot_run(trace, plot_title, run_dir / "plot.png", [(e.name, e.time_s) for e in record.events])
     return RunResult(run_dir=run_dir, record=record, trace=trace)
 
 
-def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, writer, record, run_dir, on_progress) -> None:
+class _ScenarioClock:
+    """Scenario time: JSBSim's time since the trim (``run_ic`` does not reset JSBSim's clock)."""
+
+    def __init__(self, fdm) -> None:
+        self.fdm = fdm
+        self.t0 = fdm.get_sim_time()
+
+    def start(self) -> None:
+        self.t0 = self.fdm.get_sim_time()
+
+    def time_s(self) -> float:
+        return self.fdm.get_sim_time() - self.t0
+
+
+def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, writer, record, run_dir, clock,
+         on_progress) -> None:
     apply_initial_condition(fdm, scenario, model)
     mode = TRIM_MODE_NAMES[scenario.trim]
     condition = f"the initial condition of {scenario.source_path or scenario.name}"
     record.trim = trim_fdm(fdm, mode, model.name, condition).to_dict()
-    t0 = fdm.get_sim_time()  # run_ic does not reset time: scenario time counts from the trim
+    clock.start()  # scenario time counts from the trim
     record.events.append(EventRecord("trim", 0.0, scenario.trim))
     record.write(run_dir)
 
@@ -217,7 +259,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
         if step >= next_progress:
             next_progress += progress_every
             if on_progress is not None:
-                on_progress(fdm.get_sim_time() - t0, scenario.duration_s)
+                on_progress(clock.time_s(), scenario.duration_s)
     record.status = "completed" if stop == "end time" else "stopped"
     record.stop_reason = stop
 
@@ -324,6 +366,18 @@ class _DeflectionMap:
         return -deflection_deg / self.at_minus_one_deg
 
 
+def _check_overrides(model: AircraftModel, scenario: Scenario, catalogue: set[str]) -> None:
+    """Thrust and mass overrides need what sortie-built aircraft carry (thrust scale, ballast)."""
+    ic, where = scenario.initial, scenario.source_path or f"<scenario {scenario.name!r}>"
+    supported = {"thrust_scale": THRUST_SCALE_PROPERTY in catalogue, "mass_scale": model.origin == "sortie"}
+    for key, value in (("thrust_scale", ic.thrust_scale), ("mass_scale", ic.mass_scale)):
+        if value != 1.0 and not supported[key]:
+            raise ScenarioError(
+                f"{where}: initial.{key}: value {value:g} is only supported on sortie-built aircraft "
+                f"({', '.join(list_aircraft_tables())}), not on {model.origin} model {model.name}"
+            )
+
+
 def _surface_maps(model: AircraftModel, scenario: Scenario) -> dict[str, _DeflectionMap]:
     needs_deg = [s for s in scenario.inputs if s.unit == "deg"]
     if not needs_deg:
@@ -360,11 +414,9 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
         # CG aft by dx is, for the aerodynamic moments, the reference point forward by dx
         fdm["metrics/aero-rp-x-in"] = fdm["metrics/aero-rp-x-in"] - ic.cg_shift_x_in
     if ic.thrust_scale != 1.0:
-        if model.origin != "sortie":
-            raise ScenarioError(f"{scenario.source_path}: initial.thrust_scale: only sortie models have propulsion/thrust-scale")
-        fdm["propulsion/thrust-scale"] = ic.thrust_scale
+        fdm[THRUST_SCALE_PROPERTY] = ic.thrust_scale
     if ic.mass_scale != 1.0:
-        raise ScenarioError(f"{scenario.source_path}: initial.mass_scale: not supported yet (value {ic.mass_scale})")
+        fdm[BALLAST_WEIGHT_PROPERTY] = (ic.mass_scale - 1.0) * fdm["inertia/empty-weight-lbs"]
     for prop, value in ic.properties.items():
         fdm[prop] = value
     start_engines(fdm)

@@ -57,6 +57,15 @@
       <y>0.0</y>
       <z>0.0</z>
     </location>
+    <!-- Ballast at the CG, point mass 0 (inertia/pointmass-weight-lbs[0]): scenarios change the weight through it (mass_scale); inertia stays that of the table. -->
+    <pointmass name="ballast">
+      <weight unit="LBS">0.0</weight>
+      <location unit="M">
+        <x>0.0</x>
+        <y>0.0</y>
+        <z>0.0</z>
+      </location>
+    </pointmass>
   </mass_balance>
   <ground_reactions />
   <propulsion>

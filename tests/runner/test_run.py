@@ -99,3 +99,32 @@ def test_cli_run_and_validate(tmp_path, capsys):
     bad.write_text(PULSE.read_text().replace('trim = "level"', 'trim = "levle"'))
     assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
     assert "levle" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("key", "value"), [("mass_scale", 1.2), ("thrust_scale", 1.5)])
+def test_mass_and_thrust_overrides(tmp_path, key, value):
+    text = PULSE.read_text().replace("mach = 0.3", f"mach = 0.3\n{key} = {value}")
+    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    baseline = run_scenario(load_scenario(PULSE), tmp_path / "baseline", plot=False)
+    trim, base = result.record.trim, baseline.record.trim
+    if key == "mass_scale":  # 20 % heavier: about 20 % more lift at the same speed, so higher alpha
+        assert trim["state"]["alpha_deg"] > base["state"]["alpha_deg"] + 1.0
+    else:  # 50 % more thrust: the same drag needs 1/1.5 of the throttle
+        assert trim["commands"]["fcs/throttle-cmd-norm"] == pytest.approx(
+            base["commands"]["fcs/throttle-cmd-norm"] / 1.5, rel=1e-3)
+
+
+@pytest.mark.parametrize("key", ["mass_scale", "thrust_scale"])
+def test_overrides_on_stock_aircraft_are_rejected_up_front(tmp_path, key):
+    text = PULSE.read_text().replace('aircraft = "f18"', 'aircraft = "c172p"').replace(
+        "mach = 0.3", f"mach = 0.15\n{key} = 1.1").replace("amplitude_deg = 2.0", "amplitude_norm = 0.05")
+    with pytest.raises(ScenarioError, match=f"initial.{key}.*sortie-built"):
+        run_scenario(parse_scenario(text), tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
+def test_ballast_sets_the_weight(tmp_path):
+    text = PULSE.read_text().replace("mach = 0.3", "mach = 0.3\nmass_scale = 0.9\nproperties = {}").replace(
+        "[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nadd = ["inertia/weight-lbs"]')
+    trace = run_scenario(parse_scenario(text), tmp_path, plot=False).trace
+    assert trace["inertia/weight-lbs"].iloc[0] == pytest.approx(0.9 * 15118.35 / 0.45359237, rel=1e-12)
