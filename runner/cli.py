@@ -49,14 +49,14 @@ def _parser() -> argparse.ArgumentParser:
     trim.add_argument("--heading-deg", type=float, default=0.0, help="true heading [deg] (default 0)")
     trim.add_argument("--json", action="store_true", help="print the result as JSON")
     trim.set_defaults(handler=_trim)
-    run = commands.add_parser("run", help="fly scenario files; one run directory each")
-    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (TOML)")
+    run = commands.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
+    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
     run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.set_defaults(handler=_run)
 
     validate = commands.add_parser("validate", help="check scenario files without running them")
-    validate.add_argument("files", nargs="+", metavar="FILE", help="scenario files (TOML)")
+    validate.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim scripts (.xml)")
     validate.set_defaults(handler=_validate)
     return parser
 
@@ -67,24 +67,32 @@ def _run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from runner.run import check_scenario, run_scenario
+    from runner.runscript import check_script, is_jsbsim_script, run_script
     from runner.scenario import load_scenario
 
-    scenarios = [load_scenario(path) for path in args.files]  # nothing runs from a half-valid list
-    for scenario in scenarios:
-        check_scenario(scenario)
+    jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
+    for path in args.files:
+        if is_jsbsim_script(path):
+            info = check_script(path)
+            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report)))
+        else:
+            scenario = load_scenario(path)
+            check_scenario(scenario)
+            jobs.append((scenario.name, scenario.duration_s,
+                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report)))
     console = Console(stderr=True, quiet=args.quiet)
     results = []
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
                   TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
-        for scenario in scenarios:
-            task = progress.add_task(scenario.name, total=scenario.duration_s, sim="")
+        for name, duration_s, run in jobs:
+            task = progress.add_task(name, total=duration_s, sim="")
             started = time.perf_counter()
 
             def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
                 speed = sim_s / max(time.perf_counter() - started, 1e-9)
                 progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
 
-            results.append(run_scenario(scenario, args.out, on_progress=report))
+            results.append(run(report))
             progress.remove_task(task)
     table = Table(title="sortie run")
     for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
@@ -100,12 +108,16 @@ def _run(args: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     from runner.run import check_scenario
+    from runner.runscript import check_script, is_jsbsim_script
     from runner.scenario import load_scenario
 
     status = EXIT_OK
     for path in args.files:
         try:
-            check_scenario(load_scenario(path))
+            if is_jsbsim_script(path):
+                check_script(path)
+            else:
+                check_scenario(load_scenario(path))
             print(f"{path}: ok")
         except SortieError as exc:
             print(f"{path}: {exc}", file=sys.stderr)

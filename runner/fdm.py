@@ -78,14 +78,19 @@ def resolve_aircraft(name: str) -> AircraftModel:
     )
 
 
-def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ) -> jsbsim.FGFDMExec:
-    """A JSBSim instance with the aircraft loaded, output files off, stepping at ``rate_hz`` [Hz]."""
+def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, load: bool = True) -> jsbsim.FGFDMExec:
+    """A JSBSim instance for the aircraft, output files off, stepping at ``rate_hz`` [Hz].
+
+    With ``load=False`` the paths are set but the model is not loaded (a script loads it).
+    """
     model = resolve_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
     fdm = jsbsim.FGFDMExec(str(JSBSIM_ROOT))
     fdm.set_debug_level(0)
     fdm.set_aircraft_path(str(model.aircraft_path))
     fdm.set_engine_path(str(JSBSIM_ROOT / "engine"))
     fdm.set_systems_path(str(JSBSIM_ROOT / "systems"))
+    if not load:
+        return fdm
     if not fdm.load_model(model.name):
         raise ModelError(f"{model.xml_path}: JSBSim could not load this model")
     fdm.disable_output()

@@ -78,7 +78,7 @@ def check_scenario(scenario: Scenario) -> None:
         What is wrong, naming the file, key and value.
     """
     model = resolve_aircraft(scenario.aircraft)
-    catalogue = _catalogue(create_fdm(model, scenario.rate_hz))
+    catalogue = catalogue_of(create_fdm(model, scenario.rate_hz))
     validate_properties(scenario, catalogue)
     _check_overrides(model, scenario, catalogue)
     _surface_maps(model, scenario)
@@ -111,7 +111,7 @@ def run_scenario(
     """
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
-    catalogue = _catalogue(fdm)
+    catalogue = catalogue_of(fdm)
     validate_properties(scenario, catalogue)
     _check_overrides(model, scenario, catalogue)
     signals = _logged_signals(scenario, catalogue)
@@ -432,12 +432,17 @@ def _model_alpha_range_deg(fdm) -> tuple[float, float] | None:
 def _logged_signals(scenario: Scenario, catalogue: set[str]) -> tuple[str, ...]:
     if scenario.log.signals:
         return scenario.log.signals
-    chosen = [next(name for name in group if name in catalogue)
-              for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group)]
-    return tuple(dict.fromkeys(chosen + list(scenario.log.extra_signals)))
+    return tuple(dict.fromkeys(default_signals(catalogue) + scenario.log.extra_signals))
 
 
-def _catalogue(fdm) -> set[str]:
+def default_signals(catalogue: set[str]) -> tuple[str, ...]:
+    """The default logged signals that the model has (the first of each group of alternatives)."""
+    return tuple(next(name for name in group if name in catalogue)
+                 for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group))
+
+
+def catalogue_of(fdm) -> set[str]:
+    """Names of every property of a loaded model."""
     return {entry.split(" ")[0] for entry in fdm.get_property_catalog()}
 
 

@@ -1,0 +1,86 @@
+"""JSBSim <runscript> files run through sortie with the same outputs as scenarios, and the same
+numbers as JSBSim's own script runner."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from runner.fdm import JSBSIM_ROOT
+from runner.runscript import load_script_info, run_script
+from sortie.errors import SortieError
+
+SCRIPTS = JSBSIM_ROOT / "scripts"
+SHORT_SCRIPTS = ["c1722.xml", "rudder_kick.xml", "c172_elevator_doublet.xml", "f16_runway_test.xml"]
+
+
+def jsbsim_own_trace(script, signals, rate_hz, out_dir):
+    """Run the script with JSBSim's own runner (the jsbsim package's command) logging ``signals``."""
+    directive = ET.Element("output", name="reference.csv", type="CSV", rate=repr(rate_hz))
+    for name in signals:
+        ET.SubElement(directive, "property").text = name
+    directive_path = out_dir / "directive.xml"
+    ET.ElementTree(directive).write(directive_path)
+    info = load_script_info(script)
+    subprocess.run(
+        [sys.executable, "-c", "import sys; from jsbsim.script import main; sys.exit(main())",
+         f"--root={JSBSIM_ROOT}", f"--script={script}", f"--logdirectivefile={directive_path}",
+         f"--outputpath={out_dir}", "--nohighlight", f"--simulation-rate={info.dt_s!r}"],
+        check=True, cwd=out_dir, capture_output=True,
+    )
+    return pd.read_csv(out_dir / "reference.csv")
+
+
+@pytest.mark.parametrize("name", ["c1722.xml", "rudder_kick.xml"])
+def test_trace_equals_jsbsim_script_runner(tmp_path, name):
+    script = SCRIPTS / name
+    result = run_script(script, tmp_path / "sortie", log_rate_hz=40.0, plot=False)
+    signals = [c for c in result.trace.columns if c != "time_s"]
+    reference = jsbsim_own_trace(script, signals, 40.0, tmp_path)
+    assert len(reference) == len(result.trace)
+    # JSBSim's CSV prints time with fewer digits than the values; the values are printed in full
+    np.testing.assert_allclose(result.trace["time_s"], reference["Time"], atol=1e-6)
+    for signal in signals:
+        np.testing.assert_array_equal(result.trace[signal].to_numpy(), reference[f"/fdm/jsbsim/{signal}"].to_numpy(),
+                                      err_msg=signal)
+
+
+@pytest.mark.parametrize("name", SHORT_SCRIPTS)
+def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
+    result = run_script(SCRIPTS / name, tmp_path, plot=name == "c1722.xml")
+    run_dir = tmp_path / name.removesuffix(".xml")
+    record = json.loads((run_dir / "run.json").read_text())
+    assert record["status"] == "completed" and record["stop_reason"] == "end of script"
+    assert record["aircraft"] == load_script_info(SCRIPTS / name).aircraft
+    assert result.trace["time_s"].iloc[-1] == pytest.approx(load_script_info(SCRIPTS / name).end_s, abs=0.05)
+    assert not list(tmp_path.glob("*.csv"))  # the script's own output files are switched off
+
+
+def test_cli_runs_and_validates_scripts(tmp_path, capsys):
+    assert main(["validate", str(SCRIPTS / "c1722.xml")]) == EXIT_OK
+    assert main(["run", str(SCRIPTS / "rudder_kick.xml"), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
+    assert (tmp_path / "rudder_kick" / "trace.parquet").is_file()
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<runscript name="x"><use aircraft="c172x" initialize="reset01"/></runscript>')
+    assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
+    assert "<run start=... end=... dt=...> is missing" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("<runscript", "not well-formed XML"),
+    ("<fdm_config/>", "a JSBSim script has <runscript>"),
+    ('<runscript><use aircraft="nosuch"/><run end="1" dt="0.01"/></runscript>', "aircraft 'nosuch' not found"),
+])
+def test_bad_scripts_are_clear_errors(tmp_path, text, message):
+    path = tmp_path / "bad.xml"
+    path.write_text(text)
+    with pytest.raises(SortieError, match=message):
+        run_script(path, tmp_path)
+    assert not any(tmp_path.glob("bad/*"))  # nothing ran
