@@ -217,7 +217,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     dt = 1.0 / scenario.rate_hz
     steps = round(scenario.duration_s * scenario.rate_hz)
     log_every = round(scenario.rate_hz / scenario.log.rate_hz)
-    progress_every = max(1, round(scenario.rate_hz / 10))
+    progress_every = round(scenario.rate_hz)  # a progress report per simulated second
     next_log, next_progress = 0, progress_every
     run, append = fdm.run, writer.append
     step, stop = 0, ""
@@ -242,17 +242,32 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
         if stop or step == steps:
             stop = stop or "end time"
             break
-        # Steps with no input changing, no condition to watch and nothing to log, report or
-        # start are flown as one tight run of fdm.run() calls: the per-step hot path.
+        # Stretches with no input changing and no condition to watch, up to the next timed
+        # event, input start, progress report or the end, are the hot path: whole log
+        # intervals of fdm.run() calls, each followed by its sample and the stop checks.
         quiet_steps = 1
         if not (busy or conditional):
-            boundary = min(next_log, next_progress, steps)
+            boundary = min(next_progress, steps)
             if timed:
                 boundary = min(boundary, _first_step_at(timed[0].at_s, dt))
             for waiting in inputs:
                 if waiting.start_s is not None and waiting.start_s > t:
                     boundary = min(boundary, _first_step_at(waiting.start_s, dt))
-            quiet_steps = max(1, boundary - step)
+            if step + log_every == next_log:  # just logged: fly and sample whole intervals
+                for _ in range((boundary - 1 - step) // log_every):
+                    for _ in range(log_every):
+                        run()
+                    step += log_every
+                    row = [step * dt]
+                    row += [read() for read in read_signals]
+                    append(row)
+                    stop = monitor.check()
+                    if stop:
+                        break
+                next_log = step + log_every
+                if stop:
+                    break
+            quiet_steps = max(1, min(boundary, next_log) - step)
         for _ in range(quiet_steps):
             run()
         step += quiet_steps
