@@ -58,7 +58,17 @@ def _parser() -> argparse.ArgumentParser:
     validate = commands.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim scripts (.xml)")
     validate.set_defaults(handler=_validate)
+    for add_commands in _command_groups():
+        add_commands(commands)
     return parser
+
+
+def _command_groups():
+    """Modules that add their own subcommands (each: ``add_commands(subparsers)``)."""
+    import importlib
+
+    names = ("runner.cli_linearize", "runner.cli_linear")
+    return [importlib.import_module(n).add_commands for n in names if importlib.util.find_spec(n)]
 
 
 def _run(args: argparse.Namespace) -> int:

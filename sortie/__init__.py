@@ -2,11 +2,11 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from sortie.errors import ModelError, SortieError, TrimError
+from sortie.errors import AnalysisError, ModelError, ScenarioError, SortieError, TrimError
 
 try:
     __version__ = version("sortie")
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["__version__", "SortieError", "ModelError", "TrimError"]
+__all__ = ["__version__", "SortieError", "AnalysisError", "ModelError", "ScenarioError", "TrimError"]

@@ -15,3 +15,7 @@ class TrimError(SortieError, RuntimeError):
 
 class ScenarioError(SortieError, ValueError):
     """A scenario file is invalid: unknown, missing or ill-typed key, or inconsistent contents."""
+
+
+class AnalysisError(SortieError, ValueError):
+    """A trace or linear model cannot be analysed as asked (too short, not excited, bad input)."""
