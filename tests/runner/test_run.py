@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -128,3 +129,59 @@ def test_ballast_sets_the_weight(tmp_path):
         "[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nadd = ["inertia/weight-lbs"]')
     trace = run_scenario(parse_scenario(text), tmp_path, plot=False).trace
     assert trace["inertia/weight-lbs"].iloc[0] == pytest.approx(0.9 * 15118.35 / 0.45359237, rel=1e-12)
+
+
+def _with_stop(extra_toml: str, replace=()) -> str:
+    text = PULSE.read_text()
+    for old, new in replace:
+        assert old in text
+        text = text.replace(old, new)
+    return text + "\n" + extra_toml
+
+
+@pytest.mark.parametrize(("stop_toml", "replace", "reason"), [
+    ("[stop]\nalpha_range_deg = [0.0, 4.0]\n", (), "alpha out of range: "),
+    ("[stop]\nmax_rate_rad_s = 0.05\n", (), "divergence: body rate "),
+    ("[stop]\nalpha_range_deg = [-90.0, 90.0]\n", (("altitude_ft = 5000.0", "altitude_ft = 300.0"),
+                                                  ("duration_s = 2.0", "duration_s = 60.0")), "ground contact"),
+], ids=["alpha-range", "divergence", "ground-contact"])
+def test_stop_conditions_end_the_run_with_their_reason(tmp_path, stop_toml, replace, reason):
+    result = run_scenario(parse_scenario(_with_stop(stop_toml, replace)), tmp_path, plot=False)
+    assert result.record.status == "stopped"
+    assert result.record.stop_reason.startswith(reason)
+    assert result.trace["time_s"].iloc[-1] < 60.0
+    record = json.loads((tmp_path / "f18-elevator-pulse" / "run.json").read_text())
+    assert record["stop_reason"] == result.record.stop_reason
+
+
+def test_the_model_alpha_range_is_the_default_stop(tmp_path):
+    # full nose-up stick at low speed takes the F-18 past the 40 deg edge of its data
+    text = _with_stop("", (("mach = 0.3", "mach = 0.2"), ("amplitude_deg = 2.0", "amplitude_deg = -25.0"),
+                           ("duration_s = 2.0", "duration_s = 30.0")))
+    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    assert result.record.stop_reason.startswith("alpha out of range:")
+    assert "-5..40 deg" in result.record.stop_reason
+
+
+def test_an_event_can_start_an_input(tmp_path):
+    text = PULSE.read_text().replace("start_s = 1.0\n", 'start_on = "slow"\n') + '''
+[[events]]
+name = "slow"
+when = "velocities/mach < 0.2999"
+'''
+    # the trimmed aircraft holds Mach 0.3: a throttle chop makes it slow down and fire the event
+    text = text.replace("[[inputs]]", '''[[inputs]]
+name = "chop"
+channel = "throttle"
+shape = "step"
+start_s = 0.5
+amplitude_norm = -0.3
+
+[[inputs]]''', 1)
+    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    fired = {e.name: e.time_s for e in result.record.events}
+    assert "slow" in fired and fired["slow"] > 0.5
+    elevator = result.trace["fcs/elevator-pos-deg"]
+    before = elevator[result.trace["time_s"] < fired["slow"]]
+    assert np.ptp(before.to_numpy()) == 0.0  # the pulse waited for the event
+    assert elevator.max() == pytest.approx(elevator.iloc[0] + 2.0, abs=1e-9)
