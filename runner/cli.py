@@ -8,6 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
+from runner import cli_linear, cli_linearize
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -26,9 +27,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _exit_status(exc: SortieError) -> int:
-    from sortie.errors import ModelError, ScenarioError
+    from sortie.errors import AnalysisError, ModelError, ScenarioError
 
-    return EXIT_BAD_INPUT if isinstance(exc, (ModelError, ScenarioError)) else EXIT_FAILURE
+    return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError)) else EXIT_FAILURE
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -58,17 +59,9 @@ def _parser() -> argparse.ArgumentParser:
     validate = commands.add_parser("validate", help="check scenario files without running them")
     validate.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim scripts (.xml)")
     validate.set_defaults(handler=_validate)
-    for add_commands in _command_groups():
-        add_commands(commands)
+    cli_linearize.add_commands(commands)
+    cli_linear.add_commands(commands)
     return parser
-
-
-def _command_groups():
-    """Modules that add their own subcommands (each: ``add_commands(subparsers)``)."""
-    import importlib
-
-    names = ("runner.cli_linearize", "runner.cli_linear")
-    return [importlib.import_module(n).add_commands for n in names if importlib.util.find_spec(n)]
 
 
 def _run(args: argparse.Namespace) -> int:
