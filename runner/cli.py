@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from runner import cli_linear, cli_linearize
+from runner import cli_linear, cli_linearize, cli_modes
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -61,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     validate.set_defaults(handler=_validate)
     cli_linearize.add_commands(commands)
     cli_linear.add_commands(commands)
+    cli_modes.add_commands(commands)
     return parser
 
 

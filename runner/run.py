@@ -13,7 +13,7 @@ import shutil
 import signal
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -53,7 +53,7 @@ INTEGRATOR_PROPERTIES = {
     "translational_position": "simulation/integrator/position/translational",
 }
 SURFACE_TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm", "rudder": "fcs/yaw-trim-cmd-norm"}
-MAX_ALTITUDE_FT = 1.0e6  # beyond this the state is taken as diverged
+BASELINE_RUN_NAME = "baseline"  # the companion run's folder inside the run directory
 
 
 class Interrupted(Exception):
@@ -123,8 +123,17 @@ def run_scenario(
     def fly(writer: TraceWriter, run_dir: Path) -> None:
         _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress)
 
-    return record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s,
-                      f"{scenario.name} ({model.name})" if plot else None)
+    result = record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s,
+                        f"{scenario.name} ({model.name})" if plot else None)
+    if scenario.baseline_run:
+        run_scenario(_baseline_of(scenario), result.run_dir, plot=False)
+    return result
+
+
+def _baseline_of(scenario: Scenario) -> Scenario:
+    """The same flight without the inputs (events that start inputs start nothing), in ``baseline/``."""
+    events = tuple(replace(e, start_inputs=()) for e in scenario.events)
+    return replace(scenario, name=BASELINE_RUN_NAME, inputs=(), events=events, baseline_run=False)
 
 
 def new_run_record(name: str, source_path: Path | None, source_hash: str, source: dict,
@@ -160,7 +169,8 @@ def record_run(
     run_dir.mkdir(parents=True, exist_ok=True)
     for stale in ("trace.parquet", "run.json", "plot.png"):  # a rerun replaces the previous run
         (run_dir / stale).unlink(missing_ok=True)
-    shutil.rmtree(run_dir / "trace.parts", ignore_errors=True)
+    for stale in ("trace.parts", BASELINE_RUN_NAME):
+        shutil.rmtree(run_dir / stale, ignore_errors=True)
     record.write(run_dir)
     started = time.perf_counter()
     previous_handler = signal.signal(signal.SIGTERM, _raise_interrupted)

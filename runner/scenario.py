@@ -150,6 +150,7 @@ class Scenario:
     integrators: Mapping[str, str] = field(default_factory=lambda: DEFAULT_INTEGRATORS)
     initial: InitialCondition
     trim: str = "level"  # one of TRIM_NAMES
+    baseline_run: bool = False  # also fly a companion run without the inputs (for drift removal)
     log: LogSpec
     inputs: tuple[InputSignal, ...] = ()
     events: tuple[Event, ...] = ()
@@ -179,7 +180,7 @@ _OPERATOR_FUNCTIONS = {
 _TOP_KEYS = {"scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "stop": False}
 _SCENARIO_KEYS = {
     "name": True, "description": True, "aircraft": True, "duration_s": True,
-    "rate_hz": False, "integrators": False, "trim": False,
+    "rate_hz": False, "integrators": False, "trim": False, "baseline_run": False,
 }
 _INITIAL_KEYS = {
     "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
@@ -516,6 +517,7 @@ class _Parser:
         rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=0.0, low_open=True)
         integrators = self.integrators(head)
         trim = self.choice(head, "trim", "scenario", TRIM_NAMES, "level")
+        baseline_run = self.boolean(head, "baseline_run", "scenario", False)
 
         initial = self.initial(data["initial"])
         log = self.log(data.get("log", {}), rate_hz)
@@ -528,6 +530,7 @@ class _Parser:
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
             inputs=inputs_t, events=events_t, stop=stop, source_path=source_path, source_text=text,
+            baseline_run=baseline_run,
         )
 
     def integrators(self, head: Mapping[str, Any]) -> Mapping[str, str]:

@@ -1,0 +1,532 @@
+"""Identify an aircraft's dynamic modes from a logged manoeuvre.
+
+The method is the flight-test engineers' one (Klein & Morelli, *Aircraft System
+Identification*): an output-error fit of a low-order linear model to the manoeuvre, with the
+measured surface positions as inputs, started from an eigensystem-realization (ERA) estimate,
+with Cramér–Rao bounds (corrected for coloured residuals) as standard errors.
+
+- ERA gives the starting poles from free-response data on two windows: the fast modes from a
+  short window after the input at the logged rate, the slow modes from the whole record
+  decimated.
+- The output-error fit is a variable-projection least-squares problem: the model is in modal
+  form, so for given poles every output is linear in its residues, feed-through, bias and
+  initial-condition terms; those are solved exactly and only the poles are iterated.
+- The linear model is simulated with a first-order hold on the measured input (exact for
+  piecewise-linear surface motion, as JSBSim's rate-limited actuators give).
+
+Only the trace is needed: any aircraft, simulated or flown, logged with JSBSim property names
+(``time_s``, ``aero/alpha-deg``, ``velocities/q-rad_sec``, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+from scipy import linalg, optimize, signal
+
+from sortie.errors import AnalysisError
+
+# Signals by role: the first the trace has is used; values are converted to SI (rad, rad/s).
+_DEG = math.pi / 180.0
+SIGNALS = {
+    "elevator": (("fcs/elevator-pos-rad", 1.0), ("fcs/elevator-pos-deg", _DEG)),
+    "aileron": (("fcs/aileron-pos-rad", 1.0), ("fcs/aileron-pos-deg", _DEG),
+                ("fcs/left-aileron-pos-rad", 1.0), ("fcs/left-aileron-pos-deg", _DEG)),
+    "rudder": (("fcs/rudder-pos-rad", 1.0), ("fcs/rudder-pos-deg", _DEG)),
+    "alpha": (("aero/alpha-rad", 1.0), ("aero/alpha-deg", _DEG)),
+    "q": (("velocities/q-rad_sec", 1.0),),
+    "theta": (("attitude/theta-rad", 1.0), ("attitude/theta-deg", _DEG)),
+    "airspeed": (("velocities/vt-fps", 1.0), ("velocities/u-fps", 1.0)),
+    "beta": (("aero/beta-rad", 1.0), ("aero/beta-deg", _DEG)),
+    "p": (("velocities/p-rad_sec", 1.0),),
+    "r": (("velocities/r-rad_sec", 1.0),),
+    "phi": (("attitude/phi-rad", 1.0), ("attitude/phi-deg", _DEG)),
+}
+LONGITUDINAL = {"inputs": ("elevator",), "outputs": ("alpha", "q", "theta", "airspeed"),
+                "modes": (("short period", "complex"), ("phugoid", "complex"))}
+LATERAL = {"inputs": ("aileron", "rudder"), "outputs": ("beta", "p", "r", "phi"),
+           "modes": (("dutch roll", "complex"), ("roll", "real"), ("spiral", "real"))}
+INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
+FAST_WINDOW_S = 20.0
+SLOW_SAMPLE_HZ = 2.0
+# A mode counts as excited when its contribution stands well above the noise and its pole is
+# determined: a slot fitted to noise alone scored 21 with a 7 % uncertainty on omega_n and
+# 42 % on zeta; the real modes of the shipped scenarios score thousands at < 0.1 %.
+EXCITED_ABOVE = 15.0  # mode contribution [residual standard deviations, root-sum-square]
+MAX_RELATIVE_STD = 0.05
+RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bounds
+
+
+@dataclass(frozen=True)
+class ModeFit:
+    """One identified mode with its standard errors (Cramér–Rao bounds)."""
+
+    name: str
+    kind: str  # "complex" | "real"
+    eigenvalue_real: float  # [1/s]
+    eigenvalue_imag: float  # [rad/s], >= 0
+    omega_n_rad_s: float | None = None
+    omega_n_std_rad_s: float | None = None
+    zeta: float | None = None
+    zeta_std: float | None = None
+    period_s: float | None = None
+    time_constant_s: float | None = None  # stable real mode: -1/lambda
+    time_constant_std_s: float | None = None
+    time_to_double_s: float | None = None  # unstable real mode: ln 2 / lambda
+    time_to_double_std_s: float | None = None
+    excited: bool = True
+    amplitude: float = 0.0  # root-sum-square contribution to the weighted outputs [residual std]
+
+
+@dataclass(frozen=True)
+class ModeEstimate:
+    """What a trace says about the aircraft's modes, how sure it is, and what it checked."""
+
+    axis: str  # "longitudinal" | "lateral"
+    modes: tuple[ModeFit, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    window_s: tuple[float, float]
+    sample_rate_hz: float
+    residual_rms: dict[str, float]
+    fit_fraction: dict[str, float]  # 1 - residual variance / output variance, per output
+    diagnostics: tuple[str, ...]
+    method: str = "output error (variable projection, first-order hold), started from ERA"
+    era_start: tuple[complex, ...] = field(default_factory=tuple)
+
+    def mode(self, name: str) -> ModeFit:
+        for mode in self.modes:
+            if mode.name == name:
+                return mode
+        raise KeyError(f"no mode {name!r}; identified: {', '.join(m.name for m in self.modes)}")
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["era_start"] = [[z.real, z.imag] for z in self.era_start]
+        return data
+
+    def to_pandas(self) -> pd.DataFrame:
+        return pd.DataFrame([asdict(m) for m in self.modes]).set_index("name")
+
+
+def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None) -> list[ModeEstimate]:
+    """Identify the modes a manoeuvre excites.
+
+    Parameters
+    ----------
+    trace
+        ``time_s`` [s] and signals named by JSBSim property (units in the names).
+    axis
+        "longitudinal", "lateral", or "auto": every axis whose surfaces moved.
+    baseline
+        A companion trace flown without the input (same time base); its drift from trim is
+        subtracted from every signal before fitting.
+
+    Raises
+    ------
+    AnalysisError
+        No surface moved, a needed signal is missing, or the trace is too short.
+    """
+    if "time_s" not in trace.columns:
+        raise AnalysisError("trace has no 'time_s' column")
+    if baseline is not None:
+        trace = _remove_drift(trace, baseline)
+    axes = _moved_axes(trace) if axis == "auto" else [axis]
+    if not axes:
+        raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
+    return [identify_axis(trace, a) for a in axes]
+
+
+def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
+    """Identify the modes of one axis ("longitudinal" or "lateral")."""
+    spec = {"longitudinal": LONGITUDINAL, "lateral": LATERAL}.get(axis)
+    if spec is None:
+        raise AnalysisError(f"axis {axis!r}; expected 'longitudinal', 'lateral' or 'auto'")
+    time_s = trace["time_s"].to_numpy(dtype=float)
+    dt = float(np.median(np.diff(time_s)))
+    if not np.allclose(np.diff(time_s), dt, rtol=1e-6, atol=1e-9):
+        raise AnalysisError("trace is not uniformly sampled; resample it onto a fixed time step first")
+    inputs = {name: values for name in spec["inputs"] if (values := trace_signal(trace, name, required=False)) is not None}
+    inputs = {name: u - u[0] for name, u in inputs.items() if np.ptp(u) > INPUT_MOVED_RAD}
+    if not inputs:
+        raise AnalysisError(f"{axis}: none of the surfaces {', '.join(spec['inputs'])} moved")
+    outputs = {name: trace_signal(trace, name, required=True) for name in spec["outputs"]}
+    u = np.column_stack(list(inputs.values()))
+    y = np.column_stack([v - v[0] for v in outputs.values()])
+
+    diagnostics = []
+    first_move = int(np.argmax(np.any(np.abs(u) > INPUT_MOVED_RAD, axis=1)))
+    last_move = len(u) - 1 - int(np.argmax(np.any(np.abs(np.diff(u, axis=0)) > INPUT_MOVED_RAD * dt, axis=1)[::-1]))
+    start = max(0, first_move - int(round(1.0 / dt)))  # a second of trim before the input
+    diagnostics += _check_trim_before(y[:first_move], y[first_move:], dt, list(outputs))
+    diagnostics += _check_input_back(u, first_move, last_move, dt)
+    time_s, u, y = time_s[start:] - time_s[start], u[start:], y[start:]
+    free_from = last_move - start + 1
+
+    kinds = [kind for _, kind in spec["modes"]]
+    era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))
+    poles, cov, weights, residual = _fit_output_error(time_s, u, y, dt, kinds, era)
+    modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, weights)
+    modes = _flag_duplicates(modes)
+    diagnostics += _check_durations(modes, time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0])
+    diagnostics += [f"{m.name}: not excited (contribution {m.amplitude:.1f} residual standard deviations, "
+                    f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)"
+                    for m in modes if not m.excited]
+    variance = np.var(y, axis=0)
+    names = tuple(outputs)
+    explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
+    poor = [f"{n} {100 * f:.0f} %" for n, f in explained.items() if f < 0.95]
+    if poor:
+        diagnostics.append(f"poor fit: the linear model explains only {', '.join(poor)} of the response "
+                           f"variance: the manoeuvre may be too large for a linear model")
+    return ModeEstimate(
+        axis=axis,
+        modes=tuple(modes),
+        inputs=tuple(inputs),
+        outputs=names,
+        window_s=(float(trace["time_s"].iloc[start]), float(trace["time_s"].iloc[-1])),
+        sample_rate_hz=1.0 / dt,
+        residual_rms={n: float(np.sqrt(np.mean(residual[:, j] ** 2))) for j, n in enumerate(names)},
+        fit_fraction={n: float(explained.get(n, float("nan"))) for n in names},
+        diagnostics=tuple(diagnostics),
+        era_start=tuple(era),
+    )
+
+
+# ----------------------------------------------------------------------------- the model
+
+
+def _pole_vector(params: np.ndarray, kinds: list[str]) -> list[complex]:
+    poles, i = [], 0
+    for kind in kinds:
+        if kind == "complex":
+            poles.append(complex(params[i], abs(params[i + 1])))
+            i += 2
+        else:
+            poles.append(complex(params[i], 0.0))
+            i += 1
+    return poles
+
+
+def _params(poles: list[complex], kinds: list[str]) -> np.ndarray:
+    values = []
+    for pole, kind in zip(poles, kinds):
+        values += [pole.real, abs(pole.imag)] if kind == "complex" else [pole.real]
+    return np.array(values)
+
+
+def _basis(params: np.ndarray, kinds: list[str], time_s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """Columns every output is a linear combination of, for the given poles.
+
+    For each mode: its response to each input, then its free response from the start of the
+    window; last each input (feed-through) and a constant (bias). A complex mode contributes
+    the real and imaginary parts of the first-order response z' = lambda z + u, which span
+    the same space as its two real modal states.
+    """
+    columns = []
+    for pole, kind in zip(_pole_vector(params, kinds), kinds):
+        lam = pole if kind == "complex" else pole.real
+        b, a = _first_order_hold_filter(lam, dt)
+        for k in range(u.shape[1]):
+            response = signal.lfilter(b, a, u[:, k])
+            columns += [response.real, response.imag] if kind == "complex" else [np.real(response)]
+        free = np.exp(lam * time_s)
+        columns += [free.real, free.imag] if kind == "complex" else [np.real(free)]
+    columns += [u[:, k] for k in range(u.shape[1])]
+    columns.append(np.ones_like(time_s))
+    return np.column_stack(columns)
+
+
+def _first_order_hold_filter(lam: complex, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of z' = lam z + u with u linear between samples, as a filter.
+
+    z[k] = e^(lam dt) z[k-1] + (g0 - g1) u[k-1] + g1 u[k], with g0 = (e^(lam dt) - 1)/lam and
+    g1 = (e^(lam dt) - 1 - lam dt)/(lam^2 dt), written with expm1 to keep slow poles exact.
+    """
+    x = lam * dt
+    if abs(x) < 1e-8:  # series limits as lam -> 0
+        g0, g1 = dt * (1 + x / 2), dt * (0.5 + x / 6)
+    else:
+        g0 = np.expm1(x) / lam
+        g1 = (np.expm1(x) - x) / (lam * x)
+    return np.array([g1, g0 - g1]), np.array([1.0, -np.exp(x)])
+
+
+def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Residual of the least-squares fit of every output column on the basis.
+
+    An orthonormal basis by Cholesky QR applied twice (CholeskyQR2): as accurate as
+    Householder QR for the condition numbers met here, and several times faster on tall data.
+    """
+    q = basis / np.where((norm := np.linalg.norm(basis, axis=0)) > 0, norm, 1.0)
+    for _ in range(2):
+        try:
+            r = linalg.cholesky(q.T @ q, lower=False, check_finite=False)
+        except linalg.LinAlgError:  # numerically dependent columns: fall back to pivoted QR
+            coefficients, *_ = linalg.lstsq(q, y, lapack_driver="gelsy", check_finite=False)
+            return y - q @ coefficients
+        q = linalg.solve_triangular(r, q.T, trans="T", lower=False, check_finite=False).T
+    return y - q @ (q.T @ y)
+
+
+def _fit_output_error(time_s, u, y, dt, kinds, start_poles):
+    """Poles minimising the weighted output error, their covariance, weights and residuals."""
+    weights = 1.0 / np.where(np.std(y, axis=0) > 0, np.std(y, axis=0), 1.0)
+    params = _params(start_poles, kinds)
+
+    def weighted_residual(p):
+        return (_project(_basis(p, kinds, time_s, u, dt), y) * weights).ravel()
+
+    for _ in range(2):  # refit with each output weighted by its residual standard deviation
+        result = optimize.least_squares(weighted_residual, params, method="lm", x_scale="jac",
+                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 * len(params))
+        params = result.x
+        residual = _project(_basis(params, kinds, time_s, u, dt), y)
+        rms = np.sqrt(np.mean(residual**2, axis=0))
+        weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
+    cov = _cramer_rao(_jacobian(weighted_residual, params), residual * weights)
+    return _pole_vector(params, kinds), cov, weights, residual
+
+
+def _jacobian(function, params):
+    """Central-difference Jacobian of the weighted residual with respect to the poles."""
+    columns = []
+    for i, h in enumerate(1e-6 * np.maximum(np.abs(params), 1e-3)):
+        up, down = params.copy(), params.copy()
+        up[i] += h
+        down[i] -= h
+        columns.append((function(up) - function(down)) / (2 * h))
+    return np.column_stack(columns)
+
+
+def _cramer_rao(jacobian, weighted_residual):
+    """Covariance of the poles, corrected for coloured residuals (Morelli & Klein).
+
+    ``jacobian`` is that of the variable-projection residual, whose covariance for the
+    nonlinear parameters equals that of the full problem (Golub & Pereyra). With white
+    residuals the correction reduces to the usual (J'J)^-1 sigma^2.
+    """
+    n, n_outputs = weighted_residual.shape
+    inverse = np.linalg.pinv(jacobian.T @ jacobian)
+    j = jacobian.reshape(n, n_outputs, -1)
+    middle = np.zeros_like(inverse)
+    for k in range(n_outputs):
+        r, jk = weighted_residual[:, k], j[:, k, :]
+        middle += np.dot(r, r) / n * (jk.T @ jk)
+        for lag in range(1, min(RESIDUAL_LAGS, n - 1) + 1):
+            cross = jk[: n - lag].T @ jk[lag:]
+            middle += np.dot(r[: n - lag], r[lag:]) / n * (cross + cross.T)
+    covariance = inverse @ middle @ inverse
+    return 0.5 * (covariance + covariance.T)
+
+
+# ----------------------------------------------------------------------------- ERA start
+
+
+def _era_start(y, dt, free_from, kinds, ends_off_trim):
+    """Starting poles: fast modes from a short window, slow ones from the decimated record.
+
+    The first complex and first real mode of ``kinds`` are the fast ones (short period; Dutch
+    roll, roll), the others the slow ones (phugoid; spiral).
+    """
+    free = y[free_from:]
+    if ends_off_trim or len(free) < 20:  # a step: its differenced response is a free decay
+        free = np.diff(y[free_from:] if len(free) >= 20 else y, axis=0) / dt
+    order = 2 * kinds.count("complex") + kinds.count("real")
+    step = max(1, int(round(1.0 / (SLOW_SAMPLE_HZ * dt))))
+    fast = _era_poles(free[: int(FAST_WINDOW_S / dt)], dt, order)
+    slow = _era_poles(free[::step], dt * step, order)
+
+    def pick(poles, oscillatory, fastest, fallback):
+        chosen = [p for p in poles if (p.imag > 1e-6) == oscillatory and (oscillatory or p.real < 0)]
+        chosen.sort(key=abs, reverse=fastest)
+        return chosen[0] if chosen else fallback
+
+    start, seen = [], {"complex": 0, "real": 0}
+    for kind in kinds:
+        first = seen[kind] == 0
+        seen[kind] += 1
+        if kind == "complex":
+            pole = pick(fast, True, True, complex(-1.0, 2.0)) if first else pick(slow, True, False, complex(-0.02, 0.1))
+        else:
+            pole = pick(fast, False, True, complex(-1.0, 0.0)) if first else pick(slow, False, False, complex(-0.01, 0.0))
+        start.append(complex(pole.real, abs(pole.imag)))
+    return start
+
+
+def _era_poles(data, dt, order):
+    """Continuous-time poles of an ERA realisation of free-response data (samples x outputs)."""
+    n = len(data)
+    if n < 4 * order:
+        return []
+    rows = min(n // 3, 10 * order)
+    cols = n - rows - 1
+    hankel = _hankel(data, rows, cols)
+    shifted = _hankel(data[1:], rows, cols)
+    u_, s, vt = np.linalg.svd(hankel, full_matrices=False)
+    order = min(order, int(np.sum(s > s[0] * 1e-12)))
+    if order == 0:
+        return []
+    u1, s1, v1 = u_[:, :order], s[:order], vt[:order].T
+    root = np.diag(1.0 / np.sqrt(s1))
+    a = root @ u1.T @ shifted @ v1 @ root
+    with np.errstate(divide="ignore", invalid="ignore"):
+        poles = np.log(linalg.eigvals(a).astype(complex)) / dt
+    # poles near the Nyquist frequency are noise, not flight dynamics
+    return [p for p in poles if np.isfinite(p) and abs(p) < 0.3 * math.pi / dt]
+
+
+def _hankel(data, rows, cols):
+    """Block Hankel matrix: block row i holds samples i .. i+cols-1 of every output."""
+    return np.vstack([data[i:i + cols].T for i in range(rows)])
+
+
+# ----------------------------------------------------------------------------- results
+
+
+def _modes(spec_modes, poles, cov, time_s, u, y, dt, weights):
+    modes, i = [], 0
+    for (name, kind), pole in zip(spec_modes, poles):
+        amplitude = _mode_amplitude(poles, [k for _, k in spec_modes], spec_modes.index((name, kind)), time_s, u, y, dt, weights)
+        excited = amplitude > EXCITED_ABOVE  # refined below with the pole's own uncertainty
+        if kind == "complex":
+            sigma, omega = pole.real, pole.imag
+            block = cov[i:i + 2, i:i + 2]
+            i += 2
+            wn = math.hypot(sigma, omega)
+            zeta = -sigma / wn
+            grad_wn = np.array([sigma / wn, omega / wn])
+            grad_zeta = np.array([-1.0 / wn + sigma**2 / wn**3, sigma * omega / wn**3])
+            wn_std, zeta_std = _std(grad_wn, block), _std(grad_zeta, block)
+            determined = wn_std < MAX_RELATIVE_STD * wn and zeta_std < MAX_RELATIVE_STD * abs(zeta) + 0.02
+            modes.append(ModeFit(
+                name=name, kind=kind, eigenvalue_real=sigma, eigenvalue_imag=omega,
+                omega_n_rad_s=wn, omega_n_std_rad_s=wn_std,
+                zeta=zeta, zeta_std=zeta_std, period_s=2 * math.pi / omega,
+                excited=excited and determined, amplitude=amplitude,
+            ))
+        else:
+            lam, var = pole.real, cov[i, i]
+            i += 1
+            std = math.sqrt(max(var, 0.0))
+            stable = lam < 0
+            modes.append(ModeFit(
+                name=name, kind=kind, eigenvalue_real=lam, eigenvalue_imag=0.0,
+                time_constant_s=-1.0 / lam if stable else None,
+                time_constant_std_s=std / lam**2 if stable else None,
+                time_to_double_s=None if stable else math.log(2) / lam,
+                time_to_double_std_s=None if stable else math.log(2) * std / lam**2,
+                excited=excited and std < MAX_RELATIVE_STD * abs(lam), amplitude=amplitude,
+            ))
+    return modes
+
+
+def _flag_duplicates(modes):
+    """Two slots fitted to one pole: the second mode is not in the data."""
+    flagged = list(modes)
+    for i, first in enumerate(modes):
+        for j in range(i + 1, len(modes)):
+            second = modes[j]
+            a = complex(first.eigenvalue_real, first.eigenvalue_imag)
+            b = complex(second.eigenvalue_real, second.eigenvalue_imag)
+            if abs(a - b) < 1e-3 * max(abs(a), abs(b)):
+                flagged[j] = replace(second, excited=False)
+    return flagged
+
+
+def _std(gradient, covariance):
+    return float(math.sqrt(max(float(gradient @ covariance @ gradient), 0.0)))
+
+
+def _mode_amplitude(poles, kinds, index, time_s, u, y, dt, weights):
+    """Root-sum-square over the record of one mode's share of the weighted outputs.
+
+    In units of the residual standard deviation: a mode fitted to noise alone scores about
+    the square root of its number of coefficients (4 to 5 here); a real one, hundreds.
+    """
+    params = _params(poles, kinds)
+    basis = _basis(params, kinds, time_s, u, dt)
+    coefficients, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    n_inputs = u.shape[1]
+    start = 0
+    for k, kind in enumerate(kinds):
+        width = (2 if kind == "complex" else 1) * (n_inputs + 1)
+        if k == index:
+            part = basis[:, start:start + width] @ coefficients[start:start + width]
+            return float(np.sqrt(np.sum((part * weights) ** 2)))
+        start += width
+    return 0.0
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def _moved_axes(trace):
+    axes = []
+    for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL)):
+        for name in spec["inputs"]:
+            values = trace_signal(trace, name, required=False)
+            if values is not None and np.ptp(values) > INPUT_MOVED_RAD:
+                axes.append(axis)
+                break
+    return axes
+
+
+def trace_signal(trace: pd.DataFrame, role: str, required: bool) -> np.ndarray | None:
+    """A signal by role (see SIGNALS), converted to SI units; None (or an error) when absent."""
+    for column, to_si in SIGNALS[role]:
+        if column in trace.columns:
+            return trace[column].to_numpy(dtype=float) * to_si
+    if required:
+        wanted = " or ".join(c for c, _ in SIGNALS[role])
+        raise AnalysisError(f"trace lacks the {role} signal ({wanted})")
+    return None
+
+
+def _remove_drift(trace, baseline):
+    if len(baseline) != len(trace) or not np.allclose(baseline["time_s"], trace["time_s"]):
+        raise AnalysisError("baseline trace has another time base than the trace")
+    corrected = trace.copy()
+    for column in trace.columns:
+        if column != "time_s" and column in baseline.columns and not column.startswith("fcs/"):
+            corrected[column] = trace[column] - (baseline[column] - baseline[column].iloc[0])
+    return corrected
+
+
+def _check_trim_before(y_before, y_after, dt, names):
+    """Outputs that drift before the input by more than 1 % of their response to it."""
+    if len(y_before) < 2:
+        return ["no trim segment before the input: cannot check that the aircraft was in trim"]
+    drift = np.ptp(y_before, axis=0)
+    response = np.ptp(y_after, axis=0)
+    moving = [f"{n} drifted {d:.3g} ({100 * d / r:.1f} % of its response)"
+              for n, d, r in zip(names, drift, response) if r > 0 and d > 0.01 * r]
+    span = len(y_before) * dt
+    return [f"aircraft not in trim before the input: {', '.join(moving)} in {span:.1f} s"] if moving else []
+
+
+def _check_input_back(u, first_move, last_move, dt):
+    notes = []
+    if np.any(np.abs(u[-1]) > INPUT_MOVED_RAD):
+        notes.append("surface not back at trim at the end (a step or hysteresis): the fit is forced "
+                     "input-output, not free decay")
+    if last_move >= len(u) - 1 - int(round(5.0 / dt)):
+        notes.append("forcing still active within 5 s of the end of the trace")
+    return notes
+
+
+def _check_durations(modes, free_s):
+    notes = []
+    for mode in modes:
+        if mode.period_s and free_s < mode.period_s:
+            notes.append(f"{mode.name}: trace too short: {free_s:.0f} s of response after the input "
+                         f"against a {mode.period_s:.0f}-s period (two periods are wanted)")
+        elif mode.period_s and free_s < 2 * mode.period_s:
+            notes.append(f"{mode.name}: {free_s / mode.period_s:.1f} periods of response; two are wanted")
+        if mode.time_constant_s and free_s < mode.time_constant_s:
+            notes.append(f"{mode.name}: trace ({free_s:.0f} s) shorter than the time constant "
+                         f"({mode.time_constant_s:.0f} s)")
+    return notes

@@ -1,0 +1,89 @@
+"""Identified modes side by side with a linear model's, with the differences."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from analysis.identification import ModeEstimate
+from analysis.linear_modes import ModeSet
+
+# (quantity, ModeFit attribute, its standard error, linear Mode attribute)
+_QUANTITIES = (
+    ("omega_n_rad_s", "omega_n_rad_s", "omega_n_std_rad_s"),
+    ("zeta", "zeta", "zeta_std"),
+    ("time_constant_s", "time_constant_s", "time_constant_std_s"),
+    ("time_to_double_s", "time_to_double_s", "time_to_double_std_s"),
+)
+
+
+@dataclass(frozen=True)
+class ModeDifference:
+    """One quantity of one mode: fitted (with standard error), linearized, difference."""
+
+    mode: str
+    quantity: str
+    fitted: float
+    fitted_std: float | None
+    linearized: float | None
+    difference_percent: float | None
+    difference_in_std: float | None  # |fitted - linearized| / fitted_std
+
+
+@dataclass(frozen=True)
+class ModeComparison:
+    """Every comparable quantity of the identified modes against the linear model's."""
+
+    rows: tuple[ModeDifference, ...]
+    notes: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {"rows": [asdict(r) for r in self.rows], "notes": list(self.notes)}
+
+    def row(self, mode: str, quantity: str) -> ModeDifference:
+        for row in self.rows:
+            if row.mode == mode and row.quantity == quantity:
+                return row
+        raise KeyError(f"no {quantity} of {mode!r} in the comparison")
+
+
+def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> ModeComparison:
+    """Fitted modes against the linearization's modes of the same names.
+
+    A fitted value more than three of its standard errors from the linearized one is a real
+    difference, not estimation noise; the notes say what usually causes it.
+    """
+    rows, notes = [], []
+    for estimate in estimates:
+        for fitted in estimate.modes:
+            reference = _linear_mode(linear, fitted.name)
+            for quantity, attribute, std_attribute in _QUANTITIES:
+                value = getattr(fitted, attribute)
+                if value is None:
+                    continue
+                std = getattr(fitted, std_attribute)
+                other = getattr(reference, attribute) if reference is not None else None
+                percent = 100.0 * (value - other) / other if other else None
+                in_std = abs(value - other) / std if other is not None and std else None
+                rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std))
+    real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0]
+    if real:
+        listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
+        notes.append(
+            f"differences beyond three standard errors: {listed}. The linearization is JSBSim's "
+            f"finite-difference Jacobian at the trim point; the fit sees the nonlinear aircraft over "
+            f"the manoeuvre's amplitude (and the trim drifting, e.g. altitude in a phugoid). A smaller "
+            f"input, or a baseline run, shows how much is amplitude."
+        )
+    if linear is None:
+        notes.append("no linear model to compare with")
+    return ModeComparison(rows=tuple(rows), notes=tuple(notes))
+
+
+def _linear_mode(linear: ModeSet | None, name: str):
+    if linear is None:
+        return None
+    try:
+        return linear.by_name(name)
+    except KeyError:
+        return None
+

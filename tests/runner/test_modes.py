@@ -1,0 +1,91 @@
+"""Modes identified from JSBSim runs against JSBSim's linearization, and the `sortie modes` command."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from analysis.flying_qualities import estimate_n_alpha
+from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from runner.cli_modes import analyse_run
+from runner.run import run_scenario
+from runner.scenario import load_scenario, parse_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+# (scenario, modes whose frequency [rad/s] / time constant [s] and damping are compared)
+CASES = [
+    ("f18-elevator-pulse.toml", ("short period", "phugoid")),
+    ("f18-aileron-pulse.toml", ("dutch roll", "roll")),
+    ("pss-elevator-doublet.toml", ("short period", "phugoid")),
+    ("pss-aileron-doublet.toml", ("dutch roll", "roll", "spiral")),
+]
+
+
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("modes")
+    results = {}
+    for name, _ in CASES:
+        run = run_scenario(load_scenario(SCENARIOS / name), out, plot=False)
+        results[name] = analyse_run(run.run_dir)
+    return results
+
+
+@pytest.mark.parametrize(("name", "modes"), CASES, ids=[c[0].removesuffix(".toml") for c in CASES])
+def test_fitted_modes_agree_with_the_linearization(analysed, name, modes):
+    rows = {(r["mode"], r["quantity"]): r for r in analysed[name]["comparison"]["rows"]}
+    for mode in modes:
+        frequency = rows.get((mode, "omega_n_rad_s")) or rows[(mode, "time_constant_s")]
+        assert abs(frequency["difference_percent"]) < 2.0, frequency  # the issue's 2 %
+        if (mode, "zeta") in rows:
+            assert abs(rows[(mode, "zeta")]["difference_percent"]) < 10.0, rows[(mode, "zeta")]
+    # measured (jsbsim 1.3.3): F-18 short period +1.3 % in omega_n and +2.0 % in zeta, Dutch roll
+    # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %.
+
+
+def test_differences_beyond_the_standard_errors_are_explained(analysed):
+    notes = analysed["f18-elevator-pulse.toml"]["comparison"]["notes"]
+    assert any("beyond three standard errors" in n and "short period" in n for n in notes)
+
+
+def test_flying_qualities_of_the_f18(analysed):
+    longitudinal = {c["criterion"]: c for c in analysed["f18-elevator-pulse.toml"]["flying_qualities"]["criteria"]}
+    lateral = {c["criterion"]: c for c in analysed["f18-aileron-pulse.toml"]["flying_qualities"]["criteria"]}
+    assert longitudinal["short-period damping"]["level"] == 1  # zeta 0.49 in 0.35..1.30
+    assert longitudinal["phugoid damping"]["level"] == 1  # zeta 0.11 >= 0.04
+    assert lateral["Dutch roll damping"]["level"] == 2  # zeta 0.145: below 0.19 (Level 1, category A)
+    assert lateral["roll time constant [s]"]["level"] == 1  # 0.44 s <= 1.0 s
+
+
+def test_n_alpha_from_the_trace(tmp_path):
+    trace = run_scenario(load_scenario(SCENARIOS / "f18-elevator-pulse.toml"), tmp_path, plot=False).trace
+    n_alpha, std = estimate_n_alpha(trace)
+    # qbar S CL_alpha / W at Mach 0.3, 5000 ft = 5.73 g/rad; the regression over the
+    # short-period window also sees thrust and drag changes: measured 5.97 (4 %)
+    assert n_alpha == pytest.approx(5.73, rel=0.06)
+    assert 0 < std < 0.05
+
+
+def test_baseline_companion_run(tmp_path):
+    text = (SCENARIOS / "f18-elevator-pulse.toml").read_text().replace("duration_s = 200.0", "duration_s = 200.0\nbaseline_run = true", 1)
+    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    baseline = result.run_dir / "baseline"
+    assert (baseline / "trace.parquet").is_file()
+    assert json.loads((baseline / "run.json").read_text())["scenario"]["inputs"] == []
+    analysis = analyse_run(result.run_dir, linearize=False)
+    assert "baseline companion run subtracted" in analysis["notes"]
+
+
+def test_cli_modes(tmp_path, capsys):
+    run = run_scenario(load_scenario(SCENARIOS / "f18-elevator-doublet.toml"), tmp_path, plot=False)
+    assert main(["modes", str(run.run_dir), "--json"]) == EXIT_OK
+    result = json.loads(capsys.readouterr().out)
+    assert result["estimates"][0]["axis"] == "longitudinal"
+    assert (run.run_dir / "modes.json").is_file()
+    assert main(["modes", str(run.run_dir), "--category", "C"]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "short period" in out and "Level" in out and "linearized" in out
+    assert main(["modes", str(tmp_path / "nothing-here")]) == EXIT_BAD_INPUT
+    assert "not a run directory" in capsys.readouterr().err
