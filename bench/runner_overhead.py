@@ -22,7 +22,7 @@ from runner.trim import TRIM_MODE_NAMES, trim_fdm
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIOS = (ROOT / "scenarios" / "f18-elevator-pulse.toml",
-                     ROOT / "bench" / "scenarios" / "c172p-elevator-pulse.toml")
+                     ROOT / "scenarios" / "c172p-elevator-pulse.toml")
 
 
 def bare_loop_s(scenario) -> float:

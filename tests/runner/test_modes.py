@@ -20,6 +20,7 @@ CASES = [
     ("f18-aileron-pulse.toml", ("dutch roll", "roll")),
     ("pss-elevator-doublet.toml", ("short period", "phugoid")),
     ("pss-aileron-doublet.toml", ("dutch roll", "roll", "spiral")),
+    ("c172p-elevator-pulse.toml", ("short period", "phugoid")),  # a stock JSBSim model
 ]
 
 
@@ -42,7 +43,8 @@ def test_fitted_modes_agree_with_the_linearization(analysed, name, modes):
         if (mode, "zeta") in rows:
             assert abs(rows[(mode, "zeta")]["difference_percent"]) < 10.0, rows[(mode, "zeta")]
     # measured (jsbsim 1.3.3): F-18 short period +1.3 % in omega_n and +2.0 % in zeta, Dutch roll
-    # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %.
+    # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %;
+    # c172p short period +0.4 % / +0.9 %.
 
 
 def test_differences_beyond_the_standard_errors_are_explained(analysed):
