@@ -66,6 +66,24 @@ class Coefficient:
 
 
 @dataclass(frozen=True)
+class DeflectionMap:
+    """A surface's command-to-deflection map: linear on each side, command +-1 -> the given angles."""
+
+    at_minus_one_deg: float
+    at_plus_one_deg: float
+
+    def to_deg(self, command: float) -> float:
+        """Surface deflection [deg] for a normalised command."""
+        return command * self.at_plus_one_deg if command >= 0 else -command * self.at_minus_one_deg
+
+    def to_command(self, deflection_deg: float) -> float:
+        """Normalised command for a surface deflection [deg]."""
+        if deflection_deg * self.at_plus_one_deg >= 0:
+            return deflection_deg / self.at_plus_one_deg
+        return -deflection_deg / self.at_minus_one_deg
+
+
+@dataclass(frozen=True)
 class AircraftTable:
     """The validated contents of one aircraft's ``model.toml``."""
 
@@ -77,6 +95,10 @@ class AircraftTable:
     @property
     def directory(self) -> Path:
         return self.path.parent
+
+    def deflection_map(self, surface: str) -> DeflectionMap:
+        """The pilot-command to deflection map of "elevator", "aileron" or "rudder"."""
+        return DeflectionMap(*self.data["controls"][surface]["deflection_at_full_command_deg"])
 
     def symbol_properties(self) -> dict[str, str]:
         """Symbol -> JSBSim property, coefficient names included (they may be used by later ones)."""

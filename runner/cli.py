@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from runner import cli_linear, cli_linearize, cli_modes
+from runner import cli_linear, cli_linearize, cli_modes, cli_static_margin
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -62,6 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     cli_linearize.add_commands(commands)
     cli_linear.add_commands(commands)
     cli_modes.add_commands(commands)
+    cli_static_margin.add_commands(commands)
     return parser
 
 
