@@ -137,3 +137,22 @@ def test_bad_traces_are_clear_errors():
         identify_modes(trace.drop(columns=["velocities/q-rad_sec"]))
     with pytest.raises(AnalysisError, match="not uniformly sampled"):
         identify_modes(trace.drop(index=[100, 101]).reset_index(drop=True))
+
+
+def test_data_from_outside_the_simulator(tmp_path):
+    """A flight-test style CSV (degrees, knots, another rate) goes through the same API."""
+    trace = synthetic_trace(modal_system([SHORT_PERIOD, PHUGOID]), LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad",
+                            rate_hz=25.0)
+    flight_test = pd.DataFrame({
+        "time_s": trace["time_s"],
+        "fcs/elevator-pos-deg": np.degrees(trace["fcs/elevator-pos-rad"]),
+        "aero/alpha-deg": np.degrees(trace["aero/alpha-rad"]),
+        "velocities/q-rad_sec": trace["velocities/q-rad_sec"],
+        "attitude/theta-deg": np.degrees(trace["attitude/theta-rad"]),
+        "velocities/vt-fps": trace["velocities/vt-fps"],
+    })
+    flight_test.to_csv(tmp_path / "flight.csv", index=False)
+    (estimate,) = identify_modes(pd.read_csv(tmp_path / "flight.csv"))
+    # the CSV keeps 15-17 significant digits: the modes come back to 1e-6
+    np.testing.assert_allclose(estimate.mode("short period").omega_n_rad_s, 3.0, rtol=1e-6)
+    np.testing.assert_allclose(estimate.mode("phugoid").zeta, 0.05, rtol=1e-6)
