@@ -21,6 +21,8 @@ import jsbsim
 import pandas as pd
 
 from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraft_table
+from aircraft.table import CONTROL_SURFACES, DeflectionMap
+from runner.controllers import ActiveController
 from runner.fdm import AircraftModel, create_fdm, resolve_aircraft
 from runner.inputs import input_offset
 from runner.plots import plot_run
@@ -221,6 +223,8 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm))
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
+    controllers = [ActiveController(c, fdm) for c in scenario.controllers]
+    controller_by_name = {c.spec.name: c for c in controllers}
     timed = sorted((e for e in scenario.events if e.at_s is not None), key=lambda e: e.at_s)
     conditional = [e for e in scenario.events if e.when is not None]
 
@@ -234,15 +238,17 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     while True:
         t = step * dt
         while timed and t >= timed[0].at_s - 1e-9:
-            stop = _fire(timed.pop(0), t, fdm, by_name, record) or stop
+            stop = _fire(timed.pop(0), t, fdm, by_name, record, controller_by_name) or stop
         if conditional:
             for event in [e for e in conditional if e.when.evaluate(fdm[e.when.property])]:
                 conditional.remove(event)
-                stop = _fire(event, t, fdm, by_name, record) or stop
+                stop = _fire(event, t, fdm, by_name, record, controller_by_name) or stop
         busy = False
         for active in inputs:
             if active.live:
                 busy = active.apply(t) or busy
+        for controller in controllers:  # after the inputs: a running controller makes every step busy
+            busy = controller.update(t, dt) or busy
         if step == next_log:
             row = [t]
             row += [read() for read in read_signals]
@@ -260,7 +266,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
             boundary = min(next_progress, steps)
             if timed:
                 boundary = min(boundary, _first_step_at(timed[0].at_s, dt))
-            for waiting in inputs:
+            for waiting in (*inputs, *controllers):
                 if waiting.start_s is not None and waiting.start_s > t:
                     boundary = min(boundary, _first_step_at(waiting.start_s, dt))
             if step + log_every == next_log:  # just logged: fly and sample whole intervals
@@ -289,12 +295,14 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     record.stop_reason = stop
 
 
-def _fire(event, t: float, fdm, by_name, record) -> str:
+def _fire(event, t: float, fdm, by_name, record, controller_by_name) -> str:
     """Carry out an event; return the stop reason it gives ("" if none)."""
     for prop, value in event.set_properties.items():
         fdm[prop] = value
     for name in event.start_inputs:
         by_name[name].start_s = t
+    for name in event.start_controllers:
+        controller_by_name[name].start_s = t
     record.events.append(EventRecord(event.name, t, event.when.text if event.when else ""))
     return f"event: {event.name}" if event.end_run else ""
 
@@ -375,22 +383,6 @@ class _ActiveInput:
         return not self.done
 
 
-@dataclass(frozen=True)
-class _DeflectionMap:
-    """A sortie model's command-to-surface map: linear on each side, command +-1 -> the given angles."""
-
-    at_minus_one_deg: float
-    at_plus_one_deg: float
-
-    def to_deg(self, command: float) -> float:
-        return command * self.at_plus_one_deg if command >= 0 else -command * self.at_minus_one_deg
-
-    def to_command(self, deflection_deg: float) -> float:
-        if deflection_deg * self.at_plus_one_deg >= 0:
-            return deflection_deg / self.at_plus_one_deg
-        return -deflection_deg / self.at_minus_one_deg
-
-
 def _check_overrides(model: AircraftModel, scenario: Scenario, catalogue: set[str]) -> None:
     """Thrust and mass overrides need what sortie-built aircraft carry (thrust scale, ballast)."""
     ic, where = scenario.initial, scenario.source_path or f"<scenario {scenario.name!r}>"
@@ -403,7 +395,7 @@ def _check_overrides(model: AircraftModel, scenario: Scenario, catalogue: set[st
             )
 
 
-def _surface_maps(model: AircraftModel, scenario: Scenario) -> dict[str, _DeflectionMap]:
+def _surface_maps(model: AircraftModel, scenario: Scenario) -> dict[str, DeflectionMap]:
     needs_deg = [s for s in scenario.inputs if s.unit == "deg"]
     if not needs_deg:
         return {}
@@ -413,11 +405,8 @@ def _surface_maps(model: AircraftModel, scenario: Scenario) -> dict[str, _Deflec
             f"{model.name} is a stock JSBSim model whose command-to-deflection map sortie does not know; "
             f"use amplitude_norm (normalised command)"
         )
-    controls = load_aircraft_table(model.name).data["controls"]
-    return {
-        surface: _DeflectionMap(*controls[surface]["deflection_at_full_command_deg"])
-        for surface in ("elevator", "aileron", "rudder")
-    }
+    table = load_aircraft_table(model.name)
+    return {surface: table.deflection_map(surface) for surface in CONTROL_SURFACES}
 
 
 def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> None:

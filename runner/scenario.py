@@ -19,6 +19,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from runner.controllers import COMMANDS, CONTROLLER_KINDS, DEFAULT_GAINS, MEASURED
 from sortie.errors import ScenarioError
 
 KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
@@ -117,6 +118,20 @@ class Event:
     set_properties: Mapping[str, float]  # TOML key "set"
     start_inputs: tuple[str, ...]  # names of inputs to start
     end_run: bool = False
+    start_controllers: tuple[str, ...] = ()  # names of controllers to start
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A pilot-model controller (runner/controllers.py) adding its command on top of the trim."""
+
+    name: str
+    kind: str  # one of CONTROLLER_KINDS
+    command: str  # the JSBSim property it writes
+    start_s: float | None  # None when start_on is given
+    start_on: str | None  # name of the event that starts it
+    target: float | None  # held value in the kind's unit (ft, deg, kt); None: the value at the start
+    gains: Mapping[str, float]  # every gain of the kind: the file's, else the default
 
 
 @dataclass(frozen=True)
@@ -154,6 +169,7 @@ class Scenario:
     log: LogSpec
     inputs: tuple[InputSignal, ...] = ()
     events: tuple[Event, ...] = ()
+    controllers: tuple[Controller, ...] = ()
     stop: StopConditions
     source_path: Path | None
     source_text: str  # the file's text, for hashing
@@ -177,7 +193,10 @@ _OPERATOR_FUNCTIONS = {
 }
 
 # Valid keys per table: name -> required.
-_TOP_KEYS = {"scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "stop": False}
+_TOP_KEYS = {
+    "scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "controllers": False,
+    "stop": False,
+}
 _SCENARIO_KEYS = {
     "name": True, "description": True, "aircraft": True, "duration_s": True,
     "rate_hz": False, "integrators": False, "trim": False, "baseline_run": False,
@@ -190,7 +209,11 @@ _INITIAL_KEYS = {
 _SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
 _LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
 _STOP_KEYS = {"ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False}
-_EVENT_KEYS = {"name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "end_run": False}
+_EVENT_KEYS = {
+    "name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "start_controllers": False,
+    "end_run": False,
+}
+_CONTROLLER_KEYS = {"name": False, "kind": True, "start_s": False, "start_on": False, "target": False, "gains": False}
 _INPUT_COMMON_KEYS = ("name", "channel", "property", "shape", "start_s", "start_on")
 # Keys each shape takes besides the common ones (the amplitude pair counts as one choice).
 _SHAPE_KEYS = {
@@ -281,6 +304,9 @@ def validate_properties(scenario: Scenario, known: Iterable[str]) -> None:
             named.append((f"events[{i}].set.{_quote_key(prop)}", prop))
         if event.when is not None:
             named.append((f"events[{i}].when", event.when.property))
+    for i, controller in enumerate(scenario.controllers):
+        for prop in dict.fromkeys((controller.command, *MEASURED[controller.kind])):
+            named.append((f"controllers[{i}].kind ({controller.kind!r} uses it)", prop))
     for key, signals in (("signals", scenario.log.signals), ("add", scenario.log.extra_signals)):
         for i, prop in enumerate(signals):
             named.append((f"log.{key}[{i}]", prop))
@@ -524,12 +550,17 @@ class _Parser:
         inputs = [self.input_signal(item, i, duration_s, rate_hz)
                   for i, item in enumerate(self.array(data, "inputs", ""))]
         events = [self.event(item, i, duration_s) for i, item in enumerate(self.array(data, "events", ""))]
+        controllers = [self.controller(item, i, duration_s)
+                       for i, item in enumerate(self.array(data, "controllers", ""))]
         stop = self.stop(data.get("stop", {}))
         inputs_t, events_t = self.link(inputs, events)
+        controllers_t, events_t = self.link_controllers(controllers, list(events_t))
+        self.check_writers(inputs_t, events_t, controllers_t)
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
-            inputs=inputs_t, events=events_t, stop=stop, source_path=source_path, source_text=text,
+            inputs=inputs_t, events=events_t, controllers=controllers_t, stop=stop,
+            source_path=source_path, source_text=text,
             baseline_run=baseline_run,
         )
 
@@ -716,15 +747,41 @@ class _Parser:
             at_s = self.number(table, "at_s", where, low=0.0, high=scenario_duration_s)
         else:
             when = self.condition(table["when"], f"{where}.when")
-        start_inputs = self.array(table, "start_inputs", where)
-        for i, item in enumerate(start_inputs):
-            if not isinstance(item, str):
-                raise self.bad_value(f"{where}.start_inputs[{i}]", item, "is not a string", "the name of an input")
+        starts = {}
+        for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller")):
+            starts[key] = self.array(table, key, where)
+            for i, item in enumerate(starts[key]):
+                if not isinstance(item, str):
+                    raise self.bad_value(f"{where}.{key}[{i}]", item, "is not a string", f"the name of {what}")
         return Event(
             name=name, at_s=at_s, when=when,
             set_properties=self.property_values(table, "set", where),
-            start_inputs=tuple(start_inputs),
+            start_inputs=tuple(starts["start_inputs"]),
             end_run=self.boolean(table, "end_run", where, False),
+            start_controllers=tuple(starts["start_controllers"]),
+        )
+
+    def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
+        where = f"controllers[{index}]"
+        table = self.table(value, where, _CONTROLLER_KEYS, "[[controllers]]")
+        kind = self.choice(table, "kind", where, CONTROLLER_KINDS)
+        start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
+        start_s = start_on = None  # neither: link_controllers makes it 0 unless an event starts it
+        if start_key == "start_s":
+            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+        elif start_key == "start_on":
+            start_on = self.string(table, "start_on", where)
+        target = self.number(table, "target", where, None)
+        defaults = DEFAULT_GAINS[kind]
+        gains = dict(defaults)
+        if "gains" in table:
+            given = self.table(table["gains"], f"{where}.gains", dict.fromkeys(defaults, False),
+                               f"the gains of kind {kind!r}")
+            for key in given:
+                gains[key] = self.number(given, key, f"{where}.gains", low=0.0)
+        return Controller(
+            name=self.string(table, "name", where, f"{kind}-{index}"), kind=kind, command=COMMANDS[kind],
+            start_s=start_s, start_on=start_on, target=target, gains=MappingProxyType(gains),
         )
 
     def condition(self, value: Any, where: str) -> Condition:
@@ -797,6 +854,80 @@ class _Parser:
             starts = tuple(s.name for s in linked_inputs if s.start_on == event.name)
             linked_events.append(dataclasses.replace(event, start_inputs=starts))
         return tuple(linked_inputs), tuple(linked_events)
+
+    def link_controllers(self, controllers: list[Controller], events: list[Event]
+                         ) -> tuple[tuple[Controller, ...], tuple[Event, ...]]:
+        """As :meth:`link` for controllers: start_on and events' start_controllers agree after it.
+
+        A controller with neither start_s nor start_on starts at 0 unless an event lists it.
+        """
+        index = self.unique_names(controllers, "controllers")
+        event_index = {e.name: i for i, e in enumerate(events)}
+        started_by: dict[str, str] = {}
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.start_controllers):
+                where = f"events[{e}].start_controllers[{i}]"
+                if name not in index:
+                    raise self.bad_value(where, name, "names no controller",
+                                         f"one of the controller names {_join(index) or '(none defined)'}")
+                if name in started_by:
+                    raise self.bad_value(where, name, f"is already started by event {started_by[name]!r}",
+                                         "each controller started by at most one event")
+                started_by[name] = event.name
+        linked = []
+        for i, controller in enumerate(controllers):
+            where = f"controllers[{i}]"
+            by_event = started_by.get(controller.name)
+            if controller.start_on is not None:
+                if controller.start_on not in event_index:
+                    raise self.bad_value(f"{where}.start_on", controller.start_on, "names no event",
+                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                if by_event is not None and by_event != controller.start_on:
+                    raise self.bad_value(
+                        f"{where}.start_on", controller.start_on,
+                        f"disagrees with event {by_event!r}, whose start_controllers lists {controller.name!r}",
+                        "one event starting each controller")
+            elif controller.start_s is not None:
+                if by_event is not None:
+                    raise self.bad_value(
+                        f"{where}.start_s", controller.start_s,
+                        f"conflicts with event {by_event!r}, whose start_controllers lists {controller.name!r}",
+                        "start_s or an event, not both")
+            elif by_event is not None:
+                controller = dataclasses.replace(controller, start_on=by_event)
+            else:
+                controller = dataclasses.replace(controller, start_s=0.0)  # from the trim
+            linked.append(controller)
+        linked_events = [
+            dataclasses.replace(event, start_controllers=tuple(c.name for c in linked if c.start_on == event.name))
+            for event in events
+        ]
+        return tuple(linked), tuple(linked_events)
+
+    def check_writers(self, inputs: tuple[InputSignal, ...], events: tuple[Event, ...],
+                      controllers: tuple[Controller, ...]) -> None:
+        """A controller owns its command: no other controller, input or event may write it."""
+        writers: dict[str, str] = {}
+        for i, controller in enumerate(controllers):
+            where = f"controllers[{i}].kind"
+            if controller.command in writers:
+                raise self.bad_value(where, controller.kind,
+                                     f"writes {controller.command!r}, as {writers[controller.command]} does",
+                                     "one controller per command (altitude-hold and pitch-attitude-hold both "
+                                     "drive the elevator)")
+            writers[controller.command] = f"controllers[{i}] ({controller.name!r})"
+        for i, signal in enumerate(inputs):
+            if _strip_zero_index(signal.target) in writers:
+                key = "channel" if signal.channel else "property"
+                raise self.bad_value(f"inputs[{i}].{key}", signal.channel or signal.target,
+                                     f"targets {signal.target!r}, which {writers[_strip_zero_index(signal.target)]} "
+                                     "writes", "inputs on commands no controller drives")
+        for e, event in enumerate(events):
+            for prop in event.set_properties:
+                if _strip_zero_index(prop) in writers:
+                    raise self.fail(f"events[{e}].set.{_quote_key(prop)}",
+                                    f"property {prop!r} is written by {writers[_strip_zero_index(prop)]}; "
+                                    "expected events to set properties no controller drives")
 
     def unique_names(self, items: list[Any], key: str) -> dict[str, int]:
         index: dict[str, int] = {}

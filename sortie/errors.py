@@ -19,3 +19,11 @@ class ScenarioError(SortieError, ValueError):
 
 class AnalysisError(SortieError, ValueError):
     """A trace or linear model cannot be analysed as asked (too short, not excited, bad input)."""
+
+
+class SweepError(SortieError, ValueError):
+    """A sweep file is invalid: unknown or ill-typed key, bad key path, or inconsistent parameters."""
+
+
+class RegressionMismatch(SortieError, AssertionError):
+    """A trace moved from its reference history by more than the tolerances allow."""

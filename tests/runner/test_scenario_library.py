@@ -19,8 +19,13 @@ def flown(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
     results = {}
     for path in sorted(SCENARIOS.glob("*.toml")):
-        result = run_scenario(load_scenario(path), out)
-        assert result.record.status == "completed", (path.name, result.record.stop_reason)
+        scenario = load_scenario(path)
+        result = run_scenario(scenario, out)
+        # a scenario may end itself with an end_run event (e.g. the stall approaches stop at the stall)
+        ending = {f"event: {e.name}" for e in scenario.events if e.end_run}
+        assert (result.record.status == "completed"
+                or (result.record.status == "stopped" and result.record.stop_reason in ending)), (
+            path.name, result.record.status, result.record.stop_reason)
         results[result.record.scenario_name] = result.trace
     return results
 
