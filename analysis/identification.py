@@ -51,6 +51,7 @@ LATERAL = {"inputs": ("aileron", "rudder"), "outputs": ("beta", "p", "r", "phi")
            "modes": (("dutch roll", "complex"), ("roll", "real"), ("spiral", "real"))}
 INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
 FAST_WINDOW_S = 20.0
+MIN_FREE_SAMPLES = 50
 SLOW_SAMPLE_HZ = 2.0
 # A mode counts as excited when its contribution stands well above the noise and its pole is
 # determined: a slot fitted to noise alone scored 21 with a 7 % uncertainty on omega_n and
@@ -165,6 +166,9 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     diagnostics += _check_input_back(u, first_move, last_move, dt)
     time_s, u, y = time_s[start:] - time_s[start], u[start:], y[start:]
     free_from = last_move - start + 1
+    if len(time_s) - free_from < MIN_FREE_SAMPLES:
+        raise AnalysisError(f"{axis}: trace too short: {len(time_s) - free_from} samples of response after the "
+                            f"input ends, at least {MIN_FREE_SAMPLES} needed")
 
     kinds = [kind for _, kind in spec["modes"]]
     era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import shutil
 import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -175,7 +176,10 @@ def record_run(
         shutil.rmtree(run_dir / stale, ignore_errors=True)
     record.write(run_dir)
     started = time.perf_counter()
-    previous_handler = signal.signal(signal.SIGTERM, _raise_interrupted)
+    # SIGTERM ends the run cleanly; only the main thread may set handlers (Dask workers run
+    # tasks on other threads, where the worker's own handling stays)
+    on_main_thread = threading.current_thread() is threading.main_thread()
+    previous_handler = signal.signal(signal.SIGTERM, _raise_interrupted) if on_main_thread else None
     try:
         with TraceWriter(run_dir, ("time_s",) + tuple(signals)) as writer:
             fly(writer, run_dir)
@@ -184,7 +188,8 @@ def record_run(
     except Exception as exc:  # the run failed: keep what it had and say why
         record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
     finally:
-        signal.signal(signal.SIGTERM, previous_handler)
+        if on_main_thread:
+            signal.signal(signal.SIGTERM, previous_handler)
         record.end_time_s = sim_time_s()
         record.wall_time_s = time.perf_counter() - started
         record.write(run_dir)

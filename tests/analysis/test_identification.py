@@ -135,6 +135,8 @@ def test_bad_traces_are_clear_errors():
         identify_modes(trace.assign(**{"fcs/elevator-pos-rad": 0.0}))
     with pytest.raises(AnalysisError, match="lacks the q signal"):
         identify_modes(trace.drop(columns=["velocities/q-rad_sec"]))
+    with pytest.raises(AnalysisError, match="trace too short"):
+        identify_modes(trace[trace["time_s"] < 2.5])
     with pytest.raises(AnalysisError, match="not uniformly sampled"):
         identify_modes(trace.drop(index=[100, 101]).reset_index(drop=True))
 
