@@ -1,0 +1,265 @@
+"""Sweeps: expansion, key paths, the TOML writer, local and Dask execution, failures, plot, CLI."""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from analysis.sweep_plots import plot_sweep_summary
+from runner import cli_sweep
+from runner.scenario import parse_scenario
+from runner.sweep import (
+    TIMING_COLUMNS, Parameter, dump_toml, expand_parameters, load_sweep, parse_key_path, parse_sweep, run_sweep,
+    set_key_path,
+)
+from sortie.errors import SweepError
+
+ROOT = Path(__file__).resolve().parents[2]
+PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
+
+# Four short cases (20 s each); the last cannot trim (Mach 0.6 at 10000 ft needs 3.5 x full thrust).
+SMALL_SWEEP = f"""
+[sweep]
+name = "small"
+scenario = "{PULSE.as_posix()}"
+mode = "list"
+
+[parameters]
+"initial.mach" = [0.28, 0.30, 0.32, 0.6]
+"initial.altitude_ft" = [5000.0, 5000.0, 5000.0, 10000.0]
+"scenario.duration_s" = 20.0
+"inputs[0].amplitude_deg" = 1.0
+
+[collect]
+results = ["stop_reason", "end_time_s", "trim.alpha_deg", "modes.short period.omega_n_rad_s",
+           "max:aero/alpha-deg", "final:position/h-sl-ft"]
+"""
+
+
+def _sweep_text(parameters: str, mode: str = "grid", extra: str = "", collect: str = '["stop_reason"]') -> str:
+    return (f'[sweep]\nname = "t"\nscenario = "{PULSE.as_posix()}"\nmode = "{mode}"\n{extra}\n'
+            f"[parameters]\n{parameters}\n[collect]\nresults = {collect}\n")
+
+
+# ---------------------------------------------------------------------------- expansion
+
+
+def test_grid_is_the_cartesian_product_first_parameter_slowest():
+    rows = expand_parameters("grid", [Parameter("a", values=(1, 2)), Parameter("b", values=("x", "y", "z"))])
+    assert rows == [{"a": a, "b": b} for a in (1, 2) for b in ("x", "y", "z")]
+
+
+def test_list_zips_and_broadcasts_fixed_values():
+    rows = expand_parameters("list", [Parameter("a", values=(1, 2, 3)), Parameter("b", values=(9,), fixed=True)])
+    assert rows == [{"a": 1, "b": 9}, {"a": 2, "b": 9}, {"a": 3, "b": 9}]
+
+
+def test_list_of_unequal_lengths_is_an_error():
+    with pytest.raises(SweepError, match="equal lengths.*initial.mach: 2.*initial.altitude_ft: 3"):
+        parse_sweep(_sweep_text('"initial.mach" = [0.3, 0.31]\n"initial.altitude_ft" = [1.0, 2.0, 3.0]', "list"))
+
+
+def test_random_draws_are_reproducible_from_the_seed_and_in_range():
+    text = _sweep_text('"initial.mach" = { uniform = [0.25, 0.32] }\n"initial.altitude_ft" = { normal = [5000.0, 100.0] }\n'
+                       '"inputs[0].shape" = { choice = ["pulse", "doublet"] }', "random", "seed = 7\ncases = 50")
+    first, again = parse_sweep(text).cases(), parse_sweep(text).cases()
+    assert [c.parameters for c in first] == [c.parameters for c in again]
+    mach = np.array([c.parameters["initial.mach"] for c in first])
+    altitude = np.array([c.parameters["initial.altitude_ft"] for c in first])
+    assert len(first) == 50 and mach.min() >= 0.25 and mach.max() <= 0.32
+    assert_allclose(altitude.mean(), 5000.0, atol=60.0)  # 50 draws of std 100: 4 standard errors of the mean
+    assert {c.parameters["inputs[0].shape"] for c in first} == {"pulse", "doublet"}
+    other = parse_sweep(text.replace("seed = 7", "seed = 8")).cases()
+    assert [c.parameters for c in other] != [c.parameters for c in first]
+
+
+def test_each_case_is_a_valid_scenario_with_its_values_and_its_own_name():
+    sweep = parse_sweep(_sweep_text('"inputs[0].amplitude_deg" = [0.5, 1.5]\n"initial.cg_shift_x_in" = [-2.0, 2.0]'))
+    cases = sweep.cases()
+    assert [c.name for c in cases] == ["t-0000", "t-0001", "t-0002", "t-0003"]
+    scenario = parse_scenario(cases[3].scenario_text)
+    assert scenario.name == "t-0003"
+    assert scenario.inputs[0].amplitude == 1.5 and scenario.initial.cg_shift_x_in == 2.0
+    assert scenario.duration_s == 200.0  # untouched keys keep the base scenario's values
+
+
+def test_shipped_sweep_files_load():
+    counts = {path.stem: load_sweep(path).case_count for path in sorted((ROOT / "sweeps").glob("*.toml"))}
+    assert counts["f18-static-margin"] == 6 and counts["f18-pulse-amplitude"] == 9
+    assert counts["f18-mach-altitude-dispersion"] >= 20
+
+
+def test_a_sweep_table_inside_a_scenario_file(tmp_path):
+    text = PULSE.read_text() + '\n[sweep]\nname = "inline"\n[parameters]\n"initial.mach" = [0.29, 0.31]\n'
+    path = tmp_path / "inline.toml"
+    path.write_text(text)
+    sweep = load_sweep(path)
+    assert [parse_scenario(c.scenario_text).initial.mach for c in sweep.cases()] == [0.29, 0.31]
+
+
+# ---------------------------------------------------------------------------- key paths and errors
+
+
+@pytest.mark.parametrize("path, steps", [
+    ("initial.mach", ["initial", "mach"]),
+    ("inputs[0].amplitude_deg", ["inputs", 0, "amplitude_deg"]),
+    ('initial.properties."ic/gamma-deg"', ["initial", "properties", "ic/gamma-deg"]),
+    ("log.add[2]", ["log", "add", 2]),
+], ids=["table-key", "array-index", "quoted", "trailing-index"])
+def test_parse_key_path(path, steps):
+    assert parse_key_path(path) == steps
+
+
+def test_set_key_path_edits_nested_data():
+    data = {"inputs": [{"amplitude_deg": 1.0}], "initial": {}}
+    set_key_path(data, "inputs[0].amplitude_deg", 3.0)
+    set_key_path(data, "initial.cg_shift_x_in", -2.0)
+    assert data == {"inputs": [{"amplitude_deg": 3.0}], "initial": {"cg_shift_x_in": -2.0}}
+
+
+@pytest.mark.parametrize("parameter, message", [
+    ('"initial.no_such_key" = [1.0]', r"parameters\.initial\.no_such_key: key path 'initial.no_such_key' is not a key"),
+    ('"inputs[3].amplitude_deg" = [1.0]', r"inputs\[3\]\.amplitude_deg.*inputs has 1 element"),
+    ('"nowhere.mach" = [1.0]', r"no 'nowhere' in the scenario.*keys there"),
+    ('"initial..mach" = [1.0]', r"not a key path"),
+    ('"initial.mach" = { uniform = [0.3, 0.2] }', r"value .* is not a non-empty list"),
+], ids=["unknown-key", "index-out-of-range", "unknown-table", "malformed", "distribution-outside-random"])
+def test_bad_key_paths_are_sweep_errors_naming_them(parameter, message):
+    with pytest.raises(SweepError, match=message):
+        parse_sweep(_sweep_text(parameter))
+
+
+@pytest.mark.parametrize("extra, collect, message", [
+    ("colour = 'red'", '["stop_reason"]', r"sweep\.colour: unknown key 'colour'.*valid keys in \[sweep\]: 'name'"),
+    ("seed = 1", '["stop_reason"]', r"sweep\.seed: .*applies only to mode = 'random'"),
+    ("", '["modes.long period.zeta"]', r"collect\.results\[0\]: .*unknown mode 'long period'; valid modes: 'short period'"),
+    ("", '["median:aero/alpha-deg"]', r"not a result specification; valid: 'status'"),
+], ids=["unknown-sweep-key", "seed-in-grid", "unknown-mode", "unknown-statistic"])
+def test_strict_sweep_keys(extra, collect, message):
+    with pytest.raises(SweepError, match=message):
+        parse_sweep(_sweep_text('"initial.mach" = [0.3]', extra=extra, collect=collect))
+
+
+def test_unknown_mode_is_an_error_with_choices():
+    with pytest.raises(SweepError, match=r"sweep\.mode: value 'latin' is not one of 'grid', 'list', 'random'"):
+        parse_sweep(_sweep_text('"initial.mach" = [0.3]', mode="latin"))
+
+
+# ---------------------------------------------------------------------------- TOML writer
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("*.toml")), ids=lambda p: p.stem)
+def test_dump_toml_reads_back_equal(path):
+    data = tomllib.loads(path.read_text())
+    assert tomllib.loads(dump_toml(data)) == data
+
+
+def test_dump_toml_special_values():
+    data = {"t": {"s": 'quote " back \\ tab \t nl \n del \x7f é', "inf": float("inf"), "tiny": 1e-300,
+                  "nested": {"a/b": [1, 2.5, True]}, "empty": [], "arr": [{"x": 1}, {"y": "z"}]}}
+    out = tomllib.loads(dump_toml(data))
+    assert out == data
+
+
+# ---------------------------------------------------------------------------- running
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    progress = []
+    result = run_sweep(parse_sweep(SMALL_SWEEP), out, workers=2, progress=lambda d, n, row: progress.append((d, n)))
+    return result, progress
+
+
+def test_local_sweep_rows_and_results(local_run):
+    result, progress = local_run
+    table = result.table
+    assert progress == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert list(table["case"]) == [0, 1, 2, 3]
+    assert list(table.columns[:7]) == ["case", "name", "initial.mach", "initial.altitude_ft", "scenario.duration_s",
+                                       "inputs[0].amplitude_deg", "status"]
+    assert list(table["status"][:3]) == ["completed"] * 3 and list(table["stop_reason"][:3]) == ["end time"] * 3
+    assert_allclose(table["end_time_s"][:3], 20.0)
+    # Trim alpha falls as Mach rises (level flight, same weight); Mach 0.3 matches the scenario's own trim.
+    alpha = table["trim.alpha_deg"].to_numpy()
+    assert alpha[0] > alpha[1] > alpha[2]
+    assert_allclose(alpha[1], 2.089, atol=0.01)
+    # The F-18's short period near 1 rad/s at Mach 0.3 (scenarios/f18-elevator-pulse.toml's description).
+    assert_allclose(table["modes.short period.omega_n_rad_s"][1], 1.06, rtol=0.05)
+    for run_dir in table["run_dir"][:3]:
+        assert (result.out_dir / run_dir / "trace.parquet").is_file()
+        assert (result.out_dir / run_dir / "scenario.toml").is_file()
+    on_disk = pd.read_parquet(result.results_path)
+    pd.testing.assert_frame_equal(on_disk, table)
+
+
+def test_a_case_that_cannot_trim_is_recorded_and_the_others_complete(local_run):
+    result, _ = local_run
+    row = result.table.iloc[3]
+    assert row["status"] == "failed"
+    assert "TrimError" in row["error"] and "small-0003" in row["error"]
+    assert np.isnan(row["trim.alpha_deg"]) and np.isnan(row["max:aero/alpha-deg"])
+    assert list(result.failed["case"]) == [3]
+    assert result.record["status_counts"] == {"completed": 3, "failed": 1}
+
+
+def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    local, _ = local_run
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        result = run_sweep(parse_sweep(SMALL_SWEEP), tmp_path, dask_address=cluster.scheduler_address, plot=False)
+    assert result.record["executor"].startswith("dask tcp://127.0.0.1:")
+    pd.testing.assert_frame_equal(result.table.drop(columns=list(TIMING_COLUMNS)),
+                                  local.table.drop(columns=list(TIMING_COLUMNS)))
+    assert (tmp_path / "small" / "cases" / "small-0000" / "trace.parquet").is_file()
+
+
+def test_summary_plot_of_the_sweep(local_run):
+    result, _ = local_run
+    plot = result.out_dir / "summary.png"  # Mach and altitude vary (not on a grid): a scatter per result
+    assert result.record["summary_plot"] == str(plot)
+    assert plot.stat().st_size > 10_000
+
+
+def test_cli_handler_runs_and_writes_the_table(tmp_path, capsys):
+    path = tmp_path / "one.toml"
+    path.write_text(_sweep_text('"inputs[0].amplitude_deg" = [0.5, 1.0]\n"scenario.duration_s" = 5.0',
+                                collect='["stop_reason", "min:aero/alpha-deg"]'))
+    parser = argparse.ArgumentParser()
+    cli_sweep.add_commands(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["sweep", str(path), "--out", str(tmp_path / "runs"), "--workers", "2", "--quiet"])
+    assert args.handler(args) == 0
+    table = pd.read_parquet(tmp_path / "runs" / "t" / "results.parquet")
+    assert list(table["status"]) == ["completed", "completed"]
+    # Trailing-edge-down elevator pitches the nose down: the bigger pulse takes alpha lower.
+    assert table["min:aero/alpha-deg"][1] < table["min:aero/alpha-deg"][0] < 2.08
+    assert (tmp_path / "runs" / "t" / "summary.png").stat().st_size > 10_000
+
+
+def test_cli_rejects_a_bad_worker_count(tmp_path):
+    parser = argparse.ArgumentParser()
+    cli_sweep.add_commands(parser.add_subparsers(dest="command"))
+    with pytest.raises(SystemExit):
+        parser.parse_args(["sweep", "x.toml", "--workers", "0"])
+
+
+# ---------------------------------------------------------------------------- plot
+
+
+def test_plot_one_and_two_parameters(tmp_path):
+    grid = pd.DataFrame({"a": [1.0, 1.0, 2.0, 2.0], "b": [10.0, 20.0, 10.0, 20.0], "r": [1.0, 2.0, np.nan, 4.0],
+                         "status": ["completed", "completed", "failed", "completed"]})
+    assert plot_sweep_summary(grid, ["a"], ["r"], "one", tmp_path / "one.png").stat().st_size > 5_000
+    assert plot_sweep_summary(grid, ["a", "b"], ["r"], "two", tmp_path / "two.png").stat().st_size > 5_000
+    scattered = grid.assign(b=[10.0, 13.0, 17.0, 20.0])
+    assert plot_sweep_summary(scattered, ["a", "b"], ["r"], "scatter", tmp_path / "s.png").is_file()
+    assert plot_sweep_summary(grid, ["a", "b", "r"], ["r"], "three", tmp_path / "3.png") is None
+    assert plot_sweep_summary(grid, ["a"], ["status"], "text only", tmp_path / "t.png") is None
