@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from runner import cli_linear, cli_linearize, cli_modes, cli_static_margin
+from runner import cli_check, cli_linear, cli_linearize, cli_modes, cli_static_margin, cli_sweep
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -27,9 +27,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _exit_status(exc: SortieError) -> int:
-    from sortie.errors import AnalysisError, ModelError, ScenarioError
+    from sortie.errors import AnalysisError, ModelError, ScenarioError, SweepError
 
-    return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError)) else EXIT_FAILURE
+    return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError, SweepError)) else EXIT_FAILURE
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -63,6 +63,8 @@ def _parser() -> argparse.ArgumentParser:
     cli_linear.add_commands(commands)
     cli_modes.add_commands(commands)
     cli_static_margin.add_commands(commands)
+    cli_sweep.add_commands(commands)
+    cli_check.add_commands(commands)
     return parser
 
 

@@ -1,0 +1,78 @@
+"""A pytest fixture asserting in one line that a scenario matches its reference history.
+
+Make it available in a test module with ``from runner.pytest_plugin import scenario_regression
+# noqa: F401`` (or list ``"runner.pytest_plugin"`` in the root conftest's ``pytest_plugins``)::
+
+    def test_pulse_matches_reference(scenario_regression):
+        scenario_regression.check("f18-elevator-pulse")
+
+On a mismatch :class:`~sortie.errors.RegressionMismatch` is raised with the report table as its
+message, and the obtained history and the plots are written beside the reference, as
+``sortie check`` does.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from analysis.regression import RegressionReport
+from runner.references import (
+    MANIFEST_NAME, REFERENCES_DIR, SCENARIOS_DIR, check_scenario_reference, load_manifest, scenario_files,
+)
+from runner.scenario import Scenario, load_scenario
+from sortie.errors import RegressionMismatch, ScenarioError
+
+
+class ScenarioRegression:
+    """Checks scenarios against the reference store; runs go to a temporary folder."""
+
+    def __init__(self, run_dir: Path, references_dir: Path | str = REFERENCES_DIR,
+                 scenarios_dir: Path | str = SCENARIOS_DIR) -> None:
+        self.run_dir = Path(run_dir)
+        self.references_dir = Path(references_dir)
+        self.scenarios_dir = Path(scenarios_dir)
+
+    def check(self, scenario: str | Path | Scenario, references_dir: Path | str | None = None,
+              plots: bool = True) -> RegressionReport:
+        """Fly ``scenario`` (a name, a scenario file or a Scenario) and compare it with its reference.
+
+        Returns
+        -------
+        RegressionReport
+            When it passes.
+
+        Raises
+        ------
+        RegressionMismatch
+            It does not pass (or has no reference); the message is the report table.
+        """
+        references_dir = Path(references_dir) if references_dir is not None else self.references_dir
+        scenario = self._scenario(scenario)
+        result = check_scenario_reference(scenario, references_dir, self.run_dir,
+                                          load_manifest(references_dir / MANIFEST_NAME), plots=plots)
+        if not result.passed:
+            message = result.report.format_table(failing_only=True)
+            if result.obtained_path:
+                message += f"\n  obtained history: {result.obtained_path}"
+            message += "".join(f"\n  plot: {path}" for path in result.plot_paths)
+            raise RegressionMismatch(message)
+        return result.report
+
+    def _scenario(self, scenario: str | Path | Scenario) -> Scenario:
+        if isinstance(scenario, Scenario):
+            return scenario
+        path = Path(scenario)
+        if path.suffix == ".toml" or path.is_file():
+            return load_scenario(path)
+        files = scenario_files(self.scenarios_dir)
+        if str(scenario) not in files:
+            raise ScenarioError(f"{scenario}: no scenario of that name in {self.scenarios_dir}")
+        return load_scenario(files[str(scenario)])
+
+
+@pytest.fixture
+def scenario_regression(tmp_path_factory) -> ScenarioRegression:
+    """``scenario_regression.check(name_or_file)``: assert a scenario matches its reference."""
+    return ScenarioRegression(tmp_path_factory.mktemp("scenario-regression"))

@@ -1,0 +1,248 @@
+"""Comparison of traces with references: tolerances, alignment, angles, missing signals, CSV import."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from analysis.regression import (
+    Tolerance, ToleranceTable, align_signal, compare_traces, import_csv_reference, plot_signal_regression,
+    sanitise_signal_name, write_junit,
+)
+from sortie.errors import AnalysisError
+
+
+def make_trace(rate_hz: float = 40.0, duration_s: float = 20.0) -> pd.DataFrame:
+    t = np.arange(0.0, duration_s + 0.5 / rate_hz, 1.0 / rate_hz)
+    return pd.DataFrame({
+        "time_s": t,
+        "aero/alpha-deg": 3.0 + 0.5 * np.exp(-0.3 * t) * np.sin(2.0 * t),
+        "velocities/q-rad_sec": 0.01 * np.exp(-0.3 * t) * np.cos(2.0 * t),
+        "position/h-sl-ft": 5000.0 + 10.0 * np.sin(0.1 * t),
+        "attitude/psi-deg": np.full_like(t, 90.0),
+    })
+
+
+def test_identical_traces_pass_with_zero_errors():
+    trace = make_trace()
+    report = compare_traces(trace, trace.copy(), scenario="s")
+    assert report.passed
+    assert report.failing_signals == ()
+    assert [row.signal for row in report.rows] == ["time_s", *trace.columns[1:]]
+    assert all(row.max_abs_error == 0.0 and row.first_exceedance_s is None for row in report.rows)
+
+
+def test_a_bump_on_one_signal_fails_naming_it_with_max_time_and_first_exceedance():
+    reference = make_trace()
+    obtained = reference.copy()
+    t = obtained["time_s"].to_numpy()
+    bump = 0.2 * np.exp(-((t - 5.0) / 0.5) ** 2)  # peak 0.2 deg at t = 5 s
+    obtained["aero/alpha-deg"] += bump
+    tol = Tolerance(abs=0.01, rel=0.0)
+    report = compare_traces(obtained, reference, {"aero/alpha-deg": tol})
+    assert not report.passed
+    assert report.failing_signals == ("aero/alpha-deg",)
+    row = report.row("aero/alpha-deg")
+    assert_allclose(row.max_abs_error, 0.2, rtol=1e-9)
+    assert row.time_of_max_s == pytest.approx(5.0)
+    # the bump first exceeds 0.01: 0.2 exp(-x^2) = 0.01 at x = sqrt(ln 20), 0.5 x before 5 s (to a sample)
+    expected_first = 5.0 - 0.5 * math.sqrt(math.log(20.0))
+    assert row.first_exceedance_s == pytest.approx(expected_first, abs=1.0 / 40.0)
+    assert_allclose(row.rms_error, np.sqrt(np.mean(bump**2)), rtol=1e-9)
+    assert (row.abs_tol, row.rel_tol) == (0.01, 0.0)
+    assert "aero/alpha-deg" in report.format_table(failing_only=True)
+
+
+def test_relative_tolerance_scales_with_the_reference():
+    reference = make_trace()
+    obtained = reference.copy()
+    obtained["position/h-sl-ft"] *= 1 + 5e-7  # 2.5e-3 ft at 5000 ft: inside rel 1e-6
+    assert compare_traces(obtained, reference).passed
+    obtained["position/h-sl-ft"] = reference["position/h-sl-ft"] * (1 + 5e-6)
+    report = compare_traces(obtained, reference)
+    assert report.failing_signals == ("position/h-sl-ft",)
+
+
+def test_heading_wraps_around():
+    reference = make_trace()
+    obtained = reference.copy()
+    reference["attitude/psi-deg"] = 359.9999999
+    obtained["attitude/psi-deg"] = -0.0000001
+    report = compare_traces(obtained, reference)
+    assert report.passed
+    assert report.row("attitude/psi-deg").max_abs_error < 1e-6
+    assert "wrap" in report.row("attitude/psi-deg").note
+    # without wrap-around the same numbers are 360 deg apart
+    unwrapped = compare_traces(obtained, reference, angle_signals=())
+    assert unwrapped.failing_signals == ("attitude/psi-deg",)
+    assert unwrapped.row("attitude/psi-deg").max_abs_error == pytest.approx(360.0)
+
+
+def test_heading_that_crosses_north_interpolates_without_smearing():
+    reference = make_trace(rate_hz=10.0)
+    obtained = make_trace(rate_hz=40.0)
+    for trace in (reference, obtained):
+        trace["attitude/psi-deg"] = (355.0 + trace["time_s"]) % 360.0  # 1 deg/s through north at t = 5 s
+    report = compare_traces(obtained, reference)
+    assert report.passed, report.format_table()
+
+
+def test_missing_and_extra_signals_fail():
+    reference = make_trace()
+    obtained = reference.drop(columns=["velocities/q-rad_sec"])
+    obtained["fcs/elevator-cmd-norm"] = 0.0
+    report = compare_traces(obtained, reference)
+    assert not report.passed
+    assert report.missing_signals == ("velocities/q-rad_sec",)
+    assert report.extra_signals == ("fcs/elevator-cmd-norm",)
+    assert set(report.failing_signals) == {"velocities/q-rad_sec", "fcs/elevator-cmd-norm"}
+    # an imported reference has a few signals only: extras are listed, not failures
+    lenient = compare_traces(obtained, reference, allow_extra=True)
+    assert lenient.failing_signals == ("velocities/q-rad_sec",)
+
+
+@pytest.mark.parametrize("duration_s", [15.0, 25.0], ids=["shorter", "longer"])
+def test_duration_mismatch_fails(duration_s):
+    reference = make_trace(duration_s=20.0)
+    obtained = make_trace(duration_s=duration_s)
+    report = compare_traces(obtained, reference)
+    assert not report.passed
+    assert report.duration_mismatch is not None
+    assert report.failing_signals == ("time_s",)  # the common span itself agrees
+    assert report.row("time_s").max_abs_error == pytest.approx(5.0)
+
+
+def test_one_sample_shorter_is_not_a_duration_mismatch():
+    reference = make_trace()
+    report = compare_traces(reference.iloc[:-1], reference)
+    assert report.passed and report.duration_mismatch is None
+
+
+def test_noise_within_tolerance_passes():
+    reference = make_trace()
+    obtained = reference.copy()
+    rng = np.random.default_rng(1)
+    for column in obtained.columns[1:]:
+        obtained[column] += 1e-10 * rng.standard_normal(len(obtained))  # below every default floor (2e-8 rad/s)
+    report = compare_traces(obtained, reference)
+    assert report.passed, report.format_table()
+    assert report.row("aero/alpha-deg").max_abs_error > 0
+
+
+def test_reference_at_another_rate_is_compared_on_its_time_base():
+    obtained = make_trace(rate_hz=40.0)
+    reference = make_trace(rate_hz=10.0)
+    tol = ToleranceTable(kinds={"-deg": Tolerance(1e-3, 0.0), "-rad_sec": Tolerance(1e-4, 0.0),
+                                "-ft": Tolerance(1e-3, 0.0)})
+    report = compare_traces(obtained, reference, tol)
+    assert report.passed, report.format_table()
+    assert "interpolated" in report.row("aero/alpha-deg").note
+    aligned = align_signal(obtained, reference, "aero/alpha-deg", Tolerance(1e-3, 0.0))
+    assert len(aligned.time_s) == len(reference)
+
+
+def test_nan_in_one_trace_fails():
+    reference = make_trace()
+    obtained = reference.copy()
+    obtained.loc[100, "aero/alpha-deg"] = np.nan
+    report = compare_traces(obtained, reference)
+    assert report.failing_signals == ("aero/alpha-deg",)
+    assert report.row("aero/alpha-deg").first_exceedance_s == pytest.approx(reference["time_s"][100])
+
+
+def test_tolerance_lookup_order():
+    table = ToleranceTable(default=Tolerance(1.0, 0.0), kinds={"-deg": Tolerance(2.0, 0.0), "-rad_sec": Tolerance(3.0, 0.0)},
+                           signals={"aero/alpha-deg": Tolerance(4.0, 0.0)})
+    assert table.for_signal("aero/alpha-deg").abs == 4.0
+    assert table.for_signal("aero/beta-deg").abs == 2.0
+    assert table.for_signal("velocities/q-rad_sec").abs == 3.0
+    assert table.for_signal("aero/coefficient/CL").abs == 1.0
+    with pytest.raises(AnalysisError, match="abs"):
+        Tolerance(-1.0, 0.0)
+
+
+def test_report_to_dict_is_json_ready():
+    import json
+
+    reference = make_trace()
+    obtained = reference.drop(columns=["aero/alpha-deg"])
+    data = compare_traces(obtained, reference, scenario="s").to_dict()
+    json.dumps(data, allow_nan=False)
+    assert data["missing_signals"] == ["aero/alpha-deg"] and data["passed"] is False
+
+
+def _write_other_tool_csv(trace: pd.DataFrame, path, alpha_offset_rad: float = 0.0) -> None:
+    """A history as another tool writes it: metres, radians, knots-free, 10 Hz, its own column names."""
+    every_4th = trace.iloc[::4]
+    pd.DataFrame({
+        "Time": every_4th["time_s"],
+        "alt_m": every_4th["position/h-sl-ft"] * 0.3048,
+        "alpha_rad": np.deg2rad(every_4th["aero/alpha-deg"]) + alpha_offset_rad,
+        "q_deg_s": np.rad2deg(every_4th["velocities/q-rad_sec"]),
+    }).to_csv(path, index=False)
+
+
+MAPPING = {"alt_m": "position/h-sl-ft", "alpha_rad": "aero/alpha-deg", "q_deg_s": "velocities/q-rad_sec"}
+UNITS = {"alt_m": "m->ft", "alpha_rad": "rad->deg", "q_deg_s": "deg/s->rad/s"}
+
+
+def test_csv_import_with_units_and_another_rate_compares_the_same_way(tmp_path):
+    obtained = make_trace(rate_hz=40.0)
+    _write_other_tool_csv(obtained, tmp_path / "ft.csv")
+    reference = import_csv_reference(tmp_path / "ft.csv", MAPPING, UNITS)
+    assert list(reference.columns) == ["time_s", *MAPPING.values()]
+    assert len(reference) == len(obtained[::4])
+    assert_allclose(reference["position/h-sl-ft"], obtained["position/h-sl-ft"][::4], rtol=1e-12)
+    report = compare_traces(obtained, reference, allow_extra=True)
+    assert report.passed, report.format_table()
+    assert report.extra_signals == ("attitude/psi-deg",)
+
+    _write_other_tool_csv(obtained, tmp_path / "perturbed.csv", alpha_offset_rad=np.deg2rad(0.05))
+    perturbed = compare_traces(obtained, import_csv_reference(tmp_path / "perturbed.csv", MAPPING, UNITS),
+                               allow_extra=True)
+    assert perturbed.failing_signals == ("aero/alpha-deg",)
+    assert perturbed.row("aero/alpha-deg").max_abs_error == pytest.approx(0.05, rel=1e-6)
+
+
+@pytest.mark.parametrize("conversion, value, expected", [
+    ("ft->m", 1.0, 0.3048), ("m->ft", 0.3048, 1.0), ("deg->rad", 180.0, math.pi), ("rad->deg", math.pi, 180.0),
+    ("kts->m/s", 1.0, 1852.0 / 3600.0), ("m/s->kts", 1852.0 / 3600.0, 1.0), ("kts->fps", 1.0, 1.6878098571),
+    ("fps->kts", 1.6878098571, 1.0), ("ms->s", 1500.0, 1.5),
+])
+def test_unit_conversions(tmp_path, conversion, value, expected):
+    pd.DataFrame({"Time": [0.0, 1.0], "x": [value, value]}).to_csv(tmp_path / "c.csv", index=False)
+    trace = import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, {"x": conversion})
+    assert_allclose(trace["some/x"], expected, rtol=1e-9)
+
+
+def test_csv_import_errors_name_the_column_and_choices(tmp_path):
+    pd.DataFrame({"Time": [0.0, 1.0], "x": [1.0, 2.0]}).to_csv(tmp_path / "c.csv", index=False)
+    with pytest.raises(AnalysisError, match="'y'"):
+        import_csv_reference(tmp_path / "c.csv", {"y": "some/y"})
+    with pytest.raises(AnalysisError, match="unknown unit conversion 'furlong->m'.*m->ft"):
+        import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, {"x": "furlong->m"})
+    with pytest.raises(AnalysisError, match="no column 'T'"):
+        import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, time_column="T")
+
+
+def test_plot_and_junit(tmp_path):
+    reference = make_trace()
+    obtained = reference.copy()
+    obtained["aero/alpha-deg"] += 0.1
+    report = compare_traces(obtained, reference, scenario="bumped")
+    aligned = align_signal(obtained, reference, "aero/alpha-deg", Tolerance(1e-6, 1e-6))
+    path = plot_signal_regression(aligned, tmp_path / f"{sanitise_signal_name('aero/alpha-deg')}.png")
+    assert path.name == "aero_alpha-deg.png" and path.stat().st_size > 10_000
+    ok = compare_traces(reference, reference, scenario="fine")
+    write_junit([report, ok], tmp_path / "junit.xml")
+    root = ET.parse(tmp_path / "junit.xml").getroot()
+    cases = {case.get("name"): case for case in root.iter("testcase")}
+    assert set(cases) == {"bumped", "fine"}
+    assert "aero/alpha-deg" in cases["bumped"].find("failure").get("message")
+    assert cases["fine"].find("failure") is None
+    assert root.get("failures") == "1"

@@ -1,0 +1,239 @@
+"""Reference histories: every shipped scenario matches its reference; perturbations are caught."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from runner import cli_check
+from runner.pytest_plugin import scenario_regression  # noqa: F401  (the fixture)
+from runner.references import (
+    MANIFEST_NAME, META_NAME, OBTAINED_NAME, REFERENCES_DIR, TRACE_NAME, ReferenceMeta, check_scenario_reference,
+    list_references, load_manifest, read_reference, scenario_files,
+)
+from runner.scenario import load_scenario, parse_scenario
+from sortie.errors import AnalysisError, RegressionMismatch
+
+ROOT = Path(__file__).resolve().parents[2]
+PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
+SHIPPED = scenario_files(ROOT / "scenarios")
+
+
+def cli(*argv: str) -> int:
+    """``sortie check ARGV`` through the module's own parser (runner/cli.py wires it in)."""
+    parser = argparse.ArgumentParser(prog="sortie")
+    cli_check.add_commands(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["check", *argv])
+    return args.handler(args)
+
+
+@pytest.fixture
+def store(tmp_path) -> Path:
+    """A copy of the manifest and the F-18 pulse's reference, so failures write into tmp_path."""
+    folder = tmp_path / "references"
+    folder.mkdir()
+    shutil.copy(REFERENCES_DIR / MANIFEST_NAME, folder / MANIFEST_NAME)
+    shutil.copytree(REFERENCES_DIR / "f18-elevator-pulse", folder / "f18-elevator-pulse",
+                    ignore=shutil.ignore_patterns("obtained*", "*.png"))
+    return folder
+
+
+def perturbed(tmp_path: Path, old: str, new: str):
+    """The F-18 pulse scenario with one piece of text replaced (same name, so same reference)."""
+    text = PULSE.read_text(encoding="utf-8")
+    assert old in text
+    path = tmp_path / "perturbed.toml"
+    path.write_text(text.replace(old, new, 1), encoding="utf-8")
+    return load_scenario(path)
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_shipped_scenario_matches_its_reference(name, tmp_path):
+    if name not in list_references(REFERENCES_DIR):
+        pytest.skip(f"{name} has no reference yet (sortie check --update {SHIPPED[name]})")
+    result = check_scenario_reference(load_scenario(SHIPPED[name]), REFERENCES_DIR, tmp_path)
+    assert result.passed, result.report.format_table(failing_only=True)
+    meta = read_reference(REFERENCES_DIR, name).meta
+    assert meta.origin == "sortie" and meta.scenario_file == SHIPPED[name].relative_to(ROOT).as_posix()
+
+
+def test_shipped_references_are_small():
+    size = sum(p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}"))
+    assert 0 < size < 20e6
+
+
+def test_larger_elevator_pulse_fails_naming_the_pitch_signals(store, tmp_path):
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 2.2")
+    result = check_scenario_reference(scenario, store, tmp_path / "runs")
+    report = result.report
+    assert not report.passed
+    failing = set(report.failing_signals)
+    assert {"aero/alpha-deg", "velocities/q-rad_sec", "fcs/elevator-pos-deg", "fcs/elevator-cmd-norm"} <= failing
+    alpha = report.row("aero/alpha-deg")
+    assert 1.0 <= alpha.first_exceedance_s < 1.2  # the pulse starts at 1 s
+    assert alpha.max_abs_error > 0.3  # 10 % more pulse on a ~5-deg alpha excursion
+    assert report.row("aero/alpha-deg").max_abs_error > 1e3 * report.row("aero/beta-deg").max_abs_error
+    # 2.2 deg takes alpha below the model's -5 deg: the run stops at about 3 s
+    assert "time_s" in failing and "shorter" in report.duration_mismatch
+    assert any("this run stopped" in flag for flag in report.provenance_flags)
+    assert any("scenario file changed" in flag for flag in report.provenance_flags)
+    folder = store / "f18-elevator-pulse"
+    assert result.obtained_path == folder / OBTAINED_NAME and result.obtained_path.is_file()
+    assert folder / "aero_alpha-deg.png" in result.plot_paths
+    assert (folder / "velocities_q-rad_sec.png").is_file()
+
+
+def test_smaller_elevator_pulse_fails_over_the_whole_run(store, tmp_path):
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
+    report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
+    assert report.duration_mismatch is None and "time_s" not in report.failing_signals
+    assert {"aero/alpha-deg", "velocities/q-rad_sec", "attitude/theta-deg", "position/h-sl-ft"} <= set(report.failing_signals)
+    assert 1.0 <= report.row("aero/alpha-deg").first_exceedance_s < 1.2  # pulse at 1 s, through the actuator
+    assert "interpolated" not in report.row("aero/alpha-deg").note  # same time stamps
+
+
+def test_thrust_perturbation_fails_on_the_throttle(store, tmp_path):
+    scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\nthrust_scale = 1.001")
+    report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
+    # The trim absorbs 0.1 % more thrust with 0.1 % less throttle: the same thrust, so the same
+    # flight to within the tolerances; the report names the one signal that moved.
+    assert report.failing_signals == ("fcs/throttle-cmd-norm",)
+    assert report.row("fcs/throttle-cmd-norm").first_exceedance_s == 0.0
+
+
+def test_cg_shift_fails_on_trim_and_pitch_signals(store, tmp_path):
+    scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\ncg_shift_x_in = 0.5")
+    failing = set(check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report.failing_signals)
+    assert {"fcs/pitch-trim-cmd-norm", "aero/alpha-deg", "attitude/theta-deg", "velocities/q-rad_sec"} <= failing
+
+
+def test_change_within_tolerance_passes(store, tmp_path):
+    scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\nthrust_scale = 1.000000000001")
+    result = check_scenario_reference(scenario, store, tmp_path / "runs")
+    assert result.passed, result.report.format_table(failing_only=True)
+    assert any("scenario file changed" in flag for flag in result.report.provenance_flags)
+    assert result.obtained_path is None and not list((store / "f18-elevator-pulse").glob("*.png"))
+
+
+def test_update_writes_trace_and_complete_metadata(tmp_path):
+    refs = tmp_path / "refs"
+    assert cli(str(ROOT / "scenarios" / "pss-aileron-roll.toml"), "--update", "--references", str(refs),
+               "--out", str(tmp_path / "runs")) == 0
+    data = json.loads((refs / "pss-aileron-roll" / META_NAME).read_text())
+    assert set(data) == set(ReferenceMeta.__dataclass_fields__)
+    import jsbsim
+
+    from runner.fdm import resolve_aircraft
+    from sortie import __version__
+
+    assert data["jsbsim_version"] == jsbsim.__version__ and data["sortie_version"] == __version__
+    assert data["aircraft_hash"] == resolve_aircraft("pss").file_hash()
+    assert data["scenario_hash"] == load_scenario(ROOT / "scenarios" / "pss-aileron-roll.toml").scenario_hash()
+    assert data["created_utc"] and data["run_status"] == "completed" and data["origin"] == "sortie"
+    trace = pd.read_parquet(refs / "pss-aileron-roll" / TRACE_NAME)
+    assert list(trace.columns[1:]) == data["signals"] and len(trace) == data["samples"]
+    # and with no FILE, check finds it by name and passes
+    assert cli("--references", str(refs), "--out", str(tmp_path / "runs")) == 0
+
+
+def test_reference_from_another_jsbsim_version_and_model_is_flagged(store, tmp_path):
+    meta_path = store / "f18-elevator-pulse" / META_NAME
+    data = json.loads(meta_path.read_text())
+    data.update(jsbsim_version="1.2.0", aircraft_hash="0" * 64)
+    meta_path.write_text(json.dumps(data))
+    report = check_scenario_reference(load_scenario(PULSE), store, tmp_path / "runs").report
+    assert report.passed  # the histories still agree: flagged, not failed
+    import jsbsim
+
+    assert f"reference made with jsbsim 1.2.0, this run {jsbsim.__version__}" in report.provenance_flags
+    assert any(flag.startswith("aircraft model f18 changed") for flag in report.provenance_flags)
+
+
+def test_junit_and_exit_status(store, tmp_path, capsys):
+    junit = tmp_path / "junit.xml"
+    path = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 2.2").source_path
+    assert cli(str(path), "--references", str(store), "--out", str(tmp_path / "runs"), "--junit", str(junit),
+               "--no-plots") == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "aero/alpha-deg" in out
+    case = ET.parse(junit).getroot().find("testsuite/testcase")
+    assert case.get("name") == "f18-elevator-pulse"
+    assert "aero/alpha-deg" in case.find("failure").get("message")
+    assert cli("f18-elevator-pulse", "--references", str(store), "--out", str(tmp_path / "runs"),
+               "--junit", str(junit)) == 0
+    assert ET.parse(junit).getroot().find("testsuite/testcase/failure") is None
+
+
+def test_nothing_to_check_is_bad_input(tmp_path):
+    assert cli("--references", str(tmp_path / "empty")) == 2
+
+
+def test_csv_history_from_another_tool(store, tmp_path):
+    """A 10-Hz CSV in metres and radians, as another tool writes it, imported and compared."""
+    reference = read_reference(store, "f18-elevator-pulse").trace
+    every_4th = reference.iloc[::4]
+    csv = tmp_path / "flight-test.csv"
+    frame = pd.DataFrame({"t": every_4th["time_s"], "alt_m": every_4th["position/h-sl-ft"] * 0.3048,
+                          "alpha_rad": np.deg2rad(every_4th["aero/alpha-deg"]),
+                          "/fdm/jsbsim/velocities/q-rad_sec": every_4th["velocities/q-rad_sec"]})
+    frame.to_csv(csv, index=False)
+    mapping = tmp_path / "map.toml"
+    mapping.write_text('time_column = "t"\n[columns]\n'
+                       '"alt_m" = { signal = "position/h-sl-ft", convert = "m->ft" }\n'
+                       '"/fdm/jsbsim/velocities/q-rad_sec" = "velocities/q-rad_sec"\n')
+    common = ("--references", str(store), "--out", str(tmp_path / "runs"))
+    # mapping file plus one --map; the obtained trace (40 Hz) is interpolated onto the CSV's 10 Hz
+    assert cli(str(PULSE), "--against", str(csv), "--mapping", str(mapping),
+               "--map", "alpha_rad=aero/alpha-deg:rad->deg", *common) == 0
+    frame["alpha_rad"] += np.deg2rad(0.01) * (frame["t"] > 50)
+    frame.to_csv(tmp_path / "perturbed.csv", index=False)
+    assert cli(str(PULSE), "--against", str(tmp_path / "perturbed.csv"), "--mapping", str(mapping),
+               "--map", "alpha_rad=aero/alpha-deg:rad->deg", *common) == 1
+    # stored as the scenario's reference, then checked like any other (extra signals allowed)
+    assert cli(str(PULSE), "--against", str(csv), "--map", "t=time_s", "--map", "alpha_rad=aero/alpha-deg:rad->deg",
+               "--update", *common) == 0
+    imported = read_reference(store, "f18-elevator-pulse")
+    assert imported.meta.origin == "imported" and list(imported.trace.columns) == ["time_s", "aero/alpha-deg"]
+    result = check_scenario_reference(load_scenario(PULSE), store, tmp_path / "runs")
+    assert result.passed and "imported" in result.report.provenance_flags[0]
+
+
+def test_manifest_overrides_and_unknown_keys(store, tmp_path):
+    manifest = store / MANIFEST_NAME
+    manifest.write_text(manifest.read_text() + '\n[scenarios."f18-elevator-pulse".tolerances]\n'
+                        '"aero/alpha-deg" = { abs = 0.5 }\n')
+    table = load_manifest(manifest).tolerances_for("f18-elevator-pulse")
+    assert (table.for_signal("aero/alpha-deg").abs, table.for_signal("aero/alpha-deg").rel) == (0.5, 0.0)
+    assert table.for_signal("aero/beta-deg").abs == 1e-6
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
+    failing = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report.failing_signals
+    assert "aero/alpha-deg" not in failing and "velocities/q-rad_sec" in failing
+    for bad, match in (("[tolerances.defualt]\nabs = 1.0\n", "unknown key 'tolerances.defualt'"),
+                       ('[tolerances.kinds]\n"-deg" = { abs = 1.0, rell = 1.0 }\n', "rell"),
+                       ('[tolerances.default]\nabs = -1.0\n', "abs = -1.0")):
+        manifest.write_text(bad)
+        with pytest.raises(AnalysisError, match=match):
+            load_manifest(manifest)
+
+
+def test_fixture_passes_and_raises_with_the_report(scenario_regression, store, tmp_path):
+    report = scenario_regression.check("f18-elevator-pulse")
+    assert report.passed
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 2.2")
+    with pytest.raises(RegressionMismatch, match=r"(?s)f18-elevator-pulse: FAIL.*aero/alpha-deg.*obtained history"):
+        scenario_regression.check(scenario, references_dir=store, plots=False)
+    assert isinstance(RegressionMismatch("x"), AssertionError)
+
+
+def test_parse_scenario_in_memory_is_checkable(store, tmp_path):
+    """A Scenario built from text (no file) checks too; its hash differs so it is flagged."""
+    scenario = parse_scenario(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 100.0"))
+    report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
+    assert report.failing_signals == ("time_s",) and "shorter" in report.duration_mismatch
