@@ -7,80 +7,24 @@ import argparse
 import json
 from pathlib import Path
 
-from analysis.flying_qualities import CATEGORIES, CLASSES, estimate_n_alpha, grade_flying_qualities
-from analysis.identification import identify_modes
-from analysis.linear_modes import classify_modes
-from analysis.mode_comparison import compare_modes
-from runner.linearize import linearize_scenario
-from runner.run import BASELINE_RUN_NAME
-from runner.run_record import read_run_record
-from runner.scenario import load_scenario
-from runner.trace_writer import read_trace
-from sortie.errors import AnalysisError, SortieError
 
 def add_commands(subparsers) -> None:
     modes = subparsers.add_parser("modes", help="identify a run's modes and compare them with the linearization")
     modes.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (from sortie run)")
-    modes.add_argument("--class", dest="aircraft_class", choices=CLASSES, default="IV",
-                       help="aircraft class for flying qualities (default IV, fighters)")
-    modes.add_argument("--category", choices=CATEGORIES, default="A", help="flight-phase category (default A)")
+    modes.add_argument("--class", dest="aircraft_class", default="IV",
+                       help="aircraft class for flying qualities: I, II-C, II-L, III or IV (default IV, fighters)")
+    modes.add_argument("--category", default="A", help="flight-phase category: A, B or C (default A)")
     modes.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
     modes.add_argument("--json", action="store_true", help="print the result as JSON")
     modes.set_defaults(handler=_modes)
 
 
-def analyse_run(run_dir: Path, aircraft_class: str = "IV", category: str = "A", linearize: bool = True) -> dict:
-    """Identify, compare and grade one run; the result as JSON-ready data (also in modes.json)."""
-    try:
-        trace = read_trace(run_dir)
-    except FileNotFoundError as exc:
-        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
-    baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
-    estimates = identify_modes(trace, baseline=baseline)
-    notes = [] if baseline is None else ["baseline companion run subtracted"]
-    linear = None
-    if linearize:
-        linear, note = _linear_modes(run_dir)
-        notes += [note] if note else []
-    comparison = compare_modes(estimates, linear)
-    n_alpha = None
-    if any(e.axis == "longitudinal" for e in estimates):
-        try:
-            n_alpha = estimate_n_alpha(trace)
-        except AnalysisError as exc:
-            notes.append(f"CAP not graded: {exc}")
-    qualities = grade_flying_qualities(estimates, aircraft_class, category, n_alpha)
-    result = {
-        "run_dir": str(run_dir),
-        "estimates": [e.to_dict() for e in estimates],
-        "linearized": linear.to_dict() if linear is not None else None,
-        "comparison": comparison.to_dict(),
-        "n_alpha_g_per_rad": n_alpha,
-        "flying_qualities": qualities.to_dict(),
-        "notes": notes,
-    }
-    (run_dir / "modes.json").write_text(json.dumps(result, indent=2, default=_json_default) + "\n")
-    return result
-
-
-def _linear_modes(run_dir: Path):
-    record = read_run_record(run_dir)
-    path = record.get("scenario_path")
-    if not path or not str(path).endswith(".toml") or not Path(path).is_file():
-        return None, f"no linearization: the run's scenario file {path!r} is not available"
-    scenario = load_scenario(path)
-    if scenario.scenario_hash() != record.get("scenario_hash"):
-        return None, f"no linearization: {path} has changed since the run (hash differs)"
-    try:
-        return classify_modes(linearize_scenario(scenario)), ""
-    except SortieError as exc:
-        return None, f"no linearization: {exc}"
-
-
 def _modes(args: argparse.Namespace) -> int:
+    from runner.mode_analysis import analyse_run, json_default
+
     result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize)
     if args.json:
-        print(json.dumps(result, indent=2, default=_json_default))
+        print(json.dumps(result, indent=2, default=json_default))
         return 0
     for estimate in result["estimates"]:
         print(f"{estimate['axis']}: inputs {', '.join(estimate['inputs'])}; outputs {', '.join(estimate['outputs'])}; "
@@ -106,9 +50,3 @@ def _modes(args: argparse.Namespace) -> int:
 
 def _fmt(value, spec):
     return format(value, spec) if value is not None else format("-", ">" + spec.split(".")[0].rstrip("fg"))
-
-
-def _json_default(value):
-    if isinstance(value, complex):
-        return [value.real, value.imag]
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")

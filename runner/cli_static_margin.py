@@ -6,7 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-from runner.static_margin import DEFAULT_STATIC_MARGINS, PULSE_DEG, run_static_margin_study
 
 _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]", 1.0, "+.2f"),
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
@@ -17,15 +16,18 @@ def add_commands(subparsers) -> None:
     study = subparsers.add_parser("static-margin", help="F-18 coefficient curves and elevator pulses at several CG positions")
     study.add_argument("--out", type=Path, default=Path("runs/static-margin"), metavar="DIR",
                        help="where runs, plot and table go (default runs/static-margin)")
-    study.add_argument("--margins", type=float, nargs="+", default=list(DEFAULT_STATIC_MARGINS), metavar="SM",
+    study.add_argument("--margins", type=float, nargs="+", metavar="SM",
                        help="static margins to fly, fractions of the chord (default 0.10 0.0582 0.03 0.01)")
-    study.add_argument("--pulse-deg", type=float, default=PULSE_DEG, help=f"elevator pulse [deg] (default {PULSE_DEG})")
+    study.add_argument("--pulse-deg", type=float, help="elevator pulse [deg] (default 0.25)")
     study.add_argument("--json", action="store_true", help="print the result as JSON")
     study.set_defaults(handler=_static_margin)
 
 
 def _static_margin(args: argparse.Namespace) -> int:
-    study = run_static_margin_study(args.out, tuple(args.margins), args.pulse_deg)
+    from runner.static_margin import DEFAULT_STATIC_MARGINS, PULSE_DEG, run_static_margin_study
+
+    study = run_static_margin_study(args.out, tuple(args.margins or DEFAULT_STATIC_MARGINS),
+                                    PULSE_DEG if args.pulse_deg is None else args.pulse_deg)
     if args.json:
         print(json.dumps(study.to_dict(), indent=2))
         return 0

@@ -7,7 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-from runner.sweep import load_sweep, run_sweep
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -43,6 +42,8 @@ def _positive_int(text: str) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from runner.sweep import load_sweep, run_sweep
+
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 

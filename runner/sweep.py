@@ -561,7 +561,7 @@ class _CaseContext:
 
     def modes(self) -> dict[str, dict]:
         if self._modes is None:
-            from runner.cli_modes import analyse_run
+            from runner.mode_analysis import analyse_run
 
             try:
                 analysis = analyse_run(self.run_dir, linearize=False)

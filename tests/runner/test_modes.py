@@ -9,7 +9,7 @@ import pytest
 
 from analysis.flying_qualities import estimate_n_alpha
 from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from runner.cli_modes import analyse_run
+from runner.mode_analysis import analyse_run
 from runner.run import run_scenario
 from runner.scenario import load_scenario, parse_scenario
 
