@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from runner import cli_check, cli_linear, cli_linearize, cli_modes, cli_static_margin, cli_sweep
+from runner import cli_check, cli_linear, cli_linearize, cli_modes, cli_roll, cli_static_margin, cli_sweep
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -65,6 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     cli_static_margin.add_commands(commands)
     cli_sweep.add_commands(commands)
     cli_check.add_commands(commands)
+    cli_roll.add_commands(commands)
     return parser
 
 
