@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from runner import cli_check, cli_linear, cli_linearize, cli_modes, cli_roll, cli_static_margin, cli_sweep
+from runner import cli_check, cli_linear, cli_linearize, cli_modes, cli_roll, cli_static_margin, cli_sweep, cli_view
 from sortie.errors import SortieError
 
 EXIT_OK = 0
@@ -54,6 +54,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
     run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
+    run.add_argument("--live", action="store_true",
+                     help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
+    run.add_argument("--rrd", metavar="PATH", default=None,
+                     help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
+    run.add_argument("--port", type=int, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
     run.set_defaults(handler=_run)
 
     validate = commands.add_parser("validate", help="check scenario files without running them")
@@ -66,6 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     cli_sweep.add_commands(commands)
     cli_check.add_commands(commands)
     cli_roll.add_commands(commands)
+    cli_view.add_commands(commands)
     return parser
 
 
@@ -78,16 +84,38 @@ def _run(args: argparse.Namespace) -> int:
     from runner.runscript import check_script, is_jsbsim_script, run_script
     from runner.scenario import load_scenario
 
+    rerun = args.live or args.rrd is not None
+    sinks = []
+
+    def sink_for(name: str):  # made when the run starts: a fresh recording per run
+        if not rerun:
+            return None
+        from pathlib import Path
+
+        from runner.rerun_sink import RerunSink
+
+        rrd = None
+        if args.rrd is not None:
+            rrd = Path(args.rrd) / f"{name}.rrd" if len(args.files) > 1 else Path(args.rrd)
+        sink = RerunSink(name, live=args.live, rrd_path=rrd, port=args.port + len(sinks), linger=True)
+        sinks.append(sink)
+        return sink
+
     jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
     for path in args.files:
         if is_jsbsim_script(path):
+            if rerun:
+                print(f"sortie run: error: {path}: --live and --rrd need a scenario file, not a JSBSim script",
+                      file=sys.stderr)
+                return EXIT_BAD_INPUT
             info = check_script(path)
             jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report)))
         else:
             scenario = load_scenario(path)
             check_scenario(scenario)
             jobs.append((scenario.name, scenario.duration_s,
-                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report)))
+                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report,
+                                                                        sink=sink_for(scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
     results = []
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
@@ -111,6 +139,10 @@ def _run(args: argparse.Namespace) -> int:
                       f"{record.wall_time_s:.2f}", str(result.run_dir))
     Console(quiet=args.quiet).print(table)
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
+    if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
+        from runner.rerun_sink import wait_while_serving
+
+        wait_while_serving(sinks, wait=not any(r.record.status == "interrupted" for r in results))
     return EXIT_FAILURE if failed else EXIT_OK
 
 

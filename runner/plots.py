@@ -27,15 +27,15 @@ _DPI = 100
 
 # Each signal: the JSBSim properties that can supply it, most preferred first, with the factor
 # that converts the property's unit to the unit shown.
-_ELEVATOR = (("fcs/elevator-pos-deg", 1.0), ("fcs/elevator-pos-rad", _DEG))
-_AILERON = (("fcs/aileron-pos-deg", 1.0), ("fcs/aileron-pos-rad", _DEG), ("fcs/left-aileron-pos-deg", 1.0))
-_RUDDER = (("fcs/rudder-pos-deg", 1.0), ("fcs/rudder-pos-rad", _DEG))
-_THROTTLE = (("fcs/throttle-cmd-norm", 1.0),)
+ELEVATOR_SOURCES = (("fcs/elevator-pos-deg", 1.0), ("fcs/elevator-pos-rad", _DEG))
+AILERON_SOURCES = (("fcs/aileron-pos-deg", 1.0), ("fcs/aileron-pos-rad", _DEG), ("fcs/left-aileron-pos-deg", 1.0))
+RUDDER_SOURCES = (("fcs/rudder-pos-deg", 1.0), ("fcs/rudder-pos-rad", _DEG))
+THROTTLE_SOURCES = (("fcs/throttle-cmd-norm", 1.0),)
 _NORTH_M = "position/distance-from-start-lat-mt"
 _EAST_M = "position/distance-from-start-lon-mt"
 
 # (key, panel title, y label, sources, grid row, first column, last column + 1)
-_TIME_PANELS = (
+TIME_PANELS = (
     ("mach", "Mach number", "Mach [-]", (("velocities/mach", 1.0),), 1, 0, 1),
     ("alpha", "angle of attack", "alpha [deg]", (("aero/alpha-deg", 1.0), ("aero/alpha-rad", _DEG)), 1, 1, 2),
     ("q", "pitch rate", "q [deg/s]", (("velocities/q-rad_sec", _DEG),), 1, 2, 3),
@@ -104,7 +104,7 @@ def _draw_run(figure: Figure, trace: pd.DataFrame, title: str, events: Sequence[
     axes["controls"] = controls
     _draw_controls(controls, trace, time_s)
 
-    for key, panel_title, ylabel, sources, row, first, last in _TIME_PANELS:
+    for key, panel_title, ylabel, sources, row, first, last in TIME_PANELS:
         ax = figure.add_subplot(grid[row, first:last], sharex=controls)
         axes[key] = ax
         ax.set_title(panel_title, fontsize="medium")
@@ -133,11 +133,11 @@ def _draw_controls(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray) -> None:
     ax.set_title("control inputs", fontsize="medium")
     ax.set_ylabel("surface position [deg]")
     lines = []
-    for name, sources in (("elevator", _ELEVATOR), ("aileron", _AILERON), ("rudder", _RUDDER)):
+    for name, sources in (("elevator", ELEVATOR_SOURCES), ("aileron", AILERON_SOURCES), ("rudder", RUDDER_SOURCES)):
         found = _signal(trace, sources)
         if found is not None:
             lines += ax.plot(time_s, found[1], linewidth=1.0, label=f"{name} ({found[0]})")
-    throttle = _signal(trace, _THROTTLE)
+    throttle = _signal(trace, THROTTLE_SOURCES)
     if throttle is not None:
         twin = ax.twinx()
         twin.set_ylabel("throttle command [-]")
@@ -146,7 +146,7 @@ def _draw_controls(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray) -> None:
     if lines:
         ax.legend(lines, [line.get_label() for line in lines], loc="upper right", fontsize="small")
     else:
-        _not_logged(ax, _ELEVATOR + _AILERON + _RUDDER + _THROTTLE)
+        _not_logged(ax, ELEVATOR_SOURCES + AILERON_SOURCES + RUDDER_SOURCES + THROTTLE_SOURCES)
 
 
 def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[tuple[str, float]]) -> None:

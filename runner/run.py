@@ -92,6 +92,7 @@ def run_scenario(
     out_dir: Path | str = "runs",
     on_progress: Callable[[float, float], None] | None = None,
     plot: bool = True,
+    sink=None,
 ) -> RunResult:
     """Fly ``scenario`` and write its run directory ``out_dir/<scenario name>``.
 
@@ -105,6 +106,10 @@ def run_scenario(
         Called about ten times per simulated second with (simulated time [s], duration [s]).
     plot
         Draw ``plot.png`` (the slowest part of a short run: about 1 s).
+    sink
+        Also send the run there as it flies (a :class:`runner.rerun_sink.RerunSink`: ``start``,
+        ``append``, ``event``, ``close``); closed when the run ends, however it ends. Without
+        one the step loop is unchanged.
 
     Raises
     ------
@@ -127,7 +132,7 @@ def run_scenario(
         _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress)
 
     result = record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s,
-                        f"{scenario.name} ({model.name})" if plot else None)
+                        f"{scenario.name} ({model.name})" if plot else None, sink=sink)
     if scenario.baseline_run:
         run_scenario(_baseline_of(scenario), result.run_dir, plot=False)
     return result
@@ -163,11 +168,14 @@ def record_run(
     fly: Callable[[TraceWriter, Path], None],
     sim_time_s: Callable[[], float],
     plot_title: str | None,
+    sink=None,
 ) -> RunResult:
     """Run ``fly`` with the run directory's trace writer and record, keeping all on any exit.
 
     ``fly`` logs into the writer and sets the record's status and stop reason; an exception,
     Ctrl-C or SIGTERM inside it ends the run as "failed" or "interrupted" with the trace so far.
+    With a ``sink`` every logged row and event also goes there, and the sink is closed (its
+    recording complete) on any exit.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     for stale in ("trace.parquet", "run.json", "plot.png"):  # a rerun replaces the previous run
@@ -179,24 +187,87 @@ def record_run(
     # SIGTERM ends the run cleanly; only the main thread may set handlers (Dask workers run
     # tasks on other threads, where the worker's own handling stays)
     on_main_thread = threading.current_thread() is threading.main_thread()
-    previous_handler = signal.signal(signal.SIGTERM, _raise_interrupted) if on_main_thread else None
+    _INTERRUPT.clear()
+    previous_handlers = ({s: signal.signal(s, _request_interrupt) for s in (signal.SIGTERM, signal.SIGINT)}
+                         if on_main_thread else {})
+    tee = None
     try:
+        if sink is not None:
+            sink.start(tuple(signals))
         with TraceWriter(run_dir, ("time_s",) + tuple(signals)) as writer:
-            fly(writer, run_dir)
+            if sink is not None:
+                tee = _SinkTee(writer, sink, record.events)
+            fly(writer if tee is None else tee, run_dir)
     except (Interrupted, KeyboardInterrupt):
         record.status, record.stop_reason = "interrupted", f"interrupted at t = {sim_time_s():.3f} s"
     except Exception as exc:  # the run failed: keep what it had and say why
         record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
     finally:
-        if on_main_thread:
-            signal.signal(signal.SIGTERM, previous_handler)
+        for signum, handler in previous_handlers.items():
+            signal.signal(signum, handler)
         record.end_time_s = sim_time_s()
         record.wall_time_s = time.perf_counter() - started
         record.write(run_dir)
+        if sink is not None:
+            _close_sink(sink, tee, record)
     trace = read_trace(run_dir)
     if plot_title is not None:
         plot_run(trace, plot_title, run_dir / "plot.png", [(e.name, e.time_s) for e in record.events])
     return RunResult(run_dir=run_dir, record=record, trace=trace)
+
+
+class _SinkTee:
+    """The trace writer as ``_fly`` sees it when a sink listens: rows go to both, events follow.
+
+    The hot path is two list-like appends and a comparison; the sink is asked to send, and run
+    events are forwarded, once per ``sink.batch_s`` of simulated time.
+    """
+
+    __slots__ = ("writer_append", "rows_append", "sink", "events", "forwarded", "inputs_seen", "next_check",
+                 "batch_s")
+
+    def __init__(self, writer: TraceWriter, sink, events: list[EventRecord]) -> None:
+        self.writer_append, self.sink, self.events = writer.append, sink, events
+        self.rows_append = sink.append_unchecked
+        self.batch_s = sink.batch_s
+        self.forwarded = 0
+        self.inputs_seen: dict[str, set[str]] = {}
+        self.next_check = -math.inf
+
+    def append(self, row) -> None:
+        self.writer_append(row)
+        self.rows_append(row)
+        if row[0] >= self.next_check:
+            self.next_check = row[0] + self.batch_s
+            if len(self.events) > self.forwarded:
+                self.forward_events()
+            self.sink.maybe_send(row[0])
+
+    def forward_events(self) -> None:
+        for event in self.events[self.forwarded:]:
+            self.sink.event(event.name, event.time_s, event.detail)
+        self.forwarded = len(self.events)
+
+    def watch_input(self, active, t: float) -> None:
+        """Markers for an input's start and end (inputs are not run events)."""
+        seen = self.inputs_seen.setdefault(active.signal.name, set())
+        if active.start_s is not None and t >= active.start_s and "start" not in seen:
+            seen.add("start")
+            self.sink.event(f"input start: {active.signal.name}", active.start_s, active.signal.shape)
+        if active.done and "end" not in seen:
+            seen.add("end")
+            self.sink.event(f"input end: {active.signal.name}", t, "")
+
+
+def _close_sink(sink, tee: _SinkTee | None, record: RunRecord) -> None:
+    """Forward the last events and the stop reason, then close the sink (a Ctrl-C here is let pass)."""
+    try:
+        if tee is not None:
+            tee.forward_events()
+        if record.end_time_s is not None:
+            sink.event(f"end: {record.status}", record.end_time_s, record.stop_reason)
+    finally:
+        sink.close()
 
 
 class _ScenarioClock:
@@ -239,6 +310,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     progress_every = round(scenario.rate_hz)  # a progress report per simulated second
     next_log, next_progress = 0, progress_every
     run, append = fdm.run, writer.append
+    tee = writer if isinstance(writer, _SinkTee) else None  # input markers for a listening sink
     step, stop = 0, ""
     while True:
         t = step * dt
@@ -252,12 +324,15 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
         for active in inputs:
             if active.live:
                 busy = active.apply(t) or busy
+                if tee is not None:
+                    tee.watch_input(active, t)
         for controller in controllers:  # after the inputs: a running controller makes every step busy
             busy = controller.update(t, dt) or busy
         if step == next_log:
             row = [t]
             row += [read() for read in read_signals]
             append(row)
+            check_interrupt()
             stop = stop or monitor.check()
             next_log += log_every
         if stop or step == steps:
@@ -282,6 +357,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
                     row = [step * dt]
                     row += [read() for read in read_signals]
                     append(row)
+                    check_interrupt()
                     stop = monitor.check()
                     if stop:
                         break
@@ -465,5 +541,16 @@ def catalogue_of(fdm) -> set[str]:
     return {entry.split(" ")[0] for entry in fdm.get_property_catalog()}
 
 
-def _raise_interrupted(signum, frame) -> None:
-    raise Interrupted(signal.Signals(signum).name)
+_INTERRUPT: list[str] = []  # the signal that asked the current run to stop, if any
+
+
+def _request_interrupt(signum, frame) -> None:
+    """SIGINT/SIGTERM during a run: remembered, acted on at the next logged sample (so the trace
+    and every sink hold the same samples: nothing is cut half-way through a row)."""
+    _INTERRUPT.append(signal.Signals(signum).name)
+
+
+def check_interrupt() -> None:
+    """Raise :class:`Interrupted` if a run's stop was requested by a signal."""
+    if _INTERRUPT:
+        raise Interrupted(_INTERRUPT[0])

@@ -16,7 +16,7 @@ from pathlib import Path
 import jsbsim
 
 from runner.fdm import AircraftModel, captured_native_output, create_fdm, resolve_aircraft
-from runner.run import RunResult, catalogue_of, default_signals, new_run_record, record_run
+from runner.run import RunResult, catalogue_of, check_interrupt, default_signals, new_run_record, record_run
 from runner.trace_writer import TraceWriter
 from sortie.errors import ScenarioError
 
@@ -128,6 +128,7 @@ def run_script(
                         row = [fdm.get_sim_time()]
                         row += [r() for r in read]
                         writer.append(row)
+                        check_interrupt()
                     if not fdm.run():
                         break
                     frame += 1
