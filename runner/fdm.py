@@ -98,6 +98,23 @@ def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, 
     return fdm
 
 
+INTEGRATOR_PROPERTIES = {
+    "rotational": "simulation/integrator/rate/rotational",
+    "translational": "simulation/integrator/rate/translational",
+    "rotational_position": "simulation/integrator/position/rotational",
+    "translational_position": "simulation/integrator/position/translational",
+}
+
+
+def freeze_state(fdm: jsbsim.FGFDMExec) -> None:
+    """Switch every integrator off: the state holds while time, and the actuators, move on.
+
+    For evaluating the model at chosen states (coefficient curves, steady rolls).
+    """
+    for prop in INTEGRATOR_PROPERTIES.values():
+        fdm[prop] = 0  # JSBSim's eNone
+
+
 @contextlib.contextmanager
 def captured_native_output() -> Iterator[list[str]]:
     """Capture what JSBSim's C++ code prints to standard output (the trimmer talks there).

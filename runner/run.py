@@ -24,7 +24,7 @@ import pandas as pd
 from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraft_table
 from aircraft.table import CONTROL_SURFACES, DeflectionMap
 from runner.controllers import ActiveController
-from runner.fdm import AircraftModel, create_fdm, resolve_aircraft
+from runner.fdm import INTEGRATOR_PROPERTIES, AircraftModel, create_fdm, resolve_aircraft
 from runner.inputs import input_offset
 from runner.plots import plot_run
 from runner.run_record import EventRecord, RunRecord
@@ -49,12 +49,6 @@ DEFAULT_SIGNAL_CHOICES = (
         "position/distance-from-start-lat-mt", "position/distance-from-start-lon-mt",
     )),
 )
-INTEGRATOR_PROPERTIES = {
-    "rotational": "simulation/integrator/rate/rotational",
-    "translational": "simulation/integrator/rate/translational",
-    "rotational_position": "simulation/integrator/position/rotational",
-    "translational_position": "simulation/integrator/position/translational",
-}
 SURFACE_TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm", "rudder": "fcs/yaw-trim-cmd-norm"}
 BASELINE_RUN_NAME = "baseline"  # the companion run's folder inside the run directory
 

@@ -23,7 +23,7 @@ from aircraft import load_aircraft_table
 from analysis.identification import identify_modes
 from analysis.linear_modes import classify_modes
 from analysis.static_margin import NeutralPoint, find_neutral_point, plot_static_margin_study, trim_alpha_deg
-from runner.fdm import create_fdm
+from runner.fdm import create_fdm, freeze_state
 from runner.linearize import linearize_scenario
 from runner.run import run_scenario
 from runner.scenario import Scenario, load_scenario, parse_scenario
@@ -58,9 +58,7 @@ def coefficient_curves(cg_shifts_in, elevator_deg: float, aircraft: str = "f18",
     """
     fdm = create_fdm(aircraft)
     elevator = load_aircraft_table(aircraft).deflection_map("elevator")
-    for prop in ("simulation/integrator/rate/rotational", "simulation/integrator/rate/translational",
-                 "simulation/integrator/position/rotational", "simulation/integrator/position/translational"):
-        fdm[prop] = 0  # no integration: the state holds while the elevator actuator settles
+    freeze_state(fdm)  # the state holds while the elevator actuator settles
     reference_x_in = fdm["metrics/aero-rp-x-in"]
     chord_ft = fdm["metrics/cbarw-ft"]
     rows = []

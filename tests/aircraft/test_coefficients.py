@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from runner.fdm import freeze_state
+
 N_STATES = 1200
 # Both sides compute the same arithmetic in double precision; 1e-9 relative leaves room only for
 # operation-order rounding. Coefficients that pass through zero also get a tiny absolute floor.
@@ -51,9 +53,7 @@ def pss_reference(a, b, de, da, dr, phat, qhat, rhat):
 
 def _sample_states(fdm, rng):
     """Yield JSBSim at random states: the state frozen (no integration), surfaces settled."""
-    for prop in ("simulation/integrator/rate/rotational", "simulation/integrator/rate/translational",
-                 "simulation/integrator/position/rotational", "simulation/integrator/position/translational"):
-        fdm[prop] = 0  # eNone: the state holds while the actuators move
+    freeze_state(fdm)  # the state holds while the actuators move
     for _ in range(N_STATES):
         fdm["ic/h-sl-ft"] = rng.uniform(0, 20000)
         fdm["ic/vt-fps"] = rng.uniform(150, 900)
