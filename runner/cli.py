@@ -132,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
             progress.remove_task(task)
     table = Table(title="sortie run")
     for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
-        table.add_column(column)
+        table.add_column(column, overflow="fold")
     for result in results:
         record = result.record
         table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
