@@ -18,6 +18,7 @@ CONTROL_SURFACES = ("elevator", "aileron", "rudder")
 _TOP_KEYS = {
     "aircraft": True, "provenance": True, "metrics": True, "mass": True, "reference_points": True,
     "propulsion": True, "controls": True, "symbols": True, "coefficients": True,
+    "ground_reactions": False, "store_stations": False,
 }
 _QUANTITY_KEYS = {"value": True, "unit": True, "source": False}
 _SECTION_KEYS = {
@@ -39,6 +40,25 @@ _COEFFICIENT_KEYS = {
     "formula": False, "alpha_deg": False, "piecewise_in": False, "branches": False,
 }
 _BRANCH_KEYS = {"alpha_deg": True, "formula": True}
+_GEAR_KEYS = {
+    "source": True, "wheelbase": True, "wheel_track": True, "cg_height": True, "static_compression": True,
+    "nose_load_fraction": True, "damping_ratio": True, "static_friction": True, "dynamic_friction": True,
+    "rolling_friction": True, "nose_max_steer_deg": True, "structure": False,
+}
+_GEAR_LENGTHS = ("wheelbase", "wheel_track", "cg_height", "static_compression")
+_STRUCTURE_KEYS = {"name": True, "location": True, "source": True}
+_STATION_KEYS = {"name": True, "location": True, "source": True}
+# Point mass 0 is the ballast (mass_scale); store station i (from 0) is point mass i + 1.
+STORE_WEIGHT_PROPERTY = "inertia/pointmass-weight-lbs[{index}]"
+
+
+@dataclass(frozen=True)
+class StoreStation:
+    """Where a store hangs: a point mass of the model, empty (0 lb) until a scenario loads it."""
+
+    name: str
+    location_m: tuple[float, float, float]  # structural frame (x aft, y right, z up) from the reference CG
+    weight_property: str  # JSBSim property of its point-mass weight [lbs]
 
 
 @dataclass(frozen=True)
@@ -100,6 +120,15 @@ class AircraftTable:
         """The pilot-command to deflection map of "elevator", "aileron" or "rudder"."""
         return DeflectionMap(*self.data["controls"][surface]["deflection_at_full_command_deg"])
 
+    def store_stations(self) -> tuple[StoreStation, ...]:
+        """The model's store stations, in point-mass order (none if the table has no stations)."""
+        to_m = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}[self.data["reference_points"]["unit"]]
+        return tuple(
+            StoreStation(entry["name"], tuple(to_m * float(v) for v in entry["location"]),
+                         STORE_WEIGHT_PROPERTY.format(index=i + 1))
+            for i, entry in enumerate(self.data.get("store_stations", ()))
+        )
+
     def symbol_properties(self) -> dict[str, str]:
         """Symbol -> JSBSim property, coefficient names included (they may be used by later ones)."""
         symbols = {name: entry["property"] for name, entry in self.data["symbols"].items()}
@@ -144,6 +173,11 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
         _check_vector(data["reference_points"][point], f"{path}: reference_points.{point}")
     _check_vector(data["propulsion"]["location"], f"{path}: propulsion.location")
     _check_controls(data["controls"], path)
+    if "ground_reactions" in data:
+        _check_gear(data["ground_reactions"], path)
+    for i, station in enumerate(data.get("store_stations", ())):
+        _check_keys(station, _STATION_KEYS, f"{path}: store_stations[{i}]")
+        _check_vector(station["location"], f"{path}: store_stations[{i}].location")
     for symbol, entry in data["symbols"].items():
         _check_keys(entry, _SYMBOL_KEYS, f"{path}: symbols.{symbol}")
 
@@ -170,6 +204,24 @@ def _check_controls(controls: dict[str, Any], path: Path) -> None:
         if _check_number(entry["rate_limit_deg_s"], f"{where}.rate_limit_deg_s") <= 0:
             raise ModelError(f"{where}.rate_limit_deg_s: {entry['rate_limit_deg_s']} must be positive")
     _check_keys(controls["throttle"], _THROTTLE_KEYS, f"{path}: controls.throttle")
+
+
+def _check_gear(gear: dict[str, Any], path: Path) -> None:
+    where = f"{path}: ground_reactions"
+    _check_keys(gear, _GEAR_KEYS, where)
+    for key in _GEAR_LENGTHS:
+        _check_keys(gear[key], _QUANTITY_KEYS, f"{where}.{key}")
+        if gear[key]["unit"] != "M" or _check_number(gear[key]["value"], f"{where}.{key}.value") <= 0:
+            raise ModelError(f"{where}.{key}: expected a positive length in M, got {gear[key]!r}")
+    for key in ("nose_load_fraction", "damping_ratio", "static_friction", "dynamic_friction",
+                "rolling_friction", "nose_max_steer_deg"):
+        if _check_number(gear[key], f"{where}.{key}") < 0:
+            raise ModelError(f"{where}.{key}: {gear[key]!r} must not be negative")
+    if not 0.0 < gear["nose_load_fraction"] < 1.0:
+        raise ModelError(f"{where}.nose_load_fraction: {gear['nose_load_fraction']!r} must lie in (0, 1)")
+    for i, point in enumerate(gear.get("structure", ())):
+        _check_keys(point, _STRUCTURE_KEYS, f"{where}.structure[{i}]")
+        _check_vector(point["location"], f"{where}.structure[{i}].location")
 
 
 def _parse_coefficient(entry: dict[str, Any], index: int, path: Path) -> Coefficient:

@@ -67,8 +67,80 @@
         <z>0.0</z>
       </location>
     </pointmass>
+    <!-- Store station centerline, point mass 1: empty until a scenario loads a store (assumption: the centreline pylon, 1 m below the reference CG). -->
+    <pointmass name="store station centerline">
+      <weight unit="LBS">0.0</weight>
+      <location unit="M">
+        <x>0.0</x>
+        <y>0.0</y>
+        <z>-1.0</z>
+      </location>
+    </pointmass>
   </mass_balance>
-  <ground_reactions />
+  <ground_reactions>
+    <!-- F/A-18A/B/C/D general arrangement as published by the manufacturer and in Jane's All the World's Aircraft: wheelbase 5.42 m, wheel track 3.11 m. Wheelbase 5.42 m, track 3.11 m, CG 1.9 m above the runway at rest, nose load share 0.12, static compression 0.1 m, damping ratio 0.7. -->
+    <contact type="BOGEY" name="NOSE">
+      <!-- static load 3999.630769803293 lbs (0.12 of the weight) -->
+      <location unit="M">
+        <x>-4.7696</x>
+        <y>0.0</y>
+        <z>-2.0</z>
+      </location>
+      <static_friction>0.8</static_friction>
+      <dynamic_friction>0.5</dynamic_friction>
+      <rolling_friction>0.02</rolling_friction>
+      <spring_coeff unit="LBS/FT">12190.874586360436</spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC">1723.4653697075744</damping_coeff>
+      <max_steer unit="DEG">20.0</max_steer>
+      <brake_group>NONE</brake_group>
+      <retractable>0</retractable>
+    </contact>
+    <contact type="BOGEY" name="LEFT_MAIN">
+      <!-- static load 14665.312822612073 lbs (0.44 of the weight) -->
+      <location unit="M">
+        <x>0.6504</x>
+        <y>-1.555</y>
+        <z>-2.0</z>
+      </location>
+      <static_friction>0.8</static_friction>
+      <dynamic_friction>0.5</dynamic_friction>
+      <rolling_friction>0.02</rolling_friction>
+      <spring_coeff unit="LBS/FT">44699.8734833216</spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC">6319.373022261106</damping_coeff>
+      <max_steer unit="DEG">0.0</max_steer>
+      <brake_group>LEFT</brake_group>
+      <retractable>0</retractable>
+    </contact>
+    <contact type="BOGEY" name="RIGHT_MAIN">
+      <!-- static load 14665.312822612073 lbs (0.44 of the weight) -->
+      <location unit="M">
+        <x>0.6504</x>
+        <y>1.555</y>
+        <z>-2.0</z>
+      </location>
+      <static_friction>0.8</static_friction>
+      <dynamic_friction>0.5</dynamic_friction>
+      <rolling_friction>0.02</rolling_friction>
+      <spring_coeff unit="LBS/FT">44699.8734833216</spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC">6319.373022261106</damping_coeff>
+      <max_steer unit="DEG">0.0</max_steer>
+      <brake_group>RIGHT</brake_group>
+      <retractable>0</retractable>
+    </contact>
+    <contact type="STRUCTURE" name="TAIL">
+      <!-- estimate: lower lip of the engine nozzles, 6.6 m behind the main wheels and 1.65 m above the runway at rest: a tail-strike pitch angle of about 14 deg on the main wheels -->
+      <location unit="M">
+        <x>7.25</x>
+        <y>0.0</y>
+        <z>-0.25</z>
+      </location>
+      <static_friction>0.8</static_friction>
+      <dynamic_friction>0.5</dynamic_friction>
+      <rolling_friction>0.02</rolling_friction>
+      <spring_coeff unit="LBS/FT">44699.8734833216</spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC">8939.97469666432</damping_coeff>
+    </contact>
+  </ground_reactions>
   <propulsion>
     <engine file="f18_engine">
       <thruster file="direct">
