@@ -27,7 +27,7 @@ _SECTION_KEYS = {
     "metrics": {"wing_area": True, "wing_span": True, "chord": True},
     "mass": {"mass": True, "ixx": True, "iyy": True, "izz": True, "ixz": True},
     "reference_points": {"unit": True, "cg": True, "aero_reference": True, "eyepoint": True},
-    "propulsion": {"law": True, "max_thrust": True, "thrust_coefficient": True, "location": True},
+    "propulsion": {"law": True, "max_thrust": True, "thrust_coefficient": True, "location": True, "reverser": False},
 }
 _SURFACE_KEYS = {
     "command": True, "trim": True, "position": True, "deflection_at_full_command_deg": True,

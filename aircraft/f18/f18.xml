@@ -157,9 +157,26 @@
       </thruster>
     </engine>
   </propulsion>
+  <external_reactions>
+    <!-- Hypothetical thrust reverser for landing studies (the F/A-18 has none): a forward force along -x through the CG of fcs/reverse-thrust-cmd-norm (0..1) times the engine's available thrust, sigma * C_T * Tm (* thrust-scale). The lab manual's landing estimate has a reverse-thrust term. -->
+    <force name="reverser" frame="BODY" unit="LBS">
+      <location unit="M">
+        <x>0.0</x>
+        <y>0.0</y>
+        <z>0.0</z>
+      </location>
+      <direction>
+        <x>-1.0</x>
+        <y>0.0</y>
+        <z>0.0</z>
+      </direction>
+    </force>
+  </external_reactions>
   <flight_control name="f18 direct-link controls">
     <!-- Extra thrust factor for studies (1 = the source's thrust law). -->
     <property value="1.0">propulsion/thrust-scale</property>
+    <!-- Thrust reverser command, 0..1 (see external_reactions). -->
+    <property value="0.0">fcs/reverse-thrust-cmd-norm</property>
     <channel name="Elevator">
       <!-- Command > 0 is stick forward. delta_e > 0 is trailing edge down (nose-down moment, Cm_de < 0), so stick aft (command < 0) pitches the nose up. -->
       <summer name="fcs/elevator-command-sum-norm">
@@ -280,6 +297,37 @@
           </product>
         </function>
         <output>fcs/throttle-pos-norm</output>
+      </fcs_function>
+    </channel>
+    <channel name="Nose-wheel steering">
+      <!-- The pedals (rudder command plus trim) steer the nose wheel, up to its max_steer of 20.0 deg. -->
+      <pure_gain name="fcs/steering-cmd-norm">
+        <input>fcs/rudder-command-sum-norm</input>
+        <gain>1.0</gain>
+        <output>fcs/steer-cmd-norm</output>
+      </pure_gain>
+    </channel>
+    <channel name="Reverser">
+      <pure_gain name="fcs/reverse-thrust-norm">
+        <input>fcs/reverse-thrust-cmd-norm</input>
+        <gain>1.0</gain>
+        <clipto>
+          <min>0.0</min>
+          <max>1.0</max>
+        </clipto>
+      </pure_gain>
+      <fcs_function name="fcs/reverse-thrust-lbs">
+        <!-- reverse thrust = command * sigma * C_T * Tm (11199.442003764138 lbf) * thrust-scale -->
+        <function>
+          <product>
+            <property>fcs/reverse-thrust-norm</property>
+            <property>atmosphere/sigma</property>
+            <value>1.0</value>
+            <value>11199.442003764138</value>
+            <property>propulsion/thrust-scale</property>
+          </product>
+        </function>
+        <output>external_reactions/reverser/magnitude</output>
       </fcs_function>
     </channel>
   </flight_control>
