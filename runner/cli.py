@@ -138,6 +138,11 @@ def _run(args: argparse.Namespace) -> int:
         table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
                       f"{record.wall_time_s:.2f}", str(result.run_dir))
     Console(quiet=args.quiet).print(table)
+    for result in results:  # the figures a take-off or landing scenario reports
+        if result.record.field_performance:
+            from runner.field_performance import summary_line
+
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from runner.rerun_sink import wait_while_serving

@@ -10,7 +10,24 @@ kind                        holds                        writes                 
 ``pitch-attitude-hold``     ``attitude/theta-deg``       ``fcs/elevator-cmd-norm``  deg
 ``airspeed-hold``           ``velocities/vtrue-kts``     ``fcs/throttle-cmd-norm``  kt (true airspeed)
 ``wings-level``             ``attitude/phi-deg``         ``fcs/aileron-cmd-norm``   deg (bank angle)
+``heading-hold``            ``attitude/psi-deg``         ``fcs/rudder-cmd-norm``    deg (true heading)
+``glide-path``              wheel height on a glide path  ``fcs/elevator-cmd-norm``  (none: see below)
 ==========================  ===========================  ========================  ==================
+
+``glide-path`` flies a landing in three phases, all through the same pitch-attitude inner loop:
+
+1. approach: a straight glide path of ``glide_slope_deg`` down to the runway at
+   ``aim_distance_m`` along the ground from the start (``position/distance-from-start-mag-mt``);
+   it commands the sink rate of the path plus ``height_gain`` times the height error;
+2. flare, once the wheels are ``flare_height_ft`` above the runway: an exponential flare, sink
+   rate = wheel height / tau + ``touchdown_sink_fps``, tau continuing the approach's sink rate;
+3. derotation, from the first wheel contact: the pitch attitude is lowered at
+   ``derotation_rate_deg_s`` to ``ground_pitch_deg``;
+4. roll-out, from then on: the elevator command is back at its start value (stick neutral).
+
+The wheel height is ``position/h-agl-ft`` minus ``gear_height_ft`` (the CG's height above the
+wheels' bottom, the uncompressed gear); the sink-rate loop commands pitch attitude changes
+(``kp`` deg per ft/s, ``ki`` deg per ft), limited to ``max_pitch_change_deg``.
 
 Gains are positive numbers; the sign of each channel is applied here (sortie's conventions:
 elevator command > 0 is stick forward, nose down; aileron command > 0 is stick right; throttle
@@ -23,6 +40,7 @@ anything that offers ``get_property_manager().get_node(name)``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import TYPE_CHECKING
@@ -31,8 +49,11 @@ if TYPE_CHECKING:  # runner.scenario imports this module's tables
     from runner.scenario import Controller
 
 ELEVATOR, AILERON, THROTTLE = "fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/throttle-cmd-norm"
+RUDDER, PSI, R = "fcs/rudder-cmd-norm", "attitude/psi-deg", "velocities/r-rad_sec"
 THETA, Q, H, HDOT = "attitude/theta-deg", "velocities/q-rad_sec", "position/h-sl-ft", "velocities/h-dot-fps"
 PHI, P, VT = "attitude/phi-deg", "velocities/p-rad_sec", "velocities/vtrue-kts"
+HAGL, DISTANCE, VG = "position/h-agl-ft", "position/distance-from-start-mag-mt", "velocities/vg-fps"
+FT_PER_M = 1.0 / 0.3048
 RAD_TO_DEG = 57.29577951308232
 
 # kind -> gain name -> default (units in the comments; documented in docs/scenarios.md).
@@ -47,20 +68,37 @@ DEFAULT_GAINS: Mapping[str, Mapping[str, float]] = MappingProxyType({
     "pitch-attitude-hold": MappingProxyType({"kp": 0.15, "ki": 0.05, "kd": 0.15}),  # per deg, deg s, deg/s
     "airspeed-hold": MappingProxyType({"kp": 0.1, "ki": 0.02}),  # throttle per kt, per kt s
     "wings-level": MappingProxyType({"kp": 0.05, "ki": 0.0, "kd": 0.05}),  # aileron per deg, deg s, deg/s
+    # the pedals: rudder, and on sortie models with gear the nose wheel (a runway's centre line)
+    "heading-hold": MappingProxyType({"kp": 0.1, "ki": 0.01, "kd": 0.3}),  # rudder per deg, deg s, deg/s
+    "glide-path": MappingProxyType({
+        "kp": 1.0, "ki": 0.2,  # sink-rate loop: deg of pitch per ft/s, per ft
+        "pitch_kp": 0.15, "pitch_ki": 0.05, "pitch_kd": 0.15,  # inner loop, as pitch-attitude-hold
+        "max_pitch_change_deg": 15.0,  # limit on the pitch command's change from its start value
+        "glide_slope_deg": 3.0, "aim_distance_m": 3000.0, "height_gain": 0.2,  # approach (height_gain: 1/s)
+        "flare_height_ft": 50.0, "touchdown_sink_fps": 2.0,  # flare
+        "derotation_rate_deg_s": 2.0, "ground_pitch_deg": 0.0,  # after touchdown
+        "gear_height_ft": 6.56,  # F-18: CG 2.0 m above the bottom of the uncompressed wheels
+    }),
 })
 CONTROLLER_KINDS = tuple(DEFAULT_GAINS)
 COMMANDS = MappingProxyType({
     "altitude-hold": ELEVATOR, "pitch-attitude-hold": ELEVATOR, "airspeed-hold": THROTTLE, "wings-level": AILERON,
+    "heading-hold": RUDDER, "glide-path": ELEVATOR,
 })
-COMMAND_RANGES = MappingProxyType({ELEVATOR: (-1.0, 1.0), AILERON: (-1.0, 1.0), THROTTLE: (0.0, 1.0)})
+COMMAND_RANGES = MappingProxyType({ELEVATOR: (-1.0, 1.0), AILERON: (-1.0, 1.0), RUDDER: (-1.0, 1.0),
+                                   THROTTLE: (0.0, 1.0)})
 MEASURED = MappingProxyType({  # the properties each kind reads (the first is the held quantity)
     "altitude-hold": (H, HDOT, THETA, Q),
     "pitch-attitude-hold": (THETA, Q),
     "airspeed-hold": (VT,),
     "wings-level": (PHI, P),
+    "heading-hold": (PSI, R),
+    "glide-path": (HAGL, HDOT, THETA, Q, DISTANCE, VG),
 })
 TARGET_UNITS = MappingProxyType({
     "altitude-hold": "ft", "pitch-attitude-hold": "deg", "airspeed-hold": "kt", "wings-level": "deg",
+    "heading-hold": "deg",
+    "glide-path": "",  # takes no target: the path is in its gains
 })
 # Targets that do not default to the value at the start: wings-level holds the wings level.
 DEFAULT_TARGETS = MappingProxyType({"wings-level": 0.0})
@@ -108,17 +146,22 @@ class ActiveController:
         self.reads = [manager.get_node(name).get_double_value for name in MEASURED[spec.kind]]
         self.low, self.high = COMMAND_RANGES[COMMANDS[spec.kind]]
         self.started = False
+        self.stopped = False
         self.target = spec.target
         self.base = 0.0
 
     def update(self, t: float, dt: float) -> bool:
         """Write the command for time ``t`` [s] (step ``dt`` [s]); return whether it is running."""
-        if self.start_s is None or t < self.start_s - 1e-9:
+        if self.stopped or self.start_s is None or t < self.start_s - 1e-9:
             return False
         if not self.started:
             self._start()
         self.command.set_double_value(_clip(self.base + self._offset(dt), self.low, self.high))
         return True
+
+    def stop(self) -> None:
+        """Stop for good: the command keeps its last value."""
+        self.stopped = True
 
     def _start(self) -> None:
         self.started = True
@@ -129,18 +172,52 @@ class ActiveController:
         # the loops' output limits: the room between the start command and the command range
         room = (self.low - self.base, self.high - self.base)
         kind = self.spec.kind
-        if kind in ("pitch-attitude-hold", "altitude-hold"):
-            prefix = "pitch_" if kind == "altitude-hold" else ""
+        if kind in ("pitch-attitude-hold", "altitude-hold", "glide-path"):
+            prefix = "" if kind == "pitch-attitude-hold" else "pitch_"
             # elevator: stick aft (< 0) raises the nose, so the loop runs on -command
             self.pitch = _PI(g[prefix + "kp"], g[prefix + "ki"], g[prefix + "kd"], -room[1], -room[0])
         if kind == "altitude-hold":
             self.theta0 = self.reads[2]()
             limit = g["max_pitch_change_deg"]
             self.altitude = _PI(g["kp"], g["ki"], g["kd"], -limit, limit)
+        elif kind == "glide-path":
+            self.theta0 = self.reads[2]()
+            limit = g["max_pitch_change_deg"]
+            self.sink = _PI(g["kp"], g["ki"], 0.0, -limit, limit)
+            self.phase, self.tau_s, self.derotation = "approach", None, None
         elif kind == "airspeed-hold":
             self.speed = _PI(g["kp"], g["ki"], 0.0, *room)
         elif kind == "wings-level":
             self.roll = _PI(g["kp"], g["ki"], g["kd"], *room)
+        elif kind == "heading-hold":
+            self.yaw = _PI(g["kp"], g["ki"], g["kd"], *room)
+
+    def _glide_pitch_deg(self, dt: float) -> float | None:
+        """The glide-path controller's pitch command [deg] for its phase (None: roll-out)."""
+        g, read = self.spec.gains, self.reads
+        wheel_ft = read[0]() - g["gear_height_ft"]
+        theta = read[2]()
+        if self.phase in ("approach", "flare") and wheel_ft <= 0.0:
+            self.phase, self.derotation = "derotation", theta
+        if self.phase == "derotation":
+            self.derotation -= g["derotation_rate_deg_s"] * dt
+            if self.derotation <= g["ground_pitch_deg"]:
+                self.phase = "rollout"
+            return self.derotation
+        if self.phase == "rollout":
+            return None
+        slope = math.tan(math.radians(g["glide_slope_deg"]))
+        path_sink_fps = read[5]() * slope
+        if self.phase == "approach" and wheel_ft <= g["flare_height_ft"]:
+            self.phase = "flare"
+            self.tau_s = g["flare_height_ft"] / max(path_sink_fps - g["touchdown_sink_fps"], 1e-3)
+        if self.phase == "flare":
+            hdot_cmd = -(wheel_ft / self.tau_s + g["touchdown_sink_fps"])
+        else:
+            path_ft = (g["aim_distance_m"] - read[4]()) * FT_PER_M * slope
+            hdot_cmd = -path_sink_fps + g["height_gain"] * (path_ft - wheel_ft)
+        # the sink-rate integral is held while the elevator is saturated
+        return self.theta0 + self.sink.output(hdot_cmd - read[1](), 0.0, dt, hold=self.pitch.saturated)
 
     def _offset(self, dt: float) -> float:
         kind, read = self.spec.kind, self.reads
@@ -151,6 +228,14 @@ class ActiveController:
             # the outer integral is held while the elevator is saturated (it can give no more)
             theta_cmd = self.theta0 + self.altitude.output(self.target - h, hdot, dt, hold=self.pitch.saturated)
             return -self.pitch.output(theta_cmd - theta, q * RAD_TO_DEG, dt)
+        if kind == "glide-path":
+            pitch_deg = self._glide_pitch_deg(dt)
+            if pitch_deg is None:
+                return 0.0
+            return -self.pitch.output(pitch_deg - read[2](), read[3]() * RAD_TO_DEG, dt)
         if kind == "airspeed-hold":
             return self.speed.output(self.target - read[0](), 0.0, dt)
+        if kind == "heading-hold":
+            error_deg = (self.target - read[0]() + 180.0) % 360.0 - 180.0  # the short way round
+            return self.yaw.output(error_deg, read[1]() * RAD_TO_DEG, dt)
         return self.roll.output(self.target - read[0](), read[1]() * RAD_TO_DEG, dt)

@@ -31,7 +31,7 @@ class AircraftModel:
 
     name: str
     xml_path: Path
-    origin: str  # "sortie" (built from source tables) or "jsbsim" (shipped with the jsbsim package)
+    origin: str  # "sortie" (built from source tables), "jsbsim" (shipped with the jsbsim package) or "derived" (a run's copy)
 
     @property
     def aircraft_path(self) -> Path:

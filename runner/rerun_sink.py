@@ -51,6 +51,8 @@ _FT = 0.3048
 _NORTH_M = "position/distance-from-start-lat-mt"
 _EAST_M = "position/distance-from-start-lon-mt"
 _H_FT = "position/h-sl-ft"
+# a second body's position from the carrier's start point (runner.stores' frame columns) [m]
+_NORTH_COLUMNS, _EAST_COLUMNS = (_NORTH_M, "north_m"), (_EAST_M, "east_m")
 _ANGLES = {axis: ((f"attitude/{axis}-deg", math.radians(1.0)), (f"attitude/{axis}-rad", 1.0))
            for axis in ("phi", "theta", "psi")}
 _CONTROL_SOURCES = {name for name, _ in (*ELEVATOR_SOURCES, *AILERON_SOURCES, *RUDDER_SOURCES, *THROTTLE_SOURCES)}
@@ -327,7 +329,9 @@ class RerunSink:
         """Log a row of a second body (a released store) under ``/world/<name>`` (and its signals).
 
         ``signals`` (given with the body's first row) names the row's columns after ``time_s``;
-        it needs the position and attitude properties to be drawn.
+        it needs the position and attitude properties to be drawn: north and east from the
+        aircraft's start point [m] (``north_m``, ``east_m``, or the distance-from-start properties
+        measured from there) and ``position/h-sl-ft``, drawn from the aircraft's first height.
         """
         if name not in self._bodies:
             self._bodies[name] = _Body(self, name, list(signals or self._signals), (1.0, 0.5, 0.1),
@@ -371,8 +375,9 @@ class RerunSink:
 
 
 def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None = None) -> None:
-    """Send a finished run (``trace.parquet`` and the events of ``run.json``) in one batch, and
-    overlay a reference history under ``/reference/<panel>/<signal>``; then close the sink.
+    """Send a finished run (``trace.parquet``, the stores' traces under ``stores/<name>/`` and the
+    events of ``run.json``) in one batch, and overlay a reference history under
+    ``/reference/<panel>/<signal>``; then close the sink.
 
     Parameters
     ----------
@@ -405,6 +410,14 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
         block = trace[[TIME_COLUMN, *signals]].to_numpy(dtype=np.float64)
         if len(block):
             sink.send_rows(block)
+        for store in record.get("stores", []):  # second bodies, drawn from the aircraft's origin
+            try:
+                store_trace = read_trace(run_dir / "stores" / store["name"])
+            except FileNotFoundError:  # never released
+                continue
+            columns = [c for c in store_trace.columns if c != TIME_COLUMN]
+            for row in store_trace[[TIME_COLUMN, *columns]].to_numpy(dtype=np.float64).tolist():
+                sink.append_body(store["name"], row, columns)
         for event in record.get("events", []):
             sink.event(event["name"], event["time_s"], event.get("detail", ""))
         if record.get("end_time_s") is not None:
@@ -431,8 +444,8 @@ class _Body:
         self.root = f"/world/{entity_name(name)}"
         self.series_root = series_root
         index = {s: i + 1 for i, s in enumerate(self.signals)}
-        self.north = index.get(_NORTH_M)
-        self.east = index.get(_EAST_M)
+        self.north = next((index[n] for n in _NORTH_COLUMNS if n in index), None)
+        self.east = next((index[n] for n in _EAST_COLUMNS if n in index), None)
         self.h = index.get(_H_FT)
         self.angles = []
         for axis in ("phi", "theta", "psi"):
@@ -478,8 +491,20 @@ class _Body:
         if not self.drawable:
             return None
         if self.h0_m is None:
-            self.h0_m = float(row[self.h]) * _FT
+            self.h0_m = self.height_origin_m(float(row[self.h]) * _FT)
         return [float(row[self.north]), float(row[self.east]), -(float(row[self.h]) * _FT - self.h0_m)]
+
+    def height_origin_m(self, own_first_h_m: float) -> float:
+        """The height [m] drawn at down = 0: the aircraft's first, so a second body is drawn in the
+        aircraft's frame (its own first height only when there is no aircraft to go by)."""
+        aircraft = self.sink._bodies.get("aircraft")
+        if aircraft is None or aircraft is self or not aircraft.drawable:
+            return own_first_h_m
+        if aircraft.h0_m is None:  # the aircraft's rows may all still be in the buffer
+            if not self.sink._rows:
+                return own_first_h_m
+            aircraft.h0_m = float(self.sink._rows[0][aircraft.h]) * _FT
+        return aircraft.h0_m
 
     def send(self, block: np.ndarray) -> None:
         """The pose at every row, and the path extended by these rows."""
@@ -487,7 +512,7 @@ class _Body:
             return
         rr, rec = self.sink._rr, self.sink.rec
         if self.h0_m is None:
-            self.h0_m = float(block[0, self.h]) * _FT
+            self.h0_m = self.height_origin_m(float(block[0, self.h]) * _FT)
         ned = np.column_stack([block[:, self.north], block[:, self.east], -(block[:, self.h] * _FT - self.h0_m)])
         times = rr.TimeColumn(TIMELINE, duration=block[:, 0])
         if None not in self.angles:

@@ -23,16 +23,20 @@ import pandas as pd
 
 from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraft_table
 from aircraft.table import CONTROL_SURFACES, DeflectionMap
+from runner.contacts import Contact, structure_contacts
 from runner.controllers import ActiveController
+from runner.field_performance import field_signals, report_field_performance
 from runner.fdm import INTEGRATOR_PROPERTIES, AircraftModel, create_fdm, resolve_aircraft
 from runner.inputs import input_offset
 from runner.plots import plot_run
 from runner.run_record import EventRecord, RunRecord
 from runner.scenario import INTEGRATOR_CODES, InputSignal, Scenario, validate_properties
+from runner.store_plot import plot_stores
+from runner.stores import STORES_DIR, open_stores, plan_stores
 from runner.trace_writer import TraceWriter, read_trace
 from runner.trim import THRUST_SCALE_PROPERTY, TRIM_MODE_NAMES, start_engines, trim_fdm
 from sortie import __version__
-from sortie.errors import ScenarioError
+from sortie.errors import ScenarioError, SortieError
 
 # Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
 # group lists alternatives, the first the model has is taken.
@@ -50,6 +54,7 @@ DEFAULT_SIGNAL_CHOICES = (
     )),
 )
 SURFACE_TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm", "rudder": "fcs/yaw-trim-cmd-norm"}
+M2_PER_FT2 = 0.09290304
 BASELINE_RUN_NAME = "baseline"  # the companion run's folder inside the run directory
 
 
@@ -79,6 +84,7 @@ def check_scenario(scenario: Scenario) -> None:
     validate_properties(scenario, catalogue)
     _check_overrides(model, scenario, catalogue)
     _surface_maps(model, scenario)
+    plan_stores(scenario, model)
 
 
 def run_scenario(
@@ -117,19 +123,38 @@ def run_scenario(
     validate_properties(scenario, catalogue)
     _check_overrides(model, scenario, catalogue)
     signals = _logged_signals(scenario, catalogue)
+    if scenario.field_performance is not None:
+        signals = tuple(dict.fromkeys(signals + field_signals(model)))
     surface_maps = _surface_maps(model, scenario)
+    store_plans = plan_stores(scenario, model)
 
     record = new_run_record(scenario.name, scenario.source_path, scenario.scenario_hash(), scenario.to_dict(), model)
     clock = _ScenarioClock(fdm)
 
     def fly(writer: TraceWriter, run_dir: Path) -> None:
-        _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress)
+        with open_stores(store_plans, fdm, scenario, run_dir, record, sink) as stores:
+            _fly(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress, stores)
 
     result = record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s,
                         f"{scenario.name} ({model.name})" if plot else None, sink=sink)
+    if plot and store_plans:
+        plot_stores(result.run_dir, result.trace, record.stores, f"{scenario.name} ({model.name})")
+    if scenario.field_performance is not None:
+        _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * M2_PER_FT2)
     if scenario.baseline_run:
         run_scenario(_baseline_of(scenario), result.run_dir, plot=False)
     return result
+
+
+def _report_field_performance(scenario: Scenario, model: AircraftModel, result: RunResult,
+                              wing_area_m2: float) -> None:
+    """Add the take-off or landing figures to the run's record (or why they could not be had)."""
+    record = result.record
+    try:
+        record.field_performance = report_field_performance(scenario, model, result.trace, record, wing_area_m2)
+    except SortieError as exc:
+        record.field_performance = {"kind": scenario.field_performance.kind, "error": str(exc)}
+    record.write(result.run_dir)
 
 
 def _baseline_of(scenario: Scenario) -> Scenario:
@@ -172,9 +197,9 @@ def record_run(
     recording complete) on any exit.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
-    for stale in ("trace.parquet", "run.json", "plot.png"):  # a rerun replaces the previous run
+    for stale in ("trace.parquet", "run.json", "plot.png", "stores.png"):  # a rerun replaces the previous run
         (run_dir / stale).unlink(missing_ok=True)
-    for stale in ("trace.parts", BASELINE_RUN_NAME):
+    for stale in ("trace.parts", BASELINE_RUN_NAME, STORES_DIR):
         shutil.rmtree(run_dir / stale, ignore_errors=True)
     record.write(run_dir)
     started = time.perf_counter()
@@ -279,18 +304,22 @@ class _ScenarioClock:
 
 
 def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, writer, record, run_dir, clock,
-         on_progress) -> None:
+         on_progress, stores=None) -> None:
     apply_initial_condition(fdm, scenario, model)
+    if stores is not None:
+        stores.load()  # the carrier trims with its stores
     mode = TRIM_MODE_NAMES[scenario.trim]
     condition = f"the initial condition of {scenario.source_path or scenario.name}"
     record.trim = trim_fdm(fdm, mode, model.name, condition).to_dict()
     clock.start()  # scenario time counts from the trim
     record.events.append(EventRecord("trim", 0.0, scenario.trim))
     record.write(run_dir)
+    if stores is not None:
+        stores.start()
 
     manager = fdm.get_property_manager()
     read_signals = [manager.get_node(name).get_double_value for name in signals]
-    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm))
+    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm), structure_contacts(model))
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
     controllers = [ActiveController(c, fdm) for c in scenario.controllers]
@@ -309,12 +338,15 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     while True:
         t = step * dt
         while timed and t >= timed[0].at_s - 1e-9:
-            stop = _fire(timed.pop(0), t, fdm, by_name, record, controller_by_name) or stop
+            stop = _fire(timed.pop(0), t, fdm, by_name, record, controller_by_name, stores) or stop
         if conditional:
             for event in [e for e in conditional if e.when.evaluate(fdm[e.when.property])]:
                 conditional.remove(event)
-                stop = _fire(event, t, fdm, by_name, record, controller_by_name) or stop
+                stop = _fire(event, t, fdm, by_name, record, controller_by_name, stores) or stop
         busy = False
+        if stores is not None:  # a falling store is stepped with the carrier: every step is busy
+            busy = stores.update(t)
+            stop = stop or stores.stop_reason
         for active in inputs:
             if active.live:
                 busy = active.apply(t) or busy
@@ -370,8 +402,10 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
     record.stop_reason = stop
 
 
-def _fire(event, t: float, fdm, by_name, record, controller_by_name) -> str:
+def _fire(event, t: float, fdm, by_name, record, controller_by_name, stores=None) -> str:
     """Carry out an event; return the stop reason it gives ("" if none)."""
+    for name in event.stop_controllers:  # first: the event may then set the commands they held
+        controller_by_name[name].stop()
     for prop, value in event.set_properties.items():
         fdm[prop] = value
     for name in event.start_inputs:
@@ -379,6 +413,8 @@ def _fire(event, t: float, fdm, by_name, record, controller_by_name) -> str:
     for name in event.start_controllers:
         controller_by_name[name].start_s = t
     record.events.append(EventRecord(event.name, t, event.when.text if event.when else ""))
+    if event.release_stores:
+        stores.release(event.release_stores, t, f"event: {event.name}")
     return f"event: {event.name}" if event.end_run else ""
 
 
@@ -394,7 +430,7 @@ def _first_step_at(time_s: float, dt: float) -> int:
 class _StopMonitor:
     """The scenario's stop conditions, checked at every logged sample."""
 
-    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg) -> None:
+    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg, structure: tuple[Contact, ...] = ()) -> None:
         manager = fdm.get_property_manager()
         self.stop = scenario.stop
         self.alpha = manager.get_node("aero/alpha-deg").get_double_value
@@ -402,6 +438,11 @@ class _StopMonitor:
         self.agl = manager.get_node("position/h-agl-ft").get_double_value
         self.alpha_range = scenario.stop.alpha_range_deg or model_alpha_range_deg
         self.watch_ground = scenario.stop.ground_contact and scenario.trim != "ground"
+        self.theta = manager.get_node("attitude/theta-deg").get_double_value
+        # structure points can touch only when the CG is within their reach of the ground
+        self.structure = [(c, manager.get_node(c.wow_property).get_double_value)
+                          for c in structure] if scenario.stop.structure_contact else []
+        self.structure_reach_ft = max((c.reach_ft for c in structure), default=0.0) + 1.0
 
     def check(self) -> str:
         """The stop reason at the current state, or "" (comparisons written so NaN fails them)."""
@@ -417,8 +458,15 @@ class _StopMonitor:
         low_high = self.alpha_range
         if low_high is not None and not low_high[0] <= alpha_deg <= low_high[1]:
             return f"alpha out of range: {alpha_deg:.2f} deg outside {low_high[0]:g}..{low_high[1]:g} deg"
-        if self.watch_ground and self.agl() <= 0.0:
-            return "ground contact"
+        if self.watch_ground or self.structure:
+            agl_ft = self.agl()
+            if self.watch_ground and agl_ft <= 0.0:
+                return "ground contact"
+            if self.structure and agl_ft <= self.structure_reach_ft:
+                for contact, wow in self.structure:
+                    if wow():
+                        what = "tail strike" if "TAIL" in contact.name.upper() else "structure contact"
+                        return f"{what}: contact {contact.name} touched the ground (pitch {self.theta():.1f} deg)"
         return ""
 
 
@@ -494,11 +542,11 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
     fdm["ic/long-gc-deg"] = ic.longitude_deg
     fdm["ic/h-sl-ft"] = ic.altitude_ft
     fdm["ic/psi-true-deg"] = ic.heading_deg
-    fdm["ic/gamma-deg"] = ic.gamma_deg
     if ic.mach is not None:
         fdm["ic/mach"] = ic.mach
     else:
         fdm["ic/vt-fps"] = ic.vt_fps
+    fdm["ic/gamma-deg"] = ic.gamma_deg  # after the speed: setting the speed keeps theta, not gamma
     if ic.cg_shift_x_in:
         # CG aft by dx is, for the aerodynamic moments, the reference point forward by dx
         fdm["metrics/aero-rp-x-in"] = fdm["metrics/aero-rp-x-in"] - ic.cg_shift_x_in

@@ -60,6 +60,8 @@ class RunRecord:
     trim: dict | None = None
     events: list[EventRecord] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    field_performance: dict | None = None  # take-off or landing figures (runner/field_performance.py)
+    stores: list[dict] = field(default_factory=list)  # per store: release, impact, vacuum prediction (runner/stores.py)
 
     def __post_init__(self) -> None:
         _check_status(self.status)

@@ -19,7 +19,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from runner.controllers import COMMANDS, CONTROLLER_KINDS, DEFAULT_GAINS, MEASURED
+from runner.controllers import COMMANDS, CONTROLLER_KINDS, DEFAULT_GAINS, MEASURED, TARGET_UNITS
 from sortie.errors import ScenarioError
 
 KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
@@ -119,6 +119,28 @@ class Event:
     start_inputs: tuple[str, ...]  # names of inputs to start
     end_run: bool = False
     start_controllers: tuple[str, ...] = ()  # names of controllers to start
+    stop_controllers: tuple[str, ...] = ()  # names of controllers to stop (their commands keep their value)
+    release_stores: tuple[str, ...] = ()  # names of stores to release
+
+
+@dataclass(frozen=True)
+class StoreTarget:
+    """A target moving at constant speed along the carrier's track; the store is released to hit it."""
+
+    distance_m: float  # ahead of the carrier at scenario time 0, along the carrier's track [m]
+    speed_m_s: float = 0.0  # along the carrier's track [m/s] (< 0: towards the carrier)
+
+
+@dataclass(frozen=True)
+class Store:
+    """A store carried at a station of the aircraft, released by an event or for a hit on a target."""
+
+    name: str  # names its folder stores/<name>/ and its Rerun entities
+    model: str  # a model for runner.fdm.resolve_aircraft (e.g. the jsbsim package's "mk82")
+    station: str  # a store station of the carrier
+    aerodynamics: bool = True  # False: flown with its <aerodynamics> emptied (vacuum)
+    release_on: str | None = None  # the event that releases it (None: released for its target)
+    target: StoreTarget | None = None
 
 
 @dataclass(frozen=True)
@@ -142,6 +164,18 @@ class StopConditions:
     alpha_range_deg: tuple[float, float] | None = None  # None: the aircraft model's own range
     divergence: bool = True  # NaN or a state beyond sane bounds
     max_rate_rad_s: float = 10.0  # divergence bound on |p|, |q|, |r|
+    structure_contact: bool = True  # a STRUCTURE contact point (e.g. the F-18's TAIL) touching the ground
+    after_stores_impact_s: float | None = None  # end the run this long after every store hit the ground
+
+
+@dataclass(frozen=True)
+class FieldPerformance:
+    """What to measure and estimate for a take-off or a landing (runner/field_performance.py)."""
+
+    kind: str  # one of FIELD_PERFORMANCE_KINDS
+    cl_max: float | None = None  # None: the sortie model's C_L at its tail-strike angle of attack
+    obstacle_heights_ft: tuple[float, ...] = (35.0, 50.0)  # take-off: heights to clear; landing: the first
+    brake_release_event: str | None = None  # take-off: the event releasing the brakes (None: time 0)
 
 
 @dataclass(frozen=True)
@@ -170,7 +204,9 @@ class Scenario:
     inputs: tuple[InputSignal, ...] = ()
     events: tuple[Event, ...] = ()
     controllers: tuple[Controller, ...] = ()
+    stores: tuple[Store, ...] = ()
     stop: StopConditions
+    field_performance: FieldPerformance | None = None
     source_path: Path | None
     source_text: str  # the file's text, for hashing
 
@@ -195,7 +231,7 @@ _OPERATOR_FUNCTIONS = {
 # Valid keys per table: name -> required.
 _TOP_KEYS = {
     "scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "controllers": False,
-    "stop": False,
+    "stop": False, "field_performance": False, "stores": False,
 }
 _SCENARIO_KEYS = {
     "name": True, "description": True, "aircraft": True, "duration_s": True,
@@ -208,12 +244,19 @@ _INITIAL_KEYS = {
 }
 _SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
 _LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
-_STOP_KEYS = {"ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False}
+_STOP_KEYS = {
+    "ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False,
+    "structure_contact": False, "after_stores_impact_s": False,
+}
+FIELD_PERFORMANCE_KINDS = ("takeoff", "landing")
+_FIELD_PERFORMANCE_KEYS = {"kind": True, "cl_max": False, "obstacle_heights_ft": False, "brake_release_event": False}
 _EVENT_KEYS = {
     "name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "start_controllers": False,
-    "end_run": False,
+    "stop_controllers": False, "release_stores": False, "end_run": False,
 }
 _CONTROLLER_KEYS = {"name": False, "kind": True, "start_s": False, "start_on": False, "target": False, "gains": False}
+_STORE_KEYS = {"name": True, "model": True, "station": True, "aerodynamics": False, "target": False}
+_STORE_TARGET_KEYS = {"distance_m": True, "speed_m_s": False}
 _INPUT_COMMON_KEYS = ("name", "channel", "property", "shape", "start_s", "start_on")
 # Keys each shape takes besides the common ones (the amplitude pair counts as one choice).
 _SHAPE_KEYS = {
@@ -231,6 +274,7 @@ _INPUT_KEYS = tuple(dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(),
 # A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
 _PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
 _CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
+_STORE_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")  # a store's name is a folder name
 _MISSING = object()
 
 
@@ -556,12 +600,19 @@ class _Parser:
         inputs_t, events_t = self.link(inputs, events)
         controllers_t, events_t = self.link_controllers(controllers, list(events_t))
         self.check_writers(inputs_t, events_t, controllers_t)
+        stores = [self.store(item, i) for i, item in enumerate(self.array(data, "stores", ""))]
+        stores_t = self.link_stores(stores, events_t)
+        if stop.after_stores_impact_s is not None and not stores_t:
+            raise self.fail("stop.after_stores_impact_s", "the scenario has no [[stores]]; expected it only with stores")
+        field_performance = None
+        if "field_performance" in data:
+            field_performance = self.field_performance(data["field_performance"], events_t)
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
-            inputs=inputs_t, events=events_t, controllers=controllers_t, stop=stop,
+            inputs=inputs_t, events=events_t, controllers=controllers_t, stores=stores_t, stop=stop,
             source_path=source_path, source_text=text,
-            baseline_run=baseline_run,
+            baseline_run=baseline_run, field_performance=field_performance,
         )
 
     def integrators(self, head: Mapping[str, Any]) -> Mapping[str, str]:
@@ -639,6 +690,33 @@ class _Parser:
             alpha_range_deg=alpha_range,
             divergence=self.boolean(table, "divergence", where, True),
             max_rate_rad_s=self.number(table, "max_rate_rad_s", where, 10.0, low=0.0, low_open=True),
+            structure_contact=self.boolean(table, "structure_contact", where, True),
+            after_stores_impact_s=self.number(table, "after_stores_impact_s", where, None, low=0.0),
+        )
+
+    def field_performance(self, value: Any, events: tuple[Event, ...]) -> FieldPerformance:
+        where = "field_performance"
+        table = self.table(value, where, _FIELD_PERFORMANCE_KEYS, "[field_performance]")
+        kind = self.choice(table, "kind", where, FIELD_PERFORMANCE_KINDS)
+        heights = (35.0, 50.0) if kind == "takeoff" else (50.0,)
+        if "obstacle_heights_ft" in table:
+            given = self.array(table, "obstacle_heights_ft", where)
+            heights = tuple(self.as_number(v, f"{where}.obstacle_heights_ft[{i}]") for i, v in enumerate(given))
+            if not heights or any(h <= 0 for h in heights) or (kind == "landing" and len(heights) != 1):
+                raise self.bad_value(f"{where}.obstacle_heights_ft", given, "is not a valid list of heights",
+                                     "positive heights in ft (a landing takes exactly one, e.g. [50.0])")
+        release = None
+        if "brake_release_event" in table:
+            if kind != "takeoff":
+                raise self.fail(f"{where}.brake_release_event", "applies to kind 'takeoff' only")
+            release = self.string(table, "brake_release_event", where)
+            names = [e.name for e in events]
+            if release not in names:
+                raise self.bad_value(f"{where}.brake_release_event", release, "names no event",
+                                     f"one of the event names {_join(names) or '(none defined)'}")
+        return FieldPerformance(
+            kind=kind, cl_max=self.number(table, "cl_max", where, None, low=0.0, low_open=True),
+            obstacle_heights_ft=heights, brake_release_event=release,
         )
 
     def input_signal(self, value: Any, index: int, scenario_duration_s: float, rate_hz: float) -> InputSignal:
@@ -748,7 +826,8 @@ class _Parser:
         else:
             when = self.condition(table["when"], f"{where}.when")
         starts = {}
-        for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller")):
+        for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller"),
+                          ("stop_controllers", "a controller"), ("release_stores", "a store")):
             starts[key] = self.array(table, key, where)
             for i, item in enumerate(starts[key]):
                 if not isinstance(item, str):
@@ -759,6 +838,8 @@ class _Parser:
             start_inputs=tuple(starts["start_inputs"]),
             end_run=self.boolean(table, "end_run", where, False),
             start_controllers=tuple(starts["start_controllers"]),
+            stop_controllers=tuple(starts["stop_controllers"]),
+            release_stores=tuple(starts["release_stores"]),
         )
 
     def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
@@ -772,6 +853,8 @@ class _Parser:
         elif start_key == "start_on":
             start_on = self.string(table, "start_on", where)
         target = self.number(table, "target", where, None)
+        if target is not None and not TARGET_UNITS[kind]:
+            raise self.fail(f"{where}.target", f"kind {kind!r} takes no target (its path is set by its gains)")
         defaults = DEFAULT_GAINS[kind]
         gains = dict(defaults)
         if "gains" in table:
@@ -782,6 +865,25 @@ class _Parser:
         return Controller(
             name=self.string(table, "name", where, f"{kind}-{index}"), kind=kind, command=COMMANDS[kind],
             start_s=start_s, start_on=start_on, target=target, gains=MappingProxyType(gains),
+        )
+
+    def store(self, value: Any, index: int) -> Store:
+        where = f"stores[{index}]"
+        table = self.table(value, where, _STORE_KEYS, "[[stores]]")
+        target = None
+        if "target" in table:
+            target_where = f"{where}.target"
+            given = self.table(table["target"], target_where, _STORE_TARGET_KEYS, "[stores.target]")
+            target = StoreTarget(distance_m=self.number(given, "distance_m", target_where, low=0.0, low_open=True),
+                                 speed_m_s=self.number(given, "speed_m_s", target_where, 0.0))
+        name = self.string(table, "name", where)
+        if not _STORE_NAME_RE.fullmatch(name):
+            raise self.bad_value(f"{where}.name", name, "is not a folder name",
+                                 "letters, digits, '_', '-' and '.', starting with a letter or digit")
+        return Store(
+            name=name, model=self.string(table, "model", where),
+            station=self.string(table, "station", where),
+            aerodynamics=self.boolean(table, "aerodynamics", where, True), target=target,
         )
 
     def condition(self, value: Any, where: str) -> Condition:
@@ -898,6 +1000,11 @@ class _Parser:
             else:
                 controller = dataclasses.replace(controller, start_s=0.0)  # from the trim
             linked.append(controller)
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.stop_controllers):
+                if name not in index:
+                    raise self.bad_value(f"events[{e}].stop_controllers[{i}]", name, "names no controller",
+                                         f"one of the controller names {_join(index) or '(none defined)'}")
         linked_events = [
             dataclasses.replace(event, start_controllers=tuple(c.name for c in linked if c.start_on == event.name))
             for event in events
@@ -923,11 +1030,43 @@ class _Parser:
                                      f"targets {signal.target!r}, which {writers[_strip_zero_index(signal.target)]} "
                                      "writes", "inputs on commands no controller drives")
         for e, event in enumerate(events):
+            stopped = {controllers[[c.name for c in controllers].index(n)].command for n in event.stop_controllers}
             for prop in event.set_properties:
-                if _strip_zero_index(prop) in writers:
+                if _strip_zero_index(prop) in writers and _strip_zero_index(prop) not in stopped:
                     raise self.fail(f"events[{e}].set.{_quote_key(prop)}",
                                     f"property {prop!r} is written by {writers[_strip_zero_index(prop)]}; "
-                                    "expected events to set properties no controller drives")
+                                    "expected events to set properties no controller drives, or to stop the "
+                                    "controller that does (stop_controllers)")
+
+    def link_stores(self, stores: list[Store], events: tuple[Event, ...]) -> tuple[Store, ...]:
+        """Each store is released by exactly one event or by its target; fill in ``release_on``."""
+        index = self.unique_names(stores, "stores")
+        released_by: dict[str, str] = {}
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.release_stores):
+                where = f"events[{e}].release_stores[{i}]"
+                if name not in index:
+                    raise self.bad_value(where, name, "names no store",
+                                         f"one of the store names {_join(index) or '(none defined)'}")
+                if name in released_by:
+                    raise self.bad_value(where, name, f"is already released by event {released_by[name]!r}",
+                                         "each store released by at most one event")
+                if stores[index[name]].target is not None:
+                    raise self.bad_value(where, name, f"has a target (stores[{index[name]}].target) that releases it",
+                                         "a release by an event or by a target, not both")
+                released_by[name] = event.name
+        stations: dict[str, int] = {}
+        linked = []
+        for i, store in enumerate(stores):
+            if store.station in stations:
+                raise self.bad_value(f"stores[{i}].station", store.station,
+                                     f"is also the station of stores[{stations[store.station]}]", "one store per station")
+            stations[store.station] = i
+            if store.target is None and store.name not in released_by:
+                raise self.fail(f"stores[{i}]", f"store {store.name!r} is never released; list it in an event's "
+                                                "release_stores or give it a [stores.target]")
+            linked.append(dataclasses.replace(store, release_on=released_by.get(store.name)))
+        return tuple(linked)
 
     def unique_names(self, items: list[Any], key: str) -> dict[str, int]:
         index: dict[str, int] = {}

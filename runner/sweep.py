@@ -29,6 +29,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -48,7 +49,9 @@ CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run
 TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
 
 _SWEEP_KEYS = {"name": True, "scenario": False, "description": False, "mode": False, "seed": False, "cases": False}
-_TOP_KEYS = ("sweep", "parameters", "collect")
+_TOP_KEYS = ("sweep", "parameters", "collect", "scaling")
+_SCALING_KEYS = {"x": True, "y": True, "expected_exponent": True, "x_label": False, "y_label": False}
+SCALING_PLOT_FILE = "scaling.png"
 _COLLECT_KEYS = ("results",)
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _SEGMENT_RE = re.compile(r'(?:(?P<bare>[A-Za-z0-9_\-]+)|"(?P<quoted>(?:[^"\\]|\\.)*)")(?P<index>(?:\[\d+\])*)(?P<dot>\.|$)')
@@ -99,6 +102,7 @@ class Sweep:
     scenario_path: Path | None  # the base scenario's file (None: embedded in the sweep file)
     source_path: Path | None
     source_text: str
+    scaling: Mapping[str, Any] | None = None  # [scaling]: a power law y ~ x^p to fit and plot
 
     def sweep_hash(self) -> str:
         """SHA-256 of the sweep file's text and the base scenario's data."""
@@ -214,9 +218,10 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
     parameters = _parameters(data["parameters"], mode, fail)
     case_count = _case_count(parameters, mode, cases, fail)
     results = _results(data.get("collect", {}), fail)
+    scaling = _scaling(data["scaling"], parameters, results, fail) if "scaling" in data else None
     sweep = Sweep(name=name, description=description, mode=mode, seed=seed, case_count=case_count,
                   parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
-                  source_path=source_path, source_text=text)
+                  source_path=source_path, source_text=text, scaling=scaling)
     _check_key_paths(sweep, fail, str(scenario_path) if scenario_path else source)
     return sweep
 
@@ -289,6 +294,31 @@ def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, f
     return next(iter(lengths.values()))
 
 
+def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, ...],
+             fail: _Failer) -> Mapping[str, Any]:
+    """``[scaling]``: two columns of the results table (parameters or collected results) and the
+    exponent a formula predicts for y ~ x^p (e.g. the manual's S_LO ~ W^2)."""
+    if not isinstance(table, dict):
+        raise fail("scaling", f"value {_show(table)} is not a table")
+    fail.unknown_keys(table, "scaling", _SCALING_KEYS, "[scaling]")
+    columns = [p.key_path for p in parameters] + [r for r in results if r not in ("status", "stop_reason")]
+    for key in ("x", "y"):
+        if key not in table:
+            raise fail("scaling", f"missing required key {key!r}")
+        if table[key] not in columns:
+            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a column of the results; "
+                       f"expected a parameter or a collected result: {_join(columns)}")
+    expected = table.get("expected_exponent")
+    if isinstance(expected, bool) or not isinstance(expected, (int, float)) or not math.isfinite(expected):
+        raise fail("scaling.expected_exponent", f"value {_show(expected)} is not a number"
+                   if "expected_exponent" in table else "missing required key 'expected_exponent'")
+    for key in ("x_label", "y_label"):
+        if key in table and not isinstance(table[key], str):
+            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a string")
+    return MappingProxyType({"x": table["x"], "y": table["y"], "expected_exponent": float(expected),
+                             "x_label": table.get("x_label", table["x"]), "y_label": table.get("y_label", table["y"])})
+
+
 def _results(table: Any, fail: _Failer) -> tuple[str, ...]:
     if not isinstance(table, dict):
         raise fail("collect", f"value {_show(table)} is not a table")
@@ -310,12 +340,15 @@ def result_spec_problem(spec: str) -> str:
     from analysis.identification import LATERAL, LONGITUDINAL, ModeFit
 
     choices = (f"valid: {_join(RUN_RESULTS)}, 'trim.<key>' (e.g. trim.alpha_deg, trim.commands.fcs/throttle-cmd-norm), "
+               "'field_performance.<key>' (e.g. field_performance.measured.ground_roll_m), "
                "'modes.<mode>.<field>', '<statistic>:<signal>' with statistic one of "
                f"{_join(STATISTICS)}, 'event:<event name>', 'at:<event name>:<signal>'")
     if spec in RUN_RESULTS:
         return ""
     if spec.startswith("trim."):
         return "" if spec[5:] else f"no trim key; {choices}"
+    if spec.startswith("field_performance."):
+        return "" if spec[18:] else f"no field-performance key; {choices}"
     if spec.startswith("modes."):
         mode_names = [name for axis in (LONGITUDINAL, LATERAL) for name, _ in axis["modes"]]
         fields = [f.name for f in dataclasses.fields(ModeFit) if f.name not in ("name", "kind", "excited")]
@@ -596,6 +629,11 @@ def _collect(spec: str, context: _CaseContext) -> float:
                 raise KeyError(f"no {step!r} in the trim result")
             node = node[step]
         return _number(node, spec)
+    if spec.startswith("field_performance."):
+        report = record.field_performance or {}
+        if "error" in report:
+            raise KeyError(f"no field-performance figures: {report['error']}")
+        return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)
     if spec.startswith("modes."):
         mode, _, field = spec[6:].rpartition(".")
         found = context.modes().get(mode)
@@ -613,6 +651,21 @@ def _collect(spec: str, context: _CaseContext) -> float:
         return math.nan
     return float({"max": np.max, "min": np.min, "mean": np.mean,
                   "initial": lambda v: v[0], "final": lambda v: v[-1]}[kind](values))
+
+
+def _walk(node: Any, steps: list[str], what: str) -> Any:
+    """Follow dotted ``steps`` into nested mappings; a key may itself hold dots
+    (``distance_to_clear_m.50.0``): the shortest run of steps that names a key is taken."""
+    i = 0
+    while i < len(steps):
+        for j in range(i + 1, len(steps) + 1):
+            key = ".".join(steps[i:j])
+            if isinstance(node, Mapping) and key in node:
+                node, i = node[key], j
+                break
+        else:
+            raise KeyError(f"no {steps[i]!r} in {what}")
+    return node
 
 
 def _number(value: Any, spec: str) -> float:
@@ -702,6 +755,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     if plot:
         plot_path = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE)
     record["summary_plot"] = str(plot_path) if plot_path else None
+    if sweep.scaling is not None:
+        record["scaling"] = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
     (sweep_dir / SWEEP_RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
 
@@ -802,6 +857,25 @@ def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, started_utc:
         "executor": executor, "jsbsim_version": jsbsim.__version__, "sortie_version": __version__,
         "started_utc": started_utc, "wall_time_s": wall_time_s,
     }
+
+
+def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> dict:
+    """The power law of ``[scaling]`` fitted to the cases that gave both values (and its plot)."""
+    from analysis.field_performance import fit_power_law, plot_scaling
+    from sortie.errors import AnalysisError
+
+    spec = sweep.scaling
+    x, y = table[spec["x"]].to_numpy(dtype=float), table[spec["y"]].to_numpy(dtype=float)
+    entry = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
+    try:
+        fit = fit_power_law(x, y)
+    except AnalysisError as exc:
+        return {**entry, "error": str(exc)}
+    entry.update(fit.to_dict())
+    if path is not None:
+        entry["plot"] = str(plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
+                                         f"sweep {sweep.name}", path))
+    return entry
 
 
 def _plot_summary(sweep: Sweep, table: pd.DataFrame, path: Path) -> Path | None:

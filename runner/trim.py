@@ -107,12 +107,19 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
         The trimmer did not converge; the message says which controls saturated.
     """
     if mode is not TrimMode.NONE:
+        # before the trimmer moves the state: an airborne trim with the wheels on the ground
+        wheels_down = mode is not TrimMode.GROUND and _has(fdm, "gear/wow") and fdm["gear/wow"] > 0.0
+        agl_ft = fdm["position/h-agl-ft"]
         with captured_native_output() as jsbsim_words:
             try:
                 fdm.do_trim(mode.value)
                 failed = False
             except jsbsim.TrimFailureError:
                 failed = True
+        if failed and wheels_down:
+            raise TrimError(f"{aircraft}: no {mode.name.lower()} trim at {condition}: the wheels are on the ground "
+                            f"there (CG {agl_ft:.1f} ft above the terrain): trim higher, or on the ground "
+                            f"(trim = \"ground\")")
         if failed:
             raise TrimError(_explain_failure(fdm, aircraft, condition, mode, jsbsim_words[0]))
     return read_trim_result(fdm, aircraft, mode)
@@ -181,7 +188,7 @@ def _explain_failure(
     needed_throttle = _throttle_needed(fdm, mode)
     if needed_throttle is not None and needed_throttle > 1.0:
         reasons.append(
-            f"the condition needs {needed_throttle:.3f} x full throttle, more thrust than the engine gives"
+            f"the condition needs {needed_throttle:.4f} x full throttle, more thrust than the engine gives"
         )
     else:
         pitch = fdm["fcs/pitch-trim-cmd-norm"] + fdm["fcs/elevator-cmd-norm"]

@@ -45,7 +45,7 @@ def test_round_trip_keeps_every_field_in_order(tmp_path):
     assert list(data) == [
         "scenario_name", "scenario_path", "scenario_hash", "scenario", "aircraft", "aircraft_file",
         "aircraft_hash", "jsbsim_version", "sortie_version", "started_utc", "status", "stop_reason",
-        "end_time_s", "wall_time_s", "trim", "events", "notes",
+        "end_time_s", "wall_time_s", "trim", "events", "notes", "field_performance", "stores",
     ]
     assert data["events"] == [
         {"name": "doublet start", "time_s": 1.0, "detail": "elevator +2 deg"},

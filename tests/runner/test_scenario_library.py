@@ -23,6 +23,8 @@ def flown(tmp_path_factory):
         result = run_scenario(scenario, out)
         # a scenario may end itself with an end_run event (e.g. the stall approaches stop at the stall)
         ending = {f"event: {e.name}" for e in scenario.events if e.end_run}
+        if scenario.stop.after_stores_impact_s is not None and result.record.stop_reason.startswith("stores impacted"):
+            ending.add(result.record.stop_reason)  # or shortly after its stores hit the ground (the bomb drops)
         assert (result.record.status == "completed"
                 or (result.record.status == "stopped" and result.record.stop_reason in ending)), (
             path.name, result.record.status, result.record.stop_reason)

@@ -51,7 +51,8 @@ def f18_level_flight(mach, h_ft):
     return alpha, elevator(alpha), eta
 
 
-GRID = [(m, h) for m in (0.2, 0.25, 0.3, 0.35) for h in (0.0, 5000.0, 10000.0, 15000.0)]
+# lowest: 100 ft, with the F-18's wheels (2 m below the CG) clear of the runway
+GRID = [(m, h) for m in (0.2, 0.25, 0.3, 0.35) for h in (100.0, 5000.0, 10000.0, 15000.0)]
 
 
 @pytest.mark.parametrize(("mach", "altitude_ft"), GRID, ids=[f"M{m}-{h:.0f}ft" for m, h in GRID])
@@ -88,7 +89,7 @@ def test_f18_envelope_covers_the_sample_simulation_band():
     assert (0.3, 5000.0) in feasible and (0.25, 15000.0) in feasible
 
 
-@pytest.mark.parametrize(("mach", "altitude_ft", "needed"), [(0.6, 10000.0, "3.46"), (0.35, 0.0, "1.00")])
+@pytest.mark.parametrize(("mach", "altitude_ft", "needed"), [(0.6, 10000.0, "3.46"), (0.35, 100.0, "1.00")])
 def test_f18_beyond_thrust_limit_fails_with_reason(mach, altitude_ft, needed):
     with pytest.raises(TrimError) as info:
         trim_aircraft("f18", mach, altitude_ft)
@@ -118,3 +119,8 @@ def test_stock_aircraft_trim(aircraft, mach, altitude_ft):
     assert result.aircraft == aircraft
     assert abs(result.state["gamma_deg"]) < 0.05
     assert 0.0 < result.state["alpha_deg"] < 10.0
+
+
+def test_airborne_trim_with_the_wheels_on_the_ground_says_so():
+    with pytest.raises(TrimError, match=r"the wheels are on the ground there .*trim = \"ground\""):
+        trim_aircraft("f18", 0.3, 0.0)
