@@ -35,6 +35,7 @@ _NORTH_M = "position/distance-from-start-lat-mt"
 _EAST_M = "position/distance-from-start-lon-mt"
 
 # (key, panel title, y label, sources, grid row, first column, last column + 1)
+MIN_GAMMA_SPEED_FPS = 10.0  # the flight-path angle is drawn only above this true airspeed
 TIME_PANELS = (
     ("mach", "Mach number", "Mach [-]", (("velocities/mach", 1.0),), 1, 0, 1),
     ("alpha", "angle of attack", "alpha [deg]", (("aero/alpha-deg", 1.0), ("aero/alpha-rad", _DEG)), 1, 1, 2),
@@ -113,7 +114,11 @@ def _draw_run(figure: Figure, trace: pd.DataFrame, title: str, events: Sequence[
         if found is None:
             _not_logged(ax, sources)
         else:
-            ax.plot(time_s, found[1], linewidth=1.0, label=found[0])
+            values = found[1]
+            if key == "gamma" and "velocities/vt-fps" in trace.columns:
+                # undefined at rest (a take-off's start): not drawn below 10 ft/s
+                values = np.where(trace["velocities/vt-fps"].to_numpy() < MIN_GAMMA_SPEED_FPS, np.nan, values)
+            ax.plot(time_s, values, linewidth=1.0, label=found[0])
 
     for key, ax in axes.items():
         ax.set_xlabel("time [s]")

@@ -133,3 +133,12 @@ def test_a_trace_without_time_is_refused(tmp_path):
     with pytest.raises(ValueError, match="no 'time_s' column"):
         plot_run(pd.DataFrame({"aero/alpha-deg": [1.0]}), "no time", tmp_path / "run.png")
     assert not any(tmp_path.iterdir())
+
+
+def test_flight_path_angle_is_not_drawn_at_rest():
+    trace = full_trace(11)
+    trace["velocities/vt-fps"] = np.linspace(0.0, 100.0, 11)  # from rest, as a take-off
+    trace["flight-path/gamma-deg"] = np.where(trace["velocities/vt-fps"] < 10.0, 89.0, 1.0)
+    axes = _draw_run(Figure(), trace, "take-off", [])
+    drawn = axes["gamma"].lines[0].get_ydata()
+    assert np.isnan(drawn[0]) and np.all(drawn[1:] == 1.0)  # 0 ft/s hidden; 10 ft/s and on drawn
