@@ -9,6 +9,7 @@ leaves its trace up to that point and a ``run.json`` saying why.
 from __future__ import annotations
 
 import math
+import operator
 import shutil
 import signal
 import threading
@@ -319,7 +320,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
 
     manager = fdm.get_property_manager()
     read_signals = [manager.get_node(name).get_double_value for name in signals]
-    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm), structure_contacts(model))
+    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm), structure_contacts(model), signals)
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
     controllers = [ActiveController(c, fdm) for c in scenario.controllers]
@@ -359,7 +360,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
             row += [read() for read in read_signals]
             append(row)
             check_interrupt()
-            stop = stop or monitor.check()
+            stop = stop or monitor.check(row)
             next_log += log_every
         if stop or step == steps:
             stop = stop or "end time"
@@ -384,7 +385,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
                     row += [read() for read in read_signals]
                     append(row)
                     check_interrupt()
-                    stop = monitor.check()
+                    stop = monitor.check(row)
                     if stop:
                         break
                 next_log = step + log_every
@@ -428,29 +429,43 @@ def _first_step_at(time_s: float, dt: float) -> int:
 
 
 class _StopMonitor:
-    """The scenario's stop conditions, checked at every logged sample."""
+    """The scenario's stop conditions, checked at every logged sample.
 
-    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg, structure: tuple[Contact, ...] = ()) -> None:
+    The state it needs (alpha, p, q, r, height above ground) is taken from the sample just
+    logged when the trace has those signals (one C call), else read from JSBSim.
+    """
+
+    _STATE = ("aero/alpha-deg", "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+              "position/h-agl-ft")
+
+    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg, structure: tuple[Contact, ...] = (),
+                 signals: tuple[str, ...] = ()) -> None:
         manager = fdm.get_property_manager()
         self.stop = scenario.stop
-        self.alpha = manager.get_node("aero/alpha-deg").get_double_value
-        self.rates = [manager.get_node(f"velocities/{a}-rad_sec").get_double_value for a in "pqr"]
-        self.agl = manager.get_node("position/h-agl-ft").get_double_value
+        column = {name: i + 1 for i, name in enumerate(signals)}  # row[0] is the time
+        if all(name in column for name in self._STATE):
+            self.state = operator.itemgetter(*(column[name] for name in self._STATE))
+        else:
+            reads = [manager.get_node(name).get_double_value for name in self._STATE]
+            self.state = lambda row: tuple(read() for read in reads)
         self.alpha_range = scenario.stop.alpha_range_deg or model_alpha_range_deg
+        self.limit = scenario.stop.max_rate_rad_s if scenario.stop.divergence else math.inf
         self.watch_ground = scenario.stop.ground_contact and scenario.trim != "ground"
         self.theta = manager.get_node("attitude/theta-deg").get_double_value
         # structure points can touch only when the CG is within their reach of the ground
         self.structure = [(c, manager.get_node(c.wow_property).get_double_value)
                           for c in structure] if scenario.stop.structure_contact else []
         self.structure_reach_ft = max((c.reach_ft for c in structure), default=0.0) + 1.0
+        self.ground_reach_ft = max(self.structure_reach_ft if self.structure else -math.inf,
+                                   0.0 if self.watch_ground else -math.inf)
 
-    def check(self) -> str:
-        """The stop reason at the current state, or "" (comparisons written so NaN fails them)."""
-        alpha_deg = self.alpha()
-        if self.stop.divergence:
-            limit = self.stop.max_rate_rad_s
-            p, q, r = (read() for read in self.rates)
-            if not (abs(p) <= limit and abs(q) <= limit and abs(r) <= limit and alpha_deg == alpha_deg):
+    def check(self, row) -> str:
+        """The stop reason at the state of ``row`` (the sample just logged), or "" (comparisons
+        written so that NaN fails them)."""
+        alpha_deg, p, q, r, agl_ft = self.state(row)
+        limit = self.limit
+        if not (abs(p) <= limit and abs(q) <= limit and abs(r) <= limit and alpha_deg == alpha_deg):
+            if self.stop.divergence:
                 if math.isnan(alpha_deg) or math.isnan(p + q + r):
                     return "divergence: NaN in the state"
                 fastest = max(abs(p), abs(q), abs(r))
@@ -458,8 +473,7 @@ class _StopMonitor:
         low_high = self.alpha_range
         if low_high is not None and not low_high[0] <= alpha_deg <= low_high[1]:
             return f"alpha out of range: {alpha_deg:.2f} deg outside {low_high[0]:g}..{low_high[1]:g} deg"
-        if self.watch_ground or self.structure:
-            agl_ft = self.agl()
+        if agl_ft <= self.ground_reach_ft:
             if self.watch_ground and agl_ft <= 0.0:
                 return "ground contact"
             if self.structure and agl_ft <= self.structure_reach_ft:

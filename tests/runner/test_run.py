@@ -153,6 +153,18 @@ def test_stop_conditions_end_the_run_with_their_reason(tmp_path, stop_toml, repl
     assert record["stop_reason"] == result.record.stop_reason
 
 
+@pytest.mark.parametrize(("stop_toml", "reason"), [
+    ("[stop]\nalpha_range_deg = [0.0, 4.0]\n", "alpha out of range: "),
+    ("[stop]\nmax_rate_rad_s = 0.05\n", "divergence: body rate "),
+], ids=["alpha-range", "divergence"])
+def test_stop_conditions_hold_when_their_state_is_not_logged(tmp_path, stop_toml, reason):
+    # the stop checks read alpha, p, q, r from JSBSim when the trace does not carry them
+    only_altitude = ("[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nsignals = ["position/h-sl-ft"]')
+    result = run_scenario(parse_scenario(_with_stop(stop_toml, (only_altitude,))), tmp_path, plot=False)
+    assert list(result.trace.columns) == ["time_s", "position/h-sl-ft"]
+    assert result.record.stop_reason.startswith(reason)
+
+
 def test_the_model_alpha_range_is_the_default_stop(tmp_path):
     # full nose-up stick at low speed takes the F-18 past the 40 deg edge of its data
     text = _with_stop("", (("mach = 0.3", "mach = 0.2"), ("amplitude_deg = 2.0", "amplitude_deg = -25.0"),
