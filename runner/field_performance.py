@@ -61,10 +61,25 @@ def field_signals(model: AircraftModel) -> tuple[str, ...]:
     """What the measurement and the estimate read from the trace: wheel contact and height,
     distance and speeds, forces, weight, density and brakes."""
     units = wheels(model)
-    if not main_wheels(model):
-        raise ScenarioError(f"aircraft {model.name} has no landing gear: field_performance needs wheels")
     return (tuple(_unit_property(c, "WOW") for c in units) + tuple(_unit_property(c, "AGL-ft") for c in units)
             + MOTION_SIGNALS + FORCE_SIGNALS)
+
+
+def check_field_performance(scenario: Scenario, model: AircraftModel) -> None:
+    """Fail before flying when the aircraft cannot give what ``[field_performance]`` needs.
+
+    Raises
+    ------
+    ScenarioError
+        No landing gear, or no ``cl_max`` and no tail-strike point to derive it from.
+    """
+    where = scenario.source_path or f"<scenario {scenario.name!r}>"
+    if not main_wheels(model):
+        raise ScenarioError(f"{where}: field_performance: aircraft {model.name} has no landing gear (no wheels off "
+                            f"the centre line in {model.xml_path})")
+    if scenario.field_performance.cl_max is None and tail_strike_alpha_deg(model) is None:
+        raise ScenarioError(f"{where}: field_performance.cl_max: aircraft {model.name} has no structure point "
+                            f"behind its main wheels to give a tail-strike angle; give cl_max")
 
 
 def tail_strike_alpha_deg(model: AircraftModel) -> float | None:
@@ -94,12 +109,7 @@ def _cl_max(scenario: Scenario, model: AircraftModel) -> tuple[float, str]:
     spec = scenario.field_performance
     if spec.cl_max is not None:
         return spec.cl_max, "the scenario's field_performance.cl_max"
-    alpha_deg = tail_strike_alpha_deg(model)
-    if alpha_deg is None:
-        raise ScenarioError(
-            f"{scenario.source_path or scenario.name}: field_performance.cl_max: aircraft {model.name} has no "
-            f"structure point behind its main wheels to give a tail-strike angle; give cl_max"
-        )
+    alpha_deg = tail_strike_alpha_deg(model)  # not None: check_field_performance ran before the flight
     return (model_cl_max(model, alpha_deg),
             f"the model's C_L at its tail-strike angle of attack, {alpha_deg:.2f} deg, elevator neutral")
 

@@ -26,7 +26,7 @@ from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraf
 from aircraft.table import CONTROL_SURFACES, DeflectionMap
 from runner.contacts import Contact, structure_contacts
 from runner.controllers import ActiveController
-from runner.field_performance import field_signals, report_field_performance
+from runner.field_performance import check_field_performance, field_signals, report_field_performance
 from runner.fdm import INTEGRATOR_PROPERTIES, AircraftModel, create_fdm, resolve_aircraft
 from runner.inputs import input_offset
 from runner.plots import plot_run
@@ -86,6 +86,8 @@ def check_scenario(scenario: Scenario) -> None:
     _check_overrides(model, scenario, catalogue)
     _surface_maps(model, scenario)
     plan_stores(scenario, model)
+    if scenario.field_performance is not None:
+        check_field_performance(scenario, model)
 
 
 def run_scenario(
@@ -125,6 +127,7 @@ def run_scenario(
     _check_overrides(model, scenario, catalogue)
     signals = _logged_signals(scenario, catalogue)
     if scenario.field_performance is not None:
+        check_field_performance(scenario, model)
         signals = tuple(dict.fromkeys(signals + field_signals(model)))
     surface_maps = _surface_maps(model, scenario)
     store_plans = plan_stores(scenario, model)

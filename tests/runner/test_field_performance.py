@@ -180,3 +180,13 @@ def test_controller_keys_for_landing_are_checked():
     for text, match in bad:
         with pytest.raises(ScenarioError, match=match):
             parse_scenario(text, "bad.toml")
+
+
+def test_field_performance_needs_gear_and_is_checked_before_flying(tmp_path):
+    text = (ROOT / "scenarios" / "pss-aileron-roll.toml").read_text() + '\n[field_performance]\nkind = "takeoff"\n'
+    scenario = parse_scenario(text, "pss-takeoff.toml")
+    with pytest.raises(ScenarioError, match=r"field_performance: aircraft pss has no landing gear"):
+        run_scenario(scenario, tmp_path)
+    assert not any(tmp_path.iterdir())  # nothing flown
+    # a stock model with gear and a tail skid: its tail-strike angle comes from its XML
+    assert tail_strike_alpha_deg(resolve_aircraft("c172p")) == pytest.approx(10.26, abs=0.01)
