@@ -143,6 +143,10 @@ def _run(args: argparse.Namespace) -> int:
             from runner.field_performance import summary_line
 
             Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+        for entry in result.record.stores:  # and a bomb drop's
+            from runner.stores import summary_line as store_line
+
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}")
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from runner.rerun_sink import wait_while_serving

@@ -403,6 +403,21 @@ class StoreFlight:
         return lead_m
 
 
+def summary_line(entry: dict) -> str:
+    """One line for the run summary: a store's fall, impact and the comparison that applies."""
+    name = entry["name"]
+    if entry["status"] != "impacted":
+        return f"{name}: {entry['status']}" + (" (never released)" if entry["status"] == "carried" else
+                                               " (the run ended before its impact)")
+    impact, vacuum = entry["impact"], entry["vacuum"]
+    line = (f"{name}: fall {impact['fall_time_s']:.2f} s, range {impact['range_m']:.1f} m, impact "
+            f"{impact['speed_m_s']:.1f} m/s at {impact['angle_deg']:.1f} deg; vacuum formula "
+            f"{vacuum['fall_time_s']:.2f} s, {vacuum['range_m']:.1f} m (shortfall {vacuum['shortfall_m']:.1f} m)")
+    if entry.get("target"):
+        line += f"; miss {entry['target']['miss_m']:.2f} m ({entry['target']['miss_along_track_m']:+.2f} m along the track)"
+    return line
+
+
 def _state(fdm, row: list[float]) -> dict:
     """The release state of a store (SI units, angles in degrees) and where it is."""
     v_north, v_east, v_down = (row[_COLUMN[f"velocities/v-{a}-fps"]] * FT for a in ("north", "east", "down"))

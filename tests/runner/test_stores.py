@@ -382,3 +382,16 @@ def test_a_carrier_without_stores_trims_as_before():
     apply_initial_condition(fdm, scenario, model)
     assert fdm["inertia/pointmass-weight-lbs[1]"] == 0.0
     assert fdm["inertia/weight-lbs"] == pytest.approx(fdm["inertia/empty-weight-lbs"])
+
+
+def test_summary_line_says_what_the_run_summary_shows():
+    from runner.stores import summary_line
+
+    entry = {"name": "mk82", "status": "impacted",
+             "impact": {"fall_time_s": 18.27, "range_m": 1692.06, "speed_m_s": 179.76, "angle_deg": 62.48},
+             "vacuum": {"fall_time_s": 17.62, "range_m": 1767.77, "shortfall_m": 75.71},
+             "target": {"miss_m": 2.29, "miss_along_track_m": 0.36}}
+    assert summary_line(entry) == ("mk82: fall 18.27 s, range 1692.1 m, impact 179.8 m/s at 62.5 deg; vacuum "
+                                   "formula 17.62 s, 1767.8 m (shortfall 75.7 m); miss 2.29 m (+0.36 m along the track)")
+    assert summary_line({"name": "mk82", "status": "carried"}) == "mk82: carried (never released)"
+    assert summary_line({"name": "mk82", "status": "falling"}) == "mk82: falling (the run ended before its impact)"
