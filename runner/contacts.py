@@ -46,11 +46,6 @@ def model_contacts(model: AircraftModel) -> tuple[Contact, ...]:
     return tuple(contacts)
 
 
-def structure_contacts(model: AircraftModel) -> tuple[Contact, ...]:
-    """The model's STRUCTURE contact points (those that must not touch the ground)."""
-    return tuple(c for c in model_contacts(model) if c.kind == "STRUCTURE")
-
-
 def _location_ft(element: ET.Element) -> tuple[float, float, float]:
     factor = _TO_FT[element.get("unit", "IN").upper()]
     return tuple(float(element.findtext(axis, "0")) * factor for axis in "xyz")

@@ -24,7 +24,7 @@ import pandas as pd
 
 from aircraft import BALLAST_WEIGHT_PROPERTY, list_aircraft_tables, load_aircraft_table
 from aircraft.table import CONTROL_SURFACES, DeflectionMap
-from runner.contacts import Contact, structure_contacts
+from runner.contacts import Contact, model_contacts
 from runner.controllers import ActiveController
 from runner.field_performance import check_field_performance, field_signals, report_field_performance
 from runner.fdm import INTEGRATOR_PROPERTIES, AircraftModel, create_fdm, resolve_aircraft
@@ -323,7 +323,7 @@ def _fly(fdm, scenario: Scenario, model: AircraftModel, signals, surface_maps, w
 
     manager = fdm.get_property_manager()
     read_signals = [manager.get_node(name).get_double_value for name in signals]
-    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm), structure_contacts(model), signals)
+    monitor = _StopMonitor(scenario, fdm, _model_alpha_range_deg(fdm), model_contacts(model), signals)
     inputs = [_ActiveInput(s, fdm, surface_maps) for s in scenario.inputs]
     by_name = {i.signal.name: i for i in inputs}
     controllers = [ActiveController(c, fdm) for c in scenario.controllers]
@@ -434,38 +434,45 @@ def _first_step_at(time_s: float, dt: float) -> int:
 class _StopMonitor:
     """The scenario's stop conditions, checked at every logged sample.
 
-    The state it needs (alpha, p, q, r, height above ground) is taken from the sample just
-    logged when the trace has those signals (one C call), else read from JSBSim.
+    The state it needs (alpha, p, q, r, height above ground, airspeed) is taken from the sample
+    just logged when the trace has those signals (one C call), else read from JSBSim. Contact
+    points are looked at only when the CG is within their reach of the ground.
     """
 
     _STATE = ("aero/alpha-deg", "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
-              "position/h-agl-ft")
+              "position/h-agl-ft", "velocities/vt-fps")
+    MIN_ALPHA_SPEED_FPS = 10.0  # below this airspeed alpha means nothing (a standing aircraft)
+    TOUCHDOWN_MARGIN_FT = 20.0  # the wheels are watched from this far above their reach
 
-    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg, structure: tuple[Contact, ...] = (),
+    def __init__(self, scenario: Scenario, fdm, model_alpha_range_deg, contacts: tuple[Contact, ...] = (),
                  signals: tuple[str, ...] = ()) -> None:
         manager = fdm.get_property_manager()
-        self.stop = scenario.stop
+        stop = self.stop = scenario.stop
         column = {name: i + 1 for i, name in enumerate(signals)}  # row[0] is the time
         if all(name in column for name in self._STATE):
             self.state = operator.itemgetter(*(column[name] for name in self._STATE))
         else:
             reads = [manager.get_node(name).get_double_value for name in self._STATE]
             self.state = lambda row: tuple(read() for read in reads)
-        self.alpha_range = scenario.stop.alpha_range_deg or model_alpha_range_deg
-        self.limit = scenario.stop.max_rate_rad_s if scenario.stop.divergence else math.inf
-        self.watch_ground = scenario.stop.ground_contact and scenario.trim != "ground"
+        self.alpha_range = stop.alpha_range_deg or model_alpha_range_deg
+        self.limit = stop.max_rate_rad_s if stop.divergence else math.inf
+        self.watch_cg = stop.ground_contact and scenario.trim != "ground"
         self.theta = manager.get_node("attitude/theta-deg").get_double_value
-        # structure points can touch only when the CG is within their reach of the ground
-        self.structure = [(c, manager.get_node(c.wow_property).get_double_value)
-                          for c in structure] if scenario.stop.structure_contact else []
-        self.structure_reach_ft = max((c.reach_ft for c in structure), default=0.0) + 1.0
-        self.ground_reach_ft = max(self.structure_reach_ft if self.structure else -math.inf,
-                                   0.0 if self.watch_ground else -math.inf)
+        self.hdot = manager.get_node("velocities/h-dot-fps").get_double_value
+        structure = [c for c in contacts if c.kind == "STRUCTURE"] if stop.structure_contact else []
+        wheels = [c for c in contacts if c.kind == "BOGEY"] if stop.ground_contact else []
+        self.structure = [(c, manager.get_node(c.wow_property).get_double_value) for c in structure]
+        self.wheels = [manager.get_node(c.wow_property).get_double_value for c in wheels]
+        self.structure_reach_ft = max((c.reach_ft for c in structure), default=-math.inf) + 1.0
+        self.wheel_reach_ft = max((c.reach_ft for c in wheels), default=-math.inf) + self.TOUCHDOWN_MARGIN_FT
+        self.ground_reach_ft = max(self.structure_reach_ft, self.wheel_reach_ft, 0.0 if self.watch_cg else -math.inf)
+        self.airborne = False  # known airborne at the last sample near the ground (wheels up)
+        self.sink_fps = 0.0  # sink rate at the last sample near the ground
 
     def check(self, row) -> str:
         """The stop reason at the state of ``row`` (the sample just logged), or "" (comparisons
         written so that NaN fails them)."""
-        alpha_deg, p, q, r, agl_ft = self.state(row)
+        alpha_deg, p, q, r, agl_ft, vt_fps = self.state(row)
         limit = self.limit
         if not (abs(p) <= limit and abs(q) <= limit and abs(r) <= limit and alpha_deg == alpha_deg):
             if self.stop.divergence:
@@ -474,16 +481,28 @@ class _StopMonitor:
                 fastest = max(abs(p), abs(q), abs(r))
                 return f"divergence: body rate {fastest:.2f} rad/s > {limit:g} rad/s"
         low_high = self.alpha_range
-        if low_high is not None and not low_high[0] <= alpha_deg <= low_high[1]:
+        if low_high is not None and not low_high[0] <= alpha_deg <= low_high[1] and not (
+                vt_fps < self.MIN_ALPHA_SPEED_FPS):
             return f"alpha out of range: {alpha_deg:.2f} deg outside {low_high[0]:g}..{low_high[1]:g} deg"
         if agl_ft <= self.ground_reach_ft:
-            if self.watch_ground and agl_ft <= 0.0:
-                return "ground contact"
-            if self.structure and agl_ft <= self.structure_reach_ft:
-                for contact, wow in self.structure:
-                    if wow():
-                        what = "tail strike" if "TAIL" in contact.name.upper() else "structure contact"
-                        return f"{what}: contact {contact.name} touched the ground (pitch {self.theta():.1f} deg)"
+            return self._near_ground(agl_ft)
+        return ""
+
+    def _near_ground(self, agl_ft: float) -> str:
+        if self.watch_cg and agl_ft <= 0.0:
+            return "ground contact"
+        if self.wheels and agl_ft <= self.wheel_reach_ft:
+            down = any(wow() for wow in self.wheels)
+            sink_fps = max(self.sink_fps, -self.hdot())
+            if down and self.airborne and sink_fps > self.stop.max_touchdown_sink_fps:
+                return (f"ground contact: touched down at a sink rate of {sink_fps:.1f} ft/s "
+                        f"(limit {self.stop.max_touchdown_sink_fps:g} ft/s)")
+            self.airborne, self.sink_fps = not down, -self.hdot()
+        if self.structure and agl_ft <= self.structure_reach_ft:
+            for contact, wow in self.structure:
+                if wow():
+                    what = "tail strike" if "TAIL" in contact.name.upper() else "structure contact"
+                    return f"{what}: contact {contact.name} touched the ground (pitch {self.theta():.1f} deg)"
         return ""
 
 

@@ -165,6 +165,7 @@ class StopConditions:
     divergence: bool = True  # NaN or a state beyond sane bounds
     max_rate_rad_s: float = 10.0  # divergence bound on |p|, |q|, |r|
     structure_contact: bool = True  # a STRUCTURE contact point (e.g. the F-18's TAIL) touching the ground
+    max_touchdown_sink_fps: float = 10.0  # ground contact: a wheel touching down faster than this [ft/s]
     after_stores_impact_s: float | None = None  # end the run this long after every store hit the ground
 
 
@@ -246,7 +247,7 @@ _SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
 _LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
 _STOP_KEYS = {
     "ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False,
-    "structure_contact": False, "after_stores_impact_s": False,
+    "structure_contact": False, "after_stores_impact_s": False, "max_touchdown_sink_fps": False,
 }
 FIELD_PERFORMANCE_KINDS = ("takeoff", "landing")
 _FIELD_PERFORMANCE_KEYS = {"kind": True, "cl_max": False, "obstacle_heights_ft": False, "brake_release_event": False}
@@ -691,6 +692,7 @@ class _Parser:
             divergence=self.boolean(table, "divergence", where, True),
             max_rate_rad_s=self.number(table, "max_rate_rad_s", where, 10.0, low=0.0, low_open=True),
             structure_contact=self.boolean(table, "structure_contact", where, True),
+            max_touchdown_sink_fps=self.number(table, "max_touchdown_sink_fps", where, 10.0, low=0.0, low_open=True),
             after_stores_impact_s=self.number(table, "after_stores_impact_s", where, None, low=0.0),
         )
 

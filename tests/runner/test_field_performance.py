@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from runner.fdm import resolve_aircraft
@@ -88,9 +89,17 @@ def test_landing_touches_down_on_the_aim_point_and_stops(flown):
     assert 0.0 < sink_fps < 6.0  # flared: the approach came down at 13.3 ft/s
     # the flare bleeds speed: V_T 5-12 % below the manual's 1.3 V_stall (measured 0.92)
     assert 0.88 <= ratios["touchdown_speed"] <= 0.95
-    # full braking, but the nose wheel carries unbraked load and the derotation takes 3-4 s with
-    # the nose up: the roll is longer than the formula's, within 0-30 % (measured 1.14)
+    # the slow touchdown alone would make the roll 15 % shorter than the formula's; measured 1.14
     assert 1.0 <= ratios["ground_roll"] <= 1.3
+    # the brakes move load onto the unbraked nose wheel: effective friction about 0.55 where the
+    # formula takes 0.8 for the whole weight, so the formula with the simulated V_T is 20-50 %
+    # short (measured 1.36)
+    assert 1.2 <= ratios["ground_roll_at_simulated_touchdown_speed"] <= 1.5
+    roll = trace[trace["time_s"] > measured["touchdown_time_s"] + 1.0]
+    v_fps, weight = roll["velocities/vg-fps"].to_numpy(), roll["inertia/weight-lbs"].to_numpy()
+    deceleration = -np.gradient(v_fps, roll["time_s"].to_numpy())
+    mu = ((weight / 32.174) * deceleration - roll["forces/fwx-aero-lbs"]) / (weight - roll["forces/fwz-aero-lbs"])
+    assert 0.5 < float(np.interp(100.0, v_fps[::-1], mu.to_numpy()[::-1])) < 0.62
     assert report["estimate"]["braking_friction"] == pytest.approx(0.8)  # brakes full on: static friction
 
 
@@ -155,6 +164,34 @@ def test_takeoff_sweeps_show_the_manual_trends(tmp_path, name, expected, low, hi
     x = result.table[scaling["x"]].to_numpy()
     formula_exponent = math.log(formula[-1] / formula[0]) / math.log(x[-1] / x[0])
     assert formula_exponent == pytest.approx(scaling["exponent"], abs=0.1)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("field_performance.measured.liftoff_speed_mps", "field_performance.measrued.liftoff_speed_mps"),
+     "no 'measrued'"),
+    (("field_performance.ratios.ground_roll", "field_performance.ratios.touchdown_speed"), "no 'touchdown_speed'"),
+])
+def test_field_performance_results_are_checked_when_the_sweep_loads(tmp_path, edit, match):
+    text = (ROOT / "sweeps" / "f18-takeoff-weight.toml").read_text()
+    assert edit[0] in text
+    path = tmp_path / "sweep.toml"
+    path.write_text(text.replace(*edit).replace("../scenarios/", f"{SCENARIOS}/"))
+    with pytest.raises(SweepError, match=match):
+        load_sweep(path)
+
+
+def test_field_performance_results_need_a_base_scenario_that_reports_them(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(f"""[sweep]
+name = "pulse"
+scenario = "{SCENARIOS / 'f18-elevator-pulse.toml'}"
+[parameters]
+"initial.mach" = [0.3]
+[collect]
+results = ["field_performance.measured.ground_roll_m"]
+""")
+    with pytest.raises(SweepError, match=r"collect\.results\[0\].*has no \[field_performance\]"):
+        load_sweep(path)
 
 
 def test_scaling_table_is_checked(tmp_path):

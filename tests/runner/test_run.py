@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import signal
 import subprocess
 import sys
@@ -196,3 +197,32 @@ amplitude_norm = -0.3
     before = elevator[result.trace["time_s"] < fired["slow"]]
     assert np.ptp(before.to_numpy()) == 0.0  # the pulse waited for the event
     assert elevator.max() == pytest.approx(elevator.iloc[0] + 2.0, abs=1e-9)
+
+
+def test_a_hard_touchdown_on_the_wheels_is_ground_contact(tmp_path):
+    # the F-18's gear springs never let the CG reach the runway: a 10 deg dive at 180 kt
+    # (about 52 ft/s down) is stopped when the wheels touch, not bounced back into the air
+    text = """
+[scenario]
+name = "dive"
+description = "into the runway"
+aircraft = "f18"
+duration_s = 60.0
+
+[initial]
+altitude_ft = 300.0
+airspeed_kts = 180.0
+gamma_deg = -10.0
+properties = { "ic/terrain-elevation-ft" = 0.0 }
+"""
+    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    assert result.record.status == "stopped"
+    reason = result.record.stop_reason
+    assert reason.startswith("ground contact: touched down at a sink rate of ") and reason.endswith("(limit 10 ft/s)")
+    sink_fps = float(reason.split("sink rate of ")[1].split(" ft/s")[0])
+    assert sink_fps == pytest.approx(180.0 * 1.6878 * math.sin(math.radians(10.0)), rel=0.1)
+    assert result.trace["time_s"].iloc[-1] < 7.0  # at the first contact, 5.6 s
+    # with a limit above that sink rate the touchdown is no stop reason (the bounce then takes
+    # alpha off the model's table)
+    lenient = run_scenario(parse_scenario(text + "\n[stop]\nmax_touchdown_sink_fps = 80.0\n"), tmp_path, plot=False)
+    assert lenient.record.stop_reason.startswith("alpha out of range")

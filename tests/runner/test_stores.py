@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.ballistics import release_time_s, vacuum_drop
+from analysis.ballistics import release_time_s, vacuum_drop, vacuum_trajectory
 from aircraft import load_aircraft_table
 from runner.fdm import create_fdm, resolve_aircraft
 from runner.run import apply_initial_condition, check_scenario, run_scenario
@@ -159,6 +159,28 @@ def test_the_vacuum_drop_matches_the_flat_earth_formula(flown):
     assert drift_m == pytest.approx(OMEGA_EARTH_RAD_S * g_effective * impact["fall_time_s"] ** 3 / 3, rel=0.02)
     # no aerodynamic moments: it keeps the carrier's pitch attitude to the ground
     assert impact["theta_deg"] == pytest.approx(release["theta_deg"], abs=0.02)
+
+
+def test_the_whole_vacuum_trajectory_follows_the_formula(flown):
+    # not only the impact: every logged sample of the fall, x(t) along the track and y(t) above
+    # the ground, against the formula with the effective g of the test above (within 0.3 m;
+    # measured 0.12 m in height, 0.20 m along the track); with the flat-earth g the height is off
+    # by up to 0.35 % of the 1523 m fall (measured 5.4 m)
+    result = flown["f18-bomb-drop-vacuum"]
+    release = store_of(result)["release"]
+    trace = read_trace(result.run_dir / "stores" / "mk82")
+    t = trace["time_s"].to_numpy() - release["time_s"]
+    x = trace["along_track_m"].to_numpy() - release["along_track_m"]
+    y = trace["position/h-agl-ft"].to_numpy() * 0.3048
+    assert len(t) > 500 and t[0] == 0.0
+    h0, speed, g = release["h_agl_m"], release["speed_m_s"], release["gravity_m_s2"]
+    r = WGS84_A_M + h0
+    g_effective = g - OMEGA_EARTH_RAD_S**2 * r - speed**2 / r + 2 * g * h0 / (3 * r)
+    gamma = math.radians(release["path_angle_deg"])
+    x_formula, y_formula = vacuum_trajectory(h0, speed, gamma, g_effective, t)
+    assert np.max(np.abs(y - y_formula)) < 0.3 and np.max(np.abs(x - x_formula)) < 0.3
+    _, y_flat = vacuum_trajectory(h0, speed, gamma, g, t)
+    assert 3.0 < np.max(np.abs(y - y_flat)) < 8.0
 
 
 def test_with_drag_the_bomb_falls_short_of_the_vacuum_parabola(flown):
@@ -395,3 +417,37 @@ def test_summary_line_says_what_the_run_summary_shows():
                                    "formula 17.62 s, 1767.8 m (shortfall 75.7 m); miss 2.29 m (+0.36 m along the track)")
     assert summary_line({"name": "mk82", "status": "carried"}) == "mk82: carried (never released)"
     assert summary_line({"name": "mk82", "status": "falling"}) == "mk82: falling (the run ended before its impact)"
+
+
+def test_a_store_dropped_on_the_runway_does_not_stop_the_take_off(tmp_path):
+    # standing still, alpha is meaningless: the 500 lb release lifting the jet by 0.01 ft/s must
+    # not read as "alpha out of range"
+    text = (SCENARIOS / "f18-takeoff.toml").read_text() + """
+[[stores]]
+name = "mk82"
+model = "mk82"
+station = "centerline"
+
+[[events]]
+name = "pickle"
+at_s = 0.5
+release_stores = ["mk82"]
+"""
+    result = run_scenario(parse_scenario(text, "ground-drop.toml"), tmp_path, plot=False)
+    assert result.record.stop_reason == "event: climb-out"
+    (entry,) = result.record.stores
+    assert entry["status"] == "impacted"
+    # from the station, 1 m below the CG's 1.9 m: sqrt(2 h / g) for about 0.9 m
+    assert entry["impact"]["fall_time_s"] == pytest.approx(entry["vacuum"]["fall_time_s"], abs=0.01)
+    assert 0.35 < entry["impact"]["fall_time_s"] < 0.5
+
+
+def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_says_why(tmp_path):
+    text = (SCENARIOS / "f18-bomb-drop-moving-tank.toml").read_text()
+    assert "speed_m_s = 10.0" in text
+    result = run_scenario(parse_scenario(text.replace("speed_m_s = 10.0", "speed_m_s = 200.0"), "fast-tank.toml"),
+                          tmp_path, plot=False)
+    (entry,) = result.record.stores
+    assert entry["status"] == "carried"
+    (note,) = [n for n in result.record.notes if n.startswith("store mk82:")]
+    assert "no slower than the carrier's 100.3 m/s" in note and "not released" in note
