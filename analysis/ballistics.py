@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from sortie.errors import AnalysisError
+
 
 @dataclass(frozen=True)
 class VacuumDrop:
@@ -47,11 +49,11 @@ def vacuum_fall_time_s(height_m: float, speed_m_s: float, gamma_rad: float, g_m_
 
     Raises
     ------
-    ValueError
+    AnalysisError
         ``height_m`` < 0 or ``g_m_s2`` <= 0.
     """
     if not height_m >= 0.0 or not g_m_s2 > 0.0:
-        raise ValueError(f"need height >= 0 and g > 0, not height {height_m} m, g {g_m_s2} m/s^2")
+        raise AnalysisError(f"need height >= 0 and g > 0, not height {height_m} m, g {g_m_s2} m/s^2")
     climb = speed_m_s * math.sin(gamma_rad)
     return (climb + math.sqrt(climb * climb + 2.0 * g_m_s2 * height_m)) / g_m_s2
 

@@ -68,6 +68,13 @@ def _sweep(args: argparse.Namespace) -> int:
               f"on {result.record['executor']}")
         for row in failed.to_dict(orient="records"):
             print(f"  case {row['case']} ({row['name']}): {row['status']}: {row['error']}", file=sys.stderr)
+        scaling = result.record.get("scaling")
+        if scaling is not None:
+            print(f"scaling: {scaling['y']} ~ {scaling['x']}^p: " + (
+                f"not fitted ({scaling['error']})" if "error" in scaling else
+                f"p = {scaling['exponent']:.3f} +- {scaling['exponent_std']:.3f} (r^2 = {scaling['r_squared']:.4f}, "
+                f"{scaling['n_points']} cases) against the expected {scaling['expected_exponent']:g}"))
         plot = result.record.get("summary_plot")
-        print(f"wrote {result.results_path}" + (f", {plot}" if plot else "") + f"; runs in {result.out_dir / 'cases'}")
+        plots = [p for p in (plot, (scaling or {}).get("plot")) if p]
+        print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir / 'cases'}")
     return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK

@@ -14,12 +14,17 @@ of attack (the most lift it can use on the runway), elevator neutral, evaluated 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pandas as pd
 
 from analysis.field_performance import (
+    LandingEstimate,
+    LandingPerformance,
+    TakeoffEstimate,
+    TakeoffPerformance,
     landing_estimate,
     measure_landing,
     measure_takeoff,
@@ -39,6 +44,34 @@ G_M_S2 = 9.80665
 FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
                  "atmosphere/rho-slugs_ft3", "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm")
 MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "velocities/vg-fps")
+
+
+_TAKEOFF_RATIOS = ("ground_roll", "liftoff_speed", "ground_roll_at_simulated_liftoff_speed")
+_LANDING_RATIOS = ("ground_roll", "touchdown_speed", "ground_roll_at_simulated_touchdown_speed")
+_AT_SPEED_KEYS = ("speed_mps", "average_speed_mps", "thrust_n", "reverse_thrust_n", "drag_n", "lift_n",
+                  "rolling_friction", "braking_friction", "net_force_n", "decelerating_force_n", "ground_roll_m")
+
+
+def report_key_problem(kind: str, key: str) -> str:
+    """What is wrong with a numeric key of a ``kind`` report (``measured.ground_roll_m``), or ""."""
+    takeoff = kind == "takeoff"
+    groups = {
+        "measured": [f.name for f in dataclasses.fields(TakeoffPerformance if takeoff else LandingPerformance)],
+        "estimate": [f.name for f in dataclasses.fields(TakeoffEstimate if takeoff else LandingEstimate)],
+        "estimate_at_simulated_speed": list(_AT_SPEED_KEYS),
+        "ratios": list(_TAKEOFF_RATIOS if takeoff else _LANDING_RATIOS),
+    }
+    group, _, rest = key.partition(".")
+    if key == "cl_max":
+        return ""
+    if group not in groups:
+        return f"no {group!r} in a {kind} report; expected cl_max or one of {', '.join(groups)} followed by a field"
+    field, _, height = rest.partition(".")
+    if field not in groups[group]:
+        return f"no {field!r} in {group} of a {kind} report; expected one of {', '.join(groups[group])}"
+    if field in ("distance_to_clear_m", "time_to_clear_s") and not height:
+        return f"{group}.{field} needs an obstacle height, e.g. {group}.{field}.50.0"
+    return ""
 
 
 def wheels(model: AircraftModel) -> tuple[Contact, ...]:

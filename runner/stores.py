@@ -37,6 +37,7 @@ from runner.scenario import INTEGRATOR_CODES, Scenario, Store
 from runner.trace_writer import TraceWriter
 from sortie.errors import ModelError, ScenarioError
 
+MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
 STORES_DIR = "stores"  # in the run directory: stores/<name>/trace.parquet, stores/<name>/model/
 FT = 0.3048
 # Logged from the store's instance, verbatim; the frame columns before them are the carrier's.
@@ -286,7 +287,10 @@ class StoreFlight:
 
     def start(self) -> None:
         """At scenario time 0 (trimmed): fix the carrier's start frame; find each target's release lead."""
-        track = math.atan2(self.carrier["velocities/v-east-fps"], self.carrier["velocities/v-north-fps"])
+        v_north, v_east = self.carrier["velocities/v-north-fps"], self.carrier["velocities/v-east-fps"]
+        # the ground track; standing still (a runway), the heading
+        track = (math.atan2(v_east, v_north) if math.hypot(v_north, v_east) > MIN_TRACK_SPEED_FPS
+                 else self.carrier["attitude/psi-rad"])
         self.frame = LocalFrame(self.carrier["position/lat-geod-rad"], self.carrier["position/long-gc-rad"], track)
         manager = self.carrier.get_property_manager()
         self.carrier_lat = manager.get_node("position/lat-geod-rad").get_double_value
@@ -397,9 +401,14 @@ class StoreFlight:
             "distance_m": target.distance_m, "speed_m_s": target.speed_m_s,
             "predicted_fall_time_s": fall_s, "predicted_travel_m": travel_m, "lead_m": lead_m,
         }
+        carrier_speed_m_s = self.carrier["velocities/vg-fps"] * FT
         if target.distance_m <= lead_m:
             self.record.notes.append(f"store {name}: the target starts {target.distance_m:g} m ahead, inside the "
                                      f"release lead of {lead_m:.1f} m: released at once, it will miss")
+        elif target.speed_m_s >= carrier_speed_m_s:
+            self.record.notes.append(f"store {name}: the target drives at {target.speed_m_s:g} m/s, no slower than "
+                                     f"the carrier's {carrier_speed_m_s:.1f} m/s: the carrier never closes to the "
+                                     f"release lead of {lead_m:.1f} m, and the store is not released")
         return lead_m
 
 

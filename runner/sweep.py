@@ -223,6 +223,7 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
                   parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
                   source_path=source_path, source_text=text, scaling=scaling)
     _check_key_paths(sweep, fail, str(scenario_path) if scenario_path else source)
+    _check_field_performance_results(results, base, fail)
     return sweep
 
 
@@ -317,6 +318,21 @@ def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, 
             raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a string")
     return MappingProxyType({"x": table["x"], "y": table["y"], "expected_exponent": float(expected),
                              "x_label": table.get("x_label", table["x"]), "y_label": table.get("y_label", table["y"])})
+
+
+def _check_field_performance_results(results: tuple[str, ...], base, fail: _Failer) -> None:
+    """``field_performance.*`` results need a base scenario with [field_performance] and a key its
+    report has (checked now, not after every case has flown)."""
+    from runner.field_performance import report_key_problem
+
+    for i, spec in enumerate(results):
+        if not spec.startswith("field_performance."):
+            continue
+        if base.field_performance is None:
+            raise fail(f"collect.results[{i}]", f"value {spec!r}: the base scenario has no [field_performance] table")
+        problem = report_key_problem(base.field_performance.kind, spec[len("field_performance."):])
+        if problem:
+            raise fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
 
 
 def _results(table: Any, fail: _Failer) -> tuple[str, ...]:

@@ -10,6 +10,7 @@ import pytest
 from analysis.ballistics import (
     miss_distance, release_lead_m, release_time_s, vacuum_drop, vacuum_fall_time_s, vacuum_trajectory,
 )
+from sortie.errors import AnalysisError
 
 
 def test_the_lab_manuals_worked_cases():
@@ -40,9 +41,9 @@ def test_a_drop_lands_where_the_parabola_meets_the_ground(gamma_deg):
 
 
 def test_impossible_drops_are_refused():
-    with pytest.raises(ValueError, match="height"):
+    with pytest.raises(AnalysisError, match="height"):
         vacuum_fall_time_s(-1.0, 100.0, 0.0, 9.81)
-    with pytest.raises(ValueError, match="g > 0"):
+    with pytest.raises(AnalysisError, match="g > 0"):
         vacuum_fall_time_s(100.0, 100.0, 0.0, 0.0)
 
 
