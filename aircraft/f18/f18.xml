@@ -78,7 +78,7 @@
     </pointmass>
   </mass_balance>
   <ground_reactions>
-    <!-- F/A-18A/B/C/D general arrangement as published by the manufacturer and in Jane's All the World's Aircraft: wheelbase 5.42 m, wheel track 3.11 m. Wheelbase 5.42 m, track 3.11 m, CG 1.9 m above the runway at rest, nose load share 0.12, static compression 0.1 m, damping ratio 0.7. -->
+    <!-- the F/A-18A-D's published dimensions, wheelbase 5.42 m and wheel track 3.11 m, as listed in reference works such as Jane's All the World's Aircraft (no edition or page was checked for this project). Wheelbase 5.42 m, track 3.11 m, CG 1.9 m above the runway at rest, nose load share 0.12, static compression 0.1 m, damping ratio 0.7. -->
     <contact type="BOGEY" name="NOSE">
       <!-- static load 3999.630769803293 lbs (0.12 of the weight) -->
       <location unit="M">
