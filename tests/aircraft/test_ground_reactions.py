@@ -98,3 +98,35 @@ def test_bad_gear_data_is_rejected(tmp_path, edit, message):
     path.write_text(text.replace(edit, message), encoding="utf-8")
     with pytest.raises(ModelError, match="ground_reactions"):
         load_aircraft_table(path)
+
+
+def _rolling(throttle: float):
+    """The F-18 rolling on the runway after 10 s at ``throttle`` (about 60 kt at 0.4)."""
+    fdm = create_fdm(resolve_aircraft("f18"), 120.0)
+    fdm["ic/terrain-elevation-ft"], fdm["ic/h-agl-ft"], fdm["ic/vt-fps"] = 0.0, 6.6, 0.0
+    fdm["fcs/throttle-cmd-norm"] = throttle
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()
+    fdm["simulation/do_simple_trim"] = 2
+    for _ in range(1200):
+        fdm.run()
+    return fdm
+
+
+def test_right_pedal_steers_the_nose_wheel_right():
+    fdm = _rolling(0.4)
+    assert abs((fdm["attitude/psi-deg"] + 180.0) % 360.0 - 180.0) < 0.01
+    fdm["fcs/rudder-cmd-norm"] = 0.2
+    for _ in range(240):
+        fdm.run()
+    assert fdm["fcs/steer-pos-deg"] == pytest.approx(0.2 * 20.0)  # max_steer 20 deg
+    assert 5.0 < fdm["attitude/psi-deg"] < 30.0  # turned right (measured 11.5 deg in 2 s)
+
+
+def test_the_reverser_pushes_forward_with_half_the_available_thrust():
+    fdm = _rolling(0.0)
+    fdm["fcs/reverse-thrust-cmd-norm"] = 0.5
+    fdm.run()
+    fdm.run()
+    assert fdm["forces/fbx-external-lbs"] == pytest.approx(-0.5 * 11199.5 * fdm["atmosphere/sigma"], rel=1e-3)
+    assert fdm["forces/fbx-prop-lbs"] == 0.0  # the engine at idle gives nothing
