@@ -11,6 +11,7 @@ from analysis.linear_model import LinearModel
 from runner.fdm import captured_native_output, create_fdm, resolve_aircraft
 from runner.run import apply_initial_condition
 from runner.scenario import Scenario
+from runner.stores import load_stores, plan_stores
 from runner.trim import TRIM_MODE_NAMES, trim_fdm
 from sortie import __version__
 from sortie.errors import AnalysisError
@@ -65,6 +66,7 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
+    load_stores(fdm, plan_stores(scenario, model))  # linearized as it trims: carrying its stores
     mode = TRIM_MODE_NAMES[scenario.trim]
     trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
     condition = {

@@ -114,6 +114,12 @@ def plan_stores(scenario: Scenario, carrier: AircraftModel) -> tuple[StorePlan, 
     return tuple(plans)
 
 
+def load_stores(carrier, plans) -> None:
+    """Put each planned store's weight on its station of the ``carrier`` (JSBSim instance)."""
+    for plan in plans:
+        carrier[plan.station.weight_property] = plan.weight_lbs
+
+
 def open_stores(plans: tuple[StorePlan, ...], carrier, scenario: Scenario, run_dir: Path, record: RunRecord,
                 sink=None):
     """A context manager giving the run's :class:`StoreFlight`, or None when there are no stores."""
@@ -282,8 +288,7 @@ class StoreFlight:
 
     def load(self) -> None:
         """Put each store's weight on its station (before the trim: the carrier trims with them)."""
-        for plan in self.plans.values():
-            self.carrier[plan.station.weight_property] = plan.weight_lbs
+        load_stores(self.carrier, self.plans.values())
 
     def start(self) -> None:
         """At scenario time 0 (trimmed): fix the carrier's start frame; find each target's release lead."""

@@ -451,3 +451,14 @@ def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_sa
     assert entry["status"] == "carried"
     (note,) = [n for n in result.record.notes if n.startswith("store mk82:")]
     assert "no slower than the carrier's 100.3 m/s" in note and "not released" in note
+
+
+def test_the_linearization_trims_with_the_stores_as_the_run_does(flown):
+    from runner.linearize import linearize_scenario
+
+    result = flown["f18-bomb-drop"]
+    linear = linearize_scenario(load_scenario(SCENARIOS / "f18-bomb-drop.toml"))
+    assert linear.condition["trim"]["state"]["alpha_deg"] == pytest.approx(result.record.trim["state"]["alpha_deg"],
+                                                                        abs=1e-9)
+    bare = linearize_scenario(load_scenario(SCENARIOS / "f18-elevator-pulse.toml"))
+    assert linear.condition["trim"]["state"]["alpha_deg"] > bare.condition["trim"]["state"]["alpha_deg"] + 0.1
