@@ -163,8 +163,7 @@ def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[
         _not_logged(ax, ((_NORTH_M, 1.0), (_EAST_M, 1.0)))
         ax.set_xticks([])
         return
-    north_m = trace[_NORTH_M].to_numpy(dtype=np.float64)
-    east_m = trace[_EAST_M].to_numpy(dtype=np.float64)
+    north_m, east_m = signed_ground_track_m(trace, time_s)
     ax.plot(east_m, north_m, linewidth=1.0)
     if east_m.size:
         ax.plot(east_m[:1], north_m[:1], marker="o", linestyle="none", color="k", label="start")
@@ -176,6 +175,26 @@ def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[
                 x, y = np.interp(t, time_s, east_m), np.interp(t, time_s, north_m)
                 ax.plot([x], [y], marker="|", color="0.4", markersize=8)
                 ax.annotate(name, (x, y), textcoords="offset points", xytext=(3, 3), fontsize="x-small")
+
+
+def signed_ground_track_m(trace: pd.DataFrame, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """North and east of the start [m]. JSBSim's distances from the start are unsigned (a turn to
+    the west shows as east); their signs come from the integrated direction of flight (true
+    airspeed, heading and, if logged, flight-path angle), which needs no wind to be right in sign."""
+    north_m = trace[_NORTH_M].to_numpy(dtype=np.float64)
+    east_m = trace[_EAST_M].to_numpy(dtype=np.float64)
+    if "attitude/psi-deg" not in trace.columns or "velocities/vt-fps" not in trace.columns or time_s.size < 2:
+        return north_m, east_m
+    psi = np.radians(trace["attitude/psi-deg"].to_numpy(dtype=np.float64))
+    horizontal_fps = trace["velocities/vt-fps"].to_numpy(dtype=np.float64)
+    if "flight-path/gamma-deg" in trace.columns:
+        horizontal_fps = horizontal_fps * np.cos(np.radians(trace["flight-path/gamma-deg"].to_numpy(dtype=np.float64)))
+    signs = []
+    for component in (np.cos(psi), np.sin(psi)):
+        speed = horizontal_fps * component
+        travelled = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time_s))])
+        signs.append(np.where(travelled < 0.0, -1.0, 1.0))
+    return north_m * signs[0], east_m * signs[1]
 
 
 def _draw_events(ax: Axes, events: list[tuple[str, float]], label: bool) -> None:

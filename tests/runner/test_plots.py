@@ -142,3 +142,18 @@ def test_flight_path_angle_is_not_drawn_at_rest():
     axes = _draw_run(Figure(), trace, "take-off", [])
     drawn = axes["gamma"].lines[0].get_ydata()
     assert np.isnan(drawn[0]) and np.all(drawn[1:] == 1.0)  # 0 ft/s hidden; 10 ft/s and on drawn
+
+
+def test_the_ground_track_is_signed_from_the_direction_of_flight():
+    # JSBSim's distances from the start are unsigned: a turn to the west must not be drawn east
+    from runner.plots import signed_ground_track_m
+
+    time_s = np.linspace(0.0, 100.0, 1001)
+    psi_deg = np.where(time_s < 50.0, 0.0, 270.0)  # north, then west
+    north = np.where(time_s < 50.0, 100.0 * time_s, 5000.0)
+    east = np.where(time_s < 50.0, 0.0, -100.0 * (time_s - 50.0))
+    trace = pd.DataFrame({"time_s": time_s, "attitude/psi-deg": psi_deg, "velocities/vt-fps": np.full_like(time_s, 328.084),
+                          "position/distance-from-start-lat-mt": np.abs(north),
+                          "position/distance-from-start-lon-mt": np.abs(east)})
+    signed_north, signed_east = signed_ground_track_m(trace, time_s)
+    assert np.allclose(signed_north, north) and np.allclose(signed_east, east)
