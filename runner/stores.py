@@ -31,6 +31,7 @@ from aircraft import list_aircraft_tables, load_aircraft_table
 from aircraft.table import StoreStation
 from analysis.ballistics import miss_distance, release_lead_m, vacuum_drop
 from analysis.geodesy import LocalFrame, offset_position
+from runner.contacts import model_contacts
 from runner.fdm import INTEGRATOR_PROPERTIES, AircraftModel, captured_native_output, create_fdm, resolve_aircraft
 from runner.run_record import EventRecord, RunRecord
 from runner.scenario import INTEGRATOR_CODES, Scenario, Store
@@ -188,15 +189,13 @@ def start_store(model: AircraftModel, condition: ReleaseCondition, scenario: Sce
 class FallingStore:
     """A released store's instance, stepped to the ground; rows are :data:`STORE_COLUMNS`."""
 
-    def __init__(self, fdm, frame: LocalFrame, step: int, dt: float) -> None:
+    def __init__(self, fdm, model: AircraftModel, frame: LocalFrame, step: int, dt: float) -> None:
         manager = fdm.get_property_manager()
         self.fdm, self.frame, self.step, self.dt = fdm, frame, step, dt
         self.reads = [manager.get_node(name).get_double_value for name in STORE_SIGNALS]
         self.lat = manager.get_node("position/lat-geod-rad").get_double_value
         self.lon = manager.get_node("position/long-gc-rad").get_double_value
-        wow = [name.split(" ")[0] for name in fdm.get_property_catalog()
-               if re.match(r"(gear|contact)/unit(\[\d+\])?/WOW ", name)]
-        self.touching = [manager.get_node(name).get_double_value for name in wow]
+        self.touching = [manager.get_node(c.wow_property).get_double_value for c in model_contacts(model)]
         self.row = self.read_row()
         self.impact: list[float] | None = None
 
@@ -230,9 +229,9 @@ def interpolate_row(a: list[float], b: list[float], fraction: float) -> list[flo
     return row
 
 
-def fly_out(fdm, frame: LocalFrame, max_steps: int, dt: float) -> list[float] | None:
+def fly_out(fdm, model: AircraftModel, frame: LocalFrame, max_steps: int, dt: float) -> list[float] | None:
     """Step a store to the ground; its impact row (time from 0), or None if it is still falling after ``max_steps``."""
-    falling = FallingStore(fdm, frame, 0, dt)
+    falling = FallingStore(fdm, model, frame, 0, dt)
     for _ in range(max_steps):
         if falling.advance():
             return falling.impact
@@ -312,7 +311,7 @@ class StoreFlight:
             plan = self.plans[name]
             fdm = start_store(self.models[name], release_condition(self.carrier, plan.station), self.scenario)
             self.carrier[plan.station.weight_property] = 0.0
-            falling = self.falling[name] = FallingStore(fdm, self.frame, round(t / self.dt), self.dt)
+            falling = self.falling[name] = FallingStore(fdm, self.models[name], self.frame, round(t / self.dt), self.dt)
             self.writers[name] = TraceWriter(self.run_dir / STORES_DIR / name, STORE_COLUMNS)
             self._log(name, falling.row)
             entry = self.entries[name]
@@ -394,7 +393,7 @@ class StoreFlight:
         fdm = start_store(self.models[name], release_condition(self.carrier, plan.station), self.scenario)
         carrier_along_m, _ = self.frame.along_cross_m(*self.frame.north_east_m(self.carrier_lat(), self.carrier_lon()))
         horizon_steps = round(self.scenario.duration_s * self.scenario.rate_hz)
-        impact = fly_out(fdm, self.frame, horizon_steps, self.dt)
+        impact = fly_out(fdm, self.models[name], self.frame, horizon_steps, self.dt)
         if impact is None:
             index = [s.name for s in self.scenario.stores].index(name)
             raise ScenarioError(f"{self.scenario.source_path or self.scenario.name}: stores[{index}].target: the store "
