@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import blended_transform_factory
 
+from runner.ground_track import AIRSPEED_FPS, EAST_M, GAMMA_DEG, HEADING_DEG, NORTH_M, TrackSigner
 from runner.trace_writer import TIME_COLUMN, atomic_write
 
 _DEG = math.degrees(1.0)
@@ -31,8 +32,6 @@ ELEVATOR_SOURCES = (("fcs/elevator-pos-deg", 1.0), ("fcs/elevator-pos-rad", _DEG
 AILERON_SOURCES = (("fcs/aileron-pos-deg", 1.0), ("fcs/aileron-pos-rad", _DEG), ("fcs/left-aileron-pos-deg", 1.0))
 RUDDER_SOURCES = (("fcs/rudder-pos-deg", 1.0), ("fcs/rudder-pos-rad", _DEG))
 THROTTLE_SOURCES = (("fcs/throttle-cmd-norm", 1.0),)
-_NORTH_M = "position/distance-from-start-lat-mt"
-_EAST_M = "position/distance-from-start-lon-mt"
 
 # (key, panel title, y label, sources, grid row, first column, last column + 1)
 MIN_GAMMA_SPEED_FPS = 10.0  # the flight-path angle is drawn only above this true airspeed
@@ -159,8 +158,8 @@ def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[
     ax.set_xlabel("east of start [m]")
     ax.set_ylabel("north of start [m]")
     ax.grid(True, linewidth=0.4, alpha=0.5)
-    if _NORTH_M not in trace.columns or _EAST_M not in trace.columns:
-        _not_logged(ax, ((_NORTH_M, 1.0), (_EAST_M, 1.0)))
+    if NORTH_M not in trace.columns or EAST_M not in trace.columns:
+        _not_logged(ax, ((NORTH_M, 1.0), (EAST_M, 1.0)))
         ax.set_xticks([])
         return
     north_m, east_m = signed_ground_track_m(trace, time_s)
@@ -178,23 +177,14 @@ def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[
 
 
 def signed_ground_track_m(trace: pd.DataFrame, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """North and east of the start [m]. JSBSim's distances from the start are unsigned (a turn to
-    the west shows as east); their signs come from the integrated direction of flight (true
-    airspeed, heading and, if logged, flight-path angle), which needs no wind to be right in sign."""
-    north_m = trace[_NORTH_M].to_numpy(dtype=np.float64)
-    east_m = trace[_EAST_M].to_numpy(dtype=np.float64)
-    if "attitude/psi-deg" not in trace.columns or "velocities/vt-fps" not in trace.columns or time_s.size < 2:
+    """North and east of the start [m]: JSBSim's unsigned distances signed by the direction of
+    flight (:mod:`runner.ground_track`) when airspeed and heading are logged."""
+    north_m = trace[NORTH_M].to_numpy(dtype=np.float64)
+    east_m = trace[EAST_M].to_numpy(dtype=np.float64)
+    if AIRSPEED_FPS not in trace.columns or HEADING_DEG not in trace.columns:
         return north_m, east_m
-    psi = np.radians(trace["attitude/psi-deg"].to_numpy(dtype=np.float64))
-    horizontal_fps = trace["velocities/vt-fps"].to_numpy(dtype=np.float64)
-    if "flight-path/gamma-deg" in trace.columns:
-        horizontal_fps = horizontal_fps * np.cos(np.radians(trace["flight-path/gamma-deg"].to_numpy(dtype=np.float64)))
-    signs = []
-    for component in (np.cos(psi), np.sin(psi)):
-        speed = horizontal_fps * component
-        travelled = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time_s))])
-        signs.append(np.where(travelled < 0.0, -1.0, 1.0))
-    return north_m * signs[0], east_m * signs[1]
+    gamma = trace[GAMMA_DEG] if GAMMA_DEG in trace.columns else None
+    return TrackSigner().signed(time_s, north_m, east_m, trace[AIRSPEED_FPS], trace[HEADING_DEG], gamma)
 
 
 def _draw_events(ax: Axes, events: list[tuple[str, float]], label: bool) -> None:

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from runner.ground_track import AIRSPEED_FPS, EAST_M, GAMMA_DEG, HEADING_DEG, NORTH_M, TrackSigner
 from runner.plots import AILERON_SOURCES, ELEVATOR_SOURCES, RUDDER_SOURCES, THROTTLE_SOURCES, TIME_PANELS  # the plot's grouping
 
 APP_ID = "sortie"
@@ -48,11 +49,9 @@ LOOPBACK = "127.0.0.1"
 PATH_SEGMENT_S = 10.0  # simulated time per flight-path line strip [s]
 BODY_AXIS_LENGTH_M = 60.0  # drawn length of the body axes: visible at kilometre scale [m]
 _FT = 0.3048
-_NORTH_M = "position/distance-from-start-lat-mt"
-_EAST_M = "position/distance-from-start-lon-mt"
 _H_FT = "position/h-sl-ft"
 # a second body's position from the carrier's start point (runner.stores' frame columns) [m]
-_NORTH_COLUMNS, _EAST_COLUMNS = (_NORTH_M, "north_m"), (_EAST_M, "east_m")
+_NORTH_COLUMNS, _EAST_COLUMNS = ("north_m", NORTH_M), ("east_m", EAST_M)  # signed first
 _ANGLES = {axis: ((f"attitude/{axis}-deg", math.radians(1.0)), (f"attitude/{axis}-rad", 1.0))
            for axis in ("phi", "theta", "psi")}
 _CONTROL_SOURCES = {name for name, _ in (*ELEVATOR_SOURCES, *AILERON_SOURCES, *RUDDER_SOURCES, *THROTTLE_SOURCES)}
@@ -452,6 +451,11 @@ class _Body:
             found = next(((index[n], f) for n, f in _ANGLES[axis] if n in index), None)
             self.angles.append(found)
         self.drawable = None not in (self.north, self.east, self.h)
+        # JSBSim's distances from the start are unsigned: signed by the direction of flight
+        direction = [index.get(n) for n in (AIRSPEED_FPS, HEADING_DEG, GAMMA_DEG)]
+        self.signer = None
+        if self.drawable and self.north == index.get(NORTH_M) and None not in direction[:2]:
+            self.signer, self.direction = TrackSigner(), direction
         self.h0_m: float | None = None
         self.segment_points: list[np.ndarray] = []
         self.segment = -1
@@ -492,7 +496,10 @@ class _Body:
             return None
         if self.h0_m is None:
             self.h0_m = self.height_origin_m(float(row[self.h]) * _FT)
-        return [float(row[self.north]), float(row[self.east]), -(float(row[self.h]) * _FT - self.h0_m)]
+        north, east = float(row[self.north]), float(row[self.east])
+        if self.signer is not None:  # the signs as of the last rows sent
+            north, east = north * self.signer.signs[0], east * self.signer.signs[1]
+        return [north, east, -(float(row[self.h]) * _FT - self.h0_m)]
 
     def height_origin_m(self, own_first_h_m: float) -> float:
         """The height [m] drawn at down = 0: the aircraft's first, so a second body is drawn in the
@@ -513,7 +520,12 @@ class _Body:
         rr, rec = self.sink._rr, self.sink.rec
         if self.h0_m is None:
             self.h0_m = self.height_origin_m(float(block[0, self.h]) * _FT)
-        ned = np.column_stack([block[:, self.north], block[:, self.east], -(block[:, self.h] * _FT - self.h0_m)])
+        north, east = block[:, self.north], block[:, self.east]
+        if self.signer is not None:
+            speed, heading, gamma = self.direction
+            north, east = self.signer.signed(block[:, 0], north, east, block[:, speed], block[:, heading],
+                                             None if gamma is None else block[:, gamma])
+        ned = np.column_stack([north, east, -(block[:, self.h] * _FT - self.h0_m)])
         times = rr.TimeColumn(TIMELINE, duration=block[:, 0])
         if None not in self.angles:
             phi, theta, psi = (block[:, i] * factor for i, factor in self.angles)
