@@ -220,7 +220,7 @@ def _propulsion(table: AircraftTable, engine_name: str) -> ET.Element:
 def _engine_element(table: AircraftTable, engine_name: str) -> ET.Element:
     propulsion = table.data["propulsion"]
     max_thrust = propulsion["max_thrust"]
-    thrust_lbf = max_thrust["value"] * _FORCE_UNITS_TO_N[max_thrust["unit"]] / _NEWTONS_PER_LBF
+    thrust_lbf = _max_thrust_lbf(table)
     power_w = thrust_lbf * _JSBSIM_WATTS_PER_HP / _JSBSIM_FTLBF_PER_S_PER_HP
     engine = ET.Element("electric_engine", name=engine_name)
     engine.append(ET.Comment(
@@ -231,6 +231,12 @@ def _engine_element(table: AircraftTable, engine_name: str) -> ET.Element:
     ))
     _text(engine, "power", repr(power_w), unit="WATTS")
     return engine
+
+
+def _max_thrust_lbf(table: AircraftTable) -> float:
+    """Tm, the table's maximum thrust, in lbf."""
+    max_thrust = table.data["propulsion"]["max_thrust"]
+    return max_thrust["value"] * _FORCE_UNITS_TO_N[max_thrust["unit"]] / _NEWTONS_PER_LBF
 
 
 def _flight_control(table: AircraftTable) -> ET.Element:
@@ -334,8 +340,7 @@ def _reverser_force(table: AircraftTable) -> ET.Element:
 
 def _reverser_channel(table: AircraftTable) -> ET.Element:
     propulsion = table.data["propulsion"]
-    max_thrust = propulsion["max_thrust"]
-    thrust_lbf = max_thrust["value"] * _FORCE_UNITS_TO_N[max_thrust["unit"]] / _NEWTONS_PER_LBF
+    thrust_lbf = _max_thrust_lbf(table)
     channel = ET.Element("channel", name="Reverser")
     command = ET.SubElement(channel, "pure_gain", name="fcs/reverse-thrust-norm")
     _text(command, "input", "fcs/reverse-thrust-cmd-norm")

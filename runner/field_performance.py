@@ -25,6 +25,7 @@ from analysis.field_performance import (
     LandingPerformance,
     TakeoffEstimate,
     TakeoffPerformance,
+    average_speed_mps,
     landing_estimate,
     measure_landing,
     measure_takeoff,
@@ -40,7 +41,6 @@ from sortie.errors import ScenarioError, SortieError
 N_PER_LBF = 4.4482216152605
 M_PER_FT = 0.3048
 KG_M3_PER_SLUG_FT3 = 515.3788183931961
-G_M_S2 = 9.80665
 FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
                  "atmosphere/rho-slugs_ft3", "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm")
 MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "velocities/vg-fps")
@@ -186,6 +186,8 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
     cl_max, cl_source = _cl_max(scenario, model)
     rolling = float(np.mean([c.rolling_friction for c in mains]))
     static = float(np.mean([c.static_friction for c in mains]))
+    first_state = _forces_si(trace.iloc[0], wing_area_m2)
+    v_stall = stall_speed_mps(first_state["weight_n"], first_state["rho_kg_m3"], wing_area_m2, cl_max)
     if spec.kind == "takeoff":
         release_s = 0.0
         if spec.brake_release_event is not None:
@@ -196,13 +198,10 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
             release_s = fired[0]
         measured = measure_takeoff(trace, release_s, spec.obstacle_heights_ft, **columns)
         liftoff_s = release_s + measured.liftoff_time_s
-        first_state = _forces_si(trace.iloc[0], wing_area_m2)
-        v_stall = stall_speed_mps(first_state["weight_n"], first_state["rho_kg_m3"], wing_area_m2, cl_max)
 
         def estimate(liftoff_speed_mps: float):
-            state = _state_at_speed(trace, 0.7 * liftoff_speed_mps, release_s, liftoff_s)
-            return takeoff_estimate(cl_max=cl_max, rolling_friction=rolling, g=G_M_S2,
-                                    **_forces_si(state, wing_area_m2))
+            state = _state_at_speed(trace, average_speed_mps(liftoff_speed_mps), release_s, liftoff_s)
+            return takeoff_estimate(cl_max=cl_max, rolling_friction=rolling, **_forces_si(state, wing_area_m2))
 
         manual = estimate(1.2 * v_stall)
         at_simulated = _at_speed(estimate(measured.liftoff_speed_mps), measured.liftoff_speed_mps,
@@ -215,17 +214,15 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
                                    main_gear_units=[units.index(c) for c in mains])
         if not measured.stopped:
             raise SortieError("the run ends before the aircraft stops: no landing ground roll to compare")
-        first_state = _forces_si(trace.iloc[0], wing_area_m2)
-        v_stall = stall_speed_mps(first_state["weight_n"], first_state["rho_kg_m3"], wing_area_m2, cl_max)
 
         def estimate(touchdown_speed_mps: float):
-            state = _state_at_speed(trace, 0.7 * touchdown_speed_mps, measured.touchdown_time_s,
+            state = _state_at_speed(trace, average_speed_mps(touchdown_speed_mps), measured.touchdown_time_s,
                                     measured.stop_time_s)
             brake = 0.5 * (state["fcs/left-brake-cmd-norm"] + state["fcs/right-brake-cmd-norm"])
             forces = _forces_si(state, wing_area_m2)
             reverse_n = -forces.pop("thrust_n")  # T_R: positive when it retards (reverser), negative for idle thrust
             return landing_estimate(cl_max=cl_max, reverse_thrust_n=reverse_n,
-                                    braking_friction=rolling * (1.0 - brake) + static * brake, g=G_M_S2, **forces)
+                                    braking_friction=rolling * (1.0 - brake) + static * brake, **forces)
 
         manual = estimate(1.3 * v_stall)
         at_simulated = _at_speed(estimate(measured.touchdown_speed_mps), measured.touchdown_speed_mps,
@@ -250,9 +247,9 @@ def _at_speed(estimate, speed_mps: float, force_key: str) -> dict[str, float]:
     estimate = estimate.to_dict()
     force_n = estimate[force_key]
     keep = ("thrust_n", "reverse_thrust_n", "drag_n", "lift_n", "rolling_friction", "braking_friction")
-    return {"speed_mps": speed_mps, "average_speed_mps": 0.7 * speed_mps,
+    return {"speed_mps": speed_mps, "average_speed_mps": average_speed_mps(speed_mps),
             **{k: estimate[k] for k in keep if k in estimate}, force_key: force_n,
-            "ground_roll_m": estimate["weight_n"] * speed_mps ** 2 / (2.0 * G_M_S2 * force_n)}
+            "ground_roll_m": estimate["weight_n"] * speed_mps ** 2 / (2.0 * estimate["g"] * force_n)}
 
 
 def summary_line(report: dict) -> str:
