@@ -10,8 +10,13 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from aircraft.expressions import formula_to_xml
-from aircraft.table import CONTROL_SURFACES, AircraftTable, Coefficient, load_aircraft_table
+from sortie.aircraft.expressions import formula_to_xml
+from sortie.aircraft.table import (
+    CONTROL_SURFACES,
+    AircraftTable,
+    Coefficient,
+    load_aircraft_table,
+)
 
 # JSBSim's electric engine turns power [W] into thrust [lbf] through a "direct" thruster as
 # thrust = power / 745.7 * 550 (FGElectric's hp-to-watts and hp-to-ft*lbf/s constants).

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from aircraft.expressions import formula_symbols, formula_to_xml
+from sortie.aircraft.expressions import formula_symbols, formula_to_xml
 from sortie.errors import ModelError
 
 AIRCRAFT_DIR = Path(__file__).resolve().parent

@@ -45,7 +45,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from analysis.linear_plots import save_figure
+from sortie.analysis.linear_plots import save_figure
 from sortie.errors import AnalysisError
 
 FT_TO_M = 0.3048

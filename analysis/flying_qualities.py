@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from analysis.identification import ModeEstimate, trace_signal
+from sortie.analysis.identification import ModeEstimate, trace_signal
 from sortie.errors import AnalysisError
 
 CLASSES = ("I", "II-C", "II-L", "III", "IV")

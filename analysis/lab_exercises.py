@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from analysis.transfer_functions import (
+from sortie.analysis.transfer_functions import (
     InputKind,
     Margins,
     TimeResponse,

@@ -1,6 +1,6 @@
 """A linear time-invariant model ``dx/dt = A x + B u``, ``y = C x + D u`` about a trim point.
 
-Pure numpy: a model can come from JSBSim (``runner.linearize``), from a fit to flight-test
+Pure numpy: a model can come from JSBSim (``sortie.runner.flight.linearize``), from a fit to flight-test
 traces, or be written by hand; the analysis code treats them all alike.
 """
 

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.linear_model import LinearModel
+from sortie.analysis.linear_model import LinearModel
 from sortie.errors import AnalysisError
 
 SHORT_PERIOD = "short period"

@@ -2,7 +2,7 @@
 with margins, time responses, and the lab exercises.
 
 Compute and plot are separate: each ``plot_*`` takes a result from
-:mod:`analysis.transfer_functions`, :mod:`analysis.quartic` or :mod:`analysis.lab_exercises` and
+:mod:`sortie.analysis.transfer_functions`, :mod:`sortie.analysis.quartic` or :mod:`sortie.analysis.lab_exercises` and
 writes one PNG. Figures are matplotlib ``Figure`` objects on an Agg canvas, never registered with
 pyplot (no global state, nothing to leak), and files are written atomically: a temporary file in
 the same folder, then ``os.replace``.
@@ -22,9 +22,18 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from analysis.lab_exercises import B747Result, ServoResult, SpringMassDamperResult
-from analysis.quartic import LateralModes, LongitudinalModes
-from analysis.transfer_functions import FrequencyResponse, PoleZeroMap, RootLocus, TimeResponse
+from sortie.analysis.lab_exercises import (
+    B747Result,
+    ServoResult,
+    SpringMassDamperResult,
+)
+from sortie.analysis.quartic import LateralModes, LongitudinalModes
+from sortie.analysis.transfer_functions import (
+    FrequencyResponse,
+    PoleZeroMap,
+    RootLocus,
+    TimeResponse,
+)
 
 _DPI = 100
 _GRID = {"linewidth": 0.4, "alpha": 0.5}

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from analysis.identification import ModeEstimate
-from analysis.linear_modes import ModeSet
+from sortie.analysis.identification import ModeEstimate
+from sortie.analysis.linear_modes import ModeSet
 
 # (quantity, ModeFit attribute, its standard error, linear Mode attribute)
 _QUANTITIES = (

@@ -511,7 +511,7 @@ def plot_signal_regression(aligned: AlignedSignal, path: Path | str, title: str 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from analysis.linear_plots import save_figure
+    from sortie.analysis.linear_plots import save_figure
 
     figure = Figure(figsize=(9.0, 6.0), dpi=100, layout="constrained")
     FigureCanvasAgg(figure)

@@ -1,7 +1,7 @@
 """Roll-pitch inertial coupling: steady rolls at prescribed roll rate, their eigenvalues, the
 critical roll rate, and the steady roll rate against aileron (continuation). Pure numerics on a
 right-hand side ``f(x, u)`` with x = (alpha, beta, p, q, r) [rad, rad/s] and u = (delta_a,
-delta_e, delta_r) [rad]; the JSBSim-side f is ``runner.steady_roll.SteadyRollModel.derivatives``.
+delta_e, delta_r) [rad]; the JSBSim-side f is ``sortie.runner.studies.steady_roll.SteadyRollModel.derivatives``.
 
 Steady rolls (the thesis's "roll rate and yaw rate as inputs", made an exact equilibrium): at
 prescribed p, the elevator held at its reference value, aileron and rudder at zero, solve for
@@ -28,7 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.continuation import Branch, continue_equilibria, correct_equilibrium, jacobian
+from sortie.analysis.continuation import (
+    Branch,
+    continue_equilibria,
+    correct_equilibrium,
+    jacobian,
+)
 from sortie.errors import AnalysisError
 
 ModelRHS = Callable[[np.ndarray, np.ndarray], np.ndarray]

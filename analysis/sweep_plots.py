@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from analysis.linear_plots import save_figure
+from sortie.analysis.linear_plots import save_figure
 
 _DPI = 100
 _GRID = {"linewidth": 0.4, "alpha": 0.5}

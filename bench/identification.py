@@ -12,9 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from analysis.identification import identify_modes
-from runner.run import run_scenario
-from runner.scenario import parse_scenario
+from sortie.analysis.identification import identify_modes
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "f18-elevator-pulse.toml"

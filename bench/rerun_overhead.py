@@ -1,7 +1,7 @@
 """Rerun overhead: the F-18 elevator pulse without Rerun, streaming to a server sink, into a file.
 
 All in one process: the 200-s run (120 Hz, log 40 Hz, default signals: 8001 rows x 23 signals)
-flown without a sink, with a :class:`runner.rerun_sink.RerunSink` serving on 127.0.0.1 (nothing
+flown without a sink, with a :class:`sortie.runner.viz.rerun_sink.RerunSink` serving on 127.0.0.1 (nothing
 connected), and with one writing an ``.rrd``. Each is flown ``--repeat`` times (the fastest
 counts); the ratios to the run without Rerun are printed. Target: <= 1.3.
 Usage: python bench/rerun_overhead.py [--repeat N]
@@ -14,9 +14,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from runner.rerun_sink import RerunSink, free_port
-from runner.run import run_scenario
-from runner.scenario import load_scenario
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.viz.rerun_sink import RerunSink, free_port
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "f18-elevator-pulse.toml"

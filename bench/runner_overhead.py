@@ -15,10 +15,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from runner.fdm import create_fdm, resolve_aircraft
-from runner.run import apply_initial_condition, run_scenario
-from runner.scenario import load_scenario
-from runner.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
+from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIOS = (ROOT / "scenarios" / "f18-elevator-pulse.toml",

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from runner.sweep import TIMING_COLUMNS, load_sweep, run_sweep
+from sortie.runner.studies.sweep import TIMING_COLUMNS, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SWEEP = ROOT / "sweeps" / "f18-mach-altitude-dispersion.toml"

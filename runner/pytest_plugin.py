@@ -1,7 +1,7 @@
 """A pytest fixture asserting in one line that a scenario matches its reference history.
 
-Make it available in a test module with ``from runner.pytest_plugin import scenario_regression
-# noqa: F401`` (or list ``"runner.pytest_plugin"`` in the root conftest's ``pytest_plugins``)::
+Make it available in a test module with ``from sortie.runner.pytest_plugin import scenario_regression
+# noqa: F401`` (or list ``"sortie.runner.pytest_plugin"`` in the root conftest's ``pytest_plugins``)::
 
     def test_pulse_matches_reference(scenario_regression):
         scenario_regression.check("f18-elevator-pulse")
@@ -17,12 +17,18 @@ from pathlib import Path
 
 import pytest
 
-from analysis.regression import RegressionReport
-from runner.references import (
-    MANIFEST_NAME, REFERENCES_DIR, SCENARIOS_DIR, check_scenario_reference, load_manifest, scenario_files,
-)
-from runner.scenario import Scenario, load_scenario
+from sortie.analysis.regression import RegressionReport
 from sortie.errors import RegressionMismatch, ScenarioError
+from sortie.runner.record.references import (
+    MANIFEST_NAME,
+    REFERENCES_DIR,
+    SCENARIOS_DIR,
+    check_scenario_reference,
+    load_manifest,
+    scenario_files,
+)
+from sortie.runner.scenario.model import Scenario
+from sortie.runner.scenario.parse import load_scenario
 
 
 class ScenarioRegression:

@@ -2,7 +2,13 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from sortie.errors import AnalysisError, ModelError, ScenarioError, SortieError, TrimError
+from sortie.errors import (
+    AnalysisError,
+    ModelError,
+    ScenarioError,
+    SortieError,
+    TrimError,
+)
 
 try:
     __version__ = version("sortie")

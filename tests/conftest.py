@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from runner.fdm import create_fdm
+from sortie.runner.flight.fdm import create_fdm
 
 
 @pytest.fixture

@@ -7,8 +7,14 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from aircraft import AIRCRAFT_DIR, build_aircraft, list_aircraft_tables, load_aircraft_table, render_aircraft_files
-from aircraft.expressions import formula_to_xml
+from sortie.aircraft import (
+    AIRCRAFT_DIR,
+    build_aircraft,
+    list_aircraft_tables,
+    load_aircraft_table,
+    render_aircraft_files,
+)
+from sortie.aircraft.expressions import formula_to_xml
 from sortie.errors import ModelError, SortieError
 
 

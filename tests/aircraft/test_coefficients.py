@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from runner.fdm import freeze_state
+from sortie.runner.flight.fdm import freeze_state
 
 N_STATES = 1200
 # Both sides compute the same arithmetic in double precision; 1e-9 relative leaves room only for

@@ -9,9 +9,9 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from aircraft import AIRCRAFT_DIR, load_aircraft_table
-from runner.fdm import create_fdm, resolve_aircraft
+from sortie.aircraft import AIRCRAFT_DIR, load_aircraft_table
 from sortie.errors import ModelError
+from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 
 M_PER_FT = 0.3048
 

@@ -7,8 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.ballistics import (
-    miss_distance, release_lead_m, release_time_s, vacuum_drop, vacuum_fall_time_s, vacuum_trajectory,
+from sortie.analysis.ballistics import (
+    miss_distance,
+    release_lead_m,
+    release_time_s,
+    vacuum_drop,
+    vacuum_fall_time_s,
+    vacuum_trajectory,
 )
 from sortie.errors import AnalysisError
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.continuation import continue_equilibria, cubic_fold_c2, trace_cubic_example
+from sortie.analysis.continuation import continue_equilibria, cubic_fold_c2, trace_cubic_example
 
 
 def test_folds_of_the_cubic_at_c1_minus_3():

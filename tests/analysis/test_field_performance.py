@@ -13,7 +13,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.stats import linregress
 
-from analysis.field_performance import (
+from sortie.analysis.field_performance import (
     average_speed_mps,
     fit_power_law,
     landing_estimate,

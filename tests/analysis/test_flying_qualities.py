@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from analysis.flying_qualities import grade_flying_qualities
-from analysis.identification import ModeEstimate, ModeFit
+from sortie.analysis.flying_qualities import grade_flying_qualities
+from sortie.analysis.identification import ModeEstimate, ModeFit
 from sortie.errors import AnalysisError
 
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from analysis.geodesy import LocalFrame, offset_position, radii_of_curvature_m
+from sortie.analysis.geodesy import LocalFrame, offset_position, radii_of_curvature_m
 
 
 def test_local_frame_distances_on_the_ellipsoid():

@@ -9,7 +9,7 @@ import pytest
 from scipy import signal
 from scipy.linalg import block_diag
 
-from analysis.identification import identify_modes
+from sortie.analysis.identification import identify_modes
 from sortie.errors import AnalysisError
 
 LONGITUDINAL_COLUMNS = ["aero/alpha-rad", "velocities/q-rad_sec", "attitude/theta-rad", "velocities/vt-fps"]

@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.lab_exercises import (
+from sortie.analysis.lab_exercises import (
     B747_TRANSFER_FUNCTIONS,
     simulate_b747_cases,
     simulate_servo,
     simulate_spring_mass_damper,
 )
-from analysis.linear_plots import plot_b747, plot_servo, plot_spring_mass_damper
-from analysis.transfer_functions import compute_frequency_response
+from sortie.analysis.linear_plots import plot_b747, plot_servo, plot_spring_mass_damper
+from sortie.analysis.transfer_functions import compute_frequency_response
 from sortie.errors import AnalysisError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -9,10 +9,18 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.linear_model import LinearModel
-from analysis.linear_modes import (
-    DUTCH_ROLL, LATERAL_PHUGOID, PHUGOID, ROLL, SHORT_PERIOD, SHORT_PERIOD_REAL, SPIRAL, TABLE_COLUMNS,
-    classify_modes, mode_numbers,
+from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.linear_modes import (
+    DUTCH_ROLL,
+    LATERAL_PHUGOID,
+    PHUGOID,
+    ROLL,
+    SHORT_PERIOD,
+    SHORT_PERIOD_REAL,
+    SPIRAL,
+    TABLE_COLUMNS,
+    classify_modes,
+    mode_numbers,
 )
 from sortie.errors import AnalysisError
 

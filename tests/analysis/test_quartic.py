@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.quartic import factor_lateral_quartic, factor_longitudinal_quartic, split_roots
+from sortie.analysis.quartic import factor_lateral_quartic, factor_longitudinal_quartic, split_roots
 from sortie.errors import AnalysisError
 
 LONGITUDINAL = [1.0, 4.5898, 21.653584, 0.251526, 0.18792]  # manual, experiment 11

@@ -10,9 +10,15 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.regression import (
-    Tolerance, ToleranceTable, align_signal, compare_traces, import_csv_reference, plot_signal_regression,
-    sanitise_signal_name, write_junit,
+from sortie.analysis.regression import (
+    Tolerance,
+    ToleranceTable,
+    align_signal,
+    compare_traces,
+    import_csv_reference,
+    plot_signal_regression,
+    sanitise_signal_name,
+    write_junit,
 )
 from sortie.errors import AnalysisError
 

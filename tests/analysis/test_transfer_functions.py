@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.linear_plots import plot_bode, plot_pole_zero_map, plot_root_locus, plot_time_responses
-from analysis.transfer_functions import (
+from sortie.analysis.linear_plots import plot_bode, plot_pole_zero_map, plot_root_locus, plot_time_responses
+from sortie.analysis.transfer_functions import (
     InputKind,
     close_loop,
     compute_frequency_response,

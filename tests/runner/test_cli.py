@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from runner.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, main
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
 def test_trim_json(capsys):

@@ -7,7 +7,7 @@ import json
 import pytest
 from numpy.testing import assert_allclose
 
-from runner.cli import main
+from sortie.runner.cli import main
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 EXIT_OK, EXIT_BAD_INPUT = 0, 2

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runner.controllers import DEFAULT_GAINS
-from runner.run import run_scenario
-from runner.scenario import load_scenario, parse_scenario
 from sortie.errors import ScenarioError
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.scenario.pilot_models import DEFAULT_GAINS
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runner.fdm import resolve_aircraft
-from runner.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
-from runner.run import run_scenario
-from runner.scenario import load_scenario, parse_scenario
-from runner.sweep import load_sweep, run_sweep
 from sortie.errors import ScenarioError, SweepError
+from sortie.runner.flight.fdm import resolve_aircraft
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.studies.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
+from sortie.runner.studies.sweep import load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"

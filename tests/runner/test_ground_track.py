@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 from rerun.chunk import RrdReader
 
-from runner.ground_track import TrackSigner
-from runner.rerun_sink import RerunSink
-from runner.run import run_scenario
-from runner.scenario import parse_scenario
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.viz.ground_track import TrackSigner
+from sortie.runner.viz.rerun_sink import RerunSink
 
 PULSE = Path(__file__).resolve().parents[2] / "scenarios" / "f18-elevator-pulse.toml"
 

@@ -7,8 +7,8 @@ import math
 import pytest
 from numpy.testing import assert_allclose
 
-from runner.inputs import chirp_frequency_hz, input_offset
-from runner.scenario import InputSignal
+from sortie.runner.flight.inputs import chirp_frequency_hz, input_offset
+from sortie.runner.scenario.model import InputSignal
 
 
 def make_signal(shape: str, amplitude: float = 2.0, duration_s: float = 4.0, **kwargs) -> InputSignal:

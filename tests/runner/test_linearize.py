@@ -11,13 +11,14 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.signal import lsim
 
-from analysis.linear_modes import DUTCH_ROLL, PHUGOID, ROLL, SHORT_PERIOD, SPIRAL, classify_modes
-from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from runner.fdm import create_fdm, resolve_aircraft
-from runner.linearize import linearize_fdm, linearize_scenario
-from runner.run import apply_initial_condition
-from runner.scenario import load_scenario, parse_scenario
-from runner.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.analysis.linear_modes import DUTCH_ROLL, PHUGOID, ROLL, SHORT_PERIOD, SPIRAL, classify_modes
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
+from sortie.runner.flight.linearize import linearize_fdm, linearize_scenario
+from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 F18_SCENARIO = ROOT / "scenarios" / "f18-elevator-pulse.toml"

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from analysis.flying_qualities import estimate_n_alpha
-from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from runner.mode_analysis import analyse_run
-from runner.run import run_scenario
-from runner.scenario import load_scenario, parse_scenario
+from sortie.analysis.flying_qualities import estimate_n_alpha
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.studies.mode_analysis import analyse_run
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 # (scenario, modes whose frequency [rad/s] / time constant [s] and damping are compared)

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from runner.plots import _draw_run, plot_run
+from sortie.runner.viz.plots import _draw_run, plot_run
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -146,7 +146,7 @@ def test_flight_path_angle_is_not_drawn_at_rest():
 
 def test_the_ground_track_is_signed_from_the_direction_of_flight():
     # JSBSim's distances from the start are unsigned: a turn to the west must not be drawn east
-    from runner.plots import signed_ground_track_m
+    from sortie.runner.viz.plots import signed_ground_track_m
 
     time_s = np.linspace(0.0, 100.0, 1001)
     psi_deg = np.where(time_s < 50.0, 0.0, 270.0)  # north, then west

@@ -12,14 +12,23 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from runner import cli_check
-from runner.pytest_plugin import scenario_regression  # noqa: F401  (the fixture)
-from runner.references import (
-    MANIFEST_NAME, META_NAME, OBTAINED_NAME, REFERENCES_DIR, TRACE_NAME, ReferenceMeta, check_scenario_reference,
-    list_references, load_manifest, read_reference, scenario_files,
-)
-from runner.scenario import load_scenario, parse_scenario
 from sortie.errors import AnalysisError, RegressionMismatch
+from sortie.runner.cli import check as check_cli
+from sortie.runner.pytest_plugin import scenario_regression  # noqa: F401  (the fixture)
+from sortie.runner.record.references import (
+    MANIFEST_NAME,
+    META_NAME,
+    OBTAINED_NAME,
+    REFERENCES_DIR,
+    TRACE_NAME,
+    ReferenceMeta,
+    check_scenario_reference,
+    list_references,
+    load_manifest,
+    read_reference,
+    scenario_files,
+)
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -29,7 +38,7 @@ SHIPPED = scenario_files(ROOT / "scenarios")
 def cli(*argv: str) -> int:
     """``sortie check ARGV`` through the module's own parser (runner/cli.py wires it in)."""
     parser = argparse.ArgumentParser(prog="sortie")
-    cli_check.add_commands(parser.add_subparsers(dest="command", required=True))
+    check_cli.add_commands(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["check", *argv])
     return args.handler(args)
 
@@ -130,8 +139,8 @@ def test_update_writes_trace_and_complete_metadata(tmp_path):
     assert set(data) == set(ReferenceMeta.__dataclass_fields__)
     import jsbsim
 
-    from runner.fdm import resolve_aircraft
     from sortie import __version__
+    from sortie.runner.flight.fdm import resolve_aircraft
 
     assert data["jsbsim_version"] == jsbsim.__version__ and data["sortie_version"] == __version__
     assert data["aircraft_hash"] == resolve_aircraft("pss").file_hash()

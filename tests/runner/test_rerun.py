@@ -19,13 +19,19 @@ import pytest
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main  # noqa: E402
-from runner.rerun_sink import (  # noqa: E402
-    RerunSink, entity_name, free_port, panel_of, quaternion_ned_from_body, signal_entities,
+from sortie.runner.cli import main  # noqa: E402
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK  # noqa: E402
+from sortie.runner.record.trace_writer import read_trace  # noqa: E402
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario  # noqa: E402
+from sortie.runner.viz.rerun_sink import (  # noqa: E402
+    RerunSink,
+    entity_name,
+    free_port,
+    panel_of,
+    quaternion_ned_from_body,
+    signal_entities,
 )
-from runner.run import run_scenario  # noqa: E402
-from runner.scenario import load_scenario  # noqa: E402
-from runner.trace_writer import read_trace  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -229,7 +235,7 @@ def test_sigterm_keeps_a_readable_recording(tmp_path):
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
     rrd = tmp_path / "long.rrd"
-    process = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", str(slow), "--out", str(tmp_path),
+    process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path),
                                 "--quiet", "--rrd", str(rrd)])
     parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
     deadline = time.time() + 60

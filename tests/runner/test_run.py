@@ -14,11 +14,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from runner.run import run_scenario
-from runner.scenario import load_scenario, parse_scenario
-from runner.trace_writer import read_trace
 from sortie.errors import ScenarioError
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.record.trace_writer import read_trace
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 PULSE = Path(__file__).resolve().parents[2] / "scenarios" / "f18-elevator-pulse.toml"
 
@@ -78,7 +79,7 @@ def test_unknown_property_is_rejected_before_running(tmp_path):
 def test_sigterm_leaves_trace_and_record(tmp_path):
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
-    process = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", str(slow), "--out", str(tmp_path), "--quiet"])
+    process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path), "--quiet"])
     parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
     deadline = time.time() + 60
     while not (parts.is_dir() and any(parts.glob("part-*.parquet"))) and time.time() < deadline:

@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 
-from runner.run_record import EventRecord, RunRecord, RunStatus, read_run_record
+from sortie.runner.record.run_record import EventRecord, RunRecord, RunStatus, read_run_record
 
 
 def make_record(**changes) -> RunRecord:

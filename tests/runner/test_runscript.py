@@ -12,10 +12,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from runner.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from runner.fdm import JSBSIM_ROOT
-from runner.runscript import load_script_info, run_script
 from sortie.errors import SortieError
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.flight.fdm import JSBSIM_ROOT
+from sortie.runner.flight.runscript import load_script_info
+from sortie.runner.run import run_script
 
 SCRIPTS = JSBSIM_ROOT / "scripts"
 SHORT_SCRIPTS = ["c1722.xml", "rudder_kick.xml", "c172_elevator_doublet.xml", "f16_runway_test.xml"]

@@ -12,18 +12,17 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from runner.scenario import (
+from sortie.errors import ScenarioError, SortieError
+from sortie.runner.scenario.link import validate_properties
+from sortie.runner.scenario.model import (
     INTEGRATOR_CODES,
     Condition,
     InitialCondition,
     LogSpec,
     Scenario,
     StopConditions,
-    load_scenario,
-    parse_scenario,
-    validate_properties,
 )
-from sortie.errors import ScenarioError, SortieError
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runner.run import run_scenario
-from runner.scenario import load_scenario
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -8,9 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.static_margin import find_neutral_point, trim_alpha_deg
-from runner.cli import EXIT_OK, main
-from runner.static_margin import run_static_margin_study
+from sortie.analysis.static_margin import find_neutral_point, trim_alpha_deg
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_OK
+from sortie.runner.studies.static_margin import run_static_margin_study
 
 
 @pytest.fixture(scope="module")

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.roll_coupling import sweep_steady_rolls
-from runner import cli_roll
-from runner.run import run_scenario
-from runner.scenario import load_scenario
-from runner.steady_roll import SteadyRollModel, reference_at_alpha, roll_continuation_study
+from sortie.analysis.roll_coupling import sweep_steady_rolls
+from sortie.runner.cli import roll as roll_cli
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.studies.steady_roll import SteadyRollModel, reference_at_alpha, roll_continuation_study
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -83,7 +83,7 @@ def test_rapid_roll_matches_steady_roll_prediction(aileron_deg, continuation, tm
 
 def test_cli_bifurcation_example_json(capsys):
     parser = argparse.ArgumentParser()
-    cli_roll.add_commands(parser.add_subparsers())
+    roll_cli.add_commands(parser.add_subparsers())
     args = parser.parse_args(["bifurcation-example", "--c1", "-3", "--json"])
     assert args.handler(args) == 0
     out = json.loads(capsys.readouterr().out)
@@ -92,7 +92,7 @@ def test_cli_bifurcation_example_json(capsys):
 
 def test_cli_steady_roll_scenario_writes_plot(tmp_path, capsys):
     parser = argparse.ArgumentParser()
-    cli_roll.add_commands(parser.add_subparsers())
+    roll_cli.add_commands(parser.add_subparsers())
     args = parser.parse_args(["steady-roll", str(SCENARIOS / "pss-rapid-roll-1deg.toml"), "--p-max", "4",
                               "--out", str(tmp_path)])
     assert args.handler(args) == 0

@@ -13,15 +13,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.ballistics import release_time_s, vacuum_drop, vacuum_trajectory
-from aircraft import load_aircraft_table
-from runner.fdm import create_fdm, resolve_aircraft
-from runner.run import apply_initial_condition, check_scenario, run_scenario
-from runner.run_record import read_run_record
-from runner.scenario import load_scenario, parse_scenario
-from runner.stores import STORE_COLUMNS, interpolate_row, release_condition
-from runner.trace_writer import read_trace
+from sortie.aircraft import load_aircraft_table
+from sortie.analysis.ballistics import release_time_s, vacuum_drop, vacuum_trajectory
 from sortie.errors import ScenarioError
+from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
+from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.stores import STORE_COLUMNS, interpolate_row, release_condition
+from sortie.runner.record.run_record import read_run_record
+from sortie.runner.record.trace_writer import read_trace
+from sortie.runner.run import check_scenario, run_scenario
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 DROP = SCENARIOS / "f18-bomb-drop.toml"
@@ -311,7 +312,7 @@ def _store_in_recording(rrd: Path, carrier, store) -> None:
 
 
 def test_the_store_is_in_the_live_recording(tmp_path):
-    from runner.rerun_sink import RerunSink
+    from sortie.runner.viz.rerun_sink import RerunSink
 
     rrd = tmp_path / "drop.rrd"
     result = run_scenario(load_scenario(DROP), tmp_path, plot=False, sink=RerunSink("drop", rrd_path=rrd))
@@ -319,7 +320,7 @@ def test_the_store_is_in_the_live_recording(tmp_path):
 
 
 def test_sortie_view_replays_the_store(flown, tmp_path):
-    from runner.rerun_sink import RerunSink, send_run
+    from sortie.runner.viz.rerun_sink import RerunSink, send_run
 
     result, rrd = flown["f18-bomb-drop"], tmp_path / "view.rrd"
     send_run(RerunSink("view", rrd_path=rrd), result.run_dir)
@@ -407,7 +408,7 @@ def test_a_carrier_without_stores_trims_as_before():
 
 
 def test_summary_line_says_what_the_run_summary_shows():
-    from runner.stores import summary_line
+    from sortie.runner.flight.stores import summary_line
 
     entry = {"name": "mk82", "status": "impacted",
              "impact": {"fall_time_s": 18.27, "range_m": 1692.06, "speed_m_s": 179.76, "angle_deg": 62.48},
@@ -454,7 +455,7 @@ def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_sa
 
 
 def test_the_linearization_trims_with_the_stores_as_the_run_does(flown):
-    from runner.linearize import linearize_scenario
+    from sortie.runner.flight.linearize import linearize_scenario
 
     result = flown["f18-bomb-drop"]
     linear = linearize_scenario(load_scenario(SCENARIOS / "f18-bomb-drop.toml"))

@@ -11,14 +11,21 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
-from analysis.sweep_plots import plot_sweep_summary
-from runner import cli_sweep
-from runner.scenario import parse_scenario
-from runner.sweep import (
-    TIMING_COLUMNS, Parameter, dump_toml, expand_parameters, load_sweep, parse_key_path, parse_sweep, run_sweep,
+from sortie.analysis.sweep_plots import plot_sweep_summary
+from sortie.errors import SweepError
+from sortie.runner.cli import sweep as sweep_cli
+from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.sweep import (
+    TIMING_COLUMNS,
+    Parameter,
+    dump_toml,
+    expand_parameters,
+    load_sweep,
+    parse_key_path,
+    parse_sweep,
+    run_sweep,
     set_key_path,
 )
-from sortie.errors import SweepError
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -234,7 +241,7 @@ def test_cli_handler_runs_and_writes_the_table(tmp_path, capsys):
     path.write_text(_sweep_text('"inputs[0].amplitude_deg" = [0.5, 1.0]\n"scenario.duration_s" = 5.0',
                                 collect='["stop_reason", "min:aero/alpha-deg"]'))
     parser = argparse.ArgumentParser()
-    cli_sweep.add_commands(parser.add_subparsers(dest="command"))
+    sweep_cli.add_commands(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["sweep", str(path), "--out", str(tmp_path / "runs"), "--workers", "2", "--quiet"])
     assert args.handler(args) == 0
     table = pd.read_parquet(tmp_path / "runs" / "t" / "results.parquet")
@@ -246,7 +253,7 @@ def test_cli_handler_runs_and_writes_the_table(tmp_path, capsys):
 
 def test_cli_rejects_a_bad_worker_count(tmp_path):
     parser = argparse.ArgumentParser()
-    cli_sweep.add_commands(parser.add_subparsers(dest="command"))
+    sweep_cli.add_commands(parser.add_subparsers(dest="command"))
     with pytest.raises(SystemExit):
         parser.parse_args(["sweep", "x.toml", "--workers", "0"])
 

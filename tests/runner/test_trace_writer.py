@@ -11,8 +11,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-import runner.trace_writer as trace_writer
-from runner.trace_writer import TraceWriter, read_trace
+import sortie.runner.record.trace_writer as trace_writer
+from sortie.runner.record.trace_writer import TraceWriter, read_trace
 
 COLUMNS = ("time_s", "aero/alpha-deg", "velocities/q-rad_sec", "fcs/elevator-pos-deg")
 
@@ -62,7 +62,7 @@ def test_killed_process_keeps_every_flushed_chunk(tmp_path):
         sys.path.insert(0, {os.path.dirname(__file__)!r})
         from pathlib import Path
         from test_trace_writer import COLUMNS, sample_rows
-        from runner.trace_writer import TraceWriter
+        from sortie.runner.record.trace_writer import TraceWriter
         writer = TraceWriter(Path({str(run_dir)!r}), COLUMNS, rows_per_chunk=100)
         for row in sample_rows(345):
             writer.append(row.tolist())

@@ -9,8 +9,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
-from runner.trim import trim_aircraft
 from sortie.errors import TrimError
+from sortie.runner.flight.trim import trim_aircraft
 
 G = 9.80665
 F18 = {"mass": 15118.35, "S": 37.16, "Tm": 49817.6}

@@ -1,0 +1,63 @@
+"""The ``sortie`` command: each subcommand parses, calls one library function, prints the result.
+
+Importing this package loads no numerics, plotting or JSBSim: each command imports what it needs
+when it runs (``tests/test_architecture.py`` checks it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from sortie.errors import (
+    AnalysisError,
+    ModelError,
+    ScenarioError,
+    SortieError,
+    SweepError,
+)
+from sortie.runner.cli import (
+    build_aircraft,
+    check,
+    linear,
+    linearize,
+    modes,
+    roll,
+    run,
+    static_margin,
+    sweep,
+    trim,
+    validate,
+    view,
+)
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE
+
+COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
+                   view)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``sortie`` command line; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except SortieError as exc:
+        print(f"sortie {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError, SweepError)) else EXIT_FAILURE
+
+
+def _parser() -> argparse.ArgumentParser:
+    from sortie import __version__
+
+    parser = argparse.ArgumentParser(prog="sortie", description="Flight scenario runner on JSBSim.")
+    parser.add_argument("--version", action="version", version=f"sortie {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMAND_MODULES:
+        module.add_commands(commands)
+    return parser
+
+
+if __name__ == "__main__":
+    sys.exit(main())

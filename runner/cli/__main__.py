@@ -1,0 +1,5 @@
+import sys
+
+from sortie.runner.cli import main
+
+sys.exit(main())

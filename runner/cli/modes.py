@@ -1,0 +1,52 @@
+"""``sortie modes RUN_DIR``: modes identified from a run's trace, beside JSBSim's linearization,
+with flying-qualities levels."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_commands(subparsers) -> None:
+    modes = subparsers.add_parser("modes", help="identify a run's modes and compare them with the linearization")
+    modes.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (from sortie run)")
+    modes.add_argument("--class", dest="aircraft_class", default="IV",
+                       help="aircraft class for flying qualities: I, II-C, II-L, III or IV (default IV, fighters)")
+    modes.add_argument("--category", default="A", help="flight-phase category: A, B or C (default A)")
+    modes.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
+    modes.add_argument("--json", action="store_true", help="print the result as JSON")
+    modes.set_defaults(handler=_modes)
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from sortie.runner.studies.mode_analysis import analyse_run, json_default
+
+    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize)
+    if args.json:
+        print(json.dumps(result, indent=2, default=json_default))
+        return 0
+    for estimate in result["estimates"]:
+        print(f"{estimate['axis']}: inputs {', '.join(estimate['inputs'])}; outputs {', '.join(estimate['outputs'])}; "
+              f"window {estimate['window_s'][0]:g}-{estimate['window_s'][1]:g} s")
+        for line in estimate["diagnostics"]:
+            print(f"  ! {line}")
+    print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'linearized':>12s} {'diff %':>8s} {'diff/std':>8s}")
+    for row in result["comparison"]["rows"]:
+        print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} {_fmt(row['fitted_std'], '10.2g')} "
+              f"{_fmt(row['linearized'], '12.5g')} {_fmt(row['difference_percent'], '8.2f')} {_fmt(row['difference_in_std'], '8.1f')}")
+    for note in result["comparison"]["notes"] + result["notes"]:
+        print(f"note: {note}")
+    qualities = result["flying_qualities"]
+    print(f"\nflying qualities, class {qualities['aircraft_class']}, category {qualities['category']}:")
+    for c in qualities["criteria"]:
+        level = f"Level {c['level']}" if c["level"] <= 3 else "worse than Level 3"
+        margin = f"margin {c['margin_std']:.1f} std" if c["margin_std"] is not None else ""
+        flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
+        print(f"  {c['criterion']:34s} {c['value']:10.4g}  {level:18s} {margin}{flag} {c['note']}")
+    print(f"\nwrote {args.run_dir / 'modes.json'}")
+    return 0
+
+
+def _fmt(value, spec):
+    return format(value, spec) if value is not None else format("-", ">" + spec.split(".")[0].rstrip("fg"))

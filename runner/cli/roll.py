@@ -1,0 +1,128 @@
+"""``sortie steady-roll``, ``sortie roll-continuation``, ``sortie bifurcation-example``: roll coupling."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from sortie.analysis.continuation import cubic_fold_c2, trace_cubic_example
+from sortie.analysis.linear_plots import save_figure
+from sortie.analysis.roll_coupling import AXES, plot_branch, plot_root_locus
+from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.studies.steady_roll import (
+    P_MAX_RAD_S,
+    reference_from_scenario,
+    roll_continuation_study,
+    steady_roll_study,
+)
+
+
+def add_commands(subparsers) -> None:
+    steady = subparsers.add_parser("steady-roll", help="steady-roll eigenvalues against roll rate; critical roll rate "
+                                   "per angle of attack, body vs velocity axis")
+    steady.add_argument("target", metavar="AIRCRAFT|SCENARIO", help="pss, f18, or a scenario file (its condition)")
+    steady.add_argument("--axis", choices=(*AXES, "both"), default="both", help="roll axis (default both)")
+    steady.add_argument("--alphas", type=float, nargs="+", metavar="DEG", help="angles of attack [deg] (aircraft only)")
+    steady.add_argument("--altitude-ft", type=float, help="altitude [ft] of the alpha series (aircraft only)")
+    steady.add_argument("--p-max", type=float, default=P_MAX_RAD_S, help=f"largest roll rate [rad/s] (default {P_MAX_RAD_S})")
+    steady.add_argument("--json", action="store_true", help="print the result as JSON")
+    steady.add_argument("--out", type=Path, metavar="DIR", help="write steady-roll.json and root-locus PNGs here")
+    steady.set_defaults(handler=_steady_roll)
+
+    cont = subparsers.add_parser("roll-continuation", help="steady roll rate against aileron: branches, folds, Hopf points")
+    cont.add_argument("--aircraft", default="pss")
+    cont.add_argument("--altitude-ft", type=float, default=25000.0)
+    cont.add_argument("--mach", type=float, default=0.6)
+    cont.add_argument("--aileron-max-deg", type=float, default=6.0, help="largest aileron (stick right) [deg]")
+    cont.add_argument("--json", action="store_true", help="print the result as JSON")
+    cont.add_argument("--out", type=Path, metavar="DIR", help="write roll-continuation.json and .png here")
+    cont.set_defaults(handler=_roll_continuation)
+
+    cubic = subparsers.add_parser("bifurcation-example", help="the thesis's x' = x^3 + C1 x + C2 traced against C2")
+    cubic.add_argument("--c1", type=float, default=-3.0, help="C1 (default -3)")
+    cubic.add_argument("--json", action="store_true", help="print the result as JSON")
+    cubic.add_argument("--out", type=Path, metavar="DIR", help="write bifurcation-example.png here")
+    cubic.set_defaults(handler=_bifurcation_example)
+
+
+def _fmt(value) -> str:
+    return f"{value:.3f}" if value is not None else "stable"
+
+
+def _steady_roll(args: argparse.Namespace) -> int:
+    axes = AXES if args.axis == "both" else (args.axis,)
+    if args.target.endswith(".toml") or Path(args.target).is_file():
+        study = steady_roll_study("", axes=axes, p_max=args.p_max,
+                                  references=[reference_from_scenario(load_scenario(Path(args.target)))])
+    else:
+        study = steady_roll_study(args.target, args.alphas, args.altitude_ft, axes=axes, p_max=args.p_max)
+    written = []
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "steady-roll.json").write_text(json.dumps(study.to_dict(), indent=2))
+        written.append(args.out / "steady-roll.json")
+        for ref, by_axis in zip(study.references, study.sweeps):
+            alpha = math.degrees(ref.alpha_rad)
+            figure = plot_root_locus([by_axis[a] for a in axes],
+                                     f"{study.aircraft}: alpha {alpha:.1f} deg, Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft")
+            written.append(save_figure(figure, args.out / f"root-locus-alpha{alpha:.1f}.png"))
+    if args.json:
+        print(json.dumps(study.to_dict(), indent=2))
+        return 0
+    print(f"{study.aircraft}: critical steady roll rate [rad/s] (first eigenvalue in the right half-plane, or fold)")
+    print("  ".join(f"{h:>12s}" for h in ("alpha [deg]", "Mach", "elev [deg]", *(f"{a} axis" for a in axes))))
+    for row in study.table():
+        cells = [f"{row['alpha_deg']:.2f}", f"{row['mach']:.3f}", f"{row['elevator_deg']:.2f}"]
+        cells += [_fmt(row[f"critical_p_{a}_rad_s"]) for a in axes]
+        print("  ".join(f"{c:>12s}" for c in cells))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _roll_continuation(args: argparse.Namespace) -> int:
+    study = roll_continuation_study(args.aircraft, args.altitude_ft, args.mach, args.aileron_max_deg)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "roll-continuation.json").write_text(json.dumps(study.to_dict(), indent=2))
+        figure = None
+        for branch in study.branches:
+            figure = plot_branch(branch, state_index=2, state_label="steady roll rate p [rad/s]",
+                                 param_label="aileron delta_a [deg] (negative: stick right)",
+                                 param_scale=180 / math.pi, ax=None if figure is None else figure.axes[0])
+        save_figure(figure, args.out / "roll-continuation.png")
+    if args.json:
+        print(json.dumps(study.to_dict(), indent=2))
+        return 0
+    ref = study.reference
+    print(f"{ref.aircraft} at Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft, alpha {math.degrees(ref.alpha_rad):.2f} deg, "
+          f"elevator {math.degrees(ref.elevator_rad):.2f} deg: {len(study.branches)} branch(es)")
+    for jump in study.jumps:
+        landing = ", ".join(f"{p:.3f}" for p in jump["stable_p_rad_s"]) or "none"
+        print(f"  {jump['kind']:4s} at aileron {math.degrees(jump['aileron_rad']):+.3f} deg, p {jump['p_at_point_rad_s']:.3f} "
+              f"rad/s; stable steady rolls there: {landing} rad/s")
+    if args.out is not None:
+        print(f"wrote {args.out / 'roll-continuation.json'}, {args.out / 'roll-continuation.png'}")
+    return 0
+
+
+def _bifurcation_example(args: argparse.Namespace) -> int:
+    branch = trace_cubic_example(args.c1)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        figure = plot_branch(branch, 0, "x equilibrium", "C2", title=f"x' = x^3 + C1 x + C2, C1 = {args.c1:g}")
+        save_figure(figure, args.out / "bifurcation-example.png")
+    if args.json:
+        out = branch.to_dict()
+        out["analytic_folds_c2"] = list(cubic_fold_c2(args.c1))
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"x' = x^3 + C1 x + C2, C1 = {args.c1:g}, C2 from -3 to 3: {len(branch.params)} points")
+    for p, x in branch.folds:
+        print(f"  fold at C2 = {p:+.6f}, x = {x[0]:+.6f}")
+    if not branch.folds:
+        print("  no fold")
+    print(f"  analytic folds: {', '.join(f'{c:+.6f}' for c in cubic_fold_c2(args.c1)) or 'none'}")
+    return 0

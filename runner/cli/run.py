@@ -1,0 +1,102 @@
+"""``sortie run FILE...``: fly scenario files or JSBSim scripts into run directories."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
+
+
+def add_commands(subparsers) -> None:
+    run = subparsers.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
+    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
+    run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
+    run.add_argument("--live", action="store_true",
+                     help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
+    run.add_argument("--rrd", metavar="PATH", default=None,
+                     help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
+    run.add_argument("--port", type=int, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
+    run.set_defaults(handler=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from sortie.runner.flight.runscript import check_script, is_jsbsim_script
+    from sortie.runner.run import check_scenario, run_scenario, run_script
+    from sortie.runner.scenario.parse import load_scenario
+
+    rerun = args.live or args.rrd is not None
+    sinks = []
+
+    def sink_for(name: str):  # made when the run starts: a fresh recording per run
+        if not rerun:
+            return None
+        from pathlib import Path
+
+        from sortie.runner.viz.rerun_sink import RerunSink
+
+        rrd = None
+        if args.rrd is not None:
+            rrd = Path(args.rrd) / f"{name}.rrd" if len(args.files) > 1 else Path(args.rrd)
+        sink = RerunSink(name, live=args.live, rrd_path=rrd, port=args.port + len(sinks), linger=True)
+        sinks.append(sink)
+        return sink
+
+    jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
+    for path in args.files:
+        if is_jsbsim_script(path):
+            if rerun:
+                print(f"sortie run: error: {path}: --live and --rrd need a scenario file, not a JSBSim script",
+                      file=sys.stderr)
+                return EXIT_BAD_INPUT
+            info = check_script(path)
+            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report)))
+        else:
+            scenario = load_scenario(path)
+            check_scenario(scenario)
+            jobs.append((scenario.name, scenario.duration_s,
+                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report,
+                                                                        sink=sink_for(scenario.name))))
+    console = Console(stderr=True, quiet=args.quiet)
+    results = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
+                  TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
+        for name, duration_s, run in jobs:
+            task = progress.add_task(name, total=duration_s, sim="")
+            started = time.perf_counter()
+
+            def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
+                speed = sim_s / max(time.perf_counter() - started, 1e-9)
+                progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
+
+            results.append(run(report))
+            progress.remove_task(task)
+    table = Table(title="sortie run")
+    for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
+        table.add_column(column, overflow="fold")
+    for result in results:
+        record = result.record
+        table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
+                      f"{record.wall_time_s:.2f}", str(result.run_dir))
+    Console(quiet=args.quiet).print(table)
+    for result in results:  # the figures a take-off or landing scenario reports
+        if result.record.field_performance:
+            from sortie.runner.studies.field_performance import summary_line
+
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+        for entry in result.record.stores:  # and a bomb drop's
+            from sortie.runner.flight.stores import summary_line as store_line
+
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}")
+    failed = [r for r in results if r.record.status in ("failed", "interrupted")]
+    if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
+        from sortie.runner.viz.rerun_sink import wait_while_serving
+
+        wait_while_serving(sinks, wait=not any(r.record.status == "interrupted" for r in results))
+    return EXIT_FAILURE if failed else EXIT_OK

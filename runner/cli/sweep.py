@@ -1,0 +1,86 @@
+"""``sortie sweep FILE``: fly a scenario over many conditions, on local processes or a Dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+
+
+def add_commands(subparsers) -> None:
+    sweep = subparsers.add_parser("sweep", help="fly every case of a sweep file in parallel; one table of results")
+    sweep.add_argument("file", type=Path, metavar="FILE", help="a sweep file (.toml), or a scenario with a [sweep] table")
+    sweep.add_argument("--out", type=Path, default=Path("runs"), metavar="DIR",
+                       help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                       help="local worker processes (default: the CPU count)")
+    where.add_argument("--dask", default=None, metavar="ADDRESS",
+                       help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
+                            "on a file system the workers share")
+    sweep.add_argument("--no-plot", action="store_true", help="skip the summary plot")
+    sweep.add_argument("--fail-on-error", action="store_true",
+                       help="exit with status 1 when any case failed (default: failed cases are rows in the table)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    sweep.add_argument("--json", action="store_true", help="print the result as JSON")
+    sweep.set_defaults(handler=_sweep)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not a positive number of workers")
+    return value
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from sortie.runner.studies.sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.file)
+    quiet = args.quiet or args.json
+    console = Console(stderr=True, quiet=quiet)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=console, transient=True, disable=quiet) as progress:
+        task = progress.add_task(sweep.name, total=sweep.case_count, last="")
+
+        def report(done: int, total: int, row) -> None:
+            progress.update(task, completed=done, last=f"{row['name']}: {row['status']}")
+
+        result = run_sweep(sweep, args.out, workers=args.workers, dask_address=args.dask, progress=report,
+                           plot=not args.no_plot)
+    failed = result.failed
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    elif not args.quiet:
+        counts = ", ".join(f"{n} {status}" for status, n in result.record["status_counts"].items())
+        print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {result.record['wall_time_s']:.1f} s "
+              f"on {result.record['executor']}")
+        for row in failed.to_dict(orient="records"):
+            print(f"  case {row['case']} ({row['name']}): {row['status']}: {row['error']}", file=sys.stderr)
+        scaling = result.record.get("scaling")
+        if scaling is not None:
+            print(f"scaling: {scaling['y']} ~ {scaling['x']}^p: " + (
+                f"not fitted ({scaling['error']})" if "error" in scaling else
+                f"p = {scaling['exponent']:.3f} +- {scaling['exponent_std']:.3f} (r^2 = {scaling['r_squared']:.4f}, "
+                f"{scaling['n_points']} cases) against the expected {scaling['expected_exponent']:g}"))
+        plot = result.record.get("summary_plot")
+        plots = [p for p in (plot, (scaling or {}).get("plot")) if p]
+        print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir / 'cases'}")
+    return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK

@@ -1,0 +1,44 @@
+"""``sortie view``: replay a finished run (and a reference history) in a Rerun viewer or an .rrd."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+
+
+def add_commands(subparsers) -> None:
+    view = subparsers.add_parser("view", help="replay a finished run in a Rerun viewer, or save it as .rrd")
+    view.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json)")
+    view.add_argument("--reference", metavar="REF", default=None,
+                      help="overlay a reference history: a directory with trace.parquet, or a .parquet file")
+    view.add_argument("--rrd", metavar="PATH", default=None, help="save the recording to this .rrd file")
+    view.add_argument("--live", action="store_true",
+                      help="also stream to a viewer when --rrd is given (without --rrd a viewer is the default)")
+    view.add_argument("--port", type=int, default=9876, help="port of the viewer or server on 127.0.0.1 (default 9876)")
+    view.set_defaults(handler=_view)
+
+
+def _view(args: argparse.Namespace) -> int:
+    import sys
+
+    from sortie.runner.viz.rerun_sink import RerunSink, send_run, wait_while_serving
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "trace.parquet").is_file():
+        print(f"sortie view: error: {run_dir}: no trace.parquet (not a finished run directory)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    live = args.live or args.rrd is None
+    sink = RerunSink(run_dir.name, live=live, rrd_path=args.rrd, port=args.port, linger=True)
+    try:
+        send_run(sink, run_dir, args.reference)
+    except FileNotFoundError as exc:
+        sink.stop_serving()
+        print(f"sortie view: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    wait_while_serving([sink])
+    if args.rrd:
+        print(f"wrote {args.rrd}")
+    return EXIT_OK

@@ -1,0 +1,136 @@
+"""JSBSim instances for sortie and stock aircraft: the one place that knows where models live."""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+
+from sortie.aircraft import AIRCRAFT_DIR
+from sortie.errors import ModelError
+
+JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
+DEFAULT_RATE_HZ = 120.0
+_LIBC = ctypes.CDLL(None)
+
+# Quieten JSBSim's start-up banner and model echo for every instance this process creates.
+jsbsim.FGJSBBase().debug_lvl = int(os.environ.get("JSBSIM_DEBUG", "0"))
+
+
+@dataclass(frozen=True)
+class AircraftModel:
+    """Where an aircraft's JSBSim file is and whose it is."""
+
+    name: str
+    xml_path: Path
+    origin: str  # "sortie" (built from source tables), "jsbsim" (shipped with the jsbsim package) or "derived" (a run's copy)
+
+    @property
+    def aircraft_path(self) -> Path:
+        """The folder holding the model's folder (JSBSim's aircraft path)."""
+        return self.xml_path.parent.parent
+
+    def file_hash(self) -> str:
+        """SHA-256 of the model's main XML file."""
+        return hashlib.sha256(self.xml_path.read_bytes()).hexdigest()
+
+
+def stock_aircraft_names() -> list[str]:
+    """Aircraft shipped with the jsbsim package."""
+    folder = JSBSIM_ROOT / "aircraft"
+    return sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.xml").is_file())
+
+
+def sortie_aircraft_names() -> list[str]:
+    """Aircraft built by sortie from source tables."""
+    return sorted(p.name for p in AIRCRAFT_DIR.iterdir() if (p / f"{p.name}.xml").is_file())
+
+
+def resolve_aircraft(name: str) -> AircraftModel:
+    """Find an aircraft by name: the project's ``aircraft/`` first, then the jsbsim package's.
+
+    Raises
+    ------
+    ModelError
+        No such aircraft; the message lists the nearest names.
+    """
+    for folder, origin in ((AIRCRAFT_DIR, "sortie"), (JSBSIM_ROOT / "aircraft", "jsbsim")):
+        xml_path = folder / name / f"{name}.xml"
+        if name and "/" not in name and xml_path.is_file():
+            return AircraftModel(name=name, xml_path=xml_path, origin=origin)
+    from difflib import get_close_matches
+
+    known = sortie_aircraft_names() + stock_aircraft_names()
+    near = get_close_matches(name, known, n=5, cutoff=0.4)
+    hint = f"; nearest: {', '.join(near)}" if near else ""
+    raise ModelError(
+        f"aircraft {name!r} not found in {AIRCRAFT_DIR} nor in the jsbsim package{hint}. "
+        f"Sortie aircraft: {', '.join(sortie_aircraft_names())}; "
+        f"stock aircraft: {', '.join(stock_aircraft_names())}"
+    )
+
+
+def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, load: bool = True) -> jsbsim.FGFDMExec:
+    """A JSBSim instance for the aircraft, output files off, stepping at ``rate_hz`` [Hz].
+
+    With ``load=False`` the paths are set but the model is not loaded (a script loads it).
+    """
+    model = resolve_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
+    fdm = jsbsim.FGFDMExec(str(JSBSIM_ROOT))
+    fdm.set_debug_level(0)
+    fdm.set_aircraft_path(str(model.aircraft_path))
+    fdm.set_engine_path(str(JSBSIM_ROOT / "engine"))
+    fdm.set_systems_path(str(JSBSIM_ROOT / "systems"))
+    if not load:
+        return fdm
+    if not fdm.load_model(model.name):
+        raise ModelError(f"{model.xml_path}: JSBSim could not load this model")
+    fdm.disable_output()
+    fdm.set_dt(1.0 / rate_hz)
+    return fdm
+
+
+INTEGRATOR_PROPERTIES = {
+    "rotational": "simulation/integrator/rate/rotational",
+    "translational": "simulation/integrator/rate/translational",
+    "rotational_position": "simulation/integrator/position/rotational",
+    "translational_position": "simulation/integrator/position/translational",
+}
+
+
+def freeze_state(fdm: jsbsim.FGFDMExec) -> None:
+    """Switch every integrator off: the state holds while time, and the actuators, move on.
+
+    For evaluating the model at chosen states (coefficient curves, steady rolls).
+    """
+    for prop in INTEGRATOR_PROPERTIES.values():
+        fdm[prop] = 0  # JSBSim's eNone
+
+
+@contextlib.contextmanager
+def captured_native_output() -> Iterator[list[str]]:
+    """Capture what JSBSim's C++ code prints to standard output (the trimmer talks there).
+
+    Yields a list that holds the captured text once the block ends.
+    """
+    captured: list[str] = []
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 1)
+        try:
+            yield captured
+        finally:
+            _LIBC.fflush(None)  # C++ streams write through C stdio: flush before restoring
+            os.dup2(saved, 1)
+            os.close(saved)
+            sink.seek(0)
+            captured.append(sink.read().decode("utf-8", "replace"))

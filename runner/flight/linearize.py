@@ -1,0 +1,147 @@
+"""JSBSim's linear model (``FGLinearization``) of an aircraft trimmed at a scenario's condition."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jsbsim
+import numpy as np
+
+from sortie import __version__
+from sortie.analysis.linear_model import LinearModel
+from sortie.errors import AnalysisError
+from sortie.runner.flight.fdm import (
+    captured_native_output,
+    create_fdm,
+    resolve_aircraft,
+)
+from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.stores import load_stores, plan_stores
+from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.scenario.model import Scenario
+
+# FGLinearization's state and input names -> (the JSBSim property each is, the unit it reports).
+# The states are FGStateSpace's: body rates, geocentric latitude and longitude, altitude above
+# sea level; the inputs are the normalised pilot commands. The outputs are the states (C = I).
+PROPERTY_OF = {
+    "Vt": ("velocities/vt-fps", "ft/s"),
+    "Alpha": ("aero/alpha-rad", "rad"),
+    "Theta": ("attitude/theta-rad", "rad"),
+    "Q": ("velocities/q-rad_sec", "rad/s"),
+    "Beta": ("aero/beta-rad", "rad"),
+    "Phi": ("attitude/phi-rad", "rad"),
+    "P": ("velocities/p-rad_sec", "rad/s"),
+    "Psi": ("attitude/psi-rad", "rad"),
+    "R": ("velocities/r-rad_sec", "rad/s"),
+    "Latitude": ("position/lat-gc-rad", "rad"),
+    "Longitude": ("position/long-gc-rad", "rad"),
+    "Alt": ("position/h-sl-ft", "ft"),
+    "ThtlCmd": ("fcs/throttle-cmd-norm", "norm"),
+    "DaCmd": ("fcs/aileron-cmd-norm", "norm"),
+    "DeCmd": ("fcs/elevator-cmd-norm", "norm"),
+    "DrCmd": ("fcs/rudder-cmd-norm", "norm"),
+}
+
+
+def linearize_scenario(scenario: Scenario) -> LinearModel:
+    """Trim the scenario's aircraft at its initial condition and take JSBSim's linear model.
+
+    Parameters
+    ----------
+    scenario
+        A validated scenario; its aircraft, integration rate, initial condition and trim mode
+        are used (inputs and events are not).
+
+    Returns
+    -------
+    LinearModel
+        States, inputs and outputs named by JSBSim property; ``condition`` holds the trim
+        result, the scenario's name and hash, the aircraft's file hash and the versions.
+
+    Raises
+    ------
+    ModelError
+        The aircraft is unknown or does not load.
+    TrimError
+        No trim at the scenario's condition.
+    AnalysisError
+        JSBSim's linearization failed.
+    """
+    model = resolve_aircraft(scenario.aircraft)
+    fdm = create_fdm(model, scenario.rate_hz)
+    apply_initial_condition(fdm, scenario, model)
+    load_stores(fdm, plan_stores(scenario, model))  # linearized as it trims: carrying its stores
+    mode = TRIM_MODE_NAMES[scenario.trim]
+    trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    condition = {
+        "scenario_name": scenario.name,
+        "scenario_path": str(scenario.source_path) if scenario.source_path else None,
+        "scenario_hash": scenario.scenario_hash(),
+        "aircraft": model.name,
+        "aircraft_file": str(model.xml_path),
+        "aircraft_hash": model.file_hash(),
+        "rate_hz": scenario.rate_hz,
+        "trim": trim.to_dict(),
+    }
+    return linearize_fdm(fdm, condition)
+
+
+def linearize_fdm(fdm: jsbsim.FGFDMExec, condition: dict[str, Any] | None = None) -> LinearModel:
+    """JSBSim's linear model of ``fdm`` about its current (trimmed) state.
+
+    ``FGLinearization`` sets the time step to zero while it perturbs the states; the step is
+    restored afterwards and the state is left as it was, so the instance can fly on.
+
+    Parameters
+    ----------
+    fdm
+        A loaded, initialised instance, normally trimmed.
+    condition
+        Recorded in the model's ``condition`` (with the linearization's trim vectors and versions).
+
+    Raises
+    ------
+    AnalysisError
+        JSBSim's linearization failed or returned non-finite matrices.
+    """
+    dt = fdm.get_delta_t()
+    try:
+        with captured_native_output() as jsbsim_words:
+            linearization = jsbsim.FGLinearization(fdm)
+            A, B = np.array(linearization.system_matrix), np.array(linearization.input_matrix)
+            C, D = np.array(linearization.output_matrix), np.array(linearization.feedforward_matrix)
+            x_names, x_units = tuple(linearization.x_names), tuple(linearization.x_units)
+            u_names, u_units = tuple(linearization.u_names), tuple(linearization.u_units)
+            y_names, y_units = tuple(linearization.y_names), tuple(linearization.y_units)
+            x0, u0 = np.array(linearization.x0), np.array(linearization.u0)
+    except RuntimeError as exc:
+        raise AnalysisError(f"JSBSim's linearization failed: {exc}") from None
+    finally:
+        fdm.set_dt(dt)
+    states, inputs, outputs = (_property_names(n, u) for n, u in ((x_names, x_units), (u_names, u_units),
+                                                                    (y_names, y_units)))
+    record = dict(condition or {})
+    record.update({
+        "x0": dict(zip(states, x0.tolist())),
+        "u0": dict(zip(inputs, u0.tolist())),
+        "linearization": "jsbsim.FGLinearization",
+        "jsbsim_names": {"states": list(x_names), "inputs": list(u_names), "outputs": list(y_names)},
+        "jsbsim_version": jsbsim.__version__,
+        "sortie_version": __version__,
+    })
+    if jsbsim_words and jsbsim_words[0].strip():
+        record["jsbsim_output"] = jsbsim_words[0]
+    try:
+        return LinearModel(A=A, B=B, C=C, D=D, state_names=states, input_names=inputs, output_names=outputs,
+                           condition=record)
+    except AnalysisError as exc:
+        raise AnalysisError(f"JSBSim's linearization gave an unusable model: {exc}") from None
+
+
+def _property_names(names: tuple[str, ...], units: tuple[str, ...]) -> tuple[str, ...]:
+    """Property names for FGLinearization's names; a name not known (or in another unit) is kept."""
+    out = []
+    for name, unit in zip(names, units):
+        prop, expected_unit = PROPERTY_OF.get(name, (None, None))
+        out.append(prop if prop is not None and unit == expected_unit else name)
+    return tuple(out)

@@ -1,0 +1,172 @@
+"""Run JSBSim ``<runscript>`` files through sortie: the same run directory as a scenario's.
+
+The script is executed by JSBSim itself (its events, conditions and trim commands); sortie
+logs the default signals at the log rate, writes the trace and run record as it goes, and
+keeps them on any exit, as for a scenario.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+
+from sortie.errors import ScenarioError
+from sortie.runner.flight.fdm import (
+    AircraftModel,
+    captured_native_output,
+    create_fdm,
+    resolve_aircraft,
+)
+from sortie.runner.flight.interrupts import check_interrupt
+from sortie.runner.flight.loop import catalogue_of, default_signals
+from sortie.runner.record.run_directory import new_run_record
+from sortie.runner.record.run_record import RunRecord
+from sortie.runner.record.trace_writer import TraceWriter
+
+DEFAULT_LOG_RATE_HZ = 40.0
+
+
+@dataclass(frozen=True)
+class ScriptInfo:
+    """What sortie reads from a script before handing it to JSBSim."""
+
+    path: Path
+    name: str
+    description: str
+    aircraft: str
+    end_s: float
+    dt_s: float
+    text: str
+
+    def script_hash(self) -> str:
+        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
+
+
+def is_jsbsim_script(path: str | Path) -> bool:
+    """Whether ``path`` names an XML file (sortie treats those as JSBSim scripts)."""
+    return Path(path).suffix.lower() == ".xml"
+
+
+def load_script_info(path: str | Path) -> ScriptInfo:
+    """Read a ``<runscript>`` file's aircraft, end time and time step.
+
+    Raises
+    ------
+    ScenarioError
+        Not a readable JSBSim script: the message names the file and what is missing.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+        root = ET.fromstring(text)
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read the script ({exc})") from None
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{path}: not well-formed XML ({exc})") from None
+    if root.tag != "runscript":
+        raise ScenarioError(f"{path}: root element is <{root.tag}>; a JSBSim script has <runscript>")
+    use, run = root.find("use"), root.find("run")
+    if use is None or not use.get("aircraft"):
+        raise ScenarioError(f"{path}: <use aircraft=...> is missing")
+    if run is None:
+        raise ScenarioError(f"{path}: <run start=... end=... dt=...> is missing")
+    try:
+        end_s, dt_s = float(run.get("end", "nan")), float(run.get("dt", "nan"))
+    except ValueError:
+        raise ScenarioError(f"{path}: <run> end={run.get('end')!r} dt={run.get('dt')!r}: expected numbers") from None
+    if not (end_s > 0 and dt_s > 0):
+        raise ScenarioError(f"{path}: <run> end={run.get('end')!r} dt={run.get('dt')!r}: expected positive numbers")
+    description = root.findtext("description", default=root.get("name", "")).strip()
+    return ScriptInfo(path=path, name=path.stem, description=description, aircraft=use.get("aircraft"),
+                      end_s=end_s, dt_s=dt_s, text=text)
+
+
+def check_script(path: str | Path) -> ScriptInfo:
+    """Check that JSBSim loads the script and its aircraft, without running it."""
+    info = load_script_info(path)
+    _load(info)
+    return info
+
+
+@dataclass(frozen=True)
+class ScriptFlight:
+    """A loaded script, ready to fly into a run directory (:func:`sortie.runner.run.run_script`)."""
+
+    info: ScriptInfo
+    model: AircraftModel
+    record: RunRecord
+    signals: tuple[str, ...]
+    fly: Callable[[TraceWriter, Path], None]  # logs into the writer, sets the record's status
+    sim_time_s: Callable[[], float]
+
+
+def prepare_script(
+    path: str | Path,
+    log_rate_hz: float = DEFAULT_LOG_RATE_HZ,
+    on_progress: Callable[[float, float], None] | None = None,
+) -> ScriptFlight:
+    """Load a JSBSim script and its aircraft; the returned ``fly`` lets JSBSim execute it.
+
+    Parameters
+    ----------
+    path
+        The ``<runscript>`` XML file.
+    log_rate_hz
+        Logging rate [Hz]; rounded to a whole number of the script's time steps.
+    on_progress
+        Called about ten times per simulated second with (simulated time [s], end time [s]).
+    """
+    info = load_script_info(path)
+    fdm, model = _load(info)
+    signals = default_signals(catalogue_of(fdm))
+    log_every = max(1, round(1.0 / (log_rate_hz * info.dt_s)))
+    progress_every = max(1, round(0.1 / info.dt_s))
+    record = new_run_record(info.name, info.path, info.script_hash(),
+                            {"runscript": str(info.path), "description": info.description,
+                             "log_every_steps": log_every}, model)
+
+    def fly(writer: TraceWriter, run_dir: Path) -> None:
+        read = [fdm.get_property_manager().get_node(name).get_double_value for name in signals]
+        jsbsim_words: list[str] = []
+        try:
+            with captured_native_output() as jsbsim_words:  # event notifications go to run.json
+                fdm.run_ic()
+                frame = 0
+                while True:
+                    if frame % log_every == 0:
+                        row = [fdm.get_sim_time()]
+                        row += [r() for r in read]
+                        writer.append(row)
+                        check_interrupt()
+                    if not fdm.run():
+                        break
+                    frame += 1
+                    if on_progress is not None and frame % progress_every == 0:
+                        on_progress(fdm.get_sim_time(), info.end_s)
+        finally:  # the capture has its text once its block is left, however it was left
+            if jsbsim_words and jsbsim_words[0].strip():
+                record.notes.append("JSBSim: " + jsbsim_words[0].strip())
+        record.status, record.stop_reason = "completed", "end of script"
+
+    return ScriptFlight(info, model, record, signals, fly, fdm.get_sim_time)
+
+
+
+
+def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
+    model = resolve_aircraft(info.aircraft)
+    fdm = create_fdm(model, 1.0 / info.dt_s, load=False)
+    try:
+        loaded = fdm.load_script(str(info.path.resolve()))
+    except jsbsim.BaseError as exc:
+        raise ScenarioError(f"{info.path}: JSBSim could not load the script: {exc}") from None
+    if not loaded:
+        raise ScenarioError(f"{info.path}: JSBSim could not load the script")
+    fdm.disable_output()  # the script's own output files are not sortie's run directory
+    return fdm, model
+

@@ -1,0 +1,157 @@
+"""A run directory kept whole on any exit: trace writer, run record, live sink, signal handlers."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import jsbsim
+import pandas as pd
+
+from sortie import __version__
+from sortie.runner.flight.fdm import AircraftModel
+from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
+from sortie.runner.record.run_record import EventRecord, RunRecord
+from sortie.runner.record.trace_writer import TraceWriter, read_trace
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished (or stopped) run left in its directory."""
+
+    run_dir: Path
+    record: RunRecord
+    trace: pd.DataFrame
+
+
+def new_run_record(name: str, source_path: Path | None, source_hash: str, source: dict,
+                   model: AircraftModel) -> RunRecord:
+    """The record of a run about to start: what is flown, on what, by which versions."""
+    return RunRecord(
+        scenario_name=name,
+        scenario_path=str(source_path) if source_path else None,
+        scenario_hash=source_hash,
+        scenario=source,
+        aircraft=model.name,
+        aircraft_file=str(model.xml_path),
+        aircraft_hash=model.file_hash(),
+        jsbsim_version=jsbsim.__version__,
+        sortie_version=__version__,
+        started_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    )
+
+
+# What a run leaves in its directory; a rerun removes all of it first.
+RUN_FILES = ("trace.parquet", "run.json", "plot.png", "stores.png", "modes.json")
+BASELINE_RUN_NAME = "baseline"  # the companion run's folder inside the run directory
+STORES_DIR = "stores"  # stores/<name>/trace.parquet, stores/<name>/model/
+RUN_FOLDERS = ("trace.parts", BASELINE_RUN_NAME, STORES_DIR)
+
+
+def clear_run_directory(run_dir: Path) -> None:
+    """Remove every output of a previous run from ``run_dir`` (and nothing else)."""
+    for name in RUN_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    for name in RUN_FOLDERS:
+        shutil.rmtree(run_dir / name, ignore_errors=True)
+
+
+def record_run(
+    run_dir: Path,
+    record: RunRecord,
+    signals: tuple[str, ...],
+    fly: Callable[[TraceWriter, Path], None],
+    sim_time_s: Callable[[], float],
+    sink=None,
+) -> RunResult:
+    """Run ``fly`` with the run directory's trace writer and record, keeping all on any exit.
+
+    ``fly`` logs into the writer and sets the record's status and stop reason; an exception,
+    Ctrl-C or SIGTERM inside it ends the run as "failed" or "interrupted" with the trace so far.
+    With a ``sink`` every logged row and event also goes there, and the sink is closed (its
+    recording complete) on any exit.
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    clear_run_directory(run_dir)
+    record.write(run_dir)
+    started = time.perf_counter()
+    tee = None
+    try:
+        with interrupt_handlers():
+            if sink is not None:
+                sink.start(tuple(signals))
+            with TraceWriter(run_dir, ("time_s",) + tuple(signals)) as writer:
+                if sink is not None:
+                    tee = _SinkTee(writer, sink, record.events)
+                fly(writer if tee is None else tee, run_dir)
+    except (Interrupted, KeyboardInterrupt):
+        record.status, record.stop_reason = "interrupted", f"interrupted at t = {sim_time_s():.3f} s"
+    except Exception as exc:  # the run failed: keep what it had and say why
+        record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
+    finally:
+        record.end_time_s = sim_time_s()
+        record.wall_time_s = time.perf_counter() - started
+        record.write(run_dir)
+        if sink is not None:
+            _close_sink(sink, tee, record)
+    trace = read_trace(run_dir)
+    return RunResult(run_dir=run_dir, record=record, trace=trace)
+
+
+class _SinkTee:
+    """The trace writer as ``_fly`` sees it when a sink listens: rows go to both, events follow.
+
+    The hot path is two list-like appends and a comparison; the sink is asked to send, and run
+    events are forwarded, once per ``sink.batch_s`` of simulated time.
+    """
+
+    __slots__ = ("writer_append", "rows_append", "sink", "events", "forwarded", "inputs_seen", "next_check",
+                 "batch_s")
+
+    def __init__(self, writer: TraceWriter, sink, events: list[EventRecord]) -> None:
+        self.writer_append, self.sink, self.events = writer.append, sink, events
+        self.rows_append = sink.append_unchecked
+        self.batch_s = sink.batch_s
+        self.forwarded = 0
+        self.inputs_seen: dict[str, set[str]] = {}
+        self.next_check = -math.inf
+
+    def append(self, row) -> None:
+        self.writer_append(row)
+        self.rows_append(row)
+        if row[0] >= self.next_check:
+            self.next_check = row[0] + self.batch_s
+            if len(self.events) > self.forwarded:
+                self.forward_events()
+            self.sink.maybe_send(row[0])
+
+    def forward_events(self) -> None:
+        for event in self.events[self.forwarded:]:
+            self.sink.event(event.name, event.time_s, event.detail)
+        self.forwarded = len(self.events)
+
+    def watch_input(self, active, t: float) -> None:
+        """Markers for an input's start and end (inputs are not run events)."""
+        seen = self.inputs_seen.setdefault(active.signal.name, set())
+        if active.start_s is not None and t >= active.start_s and "start" not in seen:
+            seen.add("start")
+            self.sink.event(f"input start: {active.signal.name}", active.start_s, active.signal.shape)
+        if active.done and "end" not in seen:
+            seen.add("end")
+            self.sink.event(f"input end: {active.signal.name}", t, "")
+
+
+def _close_sink(sink, tee: _SinkTee | None, record: RunRecord) -> None:
+    """Forward the last events and the stop reason, then close the sink (a Ctrl-C here is let pass)."""
+    try:
+        if tee is not None:
+            tee.forward_events()
+        if record.end_time_s is not None:
+            sink.event(f"end: {record.status}", record.end_time_s, record.stop_reason)
+    finally:
+        sink.close()

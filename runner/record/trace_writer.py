@@ -1,0 +1,267 @@
+"""Write a run's trace incrementally, so that a killed run keeps every chunk it flushed.
+
+Rows go into an in-memory buffer; a full buffer becomes one Parquet chunk file in
+``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``. Every file
+is written under a temporary name in its final folder, fsynced and then renamed, so a file under
+a final name is always whole.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+TIME_COLUMN = "time_s"
+TRACE_FILE = "trace.parquet"
+PARTS_DIR = "trace.parts"
+# Dictionary encoding suits repeated values, not sampled floats: without it a chunk is written
+# about 6x faster and comes out smaller (measured on 20 signals x 8000 samples).
+_PARQUET_OPTIONS = {"use_dictionary": False}
+_PART_NAME = re.compile(r"part-(\d{6,})\.parquet")
+
+
+class TraceWriter:
+    """Collect logged samples and write them to Parquet in whole chunks.
+
+    Parameters
+    ----------
+    run_dir
+        The run's folder; created if missing. It must not already hold a trace.
+    columns
+        Signal names: ``columns[0]`` is ``"time_s"``, the others JSBSim property names kept
+        verbatim (``"aero/alpha-deg"``).
+    rows_per_chunk
+        Rows buffered in memory before they are written as one chunk file [-].
+    flush_interval_s
+        Wall-clock time [s] after which buffered rows are written as a chunk even if fewer
+        than ``rows_per_chunk``: what a killed process can lose is bounded in time as well.
+
+    Raises
+    ------
+    ValueError
+        The columns are empty, do not start with ``"time_s"`` or repeat a name.
+    FileExistsError
+        ``run_dir`` already holds a trace or trace chunks.
+    """
+
+    def __init__(self, run_dir: Path, columns: Sequence[str], rows_per_chunk: int = 20000,
+                 flush_interval_s: float = 1.0):
+        columns = list(columns)
+        _check_columns(columns)
+        if rows_per_chunk < 1:
+            raise ValueError(f"rows_per_chunk must be at least 1, not {rows_per_chunk}")
+        self._run_dir = Path(run_dir)
+        self._parts_dir = self._run_dir / PARTS_DIR
+        self._trace_path = self._run_dir / TRACE_FILE
+        for existing in (self._trace_path, self._parts_dir):
+            if existing.exists():
+                raise FileExistsError(
+                    f"{existing} already exists: a run folder holds one trace "
+                    f"(remove it, or write to a fresh run folder)"
+                )
+        self._parts_dir.mkdir(parents=True)
+        self._columns = columns
+        self._ncols = len(columns)
+        self._schema = pa.schema([pa.field(name, pa.float64()) for name in columns])
+        self._rows_per_chunk = int(rows_per_chunk)
+        # A flat list of the buffered values: extending a list is the cheapest per-row work in
+        # Python; the conversion to an array happens once per chunk.
+        self._buffer: list[float] | None = []
+        self._n = 0
+        self._flush_interval_s = float(flush_interval_s)
+        self._next_flush_s = time.monotonic() + self._flush_interval_s
+        self._rows_flushed = 0
+        self._parts = 0
+
+    @property
+    def run_dir(self) -> Path:
+        """The run's folder."""
+        return self._run_dir
+
+    @property
+    def columns(self) -> list[str]:
+        """The signal names, in file order."""
+        return list(self._columns)
+
+    @property
+    def rows_written(self) -> int:
+        """Rows accepted by :meth:`append` so far (flushed to disk or still buffered)."""
+        return self._rows_flushed + self._n
+
+    @property
+    def closed(self) -> bool:
+        return self._buffer is None
+
+    def append(self, row: Sequence[float]) -> None:
+        """Add one sample: one value per column, in column order.
+
+        Raises
+        ------
+        ValueError
+            The writer is closed or ``row`` has the wrong number of values.
+        """
+        buffer = self._buffer
+        if buffer is None:
+            raise ValueError(f"trace writer for {self._run_dir} is closed")
+        if len(row) != self._ncols:
+            raise ValueError(f"trace row has {len(row)} values, the trace has {self._ncols} columns")
+        buffer.extend(row)
+        self._n += 1
+        if self._n == self._rows_per_chunk or (self._n % 64 == 0 and time.monotonic() >= self._next_flush_s):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered rows as the next chunk file; nothing when the buffer is empty."""
+        if self._buffer is None or self._n == 0:
+            return
+        columns = np.array(self._buffer, dtype=np.float64).reshape(self._n, self._ncols).T.copy()
+        table = pa.Table.from_arrays([pa.array(values) for values in columns], schema=self._schema)
+        part_path = self._parts_dir / f"part-{self._parts + 1:06d}.parquet"
+        with atomic_write(part_path) as file:
+            pq.write_table(table, file, **_PARQUET_OPTIONS)
+        self._parts += 1
+        self._rows_flushed += self._n
+        self._n = 0
+        self._buffer.clear()
+        self._next_flush_s = time.monotonic() + self._flush_interval_s
+
+    def close(self) -> Path:
+        """Flush, merge the chunks into ``trace.parquet`` and remove ``trace.parts/``.
+
+        Returns
+        -------
+        Path
+            ``run_dir/trace.parquet``. Calling ``close`` again returns it and does nothing else.
+        """
+        if self._buffer is None:
+            return self._trace_path
+        self.flush()
+        parts = _complete_parts(self._parts_dir)
+        if len(parts) == 1:  # a whole file already: it becomes the trace as it is
+            os.replace(parts[0], self._trace_path)
+        else:
+            with atomic_write(self._trace_path) as file:
+                with pq.ParquetWriter(file, self._schema, **_PARQUET_OPTIONS) as writer:
+                    if not parts:
+                        writer.write_table(self._schema.empty_table())
+                    for part in parts:
+                        writer.write_table(pq.read_table(part, schema=self._schema))
+        # trace.parquet is whole from here on; read_trace prefers it to any chunk left behind
+        self._buffer = None
+        shutil.rmtree(self._parts_dir)
+        _fsync_dir(self._run_dir)
+        return self._trace_path
+
+    def __enter__(self) -> TraceWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        self.close()
+
+
+def read_trace(run_dir: Path) -> pd.DataFrame:
+    """Read a run's trace: ``trace.parquet``, or the complete chunks of a run that was killed.
+
+    Parameters
+    ----------
+    run_dir
+        The run's folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One float64 column per signal, ``"time_s"`` first, in the order they were written.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``run_dir`` holds neither ``trace.parquet`` nor a complete chunk in ``trace.parts/``.
+    """
+    run_dir = Path(run_dir)
+    trace_path = run_dir / TRACE_FILE
+    if trace_path.is_file():
+        return pq.read_table(trace_path).to_pandas()
+    parts_dir = run_dir / PARTS_DIR
+    parts = _complete_parts(parts_dir) if parts_dir.is_dir() else []
+    if not parts:
+        if parts_dir.is_dir():
+            raise FileNotFoundError(
+                f"{run_dir}: no {TRACE_FILE} and no complete chunk in {PARTS_DIR}/ "
+                f"(the run stopped before its first chunk was written)"
+            )
+        raise FileNotFoundError(f"{run_dir}: no trace: neither {TRACE_FILE} nor {PARTS_DIR}/ exists")
+    return pa.concat_tables([pq.read_table(part) for part in parts]).to_pandas()
+
+
+@contextlib.contextmanager
+def atomic_write(path: Path) -> Iterator[BinaryIO]:
+    """Open a binary file that appears at ``path`` only once it is completely written.
+
+    The data goes to a hidden temporary file in the same folder, which is fsynced and renamed
+    over ``path`` when the ``with`` block ends; if the block raises, the temporary file is
+    removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    file = tempfile.NamedTemporaryFile(
+        mode="wb", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
+    )
+    try:
+        with file:
+            yield file
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(file.name, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(file.name)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _complete_parts(parts_dir: Path) -> list[Path]:
+    """The chunk files under their final names, in the order they were written."""
+    numbered = []
+    for path in parts_dir.iterdir():
+        match = _PART_NAME.fullmatch(path.name)
+        if match:
+            numbered.append((int(match.group(1)), path))
+    return [path for _, path in sorted(numbered)]
+
+
+def _check_columns(columns: list[str]) -> None:
+    if not columns or columns[0] != TIME_COLUMN:
+        first = repr(columns[0]) if columns else "nothing"
+        raise ValueError(f"a trace's first column must be {TIME_COLUMN!r}, not {first}")
+    names = set()
+    for name in columns:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"trace column names must be non-empty strings, not {name!r}")
+        if name in names:
+            raise ValueError(f"trace column {name!r} appears twice")
+        names.add(name)
+
+
+def _fsync_dir(path: Path) -> None:
+    """Make a rename in ``path`` durable (POSIX); a no-op where folders cannot be opened."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

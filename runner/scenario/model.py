@@ -1,0 +1,236 @@
+"""The scenario model: frozen dataclasses for what a scenario file says, and its vocabulary."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
+
+# JSBSim's simulation/integrator/{rate,position}/{rotational,translational} codes (0 = none).
+INTEGRATOR_CODES = {
+    "rectangular": 1,
+    "trapezoidal": 2,
+    "adams-bashforth-2": 3,
+    "adams-bashforth-3": 4,
+    "adams-bashforth-4": 5,
+    "buss1": 6,
+    "buss2": 7,
+    "local-linearization": 8,
+}
+INTEGRATOR_KEYS = ("rotational", "translational", "rotational_position", "translational_position")
+DEFAULT_INTEGRATORS = MappingProxyType(
+    {"rotational": "adams-bashforth-2", "translational": "adams-bashforth-2"}
+)
+TRIM_NAMES = ("level", "full", "longitudinal", "ground", "turn", "pullup", "none")
+CHANNEL_TARGETS = {
+    "elevator": "fcs/elevator-cmd-norm",
+    "aileron": "fcs/aileron-cmd-norm",
+    "rudder": "fcs/rudder-cmd-norm",
+    "throttle": "fcs/throttle-cmd-norm",
+}
+SURFACE_CHANNELS = ("elevator", "aileron", "rudder")  # the channels that accept degrees
+SHAPES = ("pulse", "step", "doublet", "3211", "ramp", "sine", "chirp", "piecewise")
+UNITS = ("deg", "norm")
+DEFAULT_LOG_RATE_HZ = 50.0
+OPERATORS = ("<", "<=", ">", ">=", "==", "!=")
+
+
+def _empty_mapping() -> Mapping[str, float]:
+    return MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """The state to trim about. Exactly one of ``mach`` / ``vt_fps`` is set (airspeed_kts -> vt_fps)."""
+
+    altitude_ft: float
+    mach: float | None
+    vt_fps: float | None  # true airspeed [ft/s]
+    heading_deg: float = 0.0
+    gamma_deg: float = 0.0
+    latitude_deg: float = 0.0
+    longitude_deg: float = 0.0
+    cg_shift_x_in: float = 0.0  # shift of the CG aft (+) along structural x [in]
+    mass_scale: float = 1.0  # multiplies the empty weight
+    thrust_scale: float = 1.0  # propulsion/thrust-scale (sortie models only)
+    properties: Mapping[str, float] = field(default_factory=_empty_mapping)  # set before trim
+
+
+@dataclass(frozen=True)
+class InputSignal:
+    """A test input added to a JSBSim property on top of its trim value."""
+
+    name: str
+    target: str  # JSBSim property the input is added to
+    channel: str | None  # "elevator" | "aileron" | "rudder" | "throttle", or None for a raw property
+    shape: str  # one of SHAPES
+    amplitude: float  # in ``unit`` (0.0 for piecewise, whose values carry the size)
+    unit: str  # "deg" (surface degrees) | "norm" (normalised command, or the raw property's unit)
+    start_s: float | None  # None when start_on is given
+    start_on: str | None  # name of the event that starts it
+    duration_s: float  # whole length (ramp: rise time); math.inf for a step without one
+    frequency_hz: float | None = None  # sine
+    start_frequency_hz: float | None = None  # chirp
+    end_frequency_hz: float | None = None  # chirp
+    times_s: tuple[float, ...] = ()  # piecewise breakpoints relative to start, increasing
+    values: tuple[float, ...] = ()  # piecewise values at the breakpoints, in ``unit``
+
+
+@dataclass(frozen=True)
+class Condition:
+    """``PROPERTY OP NUMBER``, e.g. ``position/h-agl-ft < 50``."""
+
+    property: str
+    operator: str  # one of OPERATORS
+    value: float
+    text: str  # as written
+
+    def evaluate(self, property_value: float) -> bool:
+        """Whether the condition holds for the property's current value."""
+        return _OPERATOR_FUNCTIONS[self.operator](property_value, self.value)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happens at a time or when a condition first holds."""
+
+    name: str
+    at_s: float | None  # exactly one of at_s / when
+    when: Condition | None
+    set_properties: Mapping[str, float]  # TOML key "set"
+    start_inputs: tuple[str, ...]  # names of inputs to start
+    end_run: bool = False
+    start_controllers: tuple[str, ...] = ()  # names of controllers to start
+    stop_controllers: tuple[str, ...] = ()  # names of controllers to stop (their commands keep their value)
+    release_stores: tuple[str, ...] = ()  # names of stores to release
+
+
+@dataclass(frozen=True)
+class StoreTarget:
+    """A target moving at constant speed along the carrier's track; the store is released to hit it."""
+
+    distance_m: float  # ahead of the carrier at scenario time 0, along the carrier's track [m]
+    speed_m_s: float = 0.0  # along the carrier's track [m/s] (< 0: towards the carrier)
+
+
+@dataclass(frozen=True)
+class Store:
+    """A store carried at a station of the aircraft, released by an event or for a hit on a target."""
+
+    name: str  # names its folder stores/<name>/ and its Rerun entities
+    model: str  # a model for sortie.runner.flight.fdm.resolve_aircraft (e.g. the jsbsim package's "mk82")
+    station: str  # a store station of the carrier
+    aerodynamics: bool = True  # False: flown with its <aerodynamics> emptied (vacuum)
+    release_on: str | None = None  # the event that releases it (None: released for its target)
+    target: StoreTarget | None = None
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A pilot-model controller (runner/controllers.py) adding its command on top of the trim."""
+
+    name: str
+    kind: str  # one of CONTROLLER_KINDS
+    command: str  # the JSBSim property it writes
+    start_s: float | None  # None when start_on is given
+    start_on: str | None  # name of the event that starts it
+    target: float | None  # held value in the kind's unit (ft, deg, kt); None: the value at the start
+    gains: Mapping[str, float]  # every gain of the kind: the file's, else the default
+
+
+@dataclass(frozen=True)
+class StopConditions:
+    """When a run stops before its duration."""
+
+    ground_contact: bool = True
+    alpha_range_deg: tuple[float, float] | None = None  # None: the aircraft model's own range
+    divergence: bool = True  # NaN or a state beyond sane bounds
+    max_rate_rad_s: float = 10.0  # divergence bound on |p|, |q|, |r|
+    structure_contact: bool = True  # a STRUCTURE contact point (e.g. the F-18's TAIL) touching the ground
+    max_touchdown_sink_fps: float = 10.0  # ground contact: a wheel touching down faster than this [ft/s]
+    after_stores_impact_s: float | None = None  # end the run this long after every store hit the ground
+
+
+@dataclass(frozen=True)
+class FieldPerformance:
+    """What to measure and estimate for a take-off or a landing (runner/field_performance.py)."""
+
+    kind: str  # one of FIELD_PERFORMANCE_KINDS
+    cl_max: float | None = None  # None: the sortie model's C_L at its tail-strike angle of attack
+    obstacle_heights_ft: tuple[float, ...] = (35.0, 50.0)  # take-off: heights to clear; landing: the first
+    brake_release_event: str | None = None  # take-off: the event releasing the brakes (None: time 0)
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """What is recorded and how often."""
+
+    rate_hz: float = 50.0  # divides the integration rate
+    signals: tuple[str, ...] = ()  # empty: the runner's default list; else exactly these
+    extra_signals: tuple[str, ...] = ()  # TOML key "add": appended to the default list
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """A validated scenario file."""
+
+    name: str
+    description: str
+    aircraft: str
+    duration_s: float
+    rate_hz: float = 120.0  # integration rate [Hz]
+    integrators: Mapping[str, str] = field(default_factory=lambda: DEFAULT_INTEGRATORS)
+    initial: InitialCondition
+    trim: str = "level"  # one of TRIM_NAMES
+    baseline_run: bool = False  # also fly a companion run without the inputs (for drift removal)
+    log: LogSpec
+    inputs: tuple[InputSignal, ...] = ()
+    events: tuple[Event, ...] = ()
+    controllers: tuple[Controller, ...] = ()
+    stores: tuple[Store, ...] = ()
+    stop: StopConditions
+    field_performance: FieldPerformance | None = None
+    source_path: Path | None
+    source_text: str  # the file's text, for hashing
+
+    def scenario_hash(self) -> str:
+        """SHA-256 of the scenario file's text."""
+        return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
+
+    def to_dict(self) -> dict:
+        """The scenario as JSON-serialisable data (infinite durations as the string "inf")."""
+        return _to_plain(self)
+
+
+_OPERATOR_FUNCTIONS = {
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+}
+
+
+def _to_plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        plain = {f.name: _to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        if isinstance(value, Scenario):
+            plain["scenario_hash"] = value.scenario_hash()
+        return plain
+    if isinstance(value, Mapping):
+        return {str(k): _to_plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_to_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
+    return value

@@ -1,0 +1,830 @@
+"""Scenario files (TOML): what to fly, parsed into frozen dataclasses and checked strictly.
+
+The file layout is documented in ``docs/scenarios.md``. Every error is a
+:class:`~sortie.errors.ScenarioError` whose message names the file, the key path, the value and
+what was expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from sortie.errors import ScenarioError
+from sortie.runner.scenario.link import strip_zero_index
+from sortie.runner.scenario.model import (
+    CHANNEL_TARGETS,
+    DEFAULT_INTEGRATORS,
+    DEFAULT_LOG_RATE_HZ,
+    INTEGRATOR_CODES,
+    INTEGRATOR_KEYS,
+    KTS_TO_FPS,
+    SHAPES,
+    SURFACE_CHANNELS,
+    TRIM_NAMES,
+    Condition,
+    Controller,
+    Event,
+    FieldPerformance,
+    InitialCondition,
+    InputSignal,
+    LogSpec,
+    Scenario,
+    StopConditions,
+    Store,
+    StoreTarget,
+)
+from sortie.runner.scenario.pilot_models import (
+    COMMANDS,
+    CONTROLLER_KINDS,
+    DEFAULT_GAINS,
+    TARGET_UNITS,
+)
+from sortie.schema import quote_key
+
+# Valid keys per table: name -> required.
+_TOP_KEYS = {
+    "scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "controllers": False,
+    "stop": False, "field_performance": False, "stores": False,
+}
+_SCENARIO_KEYS = {
+    "name": True, "description": True, "aircraft": True, "duration_s": True,
+    "rate_hz": False, "integrators": False, "trim": False, "baseline_run": False,
+}
+_INITIAL_KEYS = {
+    "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
+    "heading_deg": False, "gamma_deg": False, "latitude_deg": False, "longitude_deg": False,
+    "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False,
+}
+_SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
+_LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
+_STOP_KEYS = {
+    "ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False,
+    "structure_contact": False, "after_stores_impact_s": False, "max_touchdown_sink_fps": False,
+}
+FIELD_PERFORMANCE_KINDS = ("takeoff", "landing")
+_FIELD_PERFORMANCE_KEYS = {"kind": True, "cl_max": False, "obstacle_heights_ft": False, "brake_release_event": False}
+_EVENT_KEYS = {
+    "name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "start_controllers": False,
+    "stop_controllers": False, "release_stores": False, "end_run": False,
+}
+_CONTROLLER_KEYS = {"name": False, "kind": True, "start_s": False, "start_on": False, "target": False, "gains": False}
+_STORE_KEYS = {"name": True, "model": True, "station": True, "aerodynamics": False, "target": False}
+_STORE_TARGET_KEYS = {"distance_m": True, "speed_m_s": False}
+_INPUT_COMMON_KEYS = ("name", "channel", "property", "shape", "start_s", "start_on")
+# Keys each shape takes besides the common ones (the amplitude pair counts as one choice).
+_SHAPE_KEYS = {
+    "pulse": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "step": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "doublet": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "3211": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "ramp": ("duration_s", "amplitude_deg", "amplitude_norm"),
+    "sine": ("duration_s", "amplitude_deg", "amplitude_norm", "frequency_hz"),
+    "chirp": ("duration_s", "amplitude_deg", "amplitude_norm", "start_frequency_hz", "end_frequency_hz"),
+    "piecewise": ("times_s", "values_deg", "values_norm"),
+}
+_INPUT_KEYS = tuple(dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(), ())))
+
+# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
+_PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
+_CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
+_STORE_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")  # a store's name is a folder name
+_MISSING = object()
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file.
+
+    Parameters
+    ----------
+    path
+        The scenario's TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read, is not TOML, or has an unknown, missing, ill-typed or
+        inconsistent key; the message names the file, the key path, the value and what was expected.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the scenario file ({exc.strerror or exc})") from None
+    return _parse(text, str(path), path)
+
+
+def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Validate a scenario given as TOML text; ``source`` names it in error messages.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`load_scenario`.
+    """
+    return _parse(text, source, None)
+
+
+def _parse(text: str, source: str, source_path: Path | None) -> Scenario:
+    if not isinstance(text, str):
+        raise ScenarioError(f"{source}: expected the scenario as text, got {type(text).__name__}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: not valid TOML (nested too deeply)") from None
+    return _Parser(source).scenario(data, text, source_path)
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _join(names: Iterable[str]) -> str:
+    return ", ".join(repr(n) for n in names)
+
+
+class _Parser:
+    """Reads the TOML data of one scenario; every check raises ScenarioError naming ``source``."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    # -- generic checks ------------------------------------------------------------------------
+
+    def fail(self, where: str, message: str) -> ScenarioError:
+        return ScenarioError(f"{self.source}: {where}: {message}")
+
+    def bad_value(self, where: str, value: Any, problem: str, expected: str) -> ScenarioError:
+        return self.fail(where, f"value {_show(value)} {problem}; expected {expected}")
+
+    def table(self, value: Any, where: str, keys: Mapping[str, bool], label: str) -> dict[str, Any]:
+        """Check ``value`` is a table with only ``keys`` (name -> required) and all required ones."""
+        if not isinstance(value, dict):
+            raise self.bad_value(where, value, "is not a table", f"a table with keys {', '.join(keys)}")
+        for key, item in value.items():
+            if key not in keys:
+                near = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                raise self.fail(
+                    self.path(where, key),
+                    f"unknown key {key!r} (value {_show(item)}); {hint}valid keys in {label}: {', '.join(keys)}",
+                )
+        for key, required in keys.items():
+            if required and key not in value:
+                raise self.fail(self.path(where, key), f"missing required key {key!r} in {label}")
+        return value
+
+    @staticmethod
+    def path(where: str, key: str) -> str:
+        key = quote_key(key)
+        return f"{where}.{key}" if where else key
+
+    def number(
+        self,
+        table: Mapping[str, Any],
+        key: str,
+        where: str,
+        default: Any = _MISSING,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        low_open: bool = False,
+        allow_inf: bool = False,
+    ) -> Any:
+        """A number from ``table[key]`` (ints become floats), or ``default`` when absent."""
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}")
+            return default
+        return self.as_number(table[key], self.path(where, key), low=low, high=high, low_open=low_open,
+                              allow_inf=allow_inf)
+
+    def as_number(
+        self,
+        value: Any,
+        where: str,
+        *,
+        low: float | None = None,
+        high: float | None = None,
+        low_open: bool = False,
+        allow_inf: bool = False,
+    ) -> float:
+        expected = "a finite number" if not allow_inf else "a number (inf allowed)"
+        if low is not None and high is not None:
+            expected += f" in {'(' if low_open else '['}{low:g}, {high:g}]"
+        elif low is not None:
+            expected += f" {'>' if low_open else '>='} {low:g}"
+        elif high is not None:
+            expected += f" <= {high:g}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            kind = "is a boolean, not a number" if isinstance(value, bool) else "is not a number"
+            raise self.bad_value(where, value, kind, expected)
+        try:
+            number = float(value)
+        except OverflowError:
+            raise self.bad_value(where, value, "is too large", expected) from None
+        if math.isnan(number) or (math.isinf(number) and not allow_inf):
+            raise self.bad_value(where, value, "is not finite", expected)
+        if low is not None and (number < low or (low_open and number == low)):
+            raise self.bad_value(where, value, "is out of range", expected)
+        if high is not None and number > high:
+            raise self.bad_value(where, value, "is out of range", expected)
+        return number
+
+    def string(self, table: Mapping[str, Any], key: str, where: str, default: Any = _MISSING,
+               *, non_empty: bool = True) -> Any:
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}")
+            return default
+        value = table[key]
+        where = self.path(where, key)
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", "a string")
+        if non_empty and not value.strip():
+            raise self.bad_value(where, value, "is empty", "a non-empty string")
+        return value
+
+    def choice(self, table: Mapping[str, Any], key: str, where: str, choices: Iterable[str],
+               default: Any = _MISSING) -> Any:
+        choices = tuple(choices)
+        if key not in table:
+            if default is _MISSING:
+                raise self.fail(self.path(where, key), f"missing required key {key!r}; one of {_join(choices)}")
+            return default
+        value = table[key]
+        if not isinstance(value, str) or value not in choices:
+            raise self.bad_value(self.path(where, key), value, "is not a valid choice", f"one of {_join(choices)}")
+        return value
+
+    def boolean(self, table: Mapping[str, Any], key: str, where: str, default: bool) -> bool:
+        if key not in table:
+            return default
+        value = table[key]
+        if not isinstance(value, bool):
+            raise self.bad_value(self.path(where, key), value, "is not a boolean", "true or false")
+        return value
+
+    def array(self, table: Mapping[str, Any], key: str, where: str) -> list[Any]:
+        value = table.get(key, [])
+        if not isinstance(value, list):
+            raise self.bad_value(self.path(where, key), value, "is not an array", "an array [...]")
+        return value
+
+    def property_name(self, value: Any, where: str) -> str:
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", "a JSBSim property name")
+        if not _PROPERTY_RE.fullmatch(value):
+            raise self.bad_value(where, value, "is not a property name",
+                                 "a JSBSim property name such as 'fcs/elevator-cmd-norm' or 'propulsion/engine[1]/thrust-lbs'")
+        return value
+
+    def property_names(self, table: Mapping[str, Any], key: str, where: str) -> tuple[str, ...]:
+        items = self.array(table, key, where)
+        where = self.path(where, key)
+        return tuple(self.property_name(item, f"{where}[{i}]") for i, item in enumerate(items))
+
+    def property_values(self, table: Mapping[str, Any], key: str, where: str) -> Mapping[str, float]:
+        if key not in table:
+            return MappingProxyType({})
+        where = self.path(where, key)
+        value = table[key]
+        if not isinstance(value, dict):
+            raise self.bad_value(where, value, "is not a table", 'a table of property = number, e.g. { "ic/phi-deg" = 0.0 }')
+        result = {}
+        for prop, number in value.items():
+            item_where = self.path(where, prop)
+            self.property_name(prop, item_where)
+            result[prop] = self.as_number(number, item_where)
+        return MappingProxyType(result)
+
+    def exactly_one(self, table: Mapping[str, Any], keys: tuple[str, ...], where: str,
+                    required: bool = True) -> str | None:
+        given = [k for k in keys if k in table]
+        if len(given) > 1:
+            shown = ", ".join(f"{k} = {_show(table[k])}" for k in given)
+            raise self.fail(where, f"give exactly one of {', '.join(keys)}; got {shown}")
+        if not given:
+            if required:
+                raise self.fail(where, f"missing key: give exactly one of {', '.join(keys)}")
+            return None
+        return given[0]
+
+    # -- sections ------------------------------------------------------------------------------
+
+    def scenario(self, data: dict[str, Any], text: str, source_path: Path | None) -> Scenario:
+        self.table(data, "", _TOP_KEYS, "the scenario file")
+        head = self.table(data["scenario"], "scenario", _SCENARIO_KEYS, "[scenario]")
+        name = self.string(head, "name", "scenario")
+        description = self.string(head, "description", "scenario", non_empty=False)
+        aircraft = self.string(head, "aircraft", "scenario")
+        duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)
+        rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=0.0, low_open=True)
+        integrators = self.integrators(head)
+        trim = self.choice(head, "trim", "scenario", TRIM_NAMES, "level")
+        baseline_run = self.boolean(head, "baseline_run", "scenario", False)
+
+        initial = self.initial(data["initial"])
+        log = self.log(data.get("log", {}), rate_hz)
+        inputs = [self.input_signal(item, i, duration_s, rate_hz)
+                  for i, item in enumerate(self.array(data, "inputs", ""))]
+        events = [self.event(item, i, duration_s) for i, item in enumerate(self.array(data, "events", ""))]
+        controllers = [self.controller(item, i, duration_s)
+                       for i, item in enumerate(self.array(data, "controllers", ""))]
+        stop = self.stop(data.get("stop", {}))
+        inputs_t, events_t = self.link(inputs, events)
+        controllers_t, events_t = self.link_controllers(controllers, list(events_t))
+        self.check_writers(inputs_t, events_t, controllers_t)
+        stores = [self.store(item, i) for i, item in enumerate(self.array(data, "stores", ""))]
+        stores_t = self.link_stores(stores, events_t)
+        if stop.after_stores_impact_s is not None and not stores_t:
+            raise self.fail("stop.after_stores_impact_s", "the scenario has no [[stores]]; expected it only with stores")
+        field_performance = None
+        if "field_performance" in data:
+            field_performance = self.field_performance(data["field_performance"], events_t)
+        return Scenario(
+            name=name, description=description, aircraft=aircraft, duration_s=duration_s,
+            rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
+            inputs=inputs_t, events=events_t, controllers=controllers_t, stores=stores_t, stop=stop,
+            source_path=source_path, source_text=text,
+            baseline_run=baseline_run, field_performance=field_performance,
+        )
+
+    def integrators(self, head: Mapping[str, Any]) -> Mapping[str, str]:
+        if "integrators" not in head:
+            return DEFAULT_INTEGRATORS
+        where = "scenario.integrators"
+        given = self.table(head["integrators"], where, dict.fromkeys(INTEGRATOR_KEYS, False),
+                           "scenario.integrators")
+        result = dict(DEFAULT_INTEGRATORS)
+        for key in given:
+            result[key] = self.choice(given, key, where, INTEGRATOR_CODES)
+        return MappingProxyType(result)
+
+    def initial(self, value: Any) -> InitialCondition:
+        where = "initial"
+        table = self.table(value, where, _INITIAL_KEYS, "[initial]")
+        speed_key = self.exactly_one(table, _SPEED_KEYS, where)
+        speed = self.number(table, speed_key, where, low=0.0)
+        mach = speed if speed_key == "mach" else None
+        vt_fps = {"mach": None, "airspeed_kts": speed * KTS_TO_FPS, "vt_fps": speed}[speed_key]
+        return InitialCondition(
+            altitude_ft=self.number(table, "altitude_ft", where),
+            mach=mach,
+            vt_fps=vt_fps,
+            heading_deg=self.number(table, "heading_deg", where, 0.0),
+            gamma_deg=self.number(table, "gamma_deg", where, 0.0, low=-90.0, high=90.0),
+            latitude_deg=self.number(table, "latitude_deg", where, 0.0, low=-90.0, high=90.0),
+            longitude_deg=self.number(table, "longitude_deg", where, 0.0, low=-180.0, high=360.0),
+            cg_shift_x_in=self.number(table, "cg_shift_x_in", where, 0.0),
+            mass_scale=self.number(table, "mass_scale", where, 1.0, low=0.0, low_open=True),
+            thrust_scale=self.number(table, "thrust_scale", where, 1.0, low=0.0),
+            properties=self.property_values(table, "properties", where),
+        )
+
+    def log(self, value: Any, integration_rate_hz: float) -> LogSpec:
+        where = "log"
+        table = self.table(value, where, _LOG_KEYS, "[log]")
+        if "signals" in table and "add" in table:
+            raise self.fail(where, "give signals (exactly these) or add (appended to the default list), not both")
+        if "rate_hz" in table:
+            rate_hz = self.number(table, "rate_hz", where, low=0.0, low_open=True)
+            ratio = integration_rate_hz / rate_hz
+            if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                divisors = [integration_rate_hz / n for n in range(1, 9)]
+                raise self.bad_value(
+                    "log.rate_hz", table["rate_hz"],
+                    f"does not divide the integration rate (scenario.rate_hz = {integration_rate_hz:g} Hz)",
+                    "scenario.rate_hz / log.rate_hz to be a whole number, e.g. log.rate_hz one of "
+                    + ", ".join(f"{d:g}" for d in divisors),
+                )
+        else:
+            # 50 Hz when that divides the integration rate, else the highest lower rate that does.
+            rate_hz = integration_rate_hz / math.ceil(integration_rate_hz / DEFAULT_LOG_RATE_HZ - 1e-9)
+        return LogSpec(
+            rate_hz=rate_hz,
+            signals=self.property_names(table, "signals", where),
+            extra_signals=self.property_names(table, "add", where),
+        )
+
+    def stop(self, value: Any) -> StopConditions:
+        where = "stop"
+        table = self.table(value, where, _STOP_KEYS, "[stop]")
+        alpha_range: tuple[float, float] | None = None
+        if "alpha_range_deg" in table:
+            pair = table["alpha_range_deg"]
+            pair_where = "stop.alpha_range_deg"
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise self.bad_value(pair_where, pair, "is not a pair", "[low, high] in degrees, low < high")
+            low, high = (self.as_number(v, f"{pair_where}[{i}]") for i, v in enumerate(pair))
+            if not low < high:
+                raise self.bad_value(pair_where, pair, "is not increasing", "[low, high] with low < high")
+            alpha_range = (low, high)
+        return StopConditions(
+            ground_contact=self.boolean(table, "ground_contact", where, True),
+            alpha_range_deg=alpha_range,
+            divergence=self.boolean(table, "divergence", where, True),
+            max_rate_rad_s=self.number(table, "max_rate_rad_s", where, 10.0, low=0.0, low_open=True),
+            structure_contact=self.boolean(table, "structure_contact", where, True),
+            max_touchdown_sink_fps=self.number(table, "max_touchdown_sink_fps", where, 10.0, low=0.0, low_open=True),
+            after_stores_impact_s=self.number(table, "after_stores_impact_s", where, None, low=0.0),
+        )
+
+    def field_performance(self, value: Any, events: tuple[Event, ...]) -> FieldPerformance:
+        where = "field_performance"
+        table = self.table(value, where, _FIELD_PERFORMANCE_KEYS, "[field_performance]")
+        kind = self.choice(table, "kind", where, FIELD_PERFORMANCE_KINDS)
+        heights = (35.0, 50.0) if kind == "takeoff" else (50.0,)
+        if "obstacle_heights_ft" in table:
+            given = self.array(table, "obstacle_heights_ft", where)
+            heights = tuple(self.as_number(v, f"{where}.obstacle_heights_ft[{i}]") for i, v in enumerate(given))
+            if not heights or any(h <= 0 for h in heights) or (kind == "landing" and len(heights) != 1):
+                raise self.bad_value(f"{where}.obstacle_heights_ft", given, "is not a valid list of heights",
+                                     "positive heights in ft (a landing takes exactly one, e.g. [50.0])")
+        release = None
+        if "brake_release_event" in table:
+            if kind != "takeoff":
+                raise self.fail(f"{where}.brake_release_event", "applies to kind 'takeoff' only")
+            release = self.string(table, "brake_release_event", where)
+            names = [e.name for e in events]
+            if release not in names:
+                raise self.bad_value(f"{where}.brake_release_event", release, "names no event",
+                                     f"one of the event names {_join(names) or '(none defined)'}")
+        return FieldPerformance(
+            kind=kind, cl_max=self.number(table, "cl_max", where, None, low=0.0, low_open=True),
+            obstacle_heights_ft=heights, brake_release_event=release,
+        )
+
+    def input_signal(self, value: Any, index: int, scenario_duration_s: float, rate_hz: float) -> InputSignal:
+        where = f"inputs[{index}]"
+        table = self.table(value, where, dict.fromkeys(_INPUT_KEYS, False), "[[inputs]]")
+        shape = self.choice(table, "shape", where, SHAPES)
+        allowed = _INPUT_COMMON_KEYS + _SHAPE_KEYS[shape]
+        for key in table:
+            if key not in allowed:
+                raise self.fail(
+                    self.path(where, key),
+                    f"key {key!r} (value {_show(table[key])}) does not apply to shape {shape!r}; "
+                    f"keys for {shape}: {', '.join(allowed)}",
+                )
+
+        source_key = self.exactly_one(table, ("channel", "property"), where)
+        if source_key == "channel":
+            channel = self.choice(table, "channel", where, CHANNEL_TARGETS)
+            target = CHANNEL_TARGETS[channel]
+        else:
+            channel = None
+            target = self.property_name(table["property"], f"{where}.property")
+
+        start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
+        start_s = start_on = None
+        if start_key == "start_s":
+            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+        elif start_key == "start_on":
+            start_on = self.string(table, "start_on", where)
+
+        if shape == "piecewise":
+            unit_key = self.exactly_one(table, ("values_deg", "values_norm"), where)
+            unit = unit_key.removeprefix("values_")
+            self.check_unit(unit, unit_key, channel, where)
+            times_s, values = self.breakpoints(table, unit_key, where)
+            amplitude = 0.0
+            duration_s = times_s[-1]
+            kwargs: dict[str, Any] = {"times_s": times_s, "values": values}
+        else:
+            unit_key = self.exactly_one(table, ("amplitude_deg", "amplitude_norm"), where)
+            unit = unit_key.removeprefix("amplitude_")
+            self.check_unit(unit, unit_key, channel, where)
+            amplitude = self.number(table, unit_key, where)
+            if shape == "step":
+                duration_s = self.number(table, "duration_s", where, math.inf, low=0.0, low_open=True, allow_inf=True)
+            else:
+                duration_s = self.number(table, "duration_s", where, low=0.0, low_open=True)
+            kwargs = {}
+            nyquist = rate_hz / 2.0
+            for key in ("frequency_hz", "start_frequency_hz", "end_frequency_hz"):
+                if key in _SHAPE_KEYS[shape]:
+                    frequency = self.number(table, key, where, low=0.0, low_open=True)
+                    if frequency >= nyquist:
+                        raise self.bad_value(
+                            self.path(where, key), table[key],
+                            f"is not below half the integration rate (scenario.rate_hz = {rate_hz:g} Hz)",
+                            f"a frequency < {nyquist:g} Hz",
+                        )
+                    kwargs[key] = frequency
+
+        name = self.string(table, "name", where, f"{channel or target}-{shape}-{index}")
+        return InputSignal(
+            name=name, target=target, channel=channel, shape=shape, amplitude=amplitude, unit=unit,
+            start_s=start_s, start_on=start_on, duration_s=duration_s, **kwargs,
+        )
+
+    def check_unit(self, unit: str, key: str, channel: str | None, where: str) -> None:
+        if unit == "deg" and channel not in SURFACE_CHANNELS:
+            what = f"channel {channel!r}" if channel else "a raw property"
+            raise self.fail(
+                self.path(where, key),
+                f"degrees are only for the {', '.join(SURFACE_CHANNELS)} channels, not {what}; "
+                f"use {key.replace('_deg', '_norm')} (the command's own unit)",
+            )
+
+    def breakpoints(self, table: Mapping[str, Any], values_key: str, where: str
+                    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        if "times_s" not in table:
+            raise self.fail(self.path(where, "times_s"), "missing required key 'times_s' for shape 'piecewise'")
+        times = self.array(table, "times_s", where)
+        values = self.array(table, values_key, where)
+        times_where, values_where = self.path(where, "times_s"), self.path(where, values_key)
+        if not times:
+            raise self.bad_value(times_where, times, "is empty", "at least one breakpoint time [s]")
+        if len(times) != len(values):
+            raise self.fail(
+                where,
+                f"times_s has {len(times)} entries but {values_key} has {len(values)}; expected the same number",
+            )
+        times_s = tuple(self.as_number(t, f"{times_where}[{i}]", low=0.0) for i, t in enumerate(times))
+        for i in range(1, len(times_s)):
+            if not times_s[i] > times_s[i - 1]:
+                raise self.bad_value(
+                    f"{times_where}[{i}]", times[i], f"is not after times_s[{i - 1}] = {times_s[i - 1]:g}",
+                    "strictly increasing times",
+                )
+        return times_s, tuple(self.as_number(v, f"{values_where}[{i}]") for i, v in enumerate(values))
+
+    def event(self, value: Any, index: int, scenario_duration_s: float) -> Event:
+        where = f"events[{index}]"
+        table = self.table(value, where, _EVENT_KEYS, "[[events]]")
+        name = self.string(table, "name", where)
+        trigger = self.exactly_one(table, ("at_s", "when"), where)
+        at_s = when = None
+        if trigger == "at_s":
+            at_s = self.number(table, "at_s", where, low=0.0, high=scenario_duration_s)
+        else:
+            when = self.condition(table["when"], f"{where}.when")
+        starts = {}
+        for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller"),
+                          ("stop_controllers", "a controller"), ("release_stores", "a store")):
+            starts[key] = self.array(table, key, where)
+            for i, item in enumerate(starts[key]):
+                if not isinstance(item, str):
+                    raise self.bad_value(f"{where}.{key}[{i}]", item, "is not a string", f"the name of {what}")
+        return Event(
+            name=name, at_s=at_s, when=when,
+            set_properties=self.property_values(table, "set", where),
+            start_inputs=tuple(starts["start_inputs"]),
+            end_run=self.boolean(table, "end_run", where, False),
+            start_controllers=tuple(starts["start_controllers"]),
+            stop_controllers=tuple(starts["stop_controllers"]),
+            release_stores=tuple(starts["release_stores"]),
+        )
+
+    def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
+        where = f"controllers[{index}]"
+        table = self.table(value, where, _CONTROLLER_KEYS, "[[controllers]]")
+        kind = self.choice(table, "kind", where, CONTROLLER_KINDS)
+        start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
+        start_s = start_on = None  # neither: link_controllers makes it 0 unless an event starts it
+        if start_key == "start_s":
+            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+        elif start_key == "start_on":
+            start_on = self.string(table, "start_on", where)
+        target = self.number(table, "target", where, None)
+        if target is not None and not TARGET_UNITS[kind]:
+            raise self.fail(f"{where}.target", f"kind {kind!r} takes no target (its path is set by its gains)")
+        defaults = DEFAULT_GAINS[kind]
+        gains = dict(defaults)
+        if "gains" in table:
+            given = self.table(table["gains"], f"{where}.gains", dict.fromkeys(defaults, False),
+                               f"the gains of kind {kind!r}")
+            for key in given:
+                gains[key] = self.number(given, key, f"{where}.gains", low=0.0)
+        return Controller(
+            name=self.string(table, "name", where, f"{kind}-{index}"), kind=kind, command=COMMANDS[kind],
+            start_s=start_s, start_on=start_on, target=target, gains=MappingProxyType(gains),
+        )
+
+    def store(self, value: Any, index: int) -> Store:
+        where = f"stores[{index}]"
+        table = self.table(value, where, _STORE_KEYS, "[[stores]]")
+        target = None
+        if "target" in table:
+            target_where = f"{where}.target"
+            given = self.table(table["target"], target_where, _STORE_TARGET_KEYS, "[stores.target]")
+            target = StoreTarget(distance_m=self.number(given, "distance_m", target_where, low=0.0, low_open=True),
+                                 speed_m_s=self.number(given, "speed_m_s", target_where, 0.0))
+        name = self.string(table, "name", where)
+        if not _STORE_NAME_RE.fullmatch(name):
+            raise self.bad_value(f"{where}.name", name, "is not a folder name",
+                                 "letters, digits, '_', '-' and '.', starting with a letter or digit")
+        return Store(
+            name=name, model=self.string(table, "model", where),
+            station=self.string(table, "station", where),
+            aerodynamics=self.boolean(table, "aerodynamics", where, True), target=target,
+        )
+
+    def condition(self, value: Any, where: str) -> Condition:
+        expected = "'PROPERTY OP NUMBER' with OP one of < <= > >= == !=, e.g. 'position/h-agl-ft < 50'"
+        if not isinstance(value, str):
+            raise self.bad_value(where, value, "is not a string", expected)
+        match = _CONDITION_RE.fullmatch(value)
+        if not match:
+            raise self.bad_value(where, value, "is not a condition", expected)
+        prop = match["property"]
+        if not _PROPERTY_RE.fullmatch(prop):
+            raise self.bad_value(where, value, f"does not start with a property name ({prop!r} is not one)", expected)
+        try:
+            number = float(match["value"])
+        except ValueError:
+            raise self.bad_value(where, value, f"does not end with a number ({match['value']!r} is not one)",
+                                 expected) from None
+        if not math.isfinite(number):
+            raise self.bad_value(where, value, "compares with a number that is not finite", expected)
+        return Condition(property=prop, operator=match["operator"], value=number, text=value)
+
+    # -- cross-checks --------------------------------------------------------------------------
+
+    def link(self, inputs: list[InputSignal], events: list[Event]
+             ) -> tuple[tuple[InputSignal, ...], tuple[Event, ...]]:
+        """Check names and who starts what; fill start_on / start_inputs so both sides agree."""
+        input_index = self.unique_names(inputs, "inputs")
+        event_index = self.unique_names(events, "events")
+        started_by: dict[str, str] = {}  # input name -> event name, from events' start_inputs
+        for e, event in enumerate(events):
+            for i, input_name in enumerate(event.start_inputs):
+                where = f"events[{e}].start_inputs[{i}]"
+                if input_name not in input_index:
+                    raise self.bad_value(where, input_name, "names no input",
+                                         f"one of the input names {_join(input_index) or '(none defined)'}")
+                if input_name in started_by:
+                    raise self.bad_value(where, input_name,
+                                         f"is already started by event {started_by[input_name]!r}",
+                                         "each input started by at most one event")
+                started_by[input_name] = event.name
+
+        linked_inputs = []
+        for i, signal in enumerate(inputs):
+            where = f"inputs[{i}]"
+            by_event = started_by.get(signal.name)
+            if signal.start_on is not None:
+                if signal.start_on not in event_index:
+                    raise self.bad_value(f"{where}.start_on", signal.start_on, "names no event",
+                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                if by_event is not None and by_event != signal.start_on:
+                    raise self.bad_value(f"{where}.start_on", signal.start_on,
+                                         f"disagrees with event {by_event!r}, whose start_inputs lists {signal.name!r}",
+                                         "one event starting each input")
+            elif signal.start_s is not None:
+                if by_event is not None:
+                    raise self.bad_value(f"{where}.start_s", signal.start_s,
+                                         f"conflicts with event {by_event!r}, whose start_inputs lists {signal.name!r}",
+                                         "start_s or an event, not both")
+            elif by_event is None:
+                raise self.fail(
+                    where,
+                    f"input {signal.name!r} never starts; give start_s, start_on, or list it in an event's start_inputs",
+                )
+            else:
+                signal = dataclasses.replace(signal, start_on=by_event)
+            linked_inputs.append(signal)
+
+        linked_events = []
+        for event in events:
+            starts = tuple(s.name for s in linked_inputs if s.start_on == event.name)
+            linked_events.append(dataclasses.replace(event, start_inputs=starts))
+        return tuple(linked_inputs), tuple(linked_events)
+
+    def link_controllers(self, controllers: list[Controller], events: list[Event]
+                         ) -> tuple[tuple[Controller, ...], tuple[Event, ...]]:
+        """As :meth:`link` for controllers: start_on and events' start_controllers agree after it.
+
+        A controller with neither start_s nor start_on starts at 0 unless an event lists it.
+        """
+        index = self.unique_names(controllers, "controllers")
+        event_index = {e.name: i for i, e in enumerate(events)}
+        started_by: dict[str, str] = {}
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.start_controllers):
+                where = f"events[{e}].start_controllers[{i}]"
+                if name not in index:
+                    raise self.bad_value(where, name, "names no controller",
+                                         f"one of the controller names {_join(index) or '(none defined)'}")
+                if name in started_by:
+                    raise self.bad_value(where, name, f"is already started by event {started_by[name]!r}",
+                                         "each controller started by at most one event")
+                started_by[name] = event.name
+        linked = []
+        for i, controller in enumerate(controllers):
+            where = f"controllers[{i}]"
+            by_event = started_by.get(controller.name)
+            if controller.start_on is not None:
+                if controller.start_on not in event_index:
+                    raise self.bad_value(f"{where}.start_on", controller.start_on, "names no event",
+                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                if by_event is not None and by_event != controller.start_on:
+                    raise self.bad_value(
+                        f"{where}.start_on", controller.start_on,
+                        f"disagrees with event {by_event!r}, whose start_controllers lists {controller.name!r}",
+                        "one event starting each controller")
+            elif controller.start_s is not None:
+                if by_event is not None:
+                    raise self.bad_value(
+                        f"{where}.start_s", controller.start_s,
+                        f"conflicts with event {by_event!r}, whose start_controllers lists {controller.name!r}",
+                        "start_s or an event, not both")
+            elif by_event is not None:
+                controller = dataclasses.replace(controller, start_on=by_event)
+            else:
+                controller = dataclasses.replace(controller, start_s=0.0)  # from the trim
+            linked.append(controller)
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.stop_controllers):
+                if name not in index:
+                    raise self.bad_value(f"events[{e}].stop_controllers[{i}]", name, "names no controller",
+                                         f"one of the controller names {_join(index) or '(none defined)'}")
+        linked_events = [
+            dataclasses.replace(event, start_controllers=tuple(c.name for c in linked if c.start_on == event.name))
+            for event in events
+        ]
+        return tuple(linked), tuple(linked_events)
+
+    def check_writers(self, inputs: tuple[InputSignal, ...], events: tuple[Event, ...],
+                      controllers: tuple[Controller, ...]) -> None:
+        """A controller owns its command: no other controller, input or event may write it."""
+        writers: dict[str, str] = {}
+        for i, controller in enumerate(controllers):
+            where = f"controllers[{i}].kind"
+            if controller.command in writers:
+                raise self.bad_value(where, controller.kind,
+                                     f"writes {controller.command!r}, as {writers[controller.command]} does",
+                                     "one controller per command (altitude-hold and pitch-attitude-hold both "
+                                     "drive the elevator)")
+            writers[controller.command] = f"controllers[{i}] ({controller.name!r})"
+        for i, signal in enumerate(inputs):
+            if strip_zero_index(signal.target) in writers:
+                key = "channel" if signal.channel else "property"
+                raise self.bad_value(f"inputs[{i}].{key}", signal.channel or signal.target,
+                                     f"targets {signal.target!r}, which {writers[strip_zero_index(signal.target)]} "
+                                     "writes", "inputs on commands no controller drives")
+        for e, event in enumerate(events):
+            stopped = {controllers[[c.name for c in controllers].index(n)].command for n in event.stop_controllers}
+            for prop in event.set_properties:
+                if strip_zero_index(prop) in writers and strip_zero_index(prop) not in stopped:
+                    raise self.fail(f"events[{e}].set.{quote_key(prop)}",
+                                    f"property {prop!r} is written by {writers[strip_zero_index(prop)]}; "
+                                    "expected events to set properties no controller drives, or to stop the "
+                                    "controller that does (stop_controllers)")
+
+    def link_stores(self, stores: list[Store], events: tuple[Event, ...]) -> tuple[Store, ...]:
+        """Each store is released by exactly one event or by its target; fill in ``release_on``."""
+        index = self.unique_names(stores, "stores")
+        released_by: dict[str, str] = {}
+        for e, event in enumerate(events):
+            for i, name in enumerate(event.release_stores):
+                where = f"events[{e}].release_stores[{i}]"
+                if name not in index:
+                    raise self.bad_value(where, name, "names no store",
+                                         f"one of the store names {_join(index) or '(none defined)'}")
+                if name in released_by:
+                    raise self.bad_value(where, name, f"is already released by event {released_by[name]!r}",
+                                         "each store released by at most one event")
+                if stores[index[name]].target is not None:
+                    raise self.bad_value(where, name, f"has a target (stores[{index[name]}].target) that releases it",
+                                         "a release by an event or by a target, not both")
+                released_by[name] = event.name
+        stations: dict[str, int] = {}
+        linked = []
+        for i, store in enumerate(stores):
+            if store.station in stations:
+                raise self.bad_value(f"stores[{i}].station", store.station,
+                                     f"is also the station of stores[{stations[store.station]}]", "one store per station")
+            stations[store.station] = i
+            if store.target is None and store.name not in released_by:
+                raise self.fail(f"stores[{i}]", f"store {store.name!r} is never released; list it in an event's "
+                                                "release_stores or give it a [stores.target]")
+            linked.append(dataclasses.replace(store, release_on=released_by.get(store.name)))
+        return tuple(linked)
+
+    def unique_names(self, items: list[Any], key: str) -> dict[str, int]:
+        index: dict[str, int] = {}
+        for i, item in enumerate(items):
+            if item.name in index:
+                raise self.bad_value(f"{key}[{i}].name", item.name, f"is also the name of {key}[{index[item.name]}]",
+                                     f"unique names among [[{key}]]")
+            index[item.name] = i
+        return index
+
+

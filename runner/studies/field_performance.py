@@ -1,0 +1,268 @@
+"""Take-off and landing figures of a flown run, against the lab manual's estimates.
+
+The measurement comes from the trace (:mod:`sortie.analysis.field_performance`). The estimate is the
+manual's formula with the forces the simulation itself had at the formula's average speed:
+thrust, drag, lift, weight and density are read off the ground roll at 0.7 V_LO (take-off) or
+0.7 V_T (landing), and the friction coefficient is the gear's (with the brake setting then). So
+the two differ only by what the formula assumes: V_LO = 1.2 V_stall (V_T = 1.3 V_stall) and a
+constant accelerating force equal to the one at 0.7 V. A second estimate with the simulated
+V_LO (V_T) in place of the manual's isolates the averaging assumption.
+
+C_L,max is the scenario's ``cl_max``, else the model's lift coefficient at its tail-strike angle
+of attack (the most lift it can use on the runway), elevator neutral, evaluated by JSBSim.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+
+from sortie.analysis.field_performance import (
+    LandingEstimate,
+    LandingPerformance,
+    TakeoffEstimate,
+    TakeoffPerformance,
+    average_speed_mps,
+    landing_estimate,
+    measure_landing,
+    measure_takeoff,
+    stall_speed_mps,
+    takeoff_estimate,
+)
+from sortie.errors import ScenarioError, SortieError
+from sortie.runner.flight.contacts import Contact, model_contacts
+from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
+from sortie.runner.record.run_record import RunRecord
+from sortie.runner.scenario.model import Scenario
+
+N_PER_LBF = 4.4482216152605
+M_PER_FT = 0.3048
+KG_M3_PER_SLUG_FT3 = 515.3788183931961
+FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
+                 "atmosphere/rho-slugs_ft3", "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm")
+MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "velocities/vg-fps")
+
+
+_TAKEOFF_RATIOS = ("ground_roll", "liftoff_speed", "ground_roll_at_simulated_liftoff_speed")
+_LANDING_RATIOS = ("ground_roll", "touchdown_speed", "ground_roll_at_simulated_touchdown_speed")
+_AT_SPEED_KEYS = ("speed_mps", "average_speed_mps", "thrust_n", "reverse_thrust_n", "drag_n", "lift_n",
+                  "rolling_friction", "braking_friction", "net_force_n", "decelerating_force_n", "ground_roll_m")
+
+
+def report_key_problem(kind: str, key: str) -> str:
+    """What is wrong with a numeric key of a ``kind`` report (``measured.ground_roll_m``), or ""."""
+    takeoff = kind == "takeoff"
+    groups = {
+        "measured": [f.name for f in dataclasses.fields(TakeoffPerformance if takeoff else LandingPerformance)],
+        "estimate": [f.name for f in dataclasses.fields(TakeoffEstimate if takeoff else LandingEstimate)],
+        "estimate_at_simulated_speed": list(_AT_SPEED_KEYS),
+        "ratios": list(_TAKEOFF_RATIOS if takeoff else _LANDING_RATIOS),
+    }
+    group, _, rest = key.partition(".")
+    if key == "cl_max":
+        return ""
+    if group not in groups:
+        return f"no {group!r} in a {kind} report; expected cl_max or one of {', '.join(groups)} followed by a field"
+    field, _, height = rest.partition(".")
+    if field not in groups[group]:
+        return f"no {field!r} in {group} of a {kind} report; expected one of {', '.join(groups[group])}"
+    if field in ("distance_to_clear_m", "time_to_clear_s") and not height:
+        return f"{group}.{field} needs an obstacle height, e.g. {group}.{field}.50.0"
+    return ""
+
+
+def wheels(model: AircraftModel) -> tuple[Contact, ...]:
+    """The model's wheels (BOGEY contacts), in JSBSim's order."""
+    return tuple(c for c in model_contacts(model) if c.kind == "BOGEY")
+
+
+def main_wheels(model: AircraftModel) -> tuple[Contact, ...]:
+    """The wheels off the centre line (the main gear of a tricycle or a tail-dragger)."""
+    return tuple(c for c in wheels(model) if abs(c.location_ft[1]) > 1e-6)
+
+
+def _unit_property(contact: Contact, leaf: str) -> str:
+    # JSBSim's catalogue names unit 0 without its index
+    index = f"[{contact.index}]" if contact.index else ""
+    return f"gear/unit{index}/{leaf}"
+
+
+def field_signals(model: AircraftModel) -> tuple[str, ...]:
+    """What the measurement and the estimate read from the trace: wheel contact and height,
+    distance and speeds, forces, weight, density and brakes."""
+    units = wheels(model)
+    return (tuple(_unit_property(c, "WOW") for c in units) + tuple(_unit_property(c, "AGL-ft") for c in units)
+            + MOTION_SIGNALS + FORCE_SIGNALS)
+
+
+def check_field_performance(scenario: Scenario, model: AircraftModel) -> None:
+    """Fail before flying when the aircraft cannot give what ``[field_performance]`` needs.
+
+    Raises
+    ------
+    ScenarioError
+        No landing gear, or no ``cl_max`` and no tail-strike point to derive it from.
+    """
+    where = scenario.source_path or f"<scenario {scenario.name!r}>"
+    if not main_wheels(model):
+        raise ScenarioError(f"{where}: field_performance: aircraft {model.name} has no landing gear (no wheels off "
+                            f"the centre line in {model.xml_path})")
+    if scenario.field_performance.cl_max is None and tail_strike_alpha_deg(model) is None:
+        raise ScenarioError(f"{where}: field_performance.cl_max: aircraft {model.name} has no structure point "
+                            f"behind its main wheels to give a tail-strike angle; give cl_max")
+
+
+def tail_strike_alpha_deg(model: AircraftModel) -> float | None:
+    """The pitch angle at which a structure point behind the main wheels touches the runway with
+    the main struts extended (on a level runway, the angle of attack at lift-off), or None."""
+    mains = main_wheels(model)
+    if not mains:
+        return None
+    x_main, z_main = max(c.location_ft[0] for c in mains), min(c.location_ft[2] for c in mains)
+    angles = [math.degrees(math.atan2(c.location_ft[2] - z_main, c.location_ft[0] - x_main))
+              for c in model_contacts(model) if c.kind == "STRUCTURE" and c.location_ft[0] > x_main]
+    return min(angles) if angles else None
+
+
+def model_cl_max(model: AircraftModel, alpha_deg: float) -> float:
+    """The model's lift coefficient at ``alpha_deg``, elevator neutral, by JSBSim at a frozen state."""
+    fdm = create_fdm(model, 120.0)
+    freeze_state(fdm)
+    fdm["ic/h-sl-ft"], fdm["ic/vt-fps"], fdm["ic/alpha-deg"] = 1000.0, 250.0, alpha_deg
+    fdm.run_ic()
+    for _ in range(120):  # the actuators settle at neutral while the state holds
+        fdm.run()
+    return fdm["forces/fwz-aero-lbs"] / (fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"])  # lift positive
+
+
+def _cl_max(scenario: Scenario, model: AircraftModel) -> tuple[float, str]:
+    spec = scenario.field_performance
+    if spec.cl_max is not None:
+        return spec.cl_max, "the scenario's field_performance.cl_max"
+    alpha_deg = tail_strike_alpha_deg(model)  # not None: check_field_performance ran before the flight
+    return (model_cl_max(model, alpha_deg),
+            f"the model's C_L at its tail-strike angle of attack, {alpha_deg:.2f} deg, elevator neutral")
+
+
+def _state_at_speed(trace: pd.DataFrame, speed_mps: float, first_s: float, last_s: float) -> dict[str, float]:
+    """The force signals interpolated where the true airspeed passes ``speed_mps`` between two times."""
+    roll = trace[(trace["time_s"] >= first_s) & (trace["time_s"] <= last_s)]
+    v = roll["velocities/vt-fps"].to_numpy() * M_PER_FT
+    order = np.argsort(v, kind="stable")
+    if not v.min() <= speed_mps <= v.max():
+        raise SortieError(f"the ground roll never passes {speed_mps:.1f} m/s (it spans {v.min():.1f}..{v.max():.1f})")
+    return {name: float(np.interp(speed_mps, v[order], roll[name].to_numpy()[order])) for name in FORCE_SIGNALS}
+
+
+def _forces_si(state: dict[str, float], wing_area_m2: float) -> dict[str, float]:
+    return {
+        "weight_n": state["inertia/weight-lbs"] * N_PER_LBF,
+        "rho_kg_m3": state["atmosphere/rho-slugs_ft3"] * KG_M3_PER_SLUG_FT3,
+        "wing_area_m2": wing_area_m2,
+        # engine plus external forces (a thrust reverser is one), along body x
+        "thrust_n": (state["forces/fbx-prop-lbs"] + state["forces/fbx-external-lbs"]) * N_PER_LBF,
+        "drag_n": state["forces/fwx-aero-lbs"] * N_PER_LBF,  # JSBSim: drag and lift positive
+        "lift_n": state["forces/fwz-aero-lbs"] * N_PER_LBF,
+    }
+
+
+def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd.DataFrame,
+                             record: RunRecord, wing_area_m2: float) -> dict:
+    """Measured figures, the manual's estimate and their ratios, as stored in ``run.json``.
+
+    Raises
+    ------
+    SortieError
+        The run does not contain what is measured (no lift-off, no touchdown, ...).
+    """
+    spec = scenario.field_performance
+    units = wheels(model)
+    columns = {"wow_columns": [_unit_property(c, "WOW") for c in units],
+               "agl_columns": [_unit_property(c, "AGL-ft") for c in units]}
+    mains = main_wheels(model)
+    cl_max, cl_source = _cl_max(scenario, model)
+    rolling = float(np.mean([c.rolling_friction for c in mains]))
+    static = float(np.mean([c.static_friction for c in mains]))
+    first_state = _forces_si(trace.iloc[0], wing_area_m2)
+    v_stall = stall_speed_mps(first_state["weight_n"], first_state["rho_kg_m3"], wing_area_m2, cl_max)
+    if spec.kind == "takeoff":
+        release_s = 0.0
+        if spec.brake_release_event is not None:
+            fired = [e.time_s for e in record.events if e.name == spec.brake_release_event]
+            if not fired:
+                raise SortieError(f"event {spec.brake_release_event!r} (field_performance.brake_release_event) "
+                                  "did not fire")
+            release_s = fired[0]
+        measured = measure_takeoff(trace, release_s, spec.obstacle_heights_ft, **columns)
+        liftoff_s = release_s + measured.liftoff_time_s
+
+        def estimate(liftoff_speed_mps: float):
+            state = _state_at_speed(trace, average_speed_mps(liftoff_speed_mps), release_s, liftoff_s)
+            return takeoff_estimate(cl_max=cl_max, rolling_friction=rolling, **_forces_si(state, wing_area_m2))
+
+        manual = estimate(1.2 * v_stall)
+        at_simulated = _at_speed(estimate(measured.liftoff_speed_mps), measured.liftoff_speed_mps,
+                                 "net_force_n")
+        ratios = {"ground_roll": measured.ground_roll_m / manual.ground_roll_m,
+                  "liftoff_speed": measured.liftoff_speed_mps / manual.liftoff_speed_mps,
+                  "ground_roll_at_simulated_liftoff_speed": measured.ground_roll_m / at_simulated["ground_roll_m"]}
+    else:
+        measured = measure_landing(trace, spec.obstacle_heights_ft[0], **columns,
+                                   main_gear_units=[units.index(c) for c in mains])
+        if not measured.stopped:
+            raise SortieError("the run ends before the aircraft stops: no landing ground roll to compare")
+
+        def estimate(touchdown_speed_mps: float):
+            state = _state_at_speed(trace, average_speed_mps(touchdown_speed_mps), measured.touchdown_time_s,
+                                    measured.stop_time_s)
+            brake = 0.5 * (state["fcs/left-brake-cmd-norm"] + state["fcs/right-brake-cmd-norm"])
+            forces = _forces_si(state, wing_area_m2)
+            reverse_n = -forces.pop("thrust_n")  # T_R: positive when it retards (reverser), negative for idle thrust
+            return landing_estimate(cl_max=cl_max, reverse_thrust_n=reverse_n,
+                                    braking_friction=rolling * (1.0 - brake) + static * brake, **forces)
+
+        manual = estimate(1.3 * v_stall)
+        at_simulated = _at_speed(estimate(measured.touchdown_speed_mps), measured.touchdown_speed_mps,
+                                 "decelerating_force_n")
+        ratios = {"ground_roll": measured.ground_roll_m / manual.ground_roll_m,
+                  "touchdown_speed": measured.touchdown_speed_mps / manual.touchdown_speed_mps,
+                  "ground_roll_at_simulated_touchdown_speed": measured.ground_roll_m / at_simulated["ground_roll_m"]}
+    return {
+        "kind": spec.kind,
+        "cl_max": cl_max,
+        "cl_max_source": cl_source,
+        "measured": measured.to_dict(),
+        "estimate": manual.to_dict(),
+        "estimate_at_simulated_speed": at_simulated,
+        "ratios": ratios,
+    }
+
+
+def _at_speed(estimate, speed_mps: float, force_key: str) -> dict[str, float]:
+    """The formula's ground roll with a simulated speed in place of the manual's,
+    S = W V^2 / (2 g F(0.7 V)): the forces of ``estimate`` were read at 0.7 ``speed_mps``."""
+    estimate = estimate.to_dict()
+    force_n = estimate[force_key]
+    keep = ("thrust_n", "reverse_thrust_n", "drag_n", "lift_n", "rolling_friction", "braking_friction")
+    return {"speed_mps": speed_mps, "average_speed_mps": average_speed_mps(speed_mps),
+            **{k: estimate[k] for k in keep if k in estimate}, force_key: force_n,
+            "ground_roll_m": estimate["weight_n"] * speed_mps ** 2 / (2.0 * estimate["g"] * force_n)}
+
+
+def summary_line(report: dict) -> str:
+    """One line for the run summary: the measured figures and their ratios to the estimate."""
+    if "error" in report:
+        return f"{report['kind']}: not measured ({report['error']})"
+    m, r = report["measured"], report["ratios"]
+    if report["kind"] == "takeoff":
+        clear = ", ".join(f"{float(h):g} ft at {d:.0f} m" for h, d in m["distance_to_clear_m"].items()
+                          if d is not None)
+        return (f"take-off: ground roll {m['ground_roll_m']:.0f} m ({r['ground_roll']:.2f} x the manual's), "
+                f"V_LO {m['liftoff_speed_mps']:.1f} m/s ({r['liftoff_speed']:.2f} x 1.2 V_stall), "
+                f"lift-off at {m['liftoff_time_s']:.1f} s; clears {clear or 'no obstacle height'}")
+    return (f"landing: V_T {m['touchdown_speed_mps']:.1f} m/s ({r['touchdown_speed']:.2f} x 1.3 V_stall), "
+            f"air distance {m['air_distance_m']:.0f} m, ground roll {m['ground_roll_m']:.0f} m "
+            f"({r['ground_roll']:.2f} x the manual's)")

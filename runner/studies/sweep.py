@@ -1,0 +1,933 @@
+"""Sweeps: one scenario flown over many conditions, in parallel, into one table.
+
+A sweep file (TOML, documented in ``docs/sweeps.md``) names a base scenario, the parameters to
+vary -- key paths into the scenario's TOML with their values (a grid, zipped lists, or random
+draws with a seed) -- and the scalar results to collect from each run. :func:`run_sweep` flies
+every case on local processes or on a Dask cluster, always through the same pure function
+:func:`run_case`, so both give the same table: ``<out>/<sweep name>/results.parquet``, one row per
+case, with each case's run directory under ``<out>/<sweep name>/cases/``.
+
+A case that cannot be built, flown or analysed is a row with status ``"error"`` (or the run's
+``"failed"``) and its error; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import copy
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import re
+import time
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from sortie.errors import ScenarioError, SweepError
+
+SWEEP_MODES = ("grid", "list", "random")
+DISTRIBUTIONS = ("uniform", "normal", "choice")
+STATISTICS = ("max", "min", "mean", "initial", "final")  # "max:SIGNAL" ...: over the logged trace
+RUN_RESULTS = ("status", "stop_reason", "end_time_s")  # straight from the run record
+RESULTS_FILE = "results.parquet"
+SUMMARY_PLOT_FILE = "summary.png"
+SWEEP_RECORD_FILE = "sweep.json"
+CASES_DIR = "cases"
+CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run directory
+TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
+
+_SWEEP_KEYS = {"name": True, "scenario": False, "description": False, "mode": False, "seed": False, "cases": False}
+_TOP_KEYS = ("sweep", "parameters", "collect", "scaling")
+_SCALING_KEYS = {"x": True, "y": True, "expected_exponent": True, "x_label": False, "y_label": False}
+SCALING_PLOT_FILE = "scaling.png"
+_COLLECT_KEYS = ("results",)
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
+_SEGMENT_RE = re.compile(r'(?:(?P<bare>[A-Za-z0-9_\-]+)|"(?P<quoted>(?:[^"\\]|\\.)*)")(?P<index>(?:\[\d+\])*)(?P<dot>\.|$)')
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep file
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One swept key path: its listed values, or a distribution to draw from (random mode)."""
+
+    key_path: str  # e.g. "inputs[0].amplitude_deg"
+    values: tuple[Any, ...] = ()  # grid and list modes
+    distribution: str | None = None  # random mode: one of DISTRIBUTIONS
+    arguments: tuple[Any, ...] = ()  # uniform (low, high); normal (mean, std); choice (values...)
+    fixed: bool = False  # written as a single value, not a list: the same in every case
+
+
+@dataclass(frozen=True)
+class SweepCase:
+    """One case: its index, the scenario name it flies under, its parameter values and scenario text."""
+
+    index: int
+    name: str
+    parameters: Mapping[str, Any]
+    scenario_text: str
+    results: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "name": self.name, "parameters": dict(self.parameters),
+                "scenario_text": self.scenario_text, "results": list(self.results)}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep file."""
+
+    name: str
+    description: str
+    mode: str  # one of SWEEP_MODES
+    seed: int | None  # random mode
+    case_count: int  # how many cases the sweep expands to
+    parameters: tuple[Parameter, ...]
+    results: tuple[str, ...]  # collected result specifications, in the table's column order
+    base: Mapping[str, Any]  # the base scenario's TOML data
+    scenario_path: Path | None  # the base scenario's file (None: embedded in the sweep file)
+    source_path: Path | None
+    source_text: str
+    scaling: Mapping[str, Any] | None = None  # [scaling]: a power law y ~ x^p to fit and plot
+
+    def sweep_hash(self) -> str:
+        """SHA-256 of the sweep file's text and the base scenario's data."""
+        blob = self.source_text + "\n" + dump_toml(self.base)
+        return hashlib.sha256(blob.encode("utf-8")).hexdigest()
+
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.key_path for p in self.parameters)
+
+    def columns(self) -> tuple[str, ...]:
+        """The results table's columns, in order."""
+        extra = tuple(r for r in self.results if r not in ("status", "stop_reason"))
+        return ("case", "name", *self.parameter_names(), "status", "stop_reason", *extra,
+                "error", "run_dir", *TIMING_COLUMNS)
+
+    def cases(self) -> tuple[SweepCase, ...]:
+        """Every case, in index order (random draws are reproducible from the seed)."""
+        rows = expand_parameters(self.mode, self.parameters, self.case_count, self.seed)
+        cases = []
+        for index, values in enumerate(rows):
+            name = f"{self.name}-{index:04d}"
+            data = copy.deepcopy(dict(self.base))
+            for key_path, value in values.items():
+                set_key_path(data, key_path, value, self._where())
+            data["scenario"]["name"] = name
+            cases.append(SweepCase(index, name, values, dump_toml(data), self.results))
+        return tuple(cases)
+
+    def _where(self) -> str:
+        return str(self.source_path) if self.source_path else f"<sweep {self.name!r}>"
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; its ``sweep.scenario`` is relative to the file.
+
+    Raises
+    ------
+    SweepError
+        The file cannot be read, is not TOML, or has an unknown, missing, ill-typed or
+        inconsistent key; the message names the file, the key path, the value and the choices.
+    ScenarioError
+        The base scenario is invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SweepError(f"{path}: no such sweep file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{path}: cannot read the sweep file ({exc})") from None
+    return parse_sweep(text, str(path), path)
+
+
+def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = None) -> Sweep:
+    """Validate a sweep given as TOML text; a relative ``sweep.scenario`` is taken from ``source_path``'s
+    folder (the working directory without one). Raises as :func:`load_sweep`."""
+    from sortie.runner.scenario.parse import load_scenario, parse_scenario
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{source}: not valid TOML ({exc})") from None
+    fail = _Failer(source)
+    embedded = "scenario" in data
+    if not embedded:
+        fail.unknown_keys(data, "", _TOP_KEYS, "the sweep file")
+    for key in ("sweep", "parameters"):
+        if key not in data:
+            raise fail(key, f"missing required table [{key}]")
+        if not isinstance(data[key], dict):
+            raise fail(key, f"value {_show(data[key])} is not a table")
+    head = data["sweep"]
+    fail.unknown_keys(head, "sweep", _SWEEP_KEYS, "[sweep]")
+    name = head.get("name")
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
+        raise fail("sweep.name", f"value {_show(name)} is not a name of letters, digits, '_', '.' and '-'"
+                   if "name" in head else "missing required key 'name'")
+    description = head.get("description", "")
+    if not isinstance(description, str):
+        raise fail("sweep.description", f"value {_show(description)} is not a string")
+    mode = head.get("mode", "grid")
+    if mode not in SWEEP_MODES:
+        raise fail("sweep.mode", f"value {_show(mode)} is not one of {_join(SWEEP_MODES)}")
+    seed = cases = None
+    for key in ("seed", "cases"):
+        if key in head:
+            value = head[key]
+            if mode != "random":
+                raise fail(f"sweep.{key}", f"value {_show(value)}: {key!r} applies only to mode = 'random'")
+            if isinstance(value, bool) or not isinstance(value, int) or value < (1 if key == "cases" else 0):
+                raise fail(f"sweep.{key}", f"value {_show(value)} is not an integer >= {1 if key == 'cases' else 0}")
+        elif mode == "random":
+            raise fail(f"sweep.{key}", f"missing required key {key!r} (mode = 'random')")
+    if mode == "random":
+        seed, cases = head["seed"], head["cases"]
+
+    if embedded:
+        if "scenario" in head:
+            raise fail("sweep.scenario", f"value {_show(head['scenario'])}: this file is itself the scenario "
+                       "(it has a [scenario] table); drop sweep.scenario")
+        base_data = {k: v for k, v in data.items() if k not in _TOP_KEYS}
+        base = parse_scenario(dump_toml(base_data), source)
+        scenario_path = None
+    else:
+        if not isinstance(head.get("scenario"), str):
+            raise fail("sweep.scenario", f"value {_show(head['scenario'])} is not a path"
+                       if "scenario" in head else "missing required key 'scenario' (the base scenario file)")
+        folder = source_path.parent if source_path is not None else Path.cwd()
+        scenario_path = (folder / head["scenario"]).resolve()
+        base = load_scenario(scenario_path)
+        base_data = tomllib.loads(base.source_text)
+
+    parameters = _parameters(data["parameters"], mode, fail)
+    case_count = _case_count(parameters, mode, cases, fail)
+    results = _results(data.get("collect", {}), fail)
+    scaling = _scaling(data["scaling"], parameters, results, fail) if "scaling" in data else None
+    sweep = Sweep(name=name, description=description, mode=mode, seed=seed, case_count=case_count,
+                  parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
+                  source_path=source_path, source_text=text, scaling=scaling)
+    _check_key_paths(sweep, fail, str(scenario_path) if scenario_path else source)
+    _check_field_performance_results(results, base, fail)
+    return sweep
+
+
+def _parameters(table: Mapping[str, Any], mode: str, fail: _Failer) -> tuple[Parameter, ...]:
+    flat = dict(_flatten_parameters(table, ""))
+    if not flat:
+        raise fail("parameters", "no parameters: give at least one key path and its values")
+    parameters = []
+    for key_path, spec in flat.items():
+        where = f"parameters.{_quote(key_path)}"
+        parse_key_path(key_path, where, fail.source)
+        if key_path == "scenario.name":
+            raise fail(where, "the sweep names each case itself (<sweep name>-<index>); scenario.name cannot be swept")
+        if not isinstance(spec, (list, dict)):  # a fixed value: the same in every case
+            parameters.append(Parameter(key_path, values=(spec,), fixed=True))
+        elif mode == "random":
+            if not isinstance(spec, dict):
+                raise fail(where, f"value {_show(spec)} is not a distribution; mode = 'random' takes "
+                           "{ uniform = [low, high] }, { normal = [mean, std] } or { choice = [values...] }")
+            if len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
+                raise fail(where, f"value {_show(spec)} is not one distribution; valid: {_join(DISTRIBUTIONS)}")
+            (distribution, arguments), = spec.items()
+            if distribution not in DISTRIBUTIONS:
+                raise fail(where, f"unknown distribution {distribution!r}; valid: {_join(DISTRIBUTIONS)}")
+            parameters.append(Parameter(key_path, distribution=distribution,
+                                        arguments=_distribution_arguments(distribution, arguments, where, fail)))
+        else:
+            if not isinstance(spec, list) or not spec:
+                raise fail(where, f"value {_show(spec)} is not a non-empty list of values "
+                           f"(mode = {mode!r}; distributions need mode = 'random')")
+            parameters.append(Parameter(key_path, values=tuple(spec)))
+    return tuple(parameters)
+
+
+def _flatten_parameters(table: Mapping[str, Any], prefix: str):
+    """Key paths written as nested TOML tables (``initial.mach = [...]`` unquoted) joined again."""
+    for key, value in table.items():
+        path = f"{prefix}.{_quote(key)}" if prefix else key
+        if isinstance(value, dict) and not (len(value) == 1 and next(iter(value)) in DISTRIBUTIONS):
+            yield from _flatten_parameters(value, path)
+        else:
+            yield path, value
+
+
+def _distribution_arguments(distribution: str, arguments: Any, where: str, fail: _Failer) -> tuple:
+    where = f"{where}.{distribution}"
+    if not isinstance(arguments, list) or not arguments:
+        raise fail(where, f"value {_show(arguments)} is not a list")
+    if distribution == "choice":
+        return tuple(arguments)
+    expected = "[low, high] with low < high" if distribution == "uniform" else "[mean, std] with std >= 0"
+    numbers = len(arguments) == 2 and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in arguments)
+    if not numbers or not (arguments[0] < arguments[1] if distribution == "uniform" else arguments[1] >= 0):
+        raise fail(where, f"value {_show(arguments)} is not {expected}")
+    return tuple(float(a) for a in arguments)
+
+
+def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, fail: _Failer) -> int:
+    if mode == "random":
+        return cases
+    if mode == "grid":
+        return math.prod(len(p.values) for p in parameters)
+    lengths = {p.key_path: len(p.values) for p in parameters if not p.fixed}
+    if not lengths:
+        return 1
+    if len(set(lengths.values())) > 1:
+        raise fail("parameters", "mode = 'list' zips the lists, which must have equal lengths; got "
+                   + ", ".join(f"{k}: {n}" for k, n in lengths.items()))
+    return next(iter(lengths.values()))
+
+
+def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, ...],
+             fail: _Failer) -> Mapping[str, Any]:
+    """``[scaling]``: two columns of the results table (parameters or collected results) and the
+    exponent a formula predicts for y ~ x^p (e.g. the manual's S_LO ~ W^2)."""
+    if not isinstance(table, dict):
+        raise fail("scaling", f"value {_show(table)} is not a table")
+    fail.unknown_keys(table, "scaling", _SCALING_KEYS, "[scaling]")
+    columns = [p.key_path for p in parameters] + [r for r in results if r not in ("status", "stop_reason")]
+    for key in ("x", "y"):
+        if key not in table:
+            raise fail("scaling", f"missing required key {key!r}")
+        if table[key] not in columns:
+            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a column of the results; "
+                       f"expected a parameter or a collected result: {_join(columns)}")
+    expected = table.get("expected_exponent")
+    if isinstance(expected, bool) or not isinstance(expected, (int, float)) or not math.isfinite(expected):
+        raise fail("scaling.expected_exponent", f"value {_show(expected)} is not a number"
+                   if "expected_exponent" in table else "missing required key 'expected_exponent'")
+    for key in ("x_label", "y_label"):
+        if key in table and not isinstance(table[key], str):
+            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a string")
+    return MappingProxyType({"x": table["x"], "y": table["y"], "expected_exponent": float(expected),
+                             "x_label": table.get("x_label", table["x"]), "y_label": table.get("y_label", table["y"])})
+
+
+def _check_field_performance_results(results: tuple[str, ...], base, fail: _Failer) -> None:
+    """``field_performance.*`` results need a base scenario with [field_performance] and a key its
+    report has (checked now, not after every case has flown)."""
+    from sortie.runner.studies.field_performance import report_key_problem
+
+    for i, spec in enumerate(results):
+        if not spec.startswith("field_performance."):
+            continue
+        if base.field_performance is None:
+            raise fail(f"collect.results[{i}]", f"value {spec!r}: the base scenario has no [field_performance] table")
+        problem = report_key_problem(base.field_performance.kind, spec[len("field_performance."):])
+        if problem:
+            raise fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
+
+
+def _results(table: Any, fail: _Failer) -> tuple[str, ...]:
+    if not isinstance(table, dict):
+        raise fail("collect", f"value {_show(table)} is not a table")
+    fail.unknown_keys(table, "collect", _COLLECT_KEYS, "[collect]")
+    results = table.get("results", [])
+    if not isinstance(results, list) or not all(isinstance(r, str) for r in results):
+        raise fail("collect.results", f"value {_show(results)} is not a list of strings")
+    for i, spec in enumerate(results):
+        problem = result_spec_problem(spec)
+        if problem:
+            raise fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
+    if len(set(results)) != len(results):
+        raise fail("collect.results", f"value {_show(results)} lists a result twice")
+    return tuple(results)
+
+
+def result_spec_problem(spec: str) -> str:
+    """What is wrong with a result specification ("" when it is valid)."""
+    from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeFit
+
+    choices = (f"valid: {_join(RUN_RESULTS)}, 'trim.<key>' (e.g. trim.alpha_deg, trim.commands.fcs/throttle-cmd-norm), "
+               "'field_performance.<key>' (e.g. field_performance.measured.ground_roll_m), "
+               "'modes.<mode>.<field>', '<statistic>:<signal>' with statistic one of "
+               f"{_join(STATISTICS)}, 'event:<event name>', 'at:<event name>:<signal>'")
+    if spec in RUN_RESULTS:
+        return ""
+    if spec.startswith("trim."):
+        return "" if spec[5:] else f"no trim key; {choices}"
+    if spec.startswith("field_performance."):
+        return "" if spec[18:] else f"no field-performance key; {choices}"
+    if spec.startswith("modes."):
+        mode_names = [name for axis in (LONGITUDINAL, LATERAL) for name, _ in axis["modes"]]
+        fields = [f.name for f in dataclasses.fields(ModeFit) if f.name not in ("name", "kind", "excited")]
+        mode, _, field = spec[6:].rpartition(".")
+        if mode not in mode_names:
+            return f"unknown mode {mode!r}; valid modes: {_join(mode_names)}"
+        if field not in fields:
+            return f"unknown mode field {field!r}; valid fields: {_join(fields)}"
+        return ""
+    kind, colon, rest = spec.partition(":")
+    if colon and kind in STATISTICS + ("event",) and rest:
+        return ""
+    if colon and kind == "at" and rest.count(":") >= 1 and all(rest.rpartition(":")[::2]):
+        return ""
+    return f"not a result specification; {choices}"
+
+
+def _check_key_paths(sweep: Sweep, fail: _Failer, scenario_source: str) -> None:
+    """Each key path must lead into the base scenario and end on a key the scenario file takes."""
+    from sortie.runner.scenario.parse import parse_scenario
+
+    for parameter in sweep.parameters:
+        where = f"parameters.{_quote(parameter.key_path)}"
+        value = parameter.values[0] if parameter.values else _first_draw(parameter)
+        data = copy.deepcopy(dict(sweep.base))
+        set_key_path(data, parameter.key_path, value, fail.source, where=where, scenario=scenario_source)
+        try:
+            parse_scenario(dump_toml(data), scenario_source)
+        except ScenarioError as exc:
+            if "unknown key" in str(exc):
+                raise fail(where, f"key path {parameter.key_path!r} is not a key of the scenario: {exc}") from None
+            # any other problem belongs to the cases with that value: recorded per case
+
+
+def _first_draw(parameter: Parameter) -> Any:
+    if parameter.distribution == "choice":
+        return parameter.arguments[0]
+    return float(parameter.arguments[0])
+
+
+def expand_parameters(mode: str, parameters: Sequence[Parameter], cases: int | None = None,
+                      seed: int | None = None) -> list[dict[str, Any]]:
+    """Each case's parameter values, in case order.
+
+    grid: the cartesian product, the first parameter varying slowest; list: the lists zipped;
+    random: ``cases`` draws of every parameter, in file order, from ``numpy.random.default_rng(seed)``.
+    """
+    names = [p.key_path for p in parameters]
+    if mode == "grid":
+        return [dict(zip(names, combo)) for combo in itertools.product(*(p.values for p in parameters))]
+    if mode == "list":
+        count = max((len(p.values) for p in parameters if not p.fixed), default=1)
+        lists = [p.values * count if p.fixed else p.values for p in parameters]
+        return [dict(zip(names, combo)) for combo in zip(*lists, strict=True)]
+    if mode != "random":
+        raise SweepError(f"unknown sweep mode {mode!r}; valid: {_join(SWEEP_MODES)}")
+    rng = np.random.default_rng(seed)
+    columns = []
+    for p in parameters:
+        if p.fixed:
+            columns.append([p.values[0]] * cases)
+        elif p.distribution == "uniform":
+            columns.append([float(v) for v in rng.uniform(p.arguments[0], p.arguments[1], cases)])
+        elif p.distribution == "normal":
+            columns.append([float(v) for v in rng.normal(p.arguments[0], p.arguments[1], cases)])
+        else:
+            columns.append([p.arguments[int(i)] for i in rng.integers(0, len(p.arguments), cases)])
+    return [dict(zip(names, combo)) for combo in zip(*columns)]
+
+
+# --------------------------------------------------------------------------------------------
+# Key paths and TOML text
+
+
+def parse_key_path(key_path: str, where: str = "", source: str = "<sweep>") -> list[str | int]:
+    """``initial.cg_shift_x_in`` -> ["initial", "cg_shift_x_in"]; ``inputs[0].amplitude_deg`` ->
+    ["inputs", 0, "amplitude_deg"]; quoted keys (``initial.properties."ic/gamma-deg"``) as in TOML."""
+    steps: list[str | int] = []
+    position = 0
+    while position < len(key_path):
+        match = _SEGMENT_RE.match(key_path, position)
+        if not match or (match.group("dot") == "." and match.end() == len(key_path)):
+            raise SweepError(f"{source}: {where or 'key path'}: {key_path!r} is not a key path "
+                             "(keys joined by '.', array indexes as [N], e.g. inputs[0].amplitude_deg)")
+        steps.append(match.group("bare") if match.group("bare") is not None
+                     else json.loads(f'"{match.group("quoted")}"'))
+        steps += [int(i) for i in re.findall(r"\[(\d+)\]", match.group("index"))]
+        position = match.end()
+    if not steps:
+        raise SweepError(f"{source}: {where or 'key path'}: empty key path")
+    return steps
+
+
+def set_key_path(data: dict, key_path: str, value: Any, source: str = "<sweep>", *, where: str = "",
+                 scenario: str = "the scenario") -> None:
+    """Set ``value`` at ``key_path`` in TOML data; every table and array on the way must exist.
+
+    Raises
+    ------
+    SweepError
+        A step of the path is not in the data; the message names the step and what is there.
+    """
+    steps = parse_key_path(key_path, where, source)
+    node: Any = data
+    walked = ""
+    for i, step in enumerate(steps):
+        last = i == len(steps) - 1
+        label = f"{source}: {where or key_path}: key path {key_path!r}"
+        if isinstance(step, int):
+            if not isinstance(node, list):
+                raise SweepError(f"{label}: {walked or 'the top'} is not an array in {scenario}")
+            if step >= len(node):
+                raise SweepError(f"{label}: {walked} has {len(node)} element(s) in {scenario}; "
+                                 f"valid indexes 0-{len(node) - 1}" if node else f"{label}: {walked} is empty in {scenario}")
+        else:
+            if not isinstance(node, dict):
+                raise SweepError(f"{label}: {walked} is not a table in {scenario}")
+            if step not in node and not last:
+                raise SweepError(f"{label}: no {step!r} in {walked or 'the scenario'} of {scenario}; "
+                                 f"keys there: {_join(node)}")
+        if last:
+            node[step] = value
+        else:
+            node = node[step]
+            walked += f"[{step}]" if isinstance(step, int) else (f".{_quote(step)}" if walked else _quote(step))
+
+
+def dump_toml(data: Mapping[str, Any]) -> str:
+    """TOML text for plain data (tables, arrays, strings, numbers, booleans), read back equal by tomllib.
+
+    Top-level tables and arrays of tables get headers; anything nested deeper is inline.
+    """
+    lines: list[str] = []
+    tables, arrays = [], []
+    for key, value in data.items():
+        if isinstance(value, Mapping):
+            tables.append((key, value))
+        elif isinstance(value, list) and value and all(isinstance(v, Mapping) for v in value):
+            arrays.append((key, value))
+        else:
+            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
+    for key, table in tables:
+        lines += ["", f"[{_toml_key(key)}]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
+    for key, items in arrays:
+        for item in items:
+            lines += ["", f"[[{_toml_key(key)}]]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in item.items()]
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _toml_key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_\-]+", key) else _toml_string(key)
+
+
+def _toml_string(text: str) -> str:
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }" if value else "{}"
+    raise SweepError(f"cannot write {type(value).__name__} value {_show(value)} as TOML")
+
+
+# --------------------------------------------------------------------------------------------
+# One case
+
+
+def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
+    """Build, fly and measure one case; never raises: a failure is the row's status and error.
+
+    Pure and picklable, the same function on local processes and on Dask workers. ``case`` is
+    :meth:`SweepCase.to_dict`; the run directory is ``out_dir/cases/<case name>``.
+
+    Returns
+    -------
+    dict
+        The row: case, name, parameters, status, stop_reason, results, error, run_dir (relative
+        to ``out_dir``), wall_time_s.
+    """
+    started = time.perf_counter()
+    row: dict[str, Any] = {"case": int(case["index"]), "name": case["name"], **case["parameters"],
+                           "status": "error", "stop_reason": None}
+    results = [r for r in case["results"] if r not in ("status", "stop_reason")]
+    row.update({r: math.nan for r in results})
+    row["error"] = None
+    run_dir = Path(out_dir) / CASES_DIR / case["name"]
+    row["run_dir"] = str(Path(CASES_DIR) / case["name"])
+    errors = []
+    try:
+        from sortie.runner.run import run_scenario
+        from sortie.runner.scenario.parse import parse_scenario
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / CASE_SCENARIO_FILE).write_text(case["scenario_text"], encoding="utf-8")
+        scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
+        result = run_scenario(scenario, run_dir.parent, plot=False)
+        record = result.record
+        row["status"], row["stop_reason"] = str(record.status), record.stop_reason
+        if record.status == "failed":
+            errors.append(record.stop_reason.removeprefix("error: "))
+        else:
+            context = _CaseContext(record, result.trace, result.run_dir)
+            for spec in results:
+                try:
+                    row[spec] = _collect(spec, context)
+                except _ModesFailed as exc:
+                    errors += [] if str(exc) in errors else [str(exc)]
+                except Exception as exc:  # noqa: BLE001 -- one result's failure is recorded, the rest go on
+                    errors.append(f"{spec}: {type(exc).__name__}: {exc}")
+            if errors:
+                row["status"] = "error"
+    except Exception as exc:  # noqa: BLE001 -- the case fails, not the sweep
+        errors.append(f"{type(exc).__name__}: {exc}")
+        row["status"] = "error"
+    row["error"] = "; ".join(errors) if errors else None
+    row["wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+class _ModesFailed(Exception):
+    """The case's mode identification failed (one error for every modes.* result)."""
+
+
+class _CaseContext:
+    def __init__(self, record, trace: pd.DataFrame, run_dir: Path) -> None:
+        self.record, self.trace, self.run_dir = record, trace, run_dir
+        self._modes = None
+
+    def modes(self) -> dict[str, dict]:
+        if self._modes is None:
+            from sortie.runner.studies.mode_analysis import analyse_run
+
+            try:
+                analysis = analyse_run(self.run_dir, linearize=False)
+                self._modes = {m["name"]: m for e in analysis["estimates"] for m in e["modes"]}
+            except Exception as exc:  # noqa: BLE001 -- recorded once for all of the case's mode results
+                self._modes = _ModesFailed(f"modes: {type(exc).__name__}: {exc}")
+        if isinstance(self._modes, _ModesFailed):
+            raise self._modes
+        return self._modes
+
+    def signal(self, name: str) -> pd.Series:
+        if name not in self.trace.columns:
+            raise KeyError(f"signal {name!r} is not in the trace; log it (scenario log.add)")
+        return self.trace[name]
+
+    def event_time_s(self, name: str) -> float:
+        times = [e.time_s for e in self.record.events if e.name == name]
+        return float(times[0]) if times else math.nan
+
+
+def _collect(spec: str, context: _CaseContext) -> float:
+    record = context.record
+    if spec == "end_time_s":
+        return _number(record.end_time_s, spec)
+    if spec.startswith("trim."):
+        node: Any = record.trim or {}
+        steps = spec[5:].split(".")
+        if len(steps) == 1 and steps[0] not in node:
+            node = node.get("state", {})
+        for step in steps:
+            if not isinstance(node, Mapping) or step not in node:
+                raise KeyError(f"no {step!r} in the trim result")
+            node = node[step]
+        return _number(node, spec)
+    if spec.startswith("field_performance."):
+        report = record.field_performance or {}
+        if "error" in report:
+            raise KeyError(f"no field-performance figures: {report['error']}")
+        return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)
+    if spec.startswith("modes."):
+        mode, _, field = spec[6:].rpartition(".")
+        found = context.modes().get(mode)
+        return math.nan if found is None or not found.get("excited", True) else _number(found.get(field), spec)
+    kind, _, rest = spec.partition(":")
+    if kind == "event":
+        return context.event_time_s(rest)
+    if kind == "at":
+        event, _, name = rest.rpartition(":")
+        t = context.event_time_s(event)
+        series = context.signal(name)
+        return math.nan if math.isnan(t) else float(np.interp(t, context.trace["time_s"], series))
+    values = context.signal(rest).to_numpy(dtype=float)
+    if values.size == 0:
+        return math.nan
+    return float({"max": np.max, "min": np.min, "mean": np.mean,
+                  "initial": lambda v: v[0], "final": lambda v: v[-1]}[kind](values))
+
+
+def _walk(node: Any, steps: list[str], what: str) -> Any:
+    """Follow dotted ``steps`` into nested mappings; a key may itself hold dots
+    (``distance_to_clear_m.50.0``): the shortest run of steps that names a key is taken."""
+    i = 0
+    while i < len(steps):
+        for j in range(i + 1, len(steps) + 1):
+            key = ".".join(steps[i:j])
+            if isinstance(node, Mapping) and key in node:
+                node, i = node[key], j
+                break
+        else:
+            raise KeyError(f"no {steps[i]!r} in {what}")
+    return node
+
+
+def _number(value: Any, spec: str) -> float:
+    if value is None:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise TypeError(f"{spec} is {_show(value)}, not a number")
+    return float(value)
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A finished sweep: its table (one row per case, in case order) and where it was written."""
+
+    table: pd.DataFrame
+    out_dir: Path  # <out>/<sweep name>
+    results_path: Path
+    record: Mapping[str, Any]
+
+    @property
+    def failed(self) -> pd.DataFrame:
+        """The cases that did not complete: status "error", "failed" or "interrupted"."""
+        return self.table[self.table["status"].isin(("error", "failed", "interrupted"))]
+
+    def to_dict(self) -> dict:
+        return {"out_dir": str(self.out_dir), "results": str(self.results_path), "record": dict(self.record),
+                "table": json.loads(self.table.to_json(orient="records"))}
+
+    def to_pandas(self) -> pd.DataFrame:
+        return self.table
+
+
+ProgressCallback = Callable[[int, int, Mapping[str, Any]], None]
+
+
+def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = None,
+              dask_address: Any = None, progress: ProgressCallback | None = None,
+              plot: bool = True) -> SweepResult:
+    """Fly every case of ``sweep`` and write ``out_dir/<sweep name>/results.parquet``.
+
+    Parameters
+    ----------
+    sweep
+        A validated sweep (:func:`load_sweep`).
+    out_dir
+        Parent of the sweep's folder; on a Dask cluster it must be visible to every worker at
+        the same path (a shared file system).
+    workers
+        Local worker processes (default: the CPU count); ignored with ``dask_address``.
+    dask_address
+        A Dask scheduler's address (``tcp://127.0.0.1:8786``) or a ``distributed.Client``: run
+        the cases there instead of on local processes.
+    progress
+        Called as each case ends with (cases done, cases in all, the case's row).
+    plot
+        Draw ``summary.png`` for a one- or two-parameter sweep.
+
+    Raises
+    ------
+    SweepError
+        ``workers`` is not a positive integer.
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepError(f"workers: value {workers!r} is not a positive integer")
+    sweep_dir = Path(out_dir).absolute() / sweep.name
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    cases = [case.to_dict() for case in sweep.cases()]
+    started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    started = time.perf_counter()
+    if dask_address is not None:
+        executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"
+        rows = _run_on_dask(cases, sweep_dir, dask_address, progress)
+    else:
+        workers = workers or os.cpu_count() or 1
+        executor = f"local processes ({workers})"
+        rows = _run_on_processes(cases, sweep_dir, workers, progress)
+    table = sweep_table(rows, sweep.columns(), sweep)
+    results_path = sweep_dir / RESULTS_FILE
+    _write_parquet(table, results_path)
+    table = pd.read_parquet(results_path)  # the table as any reader of the file sees it (dtypes included)
+    record = _sweep_record(sweep, table, executor, started_utc, time.perf_counter() - started)
+    plot_path = None
+    if plot:
+        plot_path = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE)
+    record["summary_plot"] = str(plot_path) if plot_path else None
+    if sweep.scaling is not None:
+        record["scaling"] = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
+    (sweep_dir / SWEEP_RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
+
+
+def sweep_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], sweep: Sweep) -> pd.DataFrame:
+    """The rows as one table: sorted by case, columns in order, results as floats."""
+    table = pd.DataFrame(sorted(rows, key=lambda r: r["case"]), columns=list(columns))
+    table = table.reset_index(drop=True)
+    table["case"] = table["case"].astype("int64")
+    for spec in sweep.results:
+        if spec not in ("status", "stop_reason"):
+            table[spec] = table[spec].astype("float64")
+    for column in TIMING_COLUMNS:
+        table[column] = table[column].astype("float64")
+    for column in ("name", "status", "stop_reason", "error", "run_dir"):
+        table[column] = table[column].astype(object).where(table[column].notna(), None)
+    return table
+
+
+def _error_row(case: Mapping[str, Any], exc: BaseException) -> dict[str, Any]:
+    row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": "error",
+           "stop_reason": None, "error": f"{type(exc).__name__}: {exc}",
+           "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan}
+    row.update({r: math.nan for r in case["results"] if r not in ("status", "stop_reason")})
+    return row
+
+
+def _pool_context():
+    # JSBSim is a C++ extension: a child forked from a parent that has imported it may inherit
+    # its state; forkserver children fork from a clean server process, spawn ones start afresh.
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+def _run_on_processes(cases, sweep_dir: Path, workers: int, progress) -> list[dict]:
+    rows = []
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
+        futures = {pool.submit(run_case, case, str(sweep_dir)): case for case in cases}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                try:
+                    row = future.result()
+                except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
+                    row = _error_row(futures[future], exc)
+                rows.append(row)
+                if progress:
+                    progress(len(rows), len(cases), row)
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+    return rows
+
+
+def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
+    from distributed import Client, as_completed
+
+    own_client = not isinstance(address, Client)
+    client = Client(address, set_as_default=False) if own_client else address
+    try:
+        token = hashlib.sha256(f"{sweep_dir}{time.time_ns()}".encode()).hexdigest()[:8]
+        futures = {client.submit(run_case, case, str(sweep_dir), pure=False,
+                                 key=f"sortie-sweep-{case['name']}-{token}"): case for case in cases}
+        rows = []
+        for future in as_completed(list(futures), loop=client.loop):
+            try:
+                row = future.result()
+            except Exception as exc:  # noqa: BLE001 -- the worker died or the task was lost
+                row = _error_row(futures[future], exc)
+            rows.append(row)
+            if progress:
+                progress(len(rows), len(cases), row)
+            future.release()
+        return rows
+    finally:
+        if own_client:
+            client.close()
+
+
+def _write_parquet(table: pd.DataFrame, path: Path) -> None:
+    from sortie.runner.record.trace_writer import atomic_write
+
+    with atomic_write(path) as file:
+        table.to_parquet(file, index=False)
+
+
+def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, started_utc: str, wall_time_s: float) -> dict:
+    import jsbsim
+
+    from sortie import __version__
+
+    counts = table["status"].value_counts().to_dict()
+    return {
+        "sweep_name": sweep.name, "sweep_path": str(sweep.source_path) if sweep.source_path else None,
+        "sweep_hash": sweep.sweep_hash(), "scenario_path": str(sweep.scenario_path) if sweep.scenario_path else None,
+        "mode": sweep.mode, "seed": sweep.seed, "cases": len(table), "parameters": list(sweep.parameter_names()),
+        "results": list(sweep.results), "status_counts": {str(k): int(v) for k, v in counts.items()},
+        "executor": executor, "jsbsim_version": jsbsim.__version__, "sortie_version": __version__,
+        "started_utc": started_utc, "wall_time_s": wall_time_s,
+    }
+
+
+def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> dict:
+    """The power law of ``[scaling]`` fitted to the cases that gave both values (and its plot)."""
+    from sortie.analysis.field_performance import fit_power_law, plot_scaling
+    from sortie.errors import AnalysisError
+
+    spec = sweep.scaling
+    x, y = table[spec["x"]].to_numpy(dtype=float), table[spec["y"]].to_numpy(dtype=float)
+    entry = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
+    try:
+        fit = fit_power_law(x, y)
+    except AnalysisError as exc:
+        return {**entry, "error": str(exc)}
+    entry.update(fit.to_dict())
+    if path is not None:
+        entry["plot"] = str(plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
+                                         f"sweep {sweep.name}", path))
+    return entry
+
+
+def _plot_summary(sweep: Sweep, table: pd.DataFrame, path: Path) -> Path | None:
+    from sortie.analysis.sweep_plots import plot_sweep_summary
+
+    results = [r for r in ("end_time_s", *sweep.results) if r not in ("status", "stop_reason")]
+    results = list(dict.fromkeys(r for r in results if r in table.columns))
+    varied = [p.key_path for p in sweep.parameters if not p.fixed]
+    return plot_sweep_summary(table, varied, results, f"sweep {sweep.name}", path)
+
+
+# --------------------------------------------------------------------------------------------
+
+
+class _Failer:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def __call__(self, where: str, message: str) -> SweepError:
+        return SweepError(f"{self.source}: {where}: {message}")
+
+    def unknown_keys(self, table: Mapping[str, Any], where: str, keys, label: str) -> None:
+        for key, value in table.items():
+            if key not in keys:
+                path = f"{where}.{_quote(key)}" if where else _quote(key)
+                raise self(path, f"unknown key {key!r} (value {_show(value)}); valid keys in {label}: {_join(keys)}")
+
+
+def _quote(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_\-\[\].]+", key) else json.dumps(key)
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _join(names) -> str:
+    return ", ".join(repr(n) for n in names)

@@ -1,0 +1,7 @@
+"""``python -m sortie``: the ``sortie`` command."""
+
+import sys
+
+from sortie.runner.cli import main
+
+sys.exit(main())
