@@ -17,6 +17,7 @@ from sortie.aircraft.table import (
     Coefficient,
     load_aircraft_table,
 )
+from sortie.io import write_text
 
 # JSBSim's electric engine turns power [W] into thrust [lbf] through a "direct" thruster as
 # thrust = power / 745.7 * 550 (FGElectric's hp-to-watts and hp-to-ft*lbf/s constants).
@@ -66,7 +67,7 @@ def build_aircraft(name_or_path: str | Path, output_dir: Path | None = None) -> 
     for relative, text in files.items():
         path = out / relative
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="utf-8")
+        write_text(path, text)
         written.append(path)
     return written
 

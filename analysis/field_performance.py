@@ -47,6 +47,7 @@ from matplotlib.figure import Figure
 
 from sortie.analysis.linear_plots import save_figure
 from sortie.errors import AnalysisError
+from sortie.io import jsonable
 
 FT_TO_M = 0.3048
 FPS_TO_MPS = 0.3048
@@ -71,19 +72,6 @@ MAIN_GEAR_UNITS = (1, 2)  # indices into the wheel columns
 # results
 
 
-def _json_safe(value):
-    """NaN -> None, dict keys -> str, tuples -> lists, numpy scalars -> Python numbers."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return None if math.isnan(value) else float(value)
-    return value
 
 
 @dataclass(frozen=True)
@@ -105,7 +93,7 @@ class TakeoffPerformance:
         return self.distance_to_clear_m[float(height_ft)] - self.ground_roll_m
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return jsonable(asdict(self))
 
 
 @dataclass(frozen=True)
@@ -132,7 +120,7 @@ class LandingPerformance:
     bounce_count: int  # times every wheel left the ground again after touchdown (before the stop)
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return jsonable(asdict(self))
 
 
 @dataclass(frozen=True)
@@ -155,7 +143,7 @@ class TakeoffEstimate:
     ground_roll_m: float  # S_LO
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return jsonable(asdict(self))
 
 
 @dataclass(frozen=True)
@@ -178,7 +166,7 @@ class LandingEstimate:
     ground_roll_m: float  # S_L
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return jsonable(asdict(self))
 
 
 @dataclass(frozen=True)
@@ -196,7 +184,7 @@ class PowerLawFit:
         return self.coefficient * np.asarray(x, dtype=float) ** self.exponent
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return jsonable(asdict(self))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -10,10 +10,7 @@ the same folder, then ``os.replace``.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -34,6 +31,7 @@ from sortie.analysis.transfer_functions import (
     RootLocus,
     TimeResponse,
 )
+from sortie.io import atomic_write
 
 _DPI = 100
 _GRID = {"linewidth": 0.4, "alpha": 0.5}
@@ -46,30 +44,15 @@ def _new_figure(size_in: tuple[float, float]) -> Figure:
 
 
 def save_figure(figure: Figure, path: Path | str) -> Path:
-    """Write ``figure`` as PNG to ``path`` atomically (temporary file beside it, then rename)."""
+    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(handle, "wb") as file:
+        with atomic_write(path) as file:
             figure.savefig(file, format="png", dpi=_DPI)
-            file.flush()
-            os.fsync(file.fileno())
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
     finally:
         figure.clear()
     return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _s_plane(ax: Axes) -> None:

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import AnalysisError
+from sortie.io import jsonable
 
 TIME_COLUMN = "time_s"
 
@@ -126,7 +127,7 @@ class SignalResult:
     note: str = ""
 
     def to_dict(self) -> dict:
-        return _plain(asdict(self))
+        return jsonable(asdict(self), "regression report")
 
 
 @dataclass(frozen=True)
@@ -403,14 +404,6 @@ def _num(value: float | None, spec: str) -> str:
     return f"{'-':>{width}}" if value is None or (isinstance(value, float) and math.isnan(value)) else format(value, spec)
 
 
-def _plain(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
 
 
 # --- references from other tools -------------------------------------------------------------

@@ -105,7 +105,7 @@ def run_scenario(
     surface_maps = surface_maps_of(model, scenario)
     store_plans = plan_stores(scenario, model)
 
-    record = new_run_record(scenario.name, scenario.source_path, scenario.scenario_hash(), scenario.to_dict(), model)
+    record = new_run_record(scenario.name, scenario.source_path, scenario.source_text, scenario.to_dict(), model)
     clock = ScenarioClock(fdm)
 
     def fly(writer: TraceWriter, run_dir: Path) -> None:

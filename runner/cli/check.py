@@ -6,12 +6,12 @@ Exit status 0 when every scenario passes, 1 when any fails, 2 on bad input (via 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from sortie.analysis.regression import write_junit
 from sortie.errors import AnalysisError, ScenarioError
+from sortie.io import to_json
 from sortie.runner.record.references import (
     MANIFEST_NAME,
     REFERENCES_DIR,
@@ -147,7 +147,7 @@ def _finish(args: argparse.Namespace, results: list[CheckResult]) -> int:
     if args.junit is not None:
         write_junit(reports, args.junit)
     if args.json:
-        print(json.dumps([r.to_dict() for r in results], indent=2))
+        print(to_json([r.to_dict() for r in results]), end="")
     else:
         _print_summary(results, args.verbose)
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILURE

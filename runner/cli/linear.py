@@ -11,9 +11,10 @@ parsers has an option that looks like a negative number, so argparse reads ``-1.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
+
+from sortie.io import to_json
 
 EXIT_OK = 0
 DEFAULT_OUT = "runs/linear"
@@ -98,7 +99,7 @@ def _num_den(parser: argparse.ArgumentParser) -> None:
 def _emit(args: argparse.Namespace, result: dict, lines: list[str], plot: Path) -> int:
     result = {**result, "plot": str(plot)}
     if args.json:
-        print(json.dumps(result, indent=2, allow_nan=False))
+        print(to_json(result), end="")
     else:
         print("\n".join(lines))
         print(f"wrote {plot}")

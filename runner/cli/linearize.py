@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
+
+from sortie.io import to_json
 
 EXIT_OK = 0
 
@@ -27,7 +28,7 @@ def _linearize(args: argparse.Namespace) -> int:
     model = linearize_scenario(load_scenario(args.scenario))
     modes = classify_modes(model)
     if args.json:
-        print(json.dumps({"model": model.to_dict(), "modes": modes.to_dict()}, indent=2))
+        print(to_json({"model": model.to_dict(), "modes": modes.to_dict()}), end="")
         return EXIT_OK
     condition = model.condition
     trim = condition["trim"]

@@ -4,8 +4,9 @@ with flying-qualities levels."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
+
+from sortie.io import to_json
 
 
 def add_commands(subparsers) -> None:
@@ -20,11 +21,11 @@ def add_commands(subparsers) -> None:
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from sortie.runner.studies.mode_analysis import analyse_run, json_default
+    from sortie.runner.studies.mode_analysis import analyse_run
 
-    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize)
+    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize).to_dict()
     if args.json:
-        print(json.dumps(result, indent=2, default=json_default))
+        print(to_json(result), end="")
         return 0
     for estimate in result["estimates"]:
         print(f"{estimate['axis']}: inputs {', '.join(estimate['inputs'])}; outputs {', '.join(estimate['outputs'])}; "

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 from sortie.analysis.continuation import cubic_fold_c2, trace_cubic_example
 from sortie.analysis.linear_plots import save_figure
 from sortie.analysis.roll_coupling import AXES, plot_branch, plot_root_locus
+from sortie.io import to_json, write_json
 from sortie.runner.scenario.parse import load_scenario
 from sortie.runner.studies.steady_roll import (
     P_MAX_RAD_S,
@@ -61,7 +61,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
     written = []
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "steady-roll.json").write_text(json.dumps(study.to_dict(), indent=2))
+        write_json(args.out / "steady-roll.json", study.to_dict())
         written.append(args.out / "steady-roll.json")
         for ref, by_axis in zip(study.references, study.sweeps):
             alpha = math.degrees(ref.alpha_rad)
@@ -69,7 +69,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
                                      f"{study.aircraft}: alpha {alpha:.1f} deg, Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft")
             written.append(save_figure(figure, args.out / f"root-locus-alpha{alpha:.1f}.png"))
     if args.json:
-        print(json.dumps(study.to_dict(), indent=2))
+        print(to_json(study.to_dict()), end="")
         return 0
     print(f"{study.aircraft}: critical steady roll rate [rad/s] (first eigenvalue in the right half-plane, or fold)")
     print("  ".join(f"{h:>12s}" for h in ("alpha [deg]", "Mach", "elev [deg]", *(f"{a} axis" for a in axes))))
@@ -86,7 +86,7 @@ def _roll_continuation(args: argparse.Namespace) -> int:
     study = roll_continuation_study(args.aircraft, args.altitude_ft, args.mach, args.aileron_max_deg)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "roll-continuation.json").write_text(json.dumps(study.to_dict(), indent=2))
+        write_json(args.out / "roll-continuation.json", study.to_dict())
         figure = None
         for branch in study.branches:
             figure = plot_branch(branch, state_index=2, state_label="steady roll rate p [rad/s]",
@@ -94,7 +94,7 @@ def _roll_continuation(args: argparse.Namespace) -> int:
                                  param_scale=180 / math.pi, ax=None if figure is None else figure.axes[0])
         save_figure(figure, args.out / "roll-continuation.png")
     if args.json:
-        print(json.dumps(study.to_dict(), indent=2))
+        print(to_json(study.to_dict()), end="")
         return 0
     ref = study.reference
     print(f"{ref.aircraft} at Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft, alpha {math.degrees(ref.alpha_rad):.2f} deg, "
@@ -117,7 +117,7 @@ def _bifurcation_example(args: argparse.Namespace) -> int:
     if args.json:
         out = branch.to_dict()
         out["analytic_folds_c2"] = list(cubic_fold_c2(args.c1))
-        print(json.dumps(out, indent=2))
+        print(to_json(out), end="")
         return 0
     print(f"x' = x^3 + C1 x + C2, C1 = {args.c1:g}, C2 from -3 to 3: {len(branch.params)} points")
     for p, x in branch.folds:

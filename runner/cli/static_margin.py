@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
+
+from sortie.io import to_json
 
 _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]", 1.0, "+.2f"),
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
@@ -32,7 +33,7 @@ def _static_margin(args: argparse.Namespace) -> int:
     study = run_static_margin_study(args.out, tuple(args.margins or DEFAULT_STATIC_MARGINS),
                                     PULSE_DEG if args.pulse_deg is None else args.pulse_deg)
     if args.json:
-        print(json.dumps(study.to_dict(), indent=2))
+        print(to_json(study.to_dict()), end="")
         return 0
     neutral = study.neutral_point
     print(f"neutral point {neutral.x_in:.2f} in aft of the reference CG "

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+
+from sortie.io import to_json
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -67,7 +68,7 @@ def _sweep(args: argparse.Namespace) -> int:
                            plot=not args.no_plot)
     failed = result.failed
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(to_json(result.to_dict()), end="")
     elif not args.quiet:
         counts = ", ".join(f"{n} {status}" for status, n in result.record["status_counts"].items())
         print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {result.record['wall_time_s']:.1f} s "

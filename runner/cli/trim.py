@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 
+from sortie.io import to_json
 from sortie.runner.cli.status import EXIT_OK
 
 
@@ -24,7 +24,7 @@ def _trim(args: argparse.Namespace) -> int:
 
     result = trim_aircraft(args.aircraft, args.mach, args.altitude_ft, args.gamma_deg, args.heading_deg)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(to_json(result.to_dict()), end="")
         return EXIT_OK
     print(f"{result.aircraft}: {result.mode} trim")
     for title, values in (("state", result.state), ("commands", result.commands),

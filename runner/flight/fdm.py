@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import hashlib
 import os
 import sys
 import tempfile
@@ -16,6 +15,7 @@ import jsbsim
 
 from sortie.aircraft import AIRCRAFT_DIR
 from sortie.errors import ModelError
+from sortie.provenance import file_hash
 
 JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
 DEFAULT_RATE_HZ = 120.0
@@ -40,7 +40,7 @@ class AircraftModel:
 
     def file_hash(self) -> str:
         """SHA-256 of the model's main XML file."""
-        return hashlib.sha256(self.xml_path.read_bytes()).hexdigest()
+        return file_hash(self.xml_path)
 
 
 def stock_aircraft_names() -> list[str]:

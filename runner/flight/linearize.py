@@ -7,9 +7,9 @@ from typing import Any
 import jsbsim
 import numpy as np
 
-from sortie import __version__
 from sortie.analysis.linear_model import LinearModel
 from sortie.errors import AnalysisError
+from sortie.provenance import Provenance
 from sortie.runner.flight.fdm import (
     captured_native_output,
     create_fdm,
@@ -76,10 +76,9 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
     condition = {
         "scenario_name": scenario.name,
         "scenario_path": str(scenario.source_path) if scenario.source_path else None,
-        "scenario_hash": scenario.scenario_hash(),
         "aircraft": model.name,
         "aircraft_file": str(model.xml_path),
-        "aircraft_hash": model.file_hash(),
+        "provenance": Provenance.capture(scenario.scenario_hash(), model.file_hash()).to_dict(),
         "rate_hz": scenario.rate_hz,
         "trim": trim.to_dict(),
     }
@@ -126,8 +125,6 @@ def linearize_fdm(fdm: jsbsim.FGFDMExec, condition: dict[str, Any] | None = None
         "u0": dict(zip(inputs, u0.tolist())),
         "linearization": "jsbsim.FGLinearization",
         "jsbsim_names": {"states": list(x_names), "inputs": list(u_names), "outputs": list(y_names)},
-        "jsbsim_version": jsbsim.__version__,
-        "sortie_version": __version__,
     })
     if jsbsim_words and jsbsim_words[0].strip():
         record["jsbsim_output"] = jsbsim_words[0]

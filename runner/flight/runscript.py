@@ -7,7 +7,6 @@ keeps them on any exit, as for a scenario.
 
 from __future__ import annotations
 
-import hashlib
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,9 +41,6 @@ class ScriptInfo:
     end_s: float
     dt_s: float
     text: str
-
-    def script_hash(self) -> str:
-        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
 
 def is_jsbsim_script(path: str | Path) -> bool:
@@ -126,7 +122,7 @@ def prepare_script(
     signals = default_signals(catalogue_of(fdm))
     log_every = max(1, round(1.0 / (log_rate_hz * info.dt_s)))
     progress_every = max(1, round(0.1 / info.dt_s))
-    record = new_run_record(info.name, info.path, info.script_hash(),
+    record = new_run_record(info.name, info.path, info.text,
                             {"runscript": str(info.path), "description": info.description,
                              "log_every_steps": log_every}, model)
 

@@ -32,6 +32,7 @@ from sortie.aircraft.table import StoreStation
 from sortie.analysis.ballistics import miss_distance, release_lead_m, vacuum_drop
 from sortie.analysis.geodesy import LocalFrame, offset_position
 from sortie.errors import ModelError, ScenarioError
+from sortie.io import write_text
 from sortie.runner.flight.contacts import model_contacts
 from sortie.runner.flight.fdm import (
     INTEGRATOR_PROPERTIES,
@@ -149,7 +150,7 @@ def write_vacuum_model(source: AircraftModel, folder: Path) -> AircraftModel:
                   text, count=1, flags=re.S)
     text = text.replace("<fdm_config", f"{note}\n<fdm_config", 1)
     xml_path = target / source.xml_path.name
-    xml_path.write_text(text, encoding="utf-8")
+    write_text(xml_path, text)
     return AircraftModel(name=source.name, xml_path=xml_path, origin="derived")
 
 

@@ -17,22 +17,18 @@ from __future__ import annotations
 import contextlib
 import json
 import math
-import os
 import tempfile
 import time
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
-from datetime import datetime, timezone
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import pandas as pd
-import pyarrow as pa
 import pyarrow.parquet as pq
 
-from sortie import __version__
 from sortie.analysis.regression import (
     DEFAULT_KIND_TOLERANCES,
     DEFAULT_TOLERANCE,
@@ -47,6 +43,8 @@ from sortie.analysis.regression import (
     sanitise_signal_name,
 )
 from sortie.errors import AnalysisError
+from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_json, write_parquet
+from sortie.provenance import Provenance
 from sortie.runner.scenario.model import Scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,10 +55,6 @@ TRACE_NAME = "trace.parquet"
 META_NAME = "meta.json"
 OBTAINED_NAME = "obtained.parquet"
 ORIGINS = ("sortie", "imported")
-# Byte-stream split before zstd shrinks float64 histories by about a fifth (measured: 2.10 -> 1.73 MB
-# for pss-aileron-doublet, 24001 x 24); the values round-trip bit for bit.
-_PARQUET_OPTIONS = {"compression": "zstd", "compression_level": 19, "use_dictionary": False,
-                    "use_byte_stream_split": True}
 
 
 # --- metadata ----------------------------------------------------------------------------------
@@ -71,18 +65,14 @@ class ReferenceMeta:
 
     scenario: str
     origin: str  # "sortie" (flown by sortie) or "imported" (a CSV history from another tool)
-    created_utc: str
-    sortie_version: str
+    provenance: Provenance  # of the reference: the run's (flown) or the import's (no model, no JSBSim)
     signals: tuple[str, ...]
     samples: int
     start_s: float
     end_s: float
     scenario_file: str | None = None  # relative to the repository when inside it
-    scenario_hash: str | None = None  # SHA-256 of the scenario file's text
     aircraft: str | None = None
     aircraft_file: str | None = None
-    aircraft_hash: str | None = None  # SHA-256 of the aircraft's main XML file
-    jsbsim_version: str | None = None
     run_status: str | None = None
     stop_reason: str | None = None
     source: str | None = None  # imported: the CSV file
@@ -90,6 +80,7 @@ class ReferenceMeta:
 
     def to_dict(self) -> dict:
         data = asdict(self)
+        data["provenance"] = self.provenance.to_dict()
         data["signals"] = list(self.signals)
         data["import_mapping"] = dict(self.import_mapping) if self.import_mapping is not None else None
         return data
@@ -101,13 +92,14 @@ class ReferenceMeta:
         if unknown:
             raise AnalysisError(f"{source}: unknown key {', '.join(map(repr, unknown))}; "
                                 f"valid keys: {', '.join(sorted(known))}")
-        required = ("scenario", "origin", "created_utc", "sortie_version", "signals", "samples", "start_s", "end_s")
+        required = ("scenario", "origin", "provenance", "signals", "samples", "start_s", "end_s")
         absent = [k for k in required if k not in data]
         if absent:
             raise AnalysisError(f"{source}: missing key {', '.join(map(repr, absent))}")
         if data["origin"] not in ORIGINS:
             raise AnalysisError(f"{source}: origin = {data['origin']!r}; expected one of {', '.join(ORIGINS)}")
-        return cls(**{**data, "signals": tuple(data["signals"])})
+        return cls(**{**data, "signals": tuple(data["signals"]),
+                      "provenance": Provenance.from_dict(data["provenance"], source, AnalysisError)})
 
 
 @dataclass(frozen=True)
@@ -127,8 +119,8 @@ def write_reference(references_dir: Path | str, trace: pd.DataFrame, meta: Refer
     """
     folder = Path(references_dir) / meta.scenario
     folder.mkdir(parents=True, exist_ok=True)
-    _write_parquet(trace, folder / TRACE_NAME)
-    _write_text(json.dumps(meta.to_dict(), indent=2) + "\n", folder / META_NAME)
+    write_parquet(trace, folder / TRACE_NAME, ARCHIVE_PARQUET_OPTIONS)
+    write_json(folder / META_NAME, meta)
     clear_check_outputs(folder)
     return folder
 
@@ -327,13 +319,11 @@ def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES
     record = result.record
     trace = result.trace
     meta = ReferenceMeta(
-        scenario=scenario.name, origin="sortie",
-        created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != "time_s"),
+        scenario=scenario.name, origin="sortie", provenance=record.provenance,
+        signals=tuple(c for c in trace.columns if c != "time_s"),
         samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
-        scenario_file=_relative(scenario.source_path), scenario_hash=scenario.scenario_hash(),
+        scenario_file=_relative(scenario.source_path),
         aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
-        aircraft_hash=record.aircraft_hash, jsbsim_version=record.jsbsim_version,
         run_status=record.status, stop_reason=record.stop_reason,
     )
     write_reference(references_dir, trace, meta)
@@ -350,8 +340,8 @@ def import_reference(name: str, csv_path: Path | str, mapping: Mapping[str, str]
     """
     trace = import_csv_reference(csv_path, mapping, units, time_column)
     meta = ReferenceMeta(
-        scenario=name, origin="imported", created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != "time_s"),
+        scenario=name, origin="imported", provenance=Provenance.capture(with_jsbsim=False),
+        signals=tuple(c for c in trace.columns if c != "time_s"),
         samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
         source=str(Path(csv_path)),
         import_mapping={"time_column": time_column, "columns": dict(mapping), "units": dict(units or {})},
@@ -459,7 +449,7 @@ def check_against_csv(
     report = compare_traces(result.trace, reference_trace, manifest.tolerances_for(scenario.name),
                             manifest.wrap_angles_for(scenario.name), scenario.name, allow_extra=True)
     report = replace(report, provenance_flags=(f"reference imported from {csv_path}",))
-    meta = ReferenceMeta(scenario=scenario.name, origin="imported", created_utc="", sortie_version="",
+    meta = ReferenceMeta(scenario=scenario.name, origin="imported", provenance=Provenance.capture(with_jsbsim=False),
                          signals=(), samples=len(reference_trace), start_s=0.0, end_s=0.0, source=str(csv_path))
     reference = Reference(scenario.name, result.run_dir, reference_trace, meta)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
@@ -480,18 +470,19 @@ def provenance_flags(meta: ReferenceMeta, scenario: Scenario | None, record) -> 
     if meta.origin == "imported":
         return (f"reference imported from {meta.source} (not flown by sortie: versions and model unknown)",)
     flags = []
-    if meta.jsbsim_version != record.jsbsim_version:
-        flags.append(f"reference made with jsbsim {meta.jsbsim_version}, this run {record.jsbsim_version}")
+    made, now = meta.provenance, record.provenance
+    if made.jsbsim_version != now.jsbsim_version:
+        flags.append(f"reference made with jsbsim {made.jsbsim_version}, this run {now.jsbsim_version}")
     if meta.aircraft != record.aircraft:
         flags.append(f"reference made with aircraft {meta.aircraft}, this run {record.aircraft}")
-    elif meta.aircraft_hash != record.aircraft_hash:
+    elif made.model_hash != now.model_hash:
         flags.append(f"aircraft model {record.aircraft} changed since the reference "
-                     f"(file hash {_short(meta.aircraft_hash)} -> {_short(record.aircraft_hash)})")
-    if scenario is not None and meta.scenario_hash != scenario.scenario_hash():
+                     f"(file hash {_short(made.model_hash)} -> {_short(now.model_hash)})")
+    if scenario is not None and made.scenario_hash != scenario.scenario_hash():
         flags.append(f"scenario file changed since the reference "
-                     f"(hash {_short(meta.scenario_hash)} -> {_short(scenario.scenario_hash())})")
-    if meta.sortie_version != record.sortie_version:
-        flags.append(f"reference made with sortie {meta.sortie_version}, this run {record.sortie_version}")
+                     f"(hash {_short(made.scenario_hash)} -> {_short(scenario.scenario_hash())})")
+    if made.sortie_version != now.sortie_version:
+        flags.append(f"reference made with sortie {made.sortie_version}, this run {now.sortie_version}")
     if meta.run_status is not None and meta.run_status != record.status:
         flags.append(f"reference run {meta.run_status}, this run {record.status} ({record.stop_reason})")
     return tuple(flags)
@@ -504,7 +495,7 @@ def write_check_outputs(report: RegressionReport, obtained: pd.DataFrame, refere
     clear_check_outputs(folder)
     if report.passed:
         return None, ()
-    obtained_path = _write_parquet(obtained, folder / OBTAINED_NAME)
+    obtained_path = write_parquet(obtained, folder / OBTAINED_NAME, ARCHIVE_PARQUET_OPTIONS)
     plot_paths = []
     if plots:
         tolerances = manifest.tolerances_for(report.scenario)
@@ -548,30 +539,10 @@ def _short(digest: str | None) -> str:
     return digest[:12] if digest else "none"
 
 
-def _write_parquet(trace: pd.DataFrame, path: Path) -> Path:
-    table = pa.Table.from_pandas(trace, preserve_index=False)
-    return _atomic(path, lambda file: pq.write_table(table, file, **_PARQUET_OPTIONS))
 
 
-def _write_text(text: str, path: Path) -> Path:
-    return _atomic(path, lambda file: file.write(text.encode("utf-8")))
 
 
-def _atomic(path: Path, write) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            write(file)
-            file.flush()
-            os.fsync(file.fileno())
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
-    return path
 
 
 # --- column mappings for CSV references --------------------------------------------------------------

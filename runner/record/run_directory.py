@@ -7,13 +7,11 @@ import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 
-import jsbsim
 import pandas as pd
 
-from sortie import __version__
+from sortie.provenance import Provenance, text_hash
 from sortie.runner.flight.fdm import AircraftModel
 from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
@@ -29,20 +27,17 @@ class RunResult:
     trace: pd.DataFrame
 
 
-def new_run_record(name: str, source_path: Path | None, source_hash: str, source: dict,
+def new_run_record(name: str, source_path: Path | None, source_text: str, source: dict,
                    model: AircraftModel) -> RunRecord:
     """The record of a run about to start: what is flown, on what, by which versions."""
     return RunRecord(
         scenario_name=name,
         scenario_path=str(source_path) if source_path else None,
-        scenario_hash=source_hash,
         scenario=source,
+        scenario_text=source_text,
         aircraft=model.name,
         aircraft_file=str(model.xml_path),
-        aircraft_hash=model.file_hash(),
-        jsbsim_version=jsbsim.__version__,
-        sortie_version=__version__,
-        started_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        provenance=Provenance.capture(text_hash(source_text), model.file_hash()),
     )
 
 

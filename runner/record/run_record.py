@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import enum
 import json
-import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from sortie.runner.record.trace_writer import atomic_write
+from sortie.io import jsonable, write_json
+from sortie.provenance import Provenance
 
 RUN_RECORD_FILE = "run.json"
 
@@ -45,14 +43,11 @@ class RunRecord:
 
     scenario_name: str
     scenario_path: str | None
-    scenario_hash: str
     scenario: dict
+    scenario_text: str  # the scenario file's text, whole: what mode analysis re-reads
     aircraft: str
     aircraft_file: str
-    aircraft_hash: str
-    jsbsim_version: str
-    sortie_version: str
-    started_utc: str
+    provenance: Provenance  # scenario and model hashes, versions, start time (UTC)
     status: str = "running"
     stop_reason: str = ""
     end_time_s: float | None = None
@@ -79,7 +74,7 @@ class RunRecord:
             A value cannot be stored in JSON; the message names where it is.
         """
         _check_status(self.status)
-        return _json_ready(asdict(self), "run record")
+        return jsonable(asdict(self) | {"provenance": self.provenance.to_dict()}, "run record")
 
     def write(self, run_dir: Path) -> Path:
         """Write ``run_dir/run.json`` atomically (temporary file, fsync, rename).
@@ -94,13 +89,9 @@ class RunRecord:
         Path
             The path of ``run.json``.
         """
-        text = json.dumps(self.to_dict(), indent=2, sort_keys=False, allow_nan=False) + "\n"
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
-        path = run_dir / RUN_RECORD_FILE
-        with atomic_write(path) as file:
-            file.write(text.encode("utf-8"))
-        return path
+        return write_json(run_dir / RUN_RECORD_FILE, self.to_dict())
 
 
 def read_run_record(run_dir: Path) -> dict:
@@ -128,27 +119,3 @@ def _check_status(status: str) -> None:
     except ValueError:
         choices = ", ".join(repr(str(s)) for s in RunStatus)
         raise ValueError(f"run status {status!r} is not one of {choices}") from None
-
-
-def _json_ready(value, where: str):
-    """``value`` with NaN/inf as None, NumPy scalars and arrays as Python values, tuples as lists."""
-    if isinstance(value, np.generic | np.ndarray):
-        value = value.tolist()
-    if value is None or isinstance(value, bool | int):
-        return value
-    if isinstance(value, str):
-        return str(value)  # a plain str, also for a RunStatus
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        ready = {}
-        for key, item in value.items():
-            if not isinstance(key, str):
-                raise TypeError(f"{where}: key {key!r} is a {type(key).__name__}; JSON keys are strings")
-            ready[key] = _json_ready(item, f"{where}.{key}")
-        return ready
-    if isinstance(value, list | tuple):
-        return [_json_ready(item, f"{where}[{i}]") for i, item in enumerate(value)]
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"{where}: a {type(value).__name__} ({value!r}) cannot be stored in JSON")

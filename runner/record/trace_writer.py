@@ -8,27 +8,23 @@ a final name is always whole.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
 import shutil
-import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import BinaryIO
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir
+
 TIME_COLUMN = "time_s"
 TRACE_FILE = "trace.parquet"
 PARTS_DIR = "trace.parts"
-# Dictionary encoding suits repeated values, not sampled floats: without it a chunk is written
-# about 6x faster and comes out smaller (measured on 20 signals x 8000 samples).
-_PARQUET_OPTIONS = {"use_dictionary": False}
 _PART_NAME = re.compile(r"part-(\d{6,})\.parquet")
 
 
@@ -130,7 +126,7 @@ class TraceWriter:
         table = pa.Table.from_arrays([pa.array(values) for values in columns], schema=self._schema)
         part_path = self._parts_dir / f"part-{self._parts + 1:06d}.parquet"
         with atomic_write(part_path) as file:
-            pq.write_table(table, file, **_PARQUET_OPTIONS)
+            pq.write_table(table, file, **PARQUET_OPTIONS)
         self._parts += 1
         self._rows_flushed += self._n
         self._n = 0
@@ -153,7 +149,7 @@ class TraceWriter:
             os.replace(parts[0], self._trace_path)
         else:
             with atomic_write(self._trace_path) as file:
-                with pq.ParquetWriter(file, self._schema, **_PARQUET_OPTIONS) as writer:
+                with pq.ParquetWriter(file, self._schema, **PARQUET_OPTIONS) as writer:
                     if not parts:
                         writer.write_table(self._schema.empty_table())
                     for part in parts:
@@ -161,7 +157,7 @@ class TraceWriter:
         # trace.parquet is whole from here on; read_trace prefers it to any chunk left behind
         self._buffer = None
         shutil.rmtree(self._parts_dir)
-        _fsync_dir(self._run_dir)
+        fsync_dir(self._run_dir)
         return self._trace_path
 
     def __enter__(self) -> TraceWriter:
@@ -205,31 +201,6 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
     return pa.concat_tables([pq.read_table(part) for part in parts]).to_pandas()
 
 
-@contextlib.contextmanager
-def atomic_write(path: Path) -> Iterator[BinaryIO]:
-    """Open a binary file that appears at ``path`` only once it is completely written.
-
-    The data goes to a hidden temporary file in the same folder, which is fsynced and renamed
-    over ``path`` when the ``with`` block ends; if the block raises, the temporary file is
-    removed and ``path`` is left as it was.
-    """
-    path = Path(path)
-    file = tempfile.NamedTemporaryFile(
-        mode="wb", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
-    )
-    try:
-        with file:
-            yield file
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(file.name, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(file.name)
-        raise
-    _fsync_dir(path.parent)
-
-
 def _complete_parts(parts_dir: Path) -> list[Path]:
     """The chunk files under their final names, in the order they were written."""
     numbered = []
@@ -251,17 +222,3 @@ def _check_columns(columns: list[str]) -> None:
         if name in names:
             raise ValueError(f"trace column {name!r} appears twice")
         names.add(name)
-
-
-def _fsync_dir(path: Path) -> None:
-    """Make a rename in ``path`` durable (POSIX); a no-op where folders cannot be opened."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+
+from sortie.io import jsonable
+from sortie.provenance import text_hash
 
 KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
 
@@ -202,11 +202,13 @@ class Scenario:
 
     def scenario_hash(self) -> str:
         """SHA-256 of the scenario file's text."""
-        return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
+        return text_hash(self.source_text)
 
     def to_dict(self) -> dict:
-        """The scenario as JSON-serialisable data (infinite durations as the string "inf")."""
-        return _to_plain(self)
+        """The scenario as JSON data (:mod:`sortie.io`'s policy: an infinite duration is ``null``)."""
+        plain = jsonable({f.name: getattr(self, f.name) for f in dataclasses.fields(self)}, "scenario")
+        plain["scenario_hash"] = self.scenario_hash()
+        return plain
 
 
 _OPERATOR_FUNCTIONS = {
@@ -217,20 +219,3 @@ _OPERATOR_FUNCTIONS = {
     "==": lambda a, b: a == b,
     "!=": lambda a, b: a != b,
 }
-
-
-def _to_plain(value: Any) -> Any:
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        plain = {f.name: _to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-        if isinstance(value, Scenario):
-            plain["scenario_hash"] = value.scenario_hash()
-        return plain
-    if isinstance(value, Mapping):
-        return {str(k): _to_plain(v) for k, v in value.items()}
-    if isinstance(value, (tuple, list)):
-        return [_to_plain(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, float) and not math.isfinite(value):
-        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-    return value

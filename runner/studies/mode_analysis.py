@@ -3,70 +3,114 @@ graded for flying qualities, written to ``modes.json`` in the run directory."""
 
 from __future__ import annotations
 
-import json
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
-from sortie.analysis.flying_qualities import estimate_n_alpha, grade_flying_qualities
-from sortie.analysis.identification import identify_modes
-from sortie.analysis.linear_modes import classify_modes
-from sortie.analysis.mode_comparison import compare_modes
+import pandas as pd
+
+from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, grade_flying_qualities
+from sortie.analysis.identification import ModeEstimate, identify_modes
+from sortie.analysis.linear_modes import ModeSet, classify_modes
+from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.errors import AnalysisError, SortieError
+from sortie.io import jsonable, write_json
 from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
 from sortie.runner.record.run_record import read_run_record
 from sortie.runner.record.trace_writer import read_trace
-from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.scenario.parse import parse_scenario
+
+MODES_FILE = "modes.json"
 
 
-def analyse_run(run_dir: Path, aircraft_class: str = "IV", category: str = "A", linearize: bool = True) -> dict:
-    """Identify, compare and grade one run; the result as JSON-ready data (also in modes.json)."""
-    try:
-        trace = read_trace(run_dir)
-    except FileNotFoundError as exc:
-        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
-    baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
-    estimates = identify_modes(trace, baseline=baseline)
+@dataclass(frozen=True)
+class ModeAnalysis:
+    """Identified modes, the linearization's beside them, and the flying-qualities grades."""
+
+    estimates: tuple[ModeEstimate, ...]
+    linearized: ModeSet | None  # None: not asked for, or not possible (see notes)
+    comparison: ModeComparison
+    n_alpha_g_per_rad: tuple[float, float] | None  # (value, standard error); None: not graded
+    flying_qualities: FlyingQualities
+    notes: tuple[str, ...]
+    run_dir: Path | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON data, as in ``modes.json``."""
+        return jsonable({
+            "run_dir": self.run_dir,
+            "estimates": [e.to_dict() for e in self.estimates],
+            "linearized": self.linearized.to_dict() if self.linearized is not None else None,
+            "comparison": self.comparison.to_dict(),
+            "n_alpha_g_per_rad": self.n_alpha_g_per_rad,
+            "flying_qualities": self.flying_qualities.to_dict(),
+            "notes": list(self.notes),
+        })
+
+
+def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source: str = "<scenario>",
+                  baseline: pd.DataFrame | None = None, aircraft_class: str = "IV", category: str = "A",
+                  linearize: bool = True) -> ModeAnalysis:
+    """Identify, compare and grade the modes in ``trace``.
+
+    Parameters
+    ----------
+    trace
+        The run's trace.
+    scenario_text
+        The scenario file's text (``run.json``'s ``scenario_text``), linearized for the comparison;
+        ``None``: no linearization.
+    source
+        Names the scenario in messages.
+    baseline
+        The trace of the run's companion flight without inputs, subtracted before the fit.
+    aircraft_class, category
+        MIL-F-8785C aircraft class and flight-phase category for the flying qualities.
+    linearize
+        Linearize the scenario with JSBSim for the comparison.
+    """
+    estimates = tuple(identify_modes(trace, baseline=baseline))
     notes = [] if baseline is None else ["baseline companion run subtracted"]
     linear = None
     if linearize:
-        linear, note = _linear_modes(run_dir)
+        linear, note = _linear_modes(scenario_text, source)
         notes += [note] if note else []
-    comparison = compare_modes(estimates, linear)
+    comparison = compare_modes(list(estimates), linear)
     n_alpha = None
     if any(e.axis == "longitudinal" for e in estimates):
         try:
             n_alpha = estimate_n_alpha(trace)
         except AnalysisError as exc:
             notes.append(f"CAP not graded: {exc}")
-    qualities = grade_flying_qualities(estimates, aircraft_class, category, n_alpha)
-    result = {
-        "run_dir": str(run_dir),
-        "estimates": [e.to_dict() for e in estimates],
-        "linearized": linear.to_dict() if linear is not None else None,
-        "comparison": comparison.to_dict(),
-        "n_alpha_g_per_rad": n_alpha,
-        "flying_qualities": qualities.to_dict(),
-        "notes": notes,
-    }
-    (run_dir / "modes.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
-    return result
+    qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
+    return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes))
 
 
-def _linear_modes(run_dir: Path):
-    record = read_run_record(run_dir)
-    path = record.get("scenario_path")
-    if not path or not str(path).endswith(".toml") or not Path(path).is_file():
-        return None, f"no linearization: the run's scenario file {path!r} is not available"
-    scenario = load_scenario(path)
-    if scenario.scenario_hash() != record.get("scenario_hash"):
-        return None, f"no linearization: {path} has changed since the run (hash differs)"
+def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
+                linearize: bool = True) -> ModeAnalysis:
+    """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` there."""
+    run_dir = Path(run_dir)
     try:
-        return classify_modes(linearize_scenario(scenario)), ""
+        trace = read_trace(run_dir)
+        record = read_run_record(run_dir)
+    except (FileNotFoundError, ValueError) as exc:
+        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
+    baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
+    is_scenario = "runscript" not in record.get("scenario", {})
+    text = record.get("scenario_text") if is_scenario else None
+    source = f"{run_dir / 'run.json'}: scenario_text"
+    analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize)
+    extra = ("no linearization: the run flew a JSBSim script, not a scenario",) if linearize and not is_scenario else ()
+    analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
+    write_json(run_dir / MODES_FILE, analysis)
+    return analysis
+
+
+def _linear_modes(scenario_text: str | None, source: str) -> tuple[ModeSet | None, str]:
+    if scenario_text is None:
+        return None, ""
+    try:
+        return classify_modes(linearize_scenario(parse_scenario(scenario_text, source))), ""
     except SortieError as exc:
         return None, f"no linearization: {exc}"
-
-
-def json_default(value):
-    if isinstance(value, complex):
-        return [value.real, value.imag]
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")

@@ -12,7 +12,6 @@ shift, which for the aerodynamic moments is the CG moving aft.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from sortie.analysis.static_margin import (
     plot_static_margin_study,
     trim_alpha_deg,
 )
+from sortie.io import write_json
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.run import run_scenario
@@ -126,7 +126,7 @@ def run_static_margin_study(out_dir: Path | str = "runs/static-margin", static_m
     table = pd.DataFrame(rows)
     plot_path = plot_static_margin_study(curves, table, neutral, out_dir / "static-margin.png")
     study = StaticMarginStudy(curves=curves, neutral_point=neutral, table=table, plot_path=plot_path)
-    (out_dir / "static-margin.json").write_text(json.dumps(study.to_dict(), indent=2) + "\n")
+    write_json(out_dir / "static-margin.json", study)
     curves.to_csv(out_dir / "coefficient-curves.csv", index=False)
     return study
 

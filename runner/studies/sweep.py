@@ -27,7 +27,6 @@ import time
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -36,6 +35,8 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import ScenarioError, SweepError
+from sortie.io import write_json, write_parquet, write_text
+from sortie.provenance import Provenance
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -573,7 +574,7 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
         from sortie.runner.scenario.parse import parse_scenario
 
         run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / CASE_SCENARIO_FILE).write_text(case["scenario_text"], encoding="utf-8")
+        write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"])
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
         result = run_scenario(scenario, run_dir.parent, plot=False)
         record = result.record
@@ -610,10 +611,17 @@ class _CaseContext:
 
     def modes(self) -> dict[str, dict]:
         if self._modes is None:
-            from sortie.runner.studies.mode_analysis import analyse_run
+            # imported here, not with the module: a Dask worker that imports jsbsim while it
+            # unpickles a task loses what JSBSim's trimmer prints (measured: the stop reason of
+            # a failed trim then lacks the trimmer's words)
+            from sortie.runner.record.run_directory import BASELINE_RUN_NAME
+            from sortie.runner.record.trace_writer import read_trace
+            from sortie.runner.studies.mode_analysis import analyse_modes
 
             try:
-                analysis = analyse_run(self.run_dir, linearize=False)
+                baseline_dir = self.run_dir / BASELINE_RUN_NAME
+                baseline = read_trace(baseline_dir) if baseline_dir.is_dir() else None
+                analysis = analyse_modes(self.trace, baseline=baseline, linearize=False).to_dict()
                 self._modes = {m["name"]: m for e in analysis["estimates"] for m in e["modes"]}
             except Exception as exc:  # noqa: BLE001 -- recorded once for all of the case's mode results
                 self._modes = _ModesFailed(f"modes: {type(exc).__name__}: {exc}")
@@ -753,7 +761,9 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     sweep_dir = Path(out_dir).absolute() / sweep.name
     sweep_dir.mkdir(parents=True, exist_ok=True)
     cases = [case.to_dict() for case in sweep.cases()]
-    started_utc = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    from sortie.runner.flight.fdm import resolve_aircraft
+
+    provenance = Provenance.capture(sweep.sweep_hash(), resolve_aircraft(sweep.base["scenario"]["aircraft"]).file_hash())
     started = time.perf_counter()
     if dask_address is not None:
         executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"
@@ -764,16 +774,19 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
         rows = _run_on_processes(cases, sweep_dir, workers, progress)
     table = sweep_table(rows, sweep.columns(), sweep)
     results_path = sweep_dir / RESULTS_FILE
-    _write_parquet(table, results_path)
-    table = pd.read_parquet(results_path)  # the table as any reader of the file sees it (dtypes included)
-    record = _sweep_record(sweep, table, executor, started_utc, time.perf_counter() - started)
+    import pyarrow as pa
+
+    arrow_table = pa.Table.from_pandas(table, preserve_index=False)
+    write_parquet(arrow_table, results_path)
+    table = arrow_table.to_pandas()  # the table as any reader of the file sees it (dtypes included)
+    record = _sweep_record(sweep, table, executor, provenance, time.perf_counter() - started)
     plot_path = None
     if plot:
         plot_path = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE)
     record["summary_plot"] = str(plot_path) if plot_path else None
     if sweep.scaling is not None:
         record["scaling"] = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
-    (sweep_dir / SWEEP_RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    write_json(sweep_dir / SWEEP_RECORD_FILE, record)
     return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
 
 
@@ -852,26 +865,14 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
             client.close()
 
 
-def _write_parquet(table: pd.DataFrame, path: Path) -> None:
-    from sortie.runner.record.trace_writer import atomic_write
-
-    with atomic_write(path) as file:
-        table.to_parquet(file, index=False)
-
-
-def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, started_utc: str, wall_time_s: float) -> dict:
-    import jsbsim
-
-    from sortie import __version__
-
+def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: Provenance, wall_time_s: float) -> dict:
     counts = table["status"].value_counts().to_dict()
     return {
         "sweep_name": sweep.name, "sweep_path": str(sweep.source_path) if sweep.source_path else None,
         "sweep_hash": sweep.sweep_hash(), "scenario_path": str(sweep.scenario_path) if sweep.scenario_path else None,
         "mode": sweep.mode, "seed": sweep.seed, "cases": len(table), "parameters": list(sweep.parameter_names()),
         "results": list(sweep.results), "status_counts": {str(k): int(v) for k, v in counts.items()},
-        "executor": executor, "jsbsim_version": jsbsim.__version__, "sortie_version": __version__,
-        "started_utc": started_utc, "wall_time_s": wall_time_s,
+        "executor": executor, "provenance": provenance.to_dict(), "wall_time_s": wall_time_s,
     }
 
 

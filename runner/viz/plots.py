@@ -19,7 +19,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import blended_transform_factory
 
-from sortie.runner.record.trace_writer import TIME_COLUMN, atomic_write
+from sortie.io import atomic_write
+from sortie.runner.record.trace_writer import TIME_COLUMN
 from sortie.runner.viz.ground_track import (
     AIRSPEED_FPS,
     EAST_M,

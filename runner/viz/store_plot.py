@@ -12,9 +12,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from sortie.analysis.ballistics import vacuum_trajectory
+from sortie.io import atomic_write
 from sortie.runner.flight.stores import FT
 from sortie.runner.record.run_directory import STORES_DIR
-from sortie.runner.record.trace_writer import atomic_write, read_trace
+from sortie.runner.record.trace_writer import read_trace
 
 STORES_PLOT = "stores.png"
 _NORTH_M = "position/distance-from-start-lat-mt"

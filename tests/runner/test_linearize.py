@@ -56,7 +56,7 @@ def test_states_are_named_by_property_and_cover_the_modes(f18_model):
     assert_allclose(f18_model.C, np.eye(12), atol=1e-4)  # outputs are the states (C by finite differences)
     condition = f18_model.condition
     assert condition["scenario_name"] == "f18-elevator-pulse" and condition["aircraft"] == "f18"
-    assert condition["scenario_hash"] == load_scenario(F18_SCENARIO).scenario_hash()
+    assert condition["provenance"]["scenario_hash"] == load_scenario(F18_SCENARIO).scenario_hash()
     assert_allclose(condition["x0"]["velocities/vt-fps"], condition["trim"]["state"]["vt_fps"], rtol=1e-9)
     # Z-force and pitching moment from angle of attack have the signs of a stable airplane
     i_alpha, i_q = f18_model.state_index("aero/alpha-rad"), f18_model.state_index("velocities/q-rad_sec")

@@ -31,7 +31,7 @@ def analysed(tmp_path_factory):
     results = {}
     for name, _ in CASES:
         run = run_scenario(load_scenario(SCENARIOS / name), out, plot=False)
-        results[name] = analyse_run(run.run_dir)
+        results[name] = analyse_run(run.run_dir).to_dict()
     return results
 
 
@@ -77,7 +77,7 @@ def test_baseline_companion_run(tmp_path):
     baseline = result.run_dir / "baseline"
     assert (baseline / "trace.parquet").is_file()
     assert json.loads((baseline / "run.json").read_text())["scenario"]["inputs"] == []
-    analysis = analyse_run(result.run_dir, linearize=False)
+    analysis = analyse_run(result.run_dir, linearize=False).to_dict()
     assert "baseline companion run subtracted" in analysis["notes"]
 
 

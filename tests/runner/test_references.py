@@ -142,10 +142,11 @@ def test_update_writes_trace_and_complete_metadata(tmp_path):
     from sortie import __version__
     from sortie.runner.flight.fdm import resolve_aircraft
 
-    assert data["jsbsim_version"] == jsbsim.__version__ and data["sortie_version"] == __version__
-    assert data["aircraft_hash"] == resolve_aircraft("pss").file_hash()
-    assert data["scenario_hash"] == load_scenario(ROOT / "scenarios" / "pss-aileron-roll.toml").scenario_hash()
-    assert data["created_utc"] and data["run_status"] == "completed" and data["origin"] == "sortie"
+    made = data["provenance"]
+    assert made["jsbsim_version"] == jsbsim.__version__ and made["sortie_version"] == __version__
+    assert made["model_hash"] == resolve_aircraft("pss").file_hash()
+    assert made["scenario_hash"] == load_scenario(ROOT / "scenarios" / "pss-aileron-roll.toml").scenario_hash()
+    assert made["created_utc"] and data["run_status"] == "completed" and data["origin"] == "sortie"
     trace = pd.read_parquet(refs / "pss-aileron-roll" / TRACE_NAME)
     assert list(trace.columns[1:]) == data["signals"] and len(trace) == data["samples"]
     # and with no FILE, check finds it by name and passes
@@ -155,7 +156,7 @@ def test_update_writes_trace_and_complete_metadata(tmp_path):
 def test_reference_from_another_jsbsim_version_and_model_is_flagged(store, tmp_path):
     meta_path = store / "f18-elevator-pulse" / META_NAME
     data = json.loads(meta_path.read_text())
-    data.update(jsbsim_version="1.2.0", aircraft_hash="0" * 64)
+    data["provenance"].update(jsbsim_version="1.2.0", model_hash="0" * 64)
     meta_path.write_text(json.dumps(data))
     report = check_scenario_reference(load_scenario(PULSE), store, tmp_path / "runs").report
     assert report.passed  # the histories still agree: flagged, not failed

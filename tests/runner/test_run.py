@@ -34,8 +34,9 @@ def test_run_directory_holds_trace_record_and_plot(tmp_path):
     assert len(trace) == 200 * 40 + 1  # 40 Hz default log rate at 120 Hz integration
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "completed" and record["stop_reason"] == "end time"
-    assert record["scenario_hash"] == load_scenario(PULSE).scenario_hash()
-    assert len(record["aircraft_hash"]) == 64 and record["jsbsim_version"].startswith("1.3")
+    assert record["provenance"]["scenario_hash"] == load_scenario(PULSE).scenario_hash()
+    assert record["scenario_text"] == PULSE.read_text(encoding="utf-8")
+    assert len(record["provenance"]["model_hash"]) == 64 and record["provenance"]["jsbsim_version"].startswith("1.3")
     assert record["trim"]["state"]["mach"] == pytest.approx(0.3)
     assert result.trace.equals(trace)
 

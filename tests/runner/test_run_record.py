@@ -9,6 +9,7 @@ import os
 import numpy as np
 import pytest
 
+from sortie.provenance import Provenance
 from sortie.runner.record.run_record import EventRecord, RunRecord, RunStatus, read_run_record
 
 
@@ -16,14 +17,12 @@ def make_record(**changes) -> RunRecord:
     fields = dict(
         scenario_name="elevator-doublet",
         scenario_path="scenarios/elevator_doublet.toml",
-        scenario_hash="sha256:0f1e",
         scenario={"aircraft": "f18-low-alpha", "initial": {"mach": 0.6, "altitude_ft": 20000.0}},
+        scenario_text="[scenario]\n",
         aircraft="f18-low-alpha",
         aircraft_file="aircraft/f18_low_alpha/f18-low-alpha.xml",
-        aircraft_hash="sha256:a1b2",
-        jsbsim_version="1.3.0",
-        sortie_version="0.1.0",
-        started_utc="2025-01-02T03:04:05.678901+00:00",
+        provenance=Provenance(scenario_hash="0f1e", model_hash="a1b2", jsbsim_version="1.3.0",
+                              sortie_version="0.1.0", created_utc="2025-01-02T03:04:05+00:00"),
     )
     fields.update(changes)
     return RunRecord(**fields)
@@ -43,8 +42,8 @@ def test_round_trip_keeps_every_field_in_order(tmp_path):
     data = read_run_record(tmp_path)
     assert data == record.to_dict()
     assert list(data) == [
-        "scenario_name", "scenario_path", "scenario_hash", "scenario", "aircraft", "aircraft_file",
-        "aircraft_hash", "jsbsim_version", "sortie_version", "started_utc", "status", "stop_reason",
+        "scenario_name", "scenario_path", "scenario", "scenario_text", "aircraft", "aircraft_file",
+        "provenance", "status", "stop_reason",
         "end_time_s", "wall_time_s", "trim", "events", "notes", "field_performance", "stores",
     ]
     assert data["events"] == [
@@ -52,6 +51,8 @@ def test_round_trip_keeps_every_field_in_order(tmp_path):
         {"name": "ground contact", "time_s": 12.34, "detail": ""},
     ]
     assert data["scenario"]["initial"] == {"mach": 0.6, "altitude_ft": 20000.0}
+    assert data["provenance"] == {"scenario_hash": "0f1e", "model_hash": "a1b2", "jsbsim_version": "1.3.0",
+                                  "sortie_version": "0.1.0", "created_utc": "2025-01-02T03:04:05+00:00"}
     assert data["status"] == "stopped" and data["end_time_s"] == 12.34
     assert path.read_text().startswith('{\n  "scenario_name": "elevator-doublet",')
 

@@ -174,7 +174,7 @@ def test_hash_to_dict_and_load(tmp_path: Path) -> None:
 
     assert scenario.scenario_hash() == hashlib.sha256(VALID.encode()).hexdigest()
     plain = json.loads(json.dumps(scenario.to_dict(), allow_nan=False))
-    assert plain["inputs"][1]["duration_s"] == "inf"
+    assert plain["inputs"][1]["duration_s"] is None  # sortie.io: non-finite numbers are null
     assert plain["events"][1]["when"]["operator"] == "<="
     assert plain["initial"]["properties"] == {"ic/phi-deg": 0.0, "fcs/pitch-trim-cmd-norm": 0.1}
     assert plain["scenario_hash"] == scenario.scenario_hash()

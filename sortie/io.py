@@ -1,0 +1,159 @@
+"""One IO toolkit: atomic writes that honour the umask, one JSON policy, the Parquet options.
+
+Every file sortie writes appears under its final name only once it is whole: the data goes to a
+hidden temporary file in the same folder, which is fsynced, given the permissions an ordinary
+``open`` would give under the process's umask, renamed over the target, and the folder fsynced.
+
+JSON policy (one for every file and every ``--json``): strict JSON, so NaN and ±infinity are
+written as ``null``; numeric mapping keys become strings (as ``json.dumps`` makes them); NumPy scalars and arrays become numbers and lists, tuples lists, paths and
+enums strings, complex numbers ``[real, imag]``, objects with ``to_dict()`` their dict.
+
+Only the standard library is imported here; pyarrow is imported by the Parquet writer itself.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import enum
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any, BinaryIO
+
+# Parquet written by sortie: no dictionary encoding (sampled floats rarely repeat: measured 6x
+# faster to write and smaller, 20 signals x 8000 samples).
+PARQUET_OPTIONS: Mapping[str, Any] = {"use_dictionary": False}
+# Committed reference histories: byte-stream split before zstd shrinks float64 histories by about
+# a fifth (measured 2.10 -> 1.73 MB for pss-aileron-doublet, 24001 x 24); values round-trip bit for bit.
+ARCHIVE_PARQUET_OPTIONS: Mapping[str, Any] = {"compression": "zstd", "compression_level": 19,
+                                              "use_dictionary": False, "use_byte_stream_split": True}
+
+
+@contextlib.contextmanager
+def atomic_write(path: Path | str) -> Iterator[BinaryIO]:
+    """Open a binary file that appears at ``path`` only once the ``with`` block has written it.
+
+    If the block raises, the temporary file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as file:
+            yield file
+            file.flush()
+            os.fchmod(file.fileno(), 0o666 & ~current_umask())  # mkstemp makes 0600
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temporary)
+        raise
+    fsync_dir(path.parent)
+
+
+def write_bytes(path: Path | str, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns the path."""
+    with atomic_write(path) as file:
+        file.write(data)
+    return Path(path)
+
+
+def write_text(path: Path | str, text: str) -> Path:
+    """Write ``text`` as UTF-8 to ``path`` atomically; returns the path."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path: Path | str, value: Any) -> Path:
+    """Write ``value`` as JSON (:func:`to_json`) to ``path`` atomically; returns the path."""
+    return write_text(path, to_json(value))
+
+
+def to_json(value: Any) -> str:
+    """``value`` as indented strict JSON text with a final newline, by the module's policy."""
+    return json.dumps(jsonable(value), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def jsonable(value: Any, where: str = "value") -> Any:
+    """``value`` as plain JSON data by the module's policy.
+
+    Raises
+    ------
+    TypeError
+        A value has no JSON form, or a mapping key is not a string; the message says where.
+    """
+    if value is None or isinstance(value, bool):
+        return value
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, str):
+        return str(value)
+    if isinstance(value, complex):
+        return [jsonable(value.real), jsonable(value.imag)]
+    if hasattr(value, "tolist") and hasattr(value, "dtype"):  # NumPy scalar or array
+        return jsonable(value.tolist(), where)
+    if isinstance(value, Path):
+        return str(value)
+    if hasattr(value, "to_dict"):
+        return jsonable(value.to_dict(), where)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return jsonable({f.name: getattr(value, f.name) for f in dataclasses.fields(value)}, where)
+    if isinstance(value, Mapping):
+        plain = {}
+        for key, item in value.items():
+            if isinstance(key, enum.Enum):
+                key = key.value
+            if isinstance(key, (int, float)) and not isinstance(key, bool):
+                key = str(key)  # as json.dumps does: 35.0 -> "35.0"
+            if not isinstance(key, str):
+                raise TypeError(f"{where}: key {key!r} is a {type(key).__name__}; JSON keys are strings")
+            plain[str(key)] = jsonable(item, f"{where}.{key}")
+        return plain
+    if isinstance(value, (list, tuple)):
+        return [jsonable(item, f"{where}[{i}]") for i, item in enumerate(value)]
+    raise TypeError(f"{where}: a {type(value).__name__} ({value!r:.60}) cannot be stored in JSON")
+
+
+def write_parquet(table, path: Path | str, options: Mapping[str, Any] = PARQUET_OPTIONS) -> Path:
+    """Write a pyarrow table or a DataFrame (without its index) to ``path`` atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not isinstance(table, pa.Table):
+        table = pa.Table.from_pandas(table, preserve_index=False)
+    with atomic_write(path) as file:
+        pq.write_table(table, file, **options)
+    return Path(path)
+
+
+def current_umask() -> int:
+    """The process's umask, read without changing it where the system allows (Linux)."""
+    with contextlib.suppress(OSError, ValueError):
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but nothing here races it)
+    os.umask(mask)
+    return mask
+
+
+def fsync_dir(path: Path | str) -> None:
+    """Make a rename in ``path`` durable (POSIX); a no-op where folders cannot be opened."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

@@ -1,0 +1,80 @@
+"""One provenance record: what made a result (scenario and model hashes, versions, UTC time).
+
+Run records, reference histories, linearizations and sweeps all carry it under ``provenance``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+from sortie.errors import SortieError
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """What produced a result.
+
+    ``scenario_hash`` and ``model_hash`` are SHA-256 hex digests of the scenario file's text and of
+    the aircraft's main XML file (``None`` where there is none, e.g. a history imported from CSV);
+    ``jsbsim_version`` is ``None`` where JSBSim took no part.
+    """
+
+    scenario_hash: str | None
+    model_hash: str | None
+    jsbsim_version: str | None
+    sortie_version: str
+    created_utc: str  # ISO 8601, seconds
+
+    @classmethod
+    def capture(cls, scenario_hash: str | None = None, model_hash: str | None = None,
+                with_jsbsim: bool = True) -> Provenance:
+        """The provenance of a result made now, by the installed sortie (and JSBSim)."""
+        from sortie import __version__
+
+        return cls(scenario_hash=scenario_hash, model_hash=model_hash,
+                   jsbsim_version=_distribution_version("jsbsim") if with_jsbsim else None,
+                   sortie_version=__version__,
+                   created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str, error: type[SortieError]) -> Provenance:
+        """Read a stored provenance record; ``error`` is raised naming ``source`` when it is malformed."""
+        if not isinstance(data, Mapping):
+            raise error(f"{source}: provenance: expected a table of {', '.join(cls.__dataclass_fields__)}")
+        fields = cls.__dataclass_fields__
+        unknown = sorted(set(data) - set(fields))
+        missing = sorted(set(fields) - set(data))
+        if unknown or missing:
+            raise error(f"{source}: provenance: unknown keys {unknown}, missing keys {missing}; "
+                        f"expected {', '.join(fields)}")
+        for name, value in data.items():
+            optional = name != "sortie_version" and name != "created_utc"
+            if not (isinstance(value, str) or (optional and value is None)):
+                raise error(f"{source}: provenance.{name}: value {value!r} is not a string")
+        return cls(**data)
+
+
+def file_hash(path: Path | str) -> str:
+    """SHA-256 hex digest of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def text_hash(text: str) -> str:
+    """SHA-256 hex digest of a text's UTF-8 bytes."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _distribution_version(name: str) -> str | None:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
