@@ -1,12 +1,35 @@
-"""Sortie: the shared base of the aircraft, runner and analysis layers (version and errors)."""
+"""Sortie: fly test cards on JSBSim, identify modes, catch regressions.
 
+The Python API, in one place::
+
+    import sortie
+
+    scenario = sortie.load_scenario("scenarios/f18-elevator-pulse.toml")
+    result = sortie.run_scenario(scenario, "runs")            # trace, run record, plot
+    trace = sortie.read_trace(result.run_dir)                  # the trace as a DataFrame
+    estimates = sortie.identify_modes(trace)                   # modes from the trace alone
+    analysis = sortie.analyse_run(result.run_dir)              # ... beside the linearization
+    report = sortie.compare_traces(trace, reference, tolerances)
+    sweep = sortie.run_sweep(sortie.load_sweep("sweeps/f18-pulse-amplitude.toml"), "runs")
+
+Names are imported when first used, so ``import sortie`` (and the ``sortie`` command's start-up)
+loads no numerics, plotting or JSBSim. The error classes are imported at once; every error sortie
+raises on purpose is a :class:`SortieError`.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 from sortie.errors import (
     AnalysisError,
     ModelError,
+    RegressionMismatch,
     ScenarioError,
     SortieError,
+    SweepError,
     TrimError,
 )
 
@@ -15,4 +38,51 @@ try:
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["__version__", "SortieError", "AnalysisError", "ModelError", "ScenarioError", "TrimError"]
+# public name -> the module that defines it
+_API = {
+    "Scenario": "sortie.runner.scenario.model",
+    "load_scenario": "sortie.runner.scenario.parse",
+    "parse_scenario": "sortie.runner.scenario.parse",
+    "check_scenario": "sortie.runner.run",
+    "run_scenario": "sortie.runner.run",
+    "run_script": "sortie.runner.run",
+    "RunResult": "sortie.runner.record.run_directory",
+    "RunRecord": "sortie.runner.record.run_record",
+    "read_run_record": "sortie.runner.record.run_record",
+    "read_trace": "sortie.runner.record.trace_writer",
+    "TrimResult": "sortie.runner.flight.trim",
+    "trim_aircraft": "sortie.runner.flight.trim",
+    "linearize_scenario": "sortie.runner.flight.linearize",
+    "LinearModel": "sortie.analysis.linear_model",
+    "ModeEstimate": "sortie.analysis.identification",
+    "identify_modes": "sortie.analysis.identification",
+    "ModeAnalysis": "sortie.runner.studies.mode_analysis",
+    "analyse_modes": "sortie.runner.studies.mode_analysis",
+    "analyse_run": "sortie.runner.studies.mode_analysis",
+    "RegressionReport": "sortie.analysis.regression",
+    "compare_traces": "sortie.analysis.regression",
+    "Sweep": "sortie.runner.studies.sweep",
+    "SweepResult": "sortie.runner.studies.sweep",
+    "load_sweep": "sortie.runner.studies.sweep",
+    "parse_sweep": "sortie.runner.studies.sweep",
+    "run_sweep": "sortie.runner.studies.sweep",
+    "Provenance": "sortie.provenance",
+}
+
+__all__ = [
+    "__version__",
+    "SortieError", "AnalysisError", "ModelError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
+    *_API,
+]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        value = getattr(import_module(_API[name]), name)
+        globals()[name] = value  # imported once
+        return value
+    raise AttributeError(f"module 'sortie' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
