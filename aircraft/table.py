@@ -9,6 +9,7 @@ from typing import Any
 
 from sortie.aircraft.expressions import formula_symbols, formula_to_xml
 from sortie.errors import ModelError
+from sortie.units import XML_LENGTH_UNITS
 
 AIRCRAFT_DIR = Path(__file__).resolve().parent
 TABLE_FILE_NAME = "model.toml"
@@ -122,7 +123,7 @@ class AircraftTable:
 
     def store_stations(self) -> tuple[StoreStation, ...]:
         """The model's store stations, in point-mass order (none if the table has no stations)."""
-        to_m = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}[self.data["reference_points"]["unit"]]
+        to_m = XML_LENGTH_UNITS[self.data["reference_points"]["unit"]]
         return tuple(
             StoreStation(entry["name"], tuple(to_m * float(v) for v in entry["location"]),
                          STORE_WEIGHT_PROPERTY.format(index=i + 1))

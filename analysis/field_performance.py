@@ -47,11 +47,8 @@ from matplotlib.figure import Figure
 
 from sortie.analysis.linear_plots import save_figure
 from sortie.errors import AnalysisError
+from sortie.units import FT, G0, KT
 
-FT_TO_M = 0.3048
-FPS_TO_MPS = 0.3048
-KT_TO_FPS = 1852.0 / 3600.0 / 0.3048  # 1 kt = 1852 m/h
-STANDARD_GRAVITY = 9.80665  # [m/s^2]
 AVERAGE_SPEED_FRACTION = 0.7  # the manual evaluates T, D, L at 0.7 V_LO (0.7 V_T)
 LIFTOFF_SPEED_FACTOR = 1.2  # V_LO = 1.2 V_stall
 TOUCHDOWN_SPEED_FACTOR = 1.3  # V_T = 1.3 V_stall
@@ -307,7 +304,7 @@ def measure_takeoff(trace: pd.DataFrame, brake_release_s: float = 0.0,
     return TakeoffPerformance(
         brake_release_s=brake_release_s,
         ground_roll_m=float(np.interp(t_liftoff, t, distance)) - s_release,
-        liftoff_speed_mps=float(np.interp(t_liftoff, t, airspeed)) * FPS_TO_MPS,
+        liftoff_speed_mps=float(np.interp(t_liftoff, t, airspeed)) * FT,
         liftoff_time_s=t_liftoff - brake_release_s,
         distance_to_clear_m=distances,
         time_to_clear_s=times,
@@ -399,7 +396,7 @@ def measure_landing(trace: pd.DataFrame, obstacle_height_ft: float = 50.0, stop_
     beyond = touch - 2 if touch - 2 >= first_above else None
     t_touch = _contact_time(t, h_main, touch, touch - 1, beyond)
 
-    stop_fps = stop_speed_kts * KT_TO_FPS
+    stop_fps = stop_speed_kts * KT / FT
     slow = np.flatnonzero(ground_speed[touch:] < stop_fps)
     stopped = len(slow) > 0
     if stopped:
@@ -420,8 +417,8 @@ def measure_landing(trace: pd.DataFrame, obstacle_height_ft: float = 50.0, stop_
         obstacle_time_s=t_obstacle,
         touchdown_time_s=t_touch,
         stop_time_s=t_stop,
-        touchdown_speed_mps=float(np.interp(t_touch, t, airspeed)) * FPS_TO_MPS,
-        touchdown_ground_speed_mps=float(np.interp(t_touch, t, ground_speed)) * FPS_TO_MPS,
+        touchdown_speed_mps=float(np.interp(t_touch, t, airspeed)) * FT,
+        touchdown_ground_speed_mps=float(np.interp(t_touch, t, ground_speed)) * FT,
         air_distance_m=s_touch - s_obstacle,
         ground_roll_m=ground_roll,
         total_distance_m=s_touch - s_obstacle + ground_roll,
@@ -524,7 +521,7 @@ def average_speed_mps(v_mps: float) -> float:
 
 def takeoff_estimate(weight_n: float, rho_kg_m3: float, wing_area_m2: float, cl_max: float, thrust_n: float,
                      drag_n: float, lift_n: float, rolling_friction: float,
-                     g: float = STANDARD_GRAVITY) -> TakeoffEstimate:
+                     g: float = G0) -> TakeoffEstimate:
     """The manual's lift-off distance S_LO = 1.44 W^2 / (g rho S C_Lmax [T - D - mu_r (W - L)]).
 
     Parameters
@@ -571,7 +568,7 @@ def takeoff_estimate(weight_n: float, rho_kg_m3: float, wing_area_m2: float, cl_
 
 def landing_estimate(weight_n: float, rho_kg_m3: float, wing_area_m2: float, cl_max: float,
                      reverse_thrust_n: float, drag_n: float, lift_n: float, braking_friction: float,
-                     g: float = STANDARD_GRAVITY) -> LandingEstimate:
+                     g: float = G0) -> LandingEstimate:
     """The manual's landing ground roll S_L = 1.69 W^2 / (g rho S C_Lmax [T_R + D + mu_r (W - L)]).
 
     Parameters

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import AnalysisError
+from sortie.units import FT, KT, LBF
 
 TIME_COLUMN = "time_s"
 
@@ -415,26 +416,24 @@ def _plain(value):
 
 # --- references from other tools -------------------------------------------------------------
 
-_FT = 0.3048  # m
-_KT = 1852.0 / 3600.0  # m/s
 UNIT_CONVERSIONS: Mapping[str, Callable[[np.ndarray], np.ndarray]] = MappingProxyType({
-    "ft->m": lambda x: x * _FT,
-    "m->ft": lambda x: x / _FT,
+    "ft->m": lambda x: x * FT,
+    "m->ft": lambda x: x / FT,
     "deg->rad": np.deg2rad,
     "rad->deg": np.rad2deg,
-    "kts->m/s": lambda x: x * _KT,
-    "m/s->kts": lambda x: x / _KT,
-    "kts->fps": lambda x: x * _KT / _FT,
-    "fps->kts": lambda x: x * _FT / _KT,
-    "m/s->fps": lambda x: x / _FT,
-    "fps->m/s": lambda x: x * _FT,
-    "km/h->kts": lambda x: x / 3.6 / _KT,
+    "kts->m/s": lambda x: x * KT,
+    "m/s->kts": lambda x: x / KT,
+    "kts->fps": lambda x: x * KT / FT,
+    "fps->kts": lambda x: x * FT / KT,
+    "m/s->fps": lambda x: x / FT,
+    "fps->m/s": lambda x: x * FT,
+    "km/h->kts": lambda x: x / 3.6 / KT,
     "deg/s->rad/s": np.deg2rad,
     "rad/s->deg/s": np.rad2deg,
     "ms->s": lambda x: x / 1000.0,
     "percent->norm": lambda x: x / 100.0,
-    "lbs->N": lambda x: x * 4.4482216152605,
-    "N->lbs": lambda x: x / 4.4482216152605,
+    "lbs->N": lambda x: x * LBF,
+    "N->lbs": lambda x: x / LBF,
     "none": lambda x: x,
 })
 

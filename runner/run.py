@@ -39,10 +39,7 @@ from sortie.runner.studies.field_performance import (
 )
 from sortie.runner.viz.plots import plot_run
 from sortie.runner.viz.store_plot import plot_stores
-
-M2_PER_FT2 = 0.09290304
-
-
+from sortie.units import FT
 
 
 def check_scenario(scenario: Scenario) -> None:
@@ -118,7 +115,7 @@ def run_scenario(
         if store_plans:
             plot_stores(result.run_dir, result.trace, record.stores, f"{scenario.name} ({model.name})")
     if scenario.field_performance is not None:
-        _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * M2_PER_FT2)
+        _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * FT**2)
     if scenario.baseline_run:
         run_scenario(_baseline_of(scenario), result.run_dir, plot=False)
     return result

@@ -7,8 +7,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 from sortie.runner.flight.fdm import AircraftModel
-
-_TO_FT = {"IN": 1.0 / 12.0, "FT": 1.0, "M": 1.0 / 0.3048}
+from sortie.units import FT, XML_LENGTH_UNITS
 
 
 @dataclass(frozen=True)
@@ -47,5 +46,5 @@ def model_contacts(model: AircraftModel) -> tuple[Contact, ...]:
 
 
 def _location_ft(element: ET.Element) -> tuple[float, float, float]:
-    factor = _TO_FT[element.get("unit", "IN").upper()]
+    factor = XML_LENGTH_UNITS[element.get("unit", "IN").upper()] / FT
     return tuple(float(element.findtext(axis, "0")) * factor for axis in "xyz")

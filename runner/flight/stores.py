@@ -44,9 +44,9 @@ from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.model import INTEGRATOR_CODES, Scenario, Store
+from sortie.units import FT
 
 MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
-FT = 0.3048
 # Logged from the store's instance, verbatim; the frame columns before them are the carrier's.
 STORE_SIGNALS = (
     "position/h-sl-ft", "position/h-agl-ft", "attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg",

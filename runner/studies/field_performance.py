@@ -37,10 +37,8 @@ from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
 from sortie.runner.record.run_record import RunRecord
 from sortie.runner.scenario.model import Scenario
+from sortie.units import FT, LBF, SLUG
 
-N_PER_LBF = 4.4482216152605
-M_PER_FT = 0.3048
-KG_M3_PER_SLUG_FT3 = 515.3788183931961
 FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
                  "atmosphere/rho-slugs_ft3", "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm")
 MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "velocities/vg-fps")
@@ -150,7 +148,7 @@ def _cl_max(scenario: Scenario, model: AircraftModel) -> tuple[float, str]:
 def _state_at_speed(trace: pd.DataFrame, speed_mps: float, first_s: float, last_s: float) -> dict[str, float]:
     """The force signals interpolated where the true airspeed passes ``speed_mps`` between two times."""
     roll = trace[(trace["time_s"] >= first_s) & (trace["time_s"] <= last_s)]
-    v = roll["velocities/vt-fps"].to_numpy() * M_PER_FT
+    v = roll["velocities/vt-fps"].to_numpy() * FT
     order = np.argsort(v, kind="stable")
     if not v.min() <= speed_mps <= v.max():
         raise SortieError(f"the ground roll never passes {speed_mps:.1f} m/s (it spans {v.min():.1f}..{v.max():.1f})")
@@ -159,13 +157,13 @@ def _state_at_speed(trace: pd.DataFrame, speed_mps: float, first_s: float, last_
 
 def _forces_si(state: dict[str, float], wing_area_m2: float) -> dict[str, float]:
     return {
-        "weight_n": state["inertia/weight-lbs"] * N_PER_LBF,
-        "rho_kg_m3": state["atmosphere/rho-slugs_ft3"] * KG_M3_PER_SLUG_FT3,
+        "weight_n": state["inertia/weight-lbs"] * LBF,
+        "rho_kg_m3": state["atmosphere/rho-slugs_ft3"] * (SLUG / FT**3),
         "wing_area_m2": wing_area_m2,
         # engine plus external forces (a thrust reverser is one), along body x
-        "thrust_n": (state["forces/fbx-prop-lbs"] + state["forces/fbx-external-lbs"]) * N_PER_LBF,
-        "drag_n": state["forces/fwx-aero-lbs"] * N_PER_LBF,  # JSBSim: drag and lift positive
-        "lift_n": state["forces/fwz-aero-lbs"] * N_PER_LBF,
+        "thrust_n": (state["forces/fbx-prop-lbs"] + state["forces/fbx-external-lbs"]) * LBF,
+        "drag_n": state["forces/fwx-aero-lbs"] * LBF,  # JSBSim: drag and lift positive
+        "lift_n": state["forces/fwz-aero-lbs"] * LBF,
     }
 
 

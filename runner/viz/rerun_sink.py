@@ -54,6 +54,7 @@ from sortie.runner.viz.plots import (  # the plot's grouping
     THROTTLE_SOURCES,
     TIME_PANELS,
 )
+from sortie.units import FT
 
 APP_ID = "sortie"
 TIMELINE = "sim_time"
@@ -61,7 +62,6 @@ DEFAULT_PORT = 9876
 LOOPBACK = "127.0.0.1"
 PATH_SEGMENT_S = 10.0  # simulated time per flight-path line strip [s]
 BODY_AXIS_LENGTH_M = 60.0  # drawn length of the body axes: visible at kilometre scale [m]
-_FT = 0.3048
 _H_FT = "position/h-sl-ft"
 # a second body's position from the carrier's start point (sortie.runner.flight.stores' frame columns) [m]
 _NORTH_COLUMNS, _EAST_COLUMNS = ("north_m", NORTH_M), ("east_m", EAST_M)  # signed first
@@ -508,11 +508,11 @@ class _Body:
         if not self.drawable:
             return None
         if self.h0_m is None:
-            self.h0_m = self.height_origin_m(float(row[self.h]) * _FT)
+            self.h0_m = self.height_origin_m(float(row[self.h]) * FT)
         north, east = float(row[self.north]), float(row[self.east])
         if self.signer is not None:  # the signs as of the last rows sent
             north, east = north * self.signer.signs[0], east * self.signer.signs[1]
-        return [north, east, -(float(row[self.h]) * _FT - self.h0_m)]
+        return [north, east, -(float(row[self.h]) * FT - self.h0_m)]
 
     def height_origin_m(self, own_first_h_m: float) -> float:
         """The height [m] drawn at down = 0: the aircraft's first, so a second body is drawn in the
@@ -523,7 +523,7 @@ class _Body:
         if aircraft.h0_m is None:  # the aircraft's rows may all still be in the buffer
             if not self.sink._rows:
                 return own_first_h_m
-            aircraft.h0_m = float(self.sink._rows[0][aircraft.h]) * _FT
+            aircraft.h0_m = float(self.sink._rows[0][aircraft.h]) * FT
         return aircraft.h0_m
 
     def send(self, block: np.ndarray) -> None:
@@ -532,13 +532,13 @@ class _Body:
             return
         rr, rec = self.sink._rr, self.sink.rec
         if self.h0_m is None:
-            self.h0_m = self.height_origin_m(float(block[0, self.h]) * _FT)
+            self.h0_m = self.height_origin_m(float(block[0, self.h]) * FT)
         north, east = block[:, self.north], block[:, self.east]
         if self.signer is not None:
             speed, heading, gamma = self.direction
             north, east = self.signer.signed(block[:, 0], north, east, block[:, speed], block[:, heading],
                                              None if gamma is None else block[:, gamma])
-        ned = np.column_stack([north, east, -(block[:, self.h] * _FT - self.h0_m)])
+        ned = np.column_stack([north, east, -(block[:, self.h] * FT - self.h0_m)])
         times = rr.TimeColumn(TIMELINE, duration=block[:, 0])
         if None not in self.angles:
             phi, theta, psi = (block[:, i] * factor for i, factor in self.angles)
