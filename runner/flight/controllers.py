@@ -47,10 +47,9 @@ from sortie.runner.scenario.pilot_models import (
     COMMAND_RANGES,
     COMMANDS,
     DEFAULT_TARGETS,
-    FT_PER_M,
     MEASURED,
-    RAD_TO_DEG,
 )
+from sortie.units import FT
 
 
 def _clip(value: float, low: float, high: float) -> float:
@@ -163,7 +162,8 @@ class ActiveController:
         if self.phase == "flare":
             hdot_cmd = -(wheel_ft / self.tau_s + g["touchdown_sink_fps"])
         else:
-            path_ft = (g["aim_distance_m"] - read[4]()) * FT_PER_M * slope
+            # times 1/FT rather than divided by FT: the last bit the landing references were flown with
+            path_ft = (g["aim_distance_m"] - read[4]()) * (1.0 / FT) * slope
             hdot_cmd = -path_sink_fps + g["height_gain"] * (path_ft - wheel_ft)
         # the sink-rate integral is held while the elevator is saturated
         return self.theta0 + self.sink.output(hdot_cmd - read[1](), 0.0, dt, hold=self.pitch.saturated)
@@ -171,20 +171,20 @@ class ActiveController:
     def _offset(self, dt: float) -> float:
         kind, read = self.spec.kind, self.reads
         if kind == "pitch-attitude-hold":
-            return -self.pitch.output(self.target - read[0](), read[1]() * RAD_TO_DEG, dt)
+            return -self.pitch.output(self.target - read[0](), math.degrees(read[1]()), dt)
         if kind == "altitude-hold":
             h, hdot, theta, q = (r() for r in read)
             # the outer integral is held while the elevator is saturated (it can give no more)
             theta_cmd = self.theta0 + self.altitude.output(self.target - h, hdot, dt, hold=self.pitch.saturated)
-            return -self.pitch.output(theta_cmd - theta, q * RAD_TO_DEG, dt)
+            return -self.pitch.output(theta_cmd - theta, math.degrees(q), dt)
         if kind == "glide-path":
             pitch_deg = self._glide_pitch_deg(dt)
             if pitch_deg is None:
                 return 0.0
-            return -self.pitch.output(pitch_deg - read[2](), read[3]() * RAD_TO_DEG, dt)
+            return -self.pitch.output(pitch_deg - read[2](), math.degrees(read[3]()), dt)
         if kind == "airspeed-hold":
             return self.speed.output(self.target - read[0](), 0.0, dt)
         if kind == "heading-hold":
             error_deg = (self.target - read[0]() + 180.0) % 360.0 - 180.0  # the short way round
-            return self.yaw.output(error_deg, read[1]() * RAD_TO_DEG, dt)
-        return self.roll.output(self.target - read[0](), read[1]() * RAD_TO_DEG, dt)
+            return self.yaw.output(error_deg, math.degrees(read[1]()), dt)
+        return self.roll.output(self.target - read[0](), math.degrees(read[1]()), dt)

@@ -13,8 +13,6 @@ RUDDER, PSI, R = "fcs/rudder-cmd-norm", "attitude/psi-deg", "velocities/r-rad_se
 THETA, Q, H, HDOT = "attitude/theta-deg", "velocities/q-rad_sec", "position/h-sl-ft", "velocities/h-dot-fps"
 PHI, P, VT = "attitude/phi-deg", "velocities/p-rad_sec", "velocities/vtrue-kts"
 HAGL, DISTANCE, VG = "position/h-agl-ft", "position/distance-from-start-mag-mt", "velocities/vg-fps"
-FT_PER_M = 1.0 / 0.3048
-RAD_TO_DEG = 57.29577951308232
 
 # kind -> gain name -> default (units in the comments; documented in docs/scenarios.md).
 # Tuned on the F-18 low-alpha model at Mach 0.3, 5000 ft (scenarios/f18-elevator-pulse.toml's
