@@ -44,7 +44,7 @@ from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.model import INTEGRATOR_CODES, Scenario, Store
-from sortie.units import FT
+from sortie.units import FT, IN
 
 MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
 # Logged from the store's instance, verbatim; the frame columns before them are the carrier's.
@@ -161,7 +161,7 @@ def release_condition(carrier, station: StoreStation) -> ReleaseCondition:
     # structural frame (x aft, y right, z up) [in] -> body axes (x forward, y right, z down) [ft]
     arm_s = [carrier[f"inertia/pointmass-location-{a}-inches{index}"] - carrier[f"inertia/cg-{a.lower()}-in"]
              for a in "XYZ"]
-    arm_b = (-arm_s[0] / 12.0, arm_s[1] / 12.0, -arm_s[2] / 12.0)
+    arm_b = (-arm_s[0] * IN / FT, arm_s[1] * IN / FT, -arm_s[2] * IN / FT)
     pqr = tuple(carrier[f"velocities/{a}-rad_sec"] for a in "pqr")
     arm_ned = _rotate(body_to_ned, arm_b)
     swing_ned = _rotate(body_to_ned, _cross(pqr, arm_b))  # omega x r
