@@ -11,7 +11,11 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
+from sortie.units import FT, KT
+
+# A scenario's airspeed_kts in ft/s: the knot (KT / FT) to ten decimals, as the shipped references were
+# flown. The exact factor is 7e-13 larger, and that moves f18-landing's rollout past its tolerances.
+KTS_TO_FPS = round(KT / FT, 10)
 
 # JSBSim's simulation/integrator/{rate,position}/{rotational,translational} codes (0 = none).
 INTEGRATOR_CODES = {
