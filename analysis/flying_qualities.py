@@ -15,10 +15,10 @@ import pandas as pd
 
 from sortie.analysis.identification import ModeEstimate, trace_signal
 from sortie.errors import AnalysisError
+from sortie.units import FT, G0
 
 CLASSES = ("I", "II-C", "II-L", "III", "IV")
 CATEGORIES = ("A", "B", "C")
-G_FT_S2 = 32.174049
 INDETERMINATE_WITHIN_STD = 2.0
 
 # Level -> (low, high) per category; ``None`` is open.
@@ -159,7 +159,7 @@ def estimate_n_alpha(trace: pd.DataFrame, window_s: float = 10.0) -> tuple[float
         dn = trace["accelerations/Nz"].to_numpy(dtype=float)
     else:
         q = trace_signal(trace, "q", required=True)
-        dn = speed_ft_s / G_FT_S2 * (q - np.gradient(alpha, time_s))
+        dn = speed_ft_s * FT / G0 * (q - np.gradient(alpha, time_s))
     # the surface and the speed change lift too: regress on alpha, surface and speed together
     x = np.column_stack([alpha[start:stop] - alpha[0], elevator[start:stop] - elevator[0],
                          speed_ft_s[start:stop] / speed_ft_s[0] - 1.0, np.ones(stop - start)])

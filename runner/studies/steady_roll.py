@@ -26,8 +26,8 @@ from sortie.aircraft import load_aircraft_table
 from sortie.errors import AnalysisError, ModelError
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.scenario.model import Scenario
+from sortie.units import FT, G0
 
-G_FT_S2 = 32.174
 STATE_NAMES = ("alpha_rad", "beta_rad", "p_rad_s", "q_rad_s", "r_rad_s")
 CONTROL_NAMES = ("aileron_rad", "elevator_rad", "rudder_rad")
 _COMMANDS = {"aileron": "fcs/aileron-cmd-norm", "elevator": "fcs/elevator-cmd-norm", "rudder": "fcs/rudder-cmd-norm"}
@@ -165,7 +165,7 @@ def reference_at_alpha(aircraft: str, altitude_ft: float, alpha_deg: float) -> t
 
     def residual(z, _):
         model.vt_fps = 1000.0 * z[0]
-        d = model.derivatives([alpha, 0, 0, G_FT_S2 / model.vt_fps, 0], [0, z[1], 0])
+        d = model.derivatives([alpha, 0, 0, G0 / FT / model.vt_fps, 0], [0, z[1], 0])
         return np.array([d[0], d[3]])
 
     try:
@@ -174,13 +174,13 @@ def reference_at_alpha(aircraft: str, altitude_ft: float, alpha_deg: float) -> t
         raise AnalysisError(f"{aircraft}: no 1-g condition at alpha {alpha_deg} deg, {altitude_ft} ft: {exc}") from None
     model = SteadyRollModel(aircraft, altitude_ft, 1000.0 * v_k)
     return model, ReferenceCondition(model.aircraft, altitude_ft, model.vt_fps, model.mach, alpha,
-                                     G_FT_S2 / model.vt_fps, float(de))
+                                     G0 / FT / model.vt_fps, float(de))
 
 
 def reference_at_speed(aircraft: str, altitude_ft: float, vt_fps: float) -> tuple[SteadyRollModel, ReferenceCondition]:
     """The alpha and elevator with lift = weight at a given airspeed [ft/s]."""
     model = SteadyRollModel(aircraft, altitude_ft, vt_fps)
-    q = G_FT_S2 / vt_fps
+    q = G0 / FT / vt_fps
     from sortie.analysis.continuation import correct_equilibrium
 
     def residual(z, _):

@@ -15,6 +15,7 @@ from sortie.runner.cli import roll as roll_cli
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
 from sortie.runner.studies.steady_roll import SteadyRollModel, reference_at_alpha, roll_continuation_study
+from sortie.units import FT, G0
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -38,7 +39,7 @@ def test_reference_is_an_equilibrium_with_lift_equal_weight():
     model, ref = reference_at_alpha("pss", 25000.0, 4.0)
     d = model.derivatives([ref.alpha_rad, 0, 0, ref.q_rad_s, 0], [0, ref.elevator_rad, 0])
     assert_allclose(d, 0.0, atol=1e-9)
-    assert ref.q_rad_s == pytest.approx(32.174 / ref.vt_fps)
+    assert ref.q_rad_s == pytest.approx(G0 / FT / ref.vt_fps)  # a 1-g pull-up: q = g / V
 
 
 def test_velocity_axis_rolls_sustain_larger_rates_than_body_axis_rolls():
