@@ -47,6 +47,7 @@ from matplotlib.figure import Figure
 
 from sortie.analysis.linear_plots import save_figure
 from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN
 from sortie.units import FT, G0, KT
 
 AVERAGE_SPEED_FRACTION = 0.7  # the manual evaluates T, D, L at 0.7 V_LO (0.7 V_T)
@@ -55,7 +56,6 @@ TOUCHDOWN_SPEED_FACTOR = 1.3  # V_T = 1.3 V_stall
 WOW_THRESHOLD = 0.5
 DISTANCE_DECREASE_TOL_M = 0.5  # ground-roll jitter allowed before the distance column is rejected
 
-TIME_COLUMN = "time_s"
 WOW_COLUMNS = ("gear/unit/WOW", "gear/unit[1]/WOW", "gear/unit[2]/WOW")  # nose, left main, right main
 AGL_COLUMNS = ("gear/unit/AGL-ft", "gear/unit[1]/AGL-ft", "gear/unit[2]/AGL-ft")
 DISTANCE_COLUMN = "position/distance-from-start-mag-mt"

@@ -13,8 +13,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from sortie.analysis.identification import ModeEstimate, trace_signal
+from sortie.analysis.identification import ModeEstimate
 from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN, signal_values
 from sortie.units import FT, G0
 
 CLASSES = ("I", "II-C", "II-L", "III", "IV")
@@ -149,16 +150,16 @@ def estimate_n_alpha(trace: pd.DataFrame, window_s: float = 10.0) -> tuple[float
     path, dn = V/g (q - d(alpha)/dt). Regressed on alpha, the elevator and the relative speed
     change together over ``window_s`` after the input starts.
     """
-    time_s = trace["time_s"].to_numpy(dtype=float)
-    alpha = trace_signal(trace, "alpha", required=True)
-    elevator = trace_signal(trace, "elevator", required=True)
+    time_s = trace[TIME_COLUMN].to_numpy(dtype=float)
+    alpha = signal_values(trace, "alpha", "rad")
+    elevator = signal_values(trace, "elevator", "rad")
     start = int(np.argmax(np.abs(elevator - elevator[0]) > 1e-5))
     stop = start + int(window_s / np.median(np.diff(time_s)))
-    speed_ft_s = trace_signal(trace, "airspeed", required=True)
+    speed_ft_s = signal_values(trace, "airspeed", "fps")
     if "accelerations/Nz" in trace.columns:
         dn = trace["accelerations/Nz"].to_numpy(dtype=float)
     else:
-        q = trace_signal(trace, "q", required=True)
+        q = signal_values(trace, "q", "rad_sec")
         dn = speed_ft_s * FT / G0 * (q - np.gradient(alpha, time_s))
     # the surface and the speed change lift too: regress on alpha, surface and speed together
     x = np.column_stack([alpha[start:stop] - alpha[0], elevator[start:stop] - elevator[0],

@@ -28,26 +28,15 @@ import pandas as pd
 from scipy import linalg, optimize, signal
 
 from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN, signal_values
 
-# Signals by role: the first the trace has is used; values are converted to SI (rad, rad/s).
-_DEG = math.pi / 180.0
-SIGNALS = {
-    "elevator": (("fcs/elevator-pos-rad", 1.0), ("fcs/elevator-pos-deg", _DEG)),
-    "aileron": (("fcs/aileron-pos-rad", 1.0), ("fcs/aileron-pos-deg", _DEG),
-                ("fcs/left-aileron-pos-rad", 1.0), ("fcs/left-aileron-pos-deg", _DEG)),
-    "rudder": (("fcs/rudder-pos-rad", 1.0), ("fcs/rudder-pos-deg", _DEG)),
-    "alpha": (("aero/alpha-rad", 1.0), ("aero/alpha-deg", _DEG)),
-    "q": (("velocities/q-rad_sec", 1.0),),
-    "theta": (("attitude/theta-rad", 1.0), ("attitude/theta-deg", _DEG)),
-    "airspeed": (("velocities/vt-fps", 1.0), ("velocities/u-fps", 1.0)),
-    "beta": (("aero/beta-rad", 1.0), ("aero/beta-deg", _DEG)),
-    "p": (("velocities/p-rad_sec", 1.0),),
-    "r": (("velocities/r-rad_sec", 1.0),),
-    "phi": (("attitude/phi-rad", 1.0), ("attitude/phi-deg", _DEG)),
-}
-LONGITUDINAL = {"inputs": ("elevator",), "outputs": ("alpha", "q", "theta", "airspeed"),
+# Each axis's inputs and outputs: quantity -> the unit it is fitted in (sortie.trace's names:
+# angles and rates in radians, the airspeed in ft/s).
+LONGITUDINAL = {"inputs": {"elevator": "rad"},
+                "outputs": {"alpha": "rad", "q": "rad_sec", "theta": "rad", "airspeed": "fps"},
                 "modes": (("short period", "complex"), ("phugoid", "complex"))}
-LATERAL = {"inputs": ("aileron", "rudder"), "outputs": ("beta", "p", "r", "phi"),
+LATERAL = {"inputs": {"aileron": "rad", "rudder": "rad"},
+           "outputs": {"beta": "rad", "p": "rad_sec", "r": "rad_sec", "phi": "rad"},
            "modes": (("dutch roll", "complex"), ("roll", "real"), ("spiral", "real"))}
 INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
 FAST_WINDOW_S = 20.0
@@ -119,7 +108,7 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     Parameters
     ----------
     trace
-        ``time_s`` [s] and signals named by JSBSim property (units in the names).
+        :data:`~sortie.trace.TIME_COLUMN` [s] and signals named by JSBSim property (units in the names).
     axis
         "longitudinal", "lateral", or "auto": every axis whose surfaces moved.
     baseline
@@ -131,8 +120,8 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     AnalysisError
         No surface moved, a needed signal is missing, or the trace is too short.
     """
-    if "time_s" not in trace.columns:
-        raise AnalysisError("trace has no 'time_s' column")
+    if TIME_COLUMN not in trace.columns:
+        raise AnalysisError(f"trace has no {TIME_COLUMN!r} column")
     if baseline is not None:
         trace = _remove_drift(trace, baseline)
     axes = _moved_axes(trace) if axis == "auto" else [axis]
@@ -146,15 +135,16 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     spec = {"longitudinal": LONGITUDINAL, "lateral": LATERAL}.get(axis)
     if spec is None:
         raise AnalysisError(f"axis {axis!r}; expected 'longitudinal', 'lateral' or 'auto'")
-    time_s = trace["time_s"].to_numpy(dtype=float)
+    time_s = trace[TIME_COLUMN].to_numpy(dtype=float)
     dt = float(np.median(np.diff(time_s)))
     if not np.allclose(np.diff(time_s), dt, rtol=1e-6, atol=1e-9):
         raise AnalysisError("trace is not uniformly sampled; resample it onto a fixed time step first")
-    inputs = {name: values for name in spec["inputs"] if (values := trace_signal(trace, name, required=False)) is not None}
+    inputs = {name: values for name, unit in spec["inputs"].items()
+              if (values := signal_values(trace, name, unit, required=False)) is not None}
     inputs = {name: u - u[0] for name, u in inputs.items() if np.ptp(u) > INPUT_MOVED_RAD}
     if not inputs:
         raise AnalysisError(f"{axis}: none of the surfaces {', '.join(spec['inputs'])} moved")
-    outputs = {name: trace_signal(trace, name, required=True) for name in spec["outputs"]}
+    outputs = {name: signal_values(trace, name, unit) for name, unit in spec["outputs"].items()}
     u = np.column_stack(list(inputs.values()))
     y = np.column_stack([v - v[0] for v in outputs.values()])
 
@@ -191,7 +181,7 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
         modes=tuple(modes),
         inputs=tuple(inputs),
         outputs=names,
-        window_s=(float(trace["time_s"].iloc[start]), float(trace["time_s"].iloc[-1])),
+        window_s=(float(trace[TIME_COLUMN].iloc[start]), float(trace[TIME_COLUMN].iloc[-1])),
         sample_rate_hz=1.0 / dt,
         residual_rms={n: float(np.sqrt(np.mean(residual[:, j] ** 2))) for j, n in enumerate(names)},
         fit_fraction={n: float(explained.get(n, float("nan"))) for n in names},
@@ -471,31 +461,20 @@ def _mode_amplitude(poles, kinds, index, time_s, u, y, dt, weights):
 def _moved_axes(trace):
     axes = []
     for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL)):
-        for name in spec["inputs"]:
-            values = trace_signal(trace, name, required=False)
+        for name, unit in spec["inputs"].items():
+            values = signal_values(trace, name, unit, required=False)
             if values is not None and np.ptp(values) > INPUT_MOVED_RAD:
                 axes.append(axis)
                 break
     return axes
 
 
-def trace_signal(trace: pd.DataFrame, role: str, required: bool) -> np.ndarray | None:
-    """A signal by role (see SIGNALS), converted to SI units; None (or an error) when absent."""
-    for column, to_si in SIGNALS[role]:
-        if column in trace.columns:
-            return trace[column].to_numpy(dtype=float) * to_si
-    if required:
-        wanted = " or ".join(c for c, _ in SIGNALS[role])
-        raise AnalysisError(f"trace lacks the {role} signal ({wanted})")
-    return None
-
-
 def _remove_drift(trace, baseline):
-    if len(baseline) != len(trace) or not np.allclose(baseline["time_s"], trace["time_s"]):
+    if len(baseline) != len(trace) or not np.allclose(baseline[TIME_COLUMN], trace[TIME_COLUMN]):
         raise AnalysisError("baseline trace has another time base than the trace")
     corrected = trace.copy()
     for column in trace.columns:
-        if column != "time_s" and column in baseline.columns and not column.startswith("fcs/"):
+        if column != TIME_COLUMN and column in baseline.columns and not column.startswith("fcs/"):
             corrected[column] = trace[column] - (baseline[column] - baseline[column].iloc[0])
     return corrected
 

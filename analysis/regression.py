@@ -30,9 +30,8 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN
 from sortie.units import FT, KT, LBF
-
-TIME_COLUMN = "time_s"
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from pathlib import Path
 from sortie.analysis.identification import identify_modes
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.trace import TIME_COLUMN
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -37,7 +38,7 @@ def main() -> None:
         fits.append(time.perf_counter() - started)
     fit_s = min(fits)
     sp, ph = estimate.mode("short period"), estimate.mode("phugoid")
-    print(f"trace: {len(trace)} samples x {len(trace.columns) - 1} signals over {trace['time_s'].iloc[-1]:.0f} s")
+    print(f"trace: {len(trace)} samples x {len(trace.columns) - 1} signals over {trace[TIME_COLUMN].iloc[-1]:.0f} s")
     print(f"fly (runner, no plot): {fly_s:.3f} s")
     print(f"identify (longitudinal): {fit_s:.3f} s  (target < 1 s); fit / fly = {fit_s / fly_s:.2f}")
     print(f"short period {sp.omega_n_rad_s:.4f} rad/s, zeta {sp.zeta:.4f}; phugoid {ph.omega_n_rad_s:.4f} rad/s, zeta {ph.zeta:.4f}")

@@ -30,6 +30,7 @@ from sortie.runner.record.references import (
 )
 from sortie.runner.scenario.model import Scenario
 from sortie.runner.scenario.parse import load_scenario
+from sortie.trace import TIME_COLUMN
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -180,7 +181,7 @@ def _print_summary(results: list[CheckResult], verbose: bool) -> None:
 
 def _worst(report) -> str:
     """The row closest to (or furthest past) its absolute tolerance, as "ratio signal"."""
-    rows = [r for r in report.rows if r.signal != "time_s" and r.time_of_max_s is not None]
+    rows = [r for r in report.rows if r.signal != TIME_COLUMN and r.time_of_max_s is not None]
     if not rows:
         return "-"
     if all(r.max_abs_error == 0 for r in rows):

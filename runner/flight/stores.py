@@ -44,6 +44,7 @@ from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.model import INTEGRATOR_CODES, Scenario, Store
+from sortie.trace import TIME_COLUMN
 from sortie.units import FT, IN
 
 MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
@@ -55,7 +56,7 @@ STORE_SIGNALS = (
 )
 # The ground point under the store, from the carrier's start point [m] (sortie.analysis.geodesy.LocalFrame).
 FRAME_COLUMNS = ("north_m", "east_m", "along_track_m", "cross_track_m")
-STORE_COLUMNS = ("time_s", *FRAME_COLUMNS, *STORE_SIGNALS)
+STORE_COLUMNS = (TIME_COLUMN, *FRAME_COLUMNS, *STORE_SIGNALS)
 _COLUMN = {name: i for i, name in enumerate(STORE_COLUMNS)}
 _WRAPPED = {_COLUMN["attitude/phi-deg"]: -180.0, _COLUMN["attitude/psi-deg"]: 0.0}  # column -> range start [deg]
 _WEIGHT_PROPERTY_RE = re.compile(r"inertia/pointmass-weight-lbs(\[\d+\])?")

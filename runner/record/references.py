@@ -48,6 +48,7 @@ from sortie.analysis.regression import (
 )
 from sortie.errors import AnalysisError
 from sortie.runner.scenario.model import Scenario
+from sortie.trace import TIME_COLUMN
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES_DIR = ROOT / "references"
@@ -329,8 +330,8 @@ def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES
     meta = ReferenceMeta(
         scenario=scenario.name, origin="sortie",
         created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != "time_s"),
-        samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
+        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
+        samples=len(trace), start_s=float(trace[TIME_COLUMN].iloc[0]), end_s=float(trace[TIME_COLUMN].iloc[-1]),
         scenario_file=_relative(scenario.source_path), scenario_hash=scenario.scenario_hash(),
         aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
         aircraft_hash=record.aircraft_hash, jsbsim_version=record.jsbsim_version,
@@ -351,8 +352,8 @@ def import_reference(name: str, csv_path: Path | str, mapping: Mapping[str, str]
     trace = import_csv_reference(csv_path, mapping, units, time_column)
     meta = ReferenceMeta(
         scenario=name, origin="imported", created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != "time_s"),
-        samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
+        sortie_version=__version__, signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
+        samples=len(trace), start_s=float(trace[TIME_COLUMN].iloc[0]), end_s=float(trace[TIME_COLUMN].iloc[-1]),
         source=str(Path(csv_path)),
         import_mapping={"time_column": time_column, "columns": dict(mapping), "units": dict(units or {})},
     )
@@ -510,7 +511,7 @@ def write_check_outputs(report: RegressionReport, obtained: pd.DataFrame, refere
         tolerances = manifest.tolerances_for(report.scenario)
         wrap = set(manifest.wrap_angles_for(report.scenario))
         for row in report.rows:
-            if row.passed or row.signal == "time_s" or row.signal not in reference.trace.columns \
+            if row.passed or row.signal == TIME_COLUMN or row.signal not in reference.trace.columns \
                     or row.signal not in obtained.columns:
                 continue
             aligned = align_signal(obtained, reference.trace, row.signal, tolerances.for_signal(row.signal),
@@ -655,7 +656,7 @@ def parse_column_maps(items: Iterable[str], base: ColumnMapping | None = None) -
         if not equals or not column or not target:
             raise AnalysisError(f"--map {item!r}: expected COLUMN=PROPERTY or COLUMN=PROPERTY:CONVERSION "
                                 f"(e.g. 'alpha_rad=aero/alpha-deg:rad->deg', 'Time=time_s')")
-        if target == "time_s":
+        if target == TIME_COLUMN:
             time_column = column
         else:
             columns[column] = target

@@ -18,6 +18,7 @@ from sortie.runner.flight.fdm import AircraftModel
 from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter, read_trace
+from sortie.trace import TIME_COLUMN
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,7 @@ def record_run(
         with interrupt_handlers():
             if sink is not None:
                 sink.start(tuple(signals))
-            with TraceWriter(run_dir, ("time_s",) + tuple(signals)) as writer:
+            with TraceWriter(run_dir, (TIME_COLUMN,) + tuple(signals)) as writer:
                 if sink is not None:
                     tee = _SinkTee(writer, sink, record.events)
                 fly(writer if tee is None else tee, run_dir)

@@ -23,7 +23,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-TIME_COLUMN = "time_s"
+from sortie.trace import TIME_COLUMN
+
 TRACE_FILE = "trace.parquet"
 PARTS_DIR = "trace.parts"
 # Dictionary encoding suits repeated values, not sampled floats: without it a chunk is written
@@ -40,7 +41,7 @@ class TraceWriter:
     run_dir
         The run's folder; created if missing. It must not already hold a trace.
     columns
-        Signal names: ``columns[0]`` is ``"time_s"``, the others JSBSim property names kept
+        Signal names: ``columns[0]`` is :data:`~sortie.trace.TIME_COLUMN`, the others JSBSim property names kept
         verbatim (``"aero/alpha-deg"``).
     rows_per_chunk
         Rows buffered in memory before they are written as one chunk file [-].
@@ -51,7 +52,7 @@ class TraceWriter:
     Raises
     ------
     ValueError
-        The columns are empty, do not start with ``"time_s"`` or repeat a name.
+        The columns are empty, do not start with the time column or repeat a name.
     FileExistsError
         ``run_dir`` already holds a trace or trace chunks.
     """
@@ -182,7 +183,7 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One float64 column per signal, ``"time_s"`` first, in the order they were written.
+        One float64 column per signal, the time column first, in the order they were written.
 
     Raises
     ------

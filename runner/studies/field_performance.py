@@ -37,6 +37,7 @@ from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
 from sortie.runner.record.run_record import RunRecord
 from sortie.runner.scenario.model import Scenario
+from sortie.trace import TIME_COLUMN
 from sortie.units import FT, LBF, SLUG
 
 FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
@@ -147,7 +148,7 @@ def _cl_max(scenario: Scenario, model: AircraftModel) -> tuple[float, str]:
 
 def _state_at_speed(trace: pd.DataFrame, speed_mps: float, first_s: float, last_s: float) -> dict[str, float]:
     """The force signals interpolated where the true airspeed passes ``speed_mps`` between two times."""
-    roll = trace[(trace["time_s"] >= first_s) & (trace["time_s"] <= last_s)]
+    roll = trace[(trace[TIME_COLUMN] >= first_s) & (trace[TIME_COLUMN] <= last_s)]
     v = roll["velocities/vt-fps"].to_numpy() * FT
     order = np.argsort(v, kind="stable")
     if not v.min() <= speed_mps <= v.max():

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import ScenarioError, SweepError
+from sortie.trace import TIME_COLUMN
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -661,7 +662,7 @@ def _collect(spec: str, context: _CaseContext) -> float:
         event, _, name = rest.rpartition(":")
         t = context.event_time_s(event)
         series = context.signal(name)
-        return math.nan if math.isnan(t) else float(np.interp(t, context.trace["time_s"], series))
+        return math.nan if math.isnan(t) else float(np.interp(t, context.trace[TIME_COLUMN], series))
     values = context.signal(rest).to_numpy(dtype=float)
     if values.size == 0:
         return math.nan

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import blended_transform_factory
 
-from sortie.runner.record.trace_writer import TIME_COLUMN, atomic_write
+from sortie.runner.record.trace_writer import atomic_write
 from sortie.runner.viz.ground_track import (
     AIRSPEED_FPS,
     EAST_M,
@@ -28,31 +28,28 @@ from sortie.runner.viz.ground_track import (
     NORTH_M,
     TrackSigner,
 )
+from sortie.trace import TIME_COLUMN, find_signal, signal_columns
 
-_DEG = math.degrees(1.0)
 _FIGURE_SIZE_IN = (16.0, 12.0)
 _DPI = 100
 
-# Each signal: the JSBSim properties that can supply it, most preferred first, with the factor
-# that converts the property's unit to the unit shown.
-ELEVATOR_SOURCES = (("fcs/elevator-pos-deg", 1.0), ("fcs/elevator-pos-rad", _DEG))
-AILERON_SOURCES = (("fcs/aileron-pos-deg", 1.0), ("fcs/aileron-pos-rad", _DEG), ("fcs/left-aileron-pos-deg", 1.0))
-RUDDER_SOURCES = (("fcs/rudder-pos-deg", 1.0), ("fcs/rudder-pos-rad", _DEG))
-THROTTLE_SOURCES = (("fcs/throttle-cmd-norm", 1.0),)
+# Signals are quantities of sortie.trace, drawn in the unit shown: the surfaces in degrees (on the
+# controls panel, with the throttle command on a second axis).
+SURFACES = ("elevator", "aileron", "rudder")
+THROTTLE = ("throttle", "norm")
 
-# (key, panel title, y label, sources, grid row, first column, last column + 1)
+# (key: the quantity drawn, panel title, y label, its unit, grid row, first column, last column + 1)
 MIN_GAMMA_SPEED_FPS = 10.0  # the flight-path angle is drawn only above this true airspeed
 TIME_PANELS = (
-    ("mach", "Mach number", "Mach [-]", (("velocities/mach", 1.0),), 1, 0, 1),
-    ("alpha", "angle of attack", "alpha [deg]", (("aero/alpha-deg", 1.0), ("aero/alpha-rad", _DEG)), 1, 1, 2),
-    ("q", "pitch rate", "q [deg/s]", (("velocities/q-rad_sec", _DEG),), 1, 2, 3),
-    ("gamma", "flight-path angle", "gamma [deg]",
-     (("flight-path/gamma-deg", 1.0), ("flight-path/gamma-rad", _DEG)), 1, 3, 4),
-    ("p", "roll rate", "p [deg/s]", (("velocities/p-rad_sec", _DEG),), 2, 0, 1),
-    ("r", "yaw rate", "r [deg/s]", (("velocities/r-rad_sec", _DEG),), 2, 1, 2),
-    ("beta", "sideslip angle", "beta [deg]", (("aero/beta-deg", 1.0), ("aero/beta-rad", _DEG)), 2, 2, 3),
-    ("phi", "bank angle", "phi [deg]", (("attitude/phi-deg", 1.0), ("attitude/phi-rad", _DEG)), 2, 3, 4),
-    ("altitude", "altitude", "altitude [ft]", (("position/h-sl-ft", 1.0),), 3, 0, 2),
+    ("mach", "Mach number", "Mach [-]", None, 1, 0, 1),
+    ("alpha", "angle of attack", "alpha [deg]", "deg", 1, 1, 2),
+    ("q", "pitch rate", "q [deg/s]", "deg_sec", 1, 2, 3),
+    ("gamma", "flight-path angle", "gamma [deg]", "deg", 1, 3, 4),
+    ("p", "roll rate", "p [deg/s]", "deg_sec", 2, 0, 1),
+    ("r", "yaw rate", "r [deg/s]", "deg_sec", 2, 1, 2),
+    ("beta", "sideslip angle", "beta [deg]", "deg", 2, 2, 3),
+    ("phi", "bank angle", "phi [deg]", "deg", 2, 3, 4),
+    ("altitude", "altitude", "altitude [ft]", "ft", 3, 0, 2),
 )
 
 
@@ -62,7 +59,7 @@ def plot_run(trace: pd.DataFrame, title: str, path: Path, events: Sequence[tuple
     Parameters
     ----------
     trace
-        Time histories: a ``"time_s"`` column [s] and JSBSim properties as column names.
+        Time histories: a :data:`~sortie.trace.TIME_COLUMN` [s] and JSBSim properties as column names.
         Panels whose signals are missing say "not logged".
     title
         Figure title.
@@ -79,7 +76,7 @@ def plot_run(trace: pd.DataFrame, title: str, path: Path, events: Sequence[tuple
     Raises
     ------
     ValueError
-        ``trace`` has no ``"time_s"`` column.
+        ``trace`` has no time column.
     """
     path = Path(path)
     # A figure not registered with pyplot: no backend switch, no global state, nothing to leak.
@@ -111,14 +108,14 @@ def _draw_run(figure: Figure, trace: pd.DataFrame, title: str, events: Sequence[
     axes["controls"] = controls
     _draw_controls(controls, trace, time_s)
 
-    for key, panel_title, ylabel, sources, row, first, last in TIME_PANELS:
+    for key, panel_title, ylabel, unit, row, first, last in TIME_PANELS:
         ax = figure.add_subplot(grid[row, first:last], sharex=controls)
         axes[key] = ax
         ax.set_title(panel_title, fontsize="medium")
         ax.set_ylabel(ylabel)
-        found = _signal(trace, sources)
+        found = _signal(trace, key, unit)
         if found is None:
-            _not_logged(ax, sources)
+            _not_logged(ax, signal_columns(key, unit))
         else:
             values = found[1]
             if key == "gamma" and "velocities/vt-fps" in trace.columns:
@@ -144,11 +141,11 @@ def _draw_controls(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray) -> None:
     ax.set_title("control inputs", fontsize="medium")
     ax.set_ylabel("surface position [deg]")
     lines = []
-    for name, sources in (("elevator", ELEVATOR_SOURCES), ("aileron", AILERON_SOURCES), ("rudder", RUDDER_SOURCES)):
-        found = _signal(trace, sources)
+    for name in SURFACES:
+        found = _signal(trace, name, "deg")
         if found is not None:
             lines += ax.plot(time_s, found[1], linewidth=1.0, label=f"{name} ({found[0]})")
-    throttle = _signal(trace, THROTTLE_SOURCES)
+    throttle = _signal(trace, *THROTTLE)
     if throttle is not None:
         twin = ax.twinx()
         twin.set_ylabel("throttle command [-]")
@@ -157,7 +154,7 @@ def _draw_controls(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray) -> None:
     if lines:
         ax.legend(lines, [line.get_label() for line in lines], loc="upper right", fontsize="small")
     else:
-        _not_logged(ax, ELEVATOR_SOURCES + AILERON_SOURCES + RUDDER_SOURCES + THROTTLE_SOURCES)
+        _not_logged(ax, [c for name in SURFACES for c in signal_columns(name, "deg")] + list(signal_columns(*THROTTLE)))
 
 
 def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[tuple[str, float]]) -> None:
@@ -166,7 +163,7 @@ def _draw_track(ax: Axes, trace: pd.DataFrame, time_s: np.ndarray, events: list[
     ax.set_ylabel("north of start [m]")
     ax.grid(True, linewidth=0.4, alpha=0.5)
     if NORTH_M not in trace.columns or EAST_M not in trace.columns:
-        _not_logged(ax, ((NORTH_M, 1.0), (EAST_M, 1.0)))
+        _not_logged(ax, (NORTH_M, EAST_M))
         ax.set_xticks([])
         return
     north_m, east_m = signed_ground_track_m(trace, time_s)
@@ -203,16 +200,16 @@ def _draw_events(ax: Axes, events: list[tuple[str, float]], label: bool) -> None
                     fontsize="x-small", color="0.3")
 
 
-def _signal(trace: pd.DataFrame, sources) -> tuple[str, np.ndarray] | None:
-    """The first source property present in ``trace``, with its values in the unit shown."""
-    for column, factor in sources:
-        if column in trace.columns:
-            return column, trace[column].to_numpy(dtype=np.float64) * factor
-    return None
+def _signal(trace: pd.DataFrame, quantity: str, unit: str | None) -> tuple[str, np.ndarray] | None:
+    """The column that supplies ``quantity`` and its values in ``unit``, or None (sortie.trace)."""
+    found = find_signal(trace.columns, quantity, unit)
+    if found is None:
+        return None
+    return found.column, trace[found.column].to_numpy(dtype=np.float64) * found.factor
 
 
-def _not_logged(ax: Axes, sources) -> None:
-    wanted = "\n".join(column for column, _ in sources)
+def _not_logged(ax: Axes, columns: Sequence[str]) -> None:
+    wanted = "\n".join(columns)
     ax.set_yticks([])
     ax.text(0.5, 0.5, f"not logged\n({wanted})", transform=ax.transAxes, ha="center", va="center",
             fontsize="x-small", color="0.4")

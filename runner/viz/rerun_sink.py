@@ -47,13 +47,8 @@ from sortie.runner.viz.ground_track import (
     NORTH_M,
     TrackSigner,
 )
-from sortie.runner.viz.plots import (  # the plot's grouping
-    AILERON_SOURCES,
-    ELEVATOR_SOURCES,
-    RUDDER_SOURCES,
-    THROTTLE_SOURCES,
-    TIME_PANELS,
-)
+from sortie.runner.viz.plots import TIME_PANELS  # the plot's grouping
+from sortie.trace import TIME_COLUMN, find_signal, signal_columns
 from sortie.units import FT
 
 APP_ID = "sortie"
@@ -65,9 +60,6 @@ BODY_AXIS_LENGTH_M = 60.0  # drawn length of the body axes: visible at kilometre
 _H_FT = "position/h-sl-ft"
 # a second body's position from the carrier's start point (sortie.runner.flight.stores' frame columns) [m]
 _NORTH_COLUMNS, _EAST_COLUMNS = ("north_m", NORTH_M), ("east_m", EAST_M)  # signed first
-_ANGLES = {axis: ((f"attitude/{axis}-deg", math.radians(1.0)), (f"attitude/{axis}-rad", 1.0))
-           for axis in ("phi", "theta", "psi")}
-_CONTROL_SOURCES = {name for name, _ in (*ELEVATOR_SOURCES, *AILERON_SOURCES, *RUDDER_SOURCES, *THROTTLE_SOURCES)}
 # panels in the order of the run plot: controls, row 2, row 3, altitude
 PANELS = ("controls",) + tuple(p[0] for p in TIME_PANELS) + ("other",)
 _PANEL_TITLES = {"controls": "controls", **{p[0]: p[1] for p in TIME_PANELS}, "other": "other signals"}
@@ -82,10 +74,10 @@ _OUTLINE_M = [3.0 * np.array(strip, dtype=float) for strip in (
 
 def panel_of(signal: str) -> str:
     """The run-plot panel a signal is drawn in ("controls", "mach", ..., "altitude", "other")."""
-    if signal in _CONTROL_SOURCES or signal.startswith("fcs/"):
+    if signal.startswith("fcs/"):  # the plot's controls (surfaces, throttle) and every other fcs property
         return "controls"
-    for key, _title, _label, sources, *_ in TIME_PANELS:
-        if signal in {name for name, _factor in sources}:
+    for key, _title, _label, unit, *_ in TIME_PANELS:
+        if signal in signal_columns(key, unit):
             return key
     if signal.startswith("position/h-"):
         return "altitude"
@@ -179,7 +171,7 @@ class RerunSink:
     run_name
         Shown as the recording's name.
     signals
-        Logged signal names (the trace's columns after ``"time_s"``); may be given later by
+        Logged signal names (the trace's columns after the time column); may be given later by
         :meth:`start`.
     live
         Stream to a viewer: a native viewer is spawned (bound to 127.0.0.1) when a display
@@ -406,7 +398,7 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
     import pandas as pd
 
     from sortie.runner.record.run_record import read_run_record
-    from sortie.runner.record.trace_writer import TIME_COLUMN, read_trace
+    from sortie.runner.record.trace_writer import read_trace
 
     run_dir = Path(run_dir)
     trace = read_trace(run_dir)
@@ -459,10 +451,10 @@ class _Body:
         self.north = next((index[n] for n in _NORTH_COLUMNS if n in index), None)
         self.east = next((index[n] for n in _EAST_COLUMNS if n in index), None)
         self.h = index.get(_H_FT)
-        self.angles = []
+        self.angles = []  # (column, factor to rad) of phi, theta, psi
         for axis in ("phi", "theta", "psi"):
-            found = next(((index[n], f) for n, f in _ANGLES[axis] if n in index), None)
-            self.angles.append(found)
+            found = find_signal(index, axis, "rad")
+            self.angles.append(None if found is None else (index[found.column], found.factor))
         self.drawable = None not in (self.north, self.east, self.h)
         # JSBSim's distances from the start are unsigned: signed by the direction of flight
         direction = [index.get(n) for n in (AIRSPEED_FPS, HEADING_DEG, GAMMA_DEG)]
