@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.analysis.identification import ModeEstimate
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, signal_values
 from sortie.units import FT, G0
@@ -116,24 +117,24 @@ def grade_flying_qualities(
         raise AnalysisError(f"flight-phase category {category!r}; expected one of {', '.join(CATEGORIES)}")
     modes = {m.name: m for e in estimates for m in e.modes if m.excited}
     results = []
-    if (sp := modes.get("short period")) is not None:
+    if (sp := modes.get(ModeName.SHORT_PERIOD)) is not None:
         results.append(_banded("short-period damping", sp.zeta, sp.zeta_std, _SHORT_PERIOD_ZETA[category]))
         if n_alpha_g_per_rad is not None:
             results.append(_cap(sp, n_alpha_g_per_rad, category))
-    if (ph := modes.get("phugoid")) is not None:
+    if (ph := modes.get(ModeName.PHUGOID)) is not None:
         results.append(_minimum("phugoid damping", ph.zeta, ph.zeta_std, _PHUGOID_ZETA_MIN + (-math.inf,),
                                 note="Level 3: time to double >= 55 s" if ph.zeta < 0 else ""))
-    if (dr := modes.get("dutch roll")) is not None:
+    if (dr := modes.get(ModeName.DUTCH_ROLL)) is not None:
         minimums = _dutch_roll_minimums(category, aircraft_class)
         zeta_wn = dr.zeta * dr.omega_n_rad_s
         zeta_wn_std = _product_std(dr.zeta, dr.zeta_std, dr.omega_n_rad_s, dr.omega_n_std_rad_s)
         results.append(_minimum("Dutch roll damping", dr.zeta, dr.zeta_std, tuple(m[0] for m in minimums)))
         results.append(_minimum("Dutch roll zeta*omega_n [rad/s]", zeta_wn, zeta_wn_std, tuple(m[1] for m in minimums)))
         results.append(_minimum("Dutch roll omega_n [rad/s]", dr.omega_n_rad_s, dr.omega_n_std_rad_s, tuple(m[2] for m in minimums)))
-    if (roll := modes.get("roll")) is not None and roll.time_constant_s is not None:
+    if (roll := modes.get(ModeName.ROLL)) is not None and roll.time_constant_s is not None:
         results.append(_maximum("roll time constant [s]", roll.time_constant_s, roll.time_constant_std_s,
                                 _roll_time_constant_max(category, aircraft_class)))
-    if (spiral := modes.get("spiral")) is not None:
+    if (spiral := modes.get(ModeName.SPIRAL)) is not None:
         if spiral.time_to_double_s is not None:
             results.append(_minimum("spiral time to double [s]", spiral.time_to_double_s, spiral.time_to_double_std_s,
                                     _spiral_double_min(category, aircraft_class)))

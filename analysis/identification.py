@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, signal
 
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, signal_values
 
@@ -34,10 +35,10 @@ from sortie.trace import TIME_COLUMN, signal_values
 # angles and rates in radians, the airspeed in ft/s).
 LONGITUDINAL = {"inputs": {"elevator": "rad"},
                 "outputs": {"alpha": "rad", "q": "rad_sec", "theta": "rad", "airspeed": "fps"},
-                "modes": (("short period", "complex"), ("phugoid", "complex"))}
+                "modes": ((ModeName.SHORT_PERIOD, "complex"), (ModeName.PHUGOID, "complex"))}
 LATERAL = {"inputs": {"aileron": "rad", "rudder": "rad"},
            "outputs": {"beta": "rad", "p": "rad_sec", "r": "rad_sec", "phi": "rad"},
-           "modes": (("dutch roll", "complex"), ("roll", "real"), ("spiral", "real"))}
+           "modes": ((ModeName.DUTCH_ROLL, "complex"), (ModeName.ROLL, "real"), (ModeName.SPIRAL, "real"))}
 INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
 FAST_WINDOW_S = 20.0
 MIN_FREE_SAMPLES = 50
@@ -54,7 +55,7 @@ RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bo
 class ModeFit:
     """One identified mode with its standard errors (Cramér–Rao bounds)."""
 
-    name: str
+    name: ModeName
     kind: str  # "complex" | "real"
     eigenvalue_real: float  # [1/s]
     eigenvalue_imag: float  # [rad/s], >= 0
@@ -91,7 +92,7 @@ class ModeEstimate:
         for mode in self.modes:
             if mode.name == name:
                 return mode
-        raise KeyError(f"no mode {name!r}; identified: {', '.join(m.name for m in self.modes)}")
+        raise KeyError(f"no mode '{name}'; identified: {', '.join(m.name for m in self.modes)}")
 
     def to_dict(self) -> dict:
         data = asdict(self)

@@ -40,16 +40,9 @@ from typing import Any
 import numpy as np
 
 from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 
-SHORT_PERIOD = "short period"
-SHORT_PERIOD_REAL = "short period (real)"
-PHUGOID = "phugoid"
-DUTCH_ROLL = "dutch roll"
-LATERAL_PHUGOID = "lateral phugoid"
-ROLL = "roll"
-SPIRAL = "spiral"
-MODE_NAMES = (SHORT_PERIOD, SHORT_PERIOD_REAL, PHUGOID, DUTCH_ROLL, LATERAL_PHUGOID, ROLL, SPIRAL)
 OTHER_PREFIX = "other: "
 
 GROUPS = ("alpha_q", "u_theta", "h", "beta_r", "p", "phi", "position", "other")
@@ -78,7 +71,7 @@ STATE_GROUPS = {name: group for group, names in _NAMES_BY_GROUP.items() for name
 
 _REAL_TOLERANCE = 1e-12  # |imag| / max(1, |lambda|) below this counts as a real root
 _DOMINANT_SHARE = 0.8  # dominant states: the fewest whose shares reach this, at most three
-_ORDER = {name: i for i, name in enumerate(MODE_NAMES)}
+_ORDER = {name: i for i, name in enumerate(ModeName)}
 
 
 @dataclass(frozen=True)
@@ -91,7 +84,7 @@ class Mode:
     ``ln 2 / lambda``; for an unstable pair ``ln 2 / Re lambda``).
     """
 
-    name: str
+    name: ModeName | str  # "other: <dominant states>" when no mode fits
     eigenvalue: complex  # [1/s]
     eigenvalues: tuple[complex, ...]
     omega_n_rad_s: float | None
@@ -151,7 +144,7 @@ class ModeSet:
         for mode in self.modes:
             if mode.name == name:
                 return mode
-        raise KeyError(f"no {name!r} mode; modes found: {', '.join(self.names()) or 'none'}")
+        raise KeyError(f"no '{name}' mode; modes found: {', '.join(self.names()) or 'none'}")
 
     def all_by_name(self, name: str) -> tuple[Mode, ...]:
         """Every mode called ``name`` (possibly none)."""
@@ -298,10 +291,11 @@ def _assign_names(raw) -> list[str | None]:
         if len(pair) == 2:
             if axis == "lon":
                 fast, slow = g["alpha_q"], g["u_theta"] + g["h"]
-                name, score = (SHORT_PERIOD, fast) if fast >= slow else (PHUGOID, slow)
+                name, score = (ModeName.SHORT_PERIOD, fast) if fast >= slow else (ModeName.PHUGOID, slow)
             else:
                 dutch, roll_spiral = g["beta_r"], g["p"] + g["phi"]
-                name, score = (DUTCH_ROLL, dutch) if dutch >= roll_spiral else (LATERAL_PHUGOID, roll_spiral)
+                name, score = ((ModeName.DUTCH_ROLL, dutch) if dutch >= roll_spiral
+                               else (ModeName.LATERAL_PHUGOID, roll_spiral))
             claims.setdefault(name, []).append((score, i))
         elif axis == "lon":
             real_long.append(i)
@@ -310,24 +304,24 @@ def _assign_names(raw) -> list[str | None]:
     for name, claimants in claims.items():
         names[max(claimants)[1]] = name
 
-    if SHORT_PERIOD not in claims:
+    if ModeName.SHORT_PERIOD not in claims:
         for i in real_long:
             g = raw[i][3]
             if g["alpha_q"] >= g["u_theta"] + g["h"]:
-                names[i] = SHORT_PERIOD_REAL
+                names[i] = ModeName.SHORT_PERIOD_REAL
 
     def magnitude(i: int) -> float:
         return abs(raw[i][0])
 
     roll_candidates = [i for i in real_lat if raw[i][3]["p"] > raw[i][3]["phi"]]
-    if roll_candidates and ROLL not in claims:
+    if roll_candidates and ModeName.ROLL not in claims:
         roll = max(roll_candidates, key=lambda i: (raw[i][3]["p"], magnitude(i)))
-        names[roll] = ROLL
+        names[roll] = ModeName.ROLL
         real_lat.remove(roll)
     spiral_candidates = [i for i in real_lat if raw[i][3]["phi"] > raw[i][3]["p"]]
     if spiral_candidates:
         spiral = max(spiral_candidates, key=lambda i: (raw[i][3]["phi"], -magnitude(i)))
-        names[spiral] = SPIRAL
+        names[spiral] = ModeName.SPIRAL
     return names
 
 

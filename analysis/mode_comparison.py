@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 
 from sortie.analysis.identification import ModeEstimate
 from sortie.analysis.linear_modes import ModeSet
+from sortie.analysis.mode_names import ModeName
 
 # (quantity, ModeFit attribute, its standard error, linear Mode attribute)
 _QUANTITIES = (
@@ -20,7 +21,7 @@ _QUANTITIES = (
 class ModeDifference:
     """One quantity of one mode: fitted (with standard error), linearized, difference."""
 
-    mode: str
+    mode: ModeName
     quantity: str
     fitted: float
     fitted_std: float | None
@@ -43,7 +44,7 @@ class ModeComparison:
         for row in self.rows:
             if row.mode == mode and row.quantity == quantity:
                 return row
-        raise KeyError(f"no {quantity} of {mode!r} in the comparison")
+        raise KeyError(f"no {quantity} of '{mode}' in the comparison")
 
 
 def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> ModeComparison:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 
 #: A root is complex when |Im λ| > tolerance · |λ|: np.roots spreads a double real root into a
@@ -45,7 +46,7 @@ class SecondOrderMode:
     Attributes
     ----------
     name
-        ``"short period"``, ``"phugoid"`` or ``"dutch roll"``.
+        :class:`~sortie.analysis.mode_names.ModeName` ``SHORT_PERIOD``, ``PHUGOID`` or ``DUTCH_ROLL``.
     roots
         The factor's two roots λ [1/s]; a conjugate pair (positive imaginary part first) or, for
         an overdamped mode, two real roots (faster first).
@@ -65,7 +66,7 @@ class SecondOrderMode:
         ln 2/(−ζωn) [s] for an unstable mode; infinite otherwise.
     """
 
-    name: str
+    name: ModeName
     roots: tuple[complex, complex]
     omega_n: float
     zeta: float
@@ -76,7 +77,7 @@ class SecondOrderMode:
     time_to_double: float
 
     @classmethod
-    def from_roots(cls, name: str, first: complex, second: complex) -> SecondOrderMode:
+    def from_roots(cls, name: ModeName, first: complex, second: complex) -> SecondOrderMode:
         product = (first * second).real  # real for a conjugate pair or two real roots
         total = (first + second).real
         if product <= 0.0:
@@ -126,7 +127,7 @@ class FirstOrderMode:
     Attributes
     ----------
     name
-        ``"roll"`` or ``"spiral"``.
+        :class:`~sortie.analysis.mode_names.ModeName` ``ROLL`` or ``SPIRAL``.
     root
         λ [1/s].
     time_constant
@@ -139,7 +140,7 @@ class FirstOrderMode:
         ln 2/λ [s] when divergent (λ > 0); infinite otherwise.
     """
 
-    name: str
+    name: ModeName
     root: float
     time_constant: float
     stable: bool
@@ -147,7 +148,7 @@ class FirstOrderMode:
     time_to_double: float
 
     @classmethod
-    def from_root(cls, name: str, root: float) -> FirstOrderMode:
+    def from_root(cls, name: ModeName, root: float) -> FirstOrderMode:
         root = float(root)
         return cls(
             name=name, root=root, time_constant=1.0 / abs(root) if root != 0.0 else math.inf,
@@ -349,8 +350,8 @@ def factor_longitudinal_quartic(coefficients: Sequence[float],
     return LongitudinalModes(
         coefficients=tuple(float(c) for c in coefficients),
         roots=tuple(complex(r) for r in roots),
-        short_period=SecondOrderMode.from_roots("short period", *fast.roots),
-        phugoid=SecondOrderMode.from_roots("phugoid", *slow.roots),
+        short_period=SecondOrderMode.from_roots(ModeName.SHORT_PERIOD, *fast.roots),
+        phugoid=SecondOrderMode.from_roots(ModeName.PHUGOID, *slow.roots),
     )
 
 
@@ -384,7 +385,7 @@ def factor_lateral_quartic(coefficients: Sequence[float],
     return LateralModes(
         coefficients=tuple(float(c) for c in coefficients),
         roots=tuple(complex(r) for r in roots),
-        dutch_roll=SecondOrderMode.from_roots("dutch roll", *pairs[0]),
-        roll=FirstOrderMode.from_root("roll", roll),
-        spiral=FirstOrderMode.from_root("spiral", spiral),
+        dutch_roll=SecondOrderMode.from_roots(ModeName.DUTCH_ROLL, *pairs[0]),
+        roll=FirstOrderMode.from_root(ModeName.ROLL, roll),
+        spiral=FirstOrderMode.from_root(ModeName.SPIRAL, spiral),
     )

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from sortie.analysis.identification import identify_modes
+from sortie.analysis.mode_names import ModeName
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.trace import TIME_COLUMN
@@ -37,7 +38,7 @@ def main() -> None:
         (estimate,) = identify_modes(trace)
         fits.append(time.perf_counter() - started)
     fit_s = min(fits)
-    sp, ph = estimate.mode("short period"), estimate.mode("phugoid")
+    sp, ph = estimate.mode(ModeName.SHORT_PERIOD), estimate.mode(ModeName.PHUGOID)
     print(f"trace: {len(trace)} samples x {len(trace.columns) - 1} signals over {trace[TIME_COLUMN].iloc[-1]:.0f} s")
     print(f"fly (runner, no plot): {fly_s:.3f} s")
     print(f"identify (longitudinal): {fit_s:.3f} s  (target < 1 s); fit / fly = {fit_s / fly_s:.2f}")

@@ -10,18 +10,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from sortie.analysis.linear_model import LinearModel
-from sortie.analysis.linear_modes import (
-    DUTCH_ROLL,
-    LATERAL_PHUGOID,
-    PHUGOID,
-    ROLL,
-    SHORT_PERIOD,
-    SHORT_PERIOD_REAL,
-    SPIRAL,
-    TABLE_COLUMNS,
-    classify_modes,
-    mode_numbers,
-)
+from sortie.analysis.linear_modes import TABLE_COLUMNS, classify_modes, mode_numbers
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 
 U, ALPHA, Q, THETA = "velocities/u-fps", "aero/alpha-rad", "velocities/q-rad_sec", "attitude/theta-rad"
@@ -94,16 +84,17 @@ def airplane_blocks(sp=(3.0, 0.4), ph=(0.07, 0.05), dr=(1.2, 0.15), roll=-2.5, s
 @pytest.mark.parametrize("seed", range(6), ids=lambda s: f"seed{s}")
 def test_recovers_names_and_numbers_of_a_mixed_airplane(seed, coupling):
     modes = classify_modes(synthetic_model(airplane_blocks(), seed, coupling))
-    assert modes.names() == (SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL)  # complex pairs counted once
+    # complex pairs counted once
+    assert modes.names() == (ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL, ModeName.ROLL, ModeName.SPIRAL)
     assert modes.dropped_states == (PSI,)
-    sp, ph, dr = modes.by_name(SHORT_PERIOD), modes.by_name(PHUGOID), modes.by_name(DUTCH_ROLL)
+    sp, ph, dr = (modes.by_name(n) for n in (ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL))
     assert_allclose([sp.omega_n_rad_s, sp.zeta], [3.0, 0.4], rtol=RTOL)
     assert_allclose([ph.omega_n_rad_s, ph.zeta], [0.07, 0.05], rtol=RTOL)
     assert_allclose([dr.omega_n_rad_s, dr.zeta], [1.2, 0.15], rtol=RTOL)
     assert_allclose(sp.period_s, 2 * math.pi / (3.0 * math.sqrt(1 - 0.4**2)), rtol=RTOL)
-    assert_allclose(modes.by_name(ROLL).time_constant_s, 1 / 2.5, rtol=RTOL)
-    assert_allclose(modes.by_name(SPIRAL).time_constant_s, 1 / 0.01, rtol=RTOL)
-    assert modes.by_name(ROLL).period_s is None and modes.by_name(ROLL).zeta is None
+    assert_allclose(modes.by_name(ModeName.ROLL).time_constant_s, 1 / 2.5, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.SPIRAL).time_constant_s, 1 / 0.01, rtol=RTOL)
+    assert modes.by_name(ModeName.ROLL).period_s is None and modes.by_name(ModeName.ROLL).zeta is None
     assert sp.eigenvalue.imag > 0 and sp.eigenvalues[1] == sp.eigenvalue.conjugate()
     # the mode's own group carries most of its participation, and the shares sum to one
     assert sp.participation["alpha_q"] > 0.5 and ph.participation["u_theta"] > 0.5
@@ -117,10 +108,10 @@ def test_names_do_not_follow_magnitude_order():
     # |lambda| would swap them.
     blocks = airplane_blocks(sp=(0.9, 0.5), ph=(0.05, 0.1), dr=(2.5, 0.2), roll=-0.6, spiral=-0.3)
     modes = classify_modes(synthetic_model(blocks, seed=11))
-    assert_allclose(modes.by_name(SHORT_PERIOD).omega_n_rad_s, 0.9, rtol=RTOL)
-    assert_allclose(modes.by_name(DUTCH_ROLL).omega_n_rad_s, 2.5, rtol=RTOL)
-    assert_allclose(modes.by_name(ROLL).time_constant_s, 1 / 0.6, rtol=RTOL)
-    assert_allclose(modes.by_name(SPIRAL).time_constant_s, 1 / 0.3, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.SHORT_PERIOD).omega_n_rad_s, 0.9, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.DUTCH_ROLL).omega_n_rad_s, 2.5, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.ROLL).time_constant_s, 1 / 0.6, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.SPIRAL).time_constant_s, 1 / 0.3, rtol=RTOL)
 
 
 def test_lateral_quartic_with_equal_magnitudes():
@@ -130,10 +121,10 @@ def test_lateral_quartic_with_equal_magnitudes():
     lateral = model.subsystem((BETA, R, P, PHI))
     assert_allclose(np.poly(lateral.A), [1, 102, 202, 201, 100], rtol=1e-9)
     modes = classify_modes(model)
-    assert set(modes.names()) == {DUTCH_ROLL, ROLL, SPIRAL}
-    assert_allclose(modes.by_name(ROLL).eigenvalue, -100.0, rtol=RTOL)
-    assert_allclose(modes.by_name(SPIRAL).eigenvalue, -1.0, rtol=RTOL)
-    dr = modes.by_name(DUTCH_ROLL)
+    assert set(modes.names()) == {ModeName.DUTCH_ROLL, ModeName.ROLL, ModeName.SPIRAL}
+    assert_allclose(modes.by_name(ModeName.ROLL).eigenvalue, -100.0, rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.SPIRAL).eigenvalue, -1.0, rtol=RTOL)
+    dr = modes.by_name(ModeName.DUTCH_ROLL)
     assert_allclose([dr.omega_n_rad_s, dr.zeta], [1.0, 0.5], rtol=RTOL)
 
 
@@ -141,26 +132,27 @@ def test_short_period_split_into_two_real_roots():
     blocks = airplane_blocks()
     blocks[(ALPHA, Q)] = real_block(-4.0, -0.7)
     modes = classify_modes(synthetic_model(blocks, seed=5))
-    split = modes.all_by_name(SHORT_PERIOD_REAL)
+    split = modes.all_by_name(ModeName.SHORT_PERIOD_REAL)
     assert_allclose(sorted(m.eigenvalue.real for m in split), [-4.0, -0.7], rtol=RTOL)
-    assert_allclose(modes.by_name(SHORT_PERIOD_REAL).time_constant_s, 0.25, rtol=RTOL)  # the faster first
-    assert SHORT_PERIOD not in modes.names() and PHUGOID in modes.names()
+    assert_allclose(modes.by_name(ModeName.SHORT_PERIOD_REAL).time_constant_s, 0.25, rtol=RTOL)  # the faster first
+    assert ModeName.SHORT_PERIOD not in modes.names() and ModeName.PHUGOID in modes.names()
 
 
 def test_roll_spiral_coupling_is_a_lateral_phugoid():
     blocks = {(ALPHA, Q): pair_block(3.0, 0.4), (U, THETA): pair_block(0.07, 0.05),
               (BETA, R): pair_block(1.2, 0.15), (P, PHI): pair_block(0.6, 0.3)}
     modes = classify_modes(synthetic_model(blocks, seed=2))
-    assert set(modes.names()) == {SHORT_PERIOD, PHUGOID, DUTCH_ROLL, LATERAL_PHUGOID}
-    lp = modes.by_name(LATERAL_PHUGOID)
+    assert set(modes.names()) == {ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL,
+                                  ModeName.LATERAL_PHUGOID}
+    lp = modes.by_name(ModeName.LATERAL_PHUGOID)
     assert_allclose([lp.omega_n_rad_s, lp.zeta], [0.6, 0.3], rtol=RTOL)
     with pytest.raises(KeyError, match="modes found: short period"):
-        modes.by_name(ROLL)
+        modes.by_name(ModeName.ROLL)
 
 
 def test_divergent_spiral_time_to_double():
     modes = classify_modes(synthetic_model(airplane_blocks(spiral=0.02), seed=4))
-    spiral = modes.by_name(SPIRAL)
+    spiral = modes.by_name(ModeName.SPIRAL)
     assert spiral.time_constant_s is None
     assert_allclose(spiral.time_to_double_s, math.log(2) / 0.02, rtol=RTOL)
 
@@ -182,7 +174,7 @@ def test_group_override_names_states_the_table_does_not_know():
     model = LinearModel(A=A, B=np.zeros((2, 0)), C=np.zeros((0, 2)), D=np.zeros((0, 0)),
                         state_names=("a", "qq"), input_names=(), output_names=())
     assert classify_modes(model).names() == ("other: a, qq",)
-    assert classify_modes(model, groups={"a": "alpha_q", "qq": "alpha_q"}).names() == (SHORT_PERIOD,)
+    assert classify_modes(model, groups={"a": "alpha_q", "qq": "alpha_q"}).names() == (ModeName.SHORT_PERIOD,)
     with pytest.raises(AnalysisError, match="valid groups"):
         classify_modes(model, groups={"a": "fast"})
 
@@ -205,8 +197,8 @@ def test_worked_longitudinal_quartic():
     assert_allclose([ph["omega_n_rad_s"], ph["zeta"]], [0.0933, 0.0525], rtol=2e-3)
     blocks = airplane_blocks(sp=(sp["omega_n_rad_s"], sp["zeta"]), ph=(ph["omega_n_rad_s"], ph["zeta"]))
     modes = classify_modes(synthetic_model(blocks, seed=8))
-    assert_allclose(modes.by_name(SHORT_PERIOD).omega_n_rad_s, sp["omega_n_rad_s"], rtol=RTOL)
-    assert_allclose(modes.by_name(PHUGOID).zeta, ph["zeta"], rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.SHORT_PERIOD).omega_n_rad_s, sp["omega_n_rad_s"], rtol=RTOL)
+    assert_allclose(modes.by_name(ModeName.PHUGOID).zeta, ph["zeta"], rtol=RTOL)
 
 
 def test_mode_set_serialises_and_tabulates():
@@ -216,7 +208,7 @@ def test_mode_set_serialises_and_tabulates():
     assert_allclose(data["modes"][0]["eigenvalue"]["imag"], 3.0 * math.sqrt(1 - 0.16), rtol=RTOL)
     rows = modes.table()
     assert len(rows) == 5 and all(len(row) == len(TABLE_COLUMNS) for row in rows)
-    assert rows[0][0] == SHORT_PERIOD and rows[0][2] == "3" and rows[0][3] == "0.400"
+    assert rows[0][0] == ModeName.SHORT_PERIOD and rows[0][2] == "3" and rows[0][3] == "0.400"
     assert rows[3][5] == "0.4"  # roll time constant [s]
 
 

@@ -11,7 +11,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.signal import lsim
 
-from sortie.analysis.linear_modes import DUTCH_ROLL, PHUGOID, ROLL, SHORT_PERIOD, SPIRAL, classify_modes
+from sortie.analysis.linear_modes import classify_modes
+from sortie.analysis.mode_names import ModeName
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
@@ -65,18 +66,19 @@ def test_states_are_named_by_property_and_cover_the_modes(f18_model):
 
 def test_f18_modes(f18_model):
     modes = classify_modes(f18_model)
-    assert modes.names() == (SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL, "other: position/h-sl-ft")
+    assert modes.names() == (ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL, ModeName.ROLL, ModeName.SPIRAL,
+                             "other: position/h-sl-ft")
     assert modes.dropped_states == KINEMATIC
     # Measured (jsbsim 1.3.3): short period -0.5005 +- 0.9196j (wn 1.047 rad/s, zeta 0.478);
     # phugoid -0.01348 +- 0.1227j (period 51.2 s, zeta 0.109); Dutch roll -0.1405 +- 0.9502j
     # (wn 0.961, zeta 0.146); roll -2.285 (tau 0.438 s); spiral -0.00163 (tau 613 s); height
     # mode -0.00177. Reference ranges (aircraft-data.md): short period 0.8-1.3 / 0.4-0.6, phugoid
     # 40-65 s, Dutch roll 0.7-1.5 / 0.05-0.3. The bounds below are ~5 % around the measurement.
-    sp, ph, dr = modes.by_name(SHORT_PERIOD), modes.by_name(PHUGOID), modes.by_name(DUTCH_ROLL)
+    sp, ph, dr = (modes.by_name(n) for n in (ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL))
     assert 1.00 < sp.omega_n_rad_s < 1.10 and 0.45 < sp.zeta < 0.50
     assert 49.0 < ph.period_s < 54.0 and 0.09 < ph.zeta < 0.13
     assert 0.92 < dr.omega_n_rad_s < 1.00 and 0.13 < dr.zeta < 0.16
-    roll, spiral = modes.by_name(ROLL), modes.by_name(SPIRAL)
+    roll, spiral = modes.by_name(ModeName.ROLL), modes.by_name(ModeName.SPIRAL)
     assert not roll.is_complex and 0.41 < roll.time_constant_s < 0.46
     # the spiral root is tiny and sensitive (neutral-ish): real, stable, time constant of minutes
     assert not spiral.is_complex and 300.0 < spiral.time_constant_s < 1200.0
@@ -86,17 +88,18 @@ def test_f18_modes(f18_model):
 
 def test_pss_modes(pss_model):
     modes = classify_modes(pss_model)
-    assert set(modes.names()) >= {SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL}
+    assert set(modes.names()) >= {ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL, ModeName.ROLL,
+                                  ModeName.SPIRAL}
     # Measured (jsbsim 1.3.3, Mach 0.6, 25 000 ft): short period -1.321 +- 2.984j (wn 3.263,
     # zeta 0.405); phugoid period 84.5 s (zeta 0.082); Dutch roll -0.1696 +- 1.683j (wn 1.692,
     # zeta 0.100); roll -11.72 (tau 0.0853 s, the large C_l_delta_a / C_lp airplane); spiral
     # -0.01173 (tau 85 s). Bounds ~5 % around these.
-    sp, ph, dr = modes.by_name(SHORT_PERIOD), modes.by_name(PHUGOID), modes.by_name(DUTCH_ROLL)
+    sp, ph, dr = (modes.by_name(n) for n in (ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL))
     assert 3.10 < sp.omega_n_rad_s < 3.43 and 0.385 < sp.zeta < 0.425
     assert 80.0 < ph.period_s < 89.0
     assert 1.61 < dr.omega_n_rad_s < 1.78 and 0.09 < dr.zeta < 0.11
-    assert 0.081 < modes.by_name(ROLL).time_constant_s < 0.090
-    assert 70.0 < modes.by_name(SPIRAL).time_constant_s < 100.0
+    assert 0.081 < modes.by_name(ModeName.ROLL).time_constant_s < 0.090
+    assert 70.0 < modes.by_name(ModeName.SPIRAL).time_constant_s < 100.0
 
 
 def test_time_step_and_state_are_restored():
@@ -162,11 +165,12 @@ airspeed_kts = 100.0
     modes = classify_modes(linearize_scenario(scenario))
     # Measured: short period 6.65 rad/s / 0.606, phugoid 24.9 s / 0.103, Dutch roll 2.31 / 0.188,
     # roll tau 0.155 s, spiral tau 47.7 s; the engine's rpm state gives "other: Rpm0" (7.9 s).
-    assert set(modes.names()) >= {SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL}
-    assert 6.3 < modes.by_name(SHORT_PERIOD).omega_n_rad_s < 7.0
-    assert 23.5 < modes.by_name(PHUGOID).period_s < 26.5
-    assert 2.2 < modes.by_name(DUTCH_ROLL).omega_n_rad_s < 2.45
-    assert 0.14 < modes.by_name(ROLL).time_constant_s < 0.17
+    assert set(modes.names()) >= {ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL, ModeName.ROLL,
+                                  ModeName.SPIRAL}
+    assert 6.3 < modes.by_name(ModeName.SHORT_PERIOD).omega_n_rad_s < 7.0
+    assert 23.5 < modes.by_name(ModeName.PHUGOID).period_s < 26.5
+    assert 2.2 < modes.by_name(ModeName.DUTCH_ROLL).omega_n_rad_s < 2.45
+    assert 0.14 < modes.by_name(ModeName.ROLL).time_constant_s < 0.17
     assert modes.condition["aircraft"] == "c172p"
 
 
@@ -175,7 +179,7 @@ def test_cli_json(capsys):
     data = json.loads(capsys.readouterr().out)  # nothing but JSON on stdout
     assert len(data["model"]["A"]) == 12 and data["model"]["state_names"][1] == "aero/alpha-rad"
     names = [m["name"] for m in data["modes"]["modes"]]
-    assert names[:5] == [SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL]
+    assert names[:5] == [ModeName.SHORT_PERIOD, ModeName.PHUGOID, ModeName.DUTCH_ROLL, ModeName.ROLL, ModeName.SPIRAL]
     sp = data["modes"]["modes"][0]
     assert 1.00 < sp["omega_n_rad_s"] < 1.10
     assert math.isclose(sp["eigenvalue"]["real"], -sp["zeta"] * sp["omega_n_rad_s"], rel_tol=1e-12)
