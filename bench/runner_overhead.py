@@ -17,7 +17,7 @@ from pathlib import Path
 
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.loop import apply_initial_condition
-from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
 
@@ -30,7 +30,7 @@ def bare_loop_s(scenario) -> float:
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
-    trim_fdm(fdm, TRIM_MODE_NAMES[scenario.trim], model.name, "bench")
+    trim_fdm(fdm, scenario.trim, model.name, "bench")
     run = fdm.run
     started = time.perf_counter()
     for _ in range(round(scenario.duration_s * scenario.rate_hz)):

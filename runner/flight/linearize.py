@@ -17,7 +17,7 @@ from sortie.runner.flight.fdm import (
 )
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import load_stores, plan_stores
-from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.scenario.model import Scenario
 
 # FGLinearization's state and input names -> (the JSBSim property each is, the unit it reports).
@@ -71,8 +71,7 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
     load_stores(fdm, plan_stores(scenario, model))  # linearized as it trims: carrying its stores
-    mode = TRIM_MODE_NAMES[scenario.trim]
-    trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    trim = trim_fdm(fdm, scenario.trim, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
     condition = {
         "scenario_name": scenario.name,
         "scenario_path": str(scenario.source_path) if scenario.source_path else None,

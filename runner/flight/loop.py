@@ -19,7 +19,6 @@ from sortie.runner.flight.inputs import input_offset
 from sortie.runner.flight.interrupts import check_interrupt
 from sortie.runner.flight.trim import (
     THRUST_SCALE_PROPERTY,
-    TRIM_MODE_NAMES,
     start_engines,
     trim_fdm,
 )
@@ -65,9 +64,8 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     apply_initial_condition(fdm, scenario, model)
     if stores is not None:
         stores.load()  # the carrier trims with its stores
-    mode = TRIM_MODE_NAMES[scenario.trim]
     condition = f"the initial condition of {scenario.source_path or scenario.name}"
-    record.trim = trim_fdm(fdm, mode, model.name, condition).to_dict()
+    record.trim = trim_fdm(fdm, scenario.trim, model.name, condition).to_dict()
     clock.start()  # scenario time counts from the trim
     record.events.append(EventRecord("trim", 0.0, scenario.trim))
     record.write(run_dir)

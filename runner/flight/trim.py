@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import enum
 from dataclasses import asdict, dataclass, field
+from types import MappingProxyType
 
 import jsbsim
 
@@ -14,29 +14,18 @@ from sortie.runner.flight.fdm import (
     create_fdm,
     resolve_aircraft,
 )
+from sortie.runner.scenario.model import TrimMode
 
-
-class TrimMode(enum.Enum):
-    """JSBSim trim modes (values are ``FGTrim`` mode numbers); ``NONE`` skips trimming."""
-
-    LONGITUDINAL = 0
-    FULL = 1
-    GROUND = 2
-    PULLUP = 3
-    TURN = 5
-    NONE = -1
-
-
-# Names the scenario file and the CLI use; "level" is JSBSim's full trim with zero climb angle.
-TRIM_MODE_NAMES = {
-    "level": TrimMode.FULL,
-    "full": TrimMode.FULL,
-    "longitudinal": TrimMode.LONGITUDINAL,
-    "ground": TrimMode.GROUND,
-    "pullup": TrimMode.PULLUP,
-    "turn": TrimMode.TURN,
-    "none": TrimMode.NONE,
-}
+# What JSBSim's FGTrim does for each trim mode: (its mode number, its name); NONE skips trimming.
+_FGTRIM = MappingProxyType({
+    TrimMode.LEVEL: (1, "full"),  # the full trim; level from the initial condition's zero climb angle
+    TrimMode.FULL: (1, "full"),
+    TrimMode.LONGITUDINAL: (0, "longitudinal"),
+    TrimMode.GROUND: (2, "ground"),
+    TrimMode.PULLUP: (3, "pullup"),
+    TrimMode.TURN: (5, "turn"),
+    TrimMode.NONE: (None, "none"),
+})
 
 STATE_PROPERTIES = {
     "alpha_deg": "aero/alpha-deg",
@@ -102,7 +91,7 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
     fdm
         Instance whose initial condition is set and applied (``run_ic`` done).
     mode
-        JSBSim trim mode.
+        Trim mode (a scenario's ``trim``).
     aircraft, condition
         Names used in the result and in error messages.
 
@@ -111,18 +100,19 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
     TrimError
         The trimmer did not converge; the message says which controls saturated.
     """
+    mode = TrimMode(mode)
     if mode is not TrimMode.NONE:
         # before the trimmer moves the state: an airborne trim with the wheels on the ground
         wheels_down = mode is not TrimMode.GROUND and _has(fdm, "gear/wow") and fdm["gear/wow"] > 0.0
         agl_ft = fdm["position/h-agl-ft"]
         with captured_native_output() as jsbsim_words:
             try:
-                fdm.do_trim(mode.value)
+                fdm.do_trim(_FGTRIM[mode][0])
                 failed = False
             except jsbsim.TrimFailureError:
                 failed = True
         if failed and wheels_down:
-            raise TrimError(f"{aircraft}: no {mode.name.lower()} trim at {condition}: the wheels are on the ground "
+            raise TrimError(f"{aircraft}: no {_FGTRIM[mode][1]} trim at {condition}: the wheels are on the ground "
                             f"there (CG {agl_ft:.1f} ft above the terrain): trim higher, or on the ground "
                             f"(trim = \"ground\")")
         if failed:
@@ -134,7 +124,7 @@ def read_trim_result(fdm: jsbsim.FGFDMExec, aircraft: str, mode: TrimMode) -> Tr
     """The current state, commands, surfaces and accelerations of ``fdm``."""
     return TrimResult(
         aircraft=aircraft,
-        mode=mode.name.lower(),
+        mode=_FGTRIM[TrimMode(mode)][1],  # JSBSim's name: a level trim is its full trim
         state={key: fdm[prop] for key, prop in STATE_PROPERTIES.items()},
         commands={prop: fdm[prop] for prop in COMMAND_PROPERTIES if _has(fdm, prop)},
         surfaces={prop: fdm[prop] for prop in SURFACE_PROPERTIES if _has(fdm, prop)},
@@ -165,7 +155,7 @@ def trim_aircraft(
     heading_deg
         True heading [deg].
     mode
-        JSBSim trim mode.
+        Trim mode.
     """
     model = resolve_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
     fdm = create_fdm(model)
@@ -205,7 +195,7 @@ def _explain_failure(
                 f"no control saturated (last iterate alpha = {alpha_deg:.1f} deg): the condition may be "
                 f"beyond maximum lift or outside the model's data"
             )
-    return f"{aircraft}: no {mode.name.lower()} trim at {condition}: {'; '.join(reasons)}."
+    return f"{aircraft}: no {_FGTRIM[mode][1]} trim at {condition}: {'; '.join(reasons)}."
 
 
 def _throttle_needed(fdm: jsbsim.FGFDMExec, mode: TrimMode) -> float | None:
@@ -217,7 +207,7 @@ def _throttle_needed(fdm: jsbsim.FGFDMExec, mode: TrimMode) -> float | None:
     try:
         fdm.run_ic()
         with captured_native_output():
-            fdm.do_trim(mode.value)
+            fdm.do_trim(_FGTRIM[mode][0])
         return fdm["fcs/throttle-cmd-norm"] * DIAGNOSTIC_THRUST_SCALE
     except jsbsim.TrimFailureError:
         return None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import enum
 import hashlib
 import math
 from collections.abc import Mapping
@@ -32,7 +33,23 @@ INTEGRATOR_KEYS = ("rotational", "translational", "rotational_position", "transl
 DEFAULT_INTEGRATORS = MappingProxyType(
     {"rotational": "adams-bashforth-2", "translational": "adams-bashforth-2"}
 )
-TRIM_NAMES = ("level", "full", "longitudinal", "ground", "turn", "pullup", "none")
+
+
+class TrimMode(enum.StrEnum):
+    """How a scenario is trimmed before it flies; the values are the scenario file's ``trim`` strings."""
+
+    LEVEL = "level"  # JSBSim's full trim (the initial condition's zero climb angle makes it level)
+    FULL = "full"
+    LONGITUDINAL = "longitudinal"
+    GROUND = "ground"
+    TURN = "turn"
+    PULLUP = "pullup"
+    NONE = "none"  # fly from the initial condition as given
+
+    def __repr__(self) -> str:
+        return repr(self.value)  # as the plain string: messages that list the choices keep today's text
+
+
 CHANNEL_TARGETS = {
     "elevator": "fcs/elevator-cmd-norm",
     "aileron": "fcs/aileron-cmd-norm",
@@ -192,7 +209,7 @@ class Scenario:
     rate_hz: float = 120.0  # integration rate [Hz]
     integrators: Mapping[str, str] = field(default_factory=lambda: DEFAULT_INTEGRATORS)
     initial: InitialCondition
-    trim: str = "level"  # one of TRIM_NAMES
+    trim: TrimMode = TrimMode.LEVEL
     baseline_run: bool = False  # also fly a companion run without the inputs (for drift removal)
     log: LogSpec
     inputs: tuple[InputSignal, ...] = ()

@@ -28,7 +28,6 @@ from sortie.runner.scenario.model import (
     KTS_TO_FPS,
     SHAPES,
     SURFACE_CHANNELS,
-    TRIM_NAMES,
     Condition,
     Controller,
     Event,
@@ -40,6 +39,7 @@ from sortie.runner.scenario.model import (
     StopConditions,
     Store,
     StoreTarget,
+    TrimMode,
 )
 from sortie.runner.scenario.pilot_models import (
     COMMANDS,
@@ -335,7 +335,7 @@ class _Parser:
         duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)
         rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=0.0, low_open=True)
         integrators = self.integrators(head)
-        trim = self.choice(head, "trim", "scenario", TRIM_NAMES, "level")
+        trim = TrimMode(self.choice(head, "trim", "scenario", TrimMode, TrimMode.LEVEL))
         baseline_run = self.boolean(head, "baseline_run", "scenario", False)
 
         initial = self.initial(data["initial"])

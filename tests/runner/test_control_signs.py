@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from sortie.runner.flight.fdm import create_fdm
-from sortie.runner.flight.trim import TrimMode, start_engines, trim_fdm
+from sortie.runner.flight.trim import start_engines, trim_fdm
+from sortie.runner.scenario.model import TrimMode
 
 CONDITIONS = {"f18": (0.3, 5000.0), "pss": (0.6, 25000.0)}
 RATE_HZ = 120.0

@@ -18,7 +18,7 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.linearize import linearize_fdm, linearize_scenario
 from sortie.runner.flight.loop import apply_initial_condition
-from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -42,7 +42,7 @@ def _trimmed_fdm(scenario_path: Path):
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
-    trim_fdm(fdm, TRIM_MODE_NAMES[scenario.trim], model.name, "test")
+    trim_fdm(fdm, scenario.trim, model.name, "test")
     return fdm, scenario
 
 
