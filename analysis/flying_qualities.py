@@ -13,12 +13,14 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from sortie.analysis.identification import ModeEstimate, trace_signal
+from sortie.analysis.identification import ModeEstimate
+from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN, signal_values
+from sortie.units import FT, G0
 
 CLASSES = ("I", "II-C", "II-L", "III", "IV")
 CATEGORIES = ("A", "B", "C")
-G_FT_S2 = 32.174049
 INDETERMINATE_WITHIN_STD = 2.0
 
 # Level -> (low, high) per category; ``None`` is open.
@@ -115,24 +117,24 @@ def grade_flying_qualities(
         raise AnalysisError(f"flight-phase category {category!r}; expected one of {', '.join(CATEGORIES)}")
     modes = {m.name: m for e in estimates for m in e.modes if m.excited}
     results = []
-    if (sp := modes.get("short period")) is not None:
+    if (sp := modes.get(ModeName.SHORT_PERIOD)) is not None:
         results.append(_banded("short-period damping", sp.zeta, sp.zeta_std, _SHORT_PERIOD_ZETA[category]))
         if n_alpha_g_per_rad is not None:
             results.append(_cap(sp, n_alpha_g_per_rad, category))
-    if (ph := modes.get("phugoid")) is not None:
+    if (ph := modes.get(ModeName.PHUGOID)) is not None:
         results.append(_minimum("phugoid damping", ph.zeta, ph.zeta_std, _PHUGOID_ZETA_MIN + (-math.inf,),
                                 note="Level 3: time to double >= 55 s" if ph.zeta < 0 else ""))
-    if (dr := modes.get("dutch roll")) is not None:
+    if (dr := modes.get(ModeName.DUTCH_ROLL)) is not None:
         minimums = _dutch_roll_minimums(category, aircraft_class)
         zeta_wn = dr.zeta * dr.omega_n_rad_s
         zeta_wn_std = _product_std(dr.zeta, dr.zeta_std, dr.omega_n_rad_s, dr.omega_n_std_rad_s)
         results.append(_minimum("Dutch roll damping", dr.zeta, dr.zeta_std, tuple(m[0] for m in minimums)))
         results.append(_minimum("Dutch roll zeta*omega_n [rad/s]", zeta_wn, zeta_wn_std, tuple(m[1] for m in minimums)))
         results.append(_minimum("Dutch roll omega_n [rad/s]", dr.omega_n_rad_s, dr.omega_n_std_rad_s, tuple(m[2] for m in minimums)))
-    if (roll := modes.get("roll")) is not None and roll.time_constant_s is not None:
+    if (roll := modes.get(ModeName.ROLL)) is not None and roll.time_constant_s is not None:
         results.append(_maximum("roll time constant [s]", roll.time_constant_s, roll.time_constant_std_s,
                                 _roll_time_constant_max(category, aircraft_class)))
-    if (spiral := modes.get("spiral")) is not None:
+    if (spiral := modes.get(ModeName.SPIRAL)) is not None:
         if spiral.time_to_double_s is not None:
             results.append(_minimum("spiral time to double [s]", spiral.time_to_double_s, spiral.time_to_double_std_s,
                                     _spiral_double_min(category, aircraft_class)))
@@ -149,17 +151,17 @@ def estimate_n_alpha(trace: pd.DataFrame, window_s: float = 10.0) -> tuple[float
     path, dn = V/g (q - d(alpha)/dt). Regressed on alpha, the elevator and the relative speed
     change together over ``window_s`` after the input starts.
     """
-    time_s = trace["time_s"].to_numpy(dtype=float)
-    alpha = trace_signal(trace, "alpha", required=True)
-    elevator = trace_signal(trace, "elevator", required=True)
+    time_s = trace[TIME_COLUMN].to_numpy(dtype=float)
+    alpha = signal_values(trace, "alpha", "rad")
+    elevator = signal_values(trace, "elevator", "rad")
     start = int(np.argmax(np.abs(elevator - elevator[0]) > 1e-5))
     stop = start + int(window_s / np.median(np.diff(time_s)))
-    speed_ft_s = trace_signal(trace, "airspeed", required=True)
+    speed_ft_s = signal_values(trace, "airspeed", "fps")
     if "accelerations/Nz" in trace.columns:
         dn = trace["accelerations/Nz"].to_numpy(dtype=float)
     else:
-        q = trace_signal(trace, "q", required=True)
-        dn = speed_ft_s / G_FT_S2 * (q - np.gradient(alpha, time_s))
+        q = signal_values(trace, "q", "rad_sec")
+        dn = speed_ft_s * FT / G0 * (q - np.gradient(alpha, time_s))
     # the surface and the speed change lift too: regress on alpha, surface and speed together
     x = np.column_stack([alpha[start:stop] - alpha[0], elevator[start:stop] - elevator[0],
                          speed_ft_s[start:stop] / speed_ft_s[0] - 1.0, np.ones(stop - start)])

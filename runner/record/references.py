@@ -46,6 +46,7 @@ from sortie.errors import AnalysisError
 from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_json, write_parquet
 from sortie.provenance import Provenance
 from sortie.runner.scenario.model import Scenario
+from sortie.trace import TIME_COLUMN
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES_DIR = ROOT / "references"
@@ -320,8 +321,8 @@ def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES
     trace = result.trace
     meta = ReferenceMeta(
         scenario=scenario.name, origin="sortie", provenance=record.provenance,
-        signals=tuple(c for c in trace.columns if c != "time_s"),
-        samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
+        signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
+        samples=len(trace), start_s=float(trace[TIME_COLUMN].iloc[0]), end_s=float(trace[TIME_COLUMN].iloc[-1]),
         scenario_file=_relative(scenario.source_path),
         aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
         run_status=record.status, stop_reason=record.stop_reason,
@@ -341,8 +342,8 @@ def import_reference(name: str, csv_path: Path | str, mapping: Mapping[str, str]
     trace = import_csv_reference(csv_path, mapping, units, time_column)
     meta = ReferenceMeta(
         scenario=name, origin="imported", provenance=Provenance.capture(with_jsbsim=False),
-        signals=tuple(c for c in trace.columns if c != "time_s"),
-        samples=len(trace), start_s=float(trace["time_s"].iloc[0]), end_s=float(trace["time_s"].iloc[-1]),
+        signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
+        samples=len(trace), start_s=float(trace[TIME_COLUMN].iloc[0]), end_s=float(trace[TIME_COLUMN].iloc[-1]),
         source=str(Path(csv_path)),
         import_mapping={"time_column": time_column, "columns": dict(mapping), "units": dict(units or {})},
     )
@@ -501,7 +502,7 @@ def write_check_outputs(report: RegressionReport, obtained: pd.DataFrame, refere
         tolerances = manifest.tolerances_for(report.scenario)
         wrap = set(manifest.wrap_angles_for(report.scenario))
         for row in report.rows:
-            if row.passed or row.signal == "time_s" or row.signal not in reference.trace.columns \
+            if row.passed or row.signal == TIME_COLUMN or row.signal not in reference.trace.columns \
                     or row.signal not in obtained.columns:
                 continue
             aligned = align_signal(obtained, reference.trace, row.signal, tolerances.for_signal(row.signal),
@@ -626,7 +627,7 @@ def parse_column_maps(items: Iterable[str], base: ColumnMapping | None = None) -
         if not equals or not column or not target:
             raise AnalysisError(f"--map {item!r}: expected COLUMN=PROPERTY or COLUMN=PROPERTY:CONVERSION "
                                 f"(e.g. 'alpha_rad=aero/alpha-deg:rad->deg', 'Time=time_s')")
-        if target == "time_s":
+        if target == TIME_COLUMN:
             time_column = column
         else:
             columns[column] = target

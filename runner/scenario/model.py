@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -10,8 +11,11 @@ from types import MappingProxyType
 
 from sortie.io import jsonable
 from sortie.provenance import text_hash
+from sortie.units import FT, KT
 
-KTS_TO_FPS = 1.6878098571  # 1 kt in ft/s
+# A scenario's airspeed_kts in ft/s: the knot (KT / FT) to ten decimals, as the shipped references were
+# flown. The exact factor is 7e-13 larger, and that moves f18-landing's rollout past its tolerances.
+KTS_TO_FPS = round(KT / FT, 10)
 
 # JSBSim's simulation/integrator/{rate,position}/{rotational,translational} codes (0 = none).
 INTEGRATOR_CODES = {
@@ -28,7 +32,23 @@ INTEGRATOR_KEYS = ("rotational", "translational", "rotational_position", "transl
 DEFAULT_INTEGRATORS = MappingProxyType(
     {"rotational": "adams-bashforth-2", "translational": "adams-bashforth-2"}
 )
-TRIM_NAMES = ("level", "full", "longitudinal", "ground", "turn", "pullup", "none")
+
+
+class TrimMode(enum.StrEnum):
+    """How a scenario is trimmed before it flies; the values are the scenario file's ``trim`` strings."""
+
+    LEVEL = "level"  # JSBSim's full trim (the initial condition's zero climb angle makes it level)
+    FULL = "full"
+    LONGITUDINAL = "longitudinal"
+    GROUND = "ground"
+    TURN = "turn"
+    PULLUP = "pullup"
+    NONE = "none"  # fly from the initial condition as given
+
+    def __repr__(self) -> str:
+        return repr(self.value)  # as the plain string: messages that list the choices keep today's text
+
+
 CHANNEL_TARGETS = {
     "elevator": "fcs/elevator-cmd-norm",
     "aileron": "fcs/aileron-cmd-norm",
@@ -188,7 +208,7 @@ class Scenario:
     rate_hz: float = 120.0  # integration rate [Hz]
     integrators: Mapping[str, str] = field(default_factory=lambda: DEFAULT_INTEGRATORS)
     initial: InitialCondition
-    trim: str = "level"  # one of TRIM_NAMES
+    trim: TrimMode = TrimMode.LEVEL
     baseline_run: bool = False  # also fly a companion run without the inputs (for drift removal)
     log: LogSpec
     inputs: tuple[InputSignal, ...] = ()

@@ -37,6 +37,7 @@ import pandas as pd
 from sortie.errors import ScenarioError, SweepError
 from sortie.io import write_json, write_parquet, write_text
 from sortie.provenance import Provenance
+from sortie.trace import TIME_COLUMN
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -669,7 +670,7 @@ def _collect(spec: str, context: _CaseContext) -> float:
         event, _, name = rest.rpartition(":")
         t = context.event_time_s(event)
         series = context.signal(name)
-        return math.nan if math.isnan(t) else float(np.interp(t, context.trace["time_s"], series))
+        return math.nan if math.isnan(t) else float(np.interp(t, context.trace[TIME_COLUMN], series))
     values = context.signal(rest).to_numpy(dtype=float)
     if values.size == 0:
         return math.nan
