@@ -8,11 +8,9 @@ what was expected.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import re
-import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -47,7 +45,7 @@ from sortie.runner.scenario.pilot_models import (
     DEFAULT_GAINS,
     TARGET_UNITS,
 )
-from sortie.schema import quote_key
+from sortie.schema import Reader, join_names, key_path, parse_toml, quote_key, read_toml, show_value
 
 # Valid keys per table: name -> required.
 _TOP_KEYS = {
@@ -95,8 +93,6 @@ _INPUT_KEYS = tuple(dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(),
 # A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
 _PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
 _CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
-_STORE_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")  # a store's name is a folder name
-_MISSING = object()
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -113,16 +109,8 @@ def load_scenario(path: str | Path) -> Scenario:
         The file cannot be read, is not TOML, or has an unknown, missing, ill-typed or
         inconsistent key; the message names the file, the key path, the value and what was expected.
     """
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read the scenario file ({exc.strerror or exc})") from None
-    return _parse(text, str(path), path)
+    text, data = read_toml(path, ScenarioError, "scenario file")
+    return _Parser(str(path)).scenario(data, text, Path(path))
 
 
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:
@@ -133,157 +121,18 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     ScenarioError
         As :func:`load_scenario`.
     """
-    return _parse(text, source, None)
-
-
-def _parse(text: str, source: str, source_path: Path | None) -> Scenario:
     if not isinstance(text, str):
         raise ScenarioError(f"{source}: expected the scenario as text, got {type(text).__name__}")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML ({exc})") from None
-    except RecursionError:
-        raise ScenarioError(f"{source}: not valid TOML (nested too deeply)") from None
-    return _Parser(source).scenario(data, text, source_path)
+    return _Parser(source).scenario(parse_toml(text, source, ScenarioError), text, None)
 
 
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
-def _join(names: Iterable[str]) -> str:
-    return ", ".join(repr(n) for n in names)
-
-
-class _Parser:
+class _Parser(Reader):
     """Reads the TOML data of one scenario; every check raises ScenarioError naming ``source``."""
 
     def __init__(self, source: str) -> None:
-        self.source = source
+        super().__init__(source, ScenarioError)
 
-    # -- generic checks ------------------------------------------------------------------------
-
-    def fail(self, where: str, message: str) -> ScenarioError:
-        return ScenarioError(f"{self.source}: {where}: {message}")
-
-    def bad_value(self, where: str, value: Any, problem: str, expected: str) -> ScenarioError:
-        return self.fail(where, f"value {_show(value)} {problem}; expected {expected}")
-
-    def table(self, value: Any, where: str, keys: Mapping[str, bool], label: str) -> dict[str, Any]:
-        """Check ``value`` is a table with only ``keys`` (name -> required) and all required ones."""
-        if not isinstance(value, dict):
-            raise self.bad_value(where, value, "is not a table", f"a table with keys {', '.join(keys)}")
-        for key, item in value.items():
-            if key not in keys:
-                near = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
-                hint = f"did you mean {near[0]!r}? " if near else ""
-                raise self.fail(
-                    self.path(where, key),
-                    f"unknown key {key!r} (value {_show(item)}); {hint}valid keys in {label}: {', '.join(keys)}",
-                )
-        for key, required in keys.items():
-            if required and key not in value:
-                raise self.fail(self.path(where, key), f"missing required key {key!r} in {label}")
-        return value
-
-    @staticmethod
-    def path(where: str, key: str) -> str:
-        key = quote_key(key)
-        return f"{where}.{key}" if where else key
-
-    def number(
-        self,
-        table: Mapping[str, Any],
-        key: str,
-        where: str,
-        default: Any = _MISSING,
-        *,
-        low: float | None = None,
-        high: float | None = None,
-        low_open: bool = False,
-        allow_inf: bool = False,
-    ) -> Any:
-        """A number from ``table[key]`` (ints become floats), or ``default`` when absent."""
-        if key not in table:
-            if default is _MISSING:
-                raise self.fail(self.path(where, key), f"missing required key {key!r}")
-            return default
-        return self.as_number(table[key], self.path(where, key), low=low, high=high, low_open=low_open,
-                              allow_inf=allow_inf)
-
-    def as_number(
-        self,
-        value: Any,
-        where: str,
-        *,
-        low: float | None = None,
-        high: float | None = None,
-        low_open: bool = False,
-        allow_inf: bool = False,
-    ) -> float:
-        expected = "a finite number" if not allow_inf else "a number (inf allowed)"
-        if low is not None and high is not None:
-            expected += f" in {'(' if low_open else '['}{low:g}, {high:g}]"
-        elif low is not None:
-            expected += f" {'>' if low_open else '>='} {low:g}"
-        elif high is not None:
-            expected += f" <= {high:g}"
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            kind = "is a boolean, not a number" if isinstance(value, bool) else "is not a number"
-            raise self.bad_value(where, value, kind, expected)
-        try:
-            number = float(value)
-        except OverflowError:
-            raise self.bad_value(where, value, "is too large", expected) from None
-        if math.isnan(number) or (math.isinf(number) and not allow_inf):
-            raise self.bad_value(where, value, "is not finite", expected)
-        if low is not None and (number < low or (low_open and number == low)):
-            raise self.bad_value(where, value, "is out of range", expected)
-        if high is not None and number > high:
-            raise self.bad_value(where, value, "is out of range", expected)
-        return number
-
-    def string(self, table: Mapping[str, Any], key: str, where: str, default: Any = _MISSING,
-               *, non_empty: bool = True) -> Any:
-        if key not in table:
-            if default is _MISSING:
-                raise self.fail(self.path(where, key), f"missing required key {key!r}")
-            return default
-        value = table[key]
-        where = self.path(where, key)
-        if not isinstance(value, str):
-            raise self.bad_value(where, value, "is not a string", "a string")
-        if non_empty and not value.strip():
-            raise self.bad_value(where, value, "is empty", "a non-empty string")
-        return value
-
-    def choice(self, table: Mapping[str, Any], key: str, where: str, choices: Iterable[str],
-               default: Any = _MISSING) -> Any:
-        choices = tuple(choices)
-        if key not in table:
-            if default is _MISSING:
-                raise self.fail(self.path(where, key), f"missing required key {key!r}; one of {_join(choices)}")
-            return default
-        value = table[key]
-        if not isinstance(value, str) or value not in choices:
-            raise self.bad_value(self.path(where, key), value, "is not a valid choice", f"one of {_join(choices)}")
-        return value
-
-    def boolean(self, table: Mapping[str, Any], key: str, where: str, default: bool) -> bool:
-        if key not in table:
-            return default
-        value = table[key]
-        if not isinstance(value, bool):
-            raise self.bad_value(self.path(where, key), value, "is not a boolean", "true or false")
-        return value
-
-    def array(self, table: Mapping[str, Any], key: str, where: str) -> list[Any]:
-        value = table.get(key, [])
-        if not isinstance(value, list):
-            raise self.bad_value(self.path(where, key), value, "is not an array", "an array [...]")
-        return value
+    # -- scenario-specific values --------------------------------------------------------------
 
     def property_name(self, value: Any, where: str) -> str:
         if not isinstance(value, str):
@@ -295,34 +144,20 @@ class _Parser:
 
     def property_names(self, table: Mapping[str, Any], key: str, where: str) -> tuple[str, ...]:
         items = self.array(table, key, where)
-        where = self.path(where, key)
+        where = key_path(where, key)
         return tuple(self.property_name(item, f"{where}[{i}]") for i, item in enumerate(items))
 
     def property_values(self, table: Mapping[str, Any], key: str, where: str) -> Mapping[str, float]:
         if key not in table:
             return MappingProxyType({})
-        where = self.path(where, key)
-        value = table[key]
-        if not isinstance(value, dict):
-            raise self.bad_value(where, value, "is not a table", 'a table of property = number, e.g. { "ic/phi-deg" = 0.0 }')
+        where = key_path(where, key)
+        value = self.mapping(table[key], where, 'a table of property = number, e.g. { "ic/phi-deg" = 0.0 }')
         result = {}
         for prop, number in value.items():
-            item_where = self.path(where, prop)
+            item_where = key_path(where, prop)
             self.property_name(prop, item_where)
             result[prop] = self.as_number(number, item_where)
         return MappingProxyType(result)
-
-    def exactly_one(self, table: Mapping[str, Any], keys: tuple[str, ...], where: str,
-                    required: bool = True) -> str | None:
-        given = [k for k in keys if k in table]
-        if len(given) > 1:
-            shown = ", ".join(f"{k} = {_show(table[k])}" for k in given)
-            raise self.fail(where, f"give exactly one of {', '.join(keys)}; got {shown}")
-        if not given:
-            if required:
-                raise self.fail(where, f"missing key: give exactly one of {', '.join(keys)}")
-            return None
-        return given[0]
 
     # -- sections ------------------------------------------------------------------------------
 
@@ -427,12 +262,9 @@ class _Parser:
         alpha_range: tuple[float, float] | None = None
         if "alpha_range_deg" in table:
             pair = table["alpha_range_deg"]
-            pair_where = "stop.alpha_range_deg"
-            if not isinstance(pair, list) or len(pair) != 2:
-                raise self.bad_value(pair_where, pair, "is not a pair", "[low, high] in degrees, low < high")
-            low, high = (self.as_number(v, f"{pair_where}[{i}]") for i, v in enumerate(pair))
+            low, high = self.numbers(pair, "stop.alpha_range_deg", 2, "[low, high] in degrees, low < high")
             if not low < high:
-                raise self.bad_value(pair_where, pair, "is not increasing", "[low, high] with low < high")
+                raise self.bad_value("stop.alpha_range_deg", pair, "is not increasing", "[low, high] with low < high")
             alpha_range = (low, high)
         return StopConditions(
             ground_contact=self.boolean(table, "ground_contact", where, True),
@@ -463,7 +295,7 @@ class _Parser:
             names = [e.name for e in events]
             if release not in names:
                 raise self.bad_value(f"{where}.brake_release_event", release, "names no event",
-                                     f"one of the event names {_join(names) or '(none defined)'}")
+                                     f"one of the event names {join_names(names) or '(none defined)'}")
         return FieldPerformance(
             kind=kind, cl_max=self.number(table, "cl_max", where, None, low=0.0, low_open=True),
             obstacle_heights_ft=heights, brake_release_event=release,
@@ -477,8 +309,8 @@ class _Parser:
         for key in table:
             if key not in allowed:
                 raise self.fail(
-                    self.path(where, key),
-                    f"key {key!r} (value {_show(table[key])}) does not apply to shape {shape!r}; "
+                    key_path(where, key),
+                    f"key {key!r} (value {show_value(table[key])}) does not apply to shape {shape!r}; "
                     f"keys for {shape}: {', '.join(allowed)}",
                 )
 
@@ -521,7 +353,7 @@ class _Parser:
                     frequency = self.number(table, key, where, low=0.0, low_open=True)
                     if frequency >= nyquist:
                         raise self.bad_value(
-                            self.path(where, key), table[key],
+                            key_path(where, key), table[key],
                             f"is not below half the integration rate (scenario.rate_hz = {rate_hz:g} Hz)",
                             f"a frequency < {nyquist:g} Hz",
                         )
@@ -537,7 +369,7 @@ class _Parser:
         if unit == "deg" and channel not in SURFACE_CHANNELS:
             what = f"channel {channel!r}" if channel else "a raw property"
             raise self.fail(
-                self.path(where, key),
+                key_path(where, key),
                 f"degrees are only for the {', '.join(SURFACE_CHANNELS)} channels, not {what}; "
                 f"use {key.replace('_deg', '_norm')} (the command's own unit)",
             )
@@ -545,10 +377,10 @@ class _Parser:
     def breakpoints(self, table: Mapping[str, Any], values_key: str, where: str
                     ) -> tuple[tuple[float, ...], tuple[float, ...]]:
         if "times_s" not in table:
-            raise self.fail(self.path(where, "times_s"), "missing required key 'times_s' for shape 'piecewise'")
+            raise self.fail(key_path(where, "times_s"), "missing required key 'times_s' for shape 'piecewise'")
         times = self.array(table, "times_s", where)
         values = self.array(table, values_key, where)
-        times_where, values_where = self.path(where, "times_s"), self.path(where, values_key)
+        times_where, values_where = key_path(where, "times_s"), key_path(where, values_key)
         if not times:
             raise self.bad_value(times_where, times, "is empty", "at least one breakpoint time [s]")
         if len(times) != len(values):
@@ -575,21 +407,17 @@ class _Parser:
             at_s = self.number(table, "at_s", where, low=0.0, high=scenario_duration_s)
         else:
             when = self.condition(table["when"], f"{where}.when")
-        starts = {}
-        for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller"),
-                          ("stop_controllers", "a controller"), ("release_stores", "a store")):
-            starts[key] = self.array(table, key, where)
-            for i, item in enumerate(starts[key]):
-                if not isinstance(item, str):
-                    raise self.bad_value(f"{where}.{key}[{i}]", item, "is not a string", f"the name of {what}")
+        starts = {key: self.strings(table, key, where, f"the name of {what}")
+                  for key, what in (("start_inputs", "an input"), ("start_controllers", "a controller"),
+                                    ("stop_controllers", "a controller"), ("release_stores", "a store"))}
         return Event(
             name=name, at_s=at_s, when=when,
             set_properties=self.property_values(table, "set", where),
-            start_inputs=tuple(starts["start_inputs"]),
+            start_inputs=starts["start_inputs"],
             end_run=self.boolean(table, "end_run", where, False),
-            start_controllers=tuple(starts["start_controllers"]),
-            stop_controllers=tuple(starts["stop_controllers"]),
-            release_stores=tuple(starts["release_stores"]),
+            start_controllers=starts["start_controllers"],
+            stop_controllers=starts["stop_controllers"],
+            release_stores=starts["release_stores"],
         )
 
     def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
@@ -626,10 +454,7 @@ class _Parser:
             given = self.table(table["target"], target_where, _STORE_TARGET_KEYS, "[stores.target]")
             target = StoreTarget(distance_m=self.number(given, "distance_m", target_where, low=0.0, low_open=True),
                                  speed_m_s=self.number(given, "speed_m_s", target_where, 0.0))
-        name = self.string(table, "name", where)
-        if not _STORE_NAME_RE.fullmatch(name):
-            raise self.bad_value(f"{where}.name", name, "is not a folder name",
-                                 "letters, digits, '_', '-' and '.', starting with a letter or digit")
+        name = self.folder_name(table, "name", where)  # a store's name is a folder name
         return Store(
             name=name, model=self.string(table, "model", where),
             station=self.string(table, "station", where),
@@ -668,7 +493,7 @@ class _Parser:
                 where = f"events[{e}].start_inputs[{i}]"
                 if input_name not in input_index:
                     raise self.bad_value(where, input_name, "names no input",
-                                         f"one of the input names {_join(input_index) or '(none defined)'}")
+                                         f"one of the input names {join_names(input_index) or '(none defined)'}")
                 if input_name in started_by:
                     raise self.bad_value(where, input_name,
                                          f"is already started by event {started_by[input_name]!r}",
@@ -682,7 +507,7 @@ class _Parser:
             if signal.start_on is not None:
                 if signal.start_on not in event_index:
                     raise self.bad_value(f"{where}.start_on", signal.start_on, "names no event",
-                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                                         f"one of the event names {join_names(event_index) or '(none defined)'}")
                 if by_event is not None and by_event != signal.start_on:
                     raise self.bad_value(f"{where}.start_on", signal.start_on,
                                          f"disagrees with event {by_event!r}, whose start_inputs lists {signal.name!r}",
@@ -721,7 +546,7 @@ class _Parser:
                 where = f"events[{e}].start_controllers[{i}]"
                 if name not in index:
                     raise self.bad_value(where, name, "names no controller",
-                                         f"one of the controller names {_join(index) or '(none defined)'}")
+                                         f"one of the controller names {join_names(index) or '(none defined)'}")
                 if name in started_by:
                     raise self.bad_value(where, name, f"is already started by event {started_by[name]!r}",
                                          "each controller started by at most one event")
@@ -733,7 +558,7 @@ class _Parser:
             if controller.start_on is not None:
                 if controller.start_on not in event_index:
                     raise self.bad_value(f"{where}.start_on", controller.start_on, "names no event",
-                                         f"one of the event names {_join(event_index) or '(none defined)'}")
+                                         f"one of the event names {join_names(event_index) or '(none defined)'}")
                 if by_event is not None and by_event != controller.start_on:
                     raise self.bad_value(
                         f"{where}.start_on", controller.start_on,
@@ -754,7 +579,7 @@ class _Parser:
             for i, name in enumerate(event.stop_controllers):
                 if name not in index:
                     raise self.bad_value(f"events[{e}].stop_controllers[{i}]", name, "names no controller",
-                                         f"one of the controller names {_join(index) or '(none defined)'}")
+                                         f"one of the controller names {join_names(index) or '(none defined)'}")
         linked_events = [
             dataclasses.replace(event, start_controllers=tuple(c.name for c in linked if c.start_on == event.name))
             for event in events
@@ -797,7 +622,7 @@ class _Parser:
                 where = f"events[{e}].release_stores[{i}]"
                 if name not in index:
                     raise self.bad_value(where, name, "names no store",
-                                         f"one of the store names {_join(index) or '(none defined)'}")
+                                         f"one of the store names {join_names(index) or '(none defined)'}")
                 if name in released_by:
                     raise self.bad_value(where, name, f"is already released by event {released_by[name]!r}",
                                          "each store released by at most one event")
