@@ -49,23 +49,28 @@ def join_names(names: Iterable[Any]) -> str:
     return ", ".join(repr(n) for n in names)
 
 
-def read_toml(path: Path | str, error: type[SortieError], what: str) -> tuple[str, dict[str, Any]]:
-    """The text and data of a TOML file; ``what`` names the kind of file in messages ("scenario file").
+def read_text(path: Path | str, error: type[SortieError], what: str) -> str:
+    """A UTF-8 file's text; ``what`` names the kind of file in messages ("scenario file").
 
     Raises
     ------
     error
-        The file is missing, unreadable, not UTF-8 or not TOML.
+        The file is missing, unreadable or not UTF-8.
     """
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        return path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such {what}") from None
     except UnicodeDecodeError as exc:
         raise error(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
         raise error(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
+
+
+def read_toml(path: Path | str, error: type[SortieError], what: str) -> tuple[str, dict[str, Any]]:
+    """The text and data of a TOML file; raises as :func:`read_text`, and ``error`` when it is not TOML."""
+    text = read_text(path, error, what)
     return text, parse_toml(text, str(path), error)
 
 

@@ -37,6 +37,7 @@ import pandas as pd
 from sortie.errors import ScenarioError, SweepError
 from sortie.io import write_json, write_parquet, write_text
 from sortie.provenance import Provenance
+from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -50,11 +51,10 @@ CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run
 TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
 
 _SWEEP_KEYS = {"name": True, "scenario": False, "description": False, "mode": False, "seed": False, "cases": False}
-_TOP_KEYS = ("sweep", "parameters", "collect", "scaling")
+_TOP_KEYS = {"sweep": True, "parameters": True, "collect": False, "scaling": False}
 _SCALING_KEYS = {"x": True, "y": True, "expected_exponent": True, "x_label": False, "y_label": False}
 SCALING_PLOT_FILE = "scaling.png"
-_COLLECT_KEYS = ("results",)
-_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
+_COLLECT_KEYS = {"results": False}
 _SEGMENT_RE = re.compile(r'(?:(?P<bare>[A-Za-z0-9_\-]+)|"(?P<quoted>(?:[^"\\]|\\.)*)")(?P<index>(?:\[\d+\])*)(?P<dot>\.|$)')
 
 
@@ -147,14 +147,7 @@ def load_sweep(path: str | Path) -> Sweep:
     ScenarioError
         The base scenario is invalid.
     """
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise SweepError(f"{path}: no such sweep file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError(f"{path}: cannot read the sweep file ({exc})") from None
-    return parse_sweep(text, str(path), path)
+    return parse_sweep(read_text(path, SweepError, "sweep file"), str(path), Path(path))
 
 
 def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = None) -> Sweep:
@@ -162,99 +155,76 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
     folder (the working directory without one). Raises as :func:`load_sweep`."""
     from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{source}: not valid TOML ({exc})") from None
-    fail = _Failer(source)
-    embedded = "scenario" in data
-    if not embedded:
-        fail.unknown_keys(data, "", _TOP_KEYS, "the sweep file")
-    for key in ("sweep", "parameters"):
-        if key not in data:
-            raise fail(key, f"missing required table [{key}]")
-        if not isinstance(data[key], dict):
-            raise fail(key, f"value {_show(data[key])} is not a table")
-    head = data["sweep"]
-    fail.unknown_keys(head, "sweep", _SWEEP_KEYS, "[sweep]")
-    name = head.get("name")
-    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
-        raise fail("sweep.name", f"value {_show(name)} is not a name of letters, digits, '_', '.' and '-'"
-                   if "name" in head else "missing required key 'name'")
-    description = head.get("description", "")
-    if not isinstance(description, str):
-        raise fail("sweep.description", f"value {_show(description)} is not a string")
-    mode = head.get("mode", "grid")
-    if mode not in SWEEP_MODES:
-        raise fail("sweep.mode", f"value {_show(mode)} is not one of {_join(SWEEP_MODES)}")
-    seed = cases = None
+    data = parse_toml(text, source, SweepError)
+    reader = Reader(source, SweepError)
+    embedded = "scenario" in data  # a [sweep] inside a scenario file: the scenario's keys are its own
+    reader.table(data, "", _TOP_KEYS, "the sweep file", others=embedded)
+    head = reader.table(data["sweep"], "sweep", _SWEEP_KEYS, "[sweep]")
+    reader.mapping(data["parameters"], "parameters", "a table of key path = values")
+    name = reader.folder_name(head, "name", "sweep")
+    description = reader.string(head, "description", "sweep", "", non_empty=False)
+    mode = reader.choice(head, "mode", "sweep", SWEEP_MODES, "grid")
     for key in ("seed", "cases"):
-        if key in head:
-            value = head[key]
-            if mode != "random":
-                raise fail(f"sweep.{key}", f"value {_show(value)}: {key!r} applies only to mode = 'random'")
-            if isinstance(value, bool) or not isinstance(value, int) or value < (1 if key == "cases" else 0):
-                raise fail(f"sweep.{key}", f"value {_show(value)} is not an integer >= {1 if key == 'cases' else 0}")
-        elif mode == "random":
-            raise fail(f"sweep.{key}", f"missing required key {key!r} (mode = 'random')")
-    if mode == "random":
-        seed, cases = head["seed"], head["cases"]
+        if key in head and mode != "random":
+            raise reader.fail(f"sweep.{key}", f"value {show_value(head[key])}: {key!r} applies only to mode = 'random'")
+        if key not in head and mode == "random":
+            raise reader.fail(f"sweep.{key}", f"missing required key {key!r} (mode = 'random')")
+    seed = reader.integer(head, "seed", "sweep", None, low=0)
+    cases = reader.integer(head, "cases", "sweep", None, low=1)
 
     if embedded:
         if "scenario" in head:
-            raise fail("sweep.scenario", f"value {_show(head['scenario'])}: this file is itself the scenario "
-                       "(it has a [scenario] table); drop sweep.scenario")
+            raise reader.fail("sweep.scenario", f"value {show_value(head['scenario'])}: this file is itself the "
+                              "scenario (it has a [scenario] table); drop sweep.scenario")
         base_data = {k: v for k, v in data.items() if k not in _TOP_KEYS}
         base = parse_scenario(dump_toml(base_data), source)
         scenario_path = None
     else:
-        if not isinstance(head.get("scenario"), str):
-            raise fail("sweep.scenario", f"value {_show(head['scenario'])} is not a path"
-                       if "scenario" in head else "missing required key 'scenario' (the base scenario file)")
+        if "scenario" not in head:
+            raise reader.fail("sweep.scenario", "missing required key 'scenario' (the base scenario file)")
+        scenario_file = reader.string(head, "scenario", "sweep", expected="the base scenario's file")
         folder = source_path.parent if source_path is not None else Path.cwd()
-        scenario_path = (folder / head["scenario"]).resolve()
+        scenario_path = (folder / scenario_file).resolve()
         base = load_scenario(scenario_path)
         base_data = tomllib.loads(base.source_text)
 
-    parameters = _parameters(data["parameters"], mode, fail)
-    case_count = _case_count(parameters, mode, cases, fail)
-    results = _results(data.get("collect", {}), fail)
-    scaling = _scaling(data["scaling"], parameters, results, fail) if "scaling" in data else None
+    parameters = _parameters(data["parameters"], mode, reader)
+    case_count = _case_count(parameters, mode, cases, reader)
+    results = _results(data.get("collect", {}), reader)
+    scaling = _scaling(data["scaling"], parameters, results, reader) if "scaling" in data else None
     sweep = Sweep(name=name, description=description, mode=mode, seed=seed, case_count=case_count,
                   parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
                   source_path=source_path, source_text=text, scaling=scaling)
-    _check_key_paths(sweep, fail, str(scenario_path) if scenario_path else source)
-    _check_field_performance_results(results, base, fail)
+    _check_key_paths(sweep, reader, str(scenario_path) if scenario_path else source)
+    _check_field_performance_results(results, base, reader)
     return sweep
 
 
-def _parameters(table: Mapping[str, Any], mode: str, fail: _Failer) -> tuple[Parameter, ...]:
+def _parameters(table: Mapping[str, Any], mode: str, reader: Reader) -> tuple[Parameter, ...]:
     flat = dict(_flatten_parameters(table, ""))
     if not flat:
-        raise fail("parameters", "no parameters: give at least one key path and its values")
+        raise reader.fail("parameters", "no parameters: give at least one key path and its values")
     parameters = []
     for key_path, spec in flat.items():
         where = f"parameters.{_quote(key_path)}"
-        parse_key_path(key_path, where, fail.source)
+        parse_key_path(key_path, where, reader.source)
         if key_path == "scenario.name":
-            raise fail(where, "the sweep names each case itself (<sweep name>-<index>); scenario.name cannot be swept")
+            raise reader.fail(where, "the sweep names each case itself (<sweep name>-<index>); "
+                              "scenario.name cannot be swept")
         if not isinstance(spec, (list, dict)):  # a fixed value: the same in every case
             parameters.append(Parameter(key_path, values=(spec,), fixed=True))
         elif mode == "random":
-            if not isinstance(spec, dict):
-                raise fail(where, f"value {_show(spec)} is not a distribution; mode = 'random' takes "
-                           "{ uniform = [low, high] }, { normal = [mean, std] } or { choice = [values...] }")
+            reader.mapping(spec, where, "a distribution (mode = 'random'): { uniform = [low, high] }, "
+                           "{ normal = [mean, std] } or { choice = [values...] }")
             if len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
-                raise fail(where, f"value {_show(spec)} is not one distribution; valid: {_join(DISTRIBUTIONS)}")
+                raise reader.bad_value(where, spec, "is not one distribution", f"one of {join_names(DISTRIBUTIONS)}")
             (distribution, arguments), = spec.items()
-            if distribution not in DISTRIBUTIONS:
-                raise fail(where, f"unknown distribution {distribution!r}; valid: {_join(DISTRIBUTIONS)}")
             parameters.append(Parameter(key_path, distribution=distribution,
-                                        arguments=_distribution_arguments(distribution, arguments, where, fail)))
+                                        arguments=_distribution_arguments(distribution, arguments, where, reader)))
         else:
             if not isinstance(spec, list) or not spec:
-                raise fail(where, f"value {_show(spec)} is not a non-empty list of values "
-                           f"(mode = {mode!r}; distributions need mode = 'random')")
+                raise reader.bad_value(where, spec, "is not a non-empty list of values",
+                                       f"a list (mode = {mode!r}; distributions need mode = 'random')")
             parameters.append(Parameter(key_path, values=tuple(spec)))
     return tuple(parameters)
 
@@ -269,20 +239,21 @@ def _flatten_parameters(table: Mapping[str, Any], prefix: str):
             yield path, value
 
 
-def _distribution_arguments(distribution: str, arguments: Any, where: str, fail: _Failer) -> tuple:
+def _distribution_arguments(distribution: str, arguments: Any, where: str, reader: Reader) -> tuple:
     where = f"{where}.{distribution}"
-    if not isinstance(arguments, list) or not arguments:
-        raise fail(where, f"value {_show(arguments)} is not a list")
     if distribution == "choice":
-        return tuple(arguments)
+        values = reader.as_array(arguments, where, "a non-empty list of values")
+        if not values:
+            raise reader.bad_value(where, values, "is empty", "a non-empty list of values")
+        return tuple(values)
     expected = "[low, high] with low < high" if distribution == "uniform" else "[mean, std] with std >= 0"
-    numbers = len(arguments) == 2 and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in arguments)
-    if not numbers or not (arguments[0] < arguments[1] if distribution == "uniform" else arguments[1] >= 0):
-        raise fail(where, f"value {_show(arguments)} is not {expected}")
-    return tuple(float(a) for a in arguments)
+    first, second = reader.numbers(arguments, where, 2, expected)
+    if not (first < second if distribution == "uniform" else second >= 0):
+        raise reader.bad_value(where, arguments, "is out of range", expected)
+    return first, second
 
 
-def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, fail: _Failer) -> int:
+def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, reader: Reader) -> int:
     if mode == "random":
         return cases
     if mode == "grid":
@@ -291,37 +262,29 @@ def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, f
     if not lengths:
         return 1
     if len(set(lengths.values())) > 1:
-        raise fail("parameters", "mode = 'list' zips the lists, which must have equal lengths; got "
-                   + ", ".join(f"{k}: {n}" for k, n in lengths.items()))
+        raise reader.fail("parameters", "mode = 'list' zips the lists, which must have equal lengths; got "
+                          + ", ".join(f"{k}: {n}" for k, n in lengths.items()))
     return next(iter(lengths.values()))
 
 
 def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, ...],
-             fail: _Failer) -> Mapping[str, Any]:
+             reader: Reader) -> Mapping[str, Any]:
     """``[scaling]``: two columns of the results table (parameters or collected results) and the
     exponent a formula predicts for y ~ x^p (e.g. the manual's S_LO ~ W^2)."""
-    if not isinstance(table, dict):
-        raise fail("scaling", f"value {_show(table)} is not a table")
-    fail.unknown_keys(table, "scaling", _SCALING_KEYS, "[scaling]")
+    reader.table(table, "scaling", _SCALING_KEYS, "[scaling]")
     columns = [p.key_path for p in parameters] + [r for r in results if r not in ("status", "stop_reason")]
     for key in ("x", "y"):
-        if key not in table:
-            raise fail("scaling", f"missing required key {key!r}")
         if table[key] not in columns:
-            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a column of the results; "
-                       f"expected a parameter or a collected result: {_join(columns)}")
-    expected = table.get("expected_exponent")
-    if isinstance(expected, bool) or not isinstance(expected, (int, float)) or not math.isfinite(expected):
-        raise fail("scaling.expected_exponent", f"value {_show(expected)} is not a number"
-                   if "expected_exponent" in table else "missing required key 'expected_exponent'")
-    for key in ("x_label", "y_label"):
-        if key in table and not isinstance(table[key], str):
-            raise fail(f"scaling.{key}", f"value {_show(table[key])} is not a string")
-    return MappingProxyType({"x": table["x"], "y": table["y"], "expected_exponent": float(expected),
-                             "x_label": table.get("x_label", table["x"]), "y_label": table.get("y_label", table["y"])})
+            raise reader.bad_value(f"scaling.{key}", table[key], "is not a column of the results",
+                                   f"a parameter or a collected result: {join_names(columns)}")
+    return MappingProxyType({
+        "x": table["x"], "y": table["y"], "expected_exponent": reader.number(table, "expected_exponent", "scaling"),
+        "x_label": reader.string(table, "x_label", "scaling", table["x"], non_empty=False),
+        "y_label": reader.string(table, "y_label", "scaling", table["y"], non_empty=False),
+    })
 
 
-def _check_field_performance_results(results: tuple[str, ...], base, fail: _Failer) -> None:
+def _check_field_performance_results(results: tuple[str, ...], base, reader: Reader) -> None:
     """``field_performance.*`` results need a base scenario with [field_performance] and a key its
     report has (checked now, not after every case has flown)."""
     from sortie.runner.studies.field_performance import report_key_problem
@@ -330,36 +293,33 @@ def _check_field_performance_results(results: tuple[str, ...], base, fail: _Fail
         if not spec.startswith("field_performance."):
             continue
         if base.field_performance is None:
-            raise fail(f"collect.results[{i}]", f"value {spec!r}: the base scenario has no [field_performance] table")
+            raise reader.fail(f"collect.results[{i}]",
+                              f"value {spec!r}: the base scenario has no [field_performance] table")
         problem = report_key_problem(base.field_performance.kind, spec[len("field_performance."):])
         if problem:
-            raise fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
+            raise reader.fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
 
 
-def _results(table: Any, fail: _Failer) -> tuple[str, ...]:
-    if not isinstance(table, dict):
-        raise fail("collect", f"value {_show(table)} is not a table")
-    fail.unknown_keys(table, "collect", _COLLECT_KEYS, "[collect]")
-    results = table.get("results", [])
-    if not isinstance(results, list) or not all(isinstance(r, str) for r in results):
-        raise fail("collect.results", f"value {_show(results)} is not a list of strings")
+def _results(table: Any, reader: Reader) -> tuple[str, ...]:
+    reader.table(table, "collect", _COLLECT_KEYS, "[collect]")
+    results = reader.strings(table, "results", "collect", "a result specification")
     for i, spec in enumerate(results):
         problem = result_spec_problem(spec)
         if problem:
-            raise fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
+            raise reader.fail(f"collect.results[{i}]", f"value {spec!r}: {problem}")
     if len(set(results)) != len(results):
-        raise fail("collect.results", f"value {_show(results)} lists a result twice")
-    return tuple(results)
+        raise reader.bad_value("collect.results", list(results), "lists a result twice", "each result once")
+    return results
 
 
 def result_spec_problem(spec: str) -> str:
     """What is wrong with a result specification ("" when it is valid)."""
     from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeFit
 
-    choices = (f"valid: {_join(RUN_RESULTS)}, 'trim.<key>' (e.g. trim.alpha_deg, trim.commands.fcs/throttle-cmd-norm), "
+    choices = (f"valid: {join_names(RUN_RESULTS)}, 'trim.<key>' (e.g. trim.alpha_deg, trim.commands.fcs/throttle-cmd-norm), "
                "'field_performance.<key>' (e.g. field_performance.measured.ground_roll_m), "
                "'modes.<mode>.<field>', '<statistic>:<signal>' with statistic one of "
-               f"{_join(STATISTICS)}, 'event:<event name>', 'at:<event name>:<signal>'")
+               f"{join_names(STATISTICS)}, 'event:<event name>', 'at:<event name>:<signal>'")
     if spec in RUN_RESULTS:
         return ""
     if spec.startswith("trim."):
@@ -371,9 +331,9 @@ def result_spec_problem(spec: str) -> str:
         fields = [f.name for f in dataclasses.fields(ModeFit) if f.name not in ("name", "kind", "excited")]
         mode, _, field = spec[6:].rpartition(".")
         if mode not in mode_names:
-            return f"unknown mode {mode!r}; valid modes: {_join(mode_names)}"
+            return f"unknown mode {mode!r}; valid modes: {join_names(mode_names)}"
         if field not in fields:
-            return f"unknown mode field {field!r}; valid fields: {_join(fields)}"
+            return f"unknown mode field {field!r}; valid fields: {join_names(fields)}"
         return ""
     kind, colon, rest = spec.partition(":")
     if colon and kind in STATISTICS + ("event",) and rest:
@@ -383,7 +343,7 @@ def result_spec_problem(spec: str) -> str:
     return f"not a result specification; {choices}"
 
 
-def _check_key_paths(sweep: Sweep, fail: _Failer, scenario_source: str) -> None:
+def _check_key_paths(sweep: Sweep, reader: Reader, scenario_source: str) -> None:
     """Each key path must lead into the base scenario and end on a key the scenario file takes."""
     from sortie.runner.scenario.parse import parse_scenario
 
@@ -391,12 +351,12 @@ def _check_key_paths(sweep: Sweep, fail: _Failer, scenario_source: str) -> None:
         where = f"parameters.{_quote(parameter.key_path)}"
         value = parameter.values[0] if parameter.values else _first_draw(parameter)
         data = copy.deepcopy(dict(sweep.base))
-        set_key_path(data, parameter.key_path, value, fail.source, where=where, scenario=scenario_source)
+        set_key_path(data, parameter.key_path, value, reader.source, where=where, scenario=scenario_source)
         try:
             parse_scenario(dump_toml(data), scenario_source)
         except ScenarioError as exc:
             if "unknown key" in str(exc):
-                raise fail(where, f"key path {parameter.key_path!r} is not a key of the scenario: {exc}") from None
+                raise reader.fail(where, f"key path {parameter.key_path!r} is not a key of the scenario: {exc}") from None
             # any other problem belongs to the cases with that value: recorded per case
 
 
@@ -421,7 +381,7 @@ def expand_parameters(mode: str, parameters: Sequence[Parameter], cases: int | N
         lists = [p.values * count if p.fixed else p.values for p in parameters]
         return [dict(zip(names, combo)) for combo in zip(*lists, strict=True)]
     if mode != "random":
-        raise SweepError(f"unknown sweep mode {mode!r}; valid: {_join(SWEEP_MODES)}")
+        raise SweepError(f"unknown sweep mode {mode!r}; valid: {join_names(SWEEP_MODES)}")
     rng = np.random.default_rng(seed)
     columns = []
     for p in parameters:
@@ -485,7 +445,7 @@ def set_key_path(data: dict, key_path: str, value: Any, source: str = "<sweep>",
                 raise SweepError(f"{label}: {walked} is not a table in {scenario}")
             if step not in node and not last:
                 raise SweepError(f"{label}: no {step!r} in {walked or 'the scenario'} of {scenario}; "
-                                 f"keys there: {_join(node)}")
+                                 f"keys there: {join_names(node)}")
         if last:
             node[step] = value
         else:
@@ -541,7 +501,7 @@ def _toml_value(value: Any) -> str:
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if isinstance(value, Mapping):
         return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }" if value else "{}"
-    raise SweepError(f"cannot write {type(value).__name__} value {_show(value)} as TOML")
+    raise SweepError(f"cannot write {type(value).__name__} value {show_value(value)} as TOML")
 
 
 # --------------------------------------------------------------------------------------------
@@ -696,7 +656,7 @@ def _number(value: Any, spec: str) -> float:
     if value is None:
         return math.nan
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-        raise TypeError(f"{spec} is {_show(value)}, not a number")
+        raise TypeError(f"{spec} is {show_value(value)}, not a number")
     return float(value)
 
 
@@ -907,28 +867,5 @@ def _plot_summary(sweep: Sweep, table: pd.DataFrame, path: Path) -> Path | None:
 # --------------------------------------------------------------------------------------------
 
 
-class _Failer:
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def __call__(self, where: str, message: str) -> SweepError:
-        return SweepError(f"{self.source}: {where}: {message}")
-
-    def unknown_keys(self, table: Mapping[str, Any], where: str, keys, label: str) -> None:
-        for key, value in table.items():
-            if key not in keys:
-                path = f"{where}.{_quote(key)}" if where else _quote(key)
-                raise self(path, f"unknown key {key!r} (value {_show(value)}); valid keys in {label}: {_join(keys)}")
-
-
 def _quote(key: str) -> str:
     return key if re.fullmatch(r"[A-Za-z0-9_\-\[\].]+", key) else json.dumps(key)
-
-
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
-def _join(names) -> str:
-    return ", ".join(repr(n) for n in names)

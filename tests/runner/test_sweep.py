@@ -154,7 +154,7 @@ def test_strict_sweep_keys(extra, collect, message):
 
 
 def test_unknown_mode_is_an_error_with_choices():
-    with pytest.raises(SweepError, match=r"sweep\.mode: value 'latin' is not one of 'grid', 'list', 'random'"):
+    with pytest.raises(SweepError, match=r"sweep\.mode: value 'latin' is not a valid choice; expected one of 'grid', 'list', 'random'"):
         parse_sweep(_sweep_text('"initial.mach" = [0.3]', mode="latin"))
 
 
