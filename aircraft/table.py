@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sortie.aircraft.expressions import formula_symbols, formula_to_xml
 from sortie.errors import ModelError
+from sortie.schema import MISSING, Reader, key_path, read_toml
 
 AIRCRAFT_DIR = Path(__file__).resolve().parent
 TABLE_FILE_NAME = "model.toml"
 AXES = ("DRAG", "SIDE", "LIFT", "ROLL", "PITCH", "YAW")
 CONTROL_SURFACES = ("elevator", "aileron", "rudder")
+LENGTH_UNITS_M = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}  # reference_points.unit -> metres
 
 _TOP_KEYS = {
     "aircraft": True, "provenance": True, "metrics": True, "mass": True, "reference_points": True,
@@ -122,7 +123,7 @@ class AircraftTable:
 
     def store_stations(self) -> tuple[StoreStation, ...]:
         """The model's store stations, in point-mass order (none if the table has no stations)."""
-        to_m = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}[self.data["reference_points"]["unit"]]
+        to_m = LENGTH_UNITS_M[self.data["reference_points"]["unit"]]
         return tuple(
             StoreStation(entry["name"], tuple(to_m * float(v) for v in entry["location"]),
                          STORE_WEIGHT_PROPERTY.format(index=i + 1))
@@ -156,110 +157,123 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
         raise ModelError(
             f"{path}: no aircraft table file; aircraft with tables: {', '.join(list_aircraft_tables())}"
         )
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{path}: not valid TOML ({exc})") from None
-
-    _check_keys(data, _TOP_KEYS, f"{path}")
+    _, data = read_toml(path, ModelError, "aircraft table file")
+    reader = Reader(str(path), ModelError)
+    reader.table(data, "", _TOP_KEYS, "the aircraft table file")
     for section, keys in _SECTION_KEYS.items():
-        _check_keys(data[section], keys, f"{path}: [{section}]")
-    for key in ("metrics", "mass"):
-        for quantity, entry in data[key].items():
-            _check_keys(entry, _QUANTITY_KEYS, f"{path}: {key}.{quantity}")
-            _check_number(entry["value"], f"{path}: {key}.{quantity}.value")
-    _check_keys(data["propulsion"]["max_thrust"], _QUANTITY_KEYS, f"{path}: propulsion.max_thrust")
+        reader.table(data[section], section, keys, f"[{section}]")
+    for section in ("metrics", "mass"):
+        for quantity in data[section]:
+            _quantity(reader, data[section], quantity, section)
+    _quantity(reader, data["propulsion"], "max_thrust", "propulsion")
+    reader.number(data["propulsion"], "thrust_coefficient", "propulsion")
+    reader.choice(data["reference_points"], "unit", "reference_points", LENGTH_UNITS_M)
     for point in ("cg", "aero_reference", "eyepoint"):
-        _check_vector(data["reference_points"][point], f"{path}: reference_points.{point}")
-    _check_vector(data["propulsion"]["location"], f"{path}: propulsion.location")
-    _check_controls(data["controls"], path)
+        _vector(reader, data["reference_points"][point], f"reference_points.{point}")
+    _vector(reader, data["propulsion"]["location"], "propulsion.location")
+    _check_controls(reader, data["controls"])
     if "ground_reactions" in data:
-        _check_gear(data["ground_reactions"], path)
-    for i, station in enumerate(data.get("store_stations", ())):
-        _check_keys(station, _STATION_KEYS, f"{path}: store_stations[{i}]")
-        _check_vector(station["location"], f"{path}: store_stations[{i}].location")
-    for symbol, entry in data["symbols"].items():
-        _check_keys(entry, _SYMBOL_KEYS, f"{path}: symbols.{symbol}")
+        _check_gear(reader, data["ground_reactions"])
+    for i, station in enumerate(reader.array(data, "store_stations", "")):
+        reader.table(station, f"store_stations[{i}]", _STATION_KEYS, "[[store_stations]]")
+        _vector(reader, station["location"], f"store_stations[{i}].location")
+    for symbol, entry in reader.mapping(data["symbols"], "symbols", "a table of symbol = { property, unit }").items():
+        reader.table(entry, key_path("symbols", symbol), _SYMBOL_KEYS, "a symbol")
 
-    coefficients = tuple(_parse_coefficient(c, i, path) for i, c in enumerate(data["coefficients"]))
-    table = AircraftTable(name=data["aircraft"]["name"], path=path, data=data, coefficients=coefficients)
+    coefficients = tuple(_parse_coefficient(reader, c, i)
+                         for i, c in enumerate(reader.array(data, "coefficients", "", MISSING)))
+    table = AircraftTable(name=reader.string(data["aircraft"], "name", "aircraft"), path=path, data=data,
+                          coefficients=coefficients)
     if table.name != path.parent.name:
-        raise ModelError(f"{path}: aircraft.name is {table.name!r} but the folder is {path.parent.name!r}")
+        raise reader.bad_value("aircraft.name", table.name, f"differs from the folder {path.parent.name!r}",
+                               "the folder's name")
     _check_formula_symbols(table)
     return table
 
 
-def _check_controls(controls: dict[str, Any], path: Path) -> None:
-    _check_keys(controls, {**{s: True for s in CONTROL_SURFACES}, "throttle": True}, f"{path}: [controls]")
+def _quantity(reader: Reader, table: dict[str, Any], key: str, where: str, **bounds: Any) -> float:
+    """A ``{ value, unit, source }`` table; returns its value."""
+    where = key_path(where, key)
+    entry = reader.table(table[key], where, _QUANTITY_KEYS, "a quantity")
+    reader.string(entry, "unit", where)
+    return reader.number(entry, "value", where, **bounds)
+
+
+def _vector(reader: Reader, value: Any, where: str) -> tuple[float, ...]:
+    return reader.numbers(value, where, 3, "[x, y, z]")
+
+
+def _pair(reader: Reader, table: dict[str, Any], key: str, where: str) -> tuple[float, float]:
+    return reader.numbers(table[key], key_path(where, key), 2, "[low, high]")
+
+
+def _check_controls(reader: Reader, controls: Any) -> None:
+    reader.table(controls, "controls", {**dict.fromkeys(CONTROL_SURFACES, True), "throttle": True}, "[controls]")
     for surface in CONTROL_SURFACES:
-        where = f"{path}: controls.{surface}"
-        entry = controls[surface]
-        _check_keys(entry, _SURFACE_KEYS, where)
-        if not entry["position"].endswith(("-deg", "-rad")):
-            raise ModelError(f"{where}.position: {entry['position']!r} must end in -deg or -rad (its unit)")
-        low, high = _check_pair(entry["limits_deg"], f"{where}.limits_deg")
-        _check_pair(entry["deflection_at_full_command_deg"], f"{where}.deflection_at_full_command_deg")
+        where = f"controls.{surface}"
+        entry = reader.table(controls[surface], where, _SURFACE_KEYS, f"[controls.{surface}]")
+        position = reader.string(entry, "position", where)
+        if not position.endswith(("-deg", "-rad")):
+            raise reader.bad_value(f"{where}.position", position, "must end in -deg or -rad (its unit)",
+                                   "a JSBSim property such as 'fcs/elevator-pos-deg'")
+        low, high = _pair(reader, entry, "limits_deg", where)
+        _pair(reader, entry, "deflection_at_full_command_deg", where)
         if not low < 0.0 < high:
-            raise ModelError(f"{where}.limits_deg: {entry['limits_deg']} must bracket 0")
-        if _check_number(entry["rate_limit_deg_s"], f"{where}.rate_limit_deg_s") <= 0:
-            raise ModelError(f"{where}.rate_limit_deg_s: {entry['rate_limit_deg_s']} must be positive")
-    _check_keys(controls["throttle"], _THROTTLE_KEYS, f"{path}: controls.throttle")
+            raise reader.bad_value(f"{where}.limits_deg", entry["limits_deg"], "does not bracket 0",
+                                   "[low, high] with low < 0 < high")
+        reader.number(entry, "rate_limit_deg_s", where, low=0.0, low_open=True)
+    reader.table(controls["throttle"], "controls.throttle", _THROTTLE_KEYS, "[controls.throttle]")
 
 
-def _check_gear(gear: dict[str, Any], path: Path) -> None:
-    where = f"{path}: ground_reactions"
-    _check_keys(gear, _GEAR_KEYS, where)
+def _check_gear(reader: Reader, gear: Any) -> None:
+    where = "ground_reactions"
+    reader.table(gear, where, _GEAR_KEYS, "[ground_reactions]")
     for key in _GEAR_LENGTHS:
-        _check_keys(gear[key], _QUANTITY_KEYS, f"{where}.{key}")
-        if gear[key]["unit"] != "M" or _check_number(gear[key]["value"], f"{where}.{key}.value") <= 0:
-            raise ModelError(f"{where}.{key}: expected a positive length in M, got {gear[key]!r}")
-    for key in ("nose_load_fraction", "damping_ratio", "static_friction", "dynamic_friction",
-                "rolling_friction", "nose_max_steer_deg"):
-        if _check_number(gear[key], f"{where}.{key}") < 0:
-            raise ModelError(f"{where}.{key}: {gear[key]!r} must not be negative")
-    if not 0.0 < gear["nose_load_fraction"] < 1.0:
-        raise ModelError(f"{where}.nose_load_fraction: {gear['nose_load_fraction']!r} must lie in (0, 1)")
-    for i, point in enumerate(gear.get("structure", ())):
-        _check_keys(point, _STRUCTURE_KEYS, f"{where}.structure[{i}]")
-        _check_vector(point["location"], f"{where}.structure[{i}].location")
+        _quantity(reader, gear, key, where, low=0.0, low_open=True)
+        reader.choice(gear[key], "unit", key_path(where, key), ("M",))
+    for key in ("damping_ratio", "static_friction", "dynamic_friction", "rolling_friction", "nose_max_steer_deg"):
+        reader.number(gear, key, where, low=0.0)
+    reader.number(gear, "nose_load_fraction", where, low=0.0, high=1.0, low_open=True, high_open=True)
+    for i, point in enumerate(reader.array(gear, "structure", where)):
+        reader.table(point, f"{where}.structure[{i}]", _STRUCTURE_KEYS, "[[ground_reactions.structure]]")
+        _vector(reader, point["location"], f"{where}.structure[{i}].location")
 
 
-def _parse_coefficient(entry: dict[str, Any], index: int, path: Path) -> Coefficient:
-    where = f"{path}: coefficients[{index}]"
-    _check_keys(entry, _COEFFICIENT_KEYS, where)
-    where = f"{path}: coefficients[{index}] ({entry['name']})"
-    axis = entry.get("axis")
-    if axis is not None and axis not in AXES:
-        raise ModelError(f"{where}.axis: {axis!r} is not one of {', '.join(AXES)}")
-    has_formula, has_branches = "formula" in entry, "branches" in entry
-    if has_formula == has_branches:
-        raise ModelError(f"{where}: give exactly one of 'formula' or 'branches'")
+def _parse_coefficient(reader: Reader, entry: Any, index: int) -> Coefficient:
+    where = f"coefficients[{index}]"
+    reader.table(entry, where, _COEFFICIENT_KEYS, "[[coefficients]]")
+    where = f"coefficients[{index}] ({reader.string(entry, 'name', where)})"
+    axis = reader.choice(entry, "axis", where, AXES, None)
+    shape = reader.exactly_one(entry, ("formula", "branches"), where)
     branches: tuple[Branch, ...] = ()
-    if has_branches:
-        if entry.get("piecewise_in") != "alpha":
-            raise ModelError(f"{where}.piecewise_in: {entry.get('piecewise_in')!r}; expected 'alpha'")
-        branches = tuple(_parse_branch(b, f"{where}.branches[{i}]") for i, b in enumerate(entry["branches"]))
+    if shape == "branches":
+        reader.choice(entry, "piecewise_in", where, ("alpha",))
+        branches = tuple(_parse_branch(reader, b, f"{where}.branches[{i}]")
+                         for i, b in enumerate(reader.array(entry, "branches", where)))
         for before, after in zip(branches, branches[1:]):
             if before.high != after.low:
-                raise ModelError(f"{where}.branches: ranges {before.low}..{before.high} and {after.low}..{after.high} do not meet")
-        alpha_range = (branches[0].low, branches[-1].high)
+                raise reader.fail(f"{where}.branches", f"ranges {before.low}..{before.high} and "
+                                                       f"{after.low}..{after.high} do not meet")
+        alpha_range = (branches[0].low, branches[-1].high) if branches else None
     elif "piecewise_in" in entry:
-        raise ModelError(f"{where}.piecewise_in: only allowed with 'branches'")
+        raise reader.fail(f"{where}.piecewise_in", "only allowed with 'branches'")
     else:
-        alpha_range = _check_pair(entry["alpha_deg"], f"{where}.alpha_deg") if "alpha_deg" in entry else None
+        reader.string(entry, "formula", where)
+        alpha_range = _pair(reader, entry, "alpha_deg", where) if "alpha_deg" in entry else None
     return Coefficient(
-        name=entry["name"], property=entry["property"], description=entry["description"],
-        source=entry["source"], axis=axis, formula=entry.get("formula"),
-        piecewise_in=entry.get("piecewise_in"), branches=branches, alpha_range_deg=alpha_range,
+        name=entry["name"], property=reader.string(entry, "property", where),
+        description=reader.string(entry, "description", where), source=reader.string(entry, "source", where),
+        axis=axis, formula=entry.get("formula"), piecewise_in=entry.get("piecewise_in"), branches=branches,
+        alpha_range_deg=alpha_range,
     )
 
 
-def _parse_branch(entry: dict[str, Any], where: str) -> Branch:
-    _check_keys(entry, _BRANCH_KEYS, where)
-    low, high = _check_pair(entry["alpha_deg"], f"{where}.alpha_deg")
+def _parse_branch(reader: Reader, entry: Any, where: str) -> Branch:
+    reader.table(entry, where, _BRANCH_KEYS, "a branch")
+    low, high = _pair(reader, entry, "alpha_deg", where)
     if not low < high:
-        raise ModelError(f"{where}.alpha_deg: {entry['alpha_deg']} must be increasing")
-    return Branch(low=low, high=high, formula=entry["formula"])
+        raise reader.bad_value(f"{where}.alpha_deg", entry["alpha_deg"], "is not increasing", "[low, high], low < high")
+    return Branch(low=low, high=high, formula=reader.string(entry, "formula", where))
 
 
 def _check_formula_symbols(table: AircraftTable) -> None:
@@ -275,34 +289,3 @@ def _check_formula_symbols(table: AircraftTable) -> None:
                 )
             formula_to_xml(formula, {name: name for name in known}, where=f"{table.path}: {coefficient.name}")
         known.add(coefficient.name)
-
-
-def _check_keys(entry: Any, keys: dict[str, bool], where: str) -> None:
-    """Reject a non-table, unknown keys and missing required keys (``keys``: name -> required)."""
-    if not isinstance(entry, dict):
-        raise ModelError(f"{where}: expected a table, got {entry!r}")
-    unknown = sorted(set(entry) - set(keys))
-    if unknown:
-        raise ModelError(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(keys)}")
-    missing = [k for k, required in keys.items() if required and k not in entry]
-    if missing:
-        raise ModelError(f"{where}: missing key(s) {', '.join(missing)}")
-
-
-def _check_number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ModelError(f"{where}: expected a number, got {value!r}")
-    return float(value)
-
-
-def _check_pair(value: Any, where: str) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise ModelError(f"{where}: expected [low, high], got {value!r}")
-    return _check_number(value[0], where), _check_number(value[1], where)
-
-
-def _check_vector(value: Any, where: str) -> None:
-    if not isinstance(value, list) or len(value) != 3:
-        raise ModelError(f"{where}: expected [x, y, z], got {value!r}")
-    for component in value:
-        _check_number(component, where)

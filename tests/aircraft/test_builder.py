@@ -68,10 +68,10 @@ def table_copy(tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        ("wing_span = {", "wing_spam = {", "unknown key(s) wing_spam"),
-        ('axis = "DRAG"', 'axis = "DRAGG"', "'DRAGG' is not one of DRAG"),
+        ("wing_span = {", "wing_spam = {", "metrics.wing_spam: unknown key 'wing_spam'"),
+        ('axis = "DRAG"', 'axis = "DRAGG"', "axis: value 'DRAGG' is not a valid choice; expected one of 'DRAG'"),
         ("0.0013*alpha**2", "0.0013*alfa**2", "alfa"),
-        ("rate_limit_deg_s = 40.0", 'rate_limit_deg_s = "fast"', "rate_limit_deg_s: expected a number, got 'fast'"),
+        ("rate_limit_deg_s = 40.0", 'rate_limit_deg_s = "fast"', "controls.elevator.rate_limit_deg_s: value 'fast' is not a number"),
         ("{ alpha_deg = [20.0, 40.0]", "{ alpha_deg = [21.0, 40.0]", "do not meet"),
         ('position = "fcs/elevator-pos-deg"', 'position = "fcs/elevator-pos"', "must end in -deg or -rad"),
         ("0.0013*alpha**2", "0.0013*alpha**2 if alpha else 1", "not supported"),
