@@ -6,7 +6,6 @@ Run records, reference histories, linearizations and sweeps all carry it under `
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
@@ -14,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sortie.errors import SortieError
+from sortie.schema import Reader
 
 
 @dataclass(frozen=True)
@@ -48,18 +48,11 @@ class Provenance:
     @classmethod
     def from_dict(cls, data: Any, source: str, error: type[SortieError]) -> Provenance:
         """Read a stored provenance record; ``error`` is raised naming ``source`` when it is malformed."""
-        if not isinstance(data, Mapping):
-            raise error(f"{source}: provenance: expected a table of {', '.join(cls.__dataclass_fields__)}")
-        fields = cls.__dataclass_fields__
-        unknown = sorted(set(data) - set(fields))
-        missing = sorted(set(fields) - set(data))
-        if unknown or missing:
-            raise error(f"{source}: provenance: unknown keys {unknown}, missing keys {missing}; "
-                        f"expected {', '.join(fields)}")
+        reader = Reader(source, error)
+        reader.table(data, "provenance", dict.fromkeys(cls.__dataclass_fields__, True), "a provenance record")
         for name, value in data.items():
-            optional = name != "sortie_version" and name != "created_utc"
-            if not (isinstance(value, str) or (optional and value is None)):
-                raise error(f"{source}: provenance.{name}: value {value!r} is not a string")
+            if value is not None or name in ("sortie_version", "created_utc"):
+                reader.string(data, name, "provenance", non_empty=False)
         return cls(**data)
 
 
