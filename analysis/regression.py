@@ -2,7 +2,9 @@
 
 Pure: traces in (pandas DataFrames with a ``time_s`` column and one column per signal, JSBSim
 property names verbatim), a :class:`RegressionReport` out. Nothing here imports the runner or
-JSBSim, so a flight-test CSV can be compared without either (:func:`import_csv_reference`).
+JSBSim, so a flight-test CSV can be compared without either (read it with
+:func:`sortie.runner.record.csv_import.import_csv_reference`). The plot of a signal is
+:func:`sortie.analysis.regression_plots.plot_signal_regression`.
 
 The rules (``docs/regression.md``):
 
@@ -20,10 +22,8 @@ from __future__ import annotations
 
 import math
 import re
-import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -246,7 +246,7 @@ def compare_traces(
     """
     table = _tolerance_table(tolerances)
     wrap = frozenset(angle_signals)
-    t_obt, t_ref = _time(obtained, "obtained"), _time(reference, "reference")
+    t_obt, t_ref = time_base(obtained, "obtained"), time_base(reference, "reference")
     ref_signals = [c for c in reference.columns if c != TIME_COLUMN]
     obt_signals = [c for c in obtained.columns if c != TIME_COLUMN]
     missing = tuple(s for s in ref_signals if s not in obtained.columns)
@@ -279,7 +279,7 @@ def align_signal(
     wrap_angle: bool = False,
 ) -> AlignedSignal:
     """One signal of both traces on the reference's time base over the common span (for plots)."""
-    t_obt, t_ref = _time(obtained, "obtained"), _time(reference, "reference")
+    t_obt, t_ref = time_base(obtained, "obtained"), time_base(reference, "reference")
     _, _, in_span = _span_row(t_obt, t_ref)
     return _align(obtained, reference, signal, t_obt, t_ref, in_span, tolerance, wrap_angle)
 
@@ -370,7 +370,8 @@ def _same_times(a: np.ndarray, b: np.ndarray) -> bool:
     return len(a) == len(b) and bool(np.array_equal(a, b))
 
 
-def _time(trace: pd.DataFrame, label: str) -> np.ndarray:
+def time_base(trace: pd.DataFrame, label: str) -> np.ndarray:
+    """The ``time_s`` column of a trace [s], checked to be strictly increasing; ``label`` names the trace."""
     if TIME_COLUMN not in trace.columns:
         raise AnalysisError(f"the {label} trace has no {TIME_COLUMN!r} column "
                             f"(columns: {', '.join(map(str, trace.columns[:8]))})")
@@ -402,154 +403,3 @@ def _tolerance_table(tolerances) -> ToleranceTable:
 def _num(value: float | None, spec: str) -> str:
     width = int(re.match(r"\d+", spec).group())
     return f"{'-':>{width}}" if value is None or (isinstance(value, float) and math.isnan(value)) else format(value, spec)
-
-
-
-
-# --- references from other tools -------------------------------------------------------------
-
-_FT = 0.3048  # m
-_KT = 1852.0 / 3600.0  # m/s
-UNIT_CONVERSIONS: Mapping[str, Callable[[np.ndarray], np.ndarray]] = MappingProxyType({
-    "ft->m": lambda x: x * _FT,
-    "m->ft": lambda x: x / _FT,
-    "deg->rad": np.deg2rad,
-    "rad->deg": np.rad2deg,
-    "kts->m/s": lambda x: x * _KT,
-    "m/s->kts": lambda x: x / _KT,
-    "kts->fps": lambda x: x * _KT / _FT,
-    "fps->kts": lambda x: x * _FT / _KT,
-    "m/s->fps": lambda x: x / _FT,
-    "fps->m/s": lambda x: x * _FT,
-    "km/h->kts": lambda x: x / 3.6 / _KT,
-    "deg/s->rad/s": np.deg2rad,
-    "rad/s->deg/s": np.rad2deg,
-    "ms->s": lambda x: x / 1000.0,
-    "percent->norm": lambda x: x / 100.0,
-    "lbs->N": lambda x: x * 4.4482216152605,
-    "N->lbs": lambda x: x / 4.4482216152605,
-    "none": lambda x: x,
-})
-
-
-def import_csv_reference(
-    csv_path: Path | str,
-    mapping: Mapping[str, str],
-    units: Mapping[str, str] | None = None,
-    time_column: str = "Time",
-) -> pd.DataFrame:
-    """Read a history written by another tool as a reference trace.
-
-    Parameters
-    ----------
-    csv_path
-        CSV file with a header row (flight test, another simulator, JSBSim's own CSV output).
-    mapping
-        CSV column -> JSBSim property name (the signal it is compared with). Columns not named
-        are dropped.
-    units
-        CSV column -> conversion into the property's unit, one of :data:`UNIT_CONVERSIONS`
-        (``"m->ft"``, ``"rad->deg"``, ``"kts->fps"`` ...). The time column may be converted too
-        (``"ms->s"``).
-    time_column
-        The CSV's time column [s, unless converted]; it becomes ``time_s``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``time_s`` then the mapped signals, float64, in the mapping's order.
-
-    Raises
-    ------
-    AnalysisError
-        The file cannot be read, a named column is missing, a conversion is unknown, two
-        columns map to one signal, or a value is not a number.
-    """
-    csv_path = Path(csv_path)
-    units = dict(units or {})
-    try:
-        table = pd.read_csv(csv_path, skipinitialspace=True)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise AnalysisError(f"{csv_path}: cannot read the CSV file ({exc})") from None
-    table.columns = [str(c).strip() for c in table.columns]
-    wanted = [time_column, *(c for c in mapping if c != time_column)]
-    absent = [c for c in wanted + list(units) if c not in table.columns]
-    if absent:
-        raise AnalysisError(f"{csv_path}: no column {', '.join(map(repr, absent))}; the columns are "
-                            f"{', '.join(map(repr, table.columns))}")
-    for column, conversion in units.items():
-        if conversion not in UNIT_CONVERSIONS:
-            raise AnalysisError(f"{csv_path}: column {column!r}: unknown unit conversion {conversion!r}; "
-                                f"expected one of {', '.join(UNIT_CONVERSIONS)}")
-    targets = [mapping[c] for c in wanted[1:]]
-    repeated = sorted({t for t in targets if targets.count(t) > 1} | ({TIME_COLUMN} & set(targets)))
-    if repeated:
-        raise AnalysisError(f"{csv_path}: several columns map to {', '.join(map(repr, repeated))}")
-    out = {}
-    for column, target in zip(wanted, [TIME_COLUMN, *targets]):
-        try:
-            values = pd.to_numeric(table[column], errors="raise").to_numpy(dtype=float)
-        except (ValueError, TypeError) as exc:
-            raise AnalysisError(f"{csv_path}: column {column!r} is not numeric ({exc})") from None
-        out[target] = UNIT_CONVERSIONS[units[column]](values) if column in units else values
-    trace = pd.DataFrame(out)
-    _time(trace, f"{csv_path}")
-    return trace
-
-
-# --- plots and CI output -----------------------------------------------------------------------
-
-def plot_signal_regression(aligned: AlignedSignal, path: Path | str, title: str = "") -> Path:
-    """Overlay (reference and obtained) and difference with the tolerance band, as one PNG."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from sortie.analysis.linear_plots import save_figure
-
-    figure = Figure(figsize=(9.0, 6.0), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
-    top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 2))
-    top.plot(aligned.time_s, aligned.reference, color="0.3", linewidth=1.6, label="reference")
-    top.plot(aligned.time_s, aligned.obtained, color="tab:red", linewidth=0.9, linestyle="--", label="obtained")
-    top.set_ylabel(aligned.signal)
-    top.legend(loc="best")
-    top.set_title(title or aligned.signal)
-    bottom.plot(aligned.time_s, aligned.error, color="tab:red", linewidth=0.9, label="obtained - reference")
-    bottom.fill_between(aligned.time_s, -aligned.allowed, aligned.allowed, color="tab:green", alpha=0.25,
-                        label="tolerance")
-    exceeding = np.abs(aligned.error) > aligned.allowed
-    if exceeding.any():
-        first = aligned.time_s[np.argmax(exceeding)]
-        for axes in (top, bottom):
-            axes.axvline(first, color="tab:orange", linewidth=0.8, linestyle=":")
-    bottom.set_xlabel("time [s]")
-    bottom.set_ylabel("difference")
-    bottom.legend(loc="best")
-    for axes in (top, bottom):
-        axes.grid(linewidth=0.4, alpha=0.5)
-    return save_figure(figure, path)
-
-
-def sanitise_signal_name(signal: str) -> str:
-    """A file name for a signal's plot: ``aero/alpha-deg`` -> ``aero_alpha-deg``."""
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", signal).strip("_") or "signal"
-
-
-def write_junit(reports: Sequence[RegressionReport], path: Path | str, suite: str = "sortie check") -> Path:
-    """Write a JUnit XML file: one test case per scenario, failures listing the failing signals."""
-    path = Path(path)
-    failures = sum(not r.passed for r in reports)
-    root = ET.Element("testsuites", name=suite, tests=str(len(reports)), failures=str(failures))
-    suite_element = ET.SubElement(root, "testsuite", name=suite, tests=str(len(reports)),
-                                  failures=str(failures), errors="0")
-    for report in reports:
-        case = ET.SubElement(suite_element, "testcase", classname="sortie.check", name=report.scenario)
-        if not report.passed:
-            failure = ET.SubElement(case, "failure", type="RegressionMismatch",
-                                    message="failing signals: " + ", ".join(report.failing_signals))
-            failure.text = report.format_table(failing_only=True)
-        if report.provenance_flags:
-            ET.SubElement(case, "system-out").text = "\n".join(report.provenance_flags)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
-    return path

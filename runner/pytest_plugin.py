@@ -19,16 +19,11 @@ import pytest
 
 from sortie.analysis.regression import RegressionReport
 from sortie.errors import RegressionMismatch, ScenarioError
-from sortie.runner.record.references import (
-    MANIFEST_NAME,
-    REFERENCES_DIR,
-    SCENARIOS_DIR,
-    check_scenario_reference,
-    load_manifest,
-    scenario_files,
-)
+from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+from sortie.runner.record.references import REFERENCES_DIR
 from sortie.runner.scenario.model import Scenario
 from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.studies.check import SCENARIOS_DIR, check_scenario_reference, scenario_files
 
 
 class ScenarioRegression:

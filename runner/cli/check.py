@@ -7,31 +7,19 @@ from __future__ import annotations
 
 import argparse
 import sys
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from sortie.analysis.regression import write_junit
 from sortie.errors import AnalysisError, ScenarioError
-from sortie.io import to_json
-from sortie.runner.record.references import (
-    MANIFEST_NAME,
-    REFERENCES_DIR,
-    SCENARIOS_DIR,
-    CheckResult,
-    ColumnMapping,
-    check_against_csv,
-    check_scenario_reference,
-    import_reference,
-    list_references,
-    load_column_mapping,
-    load_manifest,
-    parse_column_maps,
-    scenario_files,
-    update_reference,
-)
-from sortie.runner.scenario.model import Scenario
-from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+if TYPE_CHECKING:
+    from sortie.analysis.regression import RegressionReport
+    from sortie.runner.record.csv_import import ColumnMapping
+    from sortie.runner.scenario.model import Scenario
+    from sortie.runner.studies.check import CheckResult
 
 
 def add_commands(subparsers) -> None:
@@ -44,9 +32,8 @@ def add_commands(subparsers) -> None:
     check.add_argument("--update", action="store_true",
                        help="write or rewrite the references instead of checking (with no FILE: the existing ones)")
     check.add_argument("--junit", type=Path, metavar="FILE", help="also write a JUnit XML report (for CI)")
-    check.add_argument("--references", type=Path, default=REFERENCES_DIR, metavar="DIR",
-                       help="the reference store (default references/)")
-    check.add_argument("--scenarios", type=Path, default=SCENARIOS_DIR, metavar="DIR",
+    check.add_argument("--references", type=Path, metavar="DIR", help="the reference store (default references/)")
+    check.add_argument("--scenarios", type=Path, metavar="DIR",
                        help="where scenario names are looked up (default scenarios/)")
     check.add_argument("--out", type=Path, default=Path("runs/check"), metavar="DIR",
                        help="parent of the check runs' directories (default runs/check)")
@@ -64,6 +51,12 @@ def add_commands(subparsers) -> None:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+    from sortie.runner.record.references import REFERENCES_DIR
+    from sortie.runner.studies.check import SCENARIOS_DIR, check_scenario_reference, update_reference
+
+    args.references = args.references or REFERENCES_DIR
+    args.scenarios = args.scenarios or SCENARIOS_DIR
     if args.against is not None or args.mapping is not None or args.maps:
         return _check_csv(args)
     scenarios = _scenarios(args)
@@ -88,6 +81,10 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _check_csv(args: argparse.Namespace) -> int:
+    from sortie.runner.record.csv_import import import_reference
+    from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+    from sortie.runner.studies.check import check_against_csv
+
     if args.against is None:
         raise AnalysisError("--mapping and --map need --against CSV")
     if len(args.files) != 1:
@@ -108,12 +105,18 @@ def _check_csv(args: argparse.Namespace) -> int:
 
 def column_mapping(mapping_file: Path | None, maps: list[str]) -> ColumnMapping:
     """The CSV column mapping of the command line: the file's, then the ``--map`` items."""
+    from sortie.runner.record.csv_import import load_column_mapping, parse_column_maps
+
     base = load_column_mapping(mapping_file) if mapping_file is not None else None
     return parse_column_maps(maps, base) if maps or base is None else base
 
 
 def _scenarios(args: argparse.Namespace) -> list[Scenario]:
     """The scenarios to check, all loaded (and so validated) before any is flown."""
+    from sortie.runner.record.references import list_references
+    from sortie.runner.scenario.parse import load_scenario
+    from sortie.runner.studies.check import scenario_files
+
     by_name = None
     names = args.files
     if not names:
@@ -147,6 +150,8 @@ def _finish(args: argparse.Namespace, results: list[CheckResult]) -> int:
     if args.junit is not None:
         write_junit(reports, args.junit)
     if args.json:
+        from sortie.io import to_json
+
         print(to_json([r.to_dict() for r in results]), end="")
     else:
         _print_summary(results, args.verbose)
@@ -178,7 +183,7 @@ def _print_summary(results: list[CheckResult], verbose: bool) -> None:
     console.print(f"{len(results) - failed} passed, {failed} failed")
 
 
-def _worst(report) -> str:
+def _worst(report: RegressionReport) -> str:
     """The row closest to (or furthest past) its absolute tolerance, as "ratio signal"."""
     rows = [r for r in report.rows if r.signal != "time_s" and r.time_of_max_s is not None]
     if not rows:
@@ -187,3 +192,23 @@ def _worst(report) -> str:
         return "identical"
     ratio, signal = max((r.max_abs_error / r.abs_tol if r.abs_tol > 0 else float("inf"), r.signal) for r in rows)
     return f"{ratio:.2g} {signal}"
+
+
+def write_junit(reports: Sequence[RegressionReport], path: Path | str, suite: str = "sortie check") -> Path:
+    """Write a JUnit XML file: one test case per scenario, failures listing the failing signals."""
+    path = Path(path)
+    failures = sum(not r.passed for r in reports)
+    root = ET.Element("testsuites", name=suite, tests=str(len(reports)), failures=str(failures))
+    suite_element = ET.SubElement(root, "testsuite", name=suite, tests=str(len(reports)),
+                                  failures=str(failures), errors="0")
+    for report in reports:
+        case = ET.SubElement(suite_element, "testcase", classname="sortie.check", name=report.scenario)
+        if not report.passed:
+            failure = ET.SubElement(case, "failure", type="RegressionMismatch",
+                                    message="failing signals: " + ", ".join(report.failing_signals))
+            failure.text = report.format_table(failing_only=True)
+        if report.provenance_flags:
+            ET.SubElement(case, "system-out").text = "\n".join(report.provenance_flags)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path

@@ -1,9 +1,8 @@
-"""Comparison of traces with references: tolerances, alignment, angles, missing signals, CSV import."""
+"""Comparison of traces with references: tolerances, alignment, angles, missing signals, the plot."""
 
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 
 import numpy as np
 import pandas as pd
@@ -15,11 +14,8 @@ from sortie.analysis.regression import (
     ToleranceTable,
     align_signal,
     compare_traces,
-    import_csv_reference,
-    plot_signal_regression,
-    sanitise_signal_name,
-    write_junit,
 )
+from sortie.analysis.regression_plots import plot_signal_regression
 from sortie.errors import AnalysisError
 
 
@@ -182,73 +178,10 @@ def test_report_to_dict_is_json_ready():
     assert data["missing_signals"] == ["aero/alpha-deg"] and data["passed"] is False
 
 
-def _write_other_tool_csv(trace: pd.DataFrame, path, alpha_offset_rad: float = 0.0) -> None:
-    """A history as another tool writes it: metres, radians, knots-free, 10 Hz, its own column names."""
-    every_4th = trace.iloc[::4]
-    pd.DataFrame({
-        "Time": every_4th["time_s"],
-        "alt_m": every_4th["position/h-sl-ft"] * 0.3048,
-        "alpha_rad": np.deg2rad(every_4th["aero/alpha-deg"]) + alpha_offset_rad,
-        "q_deg_s": np.rad2deg(every_4th["velocities/q-rad_sec"]),
-    }).to_csv(path, index=False)
-
-
-MAPPING = {"alt_m": "position/h-sl-ft", "alpha_rad": "aero/alpha-deg", "q_deg_s": "velocities/q-rad_sec"}
-UNITS = {"alt_m": "m->ft", "alpha_rad": "rad->deg", "q_deg_s": "deg/s->rad/s"}
-
-
-def test_csv_import_with_units_and_another_rate_compares_the_same_way(tmp_path):
-    obtained = make_trace(rate_hz=40.0)
-    _write_other_tool_csv(obtained, tmp_path / "ft.csv")
-    reference = import_csv_reference(tmp_path / "ft.csv", MAPPING, UNITS)
-    assert list(reference.columns) == ["time_s", *MAPPING.values()]
-    assert len(reference) == len(obtained[::4])
-    assert_allclose(reference["position/h-sl-ft"], obtained["position/h-sl-ft"][::4], rtol=1e-12)
-    report = compare_traces(obtained, reference, allow_extra=True)
-    assert report.passed, report.format_table()
-    assert report.extra_signals == ("attitude/psi-deg",)
-
-    _write_other_tool_csv(obtained, tmp_path / "perturbed.csv", alpha_offset_rad=np.deg2rad(0.05))
-    perturbed = compare_traces(obtained, import_csv_reference(tmp_path / "perturbed.csv", MAPPING, UNITS),
-                               allow_extra=True)
-    assert perturbed.failing_signals == ("aero/alpha-deg",)
-    assert perturbed.row("aero/alpha-deg").max_abs_error == pytest.approx(0.05, rel=1e-6)
-
-
-@pytest.mark.parametrize("conversion, value, expected", [
-    ("ft->m", 1.0, 0.3048), ("m->ft", 0.3048, 1.0), ("deg->rad", 180.0, math.pi), ("rad->deg", math.pi, 180.0),
-    ("kts->m/s", 1.0, 1852.0 / 3600.0), ("m/s->kts", 1852.0 / 3600.0, 1.0), ("kts->fps", 1.0, 1.6878098571),
-    ("fps->kts", 1.6878098571, 1.0), ("ms->s", 1500.0, 1.5),
-])
-def test_unit_conversions(tmp_path, conversion, value, expected):
-    pd.DataFrame({"Time": [0.0, 1.0], "x": [value, value]}).to_csv(tmp_path / "c.csv", index=False)
-    trace = import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, {"x": conversion})
-    assert_allclose(trace["some/x"], expected, rtol=1e-9)
-
-
-def test_csv_import_errors_name_the_column_and_choices(tmp_path):
-    pd.DataFrame({"Time": [0.0, 1.0], "x": [1.0, 2.0]}).to_csv(tmp_path / "c.csv", index=False)
-    with pytest.raises(AnalysisError, match="'y'"):
-        import_csv_reference(tmp_path / "c.csv", {"y": "some/y"})
-    with pytest.raises(AnalysisError, match="unknown unit conversion 'furlong->m'.*m->ft"):
-        import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, {"x": "furlong->m"})
-    with pytest.raises(AnalysisError, match="no column 'T'"):
-        import_csv_reference(tmp_path / "c.csv", {"x": "some/x"}, time_column="T")
-
-
-def test_plot_and_junit(tmp_path):
+def test_plot_of_a_failing_signal(tmp_path):
     reference = make_trace()
     obtained = reference.copy()
     obtained["aero/alpha-deg"] += 0.1
-    report = compare_traces(obtained, reference, scenario="bumped")
     aligned = align_signal(obtained, reference, "aero/alpha-deg", Tolerance(1e-6, 1e-6))
-    path = plot_signal_regression(aligned, tmp_path / f"{sanitise_signal_name('aero/alpha-deg')}.png")
+    path = plot_signal_regression(aligned, tmp_path / "aero_alpha-deg.png")
     assert path.name == "aero_alpha-deg.png" and path.stat().st_size > 10_000
-    ok = compare_traces(reference, reference, scenario="fine")
-    write_junit([report, ok], tmp_path / "junit.xml")
-    root = ET.parse(tmp_path / "junit.xml").getroot()
-    cases = {case.get("name"): case for case in root.iter("testcase")}
-    assert set(cases) == {"bumped", "fine"}
-    assert "aero/alpha-deg" in cases["bumped"].find("failure").get("message")
-    assert cases["fine"].find("failure") is None
-    assert root.get("failures") == "1"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -12,23 +13,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from sortie.analysis.regression import compare_traces
 from sortie.errors import AnalysisError, RegressionMismatch
 from sortie.runner.cli import check as check_cli
 from sortie.runner.pytest_plugin import scenario_regression  # noqa: F401  (the fixture)
+from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.references import (
-    MANIFEST_NAME,
     META_NAME,
     OBTAINED_NAME,
     REFERENCES_DIR,
     TRACE_NAME,
     ReferenceMeta,
-    check_scenario_reference,
     list_references,
-    load_manifest,
     read_reference,
-    scenario_files,
 )
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.studies.check import check_scenario_reference, scenario_files
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -181,6 +181,17 @@ def test_junit_and_exit_status(store, tmp_path, capsys):
     assert ET.parse(junit).getroot().find("testsuite/testcase/failure") is None
 
 
+def test_junit_lists_failing_signals_of_each_scenario(tmp_path):
+    reference = read_reference(REFERENCES_DIR, "f18-elevator-pulse").trace
+    bumped = reference.assign(**{"aero/alpha-deg": reference["aero/alpha-deg"] + 0.1})
+    reports = [compare_traces(bumped, reference, scenario="bumped"), compare_traces(reference, reference, scenario="fine")]
+    root = ET.parse(check_cli.write_junit(reports, tmp_path / "junit.xml")).getroot()
+    cases = {case.get("name"): case for case in root.iter("testcase")}
+    assert set(cases) == {"bumped", "fine"} and root.get("failures") == "1"
+    assert cases["bumped"].find("failure").get("message") == "failing signals: aero/alpha-deg"
+    assert cases["fine"].find("failure") is None
+
+
 def test_nothing_to_check_is_bad_input(tmp_path):
     assert cli("--references", str(tmp_path / "empty")) == 2
 
@@ -225,12 +236,29 @@ def test_manifest_overrides_and_unknown_keys(store, tmp_path):
     scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
     failing = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report.failing_signals
     assert "aero/alpha-deg" not in failing and "velocities/q-rad_sec" in failing
-    for bad, match in (("[tolerances.defualt]\nabs = 1.0\n", "unknown key 'tolerances.defualt'"),
-                       ('[tolerances.kinds]\n"-deg" = { abs = 1.0, rell = 1.0 }\n', "rell"),
-                       ('[tolerances.default]\nabs = -1.0\n', "abs = -1.0")):
+    for bad, match in (("[tolerances.defualt]\nabs = 1.0\n",
+                        r"tolerances\.defualt: unknown key 'defualt' \(value \{'abs': 1\.0\}\); did you mean 'default'\?"),
+                       ('[tolerances.kinds]\n"-deg" = { abs = 1.0, rell = 1.0 }\n',
+                        r"tolerances\.kinds\.-deg\.rell: unknown key 'rell' \(value 1\.0\); did you mean 'rel'\?"),
+                       ('[tolerances.default]\nabs = -1.0\n',
+                        r"tolerances\.default\.abs: value -1\.0 is out of range; expected a finite number >= 0"),
+                       ('[scenarios.f18-elevator-pulse]\nwrap_angles = "attitude/psi-deg"\n',
+                        r"scenarios\.f18-elevator-pulse\.wrap_angles: value 'attitude/psi-deg' is not an array")):
         manifest.write_text(bad)
-        with pytest.raises(AnalysisError, match=match):
+        with pytest.raises(AnalysisError, match=f"^{re.escape(str(manifest))}: {match}"):
             load_manifest(manifest)
+
+
+def test_meta_json_errors_name_the_key(store):
+    meta_path = store / "f18-elevator-pulse" / META_NAME
+    data = json.loads(meta_path.read_text())
+    for edit, match in ((dict(origin="flown"), r"origin: value 'flown' is not a valid choice; expected one of 'sortie'"),
+                        (dict(sampels=3), r"sampels: unknown key 'sampels' \(value 3\); did you mean 'samples'\?"),
+                        (dict(provenance={**data["provenance"], "sortie_version": 1}),
+                         r"provenance\.sortie_version: value 1 is not a string")):
+        meta_path.write_text(json.dumps({**data, **edit}))
+        with pytest.raises(AnalysisError, match=f"^{re.escape(str(meta_path))}: {match}"):
+            read_reference(store, "f18-elevator-pulse")
 
 
 def test_fixture_passes_and_raises_with_the_report(scenario_regression, store, tmp_path):

@@ -1,0 +1,113 @@
+"""``references/manifest.toml``: the tolerances and wrap-around angles of reference checks.
+
+The file's keys are documented in ``docs/regression.md``; it is read strictly by
+:class:`sortie.schema.Reader` (an unknown key is an AnalysisError naming it and the nearest
+valid one). The comparison itself is :func:`sortie.analysis.regression.compare_traces`. No JSBSim.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from sortie.analysis.regression import (
+    DEFAULT_KIND_TOLERANCES,
+    DEFAULT_TOLERANCE,
+    DEFAULT_WRAP_ANGLES,
+    Tolerance,
+    ToleranceTable,
+)
+from sortie.errors import AnalysisError
+from sortie.runner.record.references import REFERENCES_DIR
+from sortie.schema import Reader, key_path, read_toml
+
+MANIFEST_NAME = "manifest.toml"
+_MANIFEST_KEYS = {"wrap_angles": False, "tolerances": False, "scenarios": False}
+_TOLERANCES_KEYS = {"default": False, "kinds": False, "signals": False}
+_SCENARIO_KEYS = {"default": False, "kinds": False, "tolerances": False, "wrap_angles": False}
+_TOLERANCE_KEYS = {"abs": False, "rel": False}
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """``references/manifest.toml``: tolerances and wrap-around angles, with per-scenario overrides."""
+
+    default: Tolerance = DEFAULT_TOLERANCE
+    kinds: Mapping[str, Tolerance] = field(default_factory=lambda: DEFAULT_KIND_TOLERANCES)
+    signals: Mapping[str, Tolerance] = field(default_factory=lambda: MappingProxyType({}))
+    wrap_angles: tuple[str, ...] = DEFAULT_WRAP_ANGLES
+    scenarios: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
+    source: str = "<defaults>"
+
+    def tolerances_for(self, scenario: str) -> ToleranceTable:
+        """The tolerance table of one scenario: the manifest's, then the scenario's overrides."""
+        own = self.scenarios.get(scenario, {})
+        return ToleranceTable(
+            default=own.get("default", self.default),
+            kinds=MappingProxyType({**self.kinds, **own.get("kinds", {})}),
+            signals=MappingProxyType({**self.signals, **own.get("tolerances", {})}),
+        )
+
+    def wrap_angles_for(self, scenario: str) -> tuple[str, ...]:
+        return tuple(self.scenarios.get(scenario, {}).get("wrap_angles", self.wrap_angles))
+
+
+def load_manifest(path: Path | str | None = None) -> Manifest:
+    """Read a manifest of tolerances; a missing file gives the defaults.
+
+    Parameters
+    ----------
+    path
+        The manifest (default ``references/manifest.toml``).
+
+    Raises
+    ------
+    AnalysisError
+        Not TOML, an unknown key, or a tolerance that is not a number >= 0; the message names the
+        file, the key path, the value and what was expected.
+    """
+    path = Path(path) if path is not None else REFERENCES_DIR / MANIFEST_NAME
+    if not path.is_file():
+        return Manifest(source=str(path))
+    _, data = read_toml(path, AnalysisError, "manifest")
+    reader = Reader(str(path), AnalysisError)
+    reader.table(data, "", _MANIFEST_KEYS, "the manifest")
+    tolerances = reader.table(data.get("tolerances", {}), "tolerances", _TOLERANCES_KEYS, "[tolerances]")
+    scenarios = {}
+    for name, entry in reader.mapping(data.get("scenarios", {}), "scenarios", "a table of scenario name = "
+                                      "{ default, kinds, tolerances, wrap_angles }").items():
+        where = key_path("scenarios", name)
+        entry = reader.table(entry, where, _SCENARIO_KEYS, f"[{where}]")
+        own: dict[str, Any] = {}
+        if "default" in entry:
+            own["default"] = _tolerance(reader, entry["default"], f"{where}.default")
+        for key in ("kinds", "tolerances"):
+            if key in entry:
+                own[key] = _tolerance_map(reader, entry, key, where)
+        if "wrap_angles" in entry:
+            own["wrap_angles"] = reader.strings(entry, "wrap_angles", where, "a property name")
+        scenarios[name] = MappingProxyType(own)
+    return Manifest(
+        default=_tolerance(reader, tolerances["default"], "tolerances.default") if "default" in tolerances
+        else DEFAULT_TOLERANCE,
+        kinds=MappingProxyType({**DEFAULT_KIND_TOLERANCES, **_tolerance_map(reader, tolerances, "kinds", "tolerances")}),
+        signals=_tolerance_map(reader, tolerances, "signals", "tolerances"),
+        wrap_angles=reader.strings(data, "wrap_angles", "", "a property name", DEFAULT_WRAP_ANGLES),
+        scenarios=MappingProxyType(scenarios), source=str(path),
+    )
+
+
+def _tolerance(reader: Reader, value: Any, where: str) -> Tolerance:
+    entry = reader.table(value, where, _TOLERANCE_KEYS, "a tolerance")
+    if not entry:
+        raise reader.bad_value(where, entry, "is empty", "abs, rel or both (a missing one is 0)")
+    return Tolerance(**{key: reader.number(entry, key, where, 0.0, low=0.0) for key in _TOLERANCE_KEYS})
+
+
+def _tolerance_map(reader: Reader, table: Mapping[str, Any], key: str, where: str) -> Mapping[str, Tolerance]:
+    where = key_path(where, key)
+    entries = reader.mapping(table.get(key, {}), where, "a table of name = { abs, rel }")
+    return MappingProxyType({name: _tolerance(reader, entry, key_path(where, name)) for name, entry in entries.items()})

@@ -1,0 +1,280 @@
+"""Fly and compare: a scenario's run checked against its reference history (``sortie check``).
+
+The store is :mod:`sortie.runner.record.references`, the tolerances
+:mod:`sortie.runner.record.manifest`, CSV histories :mod:`sortie.runner.record.csv_import` and
+the comparison :func:`sortie.analysis.regression.compare_traces`; this module flies the scenario,
+compares, and on failure writes the obtained history and one plot per failing signal beside the
+reference.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import tempfile
+import time
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import pandas as pd
+
+from sortie.analysis.regression import TIME_COLUMN, RegressionReport, align_signal, compare_traces
+from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_parquet
+from sortie.provenance import Provenance
+from sortie.runner.record.csv_import import import_csv_reference
+from sortie.runner.record.manifest import MANIFEST_NAME, Manifest, load_manifest
+from sortie.runner.record.references import (
+    OBTAINED_NAME,
+    REFERENCES_DIR,
+    ROOT,
+    Reference,
+    ReferenceMeta,
+    clear_check_outputs,
+    list_references,
+    read_reference,
+    write_reference,
+)
+from sortie.runner.scenario.model import Scenario
+
+SCENARIOS_DIR = ROOT / "scenarios"
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One scenario checked against its reference."""
+
+    scenario: str
+    report: RegressionReport
+    reference_dir: Path
+    run_dir: Path | None  # None when nothing was flown
+    obtained_path: Path | None  # the obtained history, written beside the reference on failure
+    plot_paths: tuple[Path, ...]  # overlay-and-difference plot per failing signal
+    wall_time_s: float
+
+    @property
+    def passed(self) -> bool:
+        return self.report.passed
+
+    def to_dict(self) -> dict:
+        return {
+            "scenario": self.scenario, "report": self.report.to_dict(), "reference_dir": str(self.reference_dir),
+            "run_dir": str(self.run_dir) if self.run_dir else None,
+            "obtained_path": str(self.obtained_path) if self.obtained_path else None,
+            "plot_paths": [str(p) for p in self.plot_paths], "wall_time_s": self.wall_time_s,
+        }
+
+
+def scenario_files(scenarios_dir: Path | str = SCENARIOS_DIR) -> dict[str, Path]:
+    """Scenario name -> file, from the ``[scenario] name`` of every ``*.toml`` in ``scenarios_dir``.
+
+    Files that are not TOML or have no name are skipped (``sortie validate`` reports them).
+    """
+    found: dict[str, Path] = {}
+    for path in sorted(Path(scenarios_dir).glob("*.toml")):
+        try:
+            name = tomllib.loads(path.read_text(encoding="utf-8"))["scenario"]["name"]
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError):
+            continue
+        if isinstance(name, str):
+            found.setdefault(name, path)
+    return found
+
+
+def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES_DIR,
+                     out_dir: Path | str | None = None) -> ReferenceMeta:
+    """Fly ``scenario`` and write its trace as its reference, with the metadata beside it.
+
+    Parameters
+    ----------
+    scenario
+        A validated scenario; its name is the reference's name.
+    references_dir
+        The reference store.
+    out_dir
+        Parent of the run directory (default: a temporary folder, removed afterwards).
+    """
+    with _run_parent(out_dir) as parent:
+        from sortie.runner.run import run_scenario
+
+        result = run_scenario(scenario, parent, plot=False)
+    record = result.record
+    trace = result.trace
+    meta = ReferenceMeta(
+        scenario=scenario.name, origin="sortie", provenance=record.provenance,
+        signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
+        samples=len(trace), start_s=float(trace[TIME_COLUMN].iloc[0]), end_s=float(trace[TIME_COLUMN].iloc[-1]),
+        scenario_file=_relative(scenario.source_path),
+        aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
+        run_status=record.status, stop_reason=record.stop_reason,
+    )
+    write_reference(references_dir, trace, meta)
+    return meta
+
+
+def check_scenario_reference(
+    scenario: Scenario,
+    references_dir: Path | str = REFERENCES_DIR,
+    out_dir: Path | str | None = None,
+    manifest: Manifest | None = None,
+    plots: bool = True,
+) -> CheckResult:
+    """Fly ``scenario`` and compare its trace with its reference.
+
+    On failure the obtained history (``obtained.parquet``) and one overlay-and-difference plot
+    per failing signal are written in the reference's folder; on success stale ones are removed.
+
+    Parameters
+    ----------
+    scenario
+        A validated scenario; its name selects the reference.
+    references_dir
+        The reference store.
+    out_dir
+        Parent of the run directory (default: a temporary folder, removed afterwards).
+    manifest
+        Tolerances (default: ``manifest.toml`` of ``references_dir``).
+    plots
+        Draw the plots of failing signals.
+    """
+    started = time.perf_counter()
+    references_dir = Path(references_dir)
+    folder = references_dir / scenario.name
+    if scenario.name not in list_references(references_dir):
+        return CheckResult(scenario.name, missing_reference_report(scenario.name, references_dir), folder,
+                           None, None, (), time.perf_counter() - started)
+    reference = read_reference(references_dir, scenario.name)
+    manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
+    with _run_parent(out_dir) as parent:
+        from sortie.runner.run import run_scenario
+
+        result = run_scenario(scenario, parent, plot=False)
+        run_dir = result.run_dir if out_dir is not None else None
+    report = compare_traces(result.trace, reference.trace, manifest.tolerances_for(scenario.name),
+                            manifest.wrap_angles_for(scenario.name), scenario.name,
+                            allow_extra=reference.meta.origin == "imported")
+    flags = provenance_flags(reference.meta, scenario, result.record)
+    report = replace(report, provenance_flags=flags)
+    obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
+    return CheckResult(scenario.name, report, folder, run_dir, obtained_path, plot_paths,
+                       time.perf_counter() - started)
+
+
+def check_against_csv(
+    scenario: Scenario,
+    csv_path: Path | str,
+    mapping: Mapping[str, str],
+    units: Mapping[str, str] | None = None,
+    time_column: str = "Time",
+    out_dir: Path | str = "runs/check",
+    manifest: Manifest | None = None,
+    plots: bool = True,
+) -> CheckResult:
+    """Fly ``scenario`` and compare it with a CSV history from another tool, without storing it.
+
+    Only the CSV's mapped signals are compared (sortie's other signals are listed as extra, not
+    failures). On failure the obtained history and the plots go to the run directory.
+    """
+    started = time.perf_counter()
+    reference_trace = import_csv_reference(csv_path, mapping, units, time_column)
+    manifest = manifest if manifest is not None else load_manifest()
+    from sortie.runner.run import run_scenario
+
+    result = run_scenario(scenario, out_dir, plot=False)
+    report = compare_traces(result.trace, reference_trace, manifest.tolerances_for(scenario.name),
+                            manifest.wrap_angles_for(scenario.name), scenario.name, allow_extra=True)
+    report = replace(report, provenance_flags=(f"reference imported from {csv_path}",))
+    meta = ReferenceMeta(scenario=scenario.name, origin="imported", provenance=Provenance.capture(with_jsbsim=False),
+                         signals=(), samples=len(reference_trace), start_s=0.0, end_s=0.0, source=str(csv_path))
+    reference = Reference(scenario.name, result.run_dir, reference_trace, meta)
+    obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
+    return CheckResult(scenario.name, report, result.run_dir, result.run_dir, obtained_path, plot_paths,
+                       time.perf_counter() - started)
+
+
+def missing_reference_report(name: str, references_dir: Path | str) -> RegressionReport:
+    """A failed report for a scenario that has no reference."""
+    return RegressionReport(scenario=name, passed=False, rows=(), missing_signals=(), extra_signals=(),
+                            duration_mismatch=None,
+                            provenance_flags=(f"no reference in {Path(references_dir) / name} "
+                                              f"(make one with `sortie check --update`)",))
+
+
+def provenance_flags(meta: ReferenceMeta, scenario: Scenario | None, record) -> tuple[str, ...]:
+    """What differs between what made the reference and this run (``record``: its RunRecord)."""
+    if meta.origin == "imported":
+        return (f"reference imported from {meta.source} (not flown by sortie: versions and model unknown)",)
+    flags = []
+    made, now = meta.provenance, record.provenance
+    if made.jsbsim_version != now.jsbsim_version:
+        flags.append(f"reference made with jsbsim {made.jsbsim_version}, this run {now.jsbsim_version}")
+    if meta.aircraft != record.aircraft:
+        flags.append(f"reference made with aircraft {meta.aircraft}, this run {record.aircraft}")
+    elif made.model_hash != now.model_hash:
+        flags.append(f"aircraft model {record.aircraft} changed since the reference "
+                     f"(file hash {_short(made.model_hash)} -> {_short(now.model_hash)})")
+    if scenario is not None and made.scenario_hash != scenario.scenario_hash():
+        flags.append(f"scenario file changed since the reference "
+                     f"(hash {_short(made.scenario_hash)} -> {_short(scenario.scenario_hash())})")
+    if made.sortie_version != now.sortie_version:
+        flags.append(f"reference made with sortie {made.sortie_version}, this run {now.sortie_version}")
+    if meta.run_status is not None and meta.run_status != record.status:
+        flags.append(f"reference run {meta.run_status}, this run {record.status} ({record.stop_reason})")
+    return tuple(flags)
+
+
+def write_check_outputs(report: RegressionReport, obtained: pd.DataFrame, reference: Reference,
+                        manifest: Manifest, plots: bool = True) -> tuple[Path | None, tuple[Path, ...]]:
+    """After a check: on failure the obtained history and plots in the reference's folder; else clean up."""
+    folder = reference.folder
+    clear_check_outputs(folder)
+    if report.passed:
+        return None, ()
+    obtained_path = write_parquet(obtained, folder / OBTAINED_NAME, ARCHIVE_PARQUET_OPTIONS)
+    plot_paths = []
+    if plots:
+        from sortie.analysis.regression_plots import plot_signal_regression
+
+        tolerances = manifest.tolerances_for(report.scenario)
+        wrap = set(manifest.wrap_angles_for(report.scenario))
+        for row in report.rows:
+            if row.passed or row.signal == TIME_COLUMN or row.signal not in reference.trace.columns \
+                    or row.signal not in obtained.columns:
+                continue
+            aligned = align_signal(obtained, reference.trace, row.signal, tolerances.for_signal(row.signal),
+                                   row.signal in wrap)
+            if len(aligned.time_s) == 0:
+                continue
+            title = (f"{report.scenario}: {row.signal}  max |err| {row.max_abs_error:.4g} at {row.time_of_max_s:.2f} s"
+                     + (f", first > tol at {row.first_exceedance_s:.2f} s" if row.first_exceedance_s is not None else ""))
+            plot_paths.append(plot_signal_regression(aligned, folder / f"{sanitise_signal_name(row.signal)}.png", title))
+    return obtained_path, tuple(plot_paths)
+
+
+def sanitise_signal_name(signal: str) -> str:
+    """A file name for a signal's plot: ``aero/alpha-deg`` -> ``aero_alpha-deg``."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", signal).strip("_") or "signal"
+
+
+@contextlib.contextmanager
+def _run_parent(out_dir: Path | str | None):
+    if out_dir is not None:
+        yield Path(out_dir)
+        return
+    with tempfile.TemporaryDirectory(prefix="sortie-check-") as temporary:
+        yield Path(temporary)
+
+
+def _relative(path: Path | None) -> str | None:
+    if path is None:
+        return None
+    path = Path(path).resolve()
+    try:
+        return path.relative_to(ROOT).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def _short(digest: str | None) -> str:
+    return digest[:12] if digest else "none"
