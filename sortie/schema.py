@@ -138,7 +138,7 @@ class Reader:
                 near = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
                 hint = f"did you mean {near[0]!r}? " if near else ""
                 raise self.fail(key_path(where, key), f"unknown key {key!r} (value {show_value(item)}); "
-                                                      f"{hint}valid keys in {label}: {join_names(keys)}")
+                                                      f"{hint}valid keys in {label}: {', '.join(map(quote_key, keys))}")
         for key, required in keys.items():
             if required and key not in value:
                 raise self.fail(key_path(where, key), f"missing required key {key!r} in {label}")

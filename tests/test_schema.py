@@ -21,7 +21,7 @@ def test_the_error_class_is_the_callers(error):
 def test_unknown_and_missing_keys():
     reader = Reader("f.toml", SweepError)
     with pytest.raises(SweepError, match=r"^f\.toml: run\.durations: unknown key 'durations' \(value 3\); "
-                                         r"did you mean 'duration_s'\? valid keys in \[run\]: 'duration_s', 'rate_hz'$"):
+                                         r"did you mean 'duration_s'\? valid keys in \[run\]: duration_s, rate_hz$"):
         reader.table({"durations": 3}, "run", KEYS, "[run]")
     with pytest.raises(SweepError, match=r"^f\.toml: run\.duration_s: missing required key 'duration_s' in \[run\]$"):
         reader.table({"rate_hz": 3}, "run", KEYS, "[run]")

@@ -143,7 +143,7 @@ def test_bad_key_paths_are_sweep_errors_naming_them(parameter, message):
 
 
 @pytest.mark.parametrize("extra, collect, message", [
-    ("colour = 'red'", '["stop_reason"]', r"sweep\.colour: unknown key 'colour'.*valid keys in \[sweep\]: 'name'"),
+    ("colour = 'red'", '["stop_reason"]', r"sweep\.colour: unknown key 'colour'.*valid keys in \[sweep\]: name, scenario"),
     ("seed = 1", '["stop_reason"]', r"sweep\.seed: .*applies only to mode = 'random'"),
     ("", '["modes.long period.zeta"]', r"collect\.results\[0\]: .*unknown mode 'long period'; valid modes: 'short period'"),
     ("", '["median:aero/alpha-deg"]', r"not a result specification; valid: 'status'"),
