@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -181,8 +181,12 @@ class _Parser(Reader):
         controllers = [self.controller(item, i, duration_s)
                        for i, item in enumerate(self.array(data, "controllers", ""))]
         stop = self.stop(data.get("stop", {}))
-        inputs_t, events_t = self.link(inputs, events)
-        controllers_t, events_t = self.link_controllers(controllers, list(events_t))
+        self.unique_names(events, "events")
+        inputs_t, events_t = self.link_starts(inputs, events, "input", self.never_started)
+        controllers_t, events_t = self.link_starts(controllers, list(events_t), "controller",
+                                                   lambda c, where: dataclasses.replace(c, start_s=0.0))  # from the trim
+        controller_index = {c.name: i for i, c in enumerate(controllers_t)}
+        self.listed_by_events(events_t, "stop_controllers", controller_index, "controller", "")
         self.check_writers(inputs_t, events_t, controllers_t)
         stores = [self.store(item, i) for i, item in enumerate(self.array(data, "stores", ""))]
         stores_t = self.link_stores(stores, events_t)
@@ -425,7 +429,7 @@ class _Parser(Reader):
         table = self.table(value, where, _CONTROLLER_KEYS, "[[controllers]]")
         kind = self.choice(table, "kind", where, CONTROLLER_KINDS)
         start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
-        start_s = start_on = None  # neither: link_controllers makes it 0 unless an event starts it
+        start_s = start_on = None  # neither: link_starts makes it 0 unless an event starts it
         if start_key == "start_s":
             start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
         elif start_key == "start_on":
@@ -482,109 +486,62 @@ class _Parser(Reader):
 
     # -- cross-checks --------------------------------------------------------------------------
 
-    def link(self, inputs: list[InputSignal], events: list[Event]
-             ) -> tuple[tuple[InputSignal, ...], tuple[Event, ...]]:
-        """Check names and who starts what; fill start_on / start_inputs so both sides agree."""
-        input_index = self.unique_names(inputs, "inputs")
-        event_index = self.unique_names(events, "events")
-        started_by: dict[str, str] = {}  # input name -> event name, from events' start_inputs
-        for e, event in enumerate(events):
-            for i, input_name in enumerate(event.start_inputs):
-                where = f"events[{e}].start_inputs[{i}]"
-                if input_name not in input_index:
-                    raise self.bad_value(where, input_name, "names no input",
-                                         f"one of the input names {join_names(input_index) or '(none defined)'}")
-                if input_name in started_by:
-                    raise self.bad_value(where, input_name,
-                                         f"is already started by event {started_by[input_name]!r}",
-                                         "each input started by at most one event")
-                started_by[input_name] = event.name
+    def link_starts(self, items: list[Any], events: list[Event], kind: str, never: Callable[[Any, str], Any]
+                    ) -> tuple[tuple[Any, ...], tuple[Event, ...]]:
+        """Who starts each input or controller (``kind``): its start_s, its start_on, or an event's
+        ``start_<kind>s``, one of them; fills start_on and the events' lists so both sides agree.
 
-        linked_inputs = []
-        for i, signal in enumerate(inputs):
-            where = f"inputs[{i}]"
-            by_event = started_by.get(signal.name)
-            if signal.start_on is not None:
-                if signal.start_on not in event_index:
-                    raise self.bad_value(f"{where}.start_on", signal.start_on, "names no event",
-                                         f"one of the event names {join_names(event_index) or '(none defined)'}")
-                if by_event is not None and by_event != signal.start_on:
-                    raise self.bad_value(f"{where}.start_on", signal.start_on,
-                                         f"disagrees with event {by_event!r}, whose start_inputs lists {signal.name!r}",
-                                         "one event starting each input")
-            elif signal.start_s is not None:
-                if by_event is not None:
-                    raise self.bad_value(f"{where}.start_s", signal.start_s,
-                                         f"conflicts with event {by_event!r}, whose start_inputs lists {signal.name!r}",
-                                         "start_s or an event, not both")
-            elif by_event is None:
-                raise self.fail(
-                    where,
-                    f"input {signal.name!r} never starts; give start_s, start_on, or list it in an event's start_inputs",
-                )
-            else:
-                signal = dataclasses.replace(signal, start_on=by_event)
-            linked_inputs.append(signal)
-
-        linked_events = []
-        for event in events:
-            starts = tuple(s.name for s in linked_inputs if s.start_on == event.name)
-            linked_events.append(dataclasses.replace(event, start_inputs=starts))
-        return tuple(linked_inputs), tuple(linked_events)
-
-    def link_controllers(self, controllers: list[Controller], events: list[Event]
-                         ) -> tuple[tuple[Controller, ...], tuple[Event, ...]]:
-        """As :meth:`link` for controllers: start_on and events' start_controllers agree after it.
-
-        A controller with neither start_s nor start_on starts at 0 unless an event lists it.
+        ``never(item, where)`` gives the item for one that none of them starts (or raises).
         """
-        index = self.unique_names(controllers, "controllers")
-        event_index = {e.name: i for i, e in enumerate(events)}
-        started_by: dict[str, str] = {}
-        for e, event in enumerate(events):
-            for i, name in enumerate(event.start_controllers):
-                where = f"events[{e}].start_controllers[{i}]"
-                if name not in index:
-                    raise self.bad_value(where, name, "names no controller",
-                                         f"one of the controller names {join_names(index) or '(none defined)'}")
-                if name in started_by:
-                    raise self.bad_value(where, name, f"is already started by event {started_by[name]!r}",
-                                         "each controller started by at most one event")
-                started_by[name] = event.name
+        key = f"start_{kind}s"
+        started_by = self.listed_by_events(events, key, self.unique_names(items, f"{kind}s"), kind, "started")
+        event_names = [e.name for e in events]
         linked = []
-        for i, controller in enumerate(controllers):
-            where = f"controllers[{i}]"
-            by_event = started_by.get(controller.name)
-            if controller.start_on is not None:
-                if controller.start_on not in event_index:
-                    raise self.bad_value(f"{where}.start_on", controller.start_on, "names no event",
-                                         f"one of the event names {join_names(event_index) or '(none defined)'}")
-                if by_event is not None and by_event != controller.start_on:
-                    raise self.bad_value(
-                        f"{where}.start_on", controller.start_on,
-                        f"disagrees with event {by_event!r}, whose start_controllers lists {controller.name!r}",
-                        "one event starting each controller")
-            elif controller.start_s is not None:
+        for i, item in enumerate(items):
+            where = f"{kind}s[{i}]"
+            by_event = started_by.get(item.name)
+            if item.start_on is not None:
+                if item.start_on not in event_names:
+                    raise self.bad_value(f"{where}.start_on", item.start_on, "names no event",
+                                         f"one of the event names {join_names(event_names) or '(none defined)'}")
+                if by_event is not None and by_event != item.start_on:
+                    raise self.bad_value(f"{where}.start_on", item.start_on,
+                                         f"disagrees with event {by_event!r}, whose {key} lists {item.name!r}",
+                                         f"one event starting each {kind}")
+            elif item.start_s is not None:
                 if by_event is not None:
-                    raise self.bad_value(
-                        f"{where}.start_s", controller.start_s,
-                        f"conflicts with event {by_event!r}, whose start_controllers lists {controller.name!r}",
-                        "start_s or an event, not both")
+                    raise self.bad_value(f"{where}.start_s", item.start_s,
+                                         f"conflicts with event {by_event!r}, whose {key} lists {item.name!r}",
+                                         "start_s or an event, not both")
             elif by_event is not None:
-                controller = dataclasses.replace(controller, start_on=by_event)
+                item = dataclasses.replace(item, start_on=by_event)
             else:
-                controller = dataclasses.replace(controller, start_s=0.0)  # from the trim
-            linked.append(controller)
+                item = never(item, where)
+            linked.append(item)
+        linked_events = tuple(dataclasses.replace(event, **{key: tuple(x.name for x in linked if x.start_on == event.name)})
+                              for event in events)
+        return tuple(linked), linked_events
+
+    def listed_by_events(self, events: Iterable[Event], key: str, index: Mapping[str, int], kind: str, verb: str,
+                         refuse: Callable[[str], tuple[str, str] | None] | None = None) -> dict[str, str]:
+        """Name -> event for the names the events list under ``key``: each one of ``index`` (the
+        names of that ``kind``), listed by one event at most; ``refuse(name)`` may give a
+        (problem, expected) pair that rejects it."""
+        listed: dict[str, str] = {}
         for e, event in enumerate(events):
-            for i, name in enumerate(event.stop_controllers):
+            for i, name in enumerate(getattr(event, key)):
+                where = f"events[{e}].{key}[{i}]"
                 if name not in index:
-                    raise self.bad_value(f"events[{e}].stop_controllers[{i}]", name, "names no controller",
-                                         f"one of the controller names {join_names(index) or '(none defined)'}")
-        linked_events = [
-            dataclasses.replace(event, start_controllers=tuple(c.name for c in linked if c.start_on == event.name))
-            for event in events
-        ]
-        return tuple(linked), tuple(linked_events)
+                    raise self.bad_value(where, name, f"names no {kind}",
+                                         f"one of the {kind} names {join_names(index) or '(none defined)'}")
+                if name in listed and verb:
+                    raise self.bad_value(where, name, f"is already {verb} by event {listed[name]!r}",
+                                         f"each {kind} {verb} by at most one event")
+                problem = refuse(name) if refuse else None
+                if problem:
+                    raise self.bad_value(where, name, *problem)
+                listed[name] = event.name
+        return listed
 
     def check_writers(self, inputs: tuple[InputSignal, ...], events: tuple[Event, ...],
                       controllers: tuple[Controller, ...]) -> None:
@@ -616,20 +573,10 @@ class _Parser(Reader):
     def link_stores(self, stores: list[Store], events: tuple[Event, ...]) -> tuple[Store, ...]:
         """Each store is released by exactly one event or by its target; fill in ``release_on``."""
         index = self.unique_names(stores, "stores")
-        released_by: dict[str, str] = {}
-        for e, event in enumerate(events):
-            for i, name in enumerate(event.release_stores):
-                where = f"events[{e}].release_stores[{i}]"
-                if name not in index:
-                    raise self.bad_value(where, name, "names no store",
-                                         f"one of the store names {join_names(index) or '(none defined)'}")
-                if name in released_by:
-                    raise self.bad_value(where, name, f"is already released by event {released_by[name]!r}",
-                                         "each store released by at most one event")
-                if stores[index[name]].target is not None:
-                    raise self.bad_value(where, name, f"has a target (stores[{index[name]}].target) that releases it",
-                                         "a release by an event or by a target, not both")
-                released_by[name] = event.name
+        released_by = self.listed_by_events(
+            events, "release_stores", index, "store", "released",
+            lambda name: (f"has a target (stores[{index[name]}].target) that releases it",
+                          "a release by an event or by a target, not both") if stores[index[name]].target else None)
         stations: dict[str, int] = {}
         linked = []
         for i, store in enumerate(stores):
@@ -642,6 +589,10 @@ class _Parser(Reader):
                                                 "release_stores or give it a [stores.target]")
             linked.append(dataclasses.replace(store, release_on=released_by.get(store.name)))
         return tuple(linked)
+
+    def never_started(self, signal: InputSignal, where: str) -> InputSignal:
+        raise self.fail(where, f"input {signal.name!r} never starts; give start_s, start_on, or list it in an "
+                               "event's start_inputs")
 
     def unique_names(self, items: list[Any], key: str) -> dict[str, int]:
         index: dict[str, int] = {}
