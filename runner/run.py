@@ -33,6 +33,7 @@ from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.link import validate_properties
 from sortie.runner.scenario.model import Scenario
 from sortie.runner.studies.field_performance import (
+    FieldPerformanceFailure,
     check_field_performance,
     field_signals,
     report_field_performance,
@@ -131,7 +132,7 @@ def _report_field_performance(scenario: Scenario, model: AircraftModel, result: 
     try:
         record.field_performance = report_field_performance(scenario, model, result.trace, record, wing_area_m2)
     except SortieError as exc:
-        record.field_performance = {"kind": scenario.field_performance.kind, "error": str(exc)}
+        record.field_performance = FieldPerformanceFailure(scenario.field_performance.kind, str(exc))
     record.write(result.run_dir)
 
 

@@ -6,6 +6,7 @@ import enum
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 from sortie.io import jsonable, write_json
 from sortie.provenance import Provenance
@@ -55,7 +56,9 @@ class RunRecord:
     trim: dict | None = None
     events: list[EventRecord] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-    field_performance: dict | None = None  # take-off or landing figures (runner/field_performance.py)
+    # take-off or landing figures: a FieldPerformanceReport or FieldPerformanceFailure
+    # (runner/studies/field_performance.py), stored as its to_dict()
+    field_performance: Any = None
     stores: list[dict] = field(default_factory=list)  # per store: release, impact, vacuum prediction (runner/stores.py)
 
     def __post_init__(self) -> None:
@@ -74,7 +77,8 @@ class RunRecord:
             A value cannot be stored in JSON; the message names where it is.
         """
         _check_status(self.status)
-        return jsonable(asdict(self) | {"provenance": self.provenance.to_dict()}, "run record")
+        typed = {"provenance": self.provenance.to_dict(), "field_performance": self.field_performance}
+        return jsonable(asdict(self) | typed, "run record")
 
     def write(self, run_dir: Path) -> Path:
         """Write ``run_dir/run.json`` atomically (temporary file, fsync, rename).

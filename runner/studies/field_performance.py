@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -33,6 +35,7 @@ from sortie.analysis.field_performance import (
     takeoff_estimate,
 )
 from sortie.errors import ScenarioError, SortieError
+from sortie.io import jsonable
 from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
 from sortie.runner.record.run_record import RunRecord
@@ -48,8 +51,62 @@ MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "v
 
 _TAKEOFF_RATIOS = ("ground_roll", "liftoff_speed", "ground_roll_at_simulated_liftoff_speed")
 _LANDING_RATIOS = ("ground_roll", "touchdown_speed", "ground_roll_at_simulated_touchdown_speed")
-_AT_SPEED_KEYS = ("speed_mps", "average_speed_mps", "thrust_n", "reverse_thrust_n", "drag_n", "lift_n",
-                  "rolling_friction", "braking_friction", "net_force_n", "decelerating_force_n", "ground_roll_m")
+
+
+@dataclass(frozen=True)
+class AtSimulatedSpeed:
+    """The manual's ground roll with the simulated lift-off (touchdown) speed in place of its own,
+    S = W V^2 / (2 g F(0.7 V)), with the forces at 0.7 V (SI). The fields of the other kind are None."""
+
+    speed_mps: float  # the simulated V_LO (V_T)
+    average_speed_mps: float  # 0.7 V, where the forces were read
+    thrust_n: float | None = None  # take-off
+    reverse_thrust_n: float | None = None  # landing
+    drag_n: float | None = None
+    lift_n: float | None = None
+    rolling_friction: float | None = None  # take-off
+    braking_friction: float | None = None  # landing
+    net_force_n: float | None = None  # take-off: T - D - mu_r (W - L)
+    decelerating_force_n: float | None = None  # landing: T_R + D + mu_r (W - L)
+    ground_roll_m: float | None = None
+
+    def to_dict(self) -> dict:
+        """The fields this kind has (those not None), NaN as None."""
+        return jsonable({f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                         if getattr(self, f.name) is not None})
+
+
+@dataclass(frozen=True)
+class FieldPerformanceReport:
+    """A take-off or landing measured from a run, against the manual's estimate (``run.json``'s
+    ``field_performance``)."""
+
+    kind: str  # "takeoff" or "landing"
+    cl_max: float
+    cl_max_source: str  # where cl_max came from, in words
+    measured: TakeoffPerformance | LandingPerformance
+    estimate: TakeoffEstimate | LandingEstimate  # at the manual's V_LO = 1.2 V_stall (V_T = 1.3 V_stall)
+    estimate_at_simulated_speed: AtSimulatedSpeed
+    ratios: Mapping[str, float]  # measured / estimated: ground roll, speed, ground roll at the simulated speed
+
+    def to_dict(self) -> dict:
+        return jsonable({"kind": self.kind, "cl_max": self.cl_max, "cl_max_source": self.cl_max_source,
+                         "measured": self.measured, "estimate": self.estimate,
+                         "estimate_at_simulated_speed": self.estimate_at_simulated_speed, "ratios": self.ratios})
+
+
+@dataclass(frozen=True)
+class FieldPerformanceFailure:
+    """Why a run's take-off or landing could not be measured (no lift-off, no stop, ...)."""
+
+    kind: str
+    error: str
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "error": self.error}
+
+
+_AT_SPEED_KEYS = tuple(f.name for f in dataclasses.fields(AtSimulatedSpeed))
 
 
 def report_key_problem(kind: str, key: str) -> str:
@@ -170,8 +227,8 @@ def _forces_si(state: dict[str, float], wing_area_m2: float) -> dict[str, float]
 
 
 def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd.DataFrame,
-                             record: RunRecord, wing_area_m2: float) -> dict:
-    """Measured figures, the manual's estimate and their ratios, as stored in ``run.json``.
+                             record: RunRecord, wing_area_m2: float) -> FieldPerformanceReport:
+    """Measured figures, the manual's estimate and their ratios.
 
     Raises
     ------
@@ -208,7 +265,7 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
                                  "net_force_n")
         ratios = {"ground_roll": measured.ground_roll_m / manual.ground_roll_m,
                   "liftoff_speed": measured.liftoff_speed_mps / manual.liftoff_speed_mps,
-                  "ground_roll_at_simulated_liftoff_speed": measured.ground_roll_m / at_simulated["ground_roll_m"]}
+                  "ground_roll_at_simulated_liftoff_speed": measured.ground_roll_m / at_simulated.ground_roll_m}
     else:
         measured = measure_landing(trace, spec.obstacle_heights_ft[0], **columns,
                                    main_gear_units=[units.index(c) for c in mains])
@@ -229,40 +286,31 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
                                  "decelerating_force_n")
         ratios = {"ground_roll": measured.ground_roll_m / manual.ground_roll_m,
                   "touchdown_speed": measured.touchdown_speed_mps / manual.touchdown_speed_mps,
-                  "ground_roll_at_simulated_touchdown_speed": measured.ground_roll_m / at_simulated["ground_roll_m"]}
-    return {
-        "kind": spec.kind,
-        "cl_max": cl_max,
-        "cl_max_source": cl_source,
-        "measured": measured.to_dict(),
-        "estimate": manual.to_dict(),
-        "estimate_at_simulated_speed": at_simulated,
-        "ratios": ratios,
-    }
+                  "ground_roll_at_simulated_touchdown_speed": measured.ground_roll_m / at_simulated.ground_roll_m}
+    return FieldPerformanceReport(kind=spec.kind, cl_max=cl_max, cl_max_source=cl_source, measured=measured,
+                                  estimate=manual, estimate_at_simulated_speed=at_simulated, ratios=ratios)
 
 
-def _at_speed(estimate, speed_mps: float, force_key: str) -> dict[str, float]:
+def _at_speed(estimate: TakeoffEstimate | LandingEstimate, speed_mps: float, force_key: str) -> AtSimulatedSpeed:
     """The formula's ground roll with a simulated speed in place of the manual's,
     S = W V^2 / (2 g F(0.7 V)): the forces of ``estimate`` were read at 0.7 ``speed_mps``."""
-    estimate = estimate.to_dict()
-    force_n = estimate[force_key]
     keep = ("thrust_n", "reverse_thrust_n", "drag_n", "lift_n", "rolling_friction", "braking_friction")
-    return {"speed_mps": speed_mps, "average_speed_mps": average_speed_mps(speed_mps),
-            **{k: estimate[k] for k in keep if k in estimate}, force_key: force_n,
-            "ground_roll_m": estimate["weight_n"] * speed_mps ** 2 / (2.0 * estimate["g"] * force_n)}
+    force_n = getattr(estimate, force_key)
+    return AtSimulatedSpeed(speed_mps=speed_mps, average_speed_mps=average_speed_mps(speed_mps),
+                            **{k: getattr(estimate, k) for k in keep if hasattr(estimate, k)}, **{force_key: force_n},
+                            ground_roll_m=estimate.weight_n * speed_mps ** 2 / (2.0 * estimate.g * force_n))
 
 
-def summary_line(report: dict) -> str:
+def summary_line(report: FieldPerformanceReport | FieldPerformanceFailure) -> str:
     """One line for the run summary: the measured figures and their ratios to the estimate."""
-    if "error" in report:
-        return f"{report['kind']}: not measured ({report['error']})"
-    m, r = report["measured"], report["ratios"]
-    if report["kind"] == "takeoff":
-        clear = ", ".join(f"{float(h):g} ft at {d:.0f} m" for h, d in m["distance_to_clear_m"].items()
-                          if d is not None)
-        return (f"take-off: ground roll {m['ground_roll_m']:.0f} m ({r['ground_roll']:.2f} x the manual's), "
-                f"V_LO {m['liftoff_speed_mps']:.1f} m/s ({r['liftoff_speed']:.2f} x 1.2 V_stall), "
-                f"lift-off at {m['liftoff_time_s']:.1f} s; clears {clear or 'no obstacle height'}")
-    return (f"landing: V_T {m['touchdown_speed_mps']:.1f} m/s ({r['touchdown_speed']:.2f} x 1.3 V_stall), "
-            f"air distance {m['air_distance_m']:.0f} m, ground roll {m['ground_roll_m']:.0f} m "
+    if isinstance(report, FieldPerformanceFailure):
+        return f"{report.kind}: not measured ({report.error})"
+    m, r = report.measured, report.ratios
+    if report.kind == "takeoff":
+        clear = ", ".join(f"{h:g} ft at {d:.0f} m" for h, d in m.distance_to_clear_m.items() if not math.isnan(d))
+        return (f"take-off: ground roll {m.ground_roll_m:.0f} m ({r['ground_roll']:.2f} x the manual's), "
+                f"V_LO {m.liftoff_speed_mps:.1f} m/s ({r['liftoff_speed']:.2f} x 1.2 V_stall), "
+                f"lift-off at {m.liftoff_time_s:.1f} s; clears {clear or 'no obstacle height'}")
+    return (f"landing: V_T {m.touchdown_speed_mps:.1f} m/s ({r['touchdown_speed']:.2f} x 1.3 V_stall), "
+            f"air distance {m.air_distance_m:.0f} m, ground roll {m.ground_roll_m:.0f} m "
             f"({r['ground_roll']:.2f} x the manual's)")

@@ -654,7 +654,7 @@ def _collect(spec: str, context: _CaseContext) -> float:
             node = node[step]
         return _number(node, spec)
     if spec.startswith("field_performance."):
-        report = record.field_performance or {}
+        report = record.field_performance.to_dict() if record.field_performance is not None else {}
         if "error" in report:
             raise KeyError(f"no field-performance figures: {report['error']}")
         return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)

@@ -44,20 +44,21 @@ def test_takeoff_flies_through_50_ft_and_reports_its_figures(flown):
     assert (result.record.status, result.record.stop_reason) == ("stopped", "event: climb-out")
     report = result.record.field_performance
     stored = json.loads((result.run_dir / "run.json").read_text())["field_performance"]
-    assert stored["measured"]["ground_roll_m"] == report["measured"]["ground_roll_m"]
-    measured, estimate, ratios = report["measured"], report["estimate"], report["ratios"]
+    assert stored == report.to_dict()  # run.json holds the typed report's data
+    assert stored["measured"]["distance_to_clear_m"]["50.0"] == report.measured.distance_to_clear_m[50.0]
+    measured, estimate, ratios = report.measured, report.estimate, report.ratios
     # the ground roll is where the trace's distance is when the last wheel leaves the ground
     trace = result.trace
     airborne = trace[(trace["gear/unit/WOW"] == 0) & (trace["gear/unit[1]/WOW"] == 0) & (trace["gear/unit[2]/WOW"] == 0)]
     first_air = airborne.iloc[0]
     release = trace[trace["time_s"] >= 1.0].iloc[0]["position/distance-from-start-mag-mt"]
-    assert measured["ground_roll_m"] <= first_air["position/distance-from-start-mag-mt"] - release + 1e-9
-    assert measured["ground_roll_m"] > first_air["position/distance-from-start-mag-mt"] - release - 3.0  # < 1 sample
-    assert measured["distance_to_clear_m"]["35.0"] < measured["distance_to_clear_m"]["50.0"]
-    assert measured["heights_not_cleared_ft"] == [] and measured["bounce_count"] == 0
+    assert measured.ground_roll_m <= first_air["position/distance-from-start-mag-mt"] - release + 1e-9
+    assert measured.ground_roll_m > first_air["position/distance-from-start-mag-mt"] - release - 3.0  # < 1 sample
+    assert measured.distance_to_clear_m[35.0] < measured.distance_to_clear_m[50.0]
+    assert measured.heights_not_cleared_ft == () and measured.bounce_count == 0
     # the estimate uses the simulation's own forces at 0.7 V_LO; thrust is sigma * Tm at full throttle
-    assert estimate["thrust_n"] == pytest.approx(49817.6 * estimate["rho_kg_m3"] / 1.225, rel=2e-3)
-    assert estimate["liftoff_speed_mps"] == pytest.approx(1.2 * estimate["stall_speed_mps"], rel=1e-12)
+    assert estimate.thrust_n == pytest.approx(49817.6 * estimate.rho_kg_m3 / 1.225, rel=2e-3)
+    assert estimate.liftoff_speed_mps == pytest.approx(1.2 * estimate.stall_speed_mps, rel=1e-12)
     # V_LO: rotation is elevator-limited (C_m0 = -0.1885, thrust line above the wheels), so the
     # aircraft lifts off 5-20 % above the manual's 1.2 V_stall (measured: 1.11)
     assert 1.05 <= ratios["liftoff_speed"] <= 1.2
@@ -79,8 +80,8 @@ def test_landing_touches_down_on_the_aim_point_and_stops(flown):
     result = flown["f18-landing"]
     assert (result.record.status, result.record.stop_reason) == ("stopped", "event: stopped")
     report = result.record.field_performance
-    measured, ratios = report["measured"], report["ratios"]
-    assert measured["stopped"] and measured["bounce_count"] == 0
+    measured, ratios = report.measured, report.ratios
+    assert measured.stopped and measured.bounce_count == 0
     trace = result.trace
     touchdown = trace[trace["gear/unit[1]/WOW"] > 0.5].iloc[0]
     # the glide path aims 2908 m from the start; the flare floats the touchdown 100-200 m long
@@ -95,22 +96,26 @@ def test_landing_touches_down_on_the_aim_point_and_stops(flown):
     # formula takes 0.8 for the whole weight, so the formula with the simulated V_T is 20-50 %
     # short (measured 1.36)
     assert 1.2 <= ratios["ground_roll_at_simulated_touchdown_speed"] <= 1.5
-    roll = trace[trace["time_s"] > measured["touchdown_time_s"] + 1.0]
+    roll = trace[trace["time_s"] > measured.touchdown_time_s + 1.0]
     v_fps, weight = roll["velocities/vg-fps"].to_numpy(), roll["inertia/weight-lbs"].to_numpy()
     deceleration = -np.gradient(v_fps, roll["time_s"].to_numpy())
     mu = ((weight / 32.174) * deceleration - roll["forces/fwx-aero-lbs"]) / (weight - roll["forces/fwz-aero-lbs"])
     assert 0.5 < float(np.interp(100.0, v_fps[::-1], mu.to_numpy()[::-1])) < 0.62
-    assert report["estimate"]["braking_friction"] == pytest.approx(0.8)  # brakes full on: static friction
+    assert report.estimate.braking_friction == pytest.approx(0.8)  # brakes full on: static friction
 
 
 def test_reverse_thrust_shortens_the_landing_roll(flown):
     plain, reverse = (flown[n].record.field_performance for n in ("f18-landing", "f18-landing-reverse-thrust"))
-    assert reverse["measured"]["ground_roll_m"] < 0.85 * plain["measured"]["ground_roll_m"]
+    assert reverse.measured.ground_roll_m < 0.85 * plain.measured.ground_roll_m
     # the estimate's T_R: half of sigma * Tm forward, less nothing (idle thrust is 0 in this model)
-    t_r = reverse["estimate"]["reverse_thrust_n"]
-    assert t_r == pytest.approx(0.5 * 49817.6 * reverse["estimate"]["rho_kg_m3"] / 1.225, rel=2e-3)
-    assert plain["estimate"]["reverse_thrust_n"] == 0.0
-    assert 1.0 <= reverse["ratios"]["ground_roll"] <= 1.3
+    t_r = reverse.estimate.reverse_thrust_n
+    assert t_r == pytest.approx(0.5 * 49817.6 * reverse.estimate.rho_kg_m3 / 1.225, rel=2e-3)
+    assert plain.estimate.reverse_thrust_n == 0.0
+    assert 1.0 <= reverse.ratios["ground_roll"] <= 1.3
+    # the estimate at the simulated speed has the landing's fields only
+    assert set(reverse.estimate_at_simulated_speed.to_dict()) == {
+        "speed_mps", "average_speed_mps", "reverse_thrust_n", "drag_n", "lift_n", "braking_friction",
+        "decelerating_force_n", "ground_roll_m"}
 
 
 def test_tail_strike_stops_the_run_and_keeps_the_trace(tmp_path):
@@ -227,3 +232,11 @@ def test_field_performance_needs_gear_and_is_checked_before_flying(tmp_path):
     assert not any(tmp_path.iterdir())  # nothing flown
     # a stock model with gear and a tail skid: its tail-strike angle comes from its XML
     assert tail_strike_alpha_deg(resolve_aircraft("c172p")) == pytest.approx(10.26, abs=0.01)
+
+
+def test_a_report_that_could_not_be_measured_says_why():
+    from sortie.runner.studies.field_performance import FieldPerformanceFailure
+
+    failure = FieldPerformanceFailure("landing", "the run ends before the aircraft stops")
+    assert failure.to_dict() == {"kind": "landing", "error": "the run ends before the aircraft stops"}
+    assert summary_line(failure) == "landing: not measured (the run ends before the aircraft stops)"
