@@ -35,6 +35,7 @@ from sortie.analysis.continuation import (
     jacobian,
 )
 from sortie.errors import AnalysisError
+from sortie.io import jsonable
 
 ModelRHS = Callable[[np.ndarray, np.ndarray], np.ndarray]
 AXES = ("body", "velocity")
@@ -182,7 +183,21 @@ def continue_roll_rate(f: ModelRHS, elevator_rad: float, alpha0: float, q0: floa
     return branches
 
 
-def find_jumps(branches: Sequence[Branch]) -> list[dict]:
+@dataclass(frozen=True)
+class RollJump:
+    """A fold or Hopf point of the steady-roll branches and the stable steady rolls at its aileron."""
+
+    kind: str  # "fold" or "hopf"
+    aileron_rad: float
+    p_at_point_rad_s: float  # roll rate at the point
+    stable_p_rad_s: tuple[float, ...]  # stable steady roll rates at the same aileron, ascending
+
+    def to_dict(self) -> dict:
+        return jsonable({"kind": self.kind, "aileron_rad": self.aileron_rad, "p_at_point_rad_s": self.p_at_point_rad_s,
+                         "stable_p_rad_s": self.stable_p_rad_s})
+
+
+def find_jumps(branches: Sequence[Branch]) -> tuple[RollJump, ...]:
     """For each fold and Hopf point: the stable steady roll rates at the same aileron on any branch
     (where the roll rate can jump to when the aileron is pushed past it)."""
     jumps = []
@@ -197,9 +212,8 @@ def find_jumps(branches: Sequence[Branch]) -> list[dict]:
                     p_land = float(branch.states[k, 2] + w * (branch.states[k + 1, 2] - branch.states[k, 2]))
                     if abs(p_land - x_fold[2]) > 1e-3:
                         landing.append(p_land)
-        jumps.append({"kind": kind, "aileron_rad": p_fold, "p_at_point_rad_s": float(x_fold[2]),
-                      "stable_p_rad_s": sorted(landing)})
-    return jumps
+        jumps.append(RollJump(kind, p_fold, float(x_fold[2]), tuple(sorted(landing))))
+    return tuple(jumps)
 
 
 def plot_root_locus(sweeps: Sequence[SteadyRollSweep], title: str = "") -> Figure:

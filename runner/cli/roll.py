@@ -6,27 +6,23 @@ import argparse
 import math
 from pathlib import Path
 
-from sortie.analysis.continuation import cubic_fold_c2, trace_cubic_example
-from sortie.analysis.linear_plots import save_figure
-from sortie.analysis.roll_coupling import AXES, plot_branch, plot_root_locus
 from sortie.io import to_json, write_json
-from sortie.runner.scenario.parse import load_scenario
-from sortie.runner.studies.steady_roll import (
-    P_MAX_RAD_S,
-    reference_from_scenario,
-    roll_continuation_study,
-    steady_roll_study,
-)
+
+# sortie.analysis.roll_coupling.AXES and sortie.runner.studies.steady_roll.P_MAX_RAD_S, written
+# out so that building the parser imports no numerics (tests/runner/test_steady_roll.py compares them)
+AXIS_CHOICES = ("body", "velocity")
+P_MAX_DEFAULT_RAD_S = 7.0
 
 
 def add_commands(subparsers) -> None:
     steady = subparsers.add_parser("steady-roll", help="steady-roll eigenvalues against roll rate; critical roll rate "
                                    "per angle of attack, body vs velocity axis")
     steady.add_argument("target", metavar="AIRCRAFT|SCENARIO", help="pss, f18, or a scenario file (its condition)")
-    steady.add_argument("--axis", choices=(*AXES, "both"), default="both", help="roll axis (default both)")
+    steady.add_argument("--axis", choices=(*AXIS_CHOICES, "both"), default="both", help="roll axis (default both)")
     steady.add_argument("--alphas", type=float, nargs="+", metavar="DEG", help="angles of attack [deg] (aircraft only)")
     steady.add_argument("--altitude-ft", type=float, help="altitude [ft] of the alpha series (aircraft only)")
-    steady.add_argument("--p-max", type=float, default=P_MAX_RAD_S, help=f"largest roll rate [rad/s] (default {P_MAX_RAD_S})")
+    steady.add_argument("--p-max", type=float, default=P_MAX_DEFAULT_RAD_S,
+                        help=f"largest roll rate [rad/s] (default {P_MAX_DEFAULT_RAD_S:g})")
     steady.add_argument("--json", action="store_true", help="print the result as JSON")
     steady.add_argument("--out", type=Path, metavar="DIR", help="write steady-roll.json and root-locus PNGs here")
     steady.set_defaults(handler=_steady_roll)
@@ -48,10 +44,15 @@ def add_commands(subparsers) -> None:
 
 
 def _fmt(value) -> str:
-    return f"{value:.3f}" if value is not None else "stable"
+    return "stable" if value is None or math.isnan(value) else f"{value:.3f}"
 
 
 def _steady_roll(args: argparse.Namespace) -> int:
+    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.roll_coupling import AXES, plot_root_locus
+    from sortie.runner.scenario.parse import load_scenario
+    from sortie.runner.studies.steady_roll import reference_from_scenario, steady_roll_study
+
     axes = AXES if args.axis == "both" else (args.axis,)
     if args.target.endswith(".toml") or Path(args.target).is_file():
         study = steady_roll_study("", axes=axes, p_max=args.p_max,
@@ -73,7 +74,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
         return 0
     print(f"{study.aircraft}: critical steady roll rate [rad/s] (first eigenvalue in the right half-plane, or fold)")
     print("  ".join(f"{h:>12s}" for h in ("alpha [deg]", "Mach", "elev [deg]", *(f"{a} axis" for a in axes))))
-    for row in study.table():
+    for row in study.to_pandas().to_dict(orient="records"):
         cells = [f"{row['alpha_deg']:.2f}", f"{row['mach']:.3f}", f"{row['elevator_deg']:.2f}"]
         cells += [_fmt(row[f"critical_p_{a}_rad_s"]) for a in axes]
         print("  ".join(f"{c:>12s}" for c in cells))
@@ -83,6 +84,10 @@ def _steady_roll(args: argparse.Namespace) -> int:
 
 
 def _roll_continuation(args: argparse.Namespace) -> int:
+    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.roll_coupling import plot_branch
+    from sortie.runner.studies.steady_roll import roll_continuation_study
+
     study = roll_continuation_study(args.aircraft, args.altitude_ft, args.mach, args.aileron_max_deg)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -100,8 +105,8 @@ def _roll_continuation(args: argparse.Namespace) -> int:
     print(f"{ref.aircraft} at Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft, alpha {math.degrees(ref.alpha_rad):.2f} deg, "
           f"elevator {math.degrees(ref.elevator_rad):.2f} deg: {len(study.branches)} branch(es)")
     for jump in study.jumps:
-        landing = ", ".join(f"{p:.3f}" for p in jump["stable_p_rad_s"]) or "none"
-        print(f"  {jump['kind']:4s} at aileron {math.degrees(jump['aileron_rad']):+.3f} deg, p {jump['p_at_point_rad_s']:.3f} "
+        landing = ", ".join(f"{p:.3f}" for p in jump.stable_p_rad_s) or "none"
+        print(f"  {jump.kind:4s} at aileron {math.degrees(jump.aileron_rad):+.3f} deg, p {jump.p_at_point_rad_s:.3f} "
               f"rad/s; stable steady rolls there: {landing} rad/s")
     if args.out is not None:
         print(f"wrote {args.out / 'roll-continuation.json'}, {args.out / 'roll-continuation.png'}")
@@ -109,6 +114,10 @@ def _roll_continuation(args: argparse.Namespace) -> int:
 
 
 def _bifurcation_example(args: argparse.Namespace) -> int:
+    from sortie.analysis.continuation import cubic_fold_c2, trace_cubic_example
+    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.roll_coupling import plot_branch
+
     branch = trace_cubic_example(args.c1)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -18,14 +18,23 @@ rolls, eigenvalues, critical roll rates, continuation) live in ``sortie.analysis
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 
 from sortie.aircraft import load_aircraft_table
 from sortie.errors import AnalysisError, ModelError
+from sortie.io import jsonable
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.scenario.model import Scenario
+
+if TYPE_CHECKING:  # the numerics (and matplotlib with them) are imported where they are used
+    from sortie.analysis.continuation import Branch
+    from sortie.analysis.roll_coupling import RollJump, SteadyRollSweep
 
 G_FT_S2 = 32.174
 STATE_NAMES = ("alpha_rad", "beta_rad", "p_rad_s", "q_rad_s", "r_rad_s")
@@ -214,11 +223,11 @@ class SteadyRollStudy:
     """Critical roll rate per angle of attack, body vs velocity axis (the thesis's Table 4.2 layout)."""
 
     aircraft: str
-    references: list[ReferenceCondition]
-    sweeps: list[dict]  # per reference: {axis: SteadyRollSweep}
+    references: tuple[ReferenceCondition, ...]
+    sweeps: tuple[Mapping[str, SteadyRollSweep], ...]  # per reference: the sweep of each axis
     axes: tuple[str, ...]
 
-    def table(self) -> list[dict]:
+    def _rows(self) -> list[dict]:
         rows = []
         for ref, by_axis in zip(self.references, self.sweeps):
             row = {"alpha_deg": math.degrees(ref.alpha_rad), "mach": ref.mach, "vt_fps": ref.vt_fps,
@@ -230,10 +239,14 @@ class SteadyRollStudy:
             rows.append(row)
         return rows
 
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per reference condition: its alpha, Mach, airspeed, altitude, elevator and, per
+        axis, the critical roll rate (NaN: stable throughout) and why the sweep stopped early."""
+        return pd.DataFrame(self._rows())
+
     def to_dict(self) -> dict:
-        return {"aircraft": self.aircraft, "axes": list(self.axes), "table": self.table(),
-                "references": [r.to_dict() for r in self.references],
-                "sweeps": [{axis: s.to_dict() for axis, s in by_axis.items()} for by_axis in self.sweeps]}
+        return jsonable({"aircraft": self.aircraft, "axes": self.axes, "table": self._rows(),
+                         "references": self.references, "sweeps": self.sweeps})
 
 
 def steady_roll_study(aircraft: str, alphas_deg=None, altitude_ft: float | None = None,
@@ -251,8 +264,8 @@ def steady_roll_study(aircraft: str, alphas_deg=None, altitude_ft: float | None 
         references = [reference_at_alpha(aircraft, alt, a) for a in alphas]
     sweeps = [{axis: sweep_steady_rolls(model.derivatives, axis, p_max, ref.elevator_rad, ref.alpha_rad, ref.q_rad_s)
                for axis in axes} for model, ref in references]
-    return SteadyRollStudy(aircraft=references[0][1].aircraft, references=[r for _, r in references],
-                           sweeps=sweeps, axes=tuple(axes))
+    return SteadyRollStudy(aircraft=references[0][1].aircraft, references=tuple(r for _, r in references),
+                           sweeps=tuple(MappingProxyType(by_axis) for by_axis in sweeps), axes=tuple(axes))
 
 
 @dataclass(frozen=True)
@@ -260,12 +273,11 @@ class RollContinuationStudy:
     """Steady free-roll branches of roll rate against aileron, with folds, Hopf points and jumps."""
 
     reference: ReferenceCondition
-    branches: list
-    jumps: list[dict]
+    branches: tuple[Branch, ...]
+    jumps: tuple[RollJump, ...]
 
     def to_dict(self) -> dict:
-        return {"reference": self.reference.to_dict(), "branches": [b.to_dict() for b in self.branches],
-                "jumps": self.jumps}
+        return jsonable({"reference": self.reference, "branches": self.branches, "jumps": self.jumps})
 
     def predicted_roll_rate(self, aileron_rad: float) -> list[float]:
         """Stable steady roll rates [rad/s] at this aileron [rad], from every branch."""
@@ -288,4 +300,4 @@ def roll_continuation_study(aircraft: str = "pss", altitude_ft: float = 25000.0,
     model, ref = reference_at_speed(aircraft, altitude_ft, mach * probe.fdm["atmosphere/a-fps"])
     branches = continue_roll_rate(model.derivatives, ref.elevator_rad, ref.alpha_rad, ref.q_rad_s,
                                   math.radians(aileron_max_deg))
-    return RollContinuationStudy(reference=ref, branches=branches, jumps=find_jumps(branches))
+    return RollContinuationStudy(reference=ref, branches=tuple(branches), jumps=find_jumps(branches))

@@ -57,11 +57,11 @@ def test_velocity_axis_rolls_sustain_larger_rates_than_body_axis_rolls():
 
 
 def test_continuation_shows_hopf_and_folds(continuation):
-    kinds = sorted(j["kind"] for j in continuation.jumps)
+    kinds = sorted(j.kind for j in continuation.jumps)
     assert kinds.count("fold") == 2 and kinds.count("hopf") >= 1
-    first_hopf = max((j for j in continuation.jumps if j["kind"] == "hopf"), key=lambda j: j["aileron_rad"])
-    assert math.degrees(first_hopf["aileron_rad"]) == pytest.approx(-2.83, abs=0.02)
-    assert first_hopf["stable_p_rad_s"] and first_hopf["stable_p_rad_s"][0] > 4.0  # the jump target
+    first_hopf = max((j for j in continuation.jumps if j.kind == "hopf"), key=lambda j: j.aileron_rad)
+    assert math.degrees(first_hopf.aileron_rad) == pytest.approx(-2.83, abs=0.02)
+    assert first_hopf.stable_p_rad_s and first_hopf.stable_p_rad_s[0] > 4.0  # the jump target
 
 
 @pytest.mark.parametrize("aileron_deg", [1, 2, 3], ids=lambda a: f"{a}deg")
@@ -100,3 +100,10 @@ def test_cli_steady_roll_scenario_writes_plot(tmp_path, capsys):
     assert list(tmp_path.glob("root-locus-*.png"))
     table = json.loads((tmp_path / "steady-roll.json").read_text())["table"]
     assert table[0]["critical_p_body_rad_s"] < table[0]["critical_p_velocity_rad_s"]
+
+
+def test_cli_axis_choices_and_default_roll_rate_are_the_studys():
+    from sortie.analysis.roll_coupling import AXES
+    from sortie.runner.studies.steady_roll import P_MAX_RAD_S
+
+    assert roll_cli.AXIS_CHOICES == AXES and roll_cli.P_MAX_DEFAULT_RAD_S == P_MAX_RAD_S
