@@ -121,7 +121,7 @@ def run_scenario(
     if scenario.field_performance is not None:
         _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * M2_PER_FT2)
     if scenario.baseline_run:
-        run_scenario(_baseline_of(scenario), result.run_dir, plot=False)
+        result = replace(result, baseline=run_scenario(_baseline_of(scenario), result.run_dir, plot=False))
     return result
 
 

@@ -25,6 +25,7 @@ class RunResult:
     run_dir: Path
     record: RunRecord
     trace: pd.DataFrame
+    baseline: RunResult | None = None  # the companion run without inputs (scenario baseline_run), in baseline/
 
 
 def new_run_record(name: str, source_path: Path | None, source_text: str, source: dict,

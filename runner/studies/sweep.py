@@ -582,7 +582,7 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
         if record.status == "failed":
             errors.append(record.stop_reason.removeprefix("error: "))
         else:
-            context = _CaseContext(record, result.trace, result.run_dir)
+            context = _CaseContext(record, result.trace, result.baseline.trace if result.baseline else None)
             for spec in results:
                 try:
                     row[spec] = _collect(spec, context)
@@ -605,8 +605,11 @@ class _ModesFailed(Exception):
 
 
 class _CaseContext:
-    def __init__(self, record, trace: pd.DataFrame, run_dir: Path) -> None:
-        self.record, self.trace, self.run_dir = record, trace, run_dir
+    """A flown case as its results are collected: the run record, the trace, the baseline run's
+    trace (None without one), all in memory; the modes identified once, on first use."""
+
+    def __init__(self, record, trace: pd.DataFrame, baseline: pd.DataFrame | None) -> None:
+        self.record, self.trace, self.baseline = record, trace, baseline
         self._modes = None
 
     def modes(self) -> dict[str, dict]:
@@ -614,14 +617,10 @@ class _CaseContext:
             # imported here, not with the module: a Dask worker that imports jsbsim while it
             # unpickles a task loses what JSBSim's trimmer prints (measured: the stop reason of
             # a failed trim then lacks the trimmer's words)
-            from sortie.runner.record.run_directory import BASELINE_RUN_NAME
-            from sortie.runner.record.trace_writer import read_trace
             from sortie.runner.studies.mode_analysis import analyse_modes
 
             try:
-                baseline_dir = self.run_dir / BASELINE_RUN_NAME
-                baseline = read_trace(baseline_dir) if baseline_dir.is_dir() else None
-                analysis = analyse_modes(self.trace, baseline=baseline, linearize=False).to_dict()
+                analysis = analyse_modes(self.trace, baseline=self.baseline, linearize=False).to_dict()
                 self._modes = {m["name"]: m for e in analysis["estimates"] for m in e["modes"]}
             except Exception as exc:  # noqa: BLE001 -- recorded once for all of the case's mode results
                 self._modes = _ModesFailed(f"modes: {type(exc).__name__}: {exc}")

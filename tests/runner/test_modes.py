@@ -10,6 +10,7 @@ import pytest
 from sortie.analysis.flying_qualities import estimate_n_alpha
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
@@ -77,6 +78,9 @@ def test_baseline_companion_run(tmp_path):
     baseline = result.run_dir / "baseline"
     assert (baseline / "trace.parquet").is_file()
     assert json.loads((baseline / "run.json").read_text())["scenario"]["inputs"] == []
+    # the companion run is also in memory, as flown (a sweep's mode results use it from there)
+    assert result.baseline.run_dir == baseline and result.baseline.record.scenario["inputs"] == []
+    assert result.baseline.trace.equals(read_trace(baseline)) and len(result.baseline.trace) == len(result.trace)
     analysis = analyse_run(result.run_dir, linearize=False).to_dict()
     assert "baseline companion run subtracted" in analysis["notes"]
 
