@@ -70,18 +70,18 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.json:
         print(to_json(result.to_dict()), end="")
     elif not args.quiet:
-        counts = ", ".join(f"{n} {status}" for status, n in result.record["status_counts"].items())
-        print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {result.record['wall_time_s']:.1f} s "
-              f"on {result.record['executor']}")
+        record = result.record
+        counts = ", ".join(f"{n} {status}" for status, n in record.status_counts.items())
+        print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {record.wall_time_s:.1f} s on {record.executor}")
         for row in failed.to_dict(orient="records"):
             print(f"  case {row['case']} ({row['name']}): {row['status']}: {row['error']}", file=sys.stderr)
-        scaling = result.record.get("scaling")
+        scaling = record.scaling
         if scaling is not None:
-            print(f"scaling: {scaling['y']} ~ {scaling['x']}^p: " + (
-                f"not fitted ({scaling['error']})" if "error" in scaling else
-                f"p = {scaling['exponent']:.3f} +- {scaling['exponent_std']:.3f} (r^2 = {scaling['r_squared']:.4f}, "
-                f"{scaling['n_points']} cases) against the expected {scaling['expected_exponent']:g}"))
-        plot = result.record.get("summary_plot")
-        plots = [p for p in (plot, (scaling or {}).get("plot")) if p]
+            fit = scaling.fit
+            print(f"scaling: {scaling.y} ~ {scaling.x}^p: " + (
+                f"not fitted ({scaling.error})" if fit is None else
+                f"p = {fit.exponent:.3f} +- {fit.exponent_std:.3f} (r^2 = {fit.r_squared:.4f}, "
+                f"{fit.n_points} cases) against the expected {scaling.expected_exponent:g}"))
+        plots = [p for p in (record.summary_plot, scaling.plot_path if scaling else None) if p]
         print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir / 'cases'}")
     return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK

@@ -29,14 +29,17 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
 from sortie.errors import ScenarioError, SweepError
-from sortie.io import write_json, write_parquet, write_text
+from sortie.io import jsonable, write_json, write_parquet, write_text
 from sortie.provenance import Provenance
+
+if TYPE_CHECKING:
+    from sortie.analysis.field_performance import PowerLawFit
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -704,13 +707,60 @@ def _number(value: Any, spec: str) -> float:
 
 
 @dataclass(frozen=True)
+class SweepScaling:
+    """The ``[scaling]`` power law y ~ x^p fitted to the cases that gave both values."""
+
+    x: str  # a column of the results
+    y: str
+    expected_exponent: float  # what the formula predicts
+    fit: PowerLawFit | None  # None: not fitted (``error`` says why)
+    error: str | None = None
+    plot_path: Path | None = None
+
+    def to_dict(self) -> dict:
+        """As in ``sweep.json``: x, y, expected_exponent, then the fit's fields (or the error) and the plot."""
+        entry = {"x": self.x, "y": self.y, "expected_exponent": self.expected_exponent}
+        entry.update({"error": self.error} if self.fit is None else self.fit.to_dict())
+        if self.plot_path is not None:
+            entry["plot"] = self.plot_path
+        return jsonable(entry)
+
+
+@dataclass(frozen=True)
+class SweepRecord:
+    """What produced a sweep's table (``sweep.json``)."""
+
+    sweep_name: str
+    sweep_path: Path | None  # the sweep file (None: given as text)
+    sweep_hash: str
+    scenario_path: Path | None  # the base scenario's file (None: embedded in the sweep file)
+    mode: str
+    seed: int | None
+    cases: int
+    parameters: tuple[str, ...]  # the swept key paths
+    results: tuple[str, ...]  # the collected result specifications
+    status_counts: Mapping[str, int]  # cases per status
+    executor: str  # "local processes (N)" or "dask <address>"
+    provenance: Provenance
+    wall_time_s: float  # flying and tabulating the cases
+    summary_plot: Path | None = None
+    scaling: SweepScaling | None = None  # only with a [scaling] table
+
+    def to_dict(self) -> dict:
+        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.scaling is None:
+            del data["scaling"]
+        return jsonable(data)
+
+
+@dataclass(frozen=True)
 class SweepResult:
     """A finished sweep: its table (one row per case, in case order) and where it was written."""
 
     table: pd.DataFrame
     out_dir: Path  # <out>/<sweep name>
     results_path: Path
-    record: Mapping[str, Any]
+    record: SweepRecord
 
     @property
     def failed(self) -> pd.DataFrame:
@@ -718,8 +768,8 @@ class SweepResult:
         return self.table[self.table["status"].isin(("error", "failed", "interrupted"))]
 
     def to_dict(self) -> dict:
-        return {"out_dir": str(self.out_dir), "results": str(self.results_path), "record": dict(self.record),
-                "table": json.loads(self.table.to_json(orient="records"))}
+        return jsonable({"out_dir": self.out_dir, "results": self.results_path, "record": self.record,
+                         "table": self.table.to_dict(orient="records")})
 
     def to_pandas(self) -> pd.DataFrame:
         return self.table
@@ -778,13 +828,12 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     arrow_table = pa.Table.from_pandas(table, preserve_index=False)
     write_parquet(arrow_table, results_path)
     table = arrow_table.to_pandas()  # the table as any reader of the file sees it (dtypes included)
-    record = _sweep_record(sweep, table, executor, provenance, time.perf_counter() - started)
-    plot_path = None
-    if plot:
-        plot_path = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE)
-    record["summary_plot"] = str(plot_path) if plot_path else None
+    wall_time_s = time.perf_counter() - started
+    summary_plot = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE) if plot else None
+    scaling = None
     if sweep.scaling is not None:
-        record["scaling"] = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
+        scaling = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
+    record = _sweep_record(sweep, table, executor, provenance, wall_time_s, summary_plot, scaling)
     write_json(sweep_dir / SWEEP_RECORD_FILE, record)
     return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
 
@@ -864,34 +913,34 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
             client.close()
 
 
-def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: Provenance, wall_time_s: float) -> dict:
+def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: Provenance, wall_time_s: float,
+                  summary_plot: Path | None, scaling: SweepScaling | None) -> SweepRecord:
     counts = table["status"].value_counts().to_dict()
-    return {
-        "sweep_name": sweep.name, "sweep_path": str(sweep.source_path) if sweep.source_path else None,
-        "sweep_hash": sweep.sweep_hash(), "scenario_path": str(sweep.scenario_path) if sweep.scenario_path else None,
-        "mode": sweep.mode, "seed": sweep.seed, "cases": len(table), "parameters": list(sweep.parameter_names()),
-        "results": list(sweep.results), "status_counts": {str(k): int(v) for k, v in counts.items()},
-        "executor": executor, "provenance": provenance.to_dict(), "wall_time_s": wall_time_s,
-    }
+    return SweepRecord(
+        sweep_name=sweep.name, sweep_path=sweep.source_path, sweep_hash=sweep.sweep_hash(),
+        scenario_path=sweep.scenario_path, mode=sweep.mode, seed=sweep.seed, cases=len(table),
+        parameters=sweep.parameter_names(), results=sweep.results,
+        status_counts=MappingProxyType({str(k): int(v) for k, v in counts.items()}), executor=executor,
+        provenance=provenance, wall_time_s=wall_time_s, summary_plot=summary_plot, scaling=scaling)
 
 
-def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> dict:
+def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> SweepScaling:
     """The power law of ``[scaling]`` fitted to the cases that gave both values (and its plot)."""
     from sortie.analysis.field_performance import fit_power_law, plot_scaling
     from sortie.errors import AnalysisError
 
     spec = sweep.scaling
     x, y = table[spec["x"]].to_numpy(dtype=float), table[spec["y"]].to_numpy(dtype=float)
-    entry = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
+    head = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
     try:
         fit = fit_power_law(x, y)
     except AnalysisError as exc:
-        return {**entry, "error": str(exc)}
-    entry.update(fit.to_dict())
+        return SweepScaling(**head, fit=None, error=str(exc))
+    plot_path = None
     if path is not None:
-        entry["plot"] = str(plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
-                                         f"sweep {sweep.name}", path))
-    return entry
+        plot_path = plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
+                                 f"sweep {sweep.name}", path)
+    return SweepScaling(**head, fit=fit, plot_path=plot_path)
 
 
 def _plot_summary(sweep: Sweep, table: pd.DataFrame, path: Path) -> Path | None:

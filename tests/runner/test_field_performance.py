@@ -160,15 +160,16 @@ def test_field_performance_keys_are_checked():
 def test_takeoff_sweeps_show_the_manual_trends(tmp_path, name, expected, low, high):
     result = run_sweep(load_sweep(ROOT / "sweeps" / f"{name}.toml"), tmp_path, workers=2)
     assert set(result.table["status"]) == {"stopped"}
-    scaling = result.record["scaling"]
-    assert scaling["expected_exponent"] == expected
-    assert low <= scaling["exponent"] <= high and scaling["r_squared"] > 0.99
-    assert Path(scaling["plot"]).is_file()
+    scaling = result.record.scaling
+    assert scaling.expected_exponent == expected
+    assert low <= scaling.fit.exponent <= high and scaling.fit.r_squared > 0.99
+    assert scaling.plot_path.is_file()
+    assert json.loads((result.out_dir / "sweep.json").read_text())["scaling"] == scaling.to_dict()
     # the manual's formula, given the same forces, scales the same way (within 0.1)
     formula = result.table["field_performance.estimate.ground_roll_m"].to_numpy()
-    x = result.table[scaling["x"]].to_numpy()
+    x = result.table[scaling.x].to_numpy()
     formula_exponent = math.log(formula[-1] / formula[0]) / math.log(x[-1] / x[0])
-    assert formula_exponent == pytest.approx(scaling["exponent"], abs=0.1)
+    assert formula_exponent == pytest.approx(scaling.fit.exponent, abs=0.1)
 
 
 @pytest.mark.parametrize("edit, match", [

@@ -214,7 +214,7 @@ def test_a_case_that_cannot_trim_is_recorded_and_the_others_complete(local_run):
     assert "TrimError" in row["error"] and "small-0003" in row["error"]
     assert np.isnan(row["trim.alpha_deg"]) and np.isnan(row["max:aero/alpha-deg"])
     assert list(result.failed["case"]) == [3]
-    assert result.record["status_counts"] == {"completed": 3, "failed": 1}
+    assert result.record.status_counts == {"completed": 3, "failed": 1}
 
 
 def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
@@ -223,7 +223,7 @@ def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         result = run_sweep(parse_sweep(SMALL_SWEEP), tmp_path, dask_address=cluster.scheduler_address, plot=False)
-    assert result.record["executor"].startswith("dask tcp://127.0.0.1:")
+    assert result.record.executor.startswith("dask tcp://127.0.0.1:")
     pd.testing.assert_frame_equal(result.table.drop(columns=list(TIMING_COLUMNS)),
                                   local.table.drop(columns=list(TIMING_COLUMNS)))
     assert (tmp_path / "small" / "cases" / "small-0000" / "trace.parquet").is_file()
@@ -232,7 +232,7 @@ def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
 def test_summary_plot_of_the_sweep(local_run):
     result, _ = local_run
     plot = result.out_dir / "summary.png"  # Mach and altitude vary (not on a grid): a scatter per result
-    assert result.record["summary_plot"] == str(plot)
+    assert result.record.summary_plot == plot
     assert plot.stat().st_size > 10_000
 
 
