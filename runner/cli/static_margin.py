@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from sortie.io import to_json
+from sortie.runner.cli.sweep import worker_count
 
 _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]", 1.0, "+.2f"),
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
@@ -19,6 +20,8 @@ def add_commands(subparsers) -> None:
     study.add_argument("--margins", type=float, nargs="+", metavar="SM",
                        help="static margins to fly, fractions of the chord (default 0.10 0.0582 0.03 0.01)")
     study.add_argument("--pulse-deg", type=float, help="elevator pulse [deg] (default 0.25)")
+    study.add_argument("--workers", type=worker_count, metavar="N",
+                       help="local processes flying the pulses (default: the CPU count)")
     study.add_argument("--json", action="store_true", help="print the result as JSON")
     study.set_defaults(handler=_static_margin)
 
@@ -31,7 +34,7 @@ def _static_margin(args: argparse.Namespace) -> int:
     )
 
     study = run_static_margin_study(args.out, tuple(args.margins or DEFAULT_STATIC_MARGINS),
-                                    PULSE_DEG if args.pulse_deg is None else args.pulse_deg)
+                                    PULSE_DEG if args.pulse_deg is None else args.pulse_deg, workers=args.workers)
     if args.json:
         print(to_json(study.to_dict()), end="")
         return 0
@@ -46,5 +49,6 @@ def _static_margin(args: argparse.Namespace) -> int:
         cells += [f"{row[f'{mode}_{q}_{kind}']:.4f}" for mode in _MODE_COLUMNS
                   for q in ("omega_n", "zeta") for kind in ("fitted", "linearized")]
         print("  ".join(f"{c:>12s}" for c in cells))
-    print(f"wrote {study.plot_path}, {args.out / 'static-margin.json'}, {args.out / 'coefficient-curves.csv'}")
+    print(f"wrote {study.plot_path}, {args.out / 'static-margin.json'}, {args.out / 'coefficient-curves.csv'}; "
+          f"the pulses in {study.sweep.out_dir}")
     return 0

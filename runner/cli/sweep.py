@@ -18,7 +18,7 @@ def add_commands(subparsers) -> None:
     sweep.add_argument("--out", type=Path, default=Path("runs"), metavar="DIR",
                        help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
     where = sweep.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    where.add_argument("--workers", type=worker_count, default=None, metavar="N",
                        help="local worker processes (default: the CPU count)")
     where.add_argument("--dask", default=None, metavar="ADDRESS",
                        help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
@@ -31,7 +31,8 @@ def add_commands(subparsers) -> None:
     sweep.set_defaults(handler=_sweep)
 
 
-def _positive_int(text: str) -> int:
+def worker_count(text: str) -> int:
+    """argparse type of a --workers option: a positive integer."""
     try:
         value = int(text)
     except ValueError:

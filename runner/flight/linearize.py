@@ -11,13 +11,14 @@ from sortie.analysis.linear_model import LinearModel
 from sortie.errors import AnalysisError
 from sortie.provenance import Provenance
 from sortie.runner.flight.fdm import (
+    AircraftModel,
     captured_native_output,
     create_fdm,
     resolve_aircraft,
 )
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import load_stores, plan_stores
-from sortie.runner.flight.trim import TRIM_MODE_NAMES, trim_fdm
+from sortie.runner.flight.trim import TRIM_MODE_NAMES, TrimResult, trim_fdm
 from sortie.runner.scenario.model import Scenario
 
 # FGLinearization's state and input names -> (the JSBSim property each is, the unit it reports).
@@ -41,6 +42,30 @@ PROPERTY_OF = {
     "DeCmd": ("fcs/elevator-cmd-norm", "norm"),
     "DrCmd": ("fcs/rudder-cmd-norm", "norm"),
 }
+
+
+def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, TrimResult]:
+    """The scenario's aircraft trimmed at its initial condition as a run trims it (with its stores).
+
+    Returns
+    -------
+    tuple
+        The trimmed JSBSim instance, the aircraft model and the trim result.
+
+    Raises
+    ------
+    ModelError
+        The aircraft is unknown or does not load.
+    TrimError
+        No trim at the scenario's condition.
+    """
+    model = resolve_aircraft(scenario.aircraft)
+    fdm = create_fdm(model, scenario.rate_hz)
+    apply_initial_condition(fdm, scenario, model)
+    load_stores(fdm, plan_stores(scenario, model))  # trimmed as it flies: carrying its stores
+    mode = TRIM_MODE_NAMES[scenario.trim]
+    trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    return fdm, model, trim
 
 
 def linearize_scenario(scenario: Scenario) -> LinearModel:
@@ -67,12 +92,7 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
     AnalysisError
         JSBSim's linearization failed.
     """
-    model = resolve_aircraft(scenario.aircraft)
-    fdm = create_fdm(model, scenario.rate_hz)
-    apply_initial_condition(fdm, scenario, model)
-    load_stores(fdm, plan_stores(scenario, model))  # linearized as it trims: carrying its stores
-    mode = TRIM_MODE_NAMES[scenario.trim]
-    trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    fdm, model, trim = trim_scenario(scenario)
     condition = {
         "scenario_name": scenario.name,
         "scenario_path": str(scenario.source_path) if scenario.source_path else None,

@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from sortie.analysis.static_margin import find_neutral_point, trim_alpha_deg
+from sortie.errors import SweepError
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_OK
-from sortie.runner.studies.static_margin import run_static_margin_study
+from sortie.runner.studies.static_margin import (
+    CASE_RESULTS,
+    CG_SHIFT_KEY,
+    PULSE_KEY,
+    STATIC_MARGIN_SWEEP,
+    run_static_margin_study,
+)
+from sortie.runner.studies.sweep import load_sweep
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +51,35 @@ def test_table_agrees_with_the_linearization_at_each_cg(study):
     assert study.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_pulses_are_the_shipped_sweeps_cases_at_the_studys_cg_shifts(study):
+    flown = study.sweep
+    assert flown.record.sweep_path == STATIC_MARGIN_SWEEP and flown.out_dir.name == "f18-static-margin"
+    assert list(flown.table["status"]) == ["completed"] * 4
+    np.testing.assert_array_equal(flown.table[CG_SHIFT_KEY], study.table["cg_shift_in"])
+    assert set(flown.table[PULSE_KEY]) == {0.25}
+    # the table's fitted modes are the sweep's collected ones, number for number
+    np.testing.assert_array_equal(study.table["short_period_omega_n_fitted"],
+                                  flown.table["modes.short period.omega_n_rad_s"])
+    for run_dir in study.table["run_dir"]:
+        assert (Path(run_dir) / "trace.parquet").is_file() and Path(run_dir).parent == flown.out_dir / "cases"
+    assert study.to_pandas() is study.table
+    stored = json.loads((study.plot_path.parent / "static-margin.json").read_text())
+    assert stored == study.to_dict() and stored["sweep"] == str(flown.out_dir)
+
+
+def test_the_shipped_sweep_collects_what_the_study_needs():
+    assert set(CASE_RESULTS) <= set(load_sweep(STATIC_MARGIN_SWEEP).results)
+
+
+def test_a_sweep_file_without_the_cg_shift_is_refused(tmp_path):
+    text = STATIC_MARGIN_SWEEP.read_text().replace('"initial.cg_shift_x_in"', '"initial.mach"').replace(
+        "[-6.0, -2.0, 0.0, 2.0, 4.0, 6.0]", "[0.3]").replace("../scenarios/", f"{STATIC_MARGIN_SWEEP.parents[1] / 'scenarios'}/")
+    path = tmp_path / "no-cg.toml"
+    path.write_text(text)
+    with pytest.raises(SweepError, match=r"no-cg\.toml: parameters: the static-margin study sets 'initial\.cg_shift_x_in'"):
+        run_static_margin_study(tmp_path / "out", sweep_path=path)
+
+
 def test_cm_zero_crossing_at_the_reference_cg_is_the_trim(study):
     reference = study.table.iloc[1]  # 5.82 % margin: the table's CG
     assert reference["cm_zero_alpha_deg"] == pytest.approx(reference["trim_alpha_deg"], abs=0.3)
@@ -62,3 +100,6 @@ def test_cli(tmp_path, capsys):
     result = json.loads(capsys.readouterr().out)
     assert [round(r["static_margin"], 6) for r in result["table"]] == [0.06, 0.02]
     assert (tmp_path / "static-margin.png").is_file() and (tmp_path / "coefficient-curves.csv").is_file()
+    assert result["sweep"] == str(tmp_path / "f18-static-margin")
+    assert sorted(p.name for p in (tmp_path / "f18-static-margin" / "cases").iterdir()) == [
+        "f18-static-margin-0000", "f18-static-margin-0001"]
