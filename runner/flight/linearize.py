@@ -47,17 +47,8 @@ PROPERTY_OF = {
 def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, TrimResult]:
     """The scenario's aircraft trimmed at its initial condition as a run trims it (with its stores).
 
-    Returns
-    -------
-    tuple
-        The trimmed JSBSim instance, the aircraft model and the trim result.
-
-    Raises
-    ------
-    ModelError
-        The aircraft is unknown or does not load.
-    TrimError
-        No trim at the scenario's condition.
+    Returns the trimmed JSBSim instance, the aircraft model and the trim result; raises
+    ``ModelError`` (the aircraft does not load) or ``TrimError`` (no trim) as :func:`linearize_scenario`.
     """
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
