@@ -18,7 +18,7 @@ from sortie.runner.flight.fdm import (
 )
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import load_stores, plan_stores
-from sortie.runner.flight.trim import TRIM_MODE_NAMES, TrimResult, trim_fdm
+from sortie.runner.flight.trim import TrimResult, trim_fdm
 from sortie.runner.scenario.model import Scenario
 
 # FGLinearization's state and input names -> (the JSBSim property each is, the unit it reports).
@@ -54,8 +54,7 @@ def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, 
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
     load_stores(fdm, plan_stores(scenario, model))  # trimmed as it flies: carrying its stores
-    mode = TRIM_MODE_NAMES[scenario.trim]
-    trim = trim_fdm(fdm, mode, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    trim = trim_fdm(fdm, scenario.trim, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
     return fdm, model, trim
 
 

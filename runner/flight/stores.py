@@ -45,9 +45,10 @@ from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.model import INTEGRATOR_CODES, Scenario, Store
+from sortie.trace import TIME_COLUMN
+from sortie.units import FT, IN
 
 MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
-FT = 0.3048
 # Logged from the store's instance, verbatim; the frame columns before them are the carrier's.
 STORE_SIGNALS = (
     "position/h-sl-ft", "position/h-agl-ft", "attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg",
@@ -56,7 +57,7 @@ STORE_SIGNALS = (
 )
 # The ground point under the store, from the carrier's start point [m] (sortie.analysis.geodesy.LocalFrame).
 FRAME_COLUMNS = ("north_m", "east_m", "along_track_m", "cross_track_m")
-STORE_COLUMNS = ("time_s", *FRAME_COLUMNS, *STORE_SIGNALS)
+STORE_COLUMNS = (TIME_COLUMN, *FRAME_COLUMNS, *STORE_SIGNALS)
 _COLUMN = {name: i for i, name in enumerate(STORE_COLUMNS)}
 _WRAPPED = {_COLUMN["attitude/phi-deg"]: -180.0, _COLUMN["attitude/psi-deg"]: 0.0}  # column -> range start [deg]
 _WEIGHT_PROPERTY_RE = re.compile(r"inertia/pointmass-weight-lbs(\[\d+\])?")
@@ -162,7 +163,7 @@ def release_condition(carrier, station: StoreStation) -> ReleaseCondition:
     # structural frame (x aft, y right, z up) [in] -> body axes (x forward, y right, z down) [ft]
     arm_s = [carrier[f"inertia/pointmass-location-{a}-inches{index}"] - carrier[f"inertia/cg-{a.lower()}-in"]
              for a in "XYZ"]
-    arm_b = (-arm_s[0] / 12.0, arm_s[1] / 12.0, -arm_s[2] / 12.0)
+    arm_b = (-arm_s[0] * IN / FT, arm_s[1] * IN / FT, -arm_s[2] * IN / FT)
     pqr = tuple(carrier[f"velocities/{a}-rad_sec"] for a in "pqr")
     arm_ned = _rotate(body_to_ned, arm_b)
     swing_ned = _rotate(body_to_ned, _cross(pqr, arm_b))  # omega x r

@@ -21,8 +21,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir
+from sortie.trace import TIME_COLUMN
 
-TIME_COLUMN = "time_s"
 TRACE_FILE = "trace.parquet"
 PARTS_DIR = "trace.parts"
 _PART_NAME = re.compile(r"part-(\d{6,})\.parquet")
@@ -36,7 +36,7 @@ class TraceWriter:
     run_dir
         The run's folder; created if missing. It must not already hold a trace.
     columns
-        Signal names: ``columns[0]`` is ``"time_s"``, the others JSBSim property names kept
+        Signal names: ``columns[0]`` is :data:`~sortie.trace.TIME_COLUMN`, the others JSBSim property names kept
         verbatim (``"aero/alpha-deg"``).
     rows_per_chunk
         Rows buffered in memory before they are written as one chunk file [-].
@@ -47,7 +47,7 @@ class TraceWriter:
     Raises
     ------
     ValueError
-        The columns are empty, do not start with ``"time_s"`` or repeat a name.
+        The columns are empty, do not start with the time column or repeat a name.
     FileExistsError
         ``run_dir`` already holds a trace or trace chunks.
     """
@@ -178,7 +178,7 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One float64 column per signal, ``"time_s"`` first, in the order they were written.
+        One float64 column per signal, the time column first, in the order they were written.
 
     Raises
     ------
