@@ -18,7 +18,7 @@ def add_commands(subparsers) -> None:
     sweep.add_argument("--out", type=Path, default=Path("runs"), metavar="DIR",
                        help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
     where = sweep.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    where.add_argument("--workers", type=worker_count, default=None, metavar="N",
                        help="local worker processes (default: the CPU count)")
     where.add_argument("--dask", default=None, metavar="ADDRESS",
                        help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
@@ -31,7 +31,8 @@ def add_commands(subparsers) -> None:
     sweep.set_defaults(handler=_sweep)
 
 
-def _positive_int(text: str) -> int:
+def worker_count(text: str) -> int:
+    """argparse type of a --workers option: a positive integer."""
     try:
         value = int(text)
     except ValueError:
@@ -70,18 +71,18 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.json:
         print(to_json(result.to_dict()), end="")
     elif not args.quiet:
-        counts = ", ".join(f"{n} {status}" for status, n in result.record["status_counts"].items())
-        print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {result.record['wall_time_s']:.1f} s "
-              f"on {result.record['executor']}")
+        record = result.record
+        counts = ", ".join(f"{n} {status}" for status, n in record.status_counts.items())
+        print(f"{sweep.name}: {len(result.table)} cases ({counts}) in {record.wall_time_s:.1f} s on {record.executor}")
         for row in failed.to_dict(orient="records"):
             print(f"  case {row['case']} ({row['name']}): {row['status']}: {row['error']}", file=sys.stderr)
-        scaling = result.record.get("scaling")
+        scaling = record.scaling
         if scaling is not None:
-            print(f"scaling: {scaling['y']} ~ {scaling['x']}^p: " + (
-                f"not fitted ({scaling['error']})" if "error" in scaling else
-                f"p = {scaling['exponent']:.3f} +- {scaling['exponent_std']:.3f} (r^2 = {scaling['r_squared']:.4f}, "
-                f"{scaling['n_points']} cases) against the expected {scaling['expected_exponent']:g}"))
-        plot = result.record.get("summary_plot")
-        plots = [p for p in (plot, (scaling or {}).get("plot")) if p]
+            fit = scaling.fit
+            print(f"scaling: {scaling.y} ~ {scaling.x}^p: " + (
+                f"not fitted ({scaling.error})" if fit is None else
+                f"p = {fit.exponent:.3f} +- {fit.exponent_std:.3f} (r^2 = {fit.r_squared:.4f}, "
+                f"{fit.n_points} cases) against the expected {scaling.expected_exponent:g}"))
+        plots = [p for p in (record.summary_plot, scaling.plot_path if scaling else None) if p]
         print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir / 'cases'}")
     return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK

@@ -29,16 +29,19 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
 from sortie.errors import ScenarioError, SweepError
-from sortie.io import write_json, write_parquet, write_text
+from sortie.io import jsonable, write_json, write_parquet, write_text
 from sortie.provenance import Provenance
 from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
 from sortie.trace import TIME_COLUMN
+
+if TYPE_CHECKING:
+    from sortie.analysis.field_performance import PowerLawFit
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -543,7 +546,7 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
         if record.status == "failed":
             errors.append(record.stop_reason.removeprefix("error: "))
         else:
-            context = _CaseContext(record, result.trace, result.run_dir)
+            context = _CaseContext(record, result.trace, result.baseline.trace if result.baseline else None)
             for spec in results:
                 try:
                     row[spec] = _collect(spec, context)
@@ -566,8 +569,11 @@ class _ModesFailed(Exception):
 
 
 class _CaseContext:
-    def __init__(self, record, trace: pd.DataFrame, run_dir: Path) -> None:
-        self.record, self.trace, self.run_dir = record, trace, run_dir
+    """A flown case as its results are collected: the run record, the trace, the baseline run's
+    trace (None without one), all in memory; the modes identified once, on first use."""
+
+    def __init__(self, record, trace: pd.DataFrame, baseline: pd.DataFrame | None) -> None:
+        self.record, self.trace, self.baseline = record, trace, baseline
         self._modes = None
 
     def modes(self) -> dict[str, dict]:
@@ -575,14 +581,10 @@ class _CaseContext:
             # imported here, not with the module: a Dask worker that imports jsbsim while it
             # unpickles a task loses what JSBSim's trimmer prints (measured: the stop reason of
             # a failed trim then lacks the trimmer's words)
-            from sortie.runner.record.run_directory import BASELINE_RUN_NAME
-            from sortie.runner.record.trace_writer import read_trace
             from sortie.runner.studies.mode_analysis import analyse_modes
 
             try:
-                baseline_dir = self.run_dir / BASELINE_RUN_NAME
-                baseline = read_trace(baseline_dir) if baseline_dir.is_dir() else None
-                analysis = analyse_modes(self.trace, baseline=baseline, linearize=False).to_dict()
+                analysis = analyse_modes(self.trace, baseline=self.baseline, linearize=False).to_dict()
                 self._modes = {m["name"]: m for e in analysis["estimates"] for m in e["modes"]}
             except Exception as exc:  # noqa: BLE001 -- recorded once for all of the case's mode results
                 self._modes = _ModesFailed(f"modes: {type(exc).__name__}: {exc}")
@@ -615,7 +617,7 @@ def _collect(spec: str, context: _CaseContext) -> float:
             node = node[step]
         return _number(node, spec)
     if spec.startswith("field_performance."):
-        report = record.field_performance or {}
+        report = record.field_performance.to_dict() if record.field_performance is not None else {}
         if "error" in report:
             raise KeyError(f"no field-performance figures: {report['error']}")
         return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)
@@ -666,13 +668,60 @@ def _number(value: Any, spec: str) -> float:
 
 
 @dataclass(frozen=True)
+class SweepScaling:
+    """The ``[scaling]`` power law y ~ x^p fitted to the cases that gave both values."""
+
+    x: str  # a column of the results
+    y: str
+    expected_exponent: float  # what the formula predicts
+    fit: PowerLawFit | None  # None: not fitted (``error`` says why)
+    error: str | None = None
+    plot_path: Path | None = None
+
+    def to_dict(self) -> dict:
+        """As in ``sweep.json``: x, y, expected_exponent, then the fit's fields (or the error) and the plot."""
+        entry = {"x": self.x, "y": self.y, "expected_exponent": self.expected_exponent}
+        entry.update({"error": self.error} if self.fit is None else self.fit.to_dict())
+        if self.plot_path is not None:
+            entry["plot"] = self.plot_path
+        return jsonable(entry)
+
+
+@dataclass(frozen=True)
+class SweepRecord:
+    """What produced a sweep's table (``sweep.json``)."""
+
+    sweep_name: str
+    sweep_path: Path | None  # the sweep file (None: given as text)
+    sweep_hash: str
+    scenario_path: Path | None  # the base scenario's file (None: embedded in the sweep file)
+    mode: str
+    seed: int | None
+    cases: int
+    parameters: tuple[str, ...]  # the swept key paths
+    results: tuple[str, ...]  # the collected result specifications
+    status_counts: Mapping[str, int]  # cases per status
+    executor: str  # "local processes (N)" or "dask <address>"
+    provenance: Provenance
+    wall_time_s: float  # flying and tabulating the cases
+    summary_plot: Path | None = None
+    scaling: SweepScaling | None = None  # only with a [scaling] table
+
+    def to_dict(self) -> dict:
+        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.scaling is None:
+            del data["scaling"]
+        return jsonable(data)
+
+
+@dataclass(frozen=True)
 class SweepResult:
     """A finished sweep: its table (one row per case, in case order) and where it was written."""
 
     table: pd.DataFrame
     out_dir: Path  # <out>/<sweep name>
     results_path: Path
-    record: Mapping[str, Any]
+    record: SweepRecord
 
     @property
     def failed(self) -> pd.DataFrame:
@@ -680,8 +729,8 @@ class SweepResult:
         return self.table[self.table["status"].isin(("error", "failed", "interrupted"))]
 
     def to_dict(self) -> dict:
-        return {"out_dir": str(self.out_dir), "results": str(self.results_path), "record": dict(self.record),
-                "table": json.loads(self.table.to_json(orient="records"))}
+        return jsonable({"out_dir": self.out_dir, "results": self.results_path, "record": self.record,
+                         "table": self.table.to_dict(orient="records")})
 
     def to_pandas(self) -> pd.DataFrame:
         return self.table
@@ -740,13 +789,12 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     arrow_table = pa.Table.from_pandas(table, preserve_index=False)
     write_parquet(arrow_table, results_path)
     table = arrow_table.to_pandas()  # the table as any reader of the file sees it (dtypes included)
-    record = _sweep_record(sweep, table, executor, provenance, time.perf_counter() - started)
-    plot_path = None
-    if plot:
-        plot_path = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE)
-    record["summary_plot"] = str(plot_path) if plot_path else None
+    wall_time_s = time.perf_counter() - started
+    summary_plot = _plot_summary(sweep, table, sweep_dir / SUMMARY_PLOT_FILE) if plot else None
+    scaling = None
     if sweep.scaling is not None:
-        record["scaling"] = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
+        scaling = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
+    record = _sweep_record(sweep, table, executor, provenance, wall_time_s, summary_plot, scaling)
     write_json(sweep_dir / SWEEP_RECORD_FILE, record)
     return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
 
@@ -826,34 +874,34 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
             client.close()
 
 
-def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: Provenance, wall_time_s: float) -> dict:
+def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: Provenance, wall_time_s: float,
+                  summary_plot: Path | None, scaling: SweepScaling | None) -> SweepRecord:
     counts = table["status"].value_counts().to_dict()
-    return {
-        "sweep_name": sweep.name, "sweep_path": str(sweep.source_path) if sweep.source_path else None,
-        "sweep_hash": sweep.sweep_hash(), "scenario_path": str(sweep.scenario_path) if sweep.scenario_path else None,
-        "mode": sweep.mode, "seed": sweep.seed, "cases": len(table), "parameters": list(sweep.parameter_names()),
-        "results": list(sweep.results), "status_counts": {str(k): int(v) for k, v in counts.items()},
-        "executor": executor, "provenance": provenance.to_dict(), "wall_time_s": wall_time_s,
-    }
+    return SweepRecord(
+        sweep_name=sweep.name, sweep_path=sweep.source_path, sweep_hash=sweep.sweep_hash(),
+        scenario_path=sweep.scenario_path, mode=sweep.mode, seed=sweep.seed, cases=len(table),
+        parameters=sweep.parameter_names(), results=sweep.results,
+        status_counts=MappingProxyType({str(k): int(v) for k, v in counts.items()}), executor=executor,
+        provenance=provenance, wall_time_s=wall_time_s, summary_plot=summary_plot, scaling=scaling)
 
 
-def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> dict:
+def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> SweepScaling:
     """The power law of ``[scaling]`` fitted to the cases that gave both values (and its plot)."""
     from sortie.analysis.field_performance import fit_power_law, plot_scaling
     from sortie.errors import AnalysisError
 
     spec = sweep.scaling
     x, y = table[spec["x"]].to_numpy(dtype=float), table[spec["y"]].to_numpy(dtype=float)
-    entry = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
+    head = {"x": spec["x"], "y": spec["y"], "expected_exponent": spec["expected_exponent"]}
     try:
         fit = fit_power_law(x, y)
     except AnalysisError as exc:
-        return {**entry, "error": str(exc)}
-    entry.update(fit.to_dict())
+        return SweepScaling(**head, fit=None, error=str(exc))
+    plot_path = None
     if path is not None:
-        entry["plot"] = str(plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
-                                         f"sweep {sweep.name}", path))
-    return entry
+        plot_path = plot_scaling(x, y, spec["expected_exponent"], spec["x_label"], spec["y_label"],
+                                 f"sweep {sweep.name}", path)
+    return SweepScaling(**head, fit=fit, plot_path=plot_path)
 
 
 def _plot_summary(sweep: Sweep, table: pd.DataFrame, path: Path) -> Path | None:
