@@ -21,7 +21,6 @@ Input signals (:class:`InputKind`):
 
 from __future__ import annotations
 
-import enum
 import math
 import warnings
 from collections.abc import Sequence
@@ -31,15 +30,8 @@ import control
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment
 
+from sortie.analysis.input_kinds import InputKind
 from sortie.errors import AnalysisError
-
-
-class InputKind(enum.Enum):
-    IMPULSE = "impulse"
-    STEP = "step"
-    RAMP = "ramp"
-    DOUBLET = "doublet"
-    IDEAL_DOUBLET = "ideal-doublet"
 
 
 def _optional(value: float) -> float | None:

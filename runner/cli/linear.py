@@ -22,7 +22,7 @@ DEFAULT_OUT = "runs/linear"
 
 def add_commands(commands) -> None:
     """Add the linear-toolkit subcommands to ``commands`` (an argparse subparsers object)."""
-    from sortie.analysis.transfer_functions import InputKind
+    from sortie.analysis.input_kinds import InputKind
 
     quartic = commands.add_parser(
         "quartic", help="factor a characteristic quartic into its modes (longitudinal, or --lateral)")
