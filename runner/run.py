@@ -12,7 +12,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from sortie.errors import SortieError
-from sortie.runner.flight.fdm import AircraftModel, create_fdm, resolve_aircraft
+from sortie.io import child_path
+from sortie.runner.flight.fdm import AircraftModel, create_fdm, scenario_aircraft
 from sortie.runner.flight.loop import (
     ScenarioClock,
     catalogue_of,
@@ -51,7 +52,7 @@ def check_scenario(scenario: Scenario) -> None:
     ScenarioError, ModelError
         What is wrong, naming the file, key and value.
     """
-    model = resolve_aircraft(scenario.aircraft)
+    model = scenario_aircraft(scenario)
     catalogue = catalogue_of(create_fdm(model, scenario.rate_hz))
     validate_properties(scenario, catalogue)
     check_overrides(model, scenario, catalogue)
@@ -91,7 +92,7 @@ def run_scenario(
         The scenario names a property the aircraft does not have, or asks for something the
         aircraft cannot do (degree amplitudes on a stock model); nothing has run.
     """
-    model = resolve_aircraft(scenario.aircraft)
+    model = scenario_aircraft(scenario)
     fdm = create_fdm(model, scenario.rate_hz)
     catalogue = catalogue_of(fdm)
     validate_properties(scenario, catalogue)
@@ -110,7 +111,7 @@ def run_scenario(
         with open_stores(store_plans, fdm, scenario, run_dir, record, sink) as stores:
             fly_scenario(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress, stores)
 
-    result = record_run(Path(out_dir) / scenario.name, record, signals, fly, clock.time_s, sink=sink)
+    result = record_run(child_path(out_dir, scenario.name, "scenario name"), record, signals, fly, clock.time_s, sink=sink)
     if plot:
         _plot(result, f"{scenario.name} ({model.name})")
         if store_plans:
@@ -152,7 +153,7 @@ def run_script(
     ``out_dir`` (parent folder of the run directory) and ``plot`` (draw ``plot.png``).
     """
     flight = prepare_script(path, log_rate_hz, on_progress)
-    result = record_run(Path(out_dir) / flight.info.name, flight.record, flight.signals, flight.fly, flight.sim_time_s)
+    result = record_run(child_path(out_dir, flight.info.name, "script name (its file name)"), flight.record, flight.signals, flight.fly, flight.sim_time_s)
     if plot:
         _plot(result, f"{flight.info.name} ({flight.model.name})")
     return result

@@ -27,3 +27,7 @@ class SweepError(SortieError, ValueError):
 
 class RegressionMismatch(SortieError, AssertionError):
     """A trace moved from its reference history by more than the tolerances allow."""
+
+
+class OutputError(SortieError, OSError):
+    """An output cannot go where it was asked: an unsafe name, an unwritable folder, a busy run directory."""

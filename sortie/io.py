@@ -157,3 +157,58 @@ def fsync_dir(path: Path | str) -> None:
         pass
     finally:
         os.close(fd)
+
+
+def child_path(parent: Path | str, name: str, what: str) -> Path:
+    """``parent / name`` when ``name`` is one safe folder name, so nothing lands outside ``parent``.
+
+    ``what`` names the name in the message ("scenario name").
+
+    Raises
+    ------
+    OutputError
+        ``name`` is empty, ``.``/``..``, holds a separator, markup or control character, or is too long.
+    """
+    from sortie.errors import OutputError
+    from sortie.schema import FOLDER_NAME_EXPECTED, folder_name_problem, show_value
+
+    problem = folder_name_problem(name)
+    if problem:
+        raise OutputError(f"{parent}: {what} {show_value(name)} {problem}; expected {FOLDER_NAME_EXPECTED}")
+    return Path(parent) / name
+
+
+def make_dir(path: Path | str, what: str) -> Path:
+    """Make folder ``path`` (and its parents) unless it exists; ``what`` names it ("--out folder").
+
+    Raises
+    ------
+    OutputError
+        It cannot be made: a file is in the way, no permission, an invalid name.
+    """
+    from sortie.errors import OutputError
+
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        where = f" ({exc.filename})" if isinstance(exc, OSError) and exc.filename and str(exc.filename) != str(path) else ""
+        raise OutputError(f"{path}: cannot make the {what}: {reason}{where}; expected a folder that can be written") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise OutputError(f"{path}: cannot write in the {what}: permission denied; expected a folder that can be written")
+    return path
+
+
+def read_parquet(path: Path | str, error: type, what: str = "trace"):
+    """A Parquet file as a DataFrame; raises ``error`` naming ``path`` when it is missing, empty or corrupt."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        return pq.read_table(path).to_pandas()
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what} file") from None
+    except (pa.ArrowException, OSError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise error(f"{path}: not a readable Parquet {what} ({reason}); expected a trace written by sortie") from None

@@ -23,8 +23,24 @@ from typing import Any
 from sortie.errors import SortieError
 
 MISSING: Any = object()  # the default of a required key
-# A name that is also a folder name: scenario stores, sweeps.
+# A name that is also a folder name (scenarios, sweeps, stores, references): one path component,
+# never "." or "..", no separator, markup, space or control character, short enough for any file
+# system once suffixes (sweep case numbers, ".rrd") are added.
 FOLDER_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
+FOLDER_NAME_MAX_CHARS = 100
+FOLDER_NAME_EXPECTED = (f"a folder name of at most {FOLDER_NAME_MAX_CHARS} letters, digits, '_', '-' and '.', "
+                        "starting with a letter or digit")
+
+
+def folder_name_problem(name: Any) -> str | None:
+    """Why ``name`` cannot name a folder (None when it can); see :data:`FOLDER_NAME_EXPECTED`."""
+    if not isinstance(name, str):
+        return "is not a string"
+    if len(name) > FOLDER_NAME_MAX_CHARS:
+        return f"is too long ({len(name)} characters)"
+    if not FOLDER_NAME_RE.fullmatch(name):
+        return "is not a folder name"
+    return None
 
 
 def quote_key(key: str) -> str:
@@ -221,11 +237,11 @@ class Reader:
         return value
 
     def folder_name(self, table: Mapping[str, Any], key: str, where: str) -> str:
-        """A required string that can name a folder (letters, digits, ``_ - .``)."""
+        """A required string that can name a folder (see :func:`folder_name_problem`)."""
         name = self.string(table, key, where)
-        if not FOLDER_NAME_RE.fullmatch(name):
-            raise self.bad_value(key_path(where, key), name, "is not a folder name",
-                                 "letters, digits, '_', '-' and '.', starting with a letter or digit")
+        problem = folder_name_problem(name)
+        if problem:
+            raise self.bad_value(key_path(where, key), name, problem, FOLDER_NAME_EXPECTED)
         return name
 
     def choice(self, table: Mapping[str, Any], key: str, where: str, choices: Iterable[str],

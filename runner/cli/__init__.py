@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from sortie.errors import (
     AnalysisError,
     ModelError,
+    OutputError,
     ScenarioError,
     SortieError,
     SweepError,
@@ -31,21 +32,63 @@ from sortie.runner.cli import (
     validate,
     view,
 )
-from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
                    view)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``sortie`` command line; returns the exit status."""
-    parser = _parser()
-    args = parser.parse_args(argv)
+    """Run the ``sortie`` command line; returns the exit status.
+
+    The one place user-facing errors are made (docs/errors.md): whatever reaches here becomes one
+    line ``sortie COMMAND: error: ...`` on stderr -- exit 2 for bad input (an invalid file, name,
+    value, or an output that cannot be written), 1 for a run or check that failed, 130 for Ctrl-C --
+    never a traceback, unless ``--debug`` asks for one.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    command = "sortie"
     try:
+        parser = _parser()
+        args = parser.parse_args([a for a in argv if a != "--debug"])
+        command = f"sortie {args.command}"
         return args.handler(args)
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except SortieError as exc:
-        print(f"sortie {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError, SweepError)) else EXIT_FAILURE
+        if debug:
+            raise
+        print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT if isinstance(exc, BAD_INPUT_ERRORS) else EXIT_FAILURE
+    except (OSError, ValueError, RecursionError, MemoryError) as exc:  # an input or output the checks let through
+        if debug:
+            raise
+        print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+BAD_INPUT_ERRORS = (AnalysisError, ModelError, ScenarioError, SweepError, OutputError)
+
+
+def one_line(exc: BaseException) -> str:
+    """An error as one line: an OS error as ``FILE: reason``, others by their message (newlines folded)."""
+    if isinstance(exc, OSError) and not isinstance(exc, SortieError) and exc.strerror:
+        files = [str(f) for f in (exc.filename, exc.filename2) if f is not None]
+        text = f"{' -> '.join(files)}: {exc.strerror}" if files else exc.strerror
+        text += "; expected a path that can be read or written"
+    elif isinstance(exc, RecursionError):
+        text = "input nested too deeply; expected at most a few hundred levels of tables or arrays"
+    elif isinstance(exc, MemoryError):
+        text = "out of memory; expected an input whose size fits (see the limits in docs/errors.md)"
+    else:
+        text = str(exc) or type(exc).__name__
+    if not isinstance(exc, SortieError):
+        text = f"{type(exc).__name__}: {text}"
+    return " ".join(text.split()) if "\n" in text else text
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -53,6 +96,7 @@ def _parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="sortie", description="Flight scenario runner on JSBSim.")
     parser.add_argument("--version", action="version", version=f"sortie {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error (anywhere on the line)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.add_commands(commands)

@@ -161,6 +161,7 @@ def _finish(args: argparse.Namespace, results: list[CheckResult]) -> int:
 
 def _print_summary(results: list[CheckResult], verbose: bool) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console()
@@ -174,11 +175,12 @@ def _print_summary(results: list[CheckResult], verbose: bool) -> None:
     table = Table(title="sortie check")
     for column in ("scenario", "result", "rows", "failing", "max err / abs tol", "flags"):
         table.add_column(column)
-    for result in results:
+    for result in results:  # names and flags are text, not rich markup
         report = result.report
         worst = _worst(report)
-        table.add_row(report.scenario, "pass" if report.passed else "[red]FAIL[/red]", str(len(report.rows)),
-                      ", ".join(report.failing_signals) or "-", worst, "; ".join(report.provenance_flags) or "-")
+        table.add_row(escape(report.scenario), "pass" if report.passed else "[red]FAIL[/red]", str(len(report.rows)),
+                      escape(", ".join(report.failing_signals) or "-"), escape(worst),
+                      escape("; ".join(report.provenance_flags) or "-"))
     console.print(table)
     failed = sum(not r.passed for r in results)
     console.print(f"{len(results) - failed} passed, {failed} failed")

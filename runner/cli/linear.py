@@ -18,6 +18,7 @@ from sortie.io import to_json
 
 EXIT_OK = 0
 DEFAULT_OUT = "runs/linear"
+from sortie.runner.cli.options import FINITE, POSITIVE
 
 
 def add_commands(commands) -> None:
@@ -26,8 +27,8 @@ def add_commands(commands) -> None:
 
     quartic = commands.add_parser(
         "quartic", help="factor a characteristic quartic into its modes (longitudinal, or --lateral)")
-    quartic.add_argument("coefficients", nargs=5, type=float, metavar=("C4", "C3", "C2", "C1", "C0"),
-                         help="coefficients of s⁴ … s⁰ (any nonzero C4; negative values as they are)")
+    quartic.add_argument("coefficients", nargs=5, type=FINITE, metavar="C",
+                         help="the five coefficients C4 C3 C2 C1 C0 of s⁴ … s⁰ (any nonzero C4; negative values as they are)")
     quartic.add_argument("--lateral", action="store_true",
                          help="lateral-directional: Dutch roll, roll and spiral (default: short period and phugoid)")
     _common(quartic)
@@ -37,9 +38,9 @@ def add_commands(commands) -> None:
     _num_den(response)
     response.add_argument("--input", choices=[k.value for k in InputKind], default=InputKind.STEP.value,
                           help="input signal (default step); ideal-doublet is the manual's impulse of s·G")
-    response.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: from the poles)")
-    response.add_argument("--amplitude", type=float, default=1.0, help="input amplitude (default 1)")
-    response.add_argument("--doublet-width", type=float, default=1.0, help="width of each doublet pulse [s] (default 1)")
+    response.add_argument("--duration", type=POSITIVE, default=None, help="simulated time [s] (default: from the poles)")
+    response.add_argument("--amplitude", type=FINITE, default=1.0, help="input amplitude (default 1)")
+    response.add_argument("--doublet-width", type=POSITIVE, default=1.0, help="width of each doublet pulse [s] (default 1)")
     _common(response)
     response.set_defaults(handler=_tf_response)
 
@@ -59,27 +60,27 @@ def add_commands(commands) -> None:
     pzmap.set_defaults(handler=_pzmap)
 
     b747 = commands.add_parser("b747", help="the lab manual's B747 u/δe and θ/δe cases at static margins 0.2211, 0.6633")
-    b747.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: phugoid settled)")
-    b747.add_argument("--doublet-width", type=float, default=1.0, help="width of each finite-doublet pulse [s] (default 1)")
+    b747.add_argument("--duration", type=POSITIVE, default=None, help="simulated time [s] (default: phugoid settled)")
+    b747.add_argument("--doublet-width", type=POSITIVE, default=1.0, help="width of each finite-doublet pulse [s] (default 1)")
     _common(b747)
     b747.set_defaults(handler=_b747)
 
     smd = commands.add_parser("smd", help="the lab manual's spring-mass-damper: free, step and ramp responses")
-    smd.add_argument("--mass", type=float, default=2.0, help="M [kg] (default 2)")
-    smd.add_argument("--stiffness", type=float, default=2.0, help="K [N/m] (default 2)")
-    smd.add_argument("--damping", type=float, default=2.0, help="B [N·s/m] (default 2)")
-    smd.add_argument("--x0", type=float, default=1.0, help="initial displacement of the free response [m] (default 1)")
-    smd.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
+    smd.add_argument("--mass", type=FINITE, default=2.0, help="M [kg] (default 2)")
+    smd.add_argument("--stiffness", type=FINITE, default=2.0, help="K [N/m] (default 2)")
+    smd.add_argument("--damping", type=FINITE, default=2.0, help="B [N·s/m] (default 2)")
+    smd.add_argument("--x0", type=FINITE, default=1.0, help="initial displacement of the free response [m] (default 1)")
+    smd.add_argument("--duration", type=POSITIVE, default=20.0, help="simulated time [s] (default 20)")
     _common(smd)
     smd.set_defaults(handler=_smd)
 
     servo = commands.add_parser("servo", help="the lab manual's servomechanism: closed-loop step response and margins")
-    servo.add_argument("--amplifier-gain", type=float, default=1.0, help="A [-] (default 1)")
-    servo.add_argument("--k1", type=float, default=1.0, help="load gain K1 [-] (default 1)")
-    servo.add_argument("--k2", type=float, default=1.0, help="motor gain K2 [-] (default 1)")
-    servo.add_argument("--tl", type=float, default=1.0, help="load time constant T_L [s] (default 1)")
-    servo.add_argument("--tm", type=float, default=1.0, help="motor time constant T_M [s] (default 1)")
-    servo.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: from the poles)")
+    servo.add_argument("--amplifier-gain", type=FINITE, default=1.0, help="A [-] (default 1)")
+    servo.add_argument("--k1", type=FINITE, default=1.0, help="load gain K1 [-] (default 1)")
+    servo.add_argument("--k2", type=FINITE, default=1.0, help="motor gain K2 [-] (default 1)")
+    servo.add_argument("--tl", type=FINITE, default=1.0, help="load time constant T_L [s] (default 1)")
+    servo.add_argument("--tm", type=FINITE, default=1.0, help="motor time constant T_M [s] (default 1)")
+    servo.add_argument("--duration", type=POSITIVE, default=None, help="simulated time [s] (default: from the poles)")
     _common(servo)
     servo.set_defaults(handler=_servo)
 
@@ -90,9 +91,9 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 def _num_den(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--num", type=float, nargs="+", required=True, metavar="B",
+    parser.add_argument("--num", type=FINITE, nargs="+", required=True, metavar="B",
                         help="numerator coefficients, highest power of s first (e.g. --num -1.2 0.5)")
-    parser.add_argument("--den", type=float, nargs="+", required=True, metavar="A",
+    parser.add_argument("--den", type=FINITE, nargs="+", required=True, metavar="A",
                         help="denominator coefficients, highest power of s first")
 
 

@@ -12,6 +12,7 @@ from sortie.io import to_json, write_json
 # out so that building the parser imports no numerics (tests/runner/test_steady_roll.py compares them)
 AXIS_CHOICES = ("body", "velocity")
 P_MAX_DEFAULT_RAD_S = 7.0
+from sortie.runner.cli.options import FINITE, POSITIVE
 
 
 def add_commands(subparsers) -> None:
@@ -19,9 +20,9 @@ def add_commands(subparsers) -> None:
                                    "per angle of attack, body vs velocity axis")
     steady.add_argument("target", metavar="AIRCRAFT|SCENARIO", help="pss, f18, or a scenario file (its condition)")
     steady.add_argument("--axis", choices=(*AXIS_CHOICES, "both"), default="both", help="roll axis (default both)")
-    steady.add_argument("--alphas", type=float, nargs="+", metavar="DEG", help="angles of attack [deg] (aircraft only)")
-    steady.add_argument("--altitude-ft", type=float, help="altitude [ft] of the alpha series (aircraft only)")
-    steady.add_argument("--p-max", type=float, default=P_MAX_DEFAULT_RAD_S,
+    steady.add_argument("--alphas", type=FINITE, nargs="+", metavar="DEG", help="angles of attack [deg] (aircraft only)")
+    steady.add_argument("--altitude-ft", type=FINITE, help="altitude [ft] of the alpha series (aircraft only)")
+    steady.add_argument("--p-max", type=POSITIVE, default=P_MAX_DEFAULT_RAD_S,
                         help=f"largest roll rate [rad/s] (default {P_MAX_DEFAULT_RAD_S:g})")
     steady.add_argument("--json", action="store_true", help="print the result as JSON")
     steady.add_argument("--out", type=Path, metavar="DIR", help="write steady-roll.json and root-locus PNGs here")
@@ -29,15 +30,15 @@ def add_commands(subparsers) -> None:
 
     cont = subparsers.add_parser("roll-continuation", help="steady roll rate against aileron: branches, folds, Hopf points")
     cont.add_argument("--aircraft", default="pss")
-    cont.add_argument("--altitude-ft", type=float, default=25000.0)
-    cont.add_argument("--mach", type=float, default=0.6)
-    cont.add_argument("--aileron-max-deg", type=float, default=6.0, help="largest aileron (stick right) [deg]")
+    cont.add_argument("--altitude-ft", type=FINITE, default=25000.0)
+    cont.add_argument("--mach", type=POSITIVE, default=0.6)
+    cont.add_argument("--aileron-max-deg", type=FINITE, default=6.0, help="largest aileron (stick right) [deg]")
     cont.add_argument("--json", action="store_true", help="print the result as JSON")
     cont.add_argument("--out", type=Path, metavar="DIR", help="write roll-continuation.json and .png here")
     cont.set_defaults(handler=_roll_continuation)
 
     cubic = subparsers.add_parser("bifurcation-example", help="the thesis's x' = x^3 + C1 x + C2 traced against C2")
-    cubic.add_argument("--c1", type=float, default=-3.0, help="C1 (default -3)")
+    cubic.add_argument("--c1", type=FINITE, default=-3.0, help="C1 (default -3)")
     cubic.add_argument("--json", action="store_true", help="print the result as JSON")
     cubic.add_argument("--out", type=Path, metavar="DIR", help="write bifurcation-example.png here")
     cubic.set_defaults(handler=_bifurcation_example)

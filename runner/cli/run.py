@@ -6,6 +6,7 @@ import argparse
 import sys
 import time
 
+from sortie.runner.cli.options import PORT
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
@@ -18,12 +19,13 @@ def add_commands(subparsers) -> None:
                      help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
     run.add_argument("--rrd", metavar="PATH", default=None,
                      help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
-    run.add_argument("--port", type=int, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
+    run.add_argument("--port", type=PORT, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
     run.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
+    from rich.markup import escape
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
@@ -68,7 +70,7 @@ def _run(args: argparse.Namespace) -> int:
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
                   TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
         for name, duration_s, run in jobs:
-            task = progress.add_task(name, total=duration_s, sim="")
+            task = progress.add_task(escape(name), total=duration_s, sim="")
             started = time.perf_counter()
 
             def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
@@ -79,21 +81,23 @@ def _run(args: argparse.Namespace) -> int:
             progress.remove_task(task)
     table = Table(title="sortie run")
     for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
-        table.add_column(column, overflow="fold")
+        table.add_column(escape(column), overflow="fold")  # text, not rich markup: "[s]" stays
     for result in results:
         record = result.record
-        table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
-                      f"{record.wall_time_s:.2f}", str(result.run_dir))
+        table.add_row(*map(escape, (record.scenario_name, record.status, record.stop_reason or "",
+                                    f"{record.end_time_s:.2f}", f"{record.wall_time_s:.2f}", str(result.run_dir))))
     Console(quiet=args.quiet).print(table)
     for result in results:  # the figures a take-off or landing scenario reports
         if result.record.field_performance:
             from sortie.runner.studies.field_performance import summary_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}",
+                                            markup=False, highlight=False)
         for entry in result.record.stores:  # and a bomb drop's
             from sortie.runner.flight.stores import summary_line as store_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}")
+            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}", markup=False,
+                                            highlight=False)
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from sortie.runner.viz.rerun_sink import wait_while_serving

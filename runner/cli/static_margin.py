@@ -6,20 +6,23 @@ import argparse
 from pathlib import Path
 
 from sortie.io import to_json
-from sortie.runner.cli.sweep import worker_count
 
 _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]", 1.0, "+.2f"),
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
 _MODE_COLUMNS = ("short_period", "phugoid")
+from sortie.runner.cli.options import number, worker_count
+
+# A static margin to fly, a fraction of the chord: stable (> 0) and with the CG on the airframe.
+STATIC_MARGIN = number(0.0, 0.25, low_open=True)
 
 
 def add_commands(subparsers) -> None:
     study = subparsers.add_parser("static-margin", help="F-18 coefficient curves and elevator pulses at several CG positions")
     study.add_argument("--out", type=Path, default=Path("runs/static-margin"), metavar="DIR",
                        help="where runs, plot and table go (default runs/static-margin)")
-    study.add_argument("--margins", type=float, nargs="+", metavar="SM",
+    study.add_argument("--margins", type=STATIC_MARGIN, nargs="+", metavar="SM",
                        help="static margins to fly, fractions of the chord (default 0.10 0.0582 0.03 0.01)")
-    study.add_argument("--pulse-deg", type=float, help="elevator pulse [deg] (default 0.25)")
+    study.add_argument("--pulse-deg", type=number(0.0, 10.0, low_open=True), help="elevator pulse [deg] (default 0.25)")
     study.add_argument("--workers", type=worker_count, metavar="N",
                        help="local processes flying the pulses (default: the CPU count)")
     study.add_argument("--json", action="store_true", help="print the result as JSON")

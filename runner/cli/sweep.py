@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from sortie.io import to_json
+from sortie.runner.cli.options import worker_count
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -29,17 +30,6 @@ def add_commands(subparsers) -> None:
     sweep.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     sweep.add_argument("--json", action="store_true", help="print the result as JSON")
     sweep.set_defaults(handler=_sweep)
-
-
-def worker_count(text: str) -> int:
-    """argparse type of a --workers option: a positive integer."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not a positive number of workers")
-    return value
 
 
 def _sweep(args: argparse.Namespace) -> int:

@@ -28,7 +28,8 @@ def _validate(args: argparse.Namespace) -> int:
             else:
                 check_scenario(load_scenario(path))
             print(f"{path}: ok")
-        except SortieError as exc:
-            print(f"{path}: {exc}", file=sys.stderr)
+        except SortieError as exc:  # the message names the file (once)
+            message = str(exc) if str(exc).startswith(str(path)) else f"{path}: {exc}"
+            print(f"sortie validate: error: {message}", file=sys.stderr)
             status = EXIT_BAD_INPUT
     return status

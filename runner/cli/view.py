@@ -7,6 +7,7 @@ from pathlib import Path
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+from sortie.runner.cli.options import PORT
 
 
 def add_commands(subparsers) -> None:
@@ -17,7 +18,7 @@ def add_commands(subparsers) -> None:
     view.add_argument("--rrd", metavar="PATH", default=None, help="save the recording to this .rrd file")
     view.add_argument("--live", action="store_true",
                       help="also stream to a viewer when --rrd is given (without --rrd a viewer is the default)")
-    view.add_argument("--port", type=int, default=9876, help="port of the viewer or server on 127.0.0.1 (default 9876)")
+    view.add_argument("--port", type=PORT, default=9876, help="port of the viewer or server on 127.0.0.1 (default 9876)")
     view.set_defaults(handler=_view)
 
 

@@ -64,7 +64,7 @@ def resolve_aircraft(name: str) -> AircraftModel:
     """
     for folder, origin in ((AIRCRAFT_DIR, "sortie"), (JSBSIM_ROOT / "aircraft", "jsbsim")):
         xml_path = folder / name / f"{name}.xml"
-        if name and "/" not in name and xml_path.is_file():
+        if name and "/" not in name and "\0" not in name and xml_path.is_file():
             return AircraftModel(name=name, xml_path=xml_path, origin=origin)
     from difflib import get_close_matches
 
@@ -76,6 +76,15 @@ def resolve_aircraft(name: str) -> AircraftModel:
         f"Sortie aircraft: {', '.join(sortie_aircraft_names())}; "
         f"stock aircraft: {', '.join(stock_aircraft_names())}"
     )
+
+
+def scenario_aircraft(scenario) -> AircraftModel:
+    """The aircraft a scenario names; the error names the scenario's file and key ``scenario.aircraft``."""
+    try:
+        return resolve_aircraft(scenario.aircraft)
+    except ModelError as exc:
+        source = str(scenario.source_path) if scenario.source_path else "<string>"
+        raise ModelError(f"{source}: scenario.aircraft: {exc}") from None
 
 
 def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, load: bool = True) -> jsbsim.FGFDMExec:

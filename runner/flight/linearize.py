@@ -14,7 +14,7 @@ from sortie.runner.flight.fdm import (
     AircraftModel,
     captured_native_output,
     create_fdm,
-    resolve_aircraft,
+    scenario_aircraft,
 )
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import load_stores, plan_stores
@@ -50,7 +50,7 @@ def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, 
     Returns the trimmed JSBSim instance, the aircraft model and the trim result; raises
     ``ModelError`` (the aircraft does not load) or ``TrimError`` (no trim) as :func:`linearize_scenario`.
     """
-    model = resolve_aircraft(scenario.aircraft)
+    model = scenario_aircraft(scenario)
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
     load_stores(fdm, plan_stores(scenario, model))  # trimmed as it flies: carrying its stores

@@ -14,17 +14,20 @@ Reading and writing only: no JSBSim. References are made on request, by flying
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import pyarrow.parquet as pq
 
 from sortie.errors import AnalysisError
-from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_json, write_parquet
+from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, fsync_dir, make_dir, read_parquet, write_json, write_parquet
 from sortie.provenance import Provenance
+from sortie.runner.record.trace_writer import check_trace
 from sortie.schema import Reader
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,6 +37,7 @@ META_NAME = "meta.json"
 OBTAINED_NAME = "obtained.parquet"
 ORIGINS = ("sortie", "imported")
 _META_REQUIRED = ("scenario", "origin", "provenance", "signals", "samples", "start_s", "end_s")
+_META_OPTIONAL_STRINGS = ("scenario_file", "aircraft", "aircraft_file", "run_status", "stop_reason", "source")
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,12 @@ class ReferenceMeta:
         reader = Reader(source, AnalysisError)
         reader.table(data, "", {name: name in _META_REQUIRED for name in cls.__dataclass_fields__}, "meta.json")
         reader.choice(data, "origin", "", ORIGINS)
+        reader.string(data, "scenario", "")
+        for name in _META_OPTIONAL_STRINGS:
+            if data.get(name) is not None:
+                reader.string(data, name, "", non_empty=False)
+        if data.get("import_mapping") is not None:
+            reader.mapping(data["import_mapping"], "import_mapping", "a table of the CSV import's columns and units")
         return cls(**{**data, "signals": reader.strings(data, "signals", "", "a signal name"),
                       "samples": reader.integer(data, "samples", "", low=0),
                       "start_s": reader.number(data, "start_s", ""), "end_s": reader.number(data, "end_s", ""),
@@ -87,13 +97,28 @@ class Reference:
 def write_reference(references_dir: Path | str, trace: pd.DataFrame, meta: ReferenceMeta) -> Path:
     """Write ``trace`` and ``meta`` as the reference of ``meta.scenario``; returns its folder.
 
-    Stale results of a previous failed check (obtained history, plots) are removed.
+    The folder is replaced whole (the new reference is written beside it, then renamed over it),
+    so stale results of a previous failed check (obtained history, plots) go with the old one and
+    an interrupted update leaves the old reference as it was.
     """
-    folder = Path(references_dir) / meta.scenario
-    folder.mkdir(parents=True, exist_ok=True)
-    write_parquet(trace, folder / TRACE_NAME, ARCHIVE_PARQUET_OPTIONS)
-    write_json(folder / META_NAME, meta)
-    clear_check_outputs(folder)
+    folder = child_path(references_dir, meta.scenario, "reference name")
+    store = make_dir(references_dir, "reference store")
+    staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{meta.scenario}.", suffix=".new"))
+    try:  # the new reference is made whole beside the old one, then swapped in
+        write_parquet(trace, staging / TRACE_NAME, ARCHIVE_PARQUET_OPTIONS)
+        write_json(staging / META_NAME, meta)
+        old = store / f".{meta.scenario}.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(staging, folder)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        if not folder.exists() and (store / f".{meta.scenario}.old").exists():
+            os.replace(store / f".{meta.scenario}.old", folder)  # put the old reference back
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+    fsync_dir(store)
     return folder
 
 
@@ -105,17 +130,18 @@ def read_reference(references_dir: Path | str, name: str) -> Reference:
     AnalysisError
         No reference of that name, or its ``meta.json`` is invalid.
     """
-    folder = Path(references_dir) / name
+    folder = child_path(references_dir, name, "reference name")
     trace_path, meta_path = folder / TRACE_NAME, folder / META_NAME
     if not trace_path.is_file() or not meta_path.is_file():
         raise AnalysisError(f"{folder}: no reference for {name!r} (needs {TRACE_NAME} and {META_NAME}; "
                             f"make one with `sortie check --update SCENARIO_FILE`)")
     try:
         data = json.loads(meta_path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise AnalysisError(f"{meta_path}: not JSON ({exc})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        raise AnalysisError(f"{meta_path}: not JSON ({str(exc) or 'nested too deeply'}); expected a meta.json written by sortie") from None
     meta = ReferenceMeta.from_dict(data, str(meta_path))
-    return Reference(name=name, folder=folder, trace=pq.read_table(trace_path).to_pandas(), meta=meta)
+    trace = check_trace(read_parquet(trace_path, AnalysisError, "reference trace"), str(trace_path))
+    return Reference(name=name, folder=folder, trace=trace, meta=meta)
 
 
 def list_references(references_dir: Path | str = REFERENCES_DIR) -> list[str]:

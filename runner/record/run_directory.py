@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from sortie.io import make_dir
 from sortie.provenance import Provenance, text_hash
 from sortie.runner.flight.fdm import AircraftModel
 from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
@@ -73,7 +74,7 @@ def record_run(
     With a ``sink`` every logged row and event also goes there, and the sink is closed (its
     recording complete) on any exit.
     """
-    run_dir.mkdir(parents=True, exist_ok=True)
+    make_dir(run_dir, "run directory")
     clear_run_directory(run_dir)
     record.write(run_dir)
     started = time.perf_counter()

@@ -20,7 +20,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir
+from sortie.errors import AnalysisError
+from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir, read_parquet
 from sortie.trace import TIME_COLUMN
 
 TRACE_FILE = "trace.parquet"
@@ -184,11 +185,14 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
     ------
     FileNotFoundError
         ``run_dir`` holds neither ``trace.parquet`` nor a complete chunk in ``trace.parts/``.
+    AnalysisError
+        The trace is empty, corrupt or truncated, or not a trace (no time column first, a
+        column that is not numbers); the message names the file.
     """
     run_dir = Path(run_dir)
     trace_path = run_dir / TRACE_FILE
     if trace_path.is_file():
-        return pq.read_table(trace_path).to_pandas()
+        return check_trace(read_parquet(trace_path, AnalysisError), str(trace_path))
     parts_dir = run_dir / PARTS_DIR
     parts = _complete_parts(parts_dir) if parts_dir.is_dir() else []
     if not parts:
@@ -198,7 +202,24 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
                 f"(the run stopped before its first chunk was written)"
             )
         raise FileNotFoundError(f"{run_dir}: no trace: neither {TRACE_FILE} nor {PARTS_DIR}/ exists")
-    return pa.concat_tables([pq.read_table(part) for part in parts]).to_pandas()
+    try:
+        trace = pa.concat_tables([pq.read_table(part) for part in parts]).to_pandas()
+    except (pa.ArrowException, OSError) as exc:
+        raise AnalysisError(f"{parts_dir}: a chunk is not readable Parquet ({exc}); expected chunks written by sortie") from None
+    return check_trace(trace, str(parts_dir))
+
+
+def check_trace(trace: pd.DataFrame, source: str) -> pd.DataFrame:
+    """``trace`` when it is one: the time column first, every column numbers; raises AnalysisError naming ``source``."""
+    columns = list(trace.columns)
+    if not columns or columns[0] != TIME_COLUMN:
+        first = repr(columns[0]) if columns else "no column"
+        raise AnalysisError(f"{source}: first column {first} is not the time; expected {TIME_COLUMN!r} first")
+    for name in columns:
+        if not pd.api.types.is_numeric_dtype(trace[name]) or pd.api.types.is_bool_dtype(trace[name]):
+            raise AnalysisError(f"{source}: column {name!r}: values of type {trace[name].dtype} are not numbers; "
+                                f"expected one number per sample")
+    return trace
 
 
 def _complete_parts(parts_dir: Path) -> list[Path]:

@@ -164,7 +164,7 @@ class _Parser(Reader):
     def scenario(self, data: dict[str, Any], text: str, source_path: Path | None) -> Scenario:
         self.table(data, "", _TOP_KEYS, "the scenario file")
         head = self.table(data["scenario"], "scenario", _SCENARIO_KEYS, "[scenario]")
-        name = self.string(head, "name", "scenario")
+        name = self.folder_name(head, "name", "scenario")  # the run directory's and the reference's name
         description = self.string(head, "description", "scenario", non_empty=False)
         aircraft = self.string(head, "aircraft", "scenario")
         duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)

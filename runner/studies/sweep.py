@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.errors import ScenarioError, SweepError
-from sortie.io import jsonable, write_json, write_parquet, write_text
+from sortie.io import child_path, jsonable, make_dir, write_json, write_parquet, write_text
 from sortie.provenance import Provenance
 from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
 from sortie.trace import TIME_COLUMN
@@ -530,7 +530,7 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
     results = [r for r in case["results"] if r not in ("status", "stop_reason")]
     row.update({r: math.nan for r in results})
     row["error"] = None
-    run_dir = Path(out_dir) / CASES_DIR / case["name"]
+    run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
     row["run_dir"] = str(Path(CASES_DIR) / case["name"])
     errors = []
     try:
@@ -768,8 +768,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise SweepError(f"workers: value {workers!r} is not a positive integer")
-    sweep_dir = Path(out_dir).absolute() / sweep.name
-    sweep_dir.mkdir(parents=True, exist_ok=True)
+    sweep_dir = make_dir(child_path(Path(out_dir).absolute(), sweep.name, "sweep name"), "sweep folder")
     cases = [case.to_dict() for case in sweep.cases()]
     from sortie.runner.flight.fdm import resolve_aircraft
 
