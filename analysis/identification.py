@@ -123,6 +123,8 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     """
     if TIME_COLUMN not in trace.columns:
         raise AnalysisError(f"trace has no {TIME_COLUMN!r} column")
+    if len(trace) < 2:
+        raise AnalysisError(f"trace has {len(trace)} samples; expected a sampled response (many samples)")
     if baseline is not None:
         trace = _remove_drift(trace, baseline)
     axes = _moved_axes(trace) if axis == "auto" else [axis]
@@ -146,6 +148,11 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     if not inputs:
         raise AnalysisError(f"{axis}: none of the surfaces {', '.join(spec['inputs'])} moved")
     outputs = {name: signal_values(trace, name, unit) for name, unit in spec["outputs"].items()}
+    for name, values in {TIME_COLUMN: time_s, **inputs, **outputs}.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise AnalysisError(f"{axis}: signal {name!r}: value {float(values[bad][0])!r} at sample {int(np.argmax(bad))} "
+                                f"is not finite; expected finite samples (did the run diverge?)")
     u = np.column_stack(list(inputs.values()))
     y = np.column_stack([v - v[0] for v in outputs.values()])
 

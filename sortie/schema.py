@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import reprlib
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -55,8 +56,11 @@ def key_path(where: str, key: str) -> str:
 
 
 def show_value(value: Any) -> str:
-    """``repr(value)``, cut to 80 characters."""
-    text = repr(value)
+    """``repr(value)``, cut to 80 characters (a value nested too deeply for ``repr`` is abridged)."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        text = reprlib.repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 
 

@@ -57,7 +57,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         if debug:
             raise
-        print(f"{command}: interrupted", file=sys.stderr)
+        print(f"{command}: interrupted (Ctrl-C); what was written so far is kept", file=sys.stderr)
         return EXIT_INTERRUPTED
     except SortieError as exc:
         if debug:

@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from sortie.runner.record.csv_import import ColumnMapping
     from sortie.runner.scenario.model import Scenario
     from sortie.runner.studies.check import CheckResult
+from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_FILE
 
 
 def add_commands(subparsers) -> None:
@@ -32,11 +33,11 @@ def add_commands(subparsers) -> None:
                        help="scenario files (.toml) or scenario names (default: all with a reference)")
     check.add_argument("--update", action="store_true",
                        help="write or rewrite the references instead of checking (with no FILE: the existing ones)")
-    check.add_argument("--junit", type=Path, metavar="FILE", help="also write a JUnit XML report (for CI)")
-    check.add_argument("--references", type=Path, metavar="DIR", help="the reference store (default references/)")
+    check.add_argument("--junit", type=OUTPUT_FILE, metavar="FILE", help="also write a JUnit XML report (for CI)")
+    check.add_argument("--references", type=OUTPUT_DIR, metavar="DIR", help="the reference store (default references/)")
     check.add_argument("--scenarios", type=Path, metavar="DIR",
                        help="where scenario names are looked up (default scenarios/)")
-    check.add_argument("--out", type=Path, default=Path("runs/check"), metavar="DIR",
+    check.add_argument("--out", type=OUTPUT_DIR, default=Path("runs/check"), metavar="DIR",
                        help="parent of the check runs' directories (default runs/check)")
     check.add_argument("--no-plots", action="store_true", help="no overlay plots of failing signals")
     check.add_argument("--verbose", action="store_true", help="print every signal's row, not only failing ones")

@@ -18,7 +18,7 @@ from sortie.io import to_json
 
 EXIT_OK = 0
 DEFAULT_OUT = "runs/linear"
-from sortie.runner.cli.options import FINITE, POSITIVE
+from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
 
 
 def add_commands(commands) -> None:
@@ -87,7 +87,7 @@ def add_commands(commands) -> None:
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the numbers as JSON (only JSON on stdout)")
-    parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"folder for the PNG (default {DEFAULT_OUT}/)")
+    parser.add_argument("--out", type=OUTPUT_DIR, default=DEFAULT_OUT, metavar="DIR", help=f"folder for the PNG (default {DEFAULT_OUT}/)")
 
 
 def _num_den(parser: argparse.ArgumentParser) -> None:

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from collections.abc import Callable
+from pathlib import Path
 
 
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
@@ -58,3 +60,48 @@ POSITIVE = number(0.0, low_open=True)  # a duration, a mass, a rate
 NON_NEGATIVE = number(0.0)
 PORT = integer(1, 65535)  # a TCP port on 127.0.0.1
 worker_count = integer(1)  # local worker processes
+
+
+def _output_problem(path: Path, kind: str) -> str | None:
+    """Why ``path`` cannot be written as ``kind`` ("folder", "file" or "path"), checked before anything runs."""
+    text = str(path)
+    if "\0" in text:
+        return "holds a NUL character"
+    if any(len(os.fsencode(part)) > 255 for part in path.parts):
+        return "has a component longer than 255 bytes"
+    if path.exists():
+        if kind == "folder" and not path.is_dir():
+            return "is a file, not a folder"
+        if kind == "file" and path.is_dir():
+            return "is a folder, not a file"
+        folder = path if path.is_dir() else path.parent
+        if not os.access(folder, os.W_OK | os.X_OK):
+            return f"cannot be written: permission denied in {folder}"
+        return None
+    ancestor = path.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"cannot be made: {ancestor} is a file, not a folder"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"cannot be made: permission denied in {ancestor}"
+    return None
+
+
+def _output(kind: str) -> Callable[[str], Path]:
+    def parse(text: str) -> Path:
+        if not text:
+            raise argparse.ArgumentTypeError(f"value '' is empty; expected the path of a {kind}")
+        path = Path(text)
+        problem = _output_problem(path, kind)
+        if problem:
+            raise argparse.ArgumentTypeError(f"value {text!r} {problem}; expected a {kind} that can be written")
+        return path
+
+    parse.__name__ = f"output {kind}"
+    return parse
+
+
+OUTPUT_DIR = _output("folder")  # --out: made if absent
+OUTPUT_FILE = _output("file")  # --junit, --rrd
+OUTPUT_PATH = _output("path")  # run --rrd: a file, or a folder of them with several scenarios

@@ -12,7 +12,7 @@ from sortie.io import to_json, write_json
 # out so that building the parser imports no numerics (tests/runner/test_steady_roll.py compares them)
 AXIS_CHOICES = ("body", "velocity")
 P_MAX_DEFAULT_RAD_S = 7.0
-from sortie.runner.cli.options import FINITE, POSITIVE
+from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
 
 
 def add_commands(subparsers) -> None:
@@ -25,7 +25,7 @@ def add_commands(subparsers) -> None:
     steady.add_argument("--p-max", type=POSITIVE, default=P_MAX_DEFAULT_RAD_S,
                         help=f"largest roll rate [rad/s] (default {P_MAX_DEFAULT_RAD_S:g})")
     steady.add_argument("--json", action="store_true", help="print the result as JSON")
-    steady.add_argument("--out", type=Path, metavar="DIR", help="write steady-roll.json and root-locus PNGs here")
+    steady.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write steady-roll.json and root-locus PNGs here")
     steady.set_defaults(handler=_steady_roll)
 
     cont = subparsers.add_parser("roll-continuation", help="steady roll rate against aileron: branches, folds, Hopf points")
@@ -34,13 +34,13 @@ def add_commands(subparsers) -> None:
     cont.add_argument("--mach", type=POSITIVE, default=0.6)
     cont.add_argument("--aileron-max-deg", type=FINITE, default=6.0, help="largest aileron (stick right) [deg]")
     cont.add_argument("--json", action="store_true", help="print the result as JSON")
-    cont.add_argument("--out", type=Path, metavar="DIR", help="write roll-continuation.json and .png here")
+    cont.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write roll-continuation.json and .png here")
     cont.set_defaults(handler=_roll_continuation)
 
     cubic = subparsers.add_parser("bifurcation-example", help="the thesis's x' = x^3 + C1 x + C2 traced against C2")
     cubic.add_argument("--c1", type=FINITE, default=-3.0, help="C1 (default -3)")
     cubic.add_argument("--json", action="store_true", help="print the result as JSON")
-    cubic.add_argument("--out", type=Path, metavar="DIR", help="write bifurcation-example.png here")
+    cubic.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write bifurcation-example.png here")
     cubic.set_defaults(handler=_bifurcation_example)
 
 

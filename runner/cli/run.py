@@ -6,18 +6,18 @@ import argparse
 import sys
 import time
 
-from sortie.runner.cli.options import PORT
+from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
 def add_commands(subparsers) -> None:
     run = subparsers.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
     run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
-    run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
+    run.add_argument("--out", type=OUTPUT_DIR, default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.add_argument("--live", action="store_true",
                      help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
-    run.add_argument("--rrd", metavar="PATH", default=None,
+    run.add_argument("--rrd", type=OUTPUT_PATH, metavar="PATH", default=None,
                      help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
     run.add_argument("--port", type=PORT, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
     run.set_defaults(handler=_run)

@@ -10,7 +10,7 @@ from sortie.io import to_json
 _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]", 1.0, "+.2f"),
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
 _MODE_COLUMNS = ("short_period", "phugoid")
-from sortie.runner.cli.options import number, worker_count
+from sortie.runner.cli.options import OUTPUT_DIR, number, worker_count
 
 # A static margin to fly, a fraction of the chord: stable (> 0) and with the CG on the airframe.
 STATIC_MARGIN = number(0.0, 0.25, low_open=True)
@@ -18,7 +18,7 @@ STATIC_MARGIN = number(0.0, 0.25, low_open=True)
 
 def add_commands(subparsers) -> None:
     study = subparsers.add_parser("static-margin", help="F-18 coefficient curves and elevator pulses at several CG positions")
-    study.add_argument("--out", type=Path, default=Path("runs/static-margin"), metavar="DIR",
+    study.add_argument("--out", type=OUTPUT_DIR, default=Path("runs/static-margin"), metavar="DIR",
                        help="where runs, plot and table go (default runs/static-margin)")
     study.add_argument("--margins", type=STATIC_MARGIN, nargs="+", metavar="SM",
                        help="static margins to fly, fractions of the chord (default 0.10 0.0582 0.03 0.01)")

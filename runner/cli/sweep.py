@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from sortie.io import to_json
-from sortie.runner.cli.options import worker_count
+from sortie.runner.cli.options import OUTPUT_DIR, worker_count
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -16,7 +16,7 @@ EXIT_FAILURE = 1
 def add_commands(subparsers) -> None:
     sweep = subparsers.add_parser("sweep", help="fly every case of a sweep file in parallel; one table of results")
     sweep.add_argument("file", type=Path, metavar="FILE", help="a sweep file (.toml), or a scenario with a [sweep] table")
-    sweep.add_argument("--out", type=Path, default=Path("runs"), metavar="DIR",
+    sweep.add_argument("--out", type=OUTPUT_DIR, default=Path("runs"), metavar="DIR",
                        help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--workers", type=worker_count, default=None, metavar="N",

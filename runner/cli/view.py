@@ -7,7 +7,7 @@ from pathlib import Path
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
-from sortie.runner.cli.options import PORT
+from sortie.runner.cli.options import OUTPUT_FILE, PORT
 
 
 def add_commands(subparsers) -> None:
@@ -15,7 +15,7 @@ def add_commands(subparsers) -> None:
     view.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json)")
     view.add_argument("--reference", metavar="REF", default=None,
                       help="overlay a reference history: a directory with trace.parquet, or a .parquet file")
-    view.add_argument("--rrd", metavar="PATH", default=None, help="save the recording to this .rrd file")
+    view.add_argument("--rrd", type=OUTPUT_FILE, metavar="PATH", default=None, help="save the recording to this .rrd file")
     view.add_argument("--live", action="store_true",
                       help="also stream to a viewer when --rrd is given (without --rrd a viewer is the default)")
     view.add_argument("--port", type=PORT, default=9876, help="port of the viewer or server on 127.0.0.1 (default 9876)")

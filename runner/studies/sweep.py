@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from sortie.errors import ScenarioError, SweepError
+from sortie.errors import OutputError, ScenarioError, SweepError
 from sortie.io import child_path, jsonable, make_dir, write_json, write_parquet, write_text
 from sortie.provenance import Provenance
 from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
@@ -768,14 +768,22 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise SweepError(f"workers: value {workers!r} is not a positive integer")
-    sweep_dir = make_dir(child_path(Path(out_dir).absolute(), sweep.name, "sweep name"), "sweep folder")
+    sweep_dir = child_path(Path(out_dir).absolute(), sweep.name, "sweep name")
+    executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"
+    if isinstance(dask_address, str):  # fail fast, before anything is written, when no scheduler answers
+        dask_address = connect_dask(dask_address)
+    try:
+        make_dir(sweep_dir, "sweep folder")
+    except OutputError:
+        if getattr(dask_address, "_sortie_owned", False):
+            dask_address.close()
+        raise
     cases = [case.to_dict() for case in sweep.cases()]
     from sortie.runner.flight.fdm import resolve_aircraft
 
     provenance = Provenance.capture(sweep.sweep_hash(), resolve_aircraft(sweep.base["scenario"]["aircraft"]).file_hash())
     started = time.perf_counter()
     if dask_address is not None:
-        executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"
         rows = _run_on_dask(cases, sweep_dir, dask_address, progress)
     else:
         workers = workers or os.cpu_count() or 1
@@ -848,11 +856,40 @@ def _run_on_processes(cases, sweep_dir: Path, workers: int, progress) -> list[di
     return rows
 
 
+DASK_CONNECT_TIMEOUT_S = 10.0  # how long a Dask scheduler has to answer before the sweep gives up
+
+
+def connect_dask(address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S):
+    """A Dask client of the scheduler at ``address``, with :func:`_run_on_dask` closing it afterwards.
+
+    Raises
+    ------
+    SweepError
+        No scheduler answered at ``address`` within ``timeout_s``.
+    """
+    import socket
+    from urllib.parse import urlsplit
+
+    from distributed import Client
+
+    try:
+        parts = urlsplit(address if "://" in address else f"tcp://{address}")
+        if parts.scheme == "tcp" and parts.hostname and parts.port:  # a refused port answers at once
+            socket.create_connection((parts.hostname, parts.port), timeout=timeout_s).close()
+        client = Client(address, set_as_default=False, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise SweepError(f"--dask: value {address!r}: no Dask scheduler answered within {timeout_s:g} s "
+                         f"({type(exc).__name__}: {' '.join(str(exc).split())[:200]}); expected the address of a running "
+                         f"scheduler, e.g. tcp://127.0.0.1:8786") from None
+    client._sortie_owned = True
+    return client
+
+
 def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
     from distributed import Client, as_completed
 
-    own_client = not isinstance(address, Client)
-    client = Client(address, set_as_default=False) if own_client else address
+    own_client = not isinstance(address, Client) or getattr(address, "_sortie_owned", False)
+    client = Client(address, set_as_default=False) if not isinstance(address, Client) else address
     try:
         token = hashlib.sha256(f"{sweep_dir}{time.time_ns()}".encode()).hexdigest()[:8]
         futures = {client.submit(run_case, case, str(sweep_dir), pure=False,

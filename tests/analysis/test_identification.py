@@ -141,6 +141,21 @@ def test_bad_traces_are_clear_errors():
         identify_modes(trace.drop(index=[100, 101]).reset_index(drop=True))
 
 
+@pytest.mark.parametrize("rows", [0, 1], ids=["zero-rows", "one-row"])
+def test_a_trace_without_samples_is_a_clear_error(rows):
+    trace = synthetic_trace(modal_system([SHORT_PERIOD, PHUGOID]), LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad")
+    with pytest.raises(AnalysisError, match=f"trace has {rows} samples"):
+        identify_modes(trace.iloc[:rows])
+
+
+@pytest.mark.parametrize("value", [np.inf, -np.inf, np.nan], ids=["inf", "-inf", "nan"])
+def test_non_finite_samples_are_a_clear_error(value):
+    trace = synthetic_trace(modal_system([SHORT_PERIOD, PHUGOID]), LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad")
+    trace.loc[500, "velocities/q-rad_sec"] = value
+    with pytest.raises(AnalysisError, match=r"signal 'q': value -?(inf|nan) at sample 500 is not finite"):
+        identify_modes(trace)
+
+
 def test_data_from_outside_the_simulator(tmp_path):
     """A flight-test style CSV (degrees, knots, another rate) goes through the same API."""
     trace = synthetic_trace(modal_system([SHORT_PERIOD, PHUGOID]), LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad",
