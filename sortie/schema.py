@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from sortie.errors import SortieError
+from sortie.limits import Limit
 
 MISSING: Any = object()  # the default of a required key
 # A name that is also a folder name (scenarios, sweeps, stores, references): one path component,
@@ -131,6 +132,12 @@ class Reader:
     def bad_value(self, where: str, value: Any, problem: str, expected: str) -> SortieError:
         """The error ``<source>: <where>: value <value> <problem>; expected <expected>`` (to raise)."""
         return self.fail(where, f"value {show_value(value)} {problem}; expected {expected}")
+
+    def within(self, limit: Limit, amount: float, where: str, value: Any, expected: str) -> None:
+        """Raise ``<where>: value <value> makes <amount> <what>, over the limit ...`` when ``amount`` exceeds ``limit``."""
+        problem = limit.problem(amount)
+        if problem:
+            raise self.bad_value(where, value, problem, expected)
 
     def _absent(self, where: str, key: str, default: Any, hint: str = "") -> Any:
         if default is MISSING:

@@ -15,6 +15,7 @@ from pathlib import Path
 import jsbsim
 
 from sortie.errors import ScenarioError
+from sortie.limits import MAX_LOG_SAMPLES, MAX_STEPS
 from sortie.runner.flight.fdm import (
     AircraftModel,
     captured_native_output,
@@ -77,6 +78,11 @@ def load_script_info(path: str | Path) -> ScriptInfo:
         raise ScenarioError(f"{path}: <run> end={run.get('end')!r} dt={run.get('dt')!r}: expected numbers") from None
     if not (end_s > 0 and dt_s > 0):
         raise ScenarioError(f"{path}: <run> end={run.get('end')!r} dt={run.get('dt')!r}: expected positive numbers")
+    for limit, amount in ((MAX_STEPS, end_s / dt_s), (MAX_LOG_SAMPLES, end_s * DEFAULT_LOG_RATE_HZ)):
+        problem = limit.problem(amount)
+        if problem:
+            raise ScenarioError(f"{path}: <run> end: value {run.get('end')!r} (dt = {run.get('dt')}) {problem}; "
+                                f"expected a shorter run")
     description = root.findtext("description", default=root.get("name", "")).strip()
     return ScriptInfo(path=path, name=path.stem, description=description, aircraft=use.get("aircraft"),
                       end_s=end_s, dt_s=dt_s, text=text)

@@ -16,6 +16,7 @@ from types import MappingProxyType
 from typing import Any
 
 from sortie.errors import ScenarioError
+from sortie.limits import MAX_LOG_SAMPLES, MAX_STEPS
 from sortie.runner.scenario.link import strip_zero_index
 from sortie.runner.scenario.model import (
     CHANNEL_TARGETS,
@@ -168,13 +169,15 @@ class _Parser(Reader):
         description = self.string(head, "description", "scenario", non_empty=False)
         aircraft = self.string(head, "aircraft", "scenario")
         duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)
-        rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=0.0, low_open=True)
+        rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=1.0, high=1e5)
+        self.within(MAX_STEPS, duration_s * rate_hz, "scenario.duration_s", duration_s,
+                    f"duration_s x rate_hz at most {MAX_STEPS.value():g}")
         integrators = self.integrators(head)
         trim = TrimMode(self.choice(head, "trim", "scenario", TrimMode, TrimMode.LEVEL))
         baseline_run = self.boolean(head, "baseline_run", "scenario", False)
 
         initial = self.initial(data["initial"])
-        log = self.log(data.get("log", {}), rate_hz)
+        log = self.log(data.get("log", {}), rate_hz, duration_s)
         inputs = [self.input_signal(item, i, duration_s, rate_hz)
                   for i, item in enumerate(self.array(data, "inputs", ""))]
         events = [self.event(item, i, duration_s) for i, item in enumerate(self.array(data, "events", ""))]
@@ -235,7 +238,7 @@ class _Parser(Reader):
             properties=self.property_values(table, "properties", where),
         )
 
-    def log(self, value: Any, integration_rate_hz: float) -> LogSpec:
+    def log(self, value: Any, integration_rate_hz: float, duration_s: float) -> LogSpec:
         where = "log"
         table = self.table(value, where, _LOG_KEYS, "[log]")
         if "signals" in table and "add" in table:
@@ -254,6 +257,8 @@ class _Parser(Reader):
         else:
             # 50 Hz when that divides the integration rate, else the highest lower rate that does.
             rate_hz = integration_rate_hz / math.ceil(integration_rate_hz / DEFAULT_LOG_RATE_HZ - 1e-9)
+        self.within(MAX_LOG_SAMPLES, duration_s * rate_hz, "log.rate_hz" if "rate_hz" in table else "scenario.duration_s",
+                    table.get("rate_hz", duration_s), f"duration_s x log.rate_hz at most {MAX_LOG_SAMPLES.value():g}")
         return LogSpec(
             rate_hz=rate_hz,
             signals=self.property_names(table, "signals", where),

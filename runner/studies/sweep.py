@@ -36,6 +36,7 @@ import pandas as pd
 
 from sortie.errors import OutputError, ScenarioError, SweepError
 from sortie.io import child_path, jsonable, make_dir, write_json, write_parquet, write_text
+from sortie.limits import MAX_SWEEP_CASES
 from sortie.provenance import Provenance
 from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
 from sortie.trace import TIME_COLUMN
@@ -258,6 +259,13 @@ def _distribution_arguments(distribution: str, arguments: Any, where: str, reade
 
 
 def _case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, reader: Reader) -> int:
+    count = _uncapped_case_count(parameters, mode, cases, reader)
+    where, value = ("sweep.cases", cases) if mode == "random" else ("parameters", f"{mode} of {count} cases")
+    reader.within(MAX_SWEEP_CASES, count, where, value, f"at most {MAX_SWEEP_CASES.value():g} cases")
+    return count
+
+
+def _uncapped_case_count(parameters: Sequence[Parameter], mode: str, cases: int | None, reader: Reader) -> int:
     if mode == "random":
         return cases
     if mode == "grid":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -324,3 +325,58 @@ def test_nothing_is_written_outside_out_by_a_bad_name(tmp_path):
     assert main(["run", str(path), "--out", str(out)]) == EXIT_BAD_INPUT
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert not out.exists()
+
+
+# -- defect 3: upper bounds ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("extra, where", [
+    ("duration_s = 1e12", "scenario.duration_s"),
+    ("duration_s = 1.0\nrate_hz = 1e12", "scenario.rate_hz"),
+    ("duration_s = 1.0\nrate_hz = 1e-300", "scenario.rate_hz"),
+], ids=["duration", "rate", "tiny-rate"])
+def test_a_run_that_would_never_end_is_rejected(extra, where):
+    text = scenario_text("long").replace("duration_s = 1.0", extra)
+    with pytest.raises(ScenarioError, match=rf"^<string>: {re.escape(where)}: value "):
+        parse_scenario(text)
+
+
+def test_the_step_limit_names_its_variable_and_can_be_raised(monkeypatch):
+    text = scenario_text("long").replace("duration_s = 1.0", "duration_s = 1e5")
+    with pytest.raises(ScenarioError, match=r"1\.2e\+07 integration steps .* over the limit of 1e\+07 \(set SORTIE_MAX_STEPS"):
+        parse_scenario(text)
+    monkeypatch.setenv("SORTIE_MAX_STEPS", "1e8")
+    monkeypatch.setenv("SORTIE_MAX_LOG_SAMPLES", "1e8")
+    assert parse_scenario(text).duration_s == 1e5
+
+
+def test_a_long_log_is_rejected_at_the_log_rate():
+    text = scenario_text("long").replace("duration_s = 1.0", "duration_s = 60000.0\nrate_hz = 100.0") + "\n[log]\nrate_hz = 100.0\n"
+    with pytest.raises(ScenarioError, match=r"log\.rate_hz: value 100\.0 makes 6e\+06 logged samples"):
+        parse_scenario(text)
+
+
+def test_a_sweep_with_too_many_cases_is_rejected_before_allocating(tmp_path):
+    from sortie.runner.studies.sweep import parse_sweep
+
+    base = tmp_path / "s.toml"
+    base.write_text(scenario_text("s"))
+    random = f'[sweep]\nname = "r"\nscenario = "{base}"\nmode = "random"\nseed = 1\ncases = 1000000000000\n\n' \
+             '[parameters]\n"initial.altitude_ft" = {uniform = [1000.0, 2000.0]}\n'
+    with pytest.raises(SweepError, match=r"sweep\.cases: value 1000000000000 makes 1e\+12 sweep cases.*SORTIE_MAX_SWEEP_CASES"):
+        parse_sweep(random, "<r>", tmp_path / "r.toml")
+    values = ", ".join(str(float(v)) for v in range(1000))
+    grid = f'[sweep]\nname = "g"\nscenario = "{base}"\n\n[parameters]\n"initial.altitude_ft" = [{values}]\n' \
+           f'"initial.airspeed_kts" = [{values}]\n'
+    with pytest.raises(SweepError, match=r"parameters: value 'grid of 1000000 cases' makes 1e\+06 sweep cases"):
+        parse_sweep(grid, "<g>", tmp_path / "g.toml")
+
+
+def test_a_script_that_would_never_end_is_rejected(tmp_path):
+    from sortie.runner.flight.runscript import load_script_info
+
+    script = tmp_path / "long.xml"
+    script.write_text('<runscript><use aircraft="c172p" initialize="reset00"/><run start="0" end="1e12" dt="0.01"/>'
+                      '</runscript>')
+    with pytest.raises(ScenarioError, match=r"<run> end: value '1e12' .* over the limit of 1e\+07 \(set SORTIE_MAX_STEPS"):
+        load_script_info(script)
