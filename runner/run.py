@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from sortie.errors import SortieError
-from sortie.io import child_path
+from sortie.io import child_path, make_dir
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, scenario_aircraft
 from sortie.runner.flight.loop import (
     ScenarioClock,
@@ -30,6 +30,7 @@ from sortie.runner.record.run_directory import (
     new_run_record,
     record_run,
 )
+from sortie.runner.record.run_lock import own_run_directory
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.link import validate_properties
 from sortie.runner.scenario.model import Scenario
@@ -111,15 +112,17 @@ def run_scenario(
         with open_stores(store_plans, fdm, scenario, run_dir, record, sink) as stores:
             fly_scenario(fdm, scenario, model, signals, surface_maps, writer, record, run_dir, clock, on_progress, stores)
 
-    result = record_run(child_path(out_dir, scenario.name, "scenario name"), record, signals, fly, clock.time_s, sink=sink)
-    if plot:
-        _plot(result, f"{scenario.name} ({model.name})")
-        if store_plans:
-            plot_stores(result.run_dir, result.trace, record.stores, f"{scenario.name} ({model.name})")
-    if scenario.field_performance is not None:
-        _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * FT**2)
-    if scenario.baseline_run:
-        result = replace(result, baseline=run_scenario(_baseline_of(scenario), result.run_dir, plot=False))
+    run_dir = make_dir(child_path(out_dir, scenario.name, "scenario name"), "run directory")
+    with own_run_directory(run_dir):  # one run at a time: flying, plotting and the figures
+        result = record_run(run_dir, record, signals, fly, clock.time_s, sink=sink)
+        if plot:
+            _plot(result, f"{scenario.name} ({model.name})")
+            if store_plans:
+                plot_stores(result.run_dir, result.trace, record.stores, f"{scenario.name} ({model.name})")
+        if scenario.field_performance is not None:
+            _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * FT**2)
+        if scenario.baseline_run:
+            result = replace(result, baseline=run_scenario(_baseline_of(scenario), result.run_dir, plot=False))
     return result
 
 
@@ -153,9 +156,11 @@ def run_script(
     ``out_dir`` (parent folder of the run directory) and ``plot`` (draw ``plot.png``).
     """
     flight = prepare_script(path, log_rate_hz, on_progress)
-    result = record_run(child_path(out_dir, flight.info.name, "script name (its file name)"), flight.record, flight.signals, flight.fly, flight.sim_time_s)
-    if plot:
-        _plot(result, f"{flight.info.name} ({flight.model.name})")
+    run_dir = make_dir(child_path(out_dir, flight.info.name, "script name (its file name)"), "run directory")
+    with own_run_directory(run_dir):
+        result = record_run(run_dir, flight.record, flight.signals, flight.fly, flight.sim_time_s)
+        if plot:
+            _plot(result, f"{flight.info.name} ({flight.model.name})")
     return result
 
 

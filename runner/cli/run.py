@@ -50,6 +50,12 @@ def _run(args: argparse.Namespace) -> int:
         sinks.append(sink)
         return sink
 
+    if args.live:  # served (no display): every run's port must be free before the first flies
+        from sortie.runner.viz.rerun_sink import check_port_free, display_available
+
+        if not display_available():
+            for index in range(len(args.files)):
+                check_port_free(args.port + index)
     jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
     for path in args.files:
         if is_jsbsim_script(path):

@@ -10,6 +10,7 @@ from typing import Any
 
 from sortie.io import jsonable, write_json
 from sortie.provenance import Provenance
+from sortie.runner.record.run_lock import in_use
 
 RUN_RECORD_FILE = "run.json"
 
@@ -22,6 +23,7 @@ class RunStatus(enum.StrEnum):
     STOPPED = "stopped"
     INTERRUPTED = "interrupted"
     FAILED = "failed"
+    KILLED = "killed"  # only as read: run.json said "running" and no process owns the run any more
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,9 @@ class RunRecord:
 def read_run_record(run_dir: Path) -> dict:
     """Read ``run_dir/run.json`` as a dict.
 
+    A record still ``running`` whose process is gone (no live owner of ``run.lock``) is returned
+    as ``killed``, with a stop reason saying so.
+
     Raises
     ------
     FileNotFoundError
@@ -112,9 +117,16 @@ def read_run_record(run_dir: Path) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"{Path(run_dir)}: no {RUN_RECORD_FILE}")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{path}: not valid JSON: {error}") from error
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as error:
+        raise ValueError(f"{path}: not valid JSON: {error}") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path}: value {type(record).__name__} is not a run record; expected a JSON object")
+    if record.get("status") == RunStatus.RUNNING and not in_use(Path(run_dir)):
+        record["status"] = str(RunStatus.KILLED)
+        record["stop_reason"] = ("killed: its process ended without closing the run (SIGKILL, a crash or power "
+                                 "loss); the trace holds the chunks written before")
+    return record
 
 
 def _check_status(status: str) -> None:

@@ -14,6 +14,7 @@ A case that cannot be built, flown or analysed is a row with status ``"error"`` 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import copy
 import dataclasses
 import hashlib
@@ -829,9 +830,18 @@ def sweep_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], sweep
     return table
 
 
-def _error_row(case: Mapping[str, Any], exc: BaseException) -> dict[str, Any]:
-    row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": "error",
-           "stop_reason": None, "error": f"{type(exc).__name__}: {exc}",
+def _error_row(case: Mapping[str, Any], exc: BaseException, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """The row of a case whose worker died; a case killed mid-flight says so (its run.json was left running)."""
+    status, stop_reason = "error", None
+    if sweep_dir is not None:
+        from sortie.runner.record.run_record import read_run_record
+
+        with contextlib.suppress(OSError, ValueError):
+            record = read_run_record(Path(sweep_dir) / CASES_DIR / case["name"])
+            if record.get("status") == "killed":
+                status, stop_reason = "killed", record.get("stop_reason")
+    row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": status,
+           "stop_reason": stop_reason, "error": f"{type(exc).__name__}: {exc}",
            "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan}
     row.update({r: math.nan for r in case["results"] if r not in ("status", "stop_reason")})
     return row
@@ -853,7 +863,7 @@ def _run_on_processes(cases, sweep_dir: Path, workers: int, progress) -> list[di
                 try:
                     row = future.result()
                 except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
-                    row = _error_row(futures[future], exc)
+                    row = _error_row(futures[future], exc, sweep_dir)
                 rows.append(row)
                 if progress:
                     progress(len(rows), len(cases), row)
@@ -907,7 +917,7 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
             try:
                 row = future.result()
             except Exception as exc:  # noqa: BLE001 -- the worker died or the task was lost
-                row = _error_row(futures[future], exc)
+                row = _error_row(futures[future], exc, sweep_dir)
             rows.append(row)
             if progress:
                 progress(len(rows), len(cases), row)

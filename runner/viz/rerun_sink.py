@@ -156,6 +156,29 @@ def _port_open(port: int, host: str = LOOPBACK) -> bool:
         return probe.connect_ex((host, port)) == 0
 
 
+def check_port_free(port: int, option: str = "--port") -> None:
+    """Raise OutputError when ``port`` cannot be served on 127.0.0.1, naming the next free one."""
+    from sortie.errors import OutputError
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((LOOPBACK, port))
+        except OSError as exc:
+            suggestion = next((p for p in range(port + 1, min(port + 100, 65536)) if _port_bindable(p)), None)
+            hint = f", e.g. {option} {suggestion}" if suggestion else ""
+            raise OutputError(f"{option}: value {port}: {LOOPBACK}:{port} is taken ({exc.strerror or exc}); "
+                              f"expected a free port{hint}") from None
+
+
+def _port_bindable(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((LOOPBACK, port))
+        except OSError:
+            return False
+    return True
+
+
 def free_port() -> int:
     """A TCP port free on the loopback interface now."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
@@ -224,6 +247,7 @@ class RerunSink:
             if spawn and self._spawn_viewer():
                 sinks.append(rr.GrpcSink(self.url))
             else:
+                check_port_free(self.port)  # else the server thread dies after the run has flown
                 sinks.append(rr.GrpcServerSink(bind_ip=LOOPBACK, port=self.port))
                 self.serving = True
                 self._say(f"rerun: serving the recording on {LOOPBACK}:{self.port}; watch it with\n"
@@ -426,6 +450,8 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
             sink.event(event["name"], event["time_s"], event.get("detail", ""))
         if record.get("end_time_s") is not None:
             sink.event(f"end: {record.get('status')}", record["end_time_s"], record.get("stop_reason", ""))
+        elif record.get("status") == "killed" and len(trace):  # the last sample that survived
+            sink.event("end: killed", float(trace[TIME_COLUMN].iloc[-1]), record.get("stop_reason", ""))
         if reference is not None:
             path = Path(reference)
             path = path / "trace.parquet" if path.is_dir() else path

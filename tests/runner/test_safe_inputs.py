@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
+import socket
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -380,3 +385,91 @@ def test_a_script_that_would_never_end_is_rejected(tmp_path):
                       '</runscript>')
     with pytest.raises(ScenarioError, match=r"<run> end: value '1e12' .* over the limit of 1e\+07 \(set SORTIE_MAX_STEPS"):
         load_script_info(script)
+
+
+# -- defects 4 and 5: one run per run directory; a killed run is reported as killed -----------
+
+
+def _dead_pid() -> int:
+    process = subprocess.Popen([sys.executable, "-c", "pass"])
+    process.wait()
+    return process.pid
+
+
+def test_a_second_run_into_a_busy_run_directory_is_refused(tmp_path):
+    from sortie.runner.record.run_lock import own_run_directory
+    from sortie.runner.run import run_scenario
+
+    scenario = parse_scenario(scenario_text("busy"))
+    run_dir = tmp_path / "busy"
+    run_dir.mkdir()
+    (run_dir / "trace.parquet").write_bytes(b"the first run's")
+    with own_run_directory(run_dir):
+        with pytest.raises(OutputError, match=rf"busy: in use by another run \(process {os.getpid()} on "):
+            run_scenario(scenario, tmp_path, plot=False)
+        assert (run_dir / "trace.parquet").read_bytes() == b"the first run's"  # nothing of the first run touched
+    assert not (run_dir / "run.lock").exists()
+
+
+def test_a_stale_lock_is_taken_over(tmp_path):
+    from sortie.runner.run import run_scenario
+
+    run_dir = tmp_path / "stale"
+    run_dir.mkdir()
+    (run_dir / "run.lock").write_text(json.dumps({"pid": _dead_pid(), "host": socket.gethostname(),
+                                                  "started_utc": "2026-01-01T00:00:00+00:00"}))
+    result = run_scenario(parse_scenario(scenario_text("stale")), tmp_path, plot=False)
+    assert result.record.status == "completed"
+    assert not (run_dir / "run.lock").exists()
+
+
+def test_a_record_left_running_by_a_dead_process_reads_as_killed(tmp_path):
+    from sortie.runner.record.run_record import read_run_record
+
+    (tmp_path / "run.json").write_text(json.dumps({"status": "running", "stop_reason": ""}))
+    assert read_run_record(tmp_path)["status"] == "killed"
+    (tmp_path / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
+    assert read_run_record(tmp_path)["status"] == "running"  # its owner is alive: still flying
+    (tmp_path / "run.lock").write_text(json.dumps({"pid": _dead_pid(), "host": socket.gethostname()}))
+    record = read_run_record(tmp_path)
+    assert record["status"] == "killed" and "SIGKILL" in record["stop_reason"]
+
+
+def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path):
+    from sortie.runner.record.run_record import read_run_record
+    from sortie.runner.record.trace_writer import read_trace
+
+    path = tmp_path / "long.toml"
+    path.write_text(scenario_text("long").replace("duration_s = 1.0", "duration_s = 5000.0"))
+    process = subprocess.Popen([sys.executable, "-m", "sortie", "run", str(path), "--out", str(tmp_path), "--quiet"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parts = tmp_path / "long" / "trace.parts"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (parts.is_dir() and any(parts.glob("part-*.parquet"))):
+        assert process.poll() is None, "the run ended before it could be killed"
+        time.sleep(0.1)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    record = read_run_record(tmp_path / "long")
+    assert record["status"] == "killed"
+    trace = read_trace(tmp_path / "long")
+    assert len(trace) > 0 and trace["time_s"].iloc[-1] > 0
+
+
+# -- defect 6: --live with the port taken -----------------------------------------------------------
+
+
+def test_live_with_a_taken_port_fails_before_flying(tmp_path, capsys, monkeypatch):
+    from sortie.runner.viz import rerun_sink
+
+    monkeypatch.setattr(rerun_sink, "display_available", lambda: False)
+    path = tmp_path / "s.toml"
+    path.write_text(scenario_text("s"))
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert main(["run", str(path), "--live", "--port", str(port), "--out", str(tmp_path / "out")]) == EXIT_BAD_INPUT
+    line = one_error_line(capsys.readouterr().err, "run")
+    assert f"--port: value {port}: 127.0.0.1:{port} is taken" in line and "expected a free port, e.g. --port" in line
+    assert not (tmp_path / "out").exists()
