@@ -80,11 +80,16 @@ def read_text(path: Path | str, error: type[SortieError], what: str) -> str:
     """
     path = Path(path)
     try:
+        if path.exists() and not path.is_file():  # a FIFO or a device would block or never end
+            kind = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
+            raise error(f"{path}: is {kind}; expected a {what}")
         return path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such {what}") from None
     except UnicodeDecodeError as exc:
         raise error(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:  # a NUL in the path
+        raise error(f"{path!r}: not a file name ({exc}); expected the path of a {what}") from None
     except OSError as exc:
         raise error(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
 
@@ -100,7 +105,9 @@ def parse_toml(text: str, source: str, error: type[SortieError]) -> dict[str, An
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise error(f"{source}: not valid TOML ({exc})") from None
+        hint = ("; the file starts with a UTF-8 byte-order mark (U+FEFF), which TOML does not allow: "
+                "save it as UTF-8 without BOM") if text.startswith("\ufeff") else ""
+        raise error(f"{source}: not valid TOML ({exc}){hint}") from None
     except RecursionError:
         raise error(f"{source}: not valid TOML (nested too deeply)") from None
 

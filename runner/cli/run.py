@@ -105,6 +105,10 @@ def _run(args: argparse.Namespace) -> int:
             Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}", markup=False,
                                             highlight=False)
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
+    if args.quiet:  # the table is hidden, the reason a run failed is not
+        for result in failed:
+            print(f"sortie run: {result.record.scenario_name}: {result.record.status}: {result.record.stop_reason} "
+                  f"(run directory {result.run_dir})", file=sys.stderr)
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from sortie.runner.viz.rerun_sink import wait_while_serving
 

@@ -27,6 +27,7 @@ from sortie.runner.flight.loop import catalogue_of, default_signals
 from sortie.runner.record.run_directory import new_run_record
 from sortie.runner.record.run_record import RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
+from sortie.schema import read_text
 
 DEFAULT_LOG_RATE_HZ = 40.0
 
@@ -58,11 +59,9 @@ def load_script_info(path: str | Path) -> ScriptInfo:
         Not a readable JSBSim script: the message names the file and what is missing.
     """
     path = Path(path)
+    text = read_text(path, ScenarioError, "JSBSim script")
     try:
-        text = path.read_text(encoding="utf-8")
         root = ET.fromstring(text)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read the script ({exc})") from None
     except ET.ParseError as exc:
         raise ScenarioError(f"{path}: not well-formed XML ({exc})") from None
     if root.tag != "runscript":
@@ -170,5 +169,11 @@ def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
     if not loaded:
         raise ScenarioError(f"{info.path}: JSBSim could not load the script")
     fdm.disable_output()  # the script's own output files are not sortie's run directory
+    properties = fdm.get_property_manager()
+    for element in ET.fromstring(info.text).iter("set"):  # JSBSim would fail on these only when they fire
+        name = element.get("name", "")
+        if not properties.hasNode(name):
+            raise ScenarioError(f"{info.path}: <set name={name!r}>: no such property on {model.name}; expected a "
+                                f"property of the aircraft or one the script declares with <property>")
     return fdm, model
 

@@ -20,7 +20,7 @@ from sortie.errors import AnalysisError, OutputError, ScenarioError, SweepError
 from sortie.io import child_path, write_json
 from sortie.provenance import Provenance
 from sortie.runner.cli import main
-from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
 from sortie.runner.record import references
 from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta, read_reference, write_reference
 from sortie.runner.scenario.parse import parse_scenario
@@ -473,3 +473,48 @@ def test_live_with_a_taken_port_fails_before_flying(tmp_path, capsys, monkeypatc
     line = one_error_line(capsys.readouterr().err, "run")
     assert f"--port: value {port}: 127.0.0.1:{port} is taken" in line and "expected a free port, e.g. --port" in line
     assert not (tmp_path / "out").exists()
+
+
+# -- defect 7 (the rest) ----------------------------------------------------------------------------
+
+
+def test_a_fifo_given_as_a_scenario_file_is_refused_at_once(tmp_path, capsys):
+    fifo = tmp_path / "s.toml"
+    os.mkfifo(fifo)
+    started = time.perf_counter()
+    assert main(["validate", str(fifo)]) == EXIT_BAD_INPUT
+    assert time.perf_counter() - started < 5
+    assert "is not a regular file (a FIFO, socket or device); expected a scenario file" in capsys.readouterr().err
+
+
+def test_a_byte_order_mark_gets_a_hint(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("\ufeff" + scenario_text("s"), encoding="utf-8")
+    from sortie.runner.scenario.parse import load_scenario
+
+    with pytest.raises(ScenarioError, match="byte-order mark .* save it as UTF-8 without BOM"):
+        load_scenario(path)
+
+
+def test_quiet_still_says_why_a_run_failed(tmp_path, capsys, monkeypatch):
+    from sortie.runner import run as run_module
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the step loop broke")
+
+    monkeypatch.setattr(run_module, "fly_scenario", broken)
+    path = tmp_path / "s.toml"
+    path.write_text(scenario_text("s"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == EXIT_FAILURE
+    assert "sortie run: s: failed: error: RuntimeError: the step loop broke" in capsys.readouterr().err
+
+
+def test_validate_rejects_a_script_setting_an_unknown_property(tmp_path, capsys):
+    from sortie.runner.flight.fdm import JSBSIM_ROOT
+
+    text = (JSBSIM_ROOT / "scripts" / "c1722.xml").read_text()
+    assert 'name="fcs/throttle-cmd-norm"' in text
+    bad = tmp_path / "c1722bad.xml"
+    bad.write_text(text.replace('name="fcs/throttle-cmd-norm"', 'name="fcs/throttle-cmd-nrom"', 1))
+    assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
+    assert "<set name='fcs/throttle-cmd-nrom'>: no such property" in one_error_line(capsys.readouterr().err, "validate")
