@@ -1,0 +1,377 @@
+"""Generated inputs (hypothesis): scenario files, sweep files, reference folders and command lines.
+
+Each generated input, valid or malformed, is accepted or rejected with the project's error (a
+:class:`~sortie.errors.SortieError` of one line, or argparse's exit 2) -- never another
+exception, never a write outside the output folder. Nothing here flies JSBSim.
+
+The full run (about 11 000 cases, marked ``slow``) is what the README's figure counts; the fast
+suite runs a smoke share of each. ``SORTIE_FUZZ_SCALE`` multiplies the counts.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import json
+import os
+import re
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sortie.errors import SortieError
+from sortie.io import child_path
+from sortie.provenance import Provenance
+from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta, read_reference
+from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.sweep import dump_toml, parse_sweep
+
+SCALE = float(os.environ.get("SORTIE_FUZZ_SCALE", "1"))
+FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500}  # 11 000 in all
+SMOKE = {name: 40 for name in FULL}
+MESSAGES: Counter[str] = Counter()  # distinct error messages, over every test of this module
+CASES: Counter[str] = Counter()
+
+
+def shape_of(message: str) -> str:
+    """A message with its file and values blanked: what kind of error it is."""
+    message = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", message)
+    message = re.sub(r"-?\d+(\.\d+)?(e[+-]?\d+)?", "N", message)
+    return message.split(": ", 1)[-1][:160]
+
+
+def note(kind: str, error: BaseException | None) -> None:
+    CASES[kind] += 1
+    if error is not None:
+        MESSAGES[str(error)] += 1
+
+
+def check_error(error: BaseException) -> None:
+    """The project's error, and one line."""
+    assert isinstance(error, SortieError), f"{type(error).__name__}: {error}"
+    assert "\n" not in str(error), repr(str(error))
+
+
+def profile(kind: str, full: bool):
+    count = max(1, int((FULL if full else SMOKE)[kind] * SCALE))
+    return settings(max_examples=count, deadline=None, database=None, derandomize=not full,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                           HealthCheck.filter_too_much, HealthCheck.data_too_large])
+
+
+MODES = [pytest.param(False, id="smoke"), pytest.param(True, id="full", marks=pytest.mark.slow)]
+
+# -- values ---------------------------------------------------------------------------------------
+
+NAMES = st.one_of(
+    st.sampled_from(["../..", ".", "..", "/abs/dir", "a/b", "a\nb", "a\0b", "x[/bold]y", "", " ", "é", "-x",
+                     "x" * 101, "ok", "ok-1.2_x", "CON", "a" * 100]),
+    st.text(max_size=30),
+)
+FLOATS = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                   st.sampled_from([0.0, -1.0, 1e-300, 1e300, 1e12, 0.5, 120.0, 50.0, 2.0]))
+SCALARS = st.one_of(FLOATS, st.integers(min_value=-(2**63), max_value=2**63 - 1), st.booleans(), NAMES,
+                    st.sampled_from(["elevator", "pulse", "doublet", "c172p", "f18", "level", "aero/alpha-deg"]))
+VALUES = st.recursive(SCALARS, lambda inner: st.one_of(st.lists(inner, max_size=4),
+                                                        st.dictionaries(st.text(max_size=8), inner, max_size=4)),
+                      max_leaves=12)
+
+BASE_SCENARIO = {
+    "scenario": {"name": "fuzz", "description": "", "aircraft": "c172p", "duration_s": 2.0},
+    "initial": {"altitude_ft": 5000.0, "airspeed_kts": 100.0},
+    "inputs": [{"channel": "elevator", "shape": "pulse", "start_s": 0.5, "duration_s": 0.5, "amplitude_norm": 0.05}],
+    "events": [{"name": "go", "at_s": 1.0, "set": {"fcs/throttle-cmd-norm": 0.5}}],
+    "log": {"rate_hz": 40.0},
+    "stop": {"max_altitude_ft": 60000.0},
+}
+KEYS = ["name", "aircraft", "duration_s", "rate_hz", "trim", "altitude_ft", "airspeed_kts", "channel", "shape",
+        "start_s", "amplitude_norm", "amplitude_deg", "at_s", "set", "signals", "add", "when", "unknown", "integrators"]
+
+
+def paths_of(data, prefix=()):
+    """Every key path into ``data`` (tables and arrays), to six levels."""
+    yield prefix
+    if len(prefix) >= 6:
+        return
+    if isinstance(data, dict):
+        for key, value in data.items():
+            yield from paths_of(value, prefix + (key,))
+    elif isinstance(data, list):
+        for index, value in enumerate(data):
+            yield from paths_of(value, prefix + (index,))
+
+
+@st.composite
+def mutated(draw, base):
+    """``base`` with a few edits: a value replaced, a key dropped or added, a table made deep."""
+    data = copy.deepcopy(base)
+    for _ in range(draw(st.integers(0, 3))):
+        paths = [p for p in paths_of(data) if p]
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent = data
+        for step in path[:-1]:
+            parent = parent[step]
+        action = draw(st.sampled_from(["replace", "drop", "add", "deep"]))
+        if action == "replace":
+            parent[path[-1]] = draw(VALUES)
+        elif action == "drop" and isinstance(parent, dict):
+            del parent[path[-1]]
+        elif action == "add" and isinstance(parent, dict):
+            parent[draw(st.sampled_from(KEYS) | st.text(max_size=8))] = draw(VALUES)
+        elif action == "deep":
+            node: object = 1
+            for _ in range(draw(st.integers(50, 3000))):
+                node = {"a": node}
+            parent[path[-1]] = node
+    return data
+
+
+def toml_text(draw, data) -> str:
+    try:
+        text = dump_toml(data)
+    except (SortieError, RecursionError, ValueError, TypeError):
+        text = "x = 1\n"
+    edit = draw(st.sampled_from(["none", "none", "none", "bom", "cut", "insert"]))
+    if edit == "bom":
+        text = "\ufeff" + text
+    elif edit == "cut":
+        text = text[:draw(st.integers(0, len(text)))]
+    elif edit == "insert":
+        at = draw(st.integers(0, len(text)))
+        text = text[:at] + draw(st.text(max_size=10)) + text[at:]
+    return text
+
+
+@st.composite
+def scenario_texts(draw):
+    return toml_text(draw, draw(mutated(BASE_SCENARIO)))
+
+
+# -- scenario files -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_scenario_files(full):
+    @profile("scenario", full)
+    @given(scenario_texts())
+    def check(text):
+        try:
+            scenario = parse_scenario(text, "fuzz.toml")
+        except Exception as error:  # noqa: BLE001 -- the property: only the project's error
+            check_error(error)
+            note("scenario", error)
+            return
+        note("scenario", None)
+        assert child_path("/out", scenario.name, "scenario name").parent == Path("/out")  # a safe folder name
+
+    check()
+
+
+# -- sweep files ----------------------------------------------------------------------------------
+
+BASE_SWEEP = {
+    **BASE_SCENARIO,
+    "sweep": {"name": "fuzz-sweep", "mode": "grid"},
+    "parameters": {"initial.altitude_ft": [1000.0, 2000.0], "initial.airspeed_kts": [90.0, 100.0]},
+    "collect": {"results": ["status", "max:aero/alpha-deg"]},
+}
+
+
+@st.composite
+def sweep_texts(draw):
+    base = copy.deepcopy(BASE_SWEEP)
+    mode = draw(st.sampled_from(["grid", "list", "random"]))
+    base["sweep"]["mode"] = mode
+    if mode == "random":
+        base["sweep"].update(seed=draw(st.integers(-5, 10)), cases=draw(st.sampled_from([1, 3, 10**12, 0, -1])))
+        base["parameters"] = {"initial.altitude_ft": {"uniform": [1000.0, 2000.0]}}
+    return toml_text(draw, draw(mutated(base)))
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_sweep_files(full, tmp_path):
+    @profile("sweep", full)
+    @given(sweep_texts())
+    def check(text):
+        try:
+            sweep = parse_sweep(text, "fuzz-sweep.toml", tmp_path / "fuzz-sweep.toml")
+            if sweep.case_count <= 20:
+                for case in sweep.cases():
+                    assert child_path("/out", case.name, "case name").parent == Path("/out")
+        except Exception as error:  # noqa: BLE001
+            check_error(error)
+            note("sweep", error)
+            return
+        note("sweep", None)
+
+    check()
+    assert list(tmp_path.iterdir()) == []  # reading a sweep writes nothing
+
+
+# -- reference folders ----------------------------------------------------------------------------
+
+GOOD_TRACE = pd.DataFrame({"time_s": np.arange(0.0, 1.0, 0.1), "aero/alpha-deg": np.linspace(0, 1, 10)})
+GOOD_META = ReferenceMeta(scenario="r", origin="sortie", provenance=Provenance.capture(with_jsbsim=False),
+                          signals=("aero/alpha-deg",), samples=10, start_s=0.0, end_s=0.9).to_dict()
+
+
+def _parquet(frame: pd.DataFrame) -> bytes:
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, index=False)
+    return buffer.getvalue()
+
+
+GOOD_BYTES = _parquet(GOOD_TRACE)
+
+
+@st.composite
+def trace_bytes(draw):
+    kind = draw(st.sampled_from(["good", "empty", "garbage", "cut", "strings", "zero-rows", "no-time", "inf"]))
+    if kind == "good":
+        return GOOD_BYTES
+    if kind == "empty":
+        return b""
+    if kind == "garbage":
+        return draw(st.binary(max_size=64))
+    if kind == "cut":
+        return GOOD_BYTES[:draw(st.integers(0, len(GOOD_BYTES) - 1))]
+    if kind == "strings":
+        return _parquet(GOOD_TRACE.assign(**{"aero/alpha-deg": "x"}))
+    if kind == "zero-rows":
+        return _parquet(GOOD_TRACE.iloc[:0])
+    if kind == "no-time":
+        return _parquet(GOOD_TRACE[["aero/alpha-deg"]])
+    return _parquet(GOOD_TRACE.assign(**{"aero/alpha-deg": np.inf}))
+
+
+@st.composite
+def meta_texts(draw):
+    data = draw(mutated(GOOD_META))
+    try:
+        text = json.dumps(data)
+    except RecursionError:
+        text = "[" * 5000 + "]" * 5000
+    if draw(st.booleans()):
+        return text
+    return draw(st.sampled_from(["", "{", "[]", "null", "\xff", "[" * 5000 + "]" * 5000, text[:10]]))
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_reference_folders(full, tmp_path_factory):
+    @profile("reference", full)
+    @given(name=st.one_of(st.just("r"), NAMES), trace=trace_bytes(), meta=meta_texts())
+    def check(name, trace, meta):
+        store = tmp_path_factory.mktemp("refs")
+        folder = store / "r"
+        folder.mkdir()
+        (folder / TRACE_NAME).write_bytes(trace)
+        (folder / META_NAME).write_text(meta, encoding="utf-8", errors="surrogateescape")
+        try:
+            reference = read_reference(store, name)
+        except Exception as error:  # noqa: BLE001
+            check_error(error)
+            note("reference", error)
+            return
+        note("reference", None)
+        assert reference.trace.columns[0] == "time_s"
+
+    check()
+
+
+# -- command lines --------------------------------------------------------------------------------
+
+OPTION_VALUES = st.one_of(
+    st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1", "0.5", "5", "70000", "65535", "1e400", "x", "", "-",
+                     "--", "1,2", "{tmp}/afile", "{tmp}/afile/x", "{tmp}/out", "{tmp}/d", "/proc/none/x", "a\0b"]),
+    st.text(max_size=6),
+)
+COMMAND_OPTIONS = {
+    "run": ["--out", "--rrd", "--port", "--quiet", "--live"],
+    "sweep": ["--out", "--workers", "--dask", "--json"],
+    "check": ["--out", "--junit", "--references", "--update", "--against"],
+    "view": ["--rrd", "--port", "--reference"],
+    "static-margin": ["--out", "--margins", "--pulse-deg", "--workers"],
+    "steady-roll": ["--p-max", "--alphas", "--altitude-ft", "--out", "--axis"],
+    "roll-continuation": ["--mach", "--altitude-ft", "--aileron-max-deg", "--out"],
+    "bifurcation-example": ["--c1", "--out"],
+    "trim": ["--mach", "--altitude-ft", "--gamma-deg", "--heading-deg"],
+    "quartic": ["--lateral", "--out", "--help"],
+    "smd": ["--mass", "--stiffness", "--damping", "--x0", "--duration", "--out"],
+    "servo": ["--amplifier-gain", "--k1", "--tm", "--duration", "--out"],
+    "tf-response": ["--num", "--den", "--duration", "--out"],
+    "modes": ["--class", "--category", "--no-linearize"],
+    "validate": [],
+}
+
+
+@st.composite
+def command_lines(draw):
+    command = draw(st.sampled_from(sorted(COMMAND_OPTIONS)))
+    argv = [command]
+    for _ in range(draw(st.integers(0, 4))):
+        argv.append(draw(OPTION_VALUES))
+    for _ in range(draw(st.integers(0, 4))):
+        option = draw(st.sampled_from(COMMAND_OPTIONS[command] + ["--debug-not", "-x"])) \
+            if COMMAND_OPTIONS[command] else "-x"
+        argv.append(option)
+        if draw(st.booleans()):
+            argv.append(draw(OPTION_VALUES))
+    return argv
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_command_lines(full, tmp_path, monkeypatch, capsys):
+    """The parser and every option type: a valid line reaches the (stubbed) command, any other is exit 2."""
+    from sortie.runner import cli
+
+    reached = []
+    parser_of = cli._parser
+
+    def stubbed_parser():
+        parser = parser_of()
+        for action in parser._subparsers._group_actions:
+            for sub in action.choices.values():
+                sub.set_defaults(handler=lambda args: reached.append(args) or 0)
+        return parser
+
+    monkeypatch.setattr(cli, "_parser", stubbed_parser)
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "d").mkdir()
+    before = sorted(p.name for p in tmp_path.iterdir())
+
+    @profile("command", full)
+    @given(command_lines())
+    def check(argv):
+        argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+        try:
+            status = cli.main(argv)
+        except SystemExit as exit_:
+            status = exit_.code
+        assert status in (0, 2), (argv, status)
+        err = capsys.readouterr().err
+        assert "Traceback" not in err
+        if status == 2:
+            last = err.strip().splitlines()[-1] if err.strip() else ""
+            assert ": error: " in last, (argv, err)
+            MESSAGES[last] += 1
+        CASES["command"] += 1
+
+    check()
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # parsing writes nothing
+    assert reached or not full
+
+
+def test_zz_report_the_counts(capsys):
+    """Print how many cases ran and how many distinct error messages they produced (run with -s)."""
+    with capsys.disabled():
+        shapes = {shape_of(m) for m in MESSAGES}
+        print(f"\nfuzz: {sum(CASES.values())} generated cases ({dict(CASES)}); "
+              f"{len(MESSAGES)} distinct error messages, {len(shapes)} distinct shapes")
+    assert sum(CASES.values()) >= len(CASES)
