@@ -13,6 +13,7 @@ it (and the reference store's ``meta.json``, whose JSON has the same shape).
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import re
 import reprlib
@@ -46,8 +47,10 @@ def folder_name_problem(name: Any) -> str | None:
 
 
 def quote_key(key: str) -> str:
-    """``key`` as it is written in a TOML key path: bare when it can be, else quoted."""
-    return key if re.fullmatch(r"[A-Za-z0-9_\-]+", key) else '"' + key.replace('"', '\\"') + '"'
+    """``key`` as it is written in a TOML key path: bare when it can be, else quoted (control characters escaped)."""
+    if re.fullmatch(r"[A-Za-z0-9_\-]+", key):
+        return key
+    return json.dumps(key, ensure_ascii=False)  # a TOML basic string: quotes, backslashes, \n, \u0000 escaped
 
 
 def key_path(where: str, key: str) -> str:

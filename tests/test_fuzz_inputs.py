@@ -358,7 +358,7 @@ def test_generated_command_lines(full, tmp_path, monkeypatch, capsys):
         err = capsys.readouterr().err
         assert "Traceback" not in err
         if status == 2:
-            last = err.strip().splitlines()[-1] if err.strip() else ""
+            last = err.strip().split("\n")[-1] if err.strip() else ""
             assert ": error: " in last, (argv, err)
             MESSAGES[last] += 1
         CASES["command"] += 1

@@ -91,10 +91,18 @@ def one_line(exc: BaseException) -> str:
     return " ".join(text.split()) if "\n" in text else text
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with the project's rule: a usage error is one line (control characters shown escaped), exit 2."""
+
+    def error(self, message: str):
+        message = message.replace("\r", "\\r").replace("\n", "\\n").replace("\0", "\\0")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
     from sortie import __version__
 
-    parser = argparse.ArgumentParser(prog="sortie", description="Flight scenario runner on JSBSim.")
+    parser = _OneLineParser(prog="sortie", description="Flight scenario runner on JSBSim.")
     parser.add_argument("--version", action="version", version=f"sortie {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (anywhere on the line)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
