@@ -26,6 +26,7 @@ from typing import Any
 from sortie.errors import (
     AnalysisError,
     ModelError,
+    OutputError,
     RegressionMismatch,
     ScenarioError,
     SortieError,
@@ -71,7 +72,7 @@ _API = {
 
 __all__ = [
     "__version__",
-    "SortieError", "AnalysisError", "ModelError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
+    "SortieError", "AnalysisError", "ModelError", "OutputError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
     *_API,
 ]
 

@@ -2,6 +2,10 @@
 
 import sys
 
-from sortie.runner.cli import main
+try:
+    from sortie.runner.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the command line itself is still importing
+    print("sortie: interrupted (Ctrl-C)", file=sys.stderr)
+    sys.exit(130)
 
 sys.exit(main())

@@ -85,7 +85,7 @@ def read_text(path: Path | str, error: type[SortieError], what: str) -> str:
     try:
         if path.exists() and not path.is_file():  # a FIFO or a device would block or never end
             kind = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
-            raise error(f"{path}: is {kind}; expected a {what}")
+            raise error(f"{path}: cannot read the {what}: it is {kind}; expected a {what}")
         return path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such {what}") from None

@@ -484,7 +484,7 @@ def test_a_fifo_given_as_a_scenario_file_is_refused_at_once(tmp_path, capsys):
     started = time.perf_counter()
     assert main(["validate", str(fifo)]) == EXIT_BAD_INPUT
     assert time.perf_counter() - started < 5
-    assert "is not a regular file (a FIFO, socket or device); expected a scenario file" in capsys.readouterr().err
+    assert "cannot read the scenario file: it is not a regular file (a FIFO, socket or device); expected a scenario file" in capsys.readouterr().err
 
 
 def test_a_byte_order_mark_gets_a_hint(tmp_path):
