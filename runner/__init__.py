@@ -1,0 +1,1 @@
+"""The runner: scenario -> trim -> fly (JSBSim) -> trace and run record -> plots, Rerun, studies; the CLI."""

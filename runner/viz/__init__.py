@@ -1,1 +1,1 @@
-"""viz"""
+"""What people look at: run and stores plots, the ground track, the Rerun sink."""
