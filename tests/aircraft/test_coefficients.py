@@ -15,6 +15,8 @@ from numpy.testing import assert_allclose
 
 from sortie.runner.flight.fdm import freeze_state
 
+pytestmark = pytest.mark.jsbsim  # every test here loads or flies a JSBSim model
+
 N_STATES = 1200
 # Both sides compute the same arithmetic in double precision; 1e-9 relative leaves room only for
 # operation-order rounding. Coefficients that pass through zero also get a tiny absolute floor.

@@ -58,6 +58,7 @@ def on_the_runway():
     return fdm
 
 
+@pytest.mark.jsbsim
 def test_ground_trim_sits_on_three_wheels_with_the_designed_loads(on_the_runway):
     fdm, contacts = on_the_runway, _contacts()
     compression_ft = [fdm[f"gear/unit[{i}]/compression-ft"] for i in range(3)]
@@ -73,6 +74,7 @@ def test_ground_trim_sits_on_three_wheels_with_the_designed_loads(on_the_runway)
     assert fdm["contact/unit[3]/WOW"] == 0.0
 
 
+@pytest.mark.jsbsim
 def test_store_station_is_an_empty_point_mass():
     (station,) = load_aircraft_table("f18").store_stations()
     assert station.name == "centerline"
@@ -113,6 +115,7 @@ def _rolling(throttle: float):
     return fdm
 
 
+@pytest.mark.jsbsim
 def test_right_pedal_steers_the_nose_wheel_right():
     fdm = _rolling(0.4)
     assert abs((fdm["attitude/psi-deg"] + 180.0) % 360.0 - 180.0) < 0.01
@@ -123,6 +126,7 @@ def test_right_pedal_steers_the_nose_wheel_right():
     assert 5.0 < fdm["attitude/psi-deg"] < 30.0  # turned right (measured 11.5 deg in 2 s)
 
 
+@pytest.mark.jsbsim
 def test_the_reverser_pushes_forward_with_half_the_available_thrust():
     fdm = _rolling(0.0)
     fdm["fcs/reverse-thrust-cmd-norm"] = 0.5

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 from numpy.testing import assert_allclose
 
+pytestmark = pytest.mark.jsbsim  # every test here loads or flies a JSBSim model
+
 KG_PER_SLUG = 14.59390293720636
 M_PER_FT = 0.3048
 KG_M2_PER_SLUG_FT2 = KG_PER_SLUG * M_PER_FT**2

@@ -7,6 +7,8 @@ import pytest
 from sortie.runner.flight.fdm import create_fdm
 from sortie.runner.flight.trim import TrimMode, start_engines, trim_fdm
 
+pytestmark = pytest.mark.jsbsim  # every test here loads or flies a JSBSim model
+
 CONDITIONS = {"f18": (0.3, 5000.0), "pss": (0.6, 25000.0)}
 RATE_HZ = 120.0
 

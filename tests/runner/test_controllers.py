@@ -10,7 +10,7 @@ import pytest
 
 from sortie.errors import ScenarioError
 from sortie.runner.run import run_scenario
-from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.scenario.pilot_models import DEFAULT_GAINS
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -56,6 +56,7 @@ def max_deviation(trace, column: str) -> float:
     return float(np.max(np.abs(values - values[0])))
 
 
+@pytest.mark.jsbsim
 def test_altitude_hold_through_a_throttle_chop(tmp_path):
     free = fly(tmp_path / "free", BASE + throttle_step(-0.1))
     held = fly(tmp_path / "held", BASE + throttle_step(-0.1) + controller("altitude-hold"))
@@ -64,6 +65,7 @@ def test_altitude_hold_through_a_throttle_chop(tmp_path):
     assert held["fcs/elevator-cmd-norm"].iloc[-1] < -0.01  # by pulling the stick back (nose up)
 
 
+@pytest.mark.jsbsim
 def test_pitch_attitude_hold_through_a_throttle_chop(tmp_path):
     free = fly(tmp_path / "free", BASE + throttle_step(-0.3))
     held = fly(tmp_path / "held", BASE + throttle_step(-0.3) + controller("pitch-attitude-hold"))
@@ -71,6 +73,7 @@ def test_pitch_attitude_hold_through_a_throttle_chop(tmp_path):
     assert max_deviation(held, "attitude/theta-deg") < 0.5  # measured 0.024 deg
 
 
+@pytest.mark.jsbsim
 def test_airspeed_hold_reaches_its_target(tmp_path):
     # throttle alone changes the climb rate with the elevator fixed: pair it with the altitude hold
     text = BASE + controller("altitude-hold")
@@ -83,6 +86,7 @@ def test_airspeed_hold_reaches_its_target(tmp_path):
     assert max_deviation(held, "position/h-sl-ft") < 20.0  # measured 4.3 ft
 
 
+@pytest.mark.jsbsim
 def test_wings_level_after_a_rudder_pulse(tmp_path):
     pulse = """
 [[inputs]]
@@ -99,6 +103,7 @@ amplitude_deg = 5.0
     assert abs(held["attitude/phi-deg"].iloc[-1]) < 0.1
 
 
+@pytest.mark.jsbsim
 def test_controller_start_and_no_fast_path_before(tmp_path):
     text = BASE.replace("duration_s = 120.0", "duration_s = 10.0") + throttle_step(-0.3) + controller(
         "pitch-attitude-hold", 'start_on = "go"') + '\n[[events]]\nname = "go"\nat_s = 5.0\n'
@@ -155,14 +160,11 @@ STALL_ALPHA_DEG = 35.8  # dC_L/dalpha = -0.00296 alpha + 0.106 = 0 for the F-18 
 
 
 @pytest.fixture(scope="module")
-def stalls(tmp_path_factory):
-    out = tmp_path_factory.mktemp("stall")
-    results = {}
-    for name in ("f18-stall-approach", "f18-stall-approach-aft-cg"):
-        results[name] = run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), out, plot=False)
-    return results
+def stalls(flown_scenario):
+    return {name: flown_scenario(name) for name in ("f18-stall-approach", "f18-stall-approach-aft-cg")}
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", ["f18-stall-approach", "f18-stall-approach-aft-cg"])
 def test_stall_approach_ends_at_the_stall(stalls, name):
     result = stalls[name]
@@ -180,6 +182,7 @@ def test_stall_approach_ends_at_the_stall(stalls, name):
     assert trace["fcs/throttle-cmd-norm"].iloc[-1] == 0.0
 
 
+@pytest.mark.jsbsim
 def test_aft_cg_stalls_with_less_elevator_slightly_later(stalls):
     forward, aft = (stalls[n] for n in ("f18-stall-approach", "f18-stall-approach-aft-cg"))
     elevator = {n: r.trace["fcs/elevator-pos-deg"].iloc[-1] for n, r in stalls.items()}

@@ -13,7 +13,7 @@ import pytest
 from sortie.errors import ScenarioError, SweepError
 from sortie.runner.flight.fdm import resolve_aircraft
 from sortie.runner.run import run_scenario
-from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
 from sortie.runner.studies.sweep import load_sweep, run_sweep
 
@@ -23,12 +23,12 @@ M_PER_FT = 0.3048
 
 
 @pytest.fixture(scope="module")
-def flown(tmp_path_factory):
-    out = tmp_path_factory.mktemp("field")
+def flown(flown_scenario):
     names = ("f18-takeoff", "f18-landing", "f18-landing-reverse-thrust")
-    return {name: run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), out, plot=False) for name in names}
+    return {name: flown_scenario(name) for name in names}
 
 
+@pytest.mark.jsbsim
 def test_tail_strike_angle_and_cl_max_come_from_the_model():
     model = resolve_aircraft("f18")
     # TAIL 1.75 m above the extended main wheels and 7.25 - 0.12 * 5.42 m behind them
@@ -39,6 +39,7 @@ def test_tail_strike_angle_and_cl_max_come_from_the_model():
     assert tail_strike_alpha_deg(resolve_aircraft("pss")) is None  # no gear
 
 
+@pytest.mark.jsbsim
 def test_takeoff_flies_through_50_ft_and_reports_its_figures(flown):
     result = flown["f18-takeoff"]
     assert (result.record.status, result.record.stop_reason) == ("stopped", "event: climb-out")
@@ -69,12 +70,14 @@ def test_takeoff_flies_through_50_ft_and_reports_its_figures(flown):
     assert "take-off: ground roll" in summary_line(report)
 
 
+@pytest.mark.jsbsim
 def test_takeoff_holds_the_centre_line(flown):
     trace = flown["f18-takeoff"].trace
     assert trace["position/distance-from-start-lon-mt"].abs().max() < 1.0
     assert trace["contact/unit[3]/AGL-ft"].min() > 1.0  # the tail never comes near the runway
 
 
+@pytest.mark.jsbsim
 def test_landing_touches_down_on_the_aim_point_and_stops(flown):
     result = flown["f18-landing"]
     assert (result.record.status, result.record.stop_reason) == ("stopped", "event: stopped")
@@ -103,6 +106,7 @@ def test_landing_touches_down_on_the_aim_point_and_stops(flown):
     assert report["estimate"]["braking_friction"] == pytest.approx(0.8)  # brakes full on: static friction
 
 
+@pytest.mark.jsbsim
 def test_reverse_thrust_shortens_the_landing_roll(flown):
     plain, reverse = (flown[n].record.field_performance for n in ("f18-landing", "f18-landing-reverse-thrust"))
     assert reverse["measured"]["ground_roll_m"] < 0.85 * plain["measured"]["ground_roll_m"]
@@ -113,6 +117,7 @@ def test_reverse_thrust_shortens_the_landing_roll(flown):
     assert 1.0 <= reverse["ratios"]["ground_roll"] <= 1.3
 
 
+@pytest.mark.jsbsim
 def test_tail_strike_stops_the_run_and_keeps_the_trace(tmp_path):
     # 1.5 times heavier, rotated to 20 deg: at 150 kt it needs more lift than 14.85 deg gives
     text = (SCENARIOS / "f18-takeoff.toml").read_text().replace("target = 12.0", "target = 20.0")
@@ -144,6 +149,7 @@ def test_field_performance_keys_are_checked():
             parse_scenario(text, "bad.toml")
 
 
+@pytest.mark.jsbsim
 @pytest.mark.slow
 @pytest.mark.parametrize("name, expected, low, high", [
     # the manual's W^2 holds at constant net force; mu_r (W - L) grows with W: 2.23 measured
@@ -219,6 +225,7 @@ def test_controller_keys_for_landing_are_checked():
             parse_scenario(text, "bad.toml")
 
 
+@pytest.mark.jsbsim
 def test_field_performance_needs_gear_and_is_checked_before_flying(tmp_path):
     text = (ROOT / "scenarios" / "pss-aileron-roll.toml").read_text() + '\n[field_performance]\nkind = "takeoff"\n'
     scenario = parse_scenario(text, "pss-takeoff.toml")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from rerun.chunk import RrdReader
 
 from sortie.runner.run import run_scenario
@@ -39,6 +40,7 @@ def test_signs_follow_the_flight_and_do_not_depend_on_the_blocks():
     np.testing.assert_array_equal(np.concatenate([p[1] for p in parts]), whole[1])
 
 
+@pytest.mark.jsbsim
 def test_rerun_draws_a_westbound_flight_west(tmp_path):
     text = PULSE.read_text().replace("mach = 0.3", "mach = 0.3\nheading_deg = 270.0").replace(
         "duration_s = 200.0", "duration_s = 20.0")

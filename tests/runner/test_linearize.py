@@ -45,6 +45,7 @@ def _trimmed_fdm(scenario_path: Path):
     return fdm, scenario
 
 
+@pytest.mark.jsbsim
 def test_states_are_named_by_property_and_cover_the_modes(f18_model):
     assert f18_model.state_names == (
         "velocities/vt-fps", "aero/alpha-rad", "attitude/theta-rad", "velocities/q-rad_sec", "aero/beta-rad",
@@ -63,6 +64,7 @@ def test_states_are_named_by_property_and_cover_the_modes(f18_model):
     assert f18_model.A[i_alpha, i_alpha] < 0 and f18_model.A[i_q, i_alpha] < 0 and f18_model.A[i_q, i_q] < 0
 
 
+@pytest.mark.jsbsim
 def test_f18_modes(f18_model):
     modes = classify_modes(f18_model)
     assert modes.names() == (SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL, "other: position/h-sl-ft")
@@ -84,6 +86,7 @@ def test_f18_modes(f18_model):
     assert dr.participation["beta_r"] > 0.8 and roll.participation["p"] > 0.9 and spiral.participation["phi"] > 0.7
 
 
+@pytest.mark.jsbsim
 def test_pss_modes(pss_model):
     modes = classify_modes(pss_model)
     assert set(modes.names()) >= {SHORT_PERIOD, PHUGOID, DUTCH_ROLL, ROLL, SPIRAL}
@@ -99,6 +102,7 @@ def test_pss_modes(pss_model):
     assert 70.0 < modes.by_name(SPIRAL).time_constant_s < 100.0
 
 
+@pytest.mark.jsbsim
 def test_time_step_and_state_are_restored():
     fdm, scenario = _trimmed_fdm(F18_SCENARIO)
     props = ("aero/alpha-rad", "velocities/vt-fps", "attitude/theta-rad", "position/h-sl-ft", "velocities/q-rad_sec")
@@ -114,6 +118,7 @@ def test_time_step_and_state_are_restored():
     assert model.A.shape == (12, 12)
 
 
+@pytest.mark.jsbsim
 def test_linear_model_matches_a_small_nonlinear_response():
     """Cross-consistency: a 0.01 elevator-command pulse of 0.5 s, 20 s, linear vs JSBSim.
 
@@ -146,6 +151,7 @@ def test_linear_model_matches_a_small_nonlinear_response():
         assert error < 0.06 * peak, f"{prop}: linear vs nonlinear differ by {error / peak:.1%} of the peak"
 
 
+@pytest.mark.jsbsim
 def test_stock_aircraft_linearizes_and_classifies():
     scenario = parse_scenario("""
 [scenario]
@@ -170,6 +176,7 @@ airspeed_kts = 100.0
     assert modes.condition["aircraft"] == "c172p"
 
 
+@pytest.mark.jsbsim
 def test_cli_json(capsys):
     assert main(["linearize", str(F18_SCENARIO), "--json"]) == EXIT_OK
     data = json.loads(capsys.readouterr().out)  # nothing but JSON on stdout
@@ -181,6 +188,7 @@ def test_cli_json(capsys):
     assert math.isclose(sp["eigenvalue"]["real"], -sp["zeta"] * sp["omega_n_rad_s"], rel_tol=1e-12)
 
 
+@pytest.mark.jsbsim
 def test_cli_table(capsys):
     assert main(["linearize", str(PSS_SCENARIO)]) == EXIT_OK
     out = capsys.readouterr().out

@@ -11,7 +11,7 @@ from sortie.analysis.flying_qualities import estimate_n_alpha
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.run import run_scenario
-from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -25,12 +25,15 @@ CASES = [
 ]
 
 
+pytestmark = pytest.mark.jsbsim  # every test here flies or linearizes
+
+
 @pytest.fixture(scope="module")
-def analysed(tmp_path_factory):
+def analysed(tmp_path_factory, flown_scenario):
     out = tmp_path_factory.mktemp("modes")
     results = {}
     for name, _ in CASES:
-        run = run_scenario(load_scenario(SCENARIOS / name), out, plot=False)
+        run = flown_scenario(name.removesuffix(".toml"), copy_to=out)  # analyse_run writes modes.json
         results[name] = analyse_run(run.run_dir)
     return results
 
@@ -62,8 +65,8 @@ def test_flying_qualities_of_the_f18(analysed):
     assert lateral["roll time constant [s]"]["level"] == 1  # 0.44 s <= 1.0 s
 
 
-def test_n_alpha_from_the_trace(tmp_path):
-    trace = run_scenario(load_scenario(SCENARIOS / "f18-elevator-pulse.toml"), tmp_path, plot=False).trace
+def test_n_alpha_from_the_trace(flown_scenario):
+    trace = flown_scenario("f18-elevator-pulse").trace
     n_alpha, std = estimate_n_alpha(trace)
     # qbar S CL_alpha / W at Mach 0.3, 5000 ft = 5.73 g/rad; the regression over the
     # short-period window also sees thrust and drag changes: measured 5.97 (4 %)
@@ -81,8 +84,8 @@ def test_baseline_companion_run(tmp_path):
     assert "baseline companion run subtracted" in analysis["notes"]
 
 
-def test_cli_modes(tmp_path, capsys):
-    run = run_scenario(load_scenario(SCENARIOS / "f18-elevator-doublet.toml"), tmp_path, plot=False)
+def test_cli_modes(tmp_path, capsys, flown_scenario):
+    run = flown_scenario("f18-elevator-doublet", copy_to=tmp_path)  # the command writes modes.json
     assert main(["modes", str(run.run_dir), "--json"]) == EXIT_OK
     result = json.loads(capsys.readouterr().out)
     assert result["estimates"][0]["axis"] == "longitudinal"

@@ -63,10 +63,11 @@ def perturbed(tmp_path: Path, old: str, new: str):
     return load_scenario(path)
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
-def test_shipped_scenario_matches_its_reference(name, tmp_path):
-    if name not in list_references(REFERENCES_DIR):
-        pytest.skip(f"{name} has no reference yet (sortie check --update {SHIPPED[name]})")
+@pytest.mark.jsbsim
+def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path):
+    name = shipped_scenario_name
+    assert name in list_references(REFERENCES_DIR), (
+        f"{name} has no reference in {REFERENCES_DIR} (make it with: sortie check --update {SHIPPED[name]})")
     result = check_scenario_reference(load_scenario(SHIPPED[name]), REFERENCES_DIR, tmp_path)
     assert result.passed, result.report.format_table(failing_only=True)
     meta = read_reference(REFERENCES_DIR, name).meta
@@ -78,6 +79,7 @@ def test_shipped_references_are_small():
     assert 0 < size < 20e6
 
 
+@pytest.mark.jsbsim
 def test_larger_elevator_pulse_fails_naming_the_pitch_signals(store, tmp_path):
     scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 2.2")
     result = check_scenario_reference(scenario, store, tmp_path / "runs")
@@ -99,6 +101,7 @@ def test_larger_elevator_pulse_fails_naming_the_pitch_signals(store, tmp_path):
     assert (folder / "velocities_q-rad_sec.png").is_file()
 
 
+@pytest.mark.jsbsim
 def test_smaller_elevator_pulse_fails_over_the_whole_run(store, tmp_path):
     scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
     report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
@@ -108,6 +111,7 @@ def test_smaller_elevator_pulse_fails_over_the_whole_run(store, tmp_path):
     assert "interpolated" not in report.row("aero/alpha-deg").note  # same time stamps
 
 
+@pytest.mark.jsbsim
 def test_thrust_perturbation_fails_on_the_throttle(store, tmp_path):
     scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\nthrust_scale = 1.001")
     report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
@@ -117,12 +121,14 @@ def test_thrust_perturbation_fails_on_the_throttle(store, tmp_path):
     assert report.row("fcs/throttle-cmd-norm").first_exceedance_s == 0.0
 
 
+@pytest.mark.jsbsim
 def test_cg_shift_fails_on_trim_and_pitch_signals(store, tmp_path):
     scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\ncg_shift_x_in = 0.5")
     failing = set(check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report.failing_signals)
     assert {"fcs/pitch-trim-cmd-norm", "aero/alpha-deg", "attitude/theta-deg", "velocities/q-rad_sec"} <= failing
 
 
+@pytest.mark.jsbsim
 def test_change_within_tolerance_passes(store, tmp_path):
     scenario = perturbed(tmp_path, "mach = 0.3", "mach = 0.3\nthrust_scale = 1.000000000001")
     result = check_scenario_reference(scenario, store, tmp_path / "runs")
@@ -131,6 +137,7 @@ def test_change_within_tolerance_passes(store, tmp_path):
     assert result.obtained_path is None and not list((store / "f18-elevator-pulse").glob("*.png"))
 
 
+@pytest.mark.jsbsim
 def test_update_writes_trace_and_complete_metadata(tmp_path):
     refs = tmp_path / "refs"
     assert cli(str(ROOT / "scenarios" / "pss-aileron-roll.toml"), "--update", "--references", str(refs),
@@ -152,6 +159,7 @@ def test_update_writes_trace_and_complete_metadata(tmp_path):
     assert cli("--references", str(refs), "--out", str(tmp_path / "runs")) == 0
 
 
+@pytest.mark.jsbsim
 def test_reference_from_another_jsbsim_version_and_model_is_flagged(store, tmp_path):
     meta_path = store / "f18-elevator-pulse" / META_NAME
     data = json.loads(meta_path.read_text())
@@ -165,6 +173,7 @@ def test_reference_from_another_jsbsim_version_and_model_is_flagged(store, tmp_p
     assert any(flag.startswith("aircraft model f18 changed") for flag in report.provenance_flags)
 
 
+@pytest.mark.jsbsim
 def test_junit_and_exit_status(store, tmp_path, capsys):
     junit = tmp_path / "junit.xml"
     path = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 2.2").source_path
@@ -184,6 +193,7 @@ def test_nothing_to_check_is_bad_input(tmp_path):
     assert cli("--references", str(tmp_path / "empty")) == 2
 
 
+@pytest.mark.jsbsim
 def test_csv_history_from_another_tool(store, tmp_path):
     """A 10-Hz CSV in metres and radians, as another tool writes it, imported and compared."""
     reference = read_reference(store, "f18-elevator-pulse").trace
@@ -214,6 +224,7 @@ def test_csv_history_from_another_tool(store, tmp_path):
     assert result.passed and "imported" in result.report.provenance_flags[0]
 
 
+@pytest.mark.jsbsim
 def test_manifest_overrides_and_unknown_keys(store, tmp_path):
     manifest = store / MANIFEST_NAME
     manifest.write_text(manifest.read_text() + '\n[scenarios."f18-elevator-pulse".tolerances]\n'
@@ -232,6 +243,7 @@ def test_manifest_overrides_and_unknown_keys(store, tmp_path):
             load_manifest(manifest)
 
 
+@pytest.mark.jsbsim
 def test_fixture_passes_and_raises_with_the_report(scenario_regression, store, tmp_path):
     report = scenario_regression.check("f18-elevator-pulse")
     assert report.passed
@@ -241,6 +253,7 @@ def test_fixture_passes_and_raises_with_the_report(scenario_regression, store, t
     assert isinstance(RegressionMismatch("x"), AssertionError)
 
 
+@pytest.mark.jsbsim
 def test_parse_scenario_in_memory_is_checkable(store, tmp_path):
     """A Scenario built from text (no file) checks too; its hash differs so it is flagged."""
     scenario = parse_scenario(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 100.0"))

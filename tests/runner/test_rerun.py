@@ -72,6 +72,7 @@ def recorded(tmp_path_factory):
     return result, rrd
 
 
+@pytest.mark.jsbsim
 def test_every_logged_signal_equals_the_trace_exactly(recorded):
     result, rrd = recorded
     trace = result.trace
@@ -94,14 +95,16 @@ def test_every_logged_signal_equals_the_trace_exactly(recorded):
     assert "/events" in entities
 
 
-def test_a_sink_leaves_the_trace_unchanged(recorded, tmp_path):
+@pytest.mark.jsbsim
+def test_a_sink_leaves_the_trace_unchanged(recorded, flown_scenario):
     import pandas as pd
 
     result, _ = recorded
-    without = run_scenario(load_scenario(PULSE), tmp_path, plot=False).trace
+    without = flown_scenario("f18-elevator-pulse").trace
     pd.testing.assert_frame_equal(result.trace, without, check_exact=True)
 
 
+@pytest.mark.jsbsim
 def test_events_are_markers(recorded):
     _, rrd = recorded
     texts = []
@@ -169,6 +172,7 @@ def _screenshot(viewer, view_id, timeout_s: float = 20.0) -> bytes:
             time.sleep(0.3)
 
 
+@pytest.mark.jsbsim
 @pytest.mark.skipif(not RERUN_EXE.is_file() and not os.environ.get("CI"), reason="rerun viewer not installed beside Python")
 def test_headless_viewer_renders_every_view(recorded, tmp_path):
     import rerun.experimental as rex
@@ -231,6 +235,7 @@ def test_an_absent_viewer_does_not_stall(tmp_path):
     assert "rerun --connect rerun+http://127.0.0.1:" in messages[0]
 
 
+@pytest.mark.jsbsim
 def test_sigterm_keeps_a_readable_recording(tmp_path):
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
@@ -256,6 +261,7 @@ def test_sigterm_keeps_a_readable_recording(tmp_path):
         assert verified.returncode == 0, verified.stderr
 
 
+@pytest.mark.jsbsim
 def test_cli_run_rrd_and_view_rrd(tmp_path, capsys):
     rrd = tmp_path / "run.rrd"
     assert main(["run", str(PULSE), "--out", str(tmp_path), "--quiet", "--rrd", str(rrd)]) == EXIT_OK

@@ -21,6 +21,8 @@ from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
+pytestmark = pytest.mark.jsbsim  # every test here loads or flies a JSBSim model
+
 PULSE = Path(__file__).resolve().parents[2] / "scenarios" / "f18-elevator-pulse.toml"
 
 
@@ -40,8 +42,8 @@ def test_run_directory_holds_trace_record_and_plot(tmp_path):
     assert result.trace.equals(trace)
 
 
-def test_input_is_applied_on_top_of_the_trimmed_command(tmp_path):
-    trace = run_scenario(load_scenario(PULSE), tmp_path).trace
+def test_input_is_applied_on_top_of_the_trimmed_command(flown_scenario):
+    trace = flown_scenario("f18-elevator-pulse").trace
     elevator = trace["fcs/elevator-pos-deg"]
     trimmed = elevator.iloc[0]
     during = elevator[(trace["time_s"] > 1.5) & (trace["time_s"] < 2.9)]
@@ -104,10 +106,10 @@ def test_cli_run_and_validate(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("key", "value"), [("mass_scale", 1.2), ("thrust_scale", 1.5)])
-def test_mass_and_thrust_overrides(tmp_path, key, value):
+def test_mass_and_thrust_overrides(tmp_path, flown_scenario, key, value):
     text = PULSE.read_text().replace("mach = 0.3", f"mach = 0.3\n{key} = {value}")
     result = run_scenario(parse_scenario(text), tmp_path, plot=False)
-    baseline = run_scenario(load_scenario(PULSE), tmp_path / "baseline", plot=False)
+    baseline = flown_scenario("f18-elevator-pulse")
     trim, base = result.record.trim, baseline.record.trim
     if key == "mass_scale":  # 20 % heavier: about 20 % more lift at the same speed, so higher alpha
         assert trim["state"]["alpha_deg"] > base["state"]["alpha_deg"] + 1.0

@@ -40,6 +40,7 @@ def jsbsim_own_trace(script, signals, rate_hz, out_dir):
     return pd.read_csv(out_dir / "reference.csv")
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", ["c1722.xml", "rudder_kick.xml"])
 def test_trace_equals_jsbsim_script_runner(tmp_path, name):
     script = SCRIPTS / name
@@ -54,6 +55,7 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name):
                                       err_msg=signal)
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", SHORT_SCRIPTS)
 def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
     result = run_script(SCRIPTS / name, tmp_path, plot=name == "c1722.xml")
@@ -65,6 +67,7 @@ def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
     assert not list(tmp_path.glob("*.csv"))  # the script's own output files are switched off
 
 
+@pytest.mark.jsbsim
 def test_cli_runs_and_validates_scripts(tmp_path, capsys):
     assert main(["validate", str(SCRIPTS / "c1722.xml")]) == EXIT_OK
     assert main(["run", str(SCRIPTS / "rudder_kick.xml"), "--out", str(tmp_path), "--quiet"]) == EXIT_OK

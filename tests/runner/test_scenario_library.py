@@ -7,29 +7,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
-@pytest.fixture(scope="module")
-def flown(tmp_path_factory):
-    """Each shipped scenario flown once: name -> trace."""
-    out = tmp_path_factory.mktemp("runs")
-    results = {}
-    for path in sorted(SCENARIOS.glob("*.toml")):
-        scenario = load_scenario(path)
-        result = run_scenario(scenario, out)
-        # a scenario may end itself with an end_run event (e.g. the stall approaches stop at the stall)
-        ending = {f"event: {e.name}" for e in scenario.events if e.end_run}
-        if scenario.stop.after_stores_impact_s is not None and result.record.stop_reason.startswith("stores impacted"):
-            ending.add(result.record.stop_reason)  # or shortly after its stores hit the ground (the bomb drops)
-        assert (result.record.status == "completed"
-                or (result.record.status == "stopped" and result.record.stop_reason in ending)), (
-            path.name, result.record.status, result.record.stop_reason)
-        results[result.record.scenario_name] = result.trace
-    return results
+@pytest.mark.jsbsim
+def test_shipped_scenario_flies(flown_scenario, shipped_scenario_name):
+    scenario = load_scenario(SCENARIOS / f"{shipped_scenario_name}.toml")
+    result = flown_scenario(shipped_scenario_name)
+    # a scenario may end itself with an end_run event (e.g. the stall approaches stop at the stall)
+    ending = {f"event: {e.name}" for e in scenario.events if e.end_run}
+    if scenario.stop.after_stores_impact_s is not None and result.record.stop_reason.startswith("stores impacted"):
+        ending.add(result.record.stop_reason)  # or shortly after its stores hit the ground (the bomb drops)
+    assert (result.record.status == "completed"
+            or (result.record.status == "stopped" and result.record.stop_reason in ending)), (
+        shipped_scenario_name, result.record.status, result.record.stop_reason)
+    assert result.record.scenario_name == shipped_scenario_name
+    assert (result.run_dir / "trace.parquet").is_file() and (result.run_dir / "plot.png").is_file()
+
+
+@pytest.fixture
+def flown(flown_scenario):
+    """name -> trace of a shipped scenario (flown once per session)."""
+    return lambda name: flown_scenario(name).trace
 
 
 def start_end(trace, column):
@@ -41,13 +42,15 @@ def zero_crossings(values):
     return int(np.sum(np.signbit(centred[1:]) != np.signbit(centred[:-1])))
 
 
-def test_every_shipped_scenario_flies(flown):
-    assert set(flown) >= {"f18-elevator-pulse", "f18-elevator-step", "f18-throttle-step-down",
-                          "f18-throttle-step-up", "f18-aileron-pulse", "f18-elevator-doublet", "pss-aileron-roll"}
+def test_the_textbook_scenarios_are_shipped():
+    shipped = {path.stem for path in SCENARIOS.glob("*.toml")}
+    assert shipped >= {"f18-elevator-pulse", "f18-elevator-step", "f18-throttle-step-down",
+                       "f18-throttle-step-up", "f18-aileron-pulse", "f18-elevator-doublet", "pss-aileron-roll"}
 
 
+@pytest.mark.jsbsim
 def test_elevator_pulse_shows_both_modes_and_recovers_trim(flown):
-    trace = flown["f18-elevator-pulse"]
+    trace = flown("f18-elevator-pulse")
     alpha0, alpha1 = start_end(trace, "aero/alpha-deg")
     mach0, mach1 = start_end(trace, "velocities/mach")
     assert trace["aero/alpha-deg"].min() < alpha0 - 3  # nose-down pulse: alpha drops (short period)
@@ -59,8 +62,9 @@ def test_elevator_pulse_shows_both_modes_and_recovers_trim(flown):
     assert abs(alpha1 - alpha0) < 0.1 and abs(mach1 - mach0) < 0.005  # trim state recovered
 
 
+@pytest.mark.jsbsim
 def test_elevator_step_settles_at_higher_alpha_lower_mach(flown):
-    trace = flown["f18-elevator-step"]
+    trace = flown("f18-elevator-step")
     alpha0, alpha1 = start_end(trace, "aero/alpha-deg")
     mach0, mach1 = start_end(trace, "velocities/mach")
     assert alpha1 > alpha0 + 3 and mach1 < mach0 - 0.02
@@ -70,8 +74,9 @@ def test_elevator_step_settles_at_higher_alpha_lower_mach(flown):
     assert 0.0 < late.mean() < 1.5  # this model climbs slightly (the book's HARV descends): see description
 
 
+@pytest.mark.jsbsim
 def test_throttle_step_down_descends_at_nearly_constant_alpha(flown):
-    trace = flown["f18-throttle-step-down"]
+    trace = flown("f18-throttle-step-down")
     alpha0, alpha1 = start_end(trace, "aero/alpha-deg")
     mach0, mach1 = start_end(trace, "velocities/mach")
     assert trace["flight-path/gamma-deg"].iloc[-1] < -0.3
@@ -79,8 +84,9 @@ def test_throttle_step_down_descends_at_nearly_constant_alpha(flown):
     assert abs(mach1 - mach0) < 0.03
 
 
+@pytest.mark.jsbsim
 def test_throttle_step_up_climbs(flown):
-    trace = flown["f18-throttle-step-up"]
+    trace = flown("f18-throttle-step-up")
     alpha0, alpha1 = start_end(trace, "aero/alpha-deg")
     h0, h1 = start_end(trace, "position/h-sl-ft")
     assert trace["flight-path/gamma-deg"].iloc[-1] > 0.3
@@ -88,8 +94,9 @@ def test_throttle_step_up_climbs(flown):
     assert abs(alpha1 - alpha0) < 0.05
 
 
+@pytest.mark.jsbsim
 def test_aileron_pulse_excites_lateral_modes_only(flown):
-    trace = flown["f18-aileron-pulse"]
+    trace = flown("f18-aileron-pulse")
     alpha0 = trace["aero/alpha-deg"].iloc[0]
     mach0 = trace["velocities/mach"].iloc[0]
     assert trace["velocities/p-rad_sec"].max() > 0.02  # stick right: rolls right
@@ -101,8 +108,9 @@ def test_aileron_pulse_excites_lateral_modes_only(flown):
     assert np.max(np.abs(trace["velocities/mach"] - mach0)) < 0.003
 
 
+@pytest.mark.jsbsim
 def test_doublet_is_short_period_dominated_and_returns_to_trim(flown):
-    doublet, pulse = flown["f18-elevator-doublet"], flown["f18-elevator-pulse"]
+    doublet, pulse = flown("f18-elevator-doublet"), flown("f18-elevator-pulse")
     alpha0, alpha1 = start_end(doublet, "aero/alpha-deg")
     mach0, mach1 = start_end(doublet, "velocities/mach")
     assert np.max(np.abs(doublet["aero/alpha-deg"] - alpha0)) > 2
@@ -111,8 +119,9 @@ def test_doublet_is_short_period_dominated_and_returns_to_trim(flown):
     assert abs(alpha1 - alpha0) < 0.05 and abs(mach1 - mach0) < 0.002
 
 
+@pytest.mark.jsbsim
 def test_pss_rapid_roll_couples_into_alpha_and_beta(flown):
-    trace = flown["pss-aileron-roll"]
+    trace = flown("pss-aileron-roll")
     alpha0 = trace["aero/alpha-deg"].iloc[0]
     assert trace["velocities/p-rad_sec"].max() > 1.5
     assert np.max(np.abs(trace["aero/alpha-deg"] - alpha0)) > 1.0

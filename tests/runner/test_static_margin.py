@@ -19,6 +19,7 @@ def study(tmp_path_factory):
     return run_static_margin_study(tmp_path_factory.mktemp("static-margin"))
 
 
+@pytest.mark.jsbsim
 def test_neutral_point_of_the_f18(study):
     neutral = study.neutral_point
     # lift alone puts it at -Cm_alpha/CL_alpha = 0.00437/0.0751 = 5.82 % c-bar aft of the reference
@@ -28,6 +29,7 @@ def test_neutral_point_of_the_f18(study):
     assert neutral.cm_alpha_per_deg[0.0] == pytest.approx(-0.00437, rel=1e-6)  # Table 2.2 at the table's CG
 
 
+@pytest.mark.jsbsim
 def test_table_agrees_with_the_linearization_at_each_cg(study):
     table = study.table
     np.testing.assert_allclose(table["static_margin"], [0.10, 0.0582, 0.03, 0.01], atol=1e-12)
@@ -42,6 +44,7 @@ def test_table_agrees_with_the_linearization_at_each_cg(study):
     assert study.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.jsbsim
 def test_cm_zero_crossing_at_the_reference_cg_is_the_trim(study):
     reference = study.table.iloc[1]  # 5.82 % margin: the table's CG
     assert reference["cm_zero_alpha_deg"] == pytest.approx(reference["trim_alpha_deg"], abs=0.3)
@@ -57,6 +60,7 @@ def test_neutral_point_from_synthetic_curves():
     assert trim_alpha_deg(pd.DataFrame(rows).assign(Cm=lambda d: d["Cm"] + 0.004))[0.0] == pytest.approx(1.0)
 
 
+@pytest.mark.jsbsim
 def test_cli(tmp_path, capsys):
     assert main(["static-margin", "--out", str(tmp_path), "--margins", "0.06", "0.02", "--json"]) == EXIT_OK
     result = json.loads(capsys.readouterr().out)

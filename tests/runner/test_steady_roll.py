@@ -12,8 +12,6 @@ from numpy.testing import assert_allclose
 
 from sortie.analysis.roll_coupling import sweep_steady_rolls
 from sortie.runner.cli import roll as roll_cli
-from sortie.runner.run import run_scenario
-from sortie.runner.scenario.parse import load_scenario
 from sortie.runner.studies.steady_roll import SteadyRollModel, reference_at_alpha, roll_continuation_study
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -24,6 +22,7 @@ def continuation():
     return roll_continuation_study("pss", 25000.0, 0.6, aileron_max_deg=6.0)
 
 
+@pytest.mark.jsbsim
 def test_moments_match_jsbsim_accelerations():
     model = SteadyRollModel("pss", 25000.0, 600.0)
     d = model.derivatives([0.1, 0.05, 2.0, 0.3, 0.2], [0.01, -0.02, 0.02])
@@ -34,6 +33,7 @@ def test_moments_match_jsbsim_accelerations():
     assert d[1] == pytest.approx(model.fdm["aero/betadot-rad_sec"], abs=1e-6)
 
 
+@pytest.mark.jsbsim
 def test_reference_is_an_equilibrium_with_lift_equal_weight():
     model, ref = reference_at_alpha("pss", 25000.0, 4.0)
     d = model.derivatives([ref.alpha_rad, 0, 0, ref.q_rad_s, 0], [0, ref.elevator_rad, 0])
@@ -41,6 +41,7 @@ def test_reference_is_an_equilibrium_with_lift_equal_weight():
     assert ref.q_rad_s == pytest.approx(32.174 / ref.vt_fps)
 
 
+@pytest.mark.jsbsim
 def test_velocity_axis_rolls_sustain_larger_rates_than_body_axis_rolls():
     model, ref = reference_at_alpha("pss", 25000.0, 4.0)
     body, velocity = (sweep_steady_rolls(model.derivatives, axis, 7.0, ref.elevator_rad, ref.alpha_rad, ref.q_rad_s)
@@ -56,6 +57,7 @@ def test_velocity_axis_rolls_sustain_larger_rates_than_body_axis_rolls():
     assert_allclose(body.states[:, 4], 0.0)
 
 
+@pytest.mark.jsbsim
 def test_continuation_shows_hopf_and_folds(continuation):
     kinds = sorted(j["kind"] for j in continuation.jumps)
     assert kinds.count("fold") == 2 and kinds.count("hopf") >= 1
@@ -64,10 +66,10 @@ def test_continuation_shows_hopf_and_folds(continuation):
     assert first_hopf["stable_p_rad_s"] and first_hopf["stable_p_rad_s"][0] > 4.0  # the jump target
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("aileron_deg", [1, 2, 3], ids=lambda a: f"{a}deg")
-def test_rapid_roll_matches_steady_roll_prediction(aileron_deg, continuation, tmp_path):
-    scenario = load_scenario(SCENARIOS / f"pss-rapid-roll-{aileron_deg}deg.toml")
-    trace = run_scenario(scenario, tmp_path, plot=False).trace
+def test_rapid_roll_matches_steady_roll_prediction(aileron_deg, continuation, flown_scenario):
+    trace = flown_scenario(f"pss-rapid-roll-{aileron_deg}deg").trace
     held = (trace["time_s"] > 4.0) & (trace["time_s"] < 6.0)  # 3-5 s into the 5-s step
     p_flown = trace.loc[held, "velocities/p-rad_sec"].mean()
     predicted = continuation.predicted_roll_rate(math.radians(-aileron_deg))
@@ -90,6 +92,7 @@ def test_cli_bifurcation_example_json(capsys):
     assert_allclose(sorted(f["param"] for f in out["folds"]), [-2.0, 2.0], atol=1e-6)
 
 
+@pytest.mark.jsbsim
 def test_cli_steady_roll_scenario_writes_plot(tmp_path, capsys):
     parser = argparse.ArgumentParser()
     roll_cli.add_commands(parser.add_subparsers())

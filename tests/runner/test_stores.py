@@ -1,7 +1,7 @@
 """Stores: carried, released at the station, flown to the ground beside the carrier, recorded.
 
 The shipped bomb-drop scenarios (F-18 level at Mach 0.3, 5000 ft, a Mk-82 on the centreline)
-are flown once per module; measured figures are in docs/bomb-drop.md.
+are flown once per test session (tests/conftest.py); measured figures are in docs/bomb-drop.md.
 """
 
 from __future__ import annotations
@@ -32,17 +32,16 @@ WGS84_A_M = 6378137.0
 
 
 @pytest.fixture(scope="module")
-def flown(tmp_path_factory):
-    """The three bomb-drop scenarios: name -> RunResult (the timed drop with its plots)."""
-    out = tmp_path_factory.mktemp("drops")
-    return {name: run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), out, plot=name == "f18-bomb-drop")
-            for name in ("f18-bomb-drop", "f18-bomb-drop-vacuum", "f18-bomb-drop-moving-tank")}
+def flown(flown_scenario):
+    """The three bomb-drop scenarios: name -> RunResult (with their plots; flown once per session)."""
+    return {name: flown_scenario(name) for name in ("f18-bomb-drop", "f18-bomb-drop-vacuum", "f18-bomb-drop-moving-tank")}
 
 
 def store_of(result, name="mk82") -> dict:
     return next(s for s in result.record.stores if s["name"] == name)
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", ["f18-bomb-drop", "f18-bomb-drop-vacuum", "f18-bomb-drop-moving-tank"])
 def test_each_drop_flies_to_the_impact_and_ends_after_it(flown, name):
     result = flown[name]
@@ -59,6 +58,7 @@ def test_each_drop_flies_to_the_impact_and_ends_after_it(flown, name):
     assert not (result.run_dir / "stores" / "mk82" / "trace.parts").exists()
 
 
+@pytest.mark.jsbsim
 def test_the_carrier_trims_with_the_store_and_drops_its_weight(tmp_path):
     text = DROP.read_text().replace("[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nadd = ["inertia/weight-lbs"]')
     with_store = run_scenario(parse_scenario(text, "drop"), tmp_path / "with", plot=False)
@@ -98,6 +98,7 @@ def test_the_release_state_is_the_carriers_moved_to_the_station():
     assert (start.phi_rad, start.theta_rad, start.psi_rad, start.pqr_rad_s) == (0.0, 0.0, math.pi / 2, (0.0, 0.5, 0.0))
 
 
+@pytest.mark.jsbsim
 def test_the_store_starts_at_the_station_of_the_carrier(flown):
     result = flown["f18-bomb-drop"]
     store = read_trace(result.run_dir / "stores" / "mk82")
@@ -123,6 +124,7 @@ def test_the_store_starts_at_the_station_of_the_carrier(flown):
     assert first["aero/alpha-deg"] == pytest.approx(at["aero/alpha-deg"], abs=1e-5)  # omega x r: 2e-7 deg
 
 
+@pytest.mark.jsbsim
 def test_the_frame_agrees_with_jsbsims_distance_from_start(flown):
     # the carrier flies north on the equator: JSBSim's own distance and the frame's agree to 3 ppm
     result = flown["f18-bomb-drop"]
@@ -132,6 +134,7 @@ def test_the_frame_agrees_with_jsbsims_distance_from_start(flown):
                                                      rel=3e-6, abs=0.05)
 
 
+@pytest.mark.jsbsim
 def test_the_vacuum_drop_matches_the_flat_earth_formula(flown):
     store = store_of(flown["f18-bomb-drop-vacuum"])
     release, impact, vacuum = store["release"], store["impact"], store["vacuum"]
@@ -162,6 +165,7 @@ def test_the_vacuum_drop_matches_the_flat_earth_formula(flown):
     assert impact["theta_deg"] == pytest.approx(release["theta_deg"], abs=0.02)
 
 
+@pytest.mark.jsbsim
 def test_the_whole_vacuum_trajectory_follows_the_formula(flown):
     # not only the impact: every logged sample of the fall, x(t) along the track and y(t) above
     # the ground, against the formula with the effective g of the test above (within 0.3 m;
@@ -184,6 +188,7 @@ def test_the_whole_vacuum_trajectory_follows_the_formula(flown):
     assert 3.0 < np.max(np.abs(y - y_flat)) < 8.0
 
 
+@pytest.mark.jsbsim
 def test_with_drag_the_bomb_falls_short_of_the_vacuum_parabola(flown):
     store = store_of(flown["f18-bomb-drop"])
     impact, vacuum = store["impact"], store["vacuum"]
@@ -196,6 +201,7 @@ def test_with_drag_the_bomb_falls_short_of_the_vacuum_parabola(flown):
     assert impact["theta_deg"] < -55.0  # and the fins turn the nose into it
 
 
+@pytest.mark.jsbsim
 def test_the_moving_tank_is_hit(flown):
     result = flown["f18-bomb-drop-moving-tank"]
     store = store_of(result)
@@ -220,6 +226,7 @@ def test_the_moving_tank_is_hit(flown):
     assert target["along_track_m"] == pytest.approx(target["distance_m"] + target["speed_m_s"] * impact["time_s"])
 
 
+@pytest.mark.jsbsim
 def test_the_store_trace(flown):
     result = flown["f18-bomb-drop"]
     store = store_of(result)
@@ -236,6 +243,7 @@ def test_the_store_trace(flown):
     assert (result.run_dir / "stores.png").stat().st_size > 10_000
 
 
+@pytest.mark.jsbsim
 def test_the_impact_is_the_same_when_the_nose_touches_first(flown, tmp_path):
     # At 600 Hz the Mk-82's nose (2.3 ft below its CG at -64 deg) touches the ground steps before
     # the CG: the impact is extrapolated from the last step free of ground forces (3.4 steps on).
@@ -259,6 +267,7 @@ def test_rows_interpolate_angles_the_short_way_round():
     assert interpolate_row(a, b, 2.0)[0] == 2.0  # beyond the last step: extrapolated
 
 
+@pytest.mark.jsbsim
 def test_run_json_keeps_the_stores(flown):
     result = flown["f18-bomb-drop-moving-tank"]
     on_disk = read_run_record(result.run_dir)["stores"]
@@ -273,6 +282,7 @@ def test_run_json_keeps_the_stores(flown):
     assert entry["weight_lbs"] == 500.0 and len(entry["model_hash"]) == 64
 
 
+@pytest.mark.jsbsim
 def test_the_vacuum_model_is_a_recorded_copy_without_aerodynamics(flown, tmp_path, monkeypatch):
     store = store_of(flown["f18-bomb-drop-vacuum"])
     copy = Path(store["model_file"])
@@ -311,6 +321,7 @@ def _store_in_recording(rrd: Path, carrier, store) -> None:
     assert poses[0][2] == pytest.approx(0.985, abs=0.01)  # released 1 m below the carrier
 
 
+@pytest.mark.jsbsim
 def test_the_store_is_in_the_live_recording(tmp_path):
     from sortie.runner.viz.rerun_sink import RerunSink
 
@@ -319,6 +330,7 @@ def test_the_store_is_in_the_live_recording(tmp_path):
     _store_in_recording(rrd, result.trace, read_trace(result.run_dir / "stores" / "mk82"))
 
 
+@pytest.mark.jsbsim
 def test_sortie_view_replays_the_store(flown, tmp_path):
     from sortie.runner.viz.rerun_sink import RerunSink, send_run
 
@@ -327,6 +339,7 @@ def test_sortie_view_replays_the_store(flown, tmp_path):
     _store_in_recording(rrd, result.trace, read_trace(result.run_dir / "stores" / "mk82"))
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("kind", ["interrupted", "failed"])
 def test_an_interrupted_run_keeps_the_store_trace_and_record(tmp_path, kind):
     def stop_at_10_s(sim_s, duration_s):
@@ -342,6 +355,7 @@ def test_an_interrupted_run_keeps_the_store_trace_and_record(tmp_path, kind):
     assert "before the store reached the ground" in entry["note"]
 
 
+@pytest.mark.jsbsim
 def test_a_store_still_falling_at_the_end_of_the_run(tmp_path):
     short = parse_scenario(DROP.read_text().replace("duration_s = 60.0", "duration_s = 10.0"), "short")
     result = run_scenario(short, tmp_path, plot=False)
@@ -382,6 +396,7 @@ def test_bad_store_keys_are_rejected(addition, message):
     assert str(info.value).startswith("drop.toml: ")
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize(("old", "new", "message"), [
     ('station = "centerline"', 'station = "left-wing"',
      r"stores\[0\]\.station: value 'left-wing' is not a store station of aircraft 'f18'; expected one of 'centerline'"),
@@ -397,6 +412,7 @@ def test_stations_and_models_are_checked_against_the_carrier(tmp_path, old, new,
     assert not (tmp_path / "f18-bomb-drop").exists()  # nothing ran
 
 
+@pytest.mark.jsbsim
 def test_a_carrier_without_stores_trims_as_before():
     # the station is empty unless a scenario loads it: the pulse scenario's carrier weighs its empty weight
     scenario = load_scenario(SCENARIOS / "f18-elevator-pulse.toml")
@@ -420,6 +436,7 @@ def test_summary_line_says_what_the_run_summary_shows():
     assert summary_line({"name": "mk82", "status": "falling"}) == "mk82: falling (the run ended before its impact)"
 
 
+@pytest.mark.jsbsim
 def test_a_store_dropped_on_the_runway_does_not_stop_the_take_off(tmp_path):
     # standing still, alpha is meaningless: the 500 lb release lifting the jet by 0.01 ft/s must
     # not read as "alpha out of range"
@@ -443,6 +460,7 @@ release_stores = ["mk82"]
     assert 0.35 < entry["impact"]["fall_time_s"] < 0.5
 
 
+@pytest.mark.jsbsim
 def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_says_why(tmp_path):
     text = (SCENARIOS / "f18-bomb-drop-moving-tank.toml").read_text()
     assert "speed_m_s = 10.0" in text
@@ -454,6 +472,7 @@ def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_sa
     assert "no slower than the carrier's 100.3 m/s" in note and "not released" in note
 
 
+@pytest.mark.jsbsim
 def test_the_linearization_trims_with_the_stores_as_the_run_does(flown):
     from sortie.runner.flight.linearize import linearize_scenario
 

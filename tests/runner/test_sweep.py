@@ -185,6 +185,7 @@ def local_run(tmp_path_factory):
     return result, progress
 
 
+@pytest.mark.jsbsim
 def test_local_sweep_rows_and_results(local_run):
     result, progress = local_run
     table = result.table
@@ -207,6 +208,7 @@ def test_local_sweep_rows_and_results(local_run):
     pd.testing.assert_frame_equal(on_disk, table)
 
 
+@pytest.mark.jsbsim
 def test_a_case_that_cannot_trim_is_recorded_and_the_others_complete(local_run):
     result, _ = local_run
     row = result.table.iloc[3]
@@ -217,6 +219,7 @@ def test_a_case_that_cannot_trim_is_recorded_and_the_others_complete(local_run):
     assert result.record["status_counts"] == {"completed": 3, "failed": 1}
 
 
+@pytest.mark.jsbsim
 def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
     local, _ = local_run
@@ -229,6 +232,7 @@ def test_dask_local_cluster_gives_the_same_table(local_run, tmp_path):
     assert (tmp_path / "small" / "cases" / "small-0000" / "trace.parquet").is_file()
 
 
+@pytest.mark.jsbsim
 def test_summary_plot_of_the_sweep(local_run):
     result, _ = local_run
     plot = result.out_dir / "summary.png"  # Mach and altitude vary (not on a grid): a scatter per result
@@ -236,6 +240,7 @@ def test_summary_plot_of_the_sweep(local_run):
     assert plot.stat().st_size > 10_000
 
 
+@pytest.mark.jsbsim
 def test_cli_handler_runs_and_writes_the_table(tmp_path, capsys):
     path = tmp_path / "one.toml"
     path.write_text(_sweep_text('"inputs[0].amplitude_deg" = [0.5, 1.0]\n"scenario.duration_s" = 5.0',

@@ -55,6 +55,7 @@ def f18_level_flight(mach, h_ft):
 GRID = [(m, h) for m in (0.2, 0.25, 0.3, 0.35) for h in (100.0, 5000.0, 10000.0, 15000.0)]
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize(("mach", "altitude_ft"), GRID, ids=[f"M{m}-{h:.0f}ft" for m, h in GRID])
 def test_f18_trims_where_level_flight_is_possible(mach, altitude_ft):
     expected = f18_level_flight(mach, altitude_ft)
@@ -89,6 +90,7 @@ def test_f18_envelope_covers_the_sample_simulation_band():
     assert (0.3, 5000.0) in feasible and (0.25, 15000.0) in feasible
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize(("mach", "altitude_ft", "needed"), [(0.6, 10000.0, "3.46"), (0.35, 100.0, "1.00")])
 def test_f18_beyond_thrust_limit_fails_with_reason(mach, altitude_ft, needed):
     with pytest.raises(TrimError) as info:
@@ -99,6 +101,7 @@ def test_f18_beyond_thrust_limit_fails_with_reason(mach, altitude_ft, needed):
     assert f"needs {needed}" in message
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize(("mach", "altitude_m"), [(0.5, 6000.0), (0.8, 6000.0), (0.5, 9000.0), (0.8, 9000.0)])
 def test_pss_trims_at_its_study_conditions(mach, altitude_m):
     altitude_ft = altitude_m / 0.3048
@@ -113,6 +116,7 @@ def test_pss_trims_at_its_study_conditions(mach, altitude_m):
     assert 0.0 < result.commands["fcs/throttle-cmd-norm"] < 1.0
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize(("aircraft", "mach", "altitude_ft"), [("c172p", 0.12, 3000.0), ("737", 0.5, 20000.0)])
 def test_stock_aircraft_trim(aircraft, mach, altitude_ft):
     result = trim_aircraft(aircraft, mach, altitude_ft)
@@ -121,6 +125,7 @@ def test_stock_aircraft_trim(aircraft, mach, altitude_ft):
     assert 0.0 < result.state["alpha_deg"] < 10.0
 
 
+@pytest.mark.jsbsim
 def test_airborne_trim_with_the_wheels_on_the_ground_says_so():
     with pytest.raises(TrimError, match=r"the wheels are on the ground there .*trim = \"ground\""):
         trim_aircraft("f18", 0.3, 0.0)
