@@ -53,6 +53,7 @@ def test_table_agrees_with_the_linearization_at_each_cg(study):
     assert study.plot_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.jsbsim
 def test_the_pulses_are_the_shipped_sweeps_cases_at_the_studys_cg_shifts(study):
     flown = study.sweep
     assert flown.record.sweep_path == STATIC_MARGIN_SWEEP and flown.out_dir.name == "f18-static-margin"
