@@ -116,6 +116,7 @@ def test_an_update_that_fails_leaves_the_old_reference(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
 
 
+@pytest.mark.jsbsim
 def test_the_run_table_keeps_brackets_as_text(tmp_path, capsys):
     path = tmp_path / "s.toml"
     path.write_text(scenario_text("short"))
@@ -396,6 +397,7 @@ def _dead_pid() -> int:
     return process.pid
 
 
+@pytest.mark.jsbsim
 def test_a_second_run_into_a_busy_run_directory_is_refused(tmp_path):
     from sortie.runner.record.run_lock import own_run_directory
     from sortie.runner.run import run_scenario
@@ -411,6 +413,7 @@ def test_a_second_run_into_a_busy_run_directory_is_refused(tmp_path):
     assert not (run_dir / "run.lock").exists()
 
 
+@pytest.mark.jsbsim
 def test_a_stale_lock_is_taken_over(tmp_path):
     from sortie.runner.run import run_scenario
 
@@ -435,6 +438,7 @@ def test_a_record_left_running_by_a_dead_process_reads_as_killed(tmp_path):
     assert record["status"] == "killed" and "SIGKILL" in record["stop_reason"]
 
 
+@pytest.mark.jsbsim
 def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path):
     from sortie.runner.record.run_record import read_run_record
     from sortie.runner.record.trace_writer import read_trace
@@ -496,6 +500,7 @@ def test_a_byte_order_mark_gets_a_hint(tmp_path):
         load_scenario(path)
 
 
+@pytest.mark.jsbsim
 def test_quiet_still_says_why_a_run_failed(tmp_path, capsys, monkeypatch):
     from sortie.runner import run as run_module
 
@@ -509,6 +514,7 @@ def test_quiet_still_says_why_a_run_failed(tmp_path, capsys, monkeypatch):
     assert "sortie run: s: failed: error: RuntimeError: the step loop broke" in capsys.readouterr().err
 
 
+@pytest.mark.jsbsim
 def test_validate_rejects_a_script_setting_an_unknown_property(tmp_path, capsys):
     from sortie.runner.flight.fdm import JSBSIM_ROOT
 
