@@ -68,6 +68,17 @@ def show_value(value: Any) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
+def range_text(low: float | None, high: float | None, low_open: bool = False, high_open: bool = False) -> str:
+    """`` in [low, high]``, `` > low``, `` <= high``... (empty without bounds): what a number must be."""
+    if low is not None and high is not None:
+        return f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    if low is not None:
+        return f" {'>' if low_open else '>='} {low:g}"
+    if high is not None:
+        return f" {'<' if high_open else '<='} {high:g}"
+    return ""
+
+
 def join_names(names: Iterable[Any]) -> str:
     """``'a', 'b', 'c'``."""
     return ", ".join(repr(n) for n in names)
@@ -208,13 +219,8 @@ class Reader:
     def as_number(self, value: Any, where: str, *, low: float | None = None, high: float | None = None,
                   low_open: bool = False, high_open: bool = False, allow_inf: bool = False) -> float:
         """``value`` as a float: finite (unless ``allow_inf``), in [low, high] (open ends as asked)."""
-        expected = "a finite number" if not allow_inf else "a number (inf allowed)"
-        if low is not None and high is not None:
-            expected += f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-        elif low is not None:
-            expected += f" {'>' if low_open else '>='} {low:g}"
-        elif high is not None:
-            expected += f" {'<' if high_open else '<='} {high:g}"
+        expected = ("a finite number" if not allow_inf else "a number (inf allowed)") + range_text(
+            low, high, low_open, high_open)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             kind = "is a boolean, not a number" if isinstance(value, bool) else "is not a number"
             raise self.bad_value(where, value, kind, expected)

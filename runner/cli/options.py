@@ -16,13 +16,9 @@ from pathlib import Path
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
            high_open: bool = False) -> Callable[[str], float]:
     """The type of a finite number option in [low, high] (open ends as asked)."""
-    expected = "a finite number"
-    if low is not None and high is not None:
-        expected += f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-    elif low is not None:
-        expected += f" {'>' if low_open else '>='} {low:g}"
-    elif high is not None:
-        expected += f" {'<' if high_open else '<='} {high:g}"
+    from sortie.schema import range_text
+
+    expected = "a finite number" + range_text(low, high, low_open, high_open)
 
     def parse(text: str) -> float:
         try:

@@ -524,3 +524,21 @@ def test_validate_rejects_a_script_setting_an_unknown_property(tmp_path, capsys)
     bad.write_text(text.replace('name="fcs/throttle-cmd-norm"', 'name="fcs/throttle-cmd-nrom"', 1))
     assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
     assert "<set name='fcs/throttle-cmd-nrom'>: no such property" in one_error_line(capsys.readouterr().err, "validate")
+
+
+@pytest.mark.jsbsim
+def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, capsys, monkeypatch):
+    from sortie.runner import run as run_module
+    from sortie.runner.record.run_record import read_run_record
+
+    def interrupted_plot(result, title):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_module, "_plot", interrupted_plot)
+    path = tmp_path / "s.toml"
+    path.write_text(scenario_text("s"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == EXIT_INTERRUPTED
+    err = capsys.readouterr().err
+    assert err.strip() == "sortie run: interrupted (Ctrl-C); what was written so far is kept"
+    assert read_run_record(tmp_path / "out" / "s")["status"] == "completed"
+    assert not (tmp_path / "out" / "s" / "run.lock").exists()  # the lock is released on the way out
