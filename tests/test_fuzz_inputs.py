@@ -59,7 +59,7 @@ def check_error(error: BaseException) -> None:
 
 def profile(kind: str, full: bool):
     count = max(1, int((FULL if full else SMOKE)[kind] * SCALE))
-    return settings(max_examples=count, deadline=None, database=None, derandomize=not full,
+    return settings(max_examples=count, deadline=None, database=None, derandomize=True,  # the same cases each run: the README counts them
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                            HealthCheck.filter_too_much, HealthCheck.data_too_large])
 
