@@ -189,6 +189,7 @@ def sweep_texts(draw):
     base = copy.deepcopy(BASE_SWEEP)
     mode = draw(st.sampled_from(["grid", "list", "random"]))
     base["sweep"]["mode"] = mode
+    base["sweep"]["name"] = draw(st.sampled_from(["fuzz-sweep", "s" * 92, "s" * 93, "s" * 100]))
     if mode == "random":
         base["sweep"].update(seed=draw(st.integers(-5, 10)), cases=draw(st.sampled_from([1, 3, 10**12, 0, -1])))
         base["parameters"] = {"initial.altitude_ft": {"uniform": [1000.0, 2000.0]}}
@@ -202,14 +203,14 @@ def test_generated_sweep_files(full, tmp_path):
     def check(text):
         try:
             sweep = parse_sweep(text, "fuzz-sweep.toml", tmp_path / "fuzz-sweep.toml")
-            if sweep.case_count <= 20:
-                for case in sweep.cases():
-                    assert child_path("/out", case.name, "case name").parent == Path("/out")
+            cases = sweep.cases() if sweep.case_count <= 20 else []
         except Exception as error:  # noqa: BLE001
             check_error(error)
             note("sweep", error)
             return
         note("sweep", None)
+        for case in cases:  # an accepted sweep's cases have folder names
+            assert child_path("/out", case.name, "case name").parent == Path("/out")
 
     check()
     assert list(tmp_path.iterdir()) == []  # reading a sweep writes nothing

@@ -39,7 +39,7 @@ from sortie.errors import OutputError, ScenarioError, SweepError
 from sortie.io import child_path, jsonable, make_dir, write_json, write_parquet, write_text
 from sortie.limits import MAX_SWEEP_CASES
 from sortie.provenance import Provenance
-from sortie.schema import Reader, join_names, parse_toml, read_text, show_value
+from sortie.schema import FOLDER_NAME_MAX_CHARS, Reader, join_names, parse_toml, read_text, show_value
 from sortie.trace import TIME_COLUMN
 
 if TYPE_CHECKING:
@@ -53,6 +53,7 @@ RESULTS_FILE = "results.parquet"
 SUMMARY_PLOT_FILE = "summary.png"
 SWEEP_RECORD_FILE = "sweep.json"
 CASES_DIR = "cases"
+CASE_SUFFIX_CHARS = 8  # "-0042" .. "-9999999": a case's name is its sweep's and its index
 CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run directory
 TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
 
@@ -168,6 +169,10 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
     head = reader.table(data["sweep"], "sweep", _SWEEP_KEYS, "[sweep]")
     reader.mapping(data["parameters"], "parameters", "a table of key path = values")
     name = reader.folder_name(head, "name", "sweep")
+    if len(name) > FOLDER_NAME_MAX_CHARS - CASE_SUFFIX_CHARS:  # its cases are <name>-<NNNN>, folder names too
+        raise reader.bad_value("sweep.name", name, f"is too long ({len(name)} characters)",
+                               f"at most {FOLDER_NAME_MAX_CHARS - CASE_SUFFIX_CHARS} characters, so that the case "
+                               f"names <name>-<NNNN> are folder names")
     description = reader.string(head, "description", "sweep", "", non_empty=False)
     mode = reader.choice(head, "mode", "sweep", SWEEP_MODES, "grid")
     for key in ("seed", "cases"):

@@ -542,3 +542,18 @@ def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, 
     assert err.strip() == "sortie run: interrupted (Ctrl-C); what was written so far is kept"
     assert read_run_record(tmp_path / "out" / "s")["status"] == "completed"
     assert not (tmp_path / "out" / "s" / "run.lock").exists()  # the lock is released on the way out
+
+
+def test_a_sweep_name_leaves_room_for_its_case_numbers(tmp_path):
+    from sortie.runner.studies.sweep import parse_sweep
+
+    base = tmp_path / "s.toml"
+    base.write_text(scenario_text("s"))
+    for length, ok in ((92, True), (93, False)):
+        text = f'[sweep]\nname = "{"s" * length}"\nscenario = "{base}"\n\n[parameters]\n"initial.altitude_ft" = [1000.0]\n'
+        if ok:
+            (case,) = parse_sweep(text, "<s>", tmp_path / "w.toml").cases()
+            assert child_path(tmp_path, case.name, "case name").name == "s" * 92 + "-0000"
+        else:
+            with pytest.raises(SweepError, match=r"sweep\.name: value 's+\.\.\. is too long \(93 characters\); expected at most 92"):
+                parse_sweep(text, "<s>", tmp_path / "w.toml")
