@@ -1,7 +1,8 @@
 """A pytest fixture asserting in one line that a scenario matches its reference history.
 
-Make it available in a test module with ``from sortie.runner.pytest_plugin import scenario_regression
-# noqa: F401`` (or list ``"sortie.runner.pytest_plugin"`` in the root conftest's ``pytest_plugins``)::
+Installed, sortie registers this module as a pytest plugin (the ``pytest11`` entry point), so the
+fixture is there in every test; scenario names and references are the project's (the working
+directory's ``scenarios/`` and ``references/``, or ``$SORTIE_PROJECT``'s: :mod:`sortie.project`)::
 
     def test_pulse_matches_reference(scenario_regression):
         scenario_regression.check("f18-elevator-pulse")
@@ -14,26 +15,26 @@ message, and the obtained history and the plots are written beside the reference
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
-from sortie.analysis.regression import RegressionReport
+from sortie import project
 from sortie.errors import RegressionMismatch, ScenarioError
-from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
-from sortie.runner.record.references import REFERENCES_DIR
-from sortie.runner.scenario.model import Scenario
-from sortie.runner.scenario.parse import load_scenario
-from sortie.runner.studies.check import SCENARIOS_DIR, check_scenario_reference, scenario_files
+
+if TYPE_CHECKING:  # loaded by pytest in every session: the flying is imported when a check runs
+    from sortie.analysis.regression import RegressionReport
+    from sortie.runner.scenario.model import Scenario
 
 
 class ScenarioRegression:
     """Checks scenarios against the reference store; runs go to a temporary folder."""
 
-    def __init__(self, run_dir: Path, references_dir: Path | str = REFERENCES_DIR,
-                 scenarios_dir: Path | str = SCENARIOS_DIR) -> None:
+    def __init__(self, run_dir: Path, references_dir: Path | str | None = None,
+                 scenarios_dir: Path | str | None = None) -> None:
         self.run_dir = Path(run_dir)
-        self.references_dir = Path(references_dir)
-        self.scenarios_dir = Path(scenarios_dir)
+        self.references_dir = Path(references_dir) if references_dir is not None else project.references_dir()
+        self.scenarios_dir = Path(scenarios_dir) if scenarios_dir is not None else project.scenarios_dir()
 
     def check(self, scenario: str | Path | Scenario, references_dir: Path | str | None = None,
               plots: bool = True) -> RegressionReport:
@@ -49,6 +50,9 @@ class ScenarioRegression:
         RegressionMismatch
             It does not pass (or has no reference); the message is the report table.
         """
+        from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+        from sortie.runner.studies.check import check_scenario_reference
+
         references_dir = Path(references_dir) if references_dir is not None else self.references_dir
         scenario = self._scenario(scenario)
         result = check_scenario_reference(scenario, references_dir, self.run_dir,
@@ -62,15 +66,15 @@ class ScenarioRegression:
         return result.report
 
     def _scenario(self, scenario: str | Path | Scenario) -> Scenario:
+        from sortie.runner.scenario.model import Scenario
+        from sortie.runner.scenario.parse import load_scenario
+
         if isinstance(scenario, Scenario):
             return scenario
-        path = Path(scenario)
-        if path.suffix == ".toml" or path.is_file():
-            return load_scenario(path)
-        files = scenario_files(self.scenarios_dir)
-        if str(scenario) not in files:
-            raise ScenarioError(f"{scenario}: no scenario of that name in {self.scenarios_dir}")
-        return load_scenario(files[str(scenario)])
+        path = project.find_file(scenario, project.SCENARIOS, self.scenarios_dir)
+        if path is None:
+            raise ScenarioError(f"{scenario}: no scenario of that name in {self.scenarios_dir} nor among the examples")
+        return load_scenario(path)
 
 
 @pytest.fixture

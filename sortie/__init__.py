@@ -34,7 +34,7 @@ from sortie.errors import (
 )
 
 try:
-    __version__ = version("sortie")
+    __version__ = version("sortie-flight")
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
 

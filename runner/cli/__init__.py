@@ -20,6 +20,7 @@ from sortie.errors import (
 from sortie.runner.cli import (
     build_aircraft,
     check,
+    examples,
     linear,
     linearize,
     modes,
@@ -34,7 +35,7 @@ from sortie.runner.cli import (
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
-                   view)
+                   view, examples)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

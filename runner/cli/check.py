@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.errors import AnalysisError, ScenarioError
+from sortie.errors import AnalysisError
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 from sortie.trace import TIME_COLUMN
 
@@ -33,9 +33,9 @@ def add_commands(subparsers) -> None:
     check.add_argument("--update", action="store_true",
                        help="write or rewrite the references instead of checking (with no FILE: the existing ones)")
     check.add_argument("--junit", type=Path, metavar="FILE", help="also write a JUnit XML report (for CI)")
-    check.add_argument("--references", type=Path, metavar="DIR", help="the reference store (default references/)")
+    check.add_argument("--references", type=Path, metavar="DIR", help="the reference store (default references/ in the project folder: the working directory or $SORTIE_PROJECT)")
     check.add_argument("--scenarios", type=Path, metavar="DIR",
-                       help="where scenario names are looked up (default scenarios/)")
+                       help="where scenario names are looked up before the shipped examples (default scenarios/ in the project folder)")
     check.add_argument("--out", type=Path, default=Path("runs/check"), metavar="DIR",
                        help="parent of the check runs' directories (default runs/check)")
     check.add_argument("--no-plots", action="store_true", help="no overlay plots of failing signals")
@@ -52,12 +52,12 @@ def add_commands(subparsers) -> None:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from sortie import project
     from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
-    from sortie.runner.record.references import REFERENCES_DIR
-    from sortie.runner.studies.check import SCENARIOS_DIR, check_scenario_reference, update_reference
+    from sortie.runner.studies.check import check_scenario_reference, update_reference
 
-    args.references = args.references or REFERENCES_DIR
-    args.scenarios = args.scenarios or SCENARIOS_DIR
+    args.references = args.references or project.references_dir()
+    args.scenarios = args.scenarios or project.scenarios_dir()
     if args.against is not None or args.mapping is not None or args.maps:
         return _check_csv(args)
     scenarios = _scenarios(args)
@@ -114,25 +114,14 @@ def column_mapping(mapping_file: Path | None, maps: list[str]) -> ColumnMapping:
 
 def _scenarios(args: argparse.Namespace) -> list[Scenario]:
     """The scenarios to check, all loaded (and so validated) before any is flown."""
+    from sortie import project
     from sortie.runner.record.references import list_references
     from sortie.runner.scenario.parse import load_scenario
-    from sortie.runner.studies.check import scenario_files
 
-    by_name = None
-    names = args.files
-    if not names:
-        names = list_references(args.references)
+    names = args.files or list_references(args.references)
     scenarios = []
     for item in names:
-        path = Path(item)
-        if path.suffix == ".toml" or path.is_file():
-            scenarios.append(load_scenario(path))
-            continue
-        by_name = by_name if by_name is not None else scenario_files(args.scenarios)
-        if item not in by_name:
-            raise ScenarioError(f"{item}: neither a scenario file nor the name of one in {args.scenarios} "
-                                f"(names: {', '.join(sorted(by_name))})")
-        scenarios.append(load_scenario(by_name[item]))
+        scenarios.append(load_scenario(project.resolve_file(item, project.SCENARIOS, args.scenarios)))
     return scenarios
 
 

@@ -15,17 +15,18 @@ def add_commands(subparsers) -> None:
         "linearize",
         help="trim at a scenario's initial condition, take JSBSim's linear model and print its modes",
     )
-    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml) or the name of one (scenarios/, the examples)")
     parser.add_argument("--json", action="store_true", help="print the linear model's matrices and the modes as JSON")
     parser.set_defaults(handler=_linearize)
 
 
 def _linearize(args: argparse.Namespace) -> int:
     from sortie.analysis.linear_modes import TABLE_COLUMNS, classify_modes
+    from sortie.project import resolve_file
     from sortie.runner.flight.linearize import linearize_scenario
     from sortie.runner.scenario.parse import load_scenario
 
-    model = linearize_scenario(load_scenario(args.scenario))
+    model = linearize_scenario(load_scenario(resolve_file(args.scenario)))
     modes = classify_modes(model)
     if args.json:
         print(to_json({"model": model.to_dict(), "modes": modes.to_dict()}), end="")

@@ -11,7 +11,8 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 def add_commands(subparsers) -> None:
     run = subparsers.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
-    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
+    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml), JSBSim <runscript> files (.xml), or names of scenarios in "
+                          "scenarios/ or the shipped examples (`sortie examples`)")
     run.add_argument("--out", default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.add_argument("--live", action="store_true",
@@ -27,6 +28,7 @@ def _run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
+    from sortie.project import resolve_file
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.run import check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
@@ -49,7 +51,8 @@ def _run(args: argparse.Namespace) -> int:
         return sink
 
     jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
-    for path in args.files:
+    for item in args.files:
+        path = resolve_file(item)
         if is_jsbsim_script(path):
             if rerun:
                 print(f"sortie run: error: {path}: --live and --rrd need a scenario file, not a JSBSim script",

@@ -14,7 +14,8 @@ EXIT_FAILURE = 1
 
 def add_commands(subparsers) -> None:
     sweep = subparsers.add_parser("sweep", help="fly every case of a sweep file in parallel; one table of results")
-    sweep.add_argument("file", type=Path, metavar="FILE", help="a sweep file (.toml), or a scenario with a [sweep] table")
+    sweep.add_argument("file", metavar="FILE", help="a sweep file (.toml), a scenario with a [sweep] table, or the name "
+                       "of a sweep in sweeps/ or the shipped examples (`sortie examples`)")
     sweep.add_argument("--out", type=Path, default=Path("runs"), metavar="DIR",
                        help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
     where = sweep.add_mutually_exclusive_group()
@@ -53,9 +54,10 @@ def _sweep(args: argparse.Namespace) -> int:
         TimeRemainingColumn,
     )
 
+    from sortie.project import SWEEPS, resolve_file
     from sortie.runner.studies.sweep import load_sweep, run_sweep
 
-    sweep = load_sweep(args.file)
+    sweep = load_sweep(resolve_file(args.file, SWEEPS))
     quiet = args.quiet or args.json
     console = Console(stderr=True, quiet=quiet)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),

@@ -16,6 +16,7 @@ def add_commands(subparsers) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from sortie.project import resolve_file
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.run import check_scenario
     from sortie.runner.scenario.parse import load_scenario
@@ -23,6 +24,7 @@ def _validate(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.files:
         try:
+            path = resolve_file(path)
             if is_jsbsim_script(path):
                 check_script(path)
             else:

@@ -16,10 +16,11 @@ from types import MappingProxyType
 import numpy as np
 import pandas as pd
 
+from sortie import project
 from sortie.analysis.regression import time_base
 from sortie.errors import AnalysisError
 from sortie.provenance import Provenance
-from sortie.runner.record.references import REFERENCES_DIR, ReferenceMeta, write_reference
+from sortie.runner.record.references import ReferenceMeta, write_reference
 from sortie.schema import Reader, key_path, read_toml
 from sortie.trace import TIME_COLUMN
 from sortie.units import FT, KT, LBF
@@ -194,7 +195,7 @@ def parse_column_maps(items: Iterable[str], base: ColumnMapping | None = None) -
 
 def import_reference(name: str, csv_path: Path | str, mapping: Mapping[str, str],
                      units: Mapping[str, str] | None = None, time_column: str = "Time",
-                     references_dir: Path | str = REFERENCES_DIR) -> ReferenceMeta:
+                     references_dir: Path | str | None = None) -> ReferenceMeta:
     """Store a CSV history from another tool as the reference of scenario ``name``.
 
     Parameters are those of :func:`import_csv_reference`. Its checks allow the extra signals
@@ -208,5 +209,5 @@ def import_reference(name: str, csv_path: Path | str, mapping: Mapping[str, str]
         source=str(Path(csv_path)),
         import_mapping={"time_column": time_column, "columns": dict(mapping), "units": dict(units or {})},
     )
-    write_reference(references_dir, trace, meta)
+    write_reference(references_dir if references_dir is not None else project.references_dir(), trace, meta)
     return meta

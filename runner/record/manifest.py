@@ -13,6 +13,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from sortie import project
 from sortie.analysis.regression import (
     DEFAULT_KIND_TOLERANCES,
     DEFAULT_TOLERANCE,
@@ -21,7 +22,6 @@ from sortie.analysis.regression import (
     ToleranceTable,
 )
 from sortie.errors import AnalysisError
-from sortie.runner.record.references import REFERENCES_DIR
 from sortie.schema import Reader, key_path, read_toml
 
 MANIFEST_NAME = "manifest.toml"
@@ -61,7 +61,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
     Parameters
     ----------
     path
-        The manifest (default ``references/manifest.toml``).
+        The manifest (default the project's ``references/manifest.toml``).
 
     Raises
     ------
@@ -69,7 +69,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
         Not TOML, an unknown key, or a tolerance that is not a number >= 0; the message names the
         file, the key path, the value and what was expected.
     """
-    path = Path(path) if path is not None else REFERENCES_DIR / MANIFEST_NAME
+    path = Path(path) if path is not None else project.references_dir() / MANIFEST_NAME
     if not path.is_file():
         return Manifest(source=str(path))
     _, data = read_toml(path, AnalysisError, "manifest")

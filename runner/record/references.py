@@ -1,4 +1,4 @@
-"""The reference store under ``references/``: one folder per scenario, keyed by its name (not by a test's)::
+"""The reference store, a project's ``references/`` (:mod:`sortie.project`): one folder per scenario, keyed by its name (not by a test's)::
 
     references/manifest.toml                tolerances (sortie.runner.record.manifest)
     references/<scenario>/trace.parquet     the reference history (zstd-compressed Parquet)
@@ -22,13 +22,12 @@ from typing import Any
 import pandas as pd
 import pyarrow.parquet as pq
 
+from sortie import project
 from sortie.errors import AnalysisError
 from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_json, write_parquet
 from sortie.provenance import Provenance
 from sortie.schema import Reader
 
-ROOT = Path(__file__).resolve().parents[2]
-REFERENCES_DIR = ROOT / "references"
 TRACE_NAME = "trace.parquet"
 META_NAME = "meta.json"
 OBTAINED_NAME = "obtained.parquet"
@@ -118,9 +117,9 @@ def read_reference(references_dir: Path | str, name: str) -> Reference:
     return Reference(name=name, folder=folder, trace=pq.read_table(trace_path).to_pandas(), meta=meta)
 
 
-def list_references(references_dir: Path | str = REFERENCES_DIR) -> list[str]:
-    """Names of the scenarios that have a reference in ``references_dir``, sorted."""
-    folder = Path(references_dir)
+def list_references(references_dir: Path | str | None = None) -> list[str]:
+    """Names of the scenarios that have a reference in ``references_dir`` (default the project's), sorted."""
+    folder = Path(references_dir) if references_dir is not None else project.references_dir()
     if not folder.is_dir():
         return []
     return sorted(p.name for p in folder.iterdir() if (p / TRACE_NAME).is_file() and (p / META_NAME).is_file())

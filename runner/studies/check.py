@@ -13,13 +13,13 @@ import contextlib
 import re
 import tempfile
 import time
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
 
+from sortie import project
 from sortie.analysis.regression import RegressionReport, align_signal, compare_traces
 from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_parquet
 from sortie.provenance import Provenance
@@ -27,8 +27,6 @@ from sortie.runner.record.csv_import import import_csv_reference
 from sortie.runner.record.manifest import MANIFEST_NAME, Manifest, load_manifest
 from sortie.runner.record.references import (
     OBTAINED_NAME,
-    REFERENCES_DIR,
-    ROOT,
     Reference,
     ReferenceMeta,
     clear_check_outputs,
@@ -38,8 +36,6 @@ from sortie.runner.record.references import (
 )
 from sortie.runner.scenario.model import Scenario
 from sortie.trace import TIME_COLUMN
-
-SCENARIOS_DIR = ROOT / "scenarios"
 
 
 @dataclass(frozen=True)
@@ -67,23 +63,7 @@ class CheckResult:
         }
 
 
-def scenario_files(scenarios_dir: Path | str = SCENARIOS_DIR) -> dict[str, Path]:
-    """Scenario name -> file, from the ``[scenario] name`` of every ``*.toml`` in ``scenarios_dir``.
-
-    Files that are not TOML or have no name are skipped (``sortie validate`` reports them).
-    """
-    found: dict[str, Path] = {}
-    for path in sorted(Path(scenarios_dir).glob("*.toml")):
-        try:
-            name = tomllib.loads(path.read_text(encoding="utf-8"))["scenario"]["name"]
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError):
-            continue
-        if isinstance(name, str):
-            found.setdefault(name, path)
-    return found
-
-
-def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES_DIR,
+def update_reference(scenario: Scenario, references_dir: Path | str | None = None,
                      out_dir: Path | str | None = None) -> ReferenceMeta:
     """Fly ``scenario`` and write its trace as its reference, with the metadata beside it.
 
@@ -92,7 +72,7 @@ def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES
     scenario
         A validated scenario; its name is the reference's name.
     references_dir
-        The reference store.
+        The reference store (default the project's ``references/``).
     out_dir
         Parent of the run directory (default: a temporary folder, removed afterwards).
     """
@@ -110,13 +90,13 @@ def update_reference(scenario: Scenario, references_dir: Path | str = REFERENCES
         aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
         run_status=record.status, stop_reason=record.stop_reason,
     )
-    write_reference(references_dir, trace, meta)
+    write_reference(references_dir if references_dir is not None else project.references_dir(), trace, meta)
     return meta
 
 
 def check_scenario_reference(
     scenario: Scenario,
-    references_dir: Path | str = REFERENCES_DIR,
+    references_dir: Path | str | None = None,
     out_dir: Path | str | None = None,
     manifest: Manifest | None = None,
     plots: bool = True,
@@ -131,7 +111,7 @@ def check_scenario_reference(
     scenario
         A validated scenario; its name selects the reference.
     references_dir
-        The reference store.
+        The reference store (default the project's ``references/``).
     out_dir
         Parent of the run directory (default: a temporary folder, removed afterwards).
     manifest
@@ -140,7 +120,7 @@ def check_scenario_reference(
         Draw the plots of failing signals.
     """
     started = time.perf_counter()
-    references_dir = Path(references_dir)
+    references_dir = Path(references_dir) if references_dir is not None else project.references_dir()
     folder = references_dir / scenario.name
     if scenario.name not in list_references(references_dir):
         return CheckResult(scenario.name, missing_reference_report(scenario.name, references_dir), folder,
@@ -272,7 +252,7 @@ def _relative(path: Path | None) -> str | None:
         return None
     path = Path(path).resolve()
     try:
-        return path.relative_to(ROOT).as_posix()
+        return path.relative_to(project.project_dir().resolve()).as_posix()
     except ValueError:
         return str(path)
 

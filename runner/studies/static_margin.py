@@ -30,13 +30,14 @@ from sortie.analysis.static_margin import (
     trim_alpha_deg,
 )
 from sortie.errors import AnalysisError, SweepError
+from sortie.examples import examples_dir
 from sortie.io import jsonable, write_json
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario, trim_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep import SweepResult, dump_toml, load_sweep, parse_sweep, run_sweep
 
-STATIC_MARGIN_SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "f18-static-margin.toml"
+STATIC_MARGIN_SWEEP = examples_dir("sweeps") / "f18-static-margin.toml"  # shipped with sortie
 CG_SHIFT_KEY = "initial.cg_shift_x_in"  # the sweep's parameters the study sets
 PULSE_KEY = "inputs[0].amplitude_deg"
 DEFAULT_STATIC_MARGINS = (0.10, 0.0582, 0.03, 0.01)  # fractions of the chord; 0.0582 is the table's CG

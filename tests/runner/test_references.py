@@ -15,24 +15,24 @@ import pytest
 
 from sortie.analysis.regression import compare_traces
 from sortie.errors import AnalysisError, RegressionMismatch
+from sortie.project import named_files
 from sortie.runner.cli import check as check_cli
-from sortie.runner.pytest_plugin import scenario_regression  # noqa: F401  (the fixture)
 from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.references import (
     META_NAME,
     OBTAINED_NAME,
-    REFERENCES_DIR,
     TRACE_NAME,
     ReferenceMeta,
     list_references,
     read_reference,
 )
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
-from sortie.runner.studies.check import check_scenario_reference, scenario_files
+from sortie.runner.studies.check import check_scenario_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
-SHIPPED = scenario_files(ROOT / "scenarios")
+SHIPPED = named_files(ROOT / "scenarios")
+REFERENCES_DIR = ROOT / "references"
 
 
 def cli(*argv: str) -> int:

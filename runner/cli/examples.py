@@ -1,0 +1,43 @@
+"""``sortie examples``: the scenarios, sweeps and aircraft shipped with sortie, by name; ``--copy`` makes a project."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+from sortie.runner.cli.status import EXIT_OK
+
+
+def add_commands(subparsers) -> None:
+    examples = subparsers.add_parser(
+        "examples", help="list the shipped example scenarios, sweeps and aircraft (run them by name)",
+        description="The examples shipped with sortie. `sortie run NAME`, `sortie sweep NAME`, `sortie check NAME` "
+                    "take these names where no file or project scenario of that name exists.")
+    examples.add_argument("--copy", type=Path, metavar="DIR", default=None,
+                          help="copy them into DIR/scenarios and DIR/sweeps (a project to edit); existing files are kept")
+    examples.set_defaults(handler=_examples)
+
+
+def _examples(args: argparse.Namespace) -> int:
+    from sortie import project
+    from sortie.aircraft import list_aircraft_tables
+
+    for kind in (project.SCENARIOS, project.SWEEPS):
+        files = project.example_files(kind)
+        if args.copy is not None:
+            folder = args.copy / kind
+            folder.mkdir(parents=True, exist_ok=True)
+            for path in files.values():
+                if not (folder / path.name).exists():
+                    shutil.copyfile(path, folder / path.name)
+            print(f"{kind}: {len(files)} files in {folder}")
+            continue
+        print(f"{kind} ({project.examples_dir(kind)}):")
+        for name in files:
+            print(f"  {name}")
+    if args.copy is None:
+        print("aircraft (built from source tables; any JSBSim aircraft works too):")
+        for name in list_aircraft_tables():
+            print(f"  {name}")
+    return EXIT_OK

@@ -1,0 +1,80 @@
+"""Where a project's files are, and scenarios and sweeps found by name.
+
+A project is a folder holding ``scenarios/``, ``sweeps/`` and ``references/``: the working
+directory, or the folder named by the environment variable ``SORTIE_PROJECT``. Commands that take
+``--scenarios`` or ``--references`` look there only. A name that is not a file is looked up in the
+project's folder first, then among the examples shipped with sortie (:func:`example_files`).
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+
+from sortie.errors import ScenarioError, SweepError
+from sortie.examples import examples_dir
+
+PROJECT_ENV = "SORTIE_PROJECT"
+SCENARIOS = "scenarios"
+SWEEPS = "sweeps"
+REFERENCES = "references"
+_TABLES = {SCENARIOS: "scenario", SWEEPS: "sweep"}  # the table whose `name` names a file of that kind
+
+
+def project_dir() -> Path:
+    """The project folder: ``$SORTIE_PROJECT`` when set, else the working directory."""
+    return Path(os.environ.get(PROJECT_ENV) or ".")
+
+
+def references_dir() -> Path:
+    """The project's reference store, ``<project>/references``."""
+    return project_dir() / REFERENCES
+
+
+def scenarios_dir() -> Path:
+    """The project's scenario folder, ``<project>/scenarios``."""
+    return project_dir() / SCENARIOS
+
+
+def named_files(folder: Path | str, kind: str = SCENARIOS) -> dict[str, Path]:
+    """Name -> file, from the ``[scenario]`` (or ``[sweep]``) ``name`` of every ``*.toml`` in ``folder``.
+
+    Files that are not TOML or have no name are skipped (``sortie validate`` reports them).
+    """
+    found: dict[str, Path] = {}
+    for path in sorted(Path(folder).glob("*.toml")):
+        try:
+            name = tomllib.loads(path.read_text(encoding="utf-8"))[_TABLES[kind]]["name"]
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError):
+            continue
+        if isinstance(name, str):
+            found.setdefault(name, path)
+    return found
+
+
+def example_files(kind: str = SCENARIOS) -> dict[str, Path]:
+    """The shipped examples of ``kind``, by name."""
+    return named_files(examples_dir(kind), kind)
+
+
+def find_file(item: str | Path, kind: str = SCENARIOS, folder: Path | str | None = None) -> Path | None:
+    """The file ``item`` names: itself when it is a file or ends in ``.toml`` / ``.xml``, else the
+    file of that name in ``folder`` (default the project's ``scenarios/`` or ``sweeps/``), else the
+    shipped example of that name; ``None`` when there is none."""
+    path = Path(item)
+    if path.suffix in (".toml", ".xml") or path.is_file():
+        return path
+    folder = Path(folder) if folder is not None else project_dir() / kind
+    return named_files(folder, kind).get(str(item)) or example_files(kind).get(str(item))
+
+
+def resolve_file(item: str | Path, kind: str = SCENARIOS, folder: Path | str | None = None) -> Path:
+    """:func:`find_file`, raising ScenarioError (SweepError for sweeps) naming where it looked."""
+    path = find_file(item, kind, folder)
+    if path is None:
+        error = SweepError if kind == SWEEPS else ScenarioError
+        where = Path(folder) if folder is not None else project_dir() / kind
+        raise error(f"{item}: neither a file nor the name of a {_TABLES[kind]} in {where} or the shipped examples "
+                    f"(`sortie examples` lists them)")
+    return path
