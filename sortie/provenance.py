@@ -45,6 +45,10 @@ class Provenance:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    def to_metadata(self) -> dict[str, str]:
+        """The fields as key-value strings for a file's own metadata (a Parquet schema's); absent ones left out."""
+        return {name: value for name, value in asdict(self).items() if value is not None}
+
     @classmethod
     def from_dict(cls, data: Any, source: str, error: type[SortieError]) -> Provenance:
         """Read a stored provenance record; ``error`` is raised naming ``source`` when it is malformed."""

@@ -16,7 +16,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 from sortie.errors import AnalysisError
-from sortie.units import DEG, FT, KT
+from sortie.units import DEG, FT, KT, LBF, SLUG
 
 if TYPE_CHECKING:
     import numpy as np
@@ -35,6 +35,13 @@ UNIT_SUFFIXES = MappingProxyType({
     "fps": ("speed", FT),
     "kts": ("speed", KT),
     "norm": ("normalised value", 1.0),
+    "lbs": ("force", LBF),
+    "slugs_ft3": ("density", SLUG / FT**3),
+})
+# The unit symbol of each suffix, as a trace file's column metadata states it ("1": a pure number)
+UNIT_SYMBOLS = MappingProxyType({
+    "rad": "rad", "deg": "deg", "rad_sec": "rad/s", "deg_sec": "deg/s", "mt": "m", "ft": "ft", "fps": "ft/s",
+    "kts": "kt", "norm": "1", "lbs": "lbf", "slugs_ft3": "slug/ft^3",
 })
 # Quantities by name: (dimension, the property stems that can supply it, preferred first). A
 # pure number's property has no unit suffix; ask for it with ``unit=None``.
@@ -148,6 +155,20 @@ def signal_values(trace: pd.DataFrame, quantity: str, unit: str | None, required
             raise AnalysisError(f"trace lacks the {quantity} signal ({' or '.join(signal_columns(quantity, unit))})")
         return None
     return trace[found.column].to_numpy(dtype=float) * found.factor
+
+
+def column_metadata(column: str) -> dict[str, str]:
+    """A trace column's ``unit`` (a symbol of :data:`UNIT_SYMBOLS`, ``"1"`` for a pure number,
+    ``"unknown"`` for a suffix outside the vocabulary) and ``description``, as trace files carry them."""
+    if column == TIME_COLUMN:
+        return {"unit": "s", "description": "simulation time"}
+    leaf = column.rsplit("/", 1)[-1]
+    if "-" not in leaf:  # velocities/mach, aero/coefficient/CL, gear/unit/WOW
+        return {"unit": "1", "description": f"JSBSim property {column} (a pure number)"}
+    suffix = leaf.rsplit("-", 1)[1]
+    if suffix not in UNIT_SUFFIXES:
+        return {"unit": "unknown", "description": f"JSBSim property {column} (unit suffix {suffix!r} not known to sortie)"}
+    return {"unit": UNIT_SYMBOLS[suffix], "description": f"JSBSim property {column} ({UNIT_SUFFIXES[suffix][0]})"}
 
 
 def _units_of(dimension: str) -> str:

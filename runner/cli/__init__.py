@@ -7,6 +7,7 @@ when it runs (``tests/test_architecture.py`` checks it).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 
@@ -32,6 +33,7 @@ from sortie.runner.cli import (
     validate,
     view,
 )
+from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
@@ -42,11 +44,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``sortie`` command line; returns the exit status."""
     parser = _parser()
     args = parser.parse_args(argv)
+    as_json = getattr(args, "json", False)
     try:
-        return args.handler(args)
+        with json_only_stdout() if as_json else contextlib.nullcontext():
+            return args.handler(args)
     except SortieError as exc:
         print(f"sortie {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError, SweepError)) else EXIT_FAILURE
+        status = EXIT_BAD_INPUT if isinstance(exc, (AnalysisError, ModelError, ScenarioError, SweepError)) else EXIT_FAILURE
+        if as_json:
+            from sortie.io import to_json
+
+            print(to_json(failure_document(args.command, exc, status)), end="")
+        return status
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.errors import AnalysisError
+from sortie.errors import AnalysisError, ScenarioError
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 from sortie.trace import TIME_COLUMN
 
@@ -60,25 +62,35 @@ def _check(args: argparse.Namespace) -> int:
     args.scenarios = args.scenarios or project.scenarios_dir()
     if args.against is not None or args.mapping is not None or args.maps:
         return _check_csv(args)
-    scenarios = _scenarios(args)
-    if not scenarios:
-        print(f"sortie check: no references in {args.references} and no FILE given "
-              f"(make references with `sortie check --update scenarios/*.toml`)", file=sys.stderr)
-        return EXIT_BAD_INPUT
     if args.update:
+        scenarios = _scenarios(args)
+        written = []
         for scenario in scenarios:
             meta = update_reference(scenario, args.references, args.out)
+            written.append(meta)
             print(f"{scenario.name}: wrote reference {args.references / scenario.name} "
                   f"({meta.samples} samples, {len(meta.signals)} signals, {meta.start_s:g}-{meta.end_s:g} s)",
-                  flush=True)
+                  file=sys.stderr if args.json else sys.stdout, flush=True)
+        if args.json:
+            from sortie.io import to_json
+
+            print(to_json([meta.to_dict() for meta in written]), end="")
         return EXIT_OK
+    invalid: list[InvalidScenario] = []
+    scenarios = _scenarios(args, invalid)
+    if not scenarios and not invalid:
+        raise AnalysisError(f"no references in {args.references} and no FILE given "
+                            f"(make references with `sortie check --update scenarios/*.toml`)")
     manifest = load_manifest(args.references / MANIFEST_NAME)
-    results = []
+    results: list[CheckResult | InvalidScenario] = list(invalid)
+    for entry in invalid:
+        print(f"sortie check: error: {entry.error}", file=sys.stderr)
     for scenario in scenarios:
         result = check_scenario_reference(scenario, args.references, args.out, manifest, plots=not args.no_plots)
         results.append(result)
-        _progress(result)
-    return _finish(args, results)
+        _progress(result, args.json)
+    status = _finish(args, results)
+    return EXIT_BAD_INPUT if invalid else status
 
 
 def _check_csv(args: argparse.Namespace) -> int:
@@ -96,11 +108,15 @@ def _check_csv(args: argparse.Namespace) -> int:
         meta = import_reference(scenario.name, args.against, mapping.columns, mapping.units, mapping.time_column,
                                 args.references)
         print(f"{scenario.name}: imported {args.against} as its reference ({meta.samples} samples, "
-              f"signals {', '.join(meta.signals)})")
+              f"signals {', '.join(meta.signals)})", file=sys.stderr if args.json else sys.stdout)
+        if args.json:
+            from sortie.io import to_json
+
+            print(to_json([meta.to_dict()]), end="")
         return EXIT_OK
     result = check_against_csv(scenario, args.against, mapping.columns, mapping.units, mapping.time_column,
                                args.out, load_manifest(args.references / MANIFEST_NAME), plots=not args.no_plots)
-    _progress(result)
+    _progress(result, args.json)
     return _finish(args, [result])
 
 
@@ -112,8 +128,24 @@ def column_mapping(mapping_file: Path | None, maps: list[str]) -> ColumnMapping:
     return parse_column_maps(maps, base) if maps or base is None else base
 
 
-def _scenarios(args: argparse.Namespace) -> list[Scenario]:
-    """The scenarios to check, all loaded (and so validated) before any is flown."""
+@dataclass(frozen=True)
+class InvalidScenario:
+    """A FILE argument that is no valid scenario: an *error* in the report (not a failure), nothing flown."""
+
+    scenario: str  # the argument as given
+    error: str
+    wall_time_s: float = 0.0
+    passed = False
+
+    def to_dict(self) -> dict:
+        return {"scenario": self.scenario, "report": None, "error": self.error, "wall_time_s": self.wall_time_s}
+
+
+def _scenarios(args: argparse.Namespace, invalid: list[InvalidScenario] | None = None) -> list[Scenario]:
+    """The scenarios to check, all loaded (and so validated) before any is flown.
+
+    With ``invalid``, a scenario that does not load is appended there instead of raising.
+    """
     from sortie import project
     from sortie.runner.record.references import list_references
     from sortie.runner.scenario.parse import load_scenario
@@ -121,24 +153,30 @@ def _scenarios(args: argparse.Namespace) -> list[Scenario]:
     names = args.files or list_references(args.references)
     scenarios = []
     for item in names:
-        scenarios.append(load_scenario(project.resolve_file(item, project.SCENARIOS, args.scenarios)))
+        started = time.perf_counter()
+        try:
+            scenarios.append(load_scenario(project.resolve_file(item, project.SCENARIOS, args.scenarios)))
+        except ScenarioError as exc:
+            if invalid is None:
+                raise
+            invalid.append(InvalidScenario(str(item), str(exc), time.perf_counter() - started))
     return scenarios
 
 
-def _progress(result: CheckResult) -> None:
+def _progress(result: CheckResult, to_stderr: bool = False) -> None:
+    """One line per checked scenario as it finishes (on standard error under --json)."""
     report = result.report
-    verdict = "pass" if report.passed else "FAIL"
+    verdict = "ERROR" if result.error else "pass" if report.passed else "FAIL"
     failing = [s for s in report.failing_signals]
-    detail = f"  failing: {', '.join(failing)}" if failing else ""
+    detail = f"  {result.error}" if result.error else f"  failing: {', '.join(failing)}" if failing else ""
     flags = f"  [{'; '.join(report.provenance_flags)}]" if report.provenance_flags else ""
     print(f"{report.scenario:32s} {verdict}  {len(report.rows):3d} rows  {result.wall_time_s:6.2f} s{detail}{flags}",
-          flush=True)
+          file=sys.stderr if to_stderr else sys.stdout, flush=True)
 
 
-def _finish(args: argparse.Namespace, results: list[CheckResult]) -> int:
-    reports = [r.report for r in results]
+def _finish(args: argparse.Namespace, results: Sequence[CheckResult | InvalidScenario]) -> int:
     if args.junit is not None:
-        write_junit(reports, args.junit)
+        write_junit(results, args.junit)
     if args.json:
         from sortie.io import to_json
 
@@ -148,29 +186,28 @@ def _finish(args: argparse.Namespace, results: list[CheckResult]) -> int:
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILURE
 
 
-def _print_summary(results: list[CheckResult], verbose: bool) -> None:
-    from rich.console import Console
-    from rich.table import Table
+def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bool) -> None:
+    from sortie.runner.cli.tables import print_table
 
-    console = Console()
     for result in results:
-        if verbose or not result.passed:
-            console.print(result.report.format_table(failing_only=not verbose), markup=False, highlight=False)
+        if not isinstance(result, InvalidScenario) and not result.error and (verbose or not result.passed):
+            print(result.report.format_table(failing_only=not verbose))
             if result.obtained_path:
-                console.print(f"  obtained history: {result.obtained_path}", markup=False, highlight=False)
+                print(f"  obtained history: {result.obtained_path}")
             for path in result.plot_paths:
-                console.print(f"  plot: {path}", markup=False, highlight=False)
-    table = Table(title="sortie check")
-    for column in ("scenario", "result", "rows", "failing", "max err / abs tol", "flags"):
-        table.add_column(column)
+                print(f"  plot: {path}")
+    rows = []
     for result in results:
+        if isinstance(result, InvalidScenario) or result.error:
+            rows.append((result.scenario, "ERROR", "-", result.error, "-", "-"))
+            continue
         report = result.report
-        worst = _worst(report)
-        table.add_row(report.scenario, "pass" if report.passed else "[red]FAIL[/red]", str(len(report.rows)),
-                      ", ".join(report.failing_signals) or "-", worst, "; ".join(report.provenance_flags) or "-")
-    console.print(table)
-    failed = sum(not r.passed for r in results)
-    console.print(f"{len(results) - failed} passed, {failed} failed")
+        rows.append((report.scenario, "pass" if report.passed else "FAIL", str(len(report.rows)),
+                     ", ".join(report.failing_signals) or "-", _worst(report), "; ".join(report.provenance_flags) or "-"))
+    print_table("sortie check", ("scenario", "result", "rows", "failing", "max err / abs tol", "flags"), rows)
+    errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error)
+    failed = sum(not r.passed for r in results) - errors
+    print(f"{len(results) - failed - errors} passed, {failed} failed, {errors} errors")
 
 
 def _worst(report: RegressionReport) -> str:
@@ -184,16 +221,31 @@ def _worst(report: RegressionReport) -> str:
     return f"{ratio:.2g} {signal}"
 
 
-def write_junit(reports: Sequence[RegressionReport], path: Path | str, suite: str = "sortie check") -> Path:
-    """Write a JUnit XML file: one test case per scenario, failures listing the failing signals."""
+def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | str,
+                suite: str = "sortie check") -> Path:
+    """Write a JUnit XML file: one test case per scenario, with its ``time`` [s].
+
+    A scenario whose history differs from its reference is a *failure* listing the failing
+    signals; one that could not be checked (an invalid scenario, a trim failure or another error
+    while flying) is an *error*.
+    """
     path = Path(path)
-    failures = sum(not r.passed for r in reports)
-    root = ET.Element("testsuites", name=suite, tests=str(len(reports)), failures=str(failures))
-    suite_element = ET.SubElement(root, "testsuite", name=suite, tests=str(len(reports)),
-                                  failures=str(failures), errors="0")
-    for report in reports:
-        case = ET.SubElement(suite_element, "testcase", classname="sortie.check", name=report.scenario)
-        if not report.passed:
+    errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error)
+    failures = sum(not r.passed for r in results) - errors
+    total_s = f"{sum(r.wall_time_s for r in results):.3f}"
+    counts = dict(tests=str(len(results)), failures=str(failures), errors=str(errors), time=total_s)
+    root = ET.Element("testsuites", name=suite, **counts)
+    suite_element = ET.SubElement(root, "testsuite", name=suite, **counts)
+    for result in results:
+        case = ET.SubElement(suite_element, "testcase", classname="sortie.check", name=result.scenario,
+                             time=f"{result.wall_time_s:.3f}")
+        if isinstance(result, InvalidScenario):
+            ET.SubElement(case, "error", type="ScenarioError", message=result.error).text = result.error
+            continue
+        report = result.report
+        if result.error:
+            ET.SubElement(case, "error", type="RunError", message=result.error).text = result.error
+        elif not report.passed:
             failure = ET.SubElement(case, "failure", type="RegressionMismatch",
                                     message="failing signals: " + ", ".join(report.failing_signals))
             failure.text = report.format_table(failing_only=True)

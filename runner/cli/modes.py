@@ -4,6 +4,7 @@ with flying-qualities levels."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from sortie.io import to_json
@@ -24,6 +25,9 @@ def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
 
     result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize).to_dict()
+    if not args.no_linearize and result["linearized"] is None:  # the comparison column stays empty: say so
+        reasons = [n for n in result["notes"] if n.startswith("no linearization")] or ["no linearization"]
+        print(f"sortie modes: warning: {'; '.join(reasons)}; fitted modes only", file=sys.stderr)
     if args.json:
         print(to_json(result), end="")
         return 0

@@ -26,9 +26,9 @@ def add_commands(subparsers) -> None:
 def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
 
     from sortie.project import resolve_file
+    from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.run import check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
@@ -80,23 +80,20 @@ def _run(args: argparse.Namespace) -> int:
 
             results.append(run(report))
             progress.remove_task(task)
-    table = Table(title="sortie run")
-    for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
-        table.add_column(column, overflow="fold")
-    for result in results:
-        record = result.record
-        table.add_row(record.scenario_name, record.status, record.stop_reason, f"{record.end_time_s:.2f}",
-                      f"{record.wall_time_s:.2f}", str(result.run_dir))
-    Console(quiet=args.quiet).print(table)
+    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
+                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
+                  f"{r.record.wall_time_s:.2f}", str(r.run_dir)) for r in results], quiet=args.quiet)
     for result in results:  # the figures a take-off or landing scenario reports
         if result.record.field_performance:
             from sortie.runner.studies.field_performance import summary_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+            if not args.quiet:
+                print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
         for entry in result.record.stores:  # and a bomb drop's
             from sortie.runner.flight.stores import summary_line as store_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}")
+            if not args.quiet:
+                print(f"{result.record.scenario_name}: {store_line(entry)}")
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from sortie.runner.viz.rerun_sink import wait_while_serving

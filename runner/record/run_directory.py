@@ -58,6 +58,12 @@ def clear_run_directory(run_dir: Path) -> None:
         shutil.rmtree(run_dir / name, ignore_errors=True)
 
 
+def trace_metadata(record: RunRecord) -> dict[str, str]:
+    """What a run's trace file says made it: the provenance, the scenario's name and the aircraft."""
+    return {**record.provenance.to_metadata(), "scenario": record.scenario_name, "aircraft": record.aircraft,
+            "aircraft_file": record.aircraft_file}
+
+
 def record_run(
     run_dir: Path,
     record: RunRecord,
@@ -82,7 +88,7 @@ def record_run(
         with interrupt_handlers():
             if sink is not None:
                 sink.start(tuple(signals))
-            with TraceWriter(run_dir, (TIME_COLUMN,) + tuple(signals)) as writer:
+            with TraceWriter(run_dir, (TIME_COLUMN,) + tuple(signals), metadata=trace_metadata(record)) as writer:
                 if sink is not None:
                     tee = _SinkTee(writer, sink, record.events)
                 fly(writer if tee is None else tee, run_dir)

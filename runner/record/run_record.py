@@ -1,4 +1,9 @@
-"""The record of one run, ``run.json``: what was flown, with what, and how it ended."""
+"""The record of one run, ``run.json``: what was flown, with what, and how it ended.
+
+``run.json`` starts with ``format_version`` (:data:`RUN_RECORD_FORMAT`, raised when a field changes
+meaning or type). Every field has one JSON type; ``null`` stands for "none" (a step input without
+a duration, a run still going, an initial condition not given), never a second type.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +17,7 @@ from sortie.io import jsonable, write_json
 from sortie.provenance import Provenance
 
 RUN_RECORD_FILE = "run.json"
+RUN_RECORD_FORMAT = 1  # the format_version this sortie writes and reads
 
 
 class RunStatus(enum.StrEnum):
@@ -78,7 +84,7 @@ class RunRecord:
         """
         _check_status(self.status)
         typed = {"provenance": self.provenance.to_dict(), "field_performance": self.field_performance}
-        return jsonable(asdict(self) | typed, "run record")
+        return jsonable({"format_version": RUN_RECORD_FORMAT} | asdict(self) | typed, "run record")
 
     def write(self, run_dir: Path) -> Path:
         """Write ``run_dir/run.json`` atomically (temporary file, fsync, rename).
@@ -106,15 +112,21 @@ def read_run_record(run_dir: Path) -> dict:
     FileNotFoundError
         ``run_dir`` has no ``run.json``.
     ValueError
-        ``run.json`` is not valid JSON (the message names the file, line and column).
+        ``run.json`` is not valid JSON (the message names the file, line and column), or was written
+        in a newer format than this sortie reads.
     """
     path = Path(run_dir) / RUN_RECORD_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{Path(run_dir)}: no {RUN_RECORD_FILE}")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        record = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON: {error}") from error
+    version = record.get("format_version", 0) if isinstance(record, dict) else None  # 0: before versions
+    if not isinstance(version, int) or isinstance(version, bool) or version > RUN_RECORD_FORMAT:
+        raise ValueError(f"{path}: format_version: value {version!r} is not a run record format this sortie reads "
+                         f"(expected an integer up to {RUN_RECORD_FORMAT}; a newer sortie wrote it?)")
+    return record
 
 
 def _check_status(status: str) -> None:

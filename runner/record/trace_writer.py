@@ -4,6 +4,10 @@ Rows go into an in-memory buffer; a full buffer becomes one Parquet chunk file i
 ``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``. Every file
 is written under a temporary name in its final folder, fsynced and then renamed, so a file under
 a final name is always whole.
+
+The files describe themselves (``pyarrow.parquet.read_schema``): each column's field metadata
+holds its ``unit`` and ``description`` (:func:`sortie.trace.column_metadata`), and the schema's
+metadata what made the trace (the run's provenance, scenario and aircraft).
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ import os
 import re
 import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +25,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir
-from sortie.trace import TIME_COLUMN
+from sortie.trace import TIME_COLUMN, column_metadata
 
 TRACE_FILE = "trace.parquet"
 PARTS_DIR = "trace.parts"
@@ -43,6 +47,8 @@ class TraceWriter:
     flush_interval_s
         Wall-clock time [s] after which buffered rows are written as a chunk even if fewer
         than ``rows_per_chunk``: what a killed process can lose is bounded in time as well.
+    metadata
+        Key-value strings stored in every file's schema (e.g. :meth:`sortie.provenance.Provenance.to_metadata`).
 
     Raises
     ------
@@ -53,7 +59,7 @@ class TraceWriter:
     """
 
     def __init__(self, run_dir: Path, columns: Sequence[str], rows_per_chunk: int = 20000,
-                 flush_interval_s: float = 1.0):
+                 flush_interval_s: float = 1.0, metadata: Mapping[str, str] | None = None):
         columns = list(columns)
         _check_columns(columns)
         if rows_per_chunk < 1:
@@ -70,7 +76,8 @@ class TraceWriter:
         self._parts_dir.mkdir(parents=True)
         self._columns = columns
         self._ncols = len(columns)
-        self._schema = pa.schema([pa.field(name, pa.float64()) for name in columns])
+        self._schema = pa.schema([pa.field(name, pa.float64(), metadata=column_metadata(name)) for name in columns],
+                                 metadata=dict(metadata) if metadata else None)
         self._rows_per_chunk = int(rows_per_chunk)
         # A flat list of the buffered values: extending a list is the cheapest per-row work in
         # Python; the conversion to an array happens once per chunk.

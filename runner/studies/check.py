@@ -49,17 +49,18 @@ class CheckResult:
     obtained_path: Path | None  # the obtained history, written beside the reference on failure
     plot_paths: tuple[Path, ...]  # overlay-and-difference plot per failing signal
     wall_time_s: float
+    error: str | None = None  # the run could not be flown (a trim failure, an error): its stop reason
 
     @property
     def passed(self) -> bool:
-        return self.report.passed
+        return self.error is None and self.report.passed
 
     def to_dict(self) -> dict:
         return {
             "scenario": self.scenario, "report": self.report.to_dict(), "reference_dir": str(self.reference_dir),
             "run_dir": str(self.run_dir) if self.run_dir else None,
             "obtained_path": str(self.obtained_path) if self.obtained_path else None,
-            "plot_paths": [str(p) for p in self.plot_paths], "wall_time_s": self.wall_time_s,
+            "plot_paths": [str(p) for p in self.plot_paths], "wall_time_s": self.wall_time_s, "error": self.error,
         }
 
 
@@ -138,8 +139,9 @@ def check_scenario_reference(
     flags = provenance_flags(reference.meta, scenario, result.record)
     report = replace(report, provenance_flags=flags)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
+    error = result.record.stop_reason if result.record.status == "failed" else None
     return CheckResult(scenario.name, report, folder, run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started)
+                       time.perf_counter() - started, error)
 
 
 def check_against_csv(
@@ -171,7 +173,8 @@ def check_against_csv(
     reference = Reference(scenario.name, result.run_dir, reference_trace, meta)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
     return CheckResult(scenario.name, report, result.run_dir, result.run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started)
+                       time.perf_counter() - started,
+                       result.record.stop_reason if result.record.status == "failed" else None)
 
 
 def missing_reference_report(name: str, references_dir: Path | str) -> RegressionReport:

@@ -27,7 +27,7 @@ from sortie.runner.record.references import (
     read_reference,
 )
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
-from sortie.runner.studies.check import check_scenario_reference
+from sortie.runner.studies.check import CheckResult, check_scenario_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -185,15 +185,19 @@ def test_junit_lists_failing_signals_of_each_scenario(tmp_path):
     reference = read_reference(REFERENCES_DIR, "f18-elevator-pulse").trace
     bumped = reference.assign(**{"aero/alpha-deg": reference["aero/alpha-deg"] + 0.1})
     reports = [compare_traces(bumped, reference, scenario="bumped"), compare_traces(reference, reference, scenario="fine")]
-    root = ET.parse(check_cli.write_junit(reports, tmp_path / "junit.xml")).getroot()
+    results = [CheckResult(r.scenario, r, tmp_path, None, None, (), 1.5) for r in reports]
+    root = ET.parse(check_cli.write_junit(results, tmp_path / "junit.xml")).getroot()
     cases = {case.get("name"): case for case in root.iter("testcase")}
     assert set(cases) == {"bumped", "fine"} and root.get("failures") == "1"
     assert cases["bumped"].find("failure").get("message") == "failing signals: aero/alpha-deg"
     assert cases["fine"].find("failure") is None
 
 
-def test_nothing_to_check_is_bad_input(tmp_path):
-    assert cli("--references", str(tmp_path / "empty")) == 2
+def test_nothing_to_check_is_bad_input(tmp_path, capsys):
+    from sortie.runner.cli import main
+
+    assert main(["check", "--references", str(tmp_path / "empty")]) == 2
+    assert "sortie check: error: no references in" in capsys.readouterr().err
 
 
 def test_csv_history_from_another_tool(store, tmp_path):

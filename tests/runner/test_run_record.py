@@ -42,7 +42,7 @@ def test_round_trip_keeps_every_field_in_order(tmp_path):
     data = read_run_record(tmp_path)
     assert data == record.to_dict()
     assert list(data) == [
-        "scenario_name", "scenario_path", "scenario", "scenario_text", "aircraft", "aircraft_file",
+        "format_version", "scenario_name", "scenario_path", "scenario", "scenario_text", "aircraft", "aircraft_file",
         "provenance", "status", "stop_reason",
         "end_time_s", "wall_time_s", "trim", "events", "notes", "field_performance", "stores",
     ]
@@ -54,7 +54,7 @@ def test_round_trip_keeps_every_field_in_order(tmp_path):
     assert data["provenance"] == {"scenario_hash": "0f1e", "model_hash": "a1b2", "jsbsim_version": "1.3.0",
                                   "sortie_version": "0.1.0", "created_utc": "2025-01-02T03:04:05+00:00"}
     assert data["status"] == "stopped" and data["end_time_s"] == 12.34
-    assert path.read_text().startswith('{\n  "scenario_name": "elevator-doublet",')
+    assert path.read_text().startswith('{\n  "format_version": 1,\n  "scenario_name": "elevator-doublet",')
 
 
 def test_write_is_atomic_and_leaves_no_temporary_file(tmp_path, monkeypatch):
