@@ -78,9 +78,12 @@ def resolve_aircraft(name: str) -> AircraftModel:
     )
 
 
-def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, load: bool = True) -> jsbsim.FGFDMExec:
+def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, load: bool = True,
+               network_input: bool = False) -> jsbsim.FGFDMExec:
     """A JSBSim instance for the aircraft, output files off, stepping at ``rate_hz`` [Hz].
 
+    A model's ``<input port=...>`` sockets (the stock 737 has two) are not opened unless
+    ``network_input``: :func:`close_network_input` before the initial conditions run.
     With ``load=False`` the paths are set but the model is not loaded (a script loads it).
     """
     model = resolve_aircraft(aircraft) if isinstance(aircraft, str) else aircraft
@@ -94,8 +97,15 @@ def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, 
     if not fdm.load_model(model.name):
         raise ModelError(f"{model.xml_path}: JSBSim could not load this model")
     fdm.disable_output()
+    if not network_input:
+        close_network_input(fdm)
     fdm.set_dt(1.0 / rate_hz)
     return fdm
+
+
+def close_network_input(fdm: jsbsim.FGFDMExec) -> None:
+    """Keep a loaded model's input sockets closed: JSBSim opens them when the initial conditions first run."""
+    fdm.disable_input()
 
 
 INTEGRATOR_PROPERTIES = {

@@ -1,6 +1,7 @@
 """Run JSBSim ``<runscript>`` files through sortie: the same run directory as a scenario's.
 
-The script is executed by JSBSim itself (its events, conditions and trim commands); sortie
+The script is executed by JSBSim itself (its events, conditions and trim commands, and the trim
+its initialization file requests, run after the initial conditions as JSBSim's own runner does); sortie
 logs the default signals at the log rate, writes the trace and run record as it goes, and
 keeps them on any exit, as for a scenario.
 """
@@ -14,17 +15,18 @@ from pathlib import Path
 
 import jsbsim
 
-from sortie.errors import ScenarioError
+from sortie.errors import ScenarioError, TrimError
 from sortie.runner.flight.fdm import (
     AircraftModel,
     captured_native_output,
+    close_network_input,
     create_fdm,
     resolve_aircraft,
 )
 from sortie.runner.flight.interrupts import check_interrupt
 from sortie.runner.flight.loop import catalogue_of, default_signals
 from sortie.runner.record.run_directory import new_run_record
-from sortie.runner.record.run_record import RunRecord
+from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter
 
 DEFAULT_LOG_RATE_HZ = 40.0
@@ -132,6 +134,7 @@ def prepare_script(
         try:
             with captured_native_output() as jsbsim_words:  # event notifications go to run.json
                 fdm.run_ic()
+                trim_as_requested(fdm, record)
                 frame = 0
                 while True:
                     if frame % log_every == 0:
@@ -140,6 +143,9 @@ def prepare_script(
                         writer.append(row)
                         check_interrupt()
                     if not fdm.run():
+                        # JSBSim's outputs run in the last frame too (the script ended or was terminated)
+                        if (frame + 1) % log_every == 0:
+                            writer.append([fdm.get_sim_time(), *(r() for r in read)])
                         break
                     frame += 1
                     if on_progress is not None and frame % progress_every == 0:
@@ -154,6 +160,24 @@ def prepare_script(
 
 
 
+def trim_as_requested(fdm: jsbsim.FGFDMExec, record: RunRecord) -> None:
+    """Trim as the initialization file asks (``<trim>``), as JSBSim's own script runner does after ``run_ic``.
+
+    Raises
+    ------
+    TrimError
+        JSBSim's trimmer did not converge; the run fails with it, as JSBSim's runner stops.
+    """
+    mode = fdm.get_ic().trim_requested()
+    if mode == jsbsim.TrimMode.NONE:
+        return
+    try:
+        jsbsim.FGTrim(fdm, mode).do_trim()
+    except jsbsim.TrimFailureError as exc:
+        raise TrimError(f"the initialization file's {mode.name.lower()} trim failed: {exc}") from None
+    record.events.append(EventRecord("trim", fdm.get_sim_time(), f"{mode.name.lower()} (initialization file)"))
+
+
 def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
     model = resolve_aircraft(info.aircraft)
     fdm = create_fdm(model, 1.0 / info.dt_s, load=False)
@@ -164,5 +188,6 @@ def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
     if not loaded:
         raise ScenarioError(f"{info.path}: JSBSim could not load the script")
     fdm.disable_output()  # the script's own output files are not sortie's run directory
+    close_network_input(fdm)  # nor do its model's input sockets open (nothing is asked to listen)
     return fdm, model
 

@@ -40,18 +40,63 @@ def jsbsim_own_trace(script, signals, rate_hz, out_dir):
     return pd.read_csv(out_dir / "reference.csv")
 
 
-@pytest.mark.parametrize("name", ["c1722.xml", "rudder_kick.xml"])
+# Every <runscript> in the jsbsim package's scripts/ is compared with JSBSim's own runner, except:
+NOT_SCRIPTS = {"kml_output.xml", "plotfile.xml", "unitconversions.xml"}  # output directives and a plot set
+TOO_LONG = {"Short_S23_4.xml": "over 90 s here (the others run in under 30 s)"}
+DIFFERENT = {  # what differs, and why (each is checked to still differ: strict xfail)
+    "c172_cruise_8K.xml": "the script resets the simulation to fly again; JSBSim's runner starts a new output file "
+                          "at each reset (reference_0.csv, ...), sortie keeps one trace across the resets",
+    "c172_elevation_test.xml": "the script resets the simulation; JSBSim's runner starts a new output file at each "
+                               "reset, sortie keeps one trace across the resets",
+    "737_cruise_steady_turn_linearize.xml": "JSBSim's runner also writes output rows while the script's "
+                                            "linearization perturbs the model (1152 rows at held times); sortie "
+                                            "logs the flown frames only",
+    "737_cruise_steady_turn_simplex.xml": "needs simulation/do_simplex_trim, which this JSBSim build lacks: "
+                                          "both runners stop at once",
+}
+# Scripts whose initialization file requests a trim: JSBSim's runner writes its first row during run_ic,
+# before that trim; sortie's first row is the trimmed state that is flown. Every later row is compared.
+TRIMMED_AT_START = {"B737_Runway.xml", "b737_runway_new.xml"}
+FAST_EQUALITY = ("c1722.xml", "rudder_kick.xml", "B737_Runway.xml")
+
+
+def script_cases():
+    for path in sorted(SCRIPTS.glob("*.xml")):
+        name = path.name
+        if name in NOT_SCRIPTS:
+            continue
+        marks = [] if name in FAST_EQUALITY else [pytest.mark.slow]
+        if name in TOO_LONG:
+            marks.append(pytest.mark.skip(reason=TOO_LONG[name]))
+        if name in DIFFERENT:
+            marks.append(pytest.mark.xfail(reason=DIFFERENT[name], strict=True))
+        yield pytest.param(name, marks=marks, id=name)
+
+
+def test_every_listed_script_exists_and_is_or_is_not_a_runscript():
+    names = {p.name for p in SCRIPTS.glob("*.xml")}
+    assert NOT_SCRIPTS | set(TOO_LONG) | set(DIFFERENT) | TRIMMED_AT_START | set(FAST_EQUALITY) <= names
+    for name in names:
+        assert (ET.parse(SCRIPTS / name).getroot().tag == "runscript") == (name not in NOT_SCRIPTS), name
+
+
+@pytest.mark.parametrize("name", list(script_cases()))
 def test_trace_equals_jsbsim_script_runner(tmp_path, name):
     script = SCRIPTS / name
-    result = run_script(script, tmp_path / "sortie", log_rate_hz=40.0, plot=False)
+    dt_s = load_script_info(script).dt_s
+    rate_hz = 1.0 / (max(1, round(1.0 / (40.0 * dt_s))) * dt_s)  # a whole number of steps: no rounding to differ
+    result = run_script(script, tmp_path / "sortie", log_rate_hz=rate_hz, plot=False)
     signals = [c for c in result.trace.columns if c != "time_s"]
-    reference = jsbsim_own_trace(script, signals, 40.0, tmp_path)
+    reference = jsbsim_own_trace(script, signals, rate_hz, tmp_path)
     assert len(reference) == len(result.trace)
+    first = 1 if name in TRIMMED_AT_START else 0
+    if first:
+        assert [e["name"] for e in json.loads((result.run_dir / "run.json").read_text())["events"]] == ["trim"]
     # JSBSim's CSV prints time with fewer digits than the values; the values are printed in full
     np.testing.assert_allclose(result.trace["time_s"], reference["Time"], atol=1e-6)
     for signal in signals:
-        np.testing.assert_array_equal(result.trace[signal].to_numpy(), reference[f"/fdm/jsbsim/{signal}"].to_numpy(),
-                                      err_msg=signal)
+        np.testing.assert_array_equal(result.trace[signal].to_numpy()[first:],
+                                      reference[f"/fdm/jsbsim/{signal}"].to_numpy()[first:], err_msg=signal)
 
 
 @pytest.mark.parametrize("name", SHORT_SCRIPTS)
