@@ -169,8 +169,24 @@ def _screenshot(viewer, view_id, timeout_s: float = 20.0) -> bytes:
             time.sleep(0.3)
 
 
+NO_RENDER_CONTEXT = "Failed to get render context"  # the viewer's panic where no Vulkan/GL adapter works
+
+
 @pytest.mark.skipif(not RERUN_EXE.is_file() and not os.environ.get("CI"), reason="rerun viewer not installed beside Python")
-def test_headless_viewer_renders_every_view(recorded, tmp_path):
+def test_headless_viewer_renders_every_view(recorded, tmp_path, capfd):
+    """Renders here; skips (outside CI only) where the viewer starts but gets no render context."""
+    try:
+        _render_every_view(recorded, tmp_path)
+    except ConnectionError as exc:  # the viewer panicked and the connection dropped: why?
+        err = capfd.readouterr().err
+        sys.stderr.write(err)
+        if NO_RENDER_CONTEXT in err and not os.environ.get("CI"):  # .ci/run installs mesa-vulkan-drivers
+            pytest.skip(f"no usable renderer: the headless Rerun viewer panicked {NO_RENDER_CONTEXT!r} "
+                        f"({type(exc).__name__}: {exc}); install a Vulkan driver (mesa-vulkan-drivers)")
+        raise
+
+
+def _render_every_view(recorded, tmp_path) -> None:
     import rerun.experimental as rex
 
     _, rrd = recorded
