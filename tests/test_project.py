@@ -62,6 +62,7 @@ def test_names_resolve_to_the_project_first_then_the_examples(tmp_path, monkeypa
         project.resolve_file("no-such", project.SWEEPS)
 
 
+@pytest.mark.jsbsim
 def test_validate_and_check_take_example_names_from_an_empty_directory(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv(project.PROJECT_ENV, raising=False)
     monkeypatch.chdir(tmp_path)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import psutil
+import pytest
 
 from sortie.runner.flight.fdm import JSBSIM_ROOT, create_fdm
 from sortie.runner.run import run_script
+
+pytestmark = pytest.mark.jsbsim
 
 
 def listening() -> list[tuple[int, str]]:

@@ -24,6 +24,8 @@ ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
 STEP = ROOT / "scenarios" / "f18-elevator-step.toml"
 
+pytestmark = pytest.mark.jsbsim  # most fly the pulse (the module's run is shared)
+
 
 @pytest.fixture(scope="module")
 def pulse_run(tmp_path_factory):

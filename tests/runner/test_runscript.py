@@ -80,6 +80,7 @@ def test_every_listed_script_exists_and_is_or_is_not_a_runscript():
         assert (ET.parse(SCRIPTS / name).getroot().tag == "runscript") == (name not in NOT_SCRIPTS), name
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", list(script_cases()))
 def test_trace_equals_jsbsim_script_runner(tmp_path, name):
     script = SCRIPTS / name
@@ -99,6 +100,7 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name):
                                       reference[f"/fdm/jsbsim/{signal}"].to_numpy()[first:], err_msg=signal)
 
 
+@pytest.mark.jsbsim
 @pytest.mark.parametrize("name", SHORT_SCRIPTS)
 def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
     result = run_script(SCRIPTS / name, tmp_path, plot=name == "c1722.xml")
@@ -110,6 +112,7 @@ def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
     assert not list(tmp_path.glob("*.csv"))  # the script's own output files are switched off
 
 
+@pytest.mark.jsbsim
 def test_cli_runs_and_validates_scripts(tmp_path, capsys):
     assert main(["validate", str(SCRIPTS / "c1722.xml")]) == EXIT_OK
     assert main(["run", str(SCRIPTS / "rudder_kick.xml"), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
