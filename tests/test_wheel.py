@@ -91,3 +91,70 @@ def test_the_installed_command_flies_the_pulse(installed, tmp_path):
     assert record["status"] == "completed"
     assert Path(record["aircraft_file"]).is_relative_to(target)  # the model shipped in the wheel
     assert not any(cwd.iterdir())
+
+
+@pytest.fixture(scope="module")
+def fresh_venv(installed, tmp_path_factory) -> Path:
+    """A new virtual environment with the wheel installed by pip; its ``bin/`` holds the ``sortie`` script.
+
+    The dependencies are this environment's, without network: a ``.pth`` file puts its
+    site-packages on the new one's path (a ``.pth`` line adds a folder, and no ``.pth`` file of that
+    folder runs, so this environment's editable sortie stays out). jsbsim is linked into the new
+    site-packages itself, as ``jsbsim.get_default_root_dir()`` looks for its data there.
+    """
+    wheel, _ = installed
+    venv = tmp_path_factory.mktemp("fresh") / "venv"
+    run(sys.executable, "-m", "venv", "--without-pip", venv, cwd=venv.parent)
+    (site_packages,) = (venv / "lib").glob("python3*/site-packages")
+    import jsbsim
+
+    ours = Path(jsbsim.__file__).parent.parent
+    (site_packages / "dependencies.pth").write_text(f"{ours}\n")
+    (site_packages / "jsbsim").symlink_to(ours / "jsbsim", target_is_directory=True)
+    run(sys.executable, "-m", "pip", "--python", venv / "bin" / "python", "install", "--no-deps", "--quiet", wheel,
+        cwd=venv.parent)
+    return venv
+
+
+def fresh_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "SORTIE_TEST_FDM_LOG", "SORTIE_PROJECT")}
+    return {**env, "PYTHONNOUSERSITE": "1"}
+
+
+def test_the_fresh_install_runs_checks_analyses_and_sweeps_from_an_empty_directory(fresh_venv, tmp_path):
+    sortie = fresh_venv / "bin" / "sortie"
+    python = fresh_venv / "bin" / "python"
+    cwd = tmp_path / "project"
+    cwd.mkdir()
+    env = fresh_env()
+    code = ("import json, sortie, jsbsim; from importlib.metadata import distribution as d; "
+            "print(json.dumps([sortie.__file__, sortie.__version__, jsbsim.get_default_root_dir(), "
+            "[e.value for e in d('sortie-flight').entry_points if e.group == 'pytest11']]))")
+    module, version, jsbsim_root, plugins = json.loads(run(python, "-c", code, cwd=cwd, env=env).stdout)
+    assert Path(module).is_relative_to(fresh_venv) and version == PYPROJECT["project"]["version"]
+    assert Path(jsbsim_root).is_dir() and plugins == ["sortie.runner.pytest_plugin"]
+    assert (Path(module).parent / "py.typed").is_file()
+    assert "f18-pulse-amplitude" in run(sortie, "examples", cwd=cwd, env=env).stdout
+
+    run(sortie, "run", "f18-elevator-pulse", "--quiet", cwd=cwd, env=env)  # a shipped example, by name
+    record = json.loads((cwd / "runs" / "f18-elevator-pulse" / "run.json").read_text())
+    assert record["status"] == "completed" and Path(record["aircraft_file"]).is_relative_to(fresh_venv)
+
+    run(sortie, "check", "--update", "f18-elevator-pulse", cwd=cwd, env=env)  # the project's references/
+    assert (cwd / "references" / "f18-elevator-pulse" / "trace.parquet").is_file()
+    checked = json.loads(run(sortie, "check", "f18-elevator-pulse", "--json", "--junit", "junit.xml",
+                             cwd=cwd, env=env).stdout)
+    assert [entry["report"]["passed"] for entry in checked] == [True] and (cwd / "junit.xml").is_file()
+
+    modes = json.loads(run(sortie, "modes", "runs/f18-elevator-pulse", "--json", cwd=cwd, env=env).stdout)
+    assert modes["linearized"] is not None and modes["estimates"]
+
+    swept = json.loads(run(sortie, "sweep", "f18-pulse-amplitude", "--workers", "2", "--no-plot", "--json",
+                           cwd=cwd, env=env, timeout=600).stdout)
+    assert swept and (cwd / "runs" / "f18-pulse-amplitude" / "results.parquet").is_file()
+
+    (cwd / "test_pulse.py").write_text("def test_pulse(scenario_regression):\n"
+                                       "    assert scenario_regression.check('f18-elevator-pulse').passed\n")
+    tested = run(python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_pulse.py", cwd=cwd, env=env)
+    assert "1 passed" in tested.stdout  # the fixture, from the pytest11 entry point: no -p, no import
+    assert sorted(p.name for p in cwd.iterdir()) == ["junit.xml", "references", "runs", "test_pulse.py"]
