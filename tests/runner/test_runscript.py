@@ -82,7 +82,8 @@ def test_every_listed_script_exists_and_is_or_is_not_a_runscript():
 
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("name", list(script_cases()))
-def test_trace_equals_jsbsim_script_runner(tmp_path, name):
+def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a script's linearization writes its file (737_lin.sce) where JSBSim runs
     script = SCRIPTS / name
     dt_s = load_script_info(script).dt_s
     rate_hz = 1.0 / (max(1, round(1.0 / (40.0 * dt_s))) * dt_s)  # a whole number of steps: no rounding to differ
