@@ -33,6 +33,7 @@ from sortie.runner.cli import (
     validate,
     view,
 )
+from sortie.runner.cli.json_output import ArgumentParser as JsonArgumentParser
 from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE
 
@@ -42,8 +43,10 @@ COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``sortie`` command line; returns the exit status."""
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    JsonArgumentParser.json_requested = "--json" in arguments
     parser = _parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(arguments)
     as_json = getattr(args, "json", False)
     try:
         with json_only_stdout() if as_json else contextlib.nullcontext():
@@ -61,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _parser() -> argparse.ArgumentParser:
     from sortie import __version__
 
-    parser = argparse.ArgumentParser(prog="sortie", description="Flight scenario runner on JSBSim.")
+    parser = JsonArgumentParser(prog="sortie", description="Flight scenario runner on JSBSim.")
     parser.add_argument("--version", action="version", version=f"sortie {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:

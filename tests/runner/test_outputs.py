@@ -143,6 +143,10 @@ def test_json_is_all_stdout_holds_on_success_and_on_failure(tmp_path):
     (entry,) = json.loads(done.stdout)
     assert entry["scenario"] == "f18-elevator-pulse" and entry["report"]["passed"] and entry["error"] is None
     assert "f18-elevator-pulse" in done.stderr and " pass " in done.stderr  # the progress line went there
+    usage = sortie_command("trim", "f18", "--json", cwd=tmp_path)  # a usage error is a JSON failure too
+    assert usage.returncode == 2 and json.loads(usage.stdout) == {
+        "command": "trim", "ok": False, "error_type": "UsageError", "exit_status": 2,
+        "error": "sortie trim: the following arguments are required: --mach, --altitude-ft"}
     bad = sortie_command("check", "no-such-scenario", "--json", cwd=tmp_path)
     assert bad.returncode == 2 and json.loads(bad.stdout)[0]["error"].startswith("no-such-scenario: neither a file")
 
