@@ -7,6 +7,7 @@ when it runs (``tests/test_architecture.py`` checks it).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 
@@ -21,6 +22,7 @@ from sortie.errors import (
 from sortie.runner.cli import (
     build_aircraft,
     check,
+    examples,
     linear,
     linearize,
     modes,
@@ -32,46 +34,60 @@ from sortie.runner.cli import (
     validate,
     view,
 )
+from sortie.runner.cli.json_output import ArgumentParser as JsonArgumentParser
+from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
-                   view)
+                   view, examples)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``sortie`` command line; returns the exit status.
 
     The one place user-facing errors are made (docs/errors.md): whatever reaches here becomes one
-    line ``sortie COMMAND: error: ...`` on stderr -- exit 2 for bad input (an invalid file, name,
-    value, or an output that cannot be written), 1 for a run or check that failed, 130 for Ctrl-C --
-    never a traceback, unless ``--debug`` asks for one.
+    line ``sortie COMMAND: error: ...`` on stderr (and, under ``--json``, a failure document on
+    stdout) -- exit 2 for bad input (an invalid file, name, value, or an output that cannot be
+    written), 1 for a run or check that failed, 130 for Ctrl-C -- never a traceback, unless
+    ``--debug`` asks for one.
     """
-    argv = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in argv
-    command = "sortie"
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in arguments
+    arguments = [a for a in arguments if a != "--debug"]
+    JsonArgumentParser.json_requested = "--json" in arguments
+    command, as_json = "", False
     try:
         parser = _parser()
-        args = parser.parse_args([a for a in argv if a != "--debug"])
-        command = f"sortie {args.command}"
-        return args.handler(args)
-    except KeyboardInterrupt:
+        args = parser.parse_args(arguments)
+        command, as_json = args.command, getattr(args, "json", False)
+        with json_only_stdout() if as_json else contextlib.nullcontext():
+            return args.handler(args)
+    except KeyboardInterrupt as exc:
         if debug:
             raise
-        print(f"{command}: interrupted (Ctrl-C); what was written so far is kept", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _report(command, exc, "interrupted (Ctrl-C); what was written so far is kept", EXIT_INTERRUPTED, as_json)
     except SortieError as exc:
         if debug:
             raise
-        print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT if isinstance(exc, BAD_INPUT_ERRORS) else EXIT_FAILURE
+        status = EXIT_BAD_INPUT if isinstance(exc, BAD_INPUT_ERRORS) else EXIT_FAILURE
+        return _report(command, exc, f"error: {one_line(exc)}", status, as_json)
     except (OSError, ValueError, RecursionError, MemoryError) as exc:  # an input or output the checks let through
         if debug:
             raise
-        print(f"{command}: error: {one_line(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _report(command, exc, f"error: {one_line(exc)}", EXIT_BAD_INPUT, as_json)
 
 
 BAD_INPUT_ERRORS = (AnalysisError, ModelError, ScenarioError, SweepError, OutputError)
+
+
+def _report(command: str, exc: BaseException, line: str, status: int, as_json: bool) -> int:
+    """Print the one line (and the ``--json`` failure document); returns ``status``."""
+    print(f"sortie {command}: {line}" if command else f"sortie: {line}", file=sys.stderr)
+    if as_json:
+        from sortie.io import to_json
+
+        print(to_json(failure_document(command, line.removeprefix("error: "), status, type(exc).__name__)), end="")
+    return status
 
 
 def one_line(exc: BaseException) -> str:
@@ -91,12 +107,17 @@ def one_line(exc: BaseException) -> str:
     return " ".join(text.split()) if "\n" in text else text
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    """argparse with the project's rule: a usage error is one line (control characters shown escaped), exit 2."""
+class _OneLineParser(JsonArgumentParser):
+    """argparse with the project's rule: a usage error is one line (control characters escaped, no
+    usage block), exit 2; under ``--json`` also the failure document (the base class)."""
 
     def error(self, message: str):
         message = message.replace("\r", "\\r").replace("\n", "\\n").replace("\0", "\\0")
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        super().error(f"{message} (see {self.prog} --help)")
+
+    def print_usage(self, file=None):
+        if file is not sys.stderr:  # argparse's error() prints the usage block to stderr first
+            super().print_usage(file)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -12,7 +12,8 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 def add_commands(subparsers) -> None:
     run = subparsers.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
-    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml) or JSBSim <runscript> files (.xml)")
+    run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml), JSBSim <runscript> files (.xml), or names of scenarios in "
+                          "scenarios/ or the shipped examples (`sortie examples`)")
     run.add_argument("--out", type=OUTPUT_DIR, default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.add_argument("--live", action="store_true",
@@ -27,8 +28,9 @@ def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.markup import escape
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
 
+    from sortie.project import resolve_file
+    from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.run import check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
@@ -57,7 +59,8 @@ def _run(args: argparse.Namespace) -> int:
             for index in range(len(args.files)):
                 check_port_free(args.port + index)
     jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
-    for path in args.files:
+    for item in args.files:
+        path = resolve_file(item)
         if is_jsbsim_script(path):
             if rerun:
                 print(f"sortie run: error: {path}: --live and --rrd need a scenario file, not a JSBSim script",
@@ -85,25 +88,20 @@ def _run(args: argparse.Namespace) -> int:
 
             results.append(run(report))
             progress.remove_task(task)
-    table = Table(title="sortie run")
-    for column in ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"):
-        table.add_column(escape(column), overflow="fold")  # text, not rich markup: "[s]" stays
-    for result in results:
-        record = result.record
-        table.add_row(*map(escape, (record.scenario_name, record.status, record.stop_reason or "",
-                                    f"{record.end_time_s:.2f}", f"{record.wall_time_s:.2f}", str(result.run_dir))))
-    Console(quiet=args.quiet).print(table)
+    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
+                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
+                  f"{r.record.wall_time_s:.2f}", str(r.run_dir)) for r in results], quiet=args.quiet)
     for result in results:  # the figures a take-off or landing scenario reports
         if result.record.field_performance:
             from sortie.runner.studies.field_performance import summary_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}",
-                                            markup=False, highlight=False)
+            if not args.quiet:
+                print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
         for entry in result.record.stores:  # and a bomb drop's
             from sortie.runner.flight.stores import summary_line as store_line
 
-            Console(quiet=args.quiet).print(f"{result.record.scenario_name}: {store_line(entry)}", markup=False,
-                                            highlight=False)
+            if not args.quiet:
+                print(f"{result.record.scenario_name}: {store_line(entry)}")
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if args.quiet:  # the table is hidden, the reason a run failed is not
         for result in failed:
