@@ -113,7 +113,7 @@ class _OneLineParser(JsonArgumentParser):
 
     def error(self, message: str):
         message = message.replace("\r", "\\r").replace("\n", "\\n").replace("\0", "\\0")
-        super().error(f"{message} (see {self.prog} --help)")
+        super().error(message)
 
     def print_usage(self, file=None):
         if file is not sys.stderr:  # argparse's error() prints the usage block to stderr first
