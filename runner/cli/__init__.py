@@ -65,7 +65,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         if debug:
             raise
-        return _report(command, exc, "interrupted (Ctrl-C); what was written so far is kept", EXIT_INTERRUPTED, as_json)
+        said = f": {one_line(exc)}" if str(exc) else " (Ctrl-C); what was written so far is kept"
+        return _report(command, exc, f"interrupted{said}", EXIT_INTERRUPTED, as_json)
     except SortieError as exc:
         if debug:
             raise

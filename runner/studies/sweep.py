@@ -24,9 +24,11 @@ import math
 import multiprocessing
 import os
 import re
+import signal
+import threading
 import time
 import tomllib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -797,12 +799,20 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
 
     provenance = Provenance.capture(sweep.sweep_hash(), resolve_aircraft(sweep.base["scenario"]["aircraft"]).file_hash())
     started = time.perf_counter()
-    if dask_address is not None:
-        rows = _run_on_dask(cases, sweep_dir, dask_address, progress)
-    else:
-        workers = workers or os.cpu_count() or 1
-        executor = f"local processes ({workers})"
-        rows = _run_on_processes(cases, sweep_dir, workers, progress)
+    rows: list[dict[str, Any]] = []  # filled as cases end, so an interrupted sweep keeps them
+    interrupted = False
+    try:
+        with _sigterm_as_interrupt():
+            if dask_address is not None:
+                _run_on_dask(cases, sweep_dir, dask_address, progress, rows)
+            else:
+                workers = workers or os.cpu_count() or 1
+                executor = f"local processes ({workers})"
+                _run_on_processes(cases, sweep_dir, workers, progress, rows)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: write what was flown, the rest as interrupted
+        interrupted = True
+        done = {row["case"] for row in rows}
+        rows += [_interrupted_row(case, sweep_dir) for case in cases if case["index"] not in done]
     table = sweep_table(rows, sweep.columns(), sweep)
     results_path = sweep_dir / RESULTS_FILE
     import pyarrow as pa
@@ -817,6 +827,10 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
         scaling = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
     record = _sweep_record(sweep, table, executor, provenance, wall_time_s, summary_plot, scaling)
     write_json(sweep_dir / SWEEP_RECORD_FILE, record)
+    if interrupted:
+        finished = int((table["status"] != "interrupted").sum())
+        raise KeyboardInterrupt(f"sweep {sweep.name} interrupted after {finished} of {len(cases)} cases; "
+                                f"{results_path} holds every case (the rest as 'interrupted')")
     return SweepResult(table=table, out_dir=sweep_dir, results_path=results_path, record=record)
 
 
@@ -833,6 +847,31 @@ def sweep_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], sweep
     for column in ("name", "status", "stop_reason", "error", "run_dir"):
         table[column] = table[column].astype(object).where(table[column].notna(), None)
     return table
+
+
+def _interrupted_row(case: Mapping[str, Any], sweep_dir: Path) -> dict[str, Any]:
+    """The row of a case the sweep's interruption left unfinished (its run, if it started, keeps its trace)."""
+    row = _error_row(case, KeyboardInterrupt("the sweep was interrupted"), sweep_dir)
+    if row["status"] == "error":
+        row["status"], row["stop_reason"] = "interrupted", "sweep interrupted"
+    return row
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends the sweep as Ctrl-C does (main thread only; elsewhere the default stays)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _error_row(case: Mapping[str, Any], exc: BaseException, sweep_dir: Path | None = None) -> dict[str, Any]:
@@ -859,8 +898,7 @@ def _pool_context():
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
-def _run_on_processes(cases, sweep_dir: Path, workers: int, progress) -> list[dict]:
-    rows = []
+def _run_on_processes(cases, sweep_dir: Path, workers: int, progress, rows: list[dict]) -> None:
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
         futures = {pool.submit(run_case, case, str(sweep_dir)): case for case in cases}
         try:
@@ -876,7 +914,6 @@ def _run_on_processes(cases, sweep_dir: Path, workers: int, progress) -> list[di
             for future in futures:
                 future.cancel()
             raise
-    return rows
 
 
 DASK_CONNECT_TIMEOUT_S = 10.0  # how long a Dask scheduler has to answer before the sweep gives up
@@ -908,7 +945,7 @@ def connect_dask(address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S):
     return client
 
 
-def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
+def _run_on_dask(cases, sweep_dir: Path, address, progress, rows: list[dict]) -> None:
     from distributed import Client, as_completed
 
     own_client = not isinstance(address, Client) or getattr(address, "_sortie_owned", False)
@@ -917,7 +954,6 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
         token = hashlib.sha256(f"{sweep_dir}{time.time_ns()}".encode()).hexdigest()[:8]
         futures = {client.submit(run_case, case, str(sweep_dir), pure=False,
                                  key=f"sortie-sweep-{case['name']}-{token}"): case for case in cases}
-        rows = []
         for future in as_completed(list(futures), loop=client.loop):
             try:
                 row = future.result()
@@ -927,7 +963,6 @@ def _run_on_dask(cases, sweep_dir: Path, address, progress) -> list[dict]:
             if progress:
                 progress(len(rows), len(cases), row)
             future.release()
-        return rows
     finally:
         if own_client:
             client.close()

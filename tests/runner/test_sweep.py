@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import json
+import signal
+import subprocess
+import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -275,3 +280,29 @@ def test_plot_one_and_two_parameters(tmp_path):
     assert plot_sweep_summary(scattered, ["a", "b"], ["r"], "scatter", tmp_path / "s.png").is_file()
     assert plot_sweep_summary(grid, ["a", "b", "r"], ["r"], "three", tmp_path / "3.png") is None
     assert plot_sweep_summary(grid, ["a"], ["status"], "text only", tmp_path / "t.png") is None
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_sweep_writes_the_cases_it_has(tmp_path, signum):
+    """Nothing lost: the cases flown before Ctrl-C (or SIGTERM) are in results.parquet, the rest marked."""
+    text = (ROOT / "sweeps" / "f18-pulse-amplitude.toml").read_text(encoding="utf-8")
+    sweep_path = tmp_path / "pulses.toml"
+    sweep_path.write_text(text.replace("../scenarios/", f"{(ROOT / 'scenarios').as_posix()}/"), encoding="utf-8")
+    out = tmp_path / "runs"
+    process = subprocess.Popen([sys.executable, "-m", "sortie", "sweep", str(sweep_path), "--out", str(out),
+                                "--workers", "1", "--quiet", "--no-plot"], stderr=subprocess.PIPE, text=True)
+    second = out / "f18-pulse-amplitude" / "cases" / "f18-pulse-amplitude-0001" / "run.json"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not second.is_file():  # one worker: case 0 has returned its row
+        time.sleep(0.05)
+    time.sleep(0.5)  # for the sweep to take that row in
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr and "results.parquet holds every case" in stderr
+    table = pd.read_parquet(out / "f18-pulse-amplitude" / "results.parquet")
+    assert len(table) == 9 and table.loc[0, "status"] == "completed"
+    assert (table["status"] == "interrupted").any()  # nine 200-s pulses take longer than one
+    record = json.loads((out / "f18-pulse-amplitude" / "sweep.json").read_text())
+    assert record["cases"] == 9
