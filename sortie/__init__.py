@@ -20,7 +20,6 @@ raises on purpose is a :class:`SortieError`.
 from __future__ import annotations
 
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from sortie.errors import (
@@ -33,11 +32,6 @@ from sortie.errors import (
     SweepError,
     TrimError,
 )
-
-try:
-    __version__ = version("sortie-flight")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0+unknown"
 
 # public name -> the module that defines it
 _API = {
@@ -78,6 +72,15 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # looked up when asked: importing sortie stays a few milliseconds
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("sortie-flight")
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            value = "0+unknown"
+        globals()[name] = value
+        return value
     if name in _API:
         value = getattr(import_module(_API[name]), name)
         globals()[name] = value  # imported once

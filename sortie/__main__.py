@@ -2,10 +2,6 @@
 
 import sys
 
-try:
-    from sortie.runner.cli import main
-except KeyboardInterrupt:  # Ctrl-C while the command line itself is still importing
-    print("sortie: interrupted (Ctrl-C)", file=sys.stderr)
-    sys.exit(130)
+from sortie.launch import main
 
 sys.exit(main())

@@ -90,7 +90,7 @@ def test_the_distribution_is_sortie_flight_with_the_plugin_and_the_command():
     assert sortie.__version__ == dist.version != "0+unknown"
     points = {(e.group, e.name): e.value for e in dist.entry_points}
     assert points[("pytest11", "sortie")] == "sortie.runner.pytest_plugin"
-    assert points[("console_scripts", "sortie")] == "sortie.runner.cli:main"
+    assert points[("console_scripts", "sortie")] == "sortie.launch:main"
     assert dist.metadata["License-Expression"] == "LGPL-2.1-or-later"
     assert (ROOT / "LICENSE").read_text().lstrip().startswith("GNU LESSER GENERAL PUBLIC LICENSE\n                       Version 2.1")
     assert (ROOT / "sortie" / "py.typed").is_file()

@@ -1,0 +1,14 @@
+"""The ``sortie`` console script and ``python -m sortie``: Ctrl-C while the command line is still
+importing ends with one line and exit 130, as it does during a command."""
+
+import sys
+
+
+def main() -> int:
+    """Import the command line, then run it; returns the exit status."""
+    try:
+        from sortie.runner.cli import main as run_command_line
+    except KeyboardInterrupt:
+        print("sortie: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
+    return run_command_line()
