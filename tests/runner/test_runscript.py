@@ -84,6 +84,10 @@ def test_every_listed_script_exists_and_is_or_is_not_a_runscript():
 @pytest.mark.parametrize("name", list(script_cases()))
 def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
     monkeypatch.chdir(tmp_path)  # a script's linearization writes its file (737_lin.sce) where JSBSim runs
+    # weather-balloon.xml declares <run end="600000"> (72 M steps) and stops by its own events: sortie's
+    # step and sample limits refuse that unless raised, which this comparison does on purpose
+    monkeypatch.setenv("SORTIE_MAX_STEPS", "1e8")
+    monkeypatch.setenv("SORTIE_MAX_LOG_SAMPLES", "1e8")
     script = SCRIPTS / name
     dt_s = load_script_info(script).dt_s
     rate_hz = 1.0 / (max(1, round(1.0 / (40.0 * dt_s))) * dt_s)  # a whole number of steps: no rounding to differ
