@@ -42,10 +42,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from sortie.analysis.linear_plots import save_figure
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.errors import AnalysisError
 from sortie.io import jsonable
 from sortie.trace import TIME_COLUMN
@@ -670,8 +668,7 @@ def plot_scaling(x, y, expected_exponent: float, x_label: str, y_label: str, tit
     keep = ~(np.isnan(x) | np.isnan(y))
     x, y = x[keep], y[keep]
     expected_exponent = float(expected_exponent)
-    figure = Figure(figsize=(6.4, 4.8), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((6.4, 4.8))
     ax = figure.subplots()
     line_x = np.geomspace(x.min(), x.max(), 100)
     spread = f" ± {fit.exponent_std:.3f}" if math.isfinite(fit.exponent_std) else ""

@@ -16,9 +16,8 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.analysis.lab_exercises import (
     B747Result,
     ServoResult,
@@ -31,28 +30,8 @@ from sortie.analysis.transfer_functions import (
     RootLocus,
     TimeResponse,
 )
-from sortie.io import atomic_write
 
-_DPI = 100
 _GRID = {"linewidth": 0.4, "alpha": 0.5}
-
-
-def _new_figure(size_in: tuple[float, float]) -> Figure:
-    figure = Figure(figsize=size_in, dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def save_figure(figure: Figure, path: Path | str) -> Path:
-    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_write(path) as file:
-            figure.savefig(file, format="png", dpi=_DPI)
-    finally:
-        figure.clear()
-    return path
 
 
 def _s_plane(ax: Axes) -> None:
@@ -70,7 +49,7 @@ def _complex_xy(values) -> tuple[np.ndarray, np.ndarray]:
 
 def plot_pole_zero_map(result: PoleZeroMap, path: Path | str, title: str = "pole-zero map") -> Path:
     """Poles (×) and zeros (○) in the s-plane."""
-    figure = _new_figure((7.0, 6.0))
+    figure = new_figure((7.0, 6.0))
     ax = figure.add_subplot()
     _s_plane(ax)
     if result.poles:
@@ -85,7 +64,7 @@ def plot_pole_zero_map(result: PoleZeroMap, path: Path | str, title: str = "pole
 def plot_quartic_modes(result: LongitudinalModes | LateralModes, path: Path | str) -> Path:
     """The quartic's roots, coloured and labelled by mode; a zoomed panel when the modes' scales
     differ by more than a factor 20 (the phugoid next to the short period)."""
-    figure = _new_figure((12.0, 5.5))
+    figure = new_figure((12.0, 5.5))
     modes = result.modes
     scales = [max(abs(r) for r in (m.roots if hasattr(m, "roots") else (m.root,))) for m in modes]
     zoom = min(scales) * 20 < max(scales)
@@ -120,7 +99,7 @@ def _mode_label(mode) -> str:
 def plot_root_locus(result: RootLocus, path: Path | str, title: str = "root locus") -> Path:
     """Branches of the closed-loop poles over the gain, open-loop poles (×) and zeros (○), and
     the imaginary-axis crossings."""
-    figure = _new_figure((7.5, 6.5))
+    figure = new_figure((7.5, 6.5))
     ax = figure.add_subplot()
     _s_plane(ax)
     for branch in range(result.loci.shape[1]):
@@ -182,7 +161,7 @@ def draw_bode(mag_ax: Axes, phase_ax: Axes, result: FrequencyResponse) -> None:
 
 def plot_bode(result: FrequencyResponse, path: Path | str, title: str = "Bode plot") -> Path:
     """Bode magnitude and phase with gain and phase margins annotated."""
-    figure = _new_figure((9.0, 7.5))
+    figure = new_figure((9.0, 7.5))
     mag_ax = figure.add_subplot(2, 1, 1)
     phase_ax = figure.add_subplot(2, 1, 2, sharex=mag_ax)
     draw_bode(mag_ax, phase_ax, result)
@@ -196,7 +175,7 @@ def plot_bode(result: FrequencyResponse, path: Path | str, title: str = "Bode pl
 def plot_time_responses(responses: Sequence[tuple[str, TimeResponse]], path: Path | str, title: str,
                         ylabel: str = "output [unit per unit input]") -> Path:
     """Overlay of time responses, each ``(label, response)``, peaks marked."""
-    figure = _new_figure((9.0, 5.5))
+    figure = new_figure((9.0, 5.5))
     ax = figure.add_subplot()
     _draw_responses(ax, responses)
     ax.set_title(title)
@@ -219,7 +198,7 @@ def _draw_responses(ax: Axes, responses: Sequence[tuple[str, TimeResponse]]) -> 
 
 def plot_spring_mass_damper(result: SpringMassDamperResult, path: Path | str) -> Path:
     """Free, step and ramp responses of the spring-mass-damper, one panel each."""
-    figure = _new_figure((9.0, 9.0))
+    figure = new_figure((9.0, 9.0))
     panels = (
         ("free response, x(0) = %g m, ẋ(0) = 0" % result.initial_displacement, result.free, None),
         ("step response, F = 1 N", result.step, np.full_like(result.time, result.step_steady_state)),
@@ -242,7 +221,7 @@ def plot_spring_mass_damper(result: SpringMassDamperResult, path: Path | str) ->
 
 def plot_servo(result: ServoResult, bode: FrequencyResponse, path: Path | str) -> Path:
     """Closed-loop step response with its step-info figures, and the open-loop Bode plot."""
-    figure = _new_figure((10.0, 10.0))
+    figure = new_figure((10.0, 10.0))
     step_ax = figure.add_subplot(3, 1, 1)
     step_ax.plot(result.step.time, result.step.output, linewidth=1.2, label="shaft angle signal c(t)")
     step_ax.axhline(1.0, color="0.4", linestyle="--", linewidth=0.8, label="reference r = 1")
@@ -270,7 +249,7 @@ def plot_servo(result: ServoResult, bode: FrequencyResponse, path: Path | str) -
 def plot_b747(result: B747Result, path: Path | str) -> Path:
     """The four B747 cases: rows u/δe and θ/δe, columns impulse, ideal doublet (the manual's),
     finite doublet; both static margins overlaid."""
-    figure = _new_figure((16.0, 9.0))
+    figure = new_figure((16.0, 9.0))
     inputs = (("impulse", "impulse"), ("ideal-doublet", "ideal doublet (impulse of s·G, manual)"),
               ("doublet", f"doublet ±1 rad, {result.doublet_width:g} s + {result.doublet_width:g} s"))
     outputs = (("u", "u [speed unit of the manual per rad]"), ("theta", "θ [rad per rad]"))

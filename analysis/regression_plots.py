@@ -8,17 +8,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from sortie.analysis.linear_plots import save_figure
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.analysis.regression import AlignedSignal
 
 
 def plot_signal_regression(aligned: AlignedSignal, path: Path | str, title: str = "") -> Path:
     """Overlay (reference and obtained) and difference with the tolerance band, as one PNG."""
-    figure = Figure(figsize=(9.0, 6.0), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((9.0, 6.0))
     top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     top.plot(aligned.time_s, aligned.reference, color="0.3", linewidth=1.6, label="reference")
     top.plot(aligned.time_s, aligned.obtained, color="tab:red", linewidth=0.9, linestyle="--", label="obtained")

@@ -11,10 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from sortie.analysis.linear_plots import save_figure
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.errors import AnalysisError
 
 
@@ -80,8 +78,7 @@ def trim_alpha_deg(curves: pd.DataFrame) -> dict[float, float | None]:
 
 def plot_static_margin_study(curves: pd.DataFrame, table: pd.DataFrame, neutral: NeutralPoint, path: Path) -> Path:
     """One figure: Cm, CL and CD against alpha per CG, and the modes against static margin."""
-    figure = Figure(figsize=(14, 9), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((14, 9))
     axes = figure.subplots(2, 3)
     crossings = trim_alpha_deg(curves)
     for shift, group in curves.groupby("cg_shift_in"):

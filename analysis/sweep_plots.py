@@ -12,12 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from sortie.analysis.linear_plots import save_figure
+from sortie.analysis.figures import new_figure, save_figure
 
-_DPI = 100
 _GRID = {"linewidth": 0.4, "alpha": 0.5}
 _PANEL_IN = (4.0, 3.0)
 _MAX_COLUMNS = 3
@@ -53,8 +50,7 @@ def plot_sweep_summary(table: pd.DataFrame, parameters: Sequence[str], results: 
         return None
     columns = min(_MAX_COLUMNS, len(numeric))
     rows = -(-len(numeric) // columns)
-    figure = Figure(figsize=(_PANEL_IN[0] * columns, _PANEL_IN[1] * rows + 0.4), dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((_PANEL_IN[0] * columns, _PANEL_IN[1] * rows + 0.4))
     axes = figure.subplots(rows, columns, squeeze=False)
     for ax, result in zip(axes.flat, numeric):
         if len(parameters) == 1:

@@ -49,7 +49,7 @@ def _fmt(value) -> str:
 
 
 def _steady_roll(args: argparse.Namespace) -> int:
-    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.figures import save_figure
     from sortie.analysis.roll_coupling import AXES, plot_root_locus
     from sortie.runner.scenario.parse import load_scenario
     from sortie.runner.studies.steady_roll import reference_from_scenario, steady_roll_study
@@ -85,7 +85,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
 
 
 def _roll_continuation(args: argparse.Namespace) -> int:
-    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.figures import save_figure
     from sortie.analysis.roll_coupling import plot_branch
     from sortie.runner.studies.steady_roll import roll_continuation_study
 
@@ -116,7 +116,7 @@ def _roll_continuation(args: argparse.Namespace) -> int:
 
 def _bifurcation_example(args: argparse.Namespace) -> int:
     from sortie.analysis.continuation import cubic_fold_c2, trace_cubic_example
-    from sortie.analysis.linear_plots import save_figure
+    from sortie.analysis.figures import save_figure
     from sortie.analysis.roll_coupling import plot_branch
 
     branch = trace_cubic_example(args.c1)

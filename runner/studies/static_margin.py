@@ -31,7 +31,7 @@ from sortie.analysis.static_margin import (
 )
 from sortie.errors import AnalysisError, SweepError
 from sortie.examples import examples_dir
-from sortie.io import jsonable, write_json
+from sortie.io import jsonable, write_json, write_text
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario, trim_scenario
 from sortie.runner.scenario.parse import parse_scenario
@@ -176,7 +176,7 @@ def run_static_margin_study(out_dir: Path | str = "runs/static-margin", static_m
     plot_path = plot_static_margin_study(curves, table, neutral, out_dir / "static-margin.png")
     study = StaticMarginStudy(curves=curves, neutral_point=neutral, table=table, plot_path=plot_path, sweep=flown)
     write_json(out_dir / "static-margin.json", study)
-    curves.to_csv(out_dir / "coefficient-curves.csv", index=False)
+    write_text(out_dir / "coefficient-curves.csv", curves.to_csv(index=False))
     return study
 
 

@@ -14,12 +14,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import blended_transform_factory
 
-from sortie.io import atomic_write
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.runner.viz.ground_track import (
     AIRSPEED_FPS,
     EAST_M,
@@ -31,7 +30,6 @@ from sortie.runner.viz.ground_track import (
 from sortie.trace import TIME_COLUMN, find_signal, signal_columns
 
 _FIGURE_SIZE_IN = (16.0, 12.0)
-_DPI = 100
 
 # Signals are quantities of sortie.trace, drawn in the unit shown: the surfaces in degrees (on the
 # controls panel, with the throttle command on a second axis).
@@ -78,18 +76,13 @@ def plot_run(trace: pd.DataFrame, title: str, path: Path, events: Sequence[tuple
     ValueError
         ``trace`` has no time column.
     """
-    path = Path(path)
-    # A figure not registered with pyplot: no backend switch, no global state, nothing to leak.
-    figure = Figure(figsize=_FIGURE_SIZE_IN, dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure(_FIGURE_SIZE_IN)
     try:
         _draw_run(figure, trace, title, events)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_write(path) as file:
-            figure.savefig(file, format="png", dpi=_DPI)
-    finally:
+    except BaseException:
         figure.clear()
-    return path
+        raise
+    return save_figure(figure, path)
 
 
 def _draw_run(figure: Figure, trace: pd.DataFrame, title: str, events: Sequence[tuple[str, float]]) -> dict[str, Axes]:

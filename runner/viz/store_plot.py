@@ -8,11 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from sortie.analysis.ballistics import vacuum_trajectory
-from sortie.io import atomic_write
+from sortie.analysis.figures import new_figure, save_figure
 from sortie.runner.flight.stores import FT
 from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.trace_writer import read_trace
@@ -38,8 +36,7 @@ def plot_stores(run_dir: Path, carrier_trace: pd.DataFrame, stores: Sequence[dic
         Figure title.
     """
     run_dir = Path(run_dir)
-    figure = Figure(figsize=(12.0, 6.0), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure((12.0, 6.0))
     ax = figure.add_subplot()
     try:
         if {_NORTH_M, _EAST_M, "position/h-agl-ft"} <= set(carrier_trace.columns):
@@ -55,12 +52,10 @@ def plot_stores(run_dir: Path, carrier_trace: pd.DataFrame, stores: Sequence[dic
         ax.set_ylim(low, high + 0.25 * (high - low))  # room for the figures above the carrier
         ax.legend(loc="upper right")
         ax.text(0.01, 0.98, "\n".join(notes), transform=ax.transAxes, fontsize=9, va="top", family="monospace")
-        path = run_dir / STORES_PLOT
-        with atomic_write(path) as file:
-            figure.savefig(file, format="png")
-    finally:
+    except BaseException:
         figure.clear()
-    return path
+        raise
+    return save_figure(figure, run_dir / STORES_PLOT)
 
 
 def _draw_store(ax, run_dir: Path, entry: dict) -> str:
