@@ -51,6 +51,9 @@ from sortie.runner.scenario.pilot_models import (
 )
 from sortie.units import FT
 
+# times 1/FT rather than divided by FT: the last bit the landing references were flown with
+_FT_PER_M = 1.0 / FT
+
 
 def _clip(value: float, low: float, high: float) -> float:
     return low if value < low else high if value > high else value
@@ -162,8 +165,7 @@ class ActiveController:
         if self.phase == "flare":
             hdot_cmd = -(wheel_ft / self.tau_s + g["touchdown_sink_fps"])
         else:
-            # times 1/FT rather than divided by FT: the last bit the landing references were flown with
-            path_ft = (g["aim_distance_m"] - read[4]()) * (1.0 / FT) * slope
+            path_ft = (g["aim_distance_m"] - read[4]()) * _FT_PER_M * slope
             hdot_cmd = -path_sink_fps + g["height_gain"] * (path_ft - wheel_ft)
         # the sink-rate integral is held while the elevator is saturated
         return self.theta0 + self.sink.output(hdot_cmd - read[1](), 0.0, dt, hold=self.pitch.saturated)
