@@ -17,20 +17,22 @@ from sortie.io import atomic_write
 DPI = 100
 
 
-def new_figure(size_in: tuple[float, float]) -> Figure:
-    """A constrained-layout figure of ``size_in`` (width, height) [in] at :data:`DPI`."""
-    figure = Figure(figsize=size_in, dpi=DPI, layout="constrained")
+def new_figure(size_in: tuple[float, float], layout: str | None = "constrained") -> Figure:
+    """A figure of ``size_in`` (width, height) [in] at :data:`DPI`, constrained-layout unless
+    ``layout`` is None (the caller places its axes: much faster to draw with many panels)."""
+    figure = Figure(figsize=size_in, dpi=DPI, layout=layout)
     FigureCanvasAgg(figure)
     return figure
 
 
 def save_figure(figure: Figure, path: Path | str) -> Path:
-    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`), then clear it."""
+    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`).
+
+    The figure is not cleared afterwards: it belongs to no pyplot registry, so it is freed with
+    its last reference, and ``Figure.clear`` rebuilt every axis's ticks (0.1-0.3 s for the run plot).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_write(path) as file:
-            figure.savefig(file, format="png", dpi=DPI)
-    finally:
-        figure.clear()
+    with atomic_write(path) as file:
+        figure.savefig(file, format="png", dpi=DPI)
     return path

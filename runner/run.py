@@ -34,15 +34,10 @@ from sortie.runner.record.run_lock import own_run_directory
 from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.link import validate_properties
 from sortie.runner.scenario.model import Scenario
-from sortie.runner.studies.field_performance import (
-    FieldPerformanceFailure,
-    check_field_performance,
-    field_signals,
-    report_field_performance,
-)
-from sortie.runner.viz.plots import plot_run
-from sortie.runner.viz.store_plot import plot_stores
 from sortie.units import FT
+
+# Field performance, the plots and pandas are imported where they are used: a run without a plot
+# (``--no-plot``) and without field figures loads neither matplotlib nor pandas.
 
 
 def check_scenario(scenario: Scenario) -> None:
@@ -60,6 +55,8 @@ def check_scenario(scenario: Scenario) -> None:
     surface_maps_of(model, scenario)
     plan_stores(scenario, model)
     if scenario.field_performance is not None:
+        from sortie.runner.studies.field_performance import check_field_performance
+
         check_field_performance(scenario, model)
 
 
@@ -100,6 +97,8 @@ def run_scenario(
     check_overrides(model, scenario, catalogue)
     signals = logged_signals(scenario, catalogue)
     if scenario.field_performance is not None:
+        from sortie.runner.studies.field_performance import check_field_performance, field_signals
+
         check_field_performance(scenario, model)
         signals = tuple(dict.fromkeys(signals + field_signals(model)))
     surface_maps = surface_maps_of(model, scenario)
@@ -118,6 +117,8 @@ def run_scenario(
         if plot:
             _plot(result, f"{scenario.name} ({model.name})")
             if store_plans:
+                from sortie.runner.viz.store_plot import plot_stores
+
                 plot_stores(result.run_dir, result.trace, record.stores, f"{scenario.name} ({model.name})")
         if scenario.field_performance is not None:
             _report_field_performance(scenario, model, result, fdm["metrics/Sw-sqft"] * FT**2)
@@ -129,6 +130,8 @@ def run_scenario(
 def _report_field_performance(scenario: Scenario, model: AircraftModel, result: RunResult,
                               wing_area_m2: float) -> None:
     """Add the take-off or landing figures to the run's record (or why they could not be had)."""
+    from sortie.runner.studies.field_performance import FieldPerformanceFailure, report_field_performance
+
     record = result.record
     try:
         record.field_performance = report_field_performance(scenario, model, result.trace, record, wing_area_m2)
@@ -165,4 +168,9 @@ def run_script(
 
 
 def _plot(result: RunResult, title: str) -> None:
-    plot_run(result.trace, title, result.run_dir / "plot.png", [(e.name, e.time_s) for e in result.record.events])
+    """``plot.png`` from the trace file, read a column at a time (a long run is never in memory whole)."""
+    from sortie.runner.record.trace_writer import TRACE_FILE, TraceColumns
+    from sortie.runner.viz.plots import plot_run
+
+    with TraceColumns(result.run_dir / TRACE_FILE) as trace:
+        plot_run(trace, title, result.run_dir / "plot.png", [(e.name, e.time_s) for e in result.record.events])

@@ -4,12 +4,22 @@ A project is a folder holding ``scenarios/``, ``sweeps/`` and ``references/``: t
 directory, or the folder named by the environment variable ``SORTIE_PROJECT``. Commands that take
 ``--scenarios`` or ``--references`` look there only. A name that is not a file is looked up in the
 project's folder first, then among the examples shipped with sortie (:func:`example_files`).
+
+A project may hold a settings file, ``sortie.toml``, with the defaults of its commands
+(:func:`project_settings`); a command-line option overrides them::
+
+    [run]
+    plot = false     # sortie run: no plot.png unless --plot (default true)
+
+    [sweep]
+    plot = false     # sortie sweep: no summary plot unless --plot (default true)
 """
 
 from __future__ import annotations
 
 import os
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 from sortie.errors import ScenarioError, SweepError
@@ -19,12 +29,47 @@ PROJECT_ENV = "SORTIE_PROJECT"
 SCENARIOS = "scenarios"
 SWEEPS = "sweeps"
 REFERENCES = "references"
+SETTINGS_FILE = "sortie.toml"
 _TABLES = {SCENARIOS: "scenario", SWEEPS: "sweep"}  # the table whose `name` names a file of that kind
 
 
 def project_dir() -> Path:
     """The project folder: ``$SORTIE_PROJECT`` when set, else the working directory."""
     return Path(os.environ.get(PROJECT_ENV) or ".")
+
+
+@dataclass(frozen=True)
+class ProjectSettings:
+    """A project's command defaults (``sortie.toml``)."""
+
+    run_plot: bool = True  # sortie run draws plot.png
+    sweep_plot: bool = True  # sortie sweep draws its summary plot
+
+    def to_dict(self) -> dict[str, dict[str, bool]]:
+        return {"run": {"plot": self.run_plot}, "sweep": {"plot": self.sweep_plot}}
+
+
+def project_settings() -> ProjectSettings:
+    """The project's ``sortie.toml`` (all defaults when there is none).
+
+    Raises
+    ------
+    ScenarioError
+        The file is not TOML, has an unknown table or key, or a value of the wrong type.
+    """
+    from sortie.schema import Reader, read_toml
+
+    path = project_dir() / SETTINGS_FILE
+    if not path.is_file():
+        return ProjectSettings()
+    _, data = read_toml(path, ScenarioError, "project settings file")
+    reader = Reader(str(path), ScenarioError)
+    reader.table(data, "", {"run": False, "sweep": False}, "the project settings file")
+    plots = {}
+    for command in ("run", "sweep"):
+        table = reader.table(data.get(command, {}), command, {"plot": False}, f"[{command}]")
+        plots[command] = reader.boolean(table, "plot", command, True)
+    return ProjectSettings(run_plot=plots["run"], sweep_plot=plots["sweep"])
 
 
 def references_dir() -> Path:

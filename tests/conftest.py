@@ -143,7 +143,8 @@ def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
 class FlownScenarios:
     """The shipped scenarios, each flown on first request as ``sortie run`` flies it (with plots).
 
-    ``flown_scenario(name)`` returns the run's ``RunResult`` with a copy of its trace and record;
+    ``flown_scenario(name)`` returns the run's ``RunResult`` with a copy of its record (and of its
+    trace, read afresh when asked for);
     its ``run_dir`` is shared by the whole session and must not be written to (checked after every
     test that uses it). ``flown_scenario(name, copy_to=folder)`` copies the run directory to
     ``folder/<name>`` first, for a test that writes into it (``modes.json``, for instance).
@@ -163,7 +164,8 @@ class FlownScenarios:
         if copy_to is not None:
             run_dir = Path(copy_to) / name
             shutil.copytree(result.run_dir, run_dir)
-        return replace(result, run_dir=run_dir, record=copy.deepcopy(result.record), trace=result.trace.copy())
+        # the trace is read from run_dir when asked for: each copy reads its own
+        return replace(result, run_dir=run_dir, record=copy.deepcopy(result.record))
 
     def _fly(self, name: str):
         from sortie.runner.run import run_scenario

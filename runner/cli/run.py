@@ -16,6 +16,9 @@ def add_commands(subparsers) -> None:
                           "scenarios/ or the shipped examples (`sortie examples`)")
     run.add_argument("--out", type=OUTPUT_DIR, default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
+    run.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
+                     help="draw plot.png in each run directory (default: [run] plot in the project's sortie.toml, "
+                          "else yes); --no-plot saves about 0.5 s a run")
     run.add_argument("--live", action="store_true",
                      help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
     run.add_argument("--rrd", type=OUTPUT_PATH, metavar="PATH", default=None,
@@ -29,13 +32,14 @@ def _run(args: argparse.Namespace) -> int:
     from rich.markup import escape
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from sortie.project import resolve_file
+    from sortie.project import project_settings, resolve_file
     from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.run import check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
 
     rerun = args.live or args.rrd is not None
+    plot = project_settings().run_plot if args.plot is None else args.plot
     sinks = []
 
     def sink_for(name: str):  # made when the run starts: a fresh recording per run
@@ -67,12 +71,12 @@ def _run(args: argparse.Namespace) -> int:
                       file=sys.stderr)
                 return EXIT_BAD_INPUT
             info = check_script(path)
-            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report)))
+            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report, plot=plot)))
         else:
             scenario = load_scenario(path)
             check_scenario(scenario)
             jobs.append((scenario.name, scenario.duration_s,
-                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report,
+                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report, plot=plot,
                                                                         sink=sink_for(scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
     results = []

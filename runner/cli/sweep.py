@@ -25,7 +25,8 @@ def add_commands(subparsers) -> None:
     where.add_argument("--dask", default=None, metavar="ADDRESS",
                        help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
                             "on a file system the workers share")
-    sweep.add_argument("--no-plot", action="store_true", help="skip the summary plot")
+    sweep.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
+                       help="draw the summary plot (default: [sweep] plot in the project's sortie.toml, else yes)")
     sweep.add_argument("--fail-on-error", action="store_true",
                        help="exit with status 1 when any case failed (default: failed cases are rows in the table)")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar or summary")
@@ -44,10 +45,11 @@ def _sweep(args: argparse.Namespace) -> int:
         TimeRemainingColumn,
     )
 
-    from sortie.project import SWEEPS, resolve_file
+    from sortie.project import SWEEPS, project_settings, resolve_file
     from sortie.runner.studies.sweep import load_sweep, run_sweep
 
     sweep = load_sweep(resolve_file(args.file, SWEEPS))
+    plot = project_settings().sweep_plot if args.plot is None else args.plot
     quiet = args.quiet or args.json
     console = Console(stderr=True, quiet=quiet)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),
@@ -58,7 +60,7 @@ def _sweep(args: argparse.Namespace) -> int:
             progress.update(task, completed=done, last=f"{row['name']}: {row['status']}")
 
         result = run_sweep(sweep, args.out, workers=args.workers, dask_address=args.dask, progress=report,
-                           plot=not args.no_plot)
+                           plot=plot)
     failed = result.failed
     if args.json:
         print(to_json(result.to_dict()), end="")

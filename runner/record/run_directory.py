@@ -7,9 +7,9 @@ import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from sortie.io import make_dir
 from sortie.provenance import Provenance, text_hash
@@ -19,15 +19,27 @@ from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.runner.record.trace_writer import TraceWriter, read_trace
 from sortie.trace import TIME_COLUMN
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 @dataclass(frozen=True)
 class RunResult:
-    """What a finished (or stopped) run left in its directory."""
+    """What a finished (or stopped) run left in its directory.
+
+    The trace is read from the run directory when first asked for (``trace``), so a run whose
+    caller does not look at it (``sortie run --no-plot``, a long run plotted column by column)
+    never holds it in memory whole.
+    """
 
     run_dir: Path
     record: RunRecord
-    trace: pd.DataFrame
     baseline: RunResult | None = None  # the companion run without inputs (scenario baseline_run), in baseline/
+
+    @cached_property
+    def trace(self) -> pd.DataFrame:
+        """The run's trace (:func:`~sortie.runner.record.trace_writer.read_trace`), read once."""
+        return read_trace(self.run_dir)
 
 
 def new_run_record(name: str, source_path: Path | None, source_text: str, source: dict,
@@ -103,8 +115,7 @@ def record_run(
         record.write(run_dir)
         if sink is not None:
             _close_sink(sink, tee, record)
-    trace = read_trace(run_dir)
-    return RunResult(run_dir=run_dir, record=record, trace=trace)
+    return RunResult(run_dir=run_dir, record=record)
 
 
 class _SinkTee:

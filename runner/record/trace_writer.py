@@ -18,15 +18,18 @@ import shutil
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sortie.errors import AnalysisError
 from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir, read_parquet
 from sortie.trace import TIME_COLUMN, column_metadata
+
+if TYPE_CHECKING:  # pandas is loaded only to read a trace back: a run that does not look at it never pays for it
+    import pandas as pd
 
 TRACE_FILE = "trace.parquet"
 PARTS_DIR = "trace.parts"
@@ -131,7 +134,9 @@ class TraceWriter:
         if self._buffer is None or self._n == 0:
             return
         columns = np.array(self._buffer, dtype=np.float64).reshape(self._n, self._ncols).T.copy()
-        table = pa.Table.from_arrays([pa.array(values) for values in columns], schema=self._schema)
+        # from_buffers wraps the arrays as they are (pa.array would import pandas to look for a Series)
+        table = pa.Table.from_arrays([pa.Array.from_buffers(pa.float64(), self._n, [None, pa.py_buffer(values)])
+                                      for values in columns], schema=self._schema)
         part_path = self._parts_dir / f"part-{self._parts + 1:06d}.parquet"
         with atomic_write(part_path) as file:
             pq.write_table(table, file, **PARQUET_OPTIONS)
@@ -216,8 +221,60 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
     return check_trace(trace, str(parts_dir))
 
 
+class TraceColumns:
+    """A run's ``trace.parquet`` read one column at a time, never whole: ``columns`` and
+    ``trace[name]`` (a read-only float64 array), as a DataFrame's columns are looked up.
+
+    What the run plot reads, so that plotting a long run holds a few columns in memory, not the
+    trace (and loads no pandas). Use it as a context manager (it keeps the file open).
+
+    Raises
+    ------
+    AnalysisError
+        The file is not readable Parquet; the message names it.
+    """
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        try:
+            self._file = pq.ParquetFile(self.path)
+        except (pa.ArrowException, OSError) as exc:
+            raise AnalysisError(f"{self.path}: not readable Parquet ({exc}); expected a trace written by sortie") from None
+        self.columns = list(self._file.schema_arrow.names)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise KeyError(name)
+        column = self._file.read(columns=[name]).column(0)
+        parts = [_float_values(chunk) for chunk in column.chunks]
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate(parts) if parts else np.empty(0)
+
+    def __len__(self) -> int:
+        return self._file.metadata.num_rows
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> TraceColumns:
+        return self
+
+    def __exit__(self, exc_type, exc, traceback) -> None:
+        self.close()
+
+
+def _float_values(chunk: pa.Array) -> np.ndarray:
+    """A float64 Arrow array's values without a copy (``to_numpy`` would import pandas)."""
+    if chunk.null_count or chunk.type != pa.float64():
+        return np.asarray(chunk.cast(pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False))
+    return np.frombuffer(chunk.buffers()[1], dtype=np.float64, count=len(chunk), offset=chunk.offset * 8)
+
+
 def check_trace(trace: pd.DataFrame, source: str) -> pd.DataFrame:
     """``trace`` when it is one: the time column first, every column numbers; raises AnalysisError naming ``source``."""
+    import pandas as pd
+
     columns = list(trace.columns)
     if not columns or columns[0] != TIME_COLUMN:
         first = repr(columns[0]) if columns else "no column"
