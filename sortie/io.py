@@ -1,8 +1,12 @@
 """One IO toolkit: atomic writes that honour the umask, one JSON policy, the Parquet options.
 
 Every file sortie writes appears under its final name only once it is whole: the data goes to a
-hidden temporary file in the same folder, which is fsynced, given the permissions an ordinary
-``open`` would give under the process's umask, renamed over the target, and the folder fsynced.
+hidden temporary file in the same folder, which is given the permissions an ordinary ``open``
+would give under the process's umask and renamed over the target. A durable write (the default)
+also fsyncs the file before the rename and the folder after it, so the file survives a crash of
+the machine; without it (``durable=False``, what a run writes while it flies) the file still
+survives the death of the process, since the kernel holds what was written (docs/architecture.md,
+"Durability", has the measurements).
 
 JSON policy (one for every file and every ``--json``): strict JSON, so NaN and ±infinity are
 written as ``null``; numeric mapping keys become strings (as ``json.dumps`` makes them); NumPy scalars and arrays become numbers and lists, tuples lists, paths and
@@ -34,10 +38,11 @@ ARCHIVE_PARQUET_OPTIONS: Mapping[str, Any] = {"compression": "zstd", "compressio
 
 
 @contextlib.contextmanager
-def atomic_write(path: Path | str) -> Iterator[BinaryIO]:
+def atomic_write(path: Path | str, durable: bool = True) -> Iterator[BinaryIO]:
     """Open a binary file that appears at ``path`` only once the ``with`` block has written it.
 
-    If the block raises, the temporary file is removed and ``path`` is left as it was.
+    If the block raises, the temporary file is removed and ``path`` is left as it was. With
+    ``durable`` the file and its folder are fsynced (on disk even if the machine crashes).
     """
     path = Path(path)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -46,30 +51,32 @@ def atomic_write(path: Path | str) -> Iterator[BinaryIO]:
             yield file
             file.flush()
             os.fchmod(file.fileno(), 0o666 & ~current_umask())  # mkstemp makes 0600
-            os.fsync(file.fileno())
+            if durable:
+                os.fsync(file.fileno())
         os.replace(temporary, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
-    fsync_dir(path.parent)
+    if durable:
+        fsync_dir(path.parent)
 
 
-def write_bytes(path: Path | str, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path."""
-    with atomic_write(path) as file:
+def write_bytes(path: Path | str, data: bytes, durable: bool = True) -> Path:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_write`); returns the path."""
+    with atomic_write(path, durable) as file:
         file.write(data)
     return Path(path)
 
 
-def write_text(path: Path | str, text: str) -> Path:
+def write_text(path: Path | str, text: str, durable: bool = True) -> Path:
     """Write ``text`` as UTF-8 to ``path`` atomically; returns the path."""
-    return write_bytes(path, text.encode("utf-8"))
+    return write_bytes(path, text.encode("utf-8"), durable)
 
 
-def write_json(path: Path | str, value: Any) -> Path:
+def write_json(path: Path | str, value: Any, durable: bool = True) -> Path:
     """Write ``value`` as JSON (:func:`to_json`) to ``path`` atomically; returns the path."""
-    return write_text(path, to_json(value))
+    return write_text(path, to_json(value), durable)
 
 
 def to_json(value: Any) -> str:
@@ -143,6 +150,16 @@ def current_umask() -> int:
     mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but nothing here races it)
     os.umask(mask)
     return mask
+
+
+def fsync_file(path: Path | str) -> None:
+    """Make a file written without ``durable`` durable after all (fsync it, then its folder)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    fsync_dir(Path(path).parent)
 
 
 def fsync_dir(path: Path | str) -> None:

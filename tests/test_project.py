@@ -94,3 +94,53 @@ def test_the_distribution_is_sortie_flight_with_the_plugin_and_the_command():
     assert dist.metadata["License-Expression"] == "LGPL-2.1-or-later"
     assert (ROOT / "LICENSE").read_text().lstrip().startswith("GNU LESSER GENERAL PUBLIC LICENSE\n                       Version 2.1")
     assert (ROOT / "sortie" / "py.typed").is_file()
+
+
+def test_the_settings_file_gives_the_plot_defaults(tmp_path, monkeypatch):
+    from sortie.project import ProjectSettings, project_settings
+
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))
+    assert project_settings() == ProjectSettings(run_plot=True, sweep_plot=True)  # no file: defaults
+    (tmp_path / "sortie.toml").write_text("[sweep]\nplot = false\n")
+    assert project_settings() == ProjectSettings(run_plot=True, sweep_plot=False)
+    (tmp_path / "sortie.toml").write_text("[run]\nplot = false\n[sweep]\nplot = true\n")
+    assert project_settings().to_dict() == {"run": {"plot": False}, "sweep": {"plot": True}}
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[run]\nplots = false\n", r"run\.plots: unknown key 'plots'.*did you mean 'plot'"),
+    ("[run]\nplot = 0\n", r"run\.plot: value 0 is not a boolean; expected true or false"),
+    ("[walk]\nplot = false\n", r"walk: unknown key 'walk'"),
+    ("[run\n", r"not valid TOML"),
+], ids=["unknown key", "not a boolean", "unknown table", "not TOML"])
+def test_a_bad_settings_file_is_one_line_naming_file_and_key(tmp_path, monkeypatch, capsys, text, message):
+    from sortie.project import project_settings
+
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))
+    (tmp_path / "sortie.toml").write_text(text)
+    with pytest.raises(ScenarioError, match=message):
+        project_settings()
+    assert main(["sweep", "f18-pulse-amplitude", "--out", str(tmp_path)]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and str(tmp_path / "sortie.toml") in error
+
+
+def test_sweep_takes_its_plot_default_from_the_settings_file(tmp_path, monkeypatch):
+    import sortie.runner.studies.sweep as sweep_module
+
+    asked = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_run_sweep(sweep, out, **options):
+        asked.append(options["plot"])
+        raise Stop
+
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))
+    monkeypatch.setattr(sweep_module, "run_sweep", fake_run_sweep)
+    (tmp_path / "sortie.toml").write_text("[sweep]\nplot = false\n")
+    for options in ([], ["--plot"], ["--no-plot"]):
+        with pytest.raises(Stop):
+            main(["sweep", "f18-pulse-amplitude", "--out", str(tmp_path), "--quiet", *options])
+    assert asked == [False, True, False]

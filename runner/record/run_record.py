@@ -88,13 +88,15 @@ class RunRecord:
         typed = {"provenance": self.provenance.to_dict(), "field_performance": self.field_performance}
         return jsonable({"format_version": RUN_RECORD_FORMAT} | asdict(self) | typed, "run record")
 
-    def write(self, run_dir: Path) -> Path:
-        """Write ``run_dir/run.json`` atomically (temporary file, fsync, rename).
+    def write(self, run_dir: Path, durable: bool = False) -> Path:
+        """Write ``run_dir/run.json`` atomically (temporary file, rename: whole after a kill).
 
         Parameters
         ----------
         run_dir
             The run's folder; created if missing.
+        durable
+            Also fsync it (the run's last record: on disk after a crash of the machine too).
 
         Returns
         -------
@@ -103,7 +105,7 @@ class RunRecord:
         """
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
-        return write_json(run_dir / RUN_RECORD_FILE, self.to_dict())
+        return write_json(run_dir / RUN_RECORD_FILE, self.to_dict(), durable)
 
 
 def read_run_record(run_dir: Path) -> dict:

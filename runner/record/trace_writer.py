@@ -1,9 +1,12 @@
 """Write a run's trace incrementally, so that a killed run keeps every chunk it flushed.
 
 Rows go into an in-memory buffer; a full buffer becomes one Parquet chunk file in
-``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``. Every file
-is written under a temporary name in its final folder, fsynced and then renamed, so a file under
-a final name is always whole.
+``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``, one chunk
+at a time (never the whole trace in memory). Every file is written under a temporary name in its
+final folder and then renamed, so a file under a final name is always whole, and a killed
+process leaves every chunk it wrote readable; only the merged trace is fsynced (the chunks need
+not be: the kernel keeps what a killed process wrote, and fsyncing each cost more than
+the merge; docs/architecture.md, "Durability").
 
 The files describe themselves (``pyarrow.parquet.read_schema``): each column's field metadata
 holds its ``unit`` and ``description`` (:func:`sortie.trace.column_metadata`), and the schema's
@@ -25,7 +28,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sortie.errors import AnalysisError
-from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir, read_parquet
+from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir, fsync_file, read_parquet
 from sortie.trace import TIME_COLUMN, column_metadata
 
 if TYPE_CHECKING:  # pandas is loaded only to read a trace back: a run that does not look at it never pays for it
@@ -138,7 +141,7 @@ class TraceWriter:
         table = pa.Table.from_arrays([pa.Array.from_buffers(pa.float64(), self._n, [None, pa.py_buffer(values)])
                                       for values in columns], schema=self._schema)
         part_path = self._parts_dir / f"part-{self._parts + 1:06d}.parquet"
-        with atomic_write(part_path) as file:
+        with atomic_write(part_path, durable=False) as file:
             pq.write_table(table, file, **PARQUET_OPTIONS)
         self._parts += 1
         self._rows_flushed += self._n
@@ -160,6 +163,7 @@ class TraceWriter:
         parts = _complete_parts(self._parts_dir)
         if len(parts) == 1:  # a whole file already: it becomes the trace as it is
             os.replace(parts[0], self._trace_path)
+            fsync_file(self._trace_path)
         else:
             with atomic_write(self._trace_path) as file:
                 with pq.ParquetWriter(file, self._schema, **PARQUET_OPTIONS) as writer:

@@ -157,3 +157,54 @@ def test_the_ground_track_is_signed_from_the_direction_of_flight():
                           "position/distance-from-start-lon-mt": np.abs(east)})
     signed_north, signed_east = signed_ground_track_m(trace, time_s)
     assert np.allclose(signed_north, north) and np.allclose(signed_east, east)
+
+
+def test_decimation_keeps_every_peak_and_gap():
+    from sortie.runner.viz.decimation import MAX_POINTS, envelope_indices
+
+    rng = np.random.default_rng(3)
+    bin_size = 750  # samples a bin: the signal is cut into MAX_POINTS // 3 bins of equal size
+    values = np.cumsum(rng.normal(size=(MAX_POINTS // 3) * bin_size))
+    values[654_321] += 1e3  # a one-sample spike
+    values[123_456:123_460] = np.nan  # a gap
+    kept = envelope_indices(values)
+    assert kept.size <= MAX_POINTS + 2 and np.all(np.diff(kept) > 0)
+    assert kept[0] == 0 and kept[-1] == values.size - 1
+    assert 654_321 in kept and np.isnan(values[kept]).any()
+    # every bin of the kept samples spans what the full line spans there
+    for start in range(0, values.size, 40 * bin_size):
+        window = slice(start, start + 40 * bin_size)
+        inside = kept[(kept >= start) & (kept < start + 40 * bin_size)]
+        assert np.nanmax(values[inside]) == np.nanmax(values[window])
+        assert np.nanmin(values[inside]) == np.nanmin(values[window])
+    np.testing.assert_array_equal(envelope_indices(values[:MAX_POINTS]), np.arange(MAX_POINTS))  # short: whole
+
+
+def test_a_long_trace_is_drawn_decimated_with_its_extremes(tmp_path):
+    trace = full_trace(100_001)
+    trace.loc[12_345, "velocities/q-rad_sec"] = 1.0  # a one-sample spike of 57.3 deg/s
+    axes = _draw_run(Figure(), trace, "long", [])
+    full = {"q": np.degrees(trace["velocities/q-rad_sec"]), "alpha": trace["aero/alpha-deg"], "mach": trace["velocities/mach"]}
+    for key in ("q", "alpha", "mach"):
+        line = axes[key].lines[0]
+        assert len(line.get_ydata()) < 5000, key
+        drawn = line.get_ydata()
+        assert drawn.max() == full[key].max() and drawn.min() == full[key].min(), key
+    assert axes["q"].lines[0].get_ydata().max() == pytest.approx(np.degrees(1.0))
+    assert len(axes["track"].lines[0].get_xdata()) < 10_000
+
+
+def test_the_plot_reads_a_trace_file_column_by_column(tmp_path):
+    from sortie.runner.record.trace_writer import TraceColumns, TraceWriter
+
+    trace = full_trace(2001)
+    writer = TraceWriter(tmp_path / "run", list(trace.columns))
+    for row in trace.to_numpy():
+        writer.append(row)
+    path = writer.close()
+    with TraceColumns(path) as columns:
+        from_file = _draw_run(Figure(), columns, "file", [])
+    in_memory = _draw_run(Figure(), trace, "memory", [])
+    for key in in_memory:
+        for drawn, expected in zip(from_file[key].lines, in_memory[key].lines, strict=True):
+            np.testing.assert_array_equal(drawn.get_xydata(), expected.get_xydata())

@@ -96,6 +96,26 @@ def test_sigterm_leaves_trace_and_record(tmp_path):
     assert len(trace) > 2500 and trace["time_s"].iloc[-1] == pytest.approx(record["end_time_s"], abs=0.05)
 
 
+def test_a_killed_run_leaves_every_file_it_wrote_readable(tmp_path):
+    # SIGKILL: no handler, no finaliser. What the kernel was given survives without fsync.
+    slow = tmp_path / "long.toml"
+    slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
+    process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path),
+                                "--quiet", "--no-plot"])
+    run_dir = tmp_path / "f18-elevator-pulse"
+    parts = run_dir / "trace.parts"
+    deadline = time.time() + 60
+    while len(list(parts.glob("part-*.parquet")) if parts.is_dir() else []) < 2 and time.time() < deadline:
+        time.sleep(0.05)
+    process.kill()
+    process.wait(timeout=60)
+    record = json.loads((run_dir / "run.json").read_text())
+    assert record["status"] == "running" and record["events"][0]["name"] == "trim"  # the last record written
+    trace = read_trace(run_dir)  # every chunk under its final name is whole
+    assert len(trace) >= 2 and np.all(np.diff(trace["time_s"]) > 0)
+    assert trace["time_s"].iloc[0] == 0.0
+
+
 def test_cli_run_and_validate(tmp_path, capsys):
     assert main(["validate", str(PULSE)]) == EXIT_OK
     assert main(["run", str(PULSE), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
@@ -230,3 +250,41 @@ properties = { "ic/terrain-elevation-ft" = 0.0 }
     # alpha off the model's table)
     lenient = run_scenario(parse_scenario(text + "\n[stop]\nmax_touchdown_sink_fps = 80.0\n"), tmp_path, plot=False)
     assert lenient.record.stop_reason.startswith("alpha out of range")
+
+
+def short_pulse(tmp_path) -> Path:
+    path = tmp_path / "short.toml"
+    path.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 4.0"))
+    return path
+
+
+def test_no_plot_skips_the_plot_and_keeps_the_rest(tmp_path, monkeypatch):
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))  # no sortie.toml: plots by default
+    scenario = short_pulse(tmp_path)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "plain"), "--quiet", "--no-plot"]) == EXIT_OK
+    run_dir = tmp_path / "plain" / "f18-elevator-pulse"
+    assert sorted(p.name for p in run_dir.iterdir()) == ["run.json", "trace.parquet"]
+    assert main(["run", str(scenario), "--out", str(tmp_path / "plotted"), "--quiet"]) == EXIT_OK
+    assert (tmp_path / "plotted" / "f18-elevator-pulse" / "plot.png").is_file()
+    pd.testing.assert_frame_equal(read_trace(run_dir), read_trace(tmp_path / "plotted" / "f18-elevator-pulse"))
+
+
+def test_the_project_settings_file_sets_the_plot_default_and_the_option_wins(tmp_path, monkeypatch):
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))
+    (tmp_path / "sortie.toml").write_text("[run]\nplot = false\n")
+    scenario = short_pulse(tmp_path)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "default"), "--quiet"]) == EXIT_OK
+    assert not (tmp_path / "default" / "f18-elevator-pulse" / "plot.png").exists()
+    assert (tmp_path / "default" / "f18-elevator-pulse" / "trace.parquet").is_file()
+    assert main(["run", str(scenario), "--out", str(tmp_path / "asked"), "--quiet", "--plot"]) == EXIT_OK
+    assert (tmp_path / "asked" / "f18-elevator-pulse" / "plot.png").is_file()
+
+
+def test_a_jsbsim_script_run_honours_no_plot(tmp_path, monkeypatch):
+    import jsbsim
+
+    monkeypatch.setenv("SORTIE_PROJECT", str(tmp_path))
+    (tmp_path / "sortie.toml").write_text("[run]\nplot = false\n")
+    script = Path(jsbsim.__file__).parent / "scripts" / "c1722.xml"
+    assert main(["run", str(script), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
+    assert sorted(p.name for p in (tmp_path / "c1722").iterdir()) == ["run.json", "trace.parquet"]

@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import sortie.runner.record.trace_writer as trace_writer
-from sortie.runner.record.trace_writer import TraceWriter, read_trace
+from sortie.runner.record.trace_writer import TraceColumns, TraceWriter, read_trace
 
 COLUMNS = ("time_s", "aero/alpha-deg", "velocities/q-rad_sec", "fcs/elevator-pos-deg")
 
@@ -103,12 +103,43 @@ def test_chunks_are_written_under_a_temporary_name_then_renamed(tmp_path, monkey
     assert dst == tmp_path / "trace.parts" / "part-000001.parquet"
     assert os.path.dirname(src) == str(dst.parent)
     assert os.path.basename(src).startswith(".part-000001.parquet.") and src.endswith(".tmp")
-    assert calls.index(replaces[0]) > 0 and calls[calls.index(replaces[0]) - 1][0] == "fsync"
+    assert not [call for call in calls if call[0] == "fsync"]  # a chunk survives a kill without it
 
     writer.close()  # a single whole chunk is renamed into place: the trace is never half-written
     _, src, dst = [call for call in calls if call[0] == "replace"][-1]
     assert dst == tmp_path / "trace.parquet"
     assert src == tmp_path / "trace.parts" / "part-000001.parquet"
+    assert calls[-1][0] == "fsync"  # the finished trace is made durable (then its folder)
+
+
+def test_the_chunk_by_chunk_merge_equals_one_whole_chunk(tmp_path):
+    rows = sample_rows(1000)
+    chunked, whole = TraceWriter(tmp_path / "chunked", COLUMNS, rows_per_chunk=7), TraceWriter(tmp_path / "whole", COLUMNS)
+    for row in rows:
+        chunked.append(row)
+        whole.append(row)
+    chunked.close()
+    whole.close()
+    merged = pq.ParquetFile(tmp_path / "chunked" / "trace.parquet")
+    assert merged.metadata.num_row_groups == -(-1000 // 7)  # merged chunk by chunk: one row group each
+    assert merged.schema_arrow.equals(pq.read_schema(tmp_path / "whole" / "trace.parquet"), check_metadata=True)
+    assert_bit_identical(read_trace(tmp_path / "chunked"), rows)
+    np.testing.assert_array_equal(read_trace(tmp_path / "chunked").to_numpy().view(np.uint64),
+                                  read_trace(tmp_path / "whole").to_numpy().view(np.uint64))
+
+
+def test_trace_columns_reads_one_column_as_the_whole_read_does(tmp_path):
+    rows = sample_rows(250)
+    writer = TraceWriter(tmp_path, COLUMNS, rows_per_chunk=100)
+    for row in rows:
+        writer.append(row)
+    writer.close()
+    with TraceColumns(tmp_path / "trace.parquet") as columns:
+        assert columns.columns == list(COLUMNS) and len(columns) == 250
+        for index, name in enumerate(COLUMNS):
+            np.testing.assert_array_equal(columns[name].view(np.uint64), rows[:, index].view(np.uint64))
+        with pytest.raises(KeyError):
+            columns["velocities/mach"]
 
 
 def test_several_chunks_are_merged_under_a_temporary_name(tmp_path, monkeypatch):
