@@ -168,9 +168,9 @@ def run_script(
 
 
 def _plot(result: RunResult, title: str) -> None:
-    """``plot.png`` from the trace file, read a column at a time (a long run is never in memory whole)."""
-    from sortie.runner.record.trace_writer import TRACE_FILE, TraceColumns
-    from sortie.runner.viz.plots import plot_run
+    """``plot.png`` from the trace file (a long run is never in memory whole)."""
+    from sortie.runner.record.trace_writer import TRACE_FILE
+    from sortie.runner.viz.plots import plot_trace_file
 
-    with TraceColumns(result.run_dir / TRACE_FILE) as trace:
-        plot_run(trace, title, result.run_dir / "plot.png", [(e.name, e.time_s) for e in result.record.events])
+    plot_trace_file(result.run_dir / TRACE_FILE, title, result.run_dir / "plot.png",
+                    [(e.name, e.time_s) for e in result.record.events])

@@ -19,7 +19,7 @@ import os
 import re
 import shutil
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -170,7 +170,7 @@ class TraceWriter:
                     if not parts:
                         writer.write_table(self._schema.empty_table())
                     for part in parts:
-                        writer.write_table(pq.read_table(part, schema=self._schema))
+                        writer.write_table(_read_part(part))
         # trace.parquet is whole from here on; read_trace prefers it to any chunk left behind
         self._buffer = None
         shutil.rmtree(self._parts_dir)
@@ -249,11 +249,13 @@ class TraceColumns:
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.columns:
             raise KeyError(name)
-        column = self._file.read(columns=[name]).column(0)
-        parts = [_float_values(chunk) for chunk in column.chunks]
-        if len(parts) == 1:
-            return parts[0]
-        return np.concatenate(parts) if parts else np.empty(0)
+        return _column_values(self._file.read(columns=[name]).column(0))
+
+    def chunks(self) -> Iterator[dict[str, np.ndarray]]:
+        """The trace a row group at a time (one chunk of the run each): column name -> values."""
+        for index in range(self._file.num_row_groups):
+            table = self._file.read_row_group(index)
+            yield {name: _column_values(column) for name, column in zip(self.columns, table.columns, strict=True)}
 
     def __len__(self) -> int:
         return self._file.metadata.num_rows
@@ -266,6 +268,13 @@ class TraceColumns:
 
     def __exit__(self, exc_type, exc, traceback) -> None:
         self.close()
+
+
+def _column_values(column: pa.ChunkedArray) -> np.ndarray:
+    parts = [_float_values(chunk) for chunk in column.chunks]
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts) if parts else np.empty(0)
 
 
 def _float_values(chunk: pa.Array) -> np.ndarray:
@@ -311,3 +320,9 @@ def _check_columns(columns: list[str]) -> None:
         if name in names:
             raise ValueError(f"trace column {name!r} appears twice")
         names.add(name)
+
+
+def _read_part(path: Path) -> pa.Table:
+    """One chunk file (``pq.ParquetFile``: ``pq.read_table`` loads the datasets library, 65 MB of RSS)."""
+    with pq.ParquetFile(path) as part:
+        return part.read()

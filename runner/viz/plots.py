@@ -15,7 +15,7 @@ over the run's file, so a long run is never in memory whole).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,7 @@ from matplotlib.ticker import MaxNLocator
 from matplotlib.transforms import blended_transform_factory
 
 from sortie.analysis.figures import new_figure, save_figure
-from sortie.runner.viz.decimation import envelope_indices
+from sortie.runner.viz.decimation import envelope_indices, reduce_chunks
 from sortie.runner.viz.ground_track import (
     AIRSPEED_FPS,
     EAST_M,
@@ -38,6 +38,7 @@ from sortie.runner.viz.ground_track import (
 from sortie.trace import TIME_COLUMN, find_signal, signal_columns
 
 _FIGURE_SIZE_IN = (16.0, 12.0)
+REDUCE_ABOVE_ROWS = 50_000  # a trace file longer than this is plotted from its envelope rows, read chunk by chunk
 # Margins and gaps of the panel grid, in fractions of the figure (room for the tick labels, the
 # y labels, the throttle's second axis and the titles at 16 x 12 in)
 _GRID = {"left": 0.05, "right": 0.95, "bottom": 0.05, "top": 0.93, "hspace": 0.42, "wspace": 0.36}
@@ -97,6 +98,36 @@ def plot_run(trace: Any, title: str, path: Path, events: Sequence[tuple[str, flo
         figure.clear()
         raise
     return save_figure(figure, path)
+
+
+def plot_trace_file(path: Path, title: str, png_path: Path, events: Sequence[tuple[str, float]] = ()) -> Path:
+    """:func:`plot_run` of a trace file, never holding the trace whole when it is long.
+
+    A trace of more than :data:`REDUCE_ABOVE_ROWS` rows is read a chunk at a time; each chunk's
+    ground track is signed (:class:`~sortie.runner.viz.ground_track.TrackSigner` carries on from
+    the chunk before, as it does for a live stream) and the chunk reduced to the rows that keep
+    every signal's envelope (:func:`~sortie.runner.viz.decimation.reduce_chunks`). Shorter traces
+    are read a column at a time.
+    """
+    from sortie.runner.record.trace_writer import TraceColumns
+
+    with TraceColumns(path) as source:
+        if len(source) <= REDUCE_ABOVE_ROWS:
+            return plot_run(source, title, png_path, events)
+        trace = reduce_chunks(_signed_chunks(source), len(source))
+    return plot_run(trace, title, png_path, events)
+
+
+def _signed_chunks(source) -> Iterator[dict[str, np.ndarray]]:
+    """The chunks of ``source`` with north and east signed, heading dropped (only signing needs it)."""
+    signing = all(name in source.columns for name in (NORTH_M, EAST_M, AIRSPEED_FPS, HEADING_DEG))
+    signer = TrackSigner()
+    for chunk in source.chunks():
+        if signing:
+            chunk[NORTH_M], chunk[EAST_M] = signer.signed(chunk[TIME_COLUMN], chunk[NORTH_M], chunk[EAST_M],
+                                                          chunk[AIRSPEED_FPS], chunk.pop(HEADING_DEG),
+                                                          chunk.get(GAMMA_DEG))
+        yield chunk
 
 
 def _draw_run(figure: Figure, trace: Any, title: str, events: Sequence[tuple[str, float]]) -> dict[str, Axes]:

@@ -208,3 +208,39 @@ def test_the_plot_reads_a_trace_file_column_by_column(tmp_path):
     for key in in_memory:
         for drawn, expected in zip(from_file[key].lines, in_memory[key].lines, strict=True):
             np.testing.assert_array_equal(drawn.get_xydata(), expected.get_xydata())
+
+
+def test_a_long_trace_file_is_plotted_chunk_by_chunk_with_its_peaks_and_signed_track(tmp_path, monkeypatch):
+    import sortie.runner.viz.plots as plots
+    from sortie.runner.record.trace_writer import TraceWriter
+    from sortie.runner.viz.decimation import reduce_chunks
+
+    n = 30_001
+    trace = full_trace(n)
+    trace["time_s"] = np.linspace(0.0, 100.0, n)
+    trace.loc[17_777, "aero/alpha-deg"] = -30.0  # a one-sample dip
+    time_s = trace["time_s"].to_numpy()
+    trace["attitude/psi-deg"] = np.where(time_s < 50.0, 0.0, 270.0)  # north, then west: east must be signed
+    trace["velocities/vt-fps"] = 328.084
+    trace["position/distance-from-start-lat-mt"] = np.where(time_s < 50.0, 100.0 * time_s, 5000.0)
+    trace["position/distance-from-start-lon-mt"] = np.where(time_s < 50.0, 0.0, 100.0 * (time_s - 50.0))
+    writer = TraceWriter(tmp_path / "run", list(trace.columns), rows_per_chunk=1000)
+    for row in trace.to_numpy():
+        writer.append(row)
+    path = writer.close()
+
+    drawn = {}
+    monkeypatch.setattr(plots, "REDUCE_ABOVE_ROWS", 10_000)  # this file is "long": read a chunk at a time
+    monkeypatch.setattr(plots, "_draw_run", lambda figure, t, *a: drawn.setdefault("axes", _draw_run(figure, t, *a)))
+    chunked = []
+    monkeypatch.setattr(plots, "reduce_chunks", lambda chunks, rows: chunked.append(1) or reduce_chunks(chunks, rows))
+    plots.plot_trace_file(path, "long", tmp_path / "plot.png")
+
+    axes = drawn["axes"]
+    assert chunked and (tmp_path / "plot.png").is_file()
+    alpha = axes["alpha"].lines[0].get_ydata()
+    assert len(alpha) < 5000 and alpha.min() == -30.0 and alpha.max() == trace["aero/alpha-deg"].max()
+    north, east = plots.signed_ground_track_m(trace, time_s)  # the whole trace at once
+    track = axes["track"].lines[0]
+    assert np.isin(track.get_xdata(), east).all() and np.isin(track.get_ydata(), north).all()
+    assert track.get_xdata().min() == pytest.approx(-5000.0, rel=1e-3)  # flown west: drawn west
