@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sortie.errors import SortieError
 from sortie.io import child_path, make_dir
@@ -31,10 +32,12 @@ from sortie.runner.record.run_directory import (
     record_run,
 )
 from sortie.runner.record.run_lock import own_run_directory
-from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.link import validate_properties
 from sortie.runner.scenario.model import Scenario
 from sortie.units import FT
+
+if TYPE_CHECKING:
+    from sortie.runner.record.trace_writer import TraceWriter
 
 # Field performance, the plots and pandas are imported where they are used: a run without a plot
 # (``--no-plot``) and without field figures loads neither matplotlib nor pandas.

@@ -121,11 +121,23 @@ class _OneLineParser(JsonArgumentParser):
             super().print_usage(file)
 
 
-def _parser() -> argparse.ArgumentParser:
-    from sortie import __version__
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (the lookup reads the
+    installed packages' metadata: about 70 ms a command otherwise)."""
 
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from sortie import __version__
+
+        print(f"sortie {__version__}")
+        parser.exit()
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog="sortie", description="Flight scenario runner on JSBSim.")
-    parser.add_argument("--version", action="version", version=f"sortie {__version__}")
+    parser.add_argument("--version", action=_VersionAction, help="show the version and exit")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (anywhere on the line)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:

@@ -8,10 +8,12 @@ keeps them on any exit, as for a scenario.
 
 from __future__ import annotations
 
+import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import jsbsim
 
@@ -28,8 +30,10 @@ from sortie.runner.flight.interrupts import check_interrupt
 from sortie.runner.flight.loop import catalogue_of, default_signals
 from sortie.runner.record.run_directory import new_run_record
 from sortie.runner.record.run_record import EventRecord, RunRecord
-from sortie.runner.record.trace_writer import TraceWriter
 from sortie.schema import read_text
+
+if TYPE_CHECKING:
+    from sortie.runner.record.trace_writer import TraceWriter
 
 DEFAULT_LOG_RATE_HZ = 40.0
 
@@ -186,13 +190,17 @@ def trim_as_requested(fdm: jsbsim.FGFDMExec, record: RunRecord) -> None:
 def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
     model = resolve_aircraft(info.aircraft)
     fdm = create_fdm(model, 1.0 / info.dt_s, load=False)
-    try:
-        loaded = fdm.load_script(str(info.path.resolve()))
-    except jsbsim.BaseError as exc:
-        raise ScenarioError(f"{info.path}: JSBSim could not load the script: {exc}") from None
-    if not loaded:
-        raise ScenarioError(f"{info.path}: JSBSim could not load the script")
-    fdm.disable_output()  # the script's own output files are not sortie's run directory
+    # Loading a script runs its initial conditions, which open the model's own output files and
+    # write their headers: into a folder thrown away here, not JSBSim's root (the package folder).
+    with tempfile.TemporaryDirectory(prefix="sortie-jsbsim-output-") as discarded:
+        fdm.set_output_path(discarded)
+        try:
+            loaded = fdm.load_script(str(info.path.resolve()))
+        except jsbsim.BaseError as exc:
+            raise ScenarioError(f"{info.path}: JSBSim could not load the script: {exc}") from None
+        if not loaded:
+            raise ScenarioError(f"{info.path}: JSBSim could not load the script")
+        fdm.disable_output()  # the script's own output files are not sortie's run directory
     close_network_input(fdm)  # nor do its model's input sockets open (nothing is asked to listen)
     properties = fdm.get_property_manager()
     for element in ET.fromstring(info.text).iter("set"):  # JSBSim would fail on these only when they fire

@@ -26,6 +26,7 @@ import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sortie.aircraft import list_aircraft_tables, load_aircraft_table
 from sortie.aircraft.table import StoreStation
@@ -43,10 +44,12 @@ from sortie.runner.flight.fdm import (
 )
 from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.run_record import EventRecord, RunRecord
-from sortie.runner.record.trace_writer import TraceWriter
 from sortie.runner.scenario.model import INTEGRATOR_CODES, Scenario, Store
 from sortie.trace import TIME_COLUMN
 from sortie.units import FT, IN
+
+if TYPE_CHECKING:  # loaded when a store falls (pyarrow): checking a scenario never needs it
+    from sortie.runner.record.trace_writer import TraceWriter
 
 MIN_TRACK_SPEED_FPS = 1.0  # below this ground speed the carrier's heading gives the track
 # Logged from the store's instance, verbatim; the frame columns before them are the carrier's.
@@ -320,6 +323,8 @@ class StoreFlight:
             fdm = start_store(self.models[name], release_condition(self.carrier, plan.station), self.scenario)
             self.carrier[plan.station.weight_property] = 0.0
             falling = self.falling[name] = FallingStore(fdm, self.models[name], self.frame, round(t / self.dt), self.dt)
+            from sortie.runner.record.trace_writer import TraceWriter
+
             self.writers[name] = TraceWriter(self.run_dir / STORES_DIR / name, STORE_COLUMNS)
             self._log(name, falling.row)
             entry = self.entries[name]

@@ -16,11 +16,12 @@ from sortie.provenance import Provenance, text_hash
 from sortie.runner.flight.fdm import AircraftModel
 from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
-from sortie.runner.record.trace_writer import TraceWriter, read_trace
 from sortie.trace import TIME_COLUMN
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the trace writer (pyarrow) is loaded when a run starts: `sortie validate` never needs it
     import pandas as pd
+
+    from sortie.runner.record.trace_writer import TraceWriter
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,8 @@ class RunResult:
     @cached_property
     def trace(self) -> pd.DataFrame:
         """The run's trace (:func:`~sortie.runner.record.trace_writer.read_trace`), read once."""
+        from sortie.runner.record.trace_writer import read_trace
+
         return read_trace(self.run_dir)
 
 
@@ -92,6 +95,8 @@ def record_run(
     With a ``sink`` every logged row and event also goes there, and the sink is closed (its
     recording complete) on any exit.
     """
+    from sortie.runner.record.trace_writer import TraceWriter
+
     make_dir(run_dir, "run directory")
     clear_run_directory(run_dir)
     record.write(run_dir)

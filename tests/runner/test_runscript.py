@@ -108,7 +108,10 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("name", SHORT_SCRIPTS)
 def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
+    in_root = {path: path.stat().st_mtime_ns for path in JSBSIM_ROOT.iterdir()}
     result = run_script(SCRIPTS / name, tmp_path, plot=name == "c1722.xml")
+    # loading the script opened the model's own output files: not in JSBSim's root (the package folder)
+    assert {path: path.stat().st_mtime_ns for path in JSBSIM_ROOT.iterdir()} == in_root
     run_dir = tmp_path / name.removesuffix(".xml")
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "completed" and record["stop_reason"] == "end of script"
