@@ -26,13 +26,14 @@ def new_figure(size_in: tuple[float, float], layout: str | None = "constrained")
 
 
 def save_figure(figure: Figure, path: Path | str) -> Path:
-    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`).
+    """Write ``figure`` as PNG to ``path`` atomically (:func:`sortie.io.atomic_write`; not fsynced:
+    a figure is drawn again from its data).
 
     The figure is not cleared afterwards: it belongs to no pyplot registry, so it is freed with
     its last reference, and ``Figure.clear`` rebuilt every axis's ticks (0.1-0.3 s for the run plot).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_write(path) as file:
+    with atomic_write(path, durable=False) as file:
         figure.savefig(file, format="png", dpi=DPI)
     return path

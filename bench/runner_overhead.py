@@ -1,9 +1,12 @@
 """Runner overhead: sortie's runner against a bare ``fdm.run()`` loop, in one process.
 
 For each scenario both fly the same model at the same rate for the same simulated time from the
-same trimmed state; the ratio (runner wall time / bare loop wall time) is printed. The runner's
-time includes its trim, trace (default signals) and run.json writes; the plot is not included.
-Target for the 200-s F-18 elevator pulse: <= 1.25.
+same trimmed state; the ratio (runner wall time / bare loop wall time) is printed, the two taking
+turns ``--repeat`` times (the fastest of each counts). The runner's time is run.json's
+``wall_time_s``: trim, flight, the trace of the default signals and run.json (not the plot). Its
+fixed costs (trim, trace chunks and merge, run.json writes) are timed apart, and so is reading the
+logged signals from Python (the largest per-sample cost). Target for the 200-s F-18 elevator
+pulse: <= 1.25.
 
 Usage: python bench/runner_overhead.py [--repeat N] [SCENARIO ...]
 """
@@ -11,12 +14,19 @@ Usage: python bench/runner_overhead.py [--repeat N] [SCENARIO ...]
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import tempfile
 import time
 from pathlib import Path
 
+from _timing import Timers
+
+import sortie.runner.flight.loop as loop
+import sortie.runner.record.run_directory as run_directory
+import sortie.runner.record.trace_writer as trace_writer
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
-from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.loop import apply_initial_condition, catalogue_of, logged_signals
 from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
@@ -26,20 +36,43 @@ DEFAULT_SCENARIOS = (ROOT / "scenarios" / "f18-elevator-pulse.toml",
                      ROOT / "scenarios" / "c172p-elevator-pulse.toml")
 
 
-def bare_loop_s(scenario) -> float:
+def trimmed_fdm(scenario):
     model = resolve_aircraft(scenario.aircraft)
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
     trim_fdm(fdm, scenario.trim, model.name, "bench")
-    run = fdm.run
+    return fdm
+
+
+def bare_loop_s(scenario) -> float:
+    run = trimmed_fdm(scenario).run
     started = time.perf_counter()
     for _ in range(round(scenario.duration_s * scenario.rate_hz)):
         run()
     return time.perf_counter() - started
 
 
-def runner_s(scenario, out: Path) -> float:
-    return run_scenario(scenario, out, plot=False).record.wall_time_s
+def sample_read_s(scenario, samples: int = 20000) -> float:
+    """Wall time of reading the logged signals once from Python [s] (what the runner does per sample)."""
+    fdm = trimmed_fdm(scenario)
+    manager = fdm.get_property_manager()
+    reads = [manager.get_node(name).get_double_value for name in logged_signals(scenario, catalogue_of(fdm))]
+    started = time.perf_counter()
+    for _ in range(samples):
+        row = [0.0]
+        row += [read() for read in reads]
+    return (time.perf_counter() - started) / samples
+
+
+def runner_s(scenario, out: Path) -> tuple[float, dict[str, float]]:
+    timers = Timers()
+    with contextlib.ExitStack() as stack:
+        timers.wrap(stack, loop, "trim_fdm", "trim")
+        timers.wrap(stack, trace_writer.TraceWriter, "flush", "trace chunks")
+        timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")
+        timers.wrap(stack, run_directory.RunRecord, "write", "run.json")
+        wall_s = run_scenario(scenario, out, plot=False).record.wall_time_s
+    return wall_s, dict(timers.spent)
 
 
 def main() -> None:
@@ -47,14 +80,25 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="runs of each; the fastest counts")
     parser.add_argument("scenarios", nargs="*", type=Path, default=DEFAULT_SCENARIOS)
     args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     for path in args.scenarios:
         scenario = load_scenario(path)
         steps = round(scenario.duration_s * scenario.rate_hz)
+        samples = round(scenario.duration_s * scenario.log.rate_hz) + 1
+        bares, runners = [], []
         with tempfile.TemporaryDirectory() as out:
-            bare = min(bare_loop_s(scenario) for _ in range(args.repeat))
-            runner = min(runner_s(scenario, Path(out)) for _ in range(args.repeat))
-        print(f"{scenario.name}: bare loop {1e6 * bare / steps:.2f} us/step, runner {1e6 * runner / steps:.2f} "
-              f"us/step, ratio {runner / bare:.2f}")
+            for _ in range(args.repeat):  # taking turns: a change in load falls on both
+                bares.append(bare_loop_s(scenario))
+                runners.append(runner_s(scenario, Path(out)))
+        bare = min(bares)
+        runner, parts = min(runners, key=lambda r: r[0])
+        fixed = sum(parts.values())
+        read_s = sample_read_s(scenario)
+        print(f"{scenario.name}: bare loop {1e6 * bare / steps:.2f} us/step, runner {1e6 * runner / steps:.2f} us/step, "
+              f"ratio {runner / bare:.2f} (target <= 1.25)")
+        print(f"  fixed costs {1e3 * fixed:.1f} ms (" + ", ".join(f"{k} {1e3 * v:.1f}" for k, v in parts.items())
+              + f") = {fixed / bare:.2f} of the ratio; reading the {len(logged_signals(scenario, catalogue_of(trimmed_fdm(scenario))))} "
+              f"signals {1e6 * read_s:.2f} us a sample x {samples} samples = {read_s * samples / bare:.2f} of it")
 
 
 if __name__ == "__main__":

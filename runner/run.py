@@ -140,7 +140,7 @@ def _report_field_performance(scenario: Scenario, model: AircraftModel, result: 
         record.field_performance = report_field_performance(scenario, model, result.trace, record, wing_area_m2)
     except SortieError as exc:
         record.field_performance = FieldPerformanceFailure(scenario.field_performance.kind, str(exc))
-    record.write(result.run_dir, durable=True)
+    record.write(result.run_dir)
 
 
 def _baseline_of(scenario: Scenario) -> Scenario:

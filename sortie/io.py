@@ -4,8 +4,8 @@ Every file sortie writes appears under its final name only once it is whole: the
 hidden temporary file in the same folder, which is given the permissions an ordinary ``open``
 would give under the process's umask and renamed over the target. A durable write (the default)
 also fsyncs the file before the rename and the folder after it, so the file survives a crash of
-the machine; without it (``durable=False``, what a run writes while it flies) the file still
-survives the death of the process, since the kernel holds what was written (docs/architecture.md,
+the machine; without it (``durable=False``: everything a run writes) the file still survives the
+death of the process, since the kernel holds what was written (docs/architecture.md,
 "Durability", has the measurements).
 
 JSON policy (one for every file and every ``--json``): strict JSON, so NaN and ±infinity are
@@ -150,16 +150,6 @@ def current_umask() -> int:
     mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but nothing here races it)
     os.umask(mask)
     return mask
-
-
-def fsync_file(path: Path | str) -> None:
-    """Make a file written without ``durable`` durable after all (fsync it, then its folder)."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-    fsync_dir(Path(path).parent)
 
 
 def fsync_dir(path: Path | str) -> None:

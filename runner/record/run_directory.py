@@ -117,7 +117,7 @@ def record_run(
     finally:
         record.end_time_s = sim_time_s()
         record.wall_time_s = time.perf_counter() - started
-        record.write(run_dir, durable=True)
+        record.write(run_dir)
         if sink is not None:
             _close_sink(sink, tee, record)
     return RunResult(run_dir=run_dir, record=record)

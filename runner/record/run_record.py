@@ -88,15 +88,14 @@ class RunRecord:
         typed = {"provenance": self.provenance.to_dict(), "field_performance": self.field_performance}
         return jsonable({"format_version": RUN_RECORD_FORMAT} | asdict(self) | typed, "run record")
 
-    def write(self, run_dir: Path, durable: bool = False) -> Path:
-        """Write ``run_dir/run.json`` atomically (temporary file, rename: whole after a kill).
+    def write(self, run_dir: Path) -> Path:
+        """Write ``run_dir/run.json`` atomically (temporary file, rename: whole after a kill; not
+        fsynced, as nothing of a run is: docs/architecture.md, "Durability").
 
         Parameters
         ----------
         run_dir
             The run's folder; created if missing.
-        durable
-            Also fsync it (the run's last record: on disk after a crash of the machine too).
 
         Returns
         -------
@@ -105,7 +104,7 @@ class RunRecord:
         """
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
-        return write_json(run_dir / RUN_RECORD_FILE, self.to_dict(), durable)
+        return write_json(run_dir / RUN_RECORD_FILE, self.to_dict(), durable=False)
 
 
 def read_run_record(run_dir: Path) -> dict:

@@ -3,10 +3,10 @@
 Rows go into an in-memory buffer; a full buffer becomes one Parquet chunk file in
 ``run_dir/trace.parts/``. ``close`` merges the chunks into ``run_dir/trace.parquet``, one chunk
 at a time (never the whole trace in memory). Every file is written under a temporary name in its
-final folder and then renamed, so a file under a final name is always whole, and a killed
-process leaves every chunk it wrote readable; only the merged trace is fsynced (the chunks need
-not be: the kernel keeps what a killed process wrote, and fsyncing each cost more than
-the merge; docs/architecture.md, "Durability").
+final folder and then renamed, so a file under a final name is always whole and a killed
+process leaves every chunk it wrote readable. Nothing is fsynced: the kernel keeps what a killed
+process wrote, and only a crash of the machine could lose a run, which flies again bit for bit
+(docs/architecture.md, "Durability", has the measurements).
 
 The files describe themselves (``pyarrow.parquet.read_schema``): each column's field metadata
 holds its ``unit`` and ``description`` (:func:`sortie.trace.column_metadata`), and the schema's
@@ -28,7 +28,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sortie.errors import AnalysisError
-from sortie.io import PARQUET_OPTIONS, atomic_write, fsync_dir, fsync_file, read_parquet
+from sortie.io import PARQUET_OPTIONS, atomic_write, read_parquet
 from sortie.trace import TIME_COLUMN, column_metadata
 
 if TYPE_CHECKING:  # pandas is loaded only to read a trace back: a run that does not look at it never pays for it
@@ -163,9 +163,8 @@ class TraceWriter:
         parts = _complete_parts(self._parts_dir)
         if len(parts) == 1:  # a whole file already: it becomes the trace as it is
             os.replace(parts[0], self._trace_path)
-            fsync_file(self._trace_path)
         else:
-            with atomic_write(self._trace_path) as file:
+            with atomic_write(self._trace_path, durable=False) as file:
                 with pq.ParquetWriter(file, self._schema, **PARQUET_OPTIONS) as writer:
                     if not parts:
                         writer.write_table(self._schema.empty_table())
@@ -174,7 +173,6 @@ class TraceWriter:
         # trace.parquet is whole from here on; read_trace prefers it to any chunk left behind
         self._buffer = None
         shutil.rmtree(self._parts_dir)
-        fsync_dir(self._run_dir)
         return self._trace_path
 
     def __enter__(self) -> TraceWriter:

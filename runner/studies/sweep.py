@@ -554,7 +554,7 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
         from sortie.runner.scenario.parse import parse_scenario
 
         run_dir.mkdir(parents=True, exist_ok=True)
-        write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"])
+        write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
         result = run_scenario(scenario, run_dir.parent, plot=False)
         record = result.record

@@ -109,7 +109,7 @@ def test_chunks_are_written_under_a_temporary_name_then_renamed(tmp_path, monkey
     _, src, dst = [call for call in calls if call[0] == "replace"][-1]
     assert dst == tmp_path / "trace.parquet"
     assert src == tmp_path / "trace.parts" / "part-000001.parquet"
-    assert calls[-1][0] == "fsync"  # the finished trace is made durable (then its folder)
+    assert not [call for call in calls if call[0] == "fsync"]  # nor the trace: kill-safe without it
 
 
 def test_the_chunk_by_chunk_merge_equals_one_whole_chunk(tmp_path):
