@@ -217,7 +217,7 @@ def read_trace(run_dir: Path) -> pd.DataFrame:
             )
         raise FileNotFoundError(f"{run_dir}: no trace: neither {TRACE_FILE} nor {PARTS_DIR}/ exists")
     try:
-        trace = pa.concat_tables([pq.read_table(part) for part in parts]).to_pandas()
+        trace = pa.concat_tables([_read_part(part) for part in parts]).to_pandas()
     except (pa.ArrowException, OSError) as exc:
         raise AnalysisError(f"{parts_dir}: a chunk is not readable Parquet ({exc}); expected chunks written by sortie") from None
     return check_trace(trace, str(parts_dir))
