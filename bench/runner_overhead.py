@@ -6,7 +6,8 @@ turns ``--repeat`` times (the fastest of each counts). The runner's time is run.
 ``wall_time_s``: trim, flight, the trace of the default signals and run.json (not the plot). Its
 fixed costs (trim, trace chunks and merge, run.json writes) are timed apart, and so is reading the
 logged signals from Python (the largest per-sample cost). Target for the 200-s F-18 elevator
-pulse: <= 1.25.
+pulse: <= 1.25. The same ratio in CPU time (``time.process_time``; the runner's includes loading
+the model) is printed too: on a machine shared with other work it moves far less than wall time.
 
 Usage: python bench/runner_overhead.py [--repeat N] [SCENARIO ...]
 """
@@ -44,12 +45,13 @@ def trimmed_fdm(scenario):
     return fdm
 
 
-def bare_loop_s(scenario) -> float:
+def bare_loop_s(scenario) -> tuple[float, float]:
+    """Wall and CPU time [s] of the bare loop."""
     run = trimmed_fdm(scenario).run
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     for _ in range(round(scenario.duration_s * scenario.rate_hz)):
         run()
-    return time.perf_counter() - started
+    return time.perf_counter() - started, time.process_time() - cpu
 
 
 def sample_read_s(scenario, samples: int = 20000) -> float:
@@ -64,15 +66,18 @@ def sample_read_s(scenario, samples: int = 20000) -> float:
     return (time.perf_counter() - started) / samples
 
 
-def runner_s(scenario, out: Path) -> tuple[float, dict[str, float]]:
+def runner_s(scenario, out: Path) -> tuple[float, dict[str, float], float]:
+    """Wall time (run.json's), the fixed costs by part, and CPU time [s] of the runner."""
     timers = Timers()
     with contextlib.ExitStack() as stack:
         timers.wrap(stack, loop, "trim_fdm", "trim")
         timers.wrap(stack, trace_writer.TraceWriter, "flush", "trace chunks")
         timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")
         timers.wrap(stack, run_directory.RunRecord, "write", "run.json")
+        cpu = time.process_time()
         wall_s = run_scenario(scenario, out, plot=False).record.wall_time_s
-    return wall_s, dict(timers.spent)
+        cpu = time.process_time() - cpu
+    return wall_s, dict(timers.spent), cpu
 
 
 def main() -> None:
@@ -90,12 +95,13 @@ def main() -> None:
             for _ in range(args.repeat):  # taking turns: a change in load falls on both
                 bares.append(bare_loop_s(scenario))
                 runners.append(runner_s(scenario, Path(out)))
-        bare = min(bares)
-        runner, parts = min(runners, key=lambda r: r[0])
+        bare, bare_cpu = min(b[0] for b in bares), min(b[1] for b in bares)
+        runner, parts, _ = min(runners, key=lambda r: r[0])
+        runner_cpu = min(r[2] for r in runners)
         fixed = sum(parts.values())
         read_s = sample_read_s(scenario)
         print(f"{scenario.name}: bare loop {1e6 * bare / steps:.2f} us/step, runner {1e6 * runner / steps:.2f} us/step, "
-              f"ratio {runner / bare:.2f} (target <= 1.25)")
+              f"ratio {runner / bare:.2f} (target <= 1.25); in CPU time {runner_cpu / bare_cpu:.2f}")
         print(f"  fixed costs {1e3 * fixed:.1f} ms (" + ", ".join(f"{k} {1e3 * v:.1f}" for k, v in parts.items())
               + f") = {fixed / bare:.2f} of the ratio; reading the {len(logged_signals(scenario, catalogue_of(trimmed_fdm(scenario))))} "
               f"signals {1e6 * read_s:.2f} us a sample x {samples} samples = {read_s * samples / bare:.2f} of it")

@@ -18,7 +18,7 @@ def add_commands(subparsers) -> None:
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
                      help="draw plot.png in each run directory (default: [run] plot in the project's sortie.toml, "
-                          "else yes); --no-plot saves about 0.5 s a run")
+                          "else yes); the plot is most of a short run's time")
     run.add_argument("--live", action="store_true",
                      help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
     run.add_argument("--rrd", type=OUTPUT_PATH, metavar="PATH", default=None,
