@@ -8,7 +8,6 @@ from __future__ import annotations
 import hashlib
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +70,10 @@ def text_hash(text: str) -> str:
 
 
 def _distribution_version(name: str) -> str | None:
+    # imported when a provenance is captured: importlib.metadata costs about 80 ms to load
+    # (email parsing and all), which `sortie validate` and `--help` never need
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version(name)
     except PackageNotFoundError:
