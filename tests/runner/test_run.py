@@ -288,3 +288,15 @@ def test_a_jsbsim_script_run_honours_no_plot(tmp_path, monkeypatch):
     script = Path(jsbsim.__file__).parent / "scripts" / "c1722.xml"
     assert main(["run", str(script), "--out", str(tmp_path), "--quiet"]) == EXIT_OK
     assert sorted(p.name for p in (tmp_path / "c1722").iterdir()) == ["run.json", "trace.parquet"]
+
+
+def test_a_run_without_plot_loads_neither_pandas_nor_matplotlib(tmp_path):
+    # what keeps `sortie run --no-plot` and `sortie validate` quick: the trace is read back only
+    # when asked for, the plot and field figures are imported only when drawn
+    script = (f"import sys; from sortie.runner.cli import main; "
+              f"codes = [main(['validate', {str(PULSE)!r}]), main(['run', {str(short_pulse(tmp_path))!r}, '--out', "
+              f"{str(tmp_path)!r}, '--quiet', '--no-plot'])]; "
+              f"print(codes, sorted(m for m in ('pandas', 'matplotlib', 'scipy') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[0, 0] []"
+    assert (tmp_path / "f18-elevator-pulse" / "trace.parquet").is_file()
