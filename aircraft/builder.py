@@ -113,6 +113,13 @@ def _fileheader(table: AircraftTable) -> ET.Element:
         _text(header, "note", f"Uncertain: {note}")
     for note in provenance.get("assumptions", []):
         _text(header, "note", f"Assumption: {note}")
+    if "alpha_tables" in data:
+        tables = data["alpha_tables"]
+        where = ", ".join(f"{key} {tables[key]}" for key in ("repository", "commit", "path") if key in tables)
+        ET.SubElement(header, "reference", refID="alpha_tables", author="see note",
+                      title=" ".join(tables["source"].split()) + (f" ({where})" if where else ""), date="n/a")
+        if "caveat" in tables:
+            _text(header, "note", "Tables: " + " ".join(tables["caveat"].split()))
     return header
 
 
@@ -249,6 +256,10 @@ def _flight_control(table: AircraftTable) -> ET.Element:
         fcs.append(ET.Comment(" Thrust reverser command, 0..1 (see external_reactions). "))
         _text(fcs, "property", "fcs/reverse-thrust-cmd-norm", value="0.0")
     for surface in CONTROL_SURFACES:
+        if "differential" in table.data["controls"][surface]:
+            fcs.append(ET.Comment(f" Differential {surface} command, -1..1 (see the {surface.capitalize()} channel). "))
+            _text(fcs, "property", table.data["controls"][surface]["differential"]["command"], value="0.0")
+    for surface in CONTROL_SURFACES:
         fcs.append(_surface_channel(surface, table.data["controls"][surface]))
     fcs.append(_throttle_channel(table))
     if table.data.get("ground_reactions"):
@@ -283,6 +294,9 @@ def _surface_channel(surface: str, control: dict) -> ET.Element:
     _text(output_range, "min", repr(at_minus_one))
     _text(output_range, "max", repr(at_plus_one))
 
+    if "differential" in control:
+        _split_actuators(channel, surface, control, (low, high, rate))
+        return channel
     actuator = ET.SubElement(channel, "actuator", name=f"fcs/{surface}-actuator")
     actuator.append(ET.Comment(
         f" {control['source']}: position {low!r}..{high!r} {unit}, rate +-{rate!r} {unit}/s "
@@ -292,6 +306,45 @@ def _surface_channel(surface: str, control: dict) -> ET.Element:
     _clip(actuator, low, high)
     _text(actuator, "output", position)
     return channel
+
+
+def _split_actuators(channel: ET.Element, surface: str, control: dict, limits: tuple[float, float, float]) -> None:
+    """Left and right actuators: symmetric command + and - the differential command [deg].
+
+    Each side has the surface's position and rate limits; the surface position is their mean.
+    """
+    differential, (low, high, rate) = control["differential"], limits
+    channel.append(ET.Comment(f" {' '.join(differential['convention'].split())} "))
+    at_minus_one, at_plus_one = (float(v) for v in differential["deflection_at_full_command_deg"])
+    scale = ET.SubElement(channel, "aerosurface_scale", name=f"fcs/{surface}-differential-command-deg")
+    scale.append(ET.Comment(f" {' '.join(differential['source'].split())}: command -1 -> {at_minus_one!r} deg, "
+                            f"+1 -> {at_plus_one!r} deg "))
+    _text(scale, "input", differential["command"])
+    domain = ET.SubElement(scale, "domain")
+    _text(domain, "min", "-1.0")
+    _text(domain, "max", "1.0")
+    output_range = ET.SubElement(scale, "range")
+    _text(output_range, "min", repr(at_minus_one))
+    _text(output_range, "max", repr(at_plus_one))
+    _clip(scale, at_minus_one, at_plus_one)
+    for side, sign in (("left", ""), ("right", "-")):
+        summer = ET.SubElement(channel, "summer", name=f"fcs/{side}-{surface}-command-deg")
+        _text(summer, "input", f"fcs/{surface}-command-deg")
+        _text(summer, "input", f"{sign}fcs/{surface}-differential-command-deg")
+        actuator = ET.SubElement(channel, "actuator", name=f"fcs/{side}-{surface}-actuator")
+        actuator.append(ET.Comment(f" {control['source']}: position {low!r}..{high!r} deg, rate +-{rate!r} deg/s "))
+        _text(actuator, "input", f"fcs/{side}-{surface}-command-deg")
+        _text(actuator, "rate_limit", repr(rate))
+        _clip(actuator, low, high)
+        _text(actuator, "output", differential[f"{side}_position"])
+    mean = ET.SubElement(channel, "fcs_function", name=f"fcs/{surface}-mean-position-deg")
+    mean.append(ET.Comment(" the surface position: the mean of the left and right sides "))
+    product = ET.SubElement(ET.SubElement(mean, "function"), "product")
+    _text(product, "value", "0.5")
+    total = ET.SubElement(product, "sum")
+    for side in ("left", "right"):
+        _text(total, "property", differential[f"{side}_position"])
+    _text(mean, "output", control["position"])
 
 
 def _throttle_channel(table: AircraftTable) -> ET.Element:
@@ -364,11 +417,20 @@ def _reverser_channel(table: AircraftTable) -> ET.Element:
 def _aerodynamics(table: AircraftTable) -> ET.Element:
     aerodynamics = ET.Element("aerodynamics")
     ranges = [c.alpha_range_deg for c in table.coefficients if c.axis and c.alpha_range_deg]
-    if ranges:
+    declared = table.data["aircraft"].get("alpha_limits_deg")
+    if declared:
+        aerodynamics.append(ET.Comment(
+            f" Angle-of-attack limits (the trimmer's alpha bounds, a run's default stop range), narrower than the "
+            f"data: {' '.join(table.data['aircraft']['alpha_limits_reason'].split())} "))
+        ranges = [tuple(declared)]
+    elif ranges:
         aerodynamics.append(ET.Comment(" Angle-of-attack range of the source data (also the trimmer's alpha bounds). "))
+    if ranges:
         limits = ET.SubElement(aerodynamics, "alphalimits", unit="DEG")
-        _text(limits, "min", repr(min(low for low, _ in ranges)))
-        _text(limits, "max", repr(max(high for _, high in ranges)))
+        _text(limits, "min", repr(float(min(low for low, _ in ranges))))
+        _text(limits, "max", repr(float(max(high for _, high in ranges))))
+    if table.alpha_tables is not None:
+        aerodynamics.extend(_alpha_table_functions(table))
     symbols = table.symbol_properties()
     for coefficient in table.coefficients:
         aerodynamics.append(_coefficient_function(coefficient, symbols, table))
@@ -382,6 +444,25 @@ def _aerodynamics(table: AircraftTable) -> ET.Element:
             _text(product, "property", factor)
         _text(product, "property", coefficient.property)
     return aerodynamics
+
+
+def _alpha_table_functions(table: AircraftTable) -> list[ET.Element]:
+    """One JSBSim ``<table>`` per column: linear interpolation in alpha, end values held beyond."""
+    tables, entry = table.alpha_tables, table.data["alpha_tables"]
+    alpha_property = table.data["symbols"]["alpha"]["property"]
+    elements: list[ET.Element] = [ET.Comment(
+        f" {' '.join(entry['source'].split())}. {' '.join(entry['units'].split())} Interpolation: linear "
+        f"in {alpha_property} between the breakpoints, the end values held beyond them. "
+    )]
+    for name, values in tables.columns.items():
+        function = ET.Element("function", name=tables.property(name))
+        _text(function, "description", f"{name}(alpha), table column")
+        lookup = ET.SubElement(function, "table")
+        _text(lookup, "independentVar", alpha_property, lookup="row")
+        rows = "\n".join(f"{a!r} {v!r}" for a, v in zip(tables.alpha_deg, values))
+        _text(lookup, "tableData", f"\n{rows}\n")
+        elements.append(function)
+    return elements
 
 
 def _coefficient_function(coefficient: Coefficient, symbols: dict[str, str], table: AircraftTable) -> ET.Element:

@@ -20,11 +20,12 @@ LENGTH_UNITS_M = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}  # reference_points.unit
 _TOP_KEYS = {
     "aircraft": True, "provenance": True, "metrics": True, "mass": True, "reference_points": True,
     "propulsion": True, "controls": True, "symbols": True, "coefficients": True,
-    "ground_reactions": False, "store_stations": False,
+    "ground_reactions": False, "store_stations": False, "alpha_tables": False,
 }
 _QUANTITY_KEYS = {"value": True, "unit": True, "source": False}
 _SECTION_KEYS = {
-    "aircraft": {"name": True, "title": True, "description": True},
+    "aircraft": {"name": True, "title": True, "description": True, "alpha_limits_deg": False,
+                 "alpha_limits_reason": False},
     "provenance": {"source": True, "tables": True, "decoding": True, "uncertain": False, "assumptions": False},
     "metrics": {"wing_area": True, "wing_span": True, "chord": True},
     "mass": {"mass": True, "ixx": True, "iyy": True, "izz": True, "ixz": True},
@@ -33,10 +34,20 @@ _SECTION_KEYS = {
 }
 _SURFACE_KEYS = {
     "command": True, "trim": True, "position": True, "deflection_at_full_command_deg": True,
-    "limits_deg": True, "rate_limit_deg_s": True, "source": True, "convention": True,
+    "limits_deg": True, "rate_limit_deg_s": True, "source": True, "convention": True, "differential": False,
 }
 _THROTTLE_KEYS = {"command": True, "convention": True}
 _SYMBOL_KEYS = {"property": True, "unit": True}
+_DIFFERENTIAL_KEYS = {
+    "command": True, "left_position": True, "right_position": True, "deflection_at_full_command_deg": True,
+    "source": True, "convention": True,
+}
+_ALPHA_TABLE_KEYS = {
+    "source": True, "repository": False, "commit": False, "path": False, "caveat": False, "units": True,
+    "interpolation": True, "alpha_deg": True, "columns": True,
+}
+INTERPOLATIONS = ("linear",)  # JSBSim's <table>: linear between breakpoints, the end values held beyond
+ALPHA_TABLE_PROPERTY = "aero/table/{name}"
 _COEFFICIENT_KEYS = {
     "name": True, "property": True, "description": True, "source": True, "axis": False,
     "formula": False, "alpha_deg": False, "piecewise_in": False, "branches": False,
@@ -88,6 +99,19 @@ class Coefficient:
 
 
 @dataclass(frozen=True)
+class AlphaTables:
+    """Coefficients tabulated against angle of attack, one column per name, at shared breakpoints."""
+
+    alpha_deg: tuple[float, ...]
+    columns: dict[str, tuple[float, ...]]
+    interpolation: str
+
+    def property(self, name: str) -> str:
+        """The JSBSim property holding the interpolated value of column ``name``."""
+        return ALPHA_TABLE_PROPERTY.format(name=name)
+
+
+@dataclass(frozen=True)
 class DeflectionMap:
     """A surface's command-to-deflection map: linear on each side, command +-1 -> the given angles."""
 
@@ -113,6 +137,7 @@ class AircraftTable:
     path: Path
     data: dict[str, Any]
     coefficients: tuple[Coefficient, ...]
+    alpha_tables: AlphaTables | None = None
 
     @property
     def directory(self) -> Path:
@@ -134,6 +159,8 @@ class AircraftTable:
     def symbol_properties(self) -> dict[str, str]:
         """Symbol -> JSBSim property, coefficient names included (they may be used by later ones)."""
         symbols = {name: entry["property"] for name, entry in self.data["symbols"].items()}
+        if self.alpha_tables is not None:
+            symbols.update({name: self.alpha_tables.property(name) for name in self.alpha_tables.columns})
         symbols.update({c.name: c.property for c in self.coefficients})
         return symbols
 
@@ -163,6 +190,12 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     reader.table(data, "", _TOP_KEYS, "the aircraft table file")
     for section, keys in _SECTION_KEYS.items():
         reader.table(data[section], section, keys, f"[{section}]")
+    if "alpha_limits_deg" in data["aircraft"]:
+        low, high = _pair(reader, data["aircraft"], "alpha_limits_deg", "aircraft")
+        if not low < high:
+            raise reader.bad_value("aircraft.alpha_limits_deg", data["aircraft"]["alpha_limits_deg"],
+                                   "is not increasing", "[low, high], low < high")
+        reader.string(data["aircraft"], "alpha_limits_reason", "aircraft")
     for section in ("metrics", "mass"):
         for quantity in data[section]:
             _quantity(reader, data[section], quantity, section)
@@ -181,10 +214,11 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     for symbol, entry in reader.mapping(data["symbols"], "symbols", "a table of symbol = { property, unit }").items():
         reader.table(entry, key_path("symbols", symbol), _SYMBOL_KEYS, "a symbol")
 
+    alpha_tables = _parse_alpha_tables(reader, data["alpha_tables"]) if "alpha_tables" in data else None
     coefficients = tuple(_parse_coefficient(reader, c, i)
                          for i, c in enumerate(reader.array(data, "coefficients", "", MISSING)))
     table = AircraftTable(name=reader.string(data["aircraft"], "name", "aircraft"), path=path, data=data,
-                          coefficients=coefficients)
+                          coefficients=coefficients, alpha_tables=alpha_tables)
     if table.name != path.parent.name:
         raise reader.bad_value("aircraft.name", table.name, f"differs from the folder {path.parent.name!r}",
                                "the folder's name")
@@ -223,7 +257,46 @@ def _check_controls(reader: Reader, controls: Any) -> None:
             raise reader.bad_value(f"{where}.limits_deg", entry["limits_deg"], "does not bracket 0",
                                    "[low, high] with low < 0 < high")
         reader.number(entry, "rate_limit_deg_s", where, low=0.0, low_open=True)
+        if "differential" in entry:
+            _check_differential(reader, entry["differential"], f"{where}.differential")
     reader.table(controls["throttle"], "controls.throttle", _THROTTLE_KEYS, "[controls.throttle]")
+
+
+def _check_differential(reader: Reader, entry: Any, where: str) -> None:
+    """A differential command splitting one surface into left and right actuators."""
+    reader.table(entry, where, _DIFFERENTIAL_KEYS, "a differential command")
+    for key in ("command", "left_position", "right_position"):
+        reader.string(entry, key, where)
+    for key in ("left_position", "right_position"):
+        if not entry[key].endswith("-deg"):
+            raise reader.bad_value(key_path(where, key), entry[key], "must end in -deg",
+                                   "a JSBSim property in degrees such as 'fcs/left-stabilator-pos-deg'")
+    low, high = _pair(reader, entry, "deflection_at_full_command_deg", where)
+    if not low < 0.0 < high:
+        raise reader.bad_value(f"{where}.deflection_at_full_command_deg", entry["deflection_at_full_command_deg"],
+                               "does not bracket 0", "[at -1, at +1] with at -1 < 0 < at +1")
+
+
+def _parse_alpha_tables(reader: Reader, entry: Any) -> AlphaTables:
+    where = "alpha_tables"
+    reader.table(entry, where, _ALPHA_TABLE_KEYS, "[alpha_tables]")
+    for key in ("source", "units"):
+        reader.string(entry, key, where)
+    interpolation = reader.choice(entry, "interpolation", where, INTERPOLATIONS)
+    alpha = tuple(reader.as_number(v, f"{where}.alpha_deg[{i}]")
+                  for i, v in enumerate(reader.array(entry, "alpha_deg", where, MISSING)))
+    if len(alpha) < 2 or any(b <= a for a, b in zip(alpha, alpha[1:])):
+        raise reader.bad_value(f"{where}.alpha_deg", entry["alpha_deg"], "is not increasing",
+                               "at least two increasing breakpoints [deg]")
+    columns = {}
+    for name, values in reader.mapping(entry["columns"], f"{where}.columns").items():
+        column_where = key_path(f"{where}.columns", name)
+        values = reader.as_array(values, column_where)
+        if len(values) != len(alpha):
+            raise reader.bad_value(column_where, values, f"has {len(values)} values",
+                                   f"one per breakpoint of alpha_deg ({len(alpha)})")
+        columns[name] = tuple(reader.as_number(v, f"{column_where}[{i}]") for i, v in enumerate(values))
+    return AlphaTables(alpha_deg=alpha, columns=columns, interpolation=interpolation)
 
 
 def _check_gear(reader: Reader, gear: Any) -> None:
@@ -278,7 +351,7 @@ def _parse_branch(reader: Reader, entry: Any, where: str) -> Branch:
 
 
 def _check_formula_symbols(table: AircraftTable) -> None:
-    known = set(table.data["symbols"]) | {"alpha"}
+    known = set(table.data["symbols"]) | {"alpha"} | set(table.alpha_tables.columns if table.alpha_tables else ())
     for coefficient in table.coefficients:
         formulas = [coefficient.formula] if coefficient.formula else [b.formula for b in coefficient.branches]
         for formula in formulas:

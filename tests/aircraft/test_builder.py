@@ -90,5 +90,55 @@ def test_bad_table_is_rejected_with_its_location(table_copy, old, new, message):
 
 
 def test_unknown_aircraft_table_lists_known_ones():
-    with pytest.raises(ModelError, match="f18, pss"):
+    with pytest.raises(ModelError, match="f18, f18-harv, pss"):
         load_aircraft_table("harv")
+
+
+@pytest.fixture
+def harv_copy(tmp_path):
+    """A writable copy of the F-18/HARV table folder."""
+    folder = tmp_path / "f18-harv"
+    shutil.copytree(AIRCRAFT_DIR / "f18-harv", folder)
+    return folder / "model.toml"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("clift = [-1.03860, ", "clift = [", "alpha_tables.columns.clift: value [-0.880907"),
+        ("clift = [-1.03860, ", "clift = [-1.03860, -1, ", "has 28 values; expected one per breakpoint"),
+        ('interpolation = "linear"', 'interpolation = "cubic"', "alpha_tables.interpolation: value 'cubic'"),
+        ("alpha_deg = [-14.0000, -10.00000", "alpha_deg = [-14.0000, -16.0", "alpha_tables.alpha_deg: value"),
+        ("cd0 + cd_q*qhat", "cd00 + cd_q*qhat", "uses cd00, not defined"),
+        ("deflection_at_full_command_deg = [-10.0, 10.0], source", "deflection_at_full_command_deg = [1.0, 10.0], source",
+         "controls.elevator.differential.deflection_at_full_command_deg: value [1.0, 10.0] does not bracket 0"),
+        ('left_position = "fcs/left-stabilator-pos-deg"', 'left_position = "fcs/left-stabilator-pos"',
+         "controls.elevator.differential.left_position: value 'fcs/left-stabilator-pos' must end in -deg"),
+        ("alpha_limits_deg = [-14.0, 70.0]", "alpha_limits_deg = [70.0, -14.0]", "aircraft.alpha_limits_deg: value"),
+    ],
+    ids=["short-column", "long-column", "interpolation", "breakpoints", "unknown-column", "differential-range",
+         "differential-unit", "alpha-limits"],
+)
+def test_bad_alpha_table_or_split_surface_is_rejected(harv_copy, old, new, message):
+    text = harv_copy.read_text()
+    assert old in text
+    harv_copy.write_text(text.replace(old, new, 1))
+    with pytest.raises(ModelError) as info:
+        load_aircraft_table(harv_copy)
+    assert message in str(info.value)
+    assert str(harv_copy) in str(info.value)
+
+
+def test_harv_xml_has_tables_split_stabilators_and_declared_alpha_limits():
+    root = ET.parse(AIRCRAFT_DIR / "f18-harv" / "f18-harv.xml").getroot()
+    clift = root.find("aerodynamics/function[@name='aero/table/clift']/table")
+    assert clift.find("independentVar").text == "aero/alpha-deg"
+    rows = [line.split() for line in clift.find("tableData").text.strip().splitlines()]
+    assert len(rows) == 27 and rows[4] == ["2.0", "0.154461"]
+    outputs = {a.find("output").text for a in root.iter("actuator")}
+    assert {"fcs/left-stabilator-pos-deg", "fcs/right-stabilator-pos-deg"} <= outputs
+    assert "fcs/elevator-pos-deg" not in outputs  # the mean of the two sides, not an actuator
+    limits = root.find("aerodynamics/alphalimits")
+    assert (limits.find("min").text, limits.find("max").text) == ("-14.0", "70.0")
+    notes = [n.text for n in root.iter("note")]
+    assert any("no licence file" in n for n in notes)
