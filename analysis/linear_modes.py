@@ -20,8 +20,10 @@ other      anything else (engine, actuators)     "other: ..."
 Rules: a complex pair dominated by the longitudinal groups is the short period when ``alpha_q``
 outweighs ``u_theta + h``, else the phugoid; a lateral complex pair is the Dutch roll when
 ``beta_r`` outweighs ``p + phi``, else the roll-spiral "lateral phugoid". Among real lateral
-roots, the one with the largest ``p`` share (``p`` above ``phi``) is the roll mode and, of the
-rest, the one with the largest ``phi`` share (``phi`` above ``p``) is the spiral. Real roots
+roots, the one with the largest ``p`` share (``p`` above ``phi``) is the roll mode (when none has
+``p`` above ``phi`` but two or more have ``phi`` above ``p``, as for a slow roll at high angle of
+attack, the fastest of those) and, of the rest, the one with the largest ``phi`` share (``phi``
+above ``p``) is the spiral. Real roots
 dominated by ``alpha_q`` when there is no complex short period are "short period (real)" (the
 short period split into two first-order roots). Everything else is ``"other: <dominant states>"``.
 A name claimed by two complex pairs goes to the one with the larger share of its group.
@@ -314,6 +316,11 @@ def _assign_names(raw) -> list[str | None]:
         return abs(raw[i][0])
 
     roll_candidates = [i for i in real_lat if raw[i][3]["p"] > raw[i][3]["phi"]]
+    phi_roots = [i for i in real_lat if raw[i][3]["phi"] > raw[i][3]["p"]]
+    if not roll_candidates and len(phi_roots) >= 2:
+        # a slow roll subsidence (well under 1 1/s, e.g. a fighter at high alpha) shares phi with
+        # the spiral: of the phi-dominated real roots the faster is the roll mode
+        roll_candidates = [max(phi_roots, key=magnitude)]
     if roll_candidates and ModeName.ROLL not in claims:
         roll = max(roll_candidates, key=lambda i: (raw[i][3]["p"], magnitude(i)))
         names[roll] = ModeName.ROLL

@@ -48,7 +48,7 @@ def _modes(args: argparse.Namespace) -> int:
         level = f"Level {c['level']}" if c["level"] <= 3 else "worse than Level 3"
         margin = f"margin {c['margin_std']:.1f} std" if c["margin_std"] is not None else ""
         flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
-        print(f"  {c['criterion']:34s} {c['value']:10.4g}  {level:18s} {margin}{flag} {c['note']}")
+        print(f"  {c['criterion']:34s} {_fmt(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
     print(f"\nwrote {args.run_dir / 'modes.json'}")
     return 0
 

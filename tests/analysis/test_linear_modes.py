@@ -229,3 +229,19 @@ def test_linear_model_round_trip_and_checks():
     with pytest.raises(AnalysisError, match="defective"):
         LinearModel(A=[[0.0, 1.0], [0.0, 0.0]], B=np.zeros((2, 0)), C=np.zeros((0, 2)), D=np.zeros((0, 0)),
                     state_names=("x", "v"), input_names=(), output_names=()).eigen()
+
+
+def test_slow_roll_at_high_alpha_is_told_from_the_spiral():
+    # The F-18/HARV's lateral matrix at its Trim State 1 (alpha 17.2 deg), from `sortie linearize
+    # f18-harv-elevator-pulse`: the roll root -0.563 1/s participates more in phi (62 %) than in p
+    # (22 %), as does the spiral -0.0266 1/s (phi 28 %); the faster is the roll mode.
+    a = np.array([[-1.226706e-01, 2.956759e-01, -9.545443e-01, 1.342395e-01],
+                  [-7.055096e+00, -8.454465e-01, 7.043021e-01, 0.0],
+                  [3.193896e-01, -7.861984e-03, -8.247934e-02, 0.0],
+                  [0.0, 1.0, 3.092657e-01, 0.0]])
+    model = LinearModel(state_names=(BETA, P, R, PHI), input_names=(), output_names=(),
+                        A=a, B=np.zeros((4, 0)), C=np.zeros((0, 4)), D=np.zeros((0, 0)))
+    modes = classify_modes(model)
+    assert modes.by_name(ModeName.ROLL).eigenvalue.real == pytest.approx(-0.5631, abs=1e-4)
+    assert modes.by_name(ModeName.SPIRAL).eigenvalue.real == pytest.approx(-0.02664, abs=1e-5)
+    assert modes.by_name(ModeName.DUTCH_ROLL).eigenvalue.imag == pytest.approx(1.4967, abs=1e-4)
