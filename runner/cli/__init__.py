@@ -22,6 +22,7 @@ from sortie.errors import (
 from sortie.runner.cli import (
     build_aircraft,
     check,
+    equilibria,
     examples,
     linear,
     linearize,
@@ -39,7 +40,7 @@ from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
-                   view, examples)
+                   equilibria, view, examples)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
