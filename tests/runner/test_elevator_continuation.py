@@ -76,6 +76,19 @@ def test_eigenvalues_at_the_start_match_the_pulse_fit():
     assert frequencies == pytest.approx([0.191, 1.043, 1.514], abs=5e-3)
 
 
+def test_derivatives_match_jsbsim_accelerations():
+    model = FlightEquilibriumModel("f18-harv", 8000.0, 0.6)
+    x = [3.0, math.radians(25.0), math.radians(3.0), 0.3, 0.1, -0.2, math.radians(20.0), math.radians(10.0)]
+    d = model.derivatives(x, math.radians(-8.0))
+    fdm = model.fdm
+    # JSBSim's own angular accelerations include Earth-rotation terms (~1e-4 rad/s^2) the flat Earth leaves out
+    assert d[3:6] == pytest.approx([fdm[f"accelerations/{a}dot-rad_sec2"] for a in "pqr"], abs=1e-3)
+    assert d[1] == pytest.approx(fdm["aero/alphadot-rad_sec"], abs=2e-3)
+    assert d[2] == pytest.approx(fdm["aero/betadot-rad_sec"], abs=2e-3)
+    assert d[6] == pytest.approx(fdm["velocities/phidot-rad_sec"], abs=1e-6)
+    assert d[7] == pytest.approx(fdm["velocities/thetadot-rad_sec"], abs=1e-6)
+
+
 def point_at(study, alpha_deg):
     """The computed equilibrium nearest ``alpha_deg``: (elevator [rad], state, stable)."""
     candidates = [(abs(math.degrees(x[1]) - alpha_deg), p, x, s)
@@ -150,3 +163,27 @@ def test_flight_across_a_fold(study, tmp_path, start_alpha_deg, fold_alphas, cro
         assert (final > far) if going_up else (final < far), final
     else:  # still on its own branch
         assert (final < near) if going_up else (final > near), final
+
+
+def test_cli_prints_the_points_and_writes_json_and_plot(study, tmp_path, capsys, monkeypatch):
+    import json
+
+    from sortie.runner.cli import main
+    from sortie.runner.cli.status import EXIT_OK
+    from sortie.runner.studies import flight_equilibria
+
+    calls = []
+
+    def computed(aircraft, mach, altitude_ft):  # the module's study, not computed again
+        calls.append((aircraft, mach, altitude_ft))
+        return study
+
+    monkeypatch.setattr(flight_equilibria, "elevator_continuation_study", computed)
+    argv = ["elevator-continuation", "f18-harv", "--mach", "0.4", "--altitude-ft", "20000", "--out", str(tmp_path)]
+    assert main(argv) == EXIT_OK
+    assert calls == [("f18-harv", 0.4, 20000.0)]
+    out = capsys.readouterr().out
+    assert "throttle 0.7940" in out and out.count("fold") >= 6 and out.count("hopf") >= 5
+    saved = json.loads((tmp_path / "elevator-continuation.json").read_text())
+    assert len(saved["branches"]) == 2 and saved["branches"][0]["param_name"] == "elevator_rad"
+    assert (tmp_path / "elevator-continuation.png").stat().st_size > 10_000
