@@ -265,7 +265,7 @@
     </channel>
   </flight_control>
   <aerodynamics>
-    <!-- Angle-of-attack limits (the trimmer's alpha bounds, a run's default stop range), narrower than the data: The data run to 90 deg, but with 90 as JSBSim's alpha bound its full trim at Mach 0.206 fails at 1000 and 2000 ft ('wdot doesn't appear to be trimmable') and succeeds there with 70 or 50 (measured with jsbsim 1.3.3); no elevator setting trims the model above about 56 deg, so 70 loses no equilibrium. Runs stop beyond 70 deg unless a scenario sets stop.alpha_range_deg. -->
+    <!-- Angle-of-attack limits (the trimmer's alpha bounds, a run's default stop range), narrower than the data: The data run to 90 deg, but with 90 as JSBSim's alpha bound its full trim at Mach 0.206 fails at 1000 and 2000 ft ('wdot doesn't appear to be trimmable') and succeeds there with 70 or 50 (measured with jsbsim 1.3.3); the steady-flight equilibria reach 56.5 deg at full trailing-edge-up elevator (sortie elevator-continuation), so 70 loses none. Runs stop beyond 70 deg unless a scenario sets stop.alpha_range_deg. -->
     <alphalimits unit="DEG">
       <min>-14.0</min>
       <max>70.0</max>
