@@ -169,10 +169,18 @@ class ElevatorContinuation:
         return sorted(points, key=lambda d: d["alpha_deg"])
 
 
+def flight_path_angle_rad(x) -> float:
+    """Climb angle [rad] of state ``x``: the vertical component of the velocity over its magnitude."""
+    _, alpha, beta, _, _, _, phi, theta = (float(v) for v in x)
+    sin_gamma = (math.cos(alpha) * math.cos(beta) * math.sin(theta)
+                 - (math.sin(phi) * math.sin(beta) + math.cos(phi) * math.sin(alpha) * math.cos(beta)) * math.cos(theta))
+    return math.asin(max(-1.0, min(1.0, sin_gamma)))
+
+
 def _point(kind: str, elevator_rad: float, x: np.ndarray, omega: float | None) -> dict:
     return {"kind": kind, "elevator_deg": math.degrees(elevator_rad), "alpha_deg": math.degrees(x[1]),
-            "beta_deg": math.degrees(x[2]), "vt_fps": x[0] * SPEED_UNIT_FPS,
-            "gamma_deg": math.degrees(x[7] - x[1]), "omega_rad_s": omega}
+            "beta_deg": math.degrees(x[2]), "vt_fps": float(x[0] * SPEED_UNIT_FPS),
+            "gamma_deg": math.degrees(flight_path_angle_rad(x)), "omega_rad_s": omega}
 
 
 def elevator_continuation_study(aircraft: str, mach: float, altitude_ft: float, step: float = 0.01,

@@ -187,3 +187,14 @@ def test_cli_prints_the_points_and_writes_json_and_plot(study, tmp_path, capsys,
     saved = json.loads((tmp_path / "elevator-continuation.json").read_text())
     assert len(saved["branches"]) == 2 and saved["branches"][0]["param_name"] == "elevator_rad"
     assert (tmp_path / "elevator-continuation.png").stat().st_size > 10_000
+
+
+def test_flight_path_angle_of_a_banked_sideslipping_state():
+    from sortie.runner.studies.flight_equilibria import flight_path_angle_rad
+
+    # wings level, no sideslip: gamma = theta - alpha
+    assert flight_path_angle_rad([2, 0.3, 0, 0, 0, 0, 0, 0.1]) == pytest.approx(-0.2, abs=1e-12)
+    # banked 90 deg with 10 deg of sideslip: the sideslip tilts the velocity, alpha only shortens u
+    beta, theta = math.radians(10.0), math.radians(5.0)
+    expected = math.asin(math.cos(0.3) * math.cos(beta) * math.sin(theta) - math.sin(beta) * math.cos(theta))
+    assert flight_path_angle_rad([2, 0.3, beta, 0, 0, 0, math.pi / 2, theta]) == pytest.approx(expected, abs=1e-12)
