@@ -125,6 +125,37 @@ INTEGRATOR_PROPERTIES = {
 }
 
 
+# JSBSim's default planet (FGInertial's constructor): WGS-84 axes, rotation rate, GM and J2.
+WGS84_SEMIMAJOR_FT = 20925646.32546
+WGS84_SEMIMINOR_FT = 20855486.5951
+EARTH_ROTATION_RAD_S = 7.292115e-5
+EARTH_GM_FT3_S2 = 14.0764417572e15
+EARTH_J2 = 1.08262982e-3
+GRAVITY_MODEL_PROPERTY = "simulation/gravity-model"
+
+
+def planet_xml(shape: str, rotating: bool) -> str:
+    """A JSBSim ``<planet>`` file: the WGS-84 ellipsoid or a sphere of its semimajor axis, rotating or not."""
+    minor = WGS84_SEMIMINOR_FT if shape == "wgs84" else WGS84_SEMIMAJOR_FT
+    rate = EARTH_ROTATION_RAD_S if rotating else 0.0
+    return (f'<?xml version="1.0"?>\n<planet name="sortie {shape}{"" if rotating else ", not rotating"}">\n'
+            f'  <semimajor_axis unit="FT">{WGS84_SEMIMAJOR_FT!r}</semimajor_axis>\n'
+            f'  <semiminor_axis unit="FT">{minor!r}</semiminor_axis>\n'
+            f'  <rotation_rate unit="RAD/SEC">{rate!r}</rotation_rate>\n'
+            f'  <GM unit="FT3/SEC2">{EARTH_GM_FT3_S2!r}</GM>\n'
+            f'  <J2>{EARTH_J2!r}</J2>\n</planet>\n')
+
+
+def load_planet(fdm: jsbsim.FGFDMExec, shape: str, rotating: bool, gravity_code: int) -> None:
+    """Give a loaded model the planet (``<planet>`` file) and gravity model (``simulation/gravity-model``)."""
+    with tempfile.TemporaryDirectory(prefix="sortie-planet-") as folder:
+        path = Path(folder) / "planet.xml"
+        path.write_text(planet_xml(shape, rotating), encoding="utf-8")
+        if not fdm.load_planet(str(path), False):
+            raise ModelError(f"{path}: JSBSim could not load the planet {shape!r}")
+    fdm[GRAVITY_MODEL_PROPERTY] = gravity_code
+
+
 def freeze_state(fdm: jsbsim.FGFDMExec) -> None:
     """Switch every integrator off: the state holds while time, and the actuators, move on.
 

@@ -14,7 +14,7 @@ from sortie.aircraft.table import CONTROL_SURFACES, DeflectionMap
 from sortie.errors import ScenarioError
 from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.controllers import ActiveController
-from sortie.runner.flight.fdm import INTEGRATOR_PROPERTIES, AircraftModel
+from sortie.runner.flight.fdm import INTEGRATOR_PROPERTIES, AircraftModel, load_planet
 from sortie.runner.flight.inputs import input_offset
 from sortie.runner.flight.interrupts import check_interrupt
 from sortie.runner.flight.trim import (
@@ -23,7 +23,7 @@ from sortie.runner.flight.trim import (
     trim_fdm,
 )
 from sortie.runner.record.run_record import EventRecord
-from sortie.runner.scenario.model import INTEGRATOR_CODES, InputSignal, Scenario
+from sortie.runner.scenario.model import GRAVITY_MODELS, INTEGRATOR_CODES, InputSignal, Scenario, WindProfile
 
 # Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
 # group lists alternatives, the first the model has is taken.
@@ -79,6 +79,8 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     by_name = {i.signal.name: i for i in inputs}
     controllers = [ActiveController(c, fdm) for c in scenario.controllers]
     controller_by_name = {c.spec.name: c for c in controllers}
+    profile = scenario.atmosphere.wind_profile if scenario.atmosphere is not None else None
+    wind = WindByAltitude(profile, fdm) if profile is not None else None
     timed = sorted((e for e in scenario.events if e.at_s is not None), key=lambda e: e.at_s)
     conditional = [e for e in scenario.events if e.when is not None]
 
@@ -109,6 +111,9 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
                     watch_input(active, t)
         for controller in controllers:  # after the inputs: a running controller makes every step busy
             busy = controller.update(t, dt) or busy
+        if wind is not None:  # a wind profile follows the altitude at every step
+            wind.update()
+            busy = True
         if step == next_log:
             row = [t]
             row += [read() for read in read_signals]
@@ -319,9 +324,18 @@ def surface_maps_of(model: AircraftModel, scenario: Scenario) -> dict[str, Defle
     return {surface: table.deflection_map(surface) for surface in CONTROL_SURFACES}
 
 
+WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+_RATE_PROPERTIES = ("ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
+_INERTIAL_RATES = ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec")
+_EARTH_RATES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec")
+
+
 def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> None:
-    """Set integrators, initial condition and overrides of ``scenario`` and run JSBSim's IC."""
+    """Set planet, integrators, atmosphere, initial condition and overrides of ``scenario`` and run JSBSim's IC."""
     ic = scenario.initial
+    if scenario.planet is not None:
+        planet = scenario.planet
+        load_planet(fdm, planet.shape, planet.rotating, GRAVITY_MODELS[planet.gravity])
     for key, name in scenario.integrators.items():
         fdm[INTEGRATOR_PROPERTIES[key]] = INTEGRATOR_CODES[name]
     # position first: changing latitude after the speed re-derives the speed from the new altitude
@@ -329,11 +343,17 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
     fdm["ic/long-gc-deg"] = ic.longitude_deg
     fdm["ic/h-sl-ft"] = ic.altitude_ft
     fdm["ic/psi-true-deg"] = ic.heading_deg
-    if ic.mach is not None:
+    if ic.velocity_ned_fps is not None:
+        fdm["ic/theta-deg"] = ic.pitch_deg or 0.0
+        fdm["ic/phi-deg"] = ic.roll_deg or 0.0
+        for prop, value in zip(("ic/vn-fps", "ic/ve-fps", "ic/vd-fps"), ic.velocity_ned_fps):
+            fdm[prop] = value
+    elif ic.mach is not None:
         fdm["ic/mach"] = ic.mach
     else:
         fdm["ic/vt-fps"] = ic.vt_fps
-    fdm["ic/gamma-deg"] = ic.gamma_deg  # after the speed: setting the speed keeps theta, not gamma
+    if ic.velocity_ned_fps is None:
+        fdm["ic/gamma-deg"] = ic.gamma_deg  # after the speed: setting the speed keeps theta, not gamma
     if ic.cg_shift_x_in:
         # CG aft by dx is, for the aerodynamic moments, the reference point forward by dx
         fdm["metrics/aero-rp-x-in"] = fdm["metrics/aero-rp-x-in"] - ic.cg_shift_x_in
@@ -341,10 +361,39 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
         fdm[THRUST_SCALE_PROPERTY] = ic.thrust_scale
     if ic.mass_scale != 1.0:
         fdm[BALLAST_WEIGHT_PROPERTY] = (ic.mass_scale - 1.0) * fdm["inertia/empty-weight-lbs"]
+    rates_rad_s = tuple(math.radians(v) for v in ic.body_rates_deg_s) if ic.body_rates_deg_s else None
+    if rates_rad_s is not None:
+        for prop, value in zip(_RATE_PROPERTIES, rates_rad_s):
+            fdm[prop] = value  # JSBSim's initial body rates are relative to the Earth
     for prop, value in ic.properties.items():
         fdm[prop] = value
     start_engines(fdm)
     fdm.run_ic()
+    if rates_rad_s is not None and ic.body_rates_frame == "inertial":
+        # the Earth's rotation in body axes, as JSBSim has it at this state: inertial minus Earth-relative
+        earth_b = [fdm[i] - fdm[e] for i, e in zip(_INERTIAL_RATES, _EARTH_RATES)]
+        for prop, value, earth in zip(_RATE_PROPERTIES, rates_rad_s, earth_b):
+            fdm[prop] = value - earth
+        fdm.run_ic()
+    if scenario.atmosphere is not None:  # after the IC, which resets JSBSim's wind
+        atmosphere = scenario.atmosphere
+        profile = atmosphere.wind_profile
+        for prop, value in zip(WIND_PROPERTIES, profile.at(ic.altitude_ft) if profile else atmosphere.wind_ned_fps):
+            fdm[prop] = value
+
+
+class WindByAltitude:
+    """Sets JSBSim's wind from a profile at the current altitude (``position/h-sl-ft``), every step."""
+
+    def __init__(self, profile: WindProfile, fdm) -> None:
+        manager = fdm.get_property_manager()
+        self.profile = profile
+        self.altitude = manager.get_node("position/h-sl-ft").get_double_value
+        self.setters = [manager.get_node(prop).set_double_value for prop in WIND_PROPERTIES]
+
+    def update(self) -> None:
+        for setter, value in zip(self.setters, self.profile.at(self.altitude())):
+            setter(value)
 
 
 def _model_alpha_range_deg(fdm) -> tuple[float, float] | None:

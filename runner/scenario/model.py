@@ -34,6 +34,55 @@ DEFAULT_INTEGRATORS = MappingProxyType(
 )
 
 
+BODY_RATE_FRAMES = ("earth", "inertial")
+PLANET_SHAPES = ("wgs84", "sphere")
+GRAVITY_MODELS = {"spherical": 0, "j2": 1}  # JSBSim's simulation/gravity-model codes
+ATMOSPHERE_MODELS = ("us1976",)  # JSBSim 1.3's FGStandardAtmosphere (the only one it builds)
+
+
+@dataclass(frozen=True)
+class Planet:
+    """The Earth model: JSBSim's ``<planet>`` (shape, rotation) and its gravity model."""
+
+    shape: str = "wgs84"  # one of PLANET_SHAPES; "sphere": radius = the WGS-84 semimajor axis
+    rotating: bool = True  # False: rotation rate 0 (inertial and Earth frames coincide)
+    gravity: str = "j2"  # one of GRAVITY_MODELS
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """Wind [ft/s] towards north, east and down, linear in altitude between breakpoints, held beyond."""
+
+    altitude_ft: tuple[float, ...]  # increasing
+    north_fps: tuple[float, ...]
+    east_fps: tuple[float, ...]
+    down_fps: tuple[float, ...]
+
+    def at(self, altitude_ft: float) -> tuple[float, float, float]:
+        """The wind (north, east, down) [ft/s] at an altitude [ft]."""
+        return tuple(_interpolate(altitude_ft, self.altitude_ft, values)
+                     for values in (self.north_fps, self.east_fps, self.down_fps))
+
+
+@dataclass(frozen=True)
+class Atmosphere:
+    """The atmosphere model and the wind: constant (``wind_ned_fps``) or by altitude (``wind_profile``)."""
+
+    model: str = "us1976"  # one of ATMOSPHERE_MODELS
+    wind_ned_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)  # towards north, east, down [ft/s]
+    wind_profile: WindProfile | None = None
+
+
+def _interpolate(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    """Piecewise-linear ys(x), held constant outside xs (no numpy: the scenario model stays light)."""
+    if x <= xs[0]:
+        return ys[0]
+    for i in range(1, len(xs)):
+        if x <= xs[i]:
+            return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - xs[i - 1]) / (xs[i] - xs[i - 1])
+    return ys[-1]
+
+
 class TrimMode(enum.StrEnum):
     """How a scenario is trimmed before it flies; the values are the scenario file's ``trim`` strings."""
 
@@ -81,6 +130,12 @@ class InitialCondition:
     mass_scale: float = 1.0  # multiplies the empty weight
     thrust_scale: float = 1.0  # propulsion/thrust-scale (sortie models only)
     properties: Mapping[str, float] = field(default_factory=_empty_mapping)  # set before trim
+    # the state given directly instead of by airspeed (vt_fps and mach are then None)
+    velocity_ned_fps: tuple[float, float, float] | None = None  # relative to the Earth [ft/s]
+    pitch_deg: float | None = None  # theta, only with velocity_ned_fps
+    roll_deg: float | None = None  # phi, only with velocity_ned_fps
+    body_rates_deg_s: tuple[float, float, float] | None = None  # p, q, r [deg/s]
+    body_rates_frame: str = "earth"  # one of BODY_RATE_FRAMES: rates relative to the Earth or to inertial space
 
 
 @dataclass(frozen=True)
@@ -217,6 +272,8 @@ class Scenario:
     stores: tuple[Store, ...] = ()
     stop: StopConditions
     field_performance: FieldPerformance | None = None
+    planet: Planet | None = None  # None: JSBSim's own (WGS-84, rotating, J2)
+    atmosphere: Atmosphere | None = None  # None: JSBSim's standard atmosphere, still air
     source_path: Path | None
     source_text: str  # the file's text, for hashing
 

@@ -19,14 +19,19 @@ from sortie.errors import ScenarioError
 from sortie.limits import MAX_LOG_SAMPLES, MAX_STEPS
 from sortie.runner.scenario.link import strip_zero_index
 from sortie.runner.scenario.model import (
+    ATMOSPHERE_MODELS,
+    BODY_RATE_FRAMES,
     CHANNEL_TARGETS,
     DEFAULT_INTEGRATORS,
     DEFAULT_LOG_RATE_HZ,
+    GRAVITY_MODELS,
     INTEGRATOR_CODES,
     INTEGRATOR_KEYS,
     KTS_TO_FPS,
+    PLANET_SHAPES,
     SHAPES,
     SURFACE_CHANNELS,
+    Atmosphere,
     Condition,
     Controller,
     Event,
@@ -34,11 +39,13 @@ from sortie.runner.scenario.model import (
     InitialCondition,
     InputSignal,
     LogSpec,
+    Planet,
     Scenario,
     StopConditions,
     Store,
     StoreTarget,
     TrimMode,
+    WindProfile,
 )
 from sortie.runner.scenario.pilot_models import (
     COMMANDS,
@@ -51,7 +58,7 @@ from sortie.schema import Reader, join_names, key_path, parse_toml, quote_key, r
 # Valid keys per table: name -> required.
 _TOP_KEYS = {
     "scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "controllers": False,
-    "stop": False, "field_performance": False, "stores": False,
+    "stop": False, "field_performance": False, "stores": False, "planet": False, "atmosphere": False,
 }
 _SCENARIO_KEYS = {
     "name": True, "description": True, "aircraft": True, "duration_s": True,
@@ -61,8 +68,13 @@ _INITIAL_KEYS = {
     "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
     "heading_deg": False, "gamma_deg": False, "latitude_deg": False, "longitude_deg": False,
     "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False,
+    "velocity_ned_fps": False, "pitch_deg": False, "roll_deg": False, "body_rates_deg_s": False,
+    "body_rates_frame": False,
 }
-_SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps")
+_SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps", "velocity_ned_fps")
+_PLANET_KEYS = {"shape": False, "rotating": False, "gravity": False}
+_ATMOSPHERE_KEYS = {"model": False, "wind_ned_fps": False, "wind_profile": False}
+_WIND_PROFILE_KEYS = {"altitude_ft": True, "north_fps": False, "east_fps": False, "down_fps": False}
 _LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
 _STOP_KEYS = {
     "ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False,
@@ -198,8 +210,11 @@ class _Parser(Reader):
         field_performance = None
         if "field_performance" in data:
             field_performance = self.field_performance(data["field_performance"], events_t)
+        planet = self.planet(data["planet"]) if "planet" in data else None
+        atmosphere = self.atmosphere(data["atmosphere"]) if "atmosphere" in data else None
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
+            planet=planet, atmosphere=atmosphere,
             rate_hz=rate_hz, integrators=integrators, initial=initial, trim=trim, log=log,
             inputs=inputs_t, events=events_t, controllers=controllers_t, stores=stores_t, stop=stop,
             source_path=source_path, source_text=text,
@@ -221,9 +236,26 @@ class _Parser(Reader):
         where = "initial"
         table = self.table(value, where, _INITIAL_KEYS, "[initial]")
         speed_key = self.exactly_one(table, _SPEED_KEYS, where)
-        speed = self.number(table, speed_key, where, low=0.0)
-        mach = speed if speed_key == "mach" else None
-        vt_fps = {"mach": None, "airspeed_kts": speed * KTS_TO_FPS, "vt_fps": speed}[speed_key]
+        mach = vt_fps = velocity_ned = None
+        if speed_key == "velocity_ned_fps":
+            velocity_ned = self.numbers(table[speed_key], f"{where}.{speed_key}", 3,
+                                        "[north, east, down] velocity relative to the Earth [ft/s]")
+            if "gamma_deg" in table:
+                raise self.fail(f"{where}.gamma_deg", "the flight path follows from velocity_ned_fps; expected "
+                                                      "gamma_deg only with mach, airspeed_kts or vt_fps")
+        else:
+            speed = self.number(table, speed_key, where, low=0.0)
+            mach = speed if speed_key == "mach" else None
+            vt_fps = {"mach": None, "airspeed_kts": speed * KTS_TO_FPS, "vt_fps": speed}[speed_key]
+            for key in ("pitch_deg", "roll_deg"):
+                if key in table:
+                    raise self.fail(f"{where}.{key}", "the attitude follows from the trim with an airspeed; expected "
+                                                      f"{key} only with velocity_ned_fps")
+        rates = None
+        if "body_rates_deg_s" in table:
+            rates = self.numbers(table["body_rates_deg_s"], f"{where}.body_rates_deg_s", 3, "[p, q, r] [deg/s]")
+        elif "body_rates_frame" in table:
+            raise self.fail(f"{where}.body_rates_frame", "expected it only with body_rates_deg_s")
         return InitialCondition(
             altitude_ft=self.number(table, "altitude_ft", where),
             mach=mach,
@@ -236,7 +268,60 @@ class _Parser(Reader):
             mass_scale=self.number(table, "mass_scale", where, 1.0, low=0.0, low_open=True),
             thrust_scale=self.number(table, "thrust_scale", where, 1.0, low=0.0),
             properties=self.property_values(table, "properties", where),
+            velocity_ned_fps=velocity_ned,
+            pitch_deg=self.number(table, "pitch_deg", where, None, low=-90.0, high=90.0),
+            roll_deg=self.number(table, "roll_deg", where, None, low=-180.0, high=180.0),
+            body_rates_deg_s=rates,
+            body_rates_frame=self.choice(table, "body_rates_frame", where, BODY_RATE_FRAMES, "earth"),
         )
+
+    def planet(self, value: Any) -> Planet:
+        where = "planet"
+        table = self.table(value, where, _PLANET_KEYS, "[planet]")
+        return Planet(
+            shape=self.choice(table, "shape", where, PLANET_SHAPES, "wgs84"),
+            rotating=self.boolean(table, "rotating", where, True),
+            gravity=self.choice(table, "gravity", where, GRAVITY_MODELS, "j2"),
+        )
+
+    def atmosphere(self, value: Any) -> Atmosphere:
+        where = "atmosphere"
+        table = self.table(value, where, _ATMOSPHERE_KEYS, "[atmosphere]")
+        if "wind_ned_fps" in table and "wind_profile" in table:
+            raise self.fail(where, "give wind_ned_fps (constant) or wind_profile (by altitude), not both")
+        wind = (0.0, 0.0, 0.0)
+        if "wind_ned_fps" in table:
+            wind = self.numbers(table["wind_ned_fps"], f"{where}.wind_ned_fps", 3,
+                                "[north, east, down]: the wind's velocity towards them [ft/s]")
+        profile = self.wind_profile(table["wind_profile"]) if "wind_profile" in table else None
+        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "us1976"),
+                          wind_ned_fps=wind, wind_profile=profile)
+
+    def wind_profile(self, value: Any) -> WindProfile:
+        where = "atmosphere.wind_profile"
+        table = self.table(value, where, _WIND_PROFILE_KEYS, "[atmosphere.wind_profile]")
+        heights = self.array(table, "altitude_ft", where)
+        if not heights:
+            raise self.bad_value(f"{where}.altitude_ft", heights, "is empty", "at least one altitude [ft]")
+        altitude_ft = tuple(self.as_number(h, f"{where}.altitude_ft[{i}]") for i, h in enumerate(heights))
+        for i in range(1, len(altitude_ft)):
+            if not altitude_ft[i] > altitude_ft[i - 1]:
+                raise self.bad_value(f"{where}.altitude_ft[{i}]", heights[i],
+                                     f"is not above altitude_ft[{i - 1}] = {altitude_ft[i - 1]:g}",
+                                     "strictly increasing altitudes")
+        if not any(key in table for key in ("north_fps", "east_fps", "down_fps")):
+            raise self.fail(where, "missing key: give at least one of north_fps, east_fps, down_fps")
+        columns = {}
+        for key in ("north_fps", "east_fps", "down_fps"):
+            if key not in table:
+                columns[key] = (0.0,) * len(altitude_ft)
+                continue
+            values = self.array(table, key, where)
+            if len(values) != len(altitude_ft):
+                raise self.fail(where, f"altitude_ft has {len(altitude_ft)} entries but {key} has {len(values)}; "
+                                       "expected the same number")
+            columns[key] = tuple(self.as_number(v, f"{where}.{key}[{i}]") for i, v in enumerate(values))
+        return WindProfile(altitude_ft=altitude_ft, **columns)
 
     def log(self, value: Any, integration_rate_hz: float, duration_s: float) -> LogSpec:
         where = "log"
