@@ -29,6 +29,7 @@ _FORCE_UNITS_TO_N = {"N": 1.0, "LBS": LBF}
 # relative), so the builder converts and records the source value beside each number.
 _TO_JSBSIM_UNITS = {  # source unit -> (JSBSim unit, factor)
     "KG": ("LBS", 1.0 / LB),
+    "SLUG": ("LBS", SLUG / LB),
     "KG*M2": ("SLUG*FT2", 1.0 / (SLUG * FT**2)),
     "M": ("FT", 1.0 / FT),
     "M2": ("FT2", 1.0 / FT**2),
@@ -71,11 +72,11 @@ def build_aircraft(name_or_path: str | Path, output_dir: Path | None = None) -> 
 def render_aircraft_files(table: AircraftTable) -> dict[str, str]:
     """Relative path -> text of every JSBSim file the aircraft needs."""
     engine_name = f"{table.name}_engine"
-    return {
-        f"{table.name}.xml": _to_text(_aircraft_element(table, engine_name), table),
-        f"Engines/{engine_name}.xml": _to_text(_engine_element(table, engine_name), table),
-        "Engines/direct.xml": _to_text(ET.Element("direct", name="Direct"), table),
-    }
+    files = {f"{table.name}.xml": _to_text(_aircraft_element(table, engine_name), table)}
+    if "propulsion" in table.data:
+        files[f"Engines/{engine_name}.xml"] = _to_text(_engine_element(table, engine_name), table)
+        files["Engines/direct.xml"] = _to_text(ET.Element("direct", name="Direct"), table)
+    return files
 
 
 def _to_text(root: ET.Element, table: AircraftTable) -> str:
@@ -91,10 +92,12 @@ def _aircraft_element(table: AircraftTable, engine_name: str) -> ET.Element:
     root.append(_metrics(table))
     root.append(_mass_balance(table))
     root.append(_ground_reactions(table))
-    root.append(_propulsion(table, engine_name))
-    if "reverser" in table.data["propulsion"]:
-        root.append(_reverser_force(table))
-    root.append(_flight_control(table))
+    if "propulsion" in data:
+        root.append(_propulsion(table, engine_name))
+        if "reverser" in data["propulsion"]:
+            root.append(_reverser_force(table))
+    if "controls" in data:
+        root.append(_flight_control(table))
     root.append(_aerodynamics(table))
     return root
 
@@ -104,8 +107,13 @@ def _fileheader(table: AircraftTable) -> ET.Element:
     header = ET.Element("fileheader")
     _text(header, "author", "sortie build-aircraft")
     _text(header, "description", " ".join(data["aircraft"]["description"].split()))
-    ET.SubElement(header, "reference", refID="source", author="N. K. Sinha and N. Ananthkrishnan",
-                  title=provenance["source"], date="2017")
+    reference = {"refID": "source"}
+    if "authors" in provenance:
+        reference["author"] = provenance["authors"]
+    reference["title"] = provenance["source"]
+    if "date" in provenance:
+        reference["date"] = provenance["date"]
+    ET.SubElement(header, "reference", **reference)
     for table_name in provenance["tables"]:
         _text(header, "note", f"Data: {table_name}")
     _text(header, "note", "Decoding: " + " ".join(provenance["decoding"].split()))
@@ -369,6 +377,9 @@ def _aerodynamics(table: AircraftTable) -> ET.Element:
         limits = ET.SubElement(aerodynamics, "alphalimits", unit="DEG")
         _text(limits, "min", repr(min(low for low, _ in ranges)))
         _text(limits, "max", repr(max(high for _, high in ranges)))
+    for name, entry in table.data.get("parameters", {}).items():
+        aerodynamics.append(ET.Comment(f" {name}: {entry['value']!r} {entry['unit']} ({' '.join(entry['source'].split())}) "))
+        _text(aerodynamics, "property", entry["property"], value=repr(float(entry["value"])))
     symbols = table.symbol_properties()
     for coefficient in table.coefficients:
         aerodynamics.append(_coefficient_function(coefficient, symbols, table))

@@ -19,13 +19,14 @@ LENGTH_UNITS_M = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}  # reference_points.unit
 
 _TOP_KEYS = {
     "aircraft": True, "provenance": True, "metrics": True, "mass": True, "reference_points": True,
-    "propulsion": True, "controls": True, "symbols": True, "coefficients": True,
-    "ground_reactions": False, "store_stations": False,
+    "propulsion": False, "controls": False, "symbols": True, "coefficients": True,
+    "ground_reactions": False, "store_stations": False, "parameters": False,
 }
 _QUANTITY_KEYS = {"value": True, "unit": True, "source": False}
 _SECTION_KEYS = {
     "aircraft": {"name": True, "title": True, "description": True},
-    "provenance": {"source": True, "tables": True, "decoding": True, "uncertain": False, "assumptions": False},
+    "provenance": {"source": True, "tables": True, "decoding": True, "uncertain": False, "assumptions": False,
+                   "authors": False, "date": False},
     "metrics": {"wing_area": True, "wing_span": True, "chord": True},
     "mass": {"mass": True, "ixx": True, "iyy": True, "izz": True, "ixz": True},
     "reference_points": {"unit": True, "cg": True, "aero_reference": True, "eyepoint": True},
@@ -37,6 +38,7 @@ _SURFACE_KEYS = {
 }
 _THROTTLE_KEYS = {"command": True, "convention": True}
 _SYMBOL_KEYS = {"property": True, "unit": True}
+_PARAMETER_KEYS = {"property": True, "value": True, "unit": True, "source": True}
 _COEFFICIENT_KEYS = {
     "name": True, "property": True, "description": True, "source": True, "axis": False,
     "formula": False, "alpha_deg": False, "piecewise_in": False, "branches": False,
@@ -119,7 +121,7 @@ class AircraftTable:
         return self.path.parent
 
     def deflection_map(self, surface: str) -> DeflectionMap:
-        """The pilot-command to deflection map of "elevator", "aileron" or "rudder"."""
+        """The pilot-command to deflection map of "elevator", "aileron" or "rudder" (a table with [controls])."""
         return DeflectionMap(*self.data["controls"][surface]["deflection_at_full_command_deg"])
 
     def store_stations(self) -> tuple[StoreStation, ...]:
@@ -134,6 +136,7 @@ class AircraftTable:
     def symbol_properties(self) -> dict[str, str]:
         """Symbol -> JSBSim property, coefficient names included (they may be used by later ones)."""
         symbols = {name: entry["property"] for name, entry in self.data["symbols"].items()}
+        symbols.update({name: entry["property"] for name, entry in self.data.get("parameters", {}).items()})
         symbols.update({c.name: c.property for c in self.coefficients})
         return symbols
 
@@ -162,17 +165,28 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     reader = Reader(str(path), ModelError)
     reader.table(data, "", _TOP_KEYS, "the aircraft table file")
     for section, keys in _SECTION_KEYS.items():
-        reader.table(data[section], section, keys, f"[{section}]")
+        if section in data or _TOP_KEYS[section]:
+            reader.table(data[section], section, keys, f"[{section}]")
     for section in ("metrics", "mass"):
         for quantity in data[section]:
             _quantity(reader, data[section], quantity, section)
-    _quantity(reader, data["propulsion"], "max_thrust", "propulsion")
-    reader.number(data["propulsion"], "thrust_coefficient", "propulsion")
     reader.choice(data["reference_points"], "unit", "reference_points", LENGTH_UNITS_M)
     for point in ("cg", "aero_reference", "eyepoint"):
         _vector(reader, data["reference_points"][point], f"reference_points.{point}")
-    _vector(reader, data["propulsion"]["location"], "propulsion.location")
-    _check_controls(reader, data["controls"])
+    if "propulsion" in data:  # a glider, a store or a test body has none
+        _quantity(reader, data["propulsion"], "max_thrust", "propulsion")
+        reader.number(data["propulsion"], "thrust_coefficient", "propulsion")
+        _vector(reader, data["propulsion"]["location"], "propulsion.location")
+    if "controls" in data:
+        _check_controls(reader, data["controls"])
+    parameters = reader.mapping(data.get("parameters", {}), "parameters",
+                                "a table of name = { property, value, unit, source }")
+    for name, entry in parameters.items():
+        where = key_path("parameters", name)
+        reader.table(entry, where, _PARAMETER_KEYS, "a parameter")
+        reader.number(entry, "value", where)
+        if name in data["symbols"]:
+            raise reader.fail(where, f"{name!r} is also a symbol; expected a parameter name not in [symbols]")
     if "ground_reactions" in data:
         _check_gear(reader, data["ground_reactions"])
     for i, station in enumerate(reader.array(data, "store_stations", "")):
@@ -278,7 +292,7 @@ def _parse_branch(reader: Reader, entry: Any, where: str) -> Branch:
 
 
 def _check_formula_symbols(table: AircraftTable) -> None:
-    known = set(table.data["symbols"]) | {"alpha"}
+    known = set(table.data["symbols"]) | set(table.data.get("parameters", {})) | {"alpha"}
     for coefficient in table.coefficients:
         formulas = [coefficient.formula] if coefficient.formula else [b.formula for b in coefficient.branches]
         for formula in formulas:

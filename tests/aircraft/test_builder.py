@@ -90,5 +90,5 @@ def test_bad_table_is_rejected_with_its_location(table_copy, old, new, message):
 
 
 def test_unknown_aircraft_table_lists_known_ones():
-    with pytest.raises(ModelError, match="f18, pss"):
+    with pytest.raises(ModelError, match="f18, nesc-brick, nesc-sphere, pss"):
         load_aircraft_table("harv")
