@@ -1,6 +1,7 @@
 """Translate a coefficient formula, written as in the source, into a JSBSim ``<function>`` body.
 
-Formulas use Python arithmetic syntax (``+ - * / **``, unary minus, ``sin cos tan``) over
+Formulas use Python arithmetic syntax (``+ - * / **``, unary minus, ``sin cos tan``, and
+``min max`` of two or more arguments, JSBSim's ``<min>``/``<max>``) over
 symbols that the aircraft's table file binds to JSBSim properties. The translation is
 literal: every constant and every operation of the source formula appears once in the XML,
 so what JSBSim evaluates is the source formula and not an approximation of it.
@@ -16,7 +17,8 @@ from sortie.errors import ModelError
 
 _BINARY_TAGS = {ast.Add: "sum", ast.Sub: "difference", ast.Mult: "product", ast.Div: "quotient", ast.Pow: "pow"}
 _FLATTENED = {"sum", "product"}  # associative operations: chains become one n-ary element
-_FUNCTIONS = {"sin", "cos", "tan"}
+_FUNCTIONS = {"sin", "cos", "tan", "min", "max"}
+_VARIADIC = {"min", "max"}  # two or more arguments; the others take one
 
 
 def parse_formula(formula: str, *, where: str) -> ast.expr:
@@ -91,15 +93,15 @@ def _translate(node: ast.expr, symbols: Mapping[str, str], formula: str, where: 
         isinstance(node, ast.Call)
         and isinstance(node.func, ast.Name)
         and node.func.id in _FUNCTIONS
-        and len(node.args) == 1
+        and (len(node.args) >= 2 if node.func.id in _VARIADIC else len(node.args) == 1)
         and not node.keywords
     ):
         element = ET.Element(node.func.id)
-        element.append(_translate(node.args[0], symbols, formula, where))
+        element.extend(_translate(arg, symbols, formula, where) for arg in node.args)
         return element
     raise ModelError(
         f"{where}: formula {formula!r} contains {ast.unparse(node)!r}, which is not supported; "
-        f"expected numbers, symbols, + - * / **, unary minus and {', '.join(sorted(_FUNCTIONS))}"
+        f"expected numbers, symbols, + - * / **, unary minus, sin cos tan of one argument and min max of two or more"
     )
 
 

@@ -8,7 +8,7 @@
     <note>Data: NESC_data/All_models/brick_aero.dml, Mod C 2013-04-19 (SWING, BSPAN, CBAR, CD, CL, CY, CLP_DAMPING, CLR_DAMPING, CMQ_DAMPING, CNP_DAMPING, CNR_DAMPING, PBO2V, QCO2V, RBO2V, Cl, Cm, Cn)</note>
     <note>Data: NESC_data/All_models/brick_inertia.dml (XMASS, XIXX, XIYY, XIZZ, XIZX, XIXY, XIYZ, DXCG, DYCG, DZCG)</note>
     <note>Decoding: Values and formulas typed in by hand from the DAVE-ML initialValue attributes and MathML calculations (no DAVE-ML reader yet): Cl = Clp p b/2V + Clr r b/2V, Cm = Cmq q c/2V, Cn = Cnp p b/2V + Cnr r b/2V. CD and the damping derivatives are parameters so that case 2 (no damping, no drag) and case 3 (no drag) set them from their scenarios.</note>
-    <note>Uncertain: The DAVE-ML file bounds the airspeed in the rate normalisation below by 0.5 ft/s (VRW minValue); JSBSim's aero/bi2vel and aero/ci2vel are its own (zero below its airspeed threshold), which matters only in the first moments of a drop from rest.</note>
+    <note>Assumption: The airspeed in the rate normalisation is bounded below by 0.5 ft/s, as the DAVE-ML file's VRW minValue (so not JSBSim's aero/bi2vel): in the first 16 ms of the drop from rest the damping is the file's, which moves the rates at 0.1 s by about 1e-6 rad/s.</note>
     <note>Assumption: The rates are JSBSim's air-relative body rates (velocities/p-aero-rad_sec ...): the DAVE-ML file's 'body roll rate w.r.t. airmass'.</note>
     <note>Assumption: The reference point is the centre of mass (DXCG = DYCG = DZCG = 0).</note>
   </fileheader>
@@ -70,24 +70,51 @@
     <property value="-1.0">aero/parameter/Cnr</property>
     <function name="aero/phat">
       <description>Non-dimensional roll rate p b/2V (brick_aero.dml PBO2V)</description>
-      <product>
-        <property>velocities/p-aero-rad_sec</property>
-        <property>aero/bi2vel</property>
-      </product>
+      <quotient>
+        <product>
+          <property>velocities/p-aero-rad_sec</property>
+          <property>metrics/bw-ft</property>
+        </product>
+        <product>
+          <value>2.0</value>
+          <max>
+            <property>velocities/vt-fps</property>
+            <value>0.5</value>
+          </max>
+        </product>
+      </quotient>
     </function>
     <function name="aero/qhat">
       <description>Non-dimensional pitch rate q c/2V (brick_aero.dml QCO2V)</description>
-      <product>
-        <property>velocities/q-aero-rad_sec</property>
-        <property>aero/ci2vel</property>
-      </product>
+      <quotient>
+        <product>
+          <property>velocities/q-aero-rad_sec</property>
+          <property>metrics/cbarw-ft</property>
+        </product>
+        <product>
+          <value>2.0</value>
+          <max>
+            <property>velocities/vt-fps</property>
+            <value>0.5</value>
+          </max>
+        </product>
+      </quotient>
     </function>
     <function name="aero/rhat">
       <description>Non-dimensional yaw rate r b/2V (brick_aero.dml RBO2V)</description>
-      <product>
-        <property>velocities/r-aero-rad_sec</property>
-        <property>aero/bi2vel</property>
-      </product>
+      <quotient>
+        <product>
+          <property>velocities/r-aero-rad_sec</property>
+          <property>metrics/bw-ft</property>
+        </product>
+        <product>
+          <value>2.0</value>
+          <max>
+            <property>velocities/vt-fps</property>
+            <value>0.5</value>
+          </max>
+        </product>
+      </quotient>
     </function>
     <function name="aero/coefficient/CD">
       <description>Drag coefficient (constant) (brick_aero.dml CD)</description>
