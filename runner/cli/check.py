@@ -45,8 +45,10 @@ def add_commands(subparsers) -> None:
     check.add_argument("--verbose", action="store_true", help="print every signal's row, not only failing ones")
     check.add_argument("--json", action="store_true", help="print the reports as JSON")
     csv = check.add_argument_group("references from other tools (one FILE)")
-    csv.add_argument("--against", type=Path, metavar="CSV",
-                     help="compare with this CSV history (with --update: store it as the reference)")
+    csv.add_argument("--against", type=Path, nargs="+", metavar="CSV",
+                     help="compare with this CSV history (with --update: store it as the reference); with "
+                          "several, with each of them and the band they span (a multi-source reference, "
+                          "sources named by the files' stems)")
     csv.add_argument("--mapping", type=Path, metavar="TOML", help="column mapping file (see docs/regression.md)")
     csv.add_argument("--map", dest="maps", action="append", default=[], metavar="COL=PROP[:CONV]",
                      help="map a CSV column onto a JSBSim property, optionally converting units "
@@ -105,6 +107,9 @@ def _check_csv(args: argparse.Namespace) -> int:
         raise AnalysisError(f"--against compares one scenario; got {len(args.files)} FILE arguments")
     mapping = column_mapping(args.mapping, args.maps)
     (scenario,) = _scenarios(args)
+    if len(args.against) > 1:
+        return _check_sources(args, scenario, mapping)
+    args.against = args.against[0]
     if args.update:
         meta = import_reference(scenario.name, args.against, mapping.columns, mapping.units, mapping.time_column,
                                 args.references)
@@ -117,6 +122,32 @@ def _check_csv(args: argparse.Namespace) -> int:
         return EXIT_OK
     result = check_against_csv(scenario, args.against, mapping.columns, mapping.units, mapping.time_column,
                                args.out, load_manifest(args.references / MANIFEST_NAME), plots=not args.no_plots)
+    _progress(result, args.json)
+    return _finish(args, [result])
+
+
+def _check_sources(args: argparse.Namespace, scenario: Scenario, mapping: ColumnMapping) -> int:
+    from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+    from sortie.runner.record.sources import import_sources
+    from sortie.runner.studies.check import check_against_sources
+
+    files = {}
+    for path in args.against:
+        if path.stem in files:
+            raise AnalysisError(f"--against: {files[path.stem]} and {path} have the same stem {path.stem!r}, "
+                                "which names the source; expected one file per stem")
+        files[path.stem] = path
+    if args.update:
+        meta = import_sources(scenario.name, files, mapping, args.references)
+        print(f"{scenario.name}: imported {len(meta.sources)} sources as its reference "
+              f"({', '.join(entry.name for entry in meta.sources)})", file=sys.stderr if args.json else sys.stdout)
+        if args.json:
+            from sortie.io import to_json
+
+            print(to_json([meta.to_dict()]), end="")
+        return EXIT_OK
+    result = check_against_sources(scenario, files, mapping, args.out, load_manifest(args.references / MANIFEST_NAME),
+                                   plots=not args.no_plots)
     _progress(result, args.json)
     return _finish(args, [result])
 
@@ -213,6 +244,8 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
 
 def _worst(report: RegressionReport) -> str:
     """The row closest to (or furthest past) its absolute tolerance, as "ratio signal"."""
+    if hasattr(report, "worst"):  # a multi-source report: the signal furthest outside its band
+        return report.worst()
     rows = [r for r in report.rows if r.signal != TIME_COLUMN and r.time_of_max_s is not None]
     if not rows:
         return "-"

@@ -3,6 +3,7 @@
     references/manifest.toml                tolerances (sortie.runner.record.manifest)
     references/<scenario>/trace.parquet     the reference history (zstd-compressed Parquet)
     references/<scenario>/meta.json         what made it: provenance, origin, signals, span
+    references/<scenario>/sources.json      or, instead of those two, several histories (sortie.runner.record.sources)
     references/<scenario>/obtained.parquet  after a failed check only: the history obtained (git-ignored)
     references/<scenario>/<signal>.png      after a failed check only: overlay and difference (git-ignored)
 
@@ -34,6 +35,7 @@ from sortie.schema import Reader
 TRACE_NAME = "trace.parquet"
 META_NAME = "meta.json"
 OBTAINED_NAME = "obtained.parquet"
+SOURCES_NAME = "sources.json"  # a multi-source reference (sortie.runner.record.sources) instead of trace.parquet
 ORIGINS = ("sortie", "imported")
 _META_REQUIRED = ("scenario", "origin", "provenance", "signals", "samples", "start_s", "end_s")
 _META_OPTIONAL_STRINGS = ("scenario_file", "aircraft", "aircraft_file", "run_status", "stop_reason", "source")
@@ -148,7 +150,8 @@ def list_references(references_dir: Path | str | None = None) -> list[str]:
     folder = Path(references_dir) if references_dir is not None else project.references_dir()
     if not folder.is_dir():
         return []
-    return sorted(p.name for p in folder.iterdir() if (p / TRACE_NAME).is_file() and (p / META_NAME).is_file())
+    return sorted(p.name for p in folder.iterdir()
+                  if ((p / TRACE_NAME).is_file() and (p / META_NAME).is_file()) or (p / SOURCES_NAME).is_file())
 
 
 def clear_check_outputs(folder: Path) -> None:

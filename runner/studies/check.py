@@ -16,14 +16,16 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
 from sortie import project
 from sortie.analysis.regression import RegressionReport, align_signal, compare_traces
+from sortie.errors import AnalysisError
 from sortie.io import ARCHIVE_PARQUET_OPTIONS, write_parquet
 from sortie.provenance import Provenance
-from sortie.runner.record.csv_import import import_csv_reference
+from sortie.runner.record.csv_import import ColumnMapping, import_csv_reference
 from sortie.runner.record.manifest import MANIFEST_NAME, Manifest, load_manifest
 from sortie.runner.record.references import (
     OBTAINED_NAME,
@@ -34,8 +36,12 @@ from sortie.runner.record.references import (
     read_reference,
     write_reference,
 )
+from sortie.runner.record.sources import is_sources_reference, read_csv_sources, read_sources_reference
 from sortie.runner.scenario.model import Scenario
 from sortie.trace import TIME_COLUMN
+
+if TYPE_CHECKING:
+    from sortie.analysis.multi_source import MultiSourceReport
 
 
 @dataclass(frozen=True)
@@ -43,7 +49,7 @@ class CheckResult:
     """One scenario checked against its reference."""
 
     scenario: str
-    report: RegressionReport
+    report: RegressionReport | MultiSourceReport  # the latter for a multi-source reference
     reference_dir: Path
     run_dir: Path | None  # None when nothing was flown
     obtained_path: Path | None  # the obtained history, written beside the reference on failure
@@ -77,6 +83,11 @@ def update_reference(scenario: Scenario, references_dir: Path | str | None = Non
     out_dir
         Parent of the run directory (default: a temporary folder, removed afterwards).
     """
+    references_dir = references_dir if references_dir is not None else project.references_dir()
+    if is_sources_reference(Path(references_dir) / scenario.name):
+        raise AnalysisError(f"{Path(references_dir) / scenario.name}: a multi-source reference (histories from "
+                            f"other tools); re-import it with `sortie check {scenario.name} --against CSV CSV ... "
+                            f"--mapping TOML --update`, or remove the folder to make a sortie reference")
     with _run_parent(out_dir) as parent:
         from sortie.runner.run import run_scenario
 
@@ -91,7 +102,7 @@ def update_reference(scenario: Scenario, references_dir: Path | str | None = Non
         aircraft=record.aircraft, aircraft_file=_relative(Path(record.aircraft_file)),
         run_status=record.status, stop_reason=record.stop_reason,
     )
-    write_reference(references_dir if references_dir is not None else project.references_dir(), trace, meta)
+    write_reference(references_dir, trace, meta)
     return meta
 
 
@@ -126,8 +137,10 @@ def check_scenario_reference(
     if scenario.name not in list_references(references_dir):
         return CheckResult(scenario.name, missing_reference_report(scenario.name, references_dir), folder,
                            None, None, (), time.perf_counter() - started)
-    reference = read_reference(references_dir, scenario.name)
     manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
+    if is_sources_reference(folder):
+        return _check_sources(scenario, references_dir, out_dir, manifest, plots, started)
+    reference = read_reference(references_dir, scenario.name)
     with _run_parent(out_dir) as parent:
         from sortie.runner.run import run_scenario
 
@@ -142,6 +155,81 @@ def check_scenario_reference(
     error = result.record.stop_reason if result.record.status == "failed" else None
     return CheckResult(scenario.name, report, folder, run_dir, obtained_path, plot_paths,
                        time.perf_counter() - started, error)
+
+
+def _check_sources(scenario: Scenario, references_dir: Path, out_dir, manifest: Manifest, plots: bool,
+                   started: float) -> CheckResult:
+    """Fly ``scenario`` and compare it with every source of its multi-source reference and their band."""
+    reference = read_sources_reference(references_dir, scenario.name)
+    with _run_parent(out_dir) as parent:
+        from sortie.runner.run import run_scenario
+
+        result = run_scenario(scenario, parent, plot=False)
+        run_dir = result.run_dir if out_dir is not None else None
+    origins = sorted({entry.origin.rsplit("/", 1)[0] for entry in reference.meta.sources})
+    flag = f"{len(reference.traces)} sources imported from other tools ({'; '.join(origins)})"
+    report = compare_sources(scenario.name, result.trace, reference.traces, manifest, (flag,))
+    obtained_path, plot_paths = write_sources_outputs(report, result.trace, reference.traces, reference.folder,
+                                                      manifest, plots)
+    error = result.record.stop_reason if result.record.status == "failed" else None
+    return CheckResult(scenario.name, report, reference.folder, run_dir, obtained_path, plot_paths,
+                       time.perf_counter() - started, error)
+
+
+def compare_sources(name: str, obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], manifest: Manifest,
+                    flags: tuple[str, ...] = ()) -> MultiSourceReport:
+    """The multi-source comparison with the manifest's tolerances (the band's widening) and wrap-around angles."""
+    from sortie.analysis.multi_source import compare_to_sources
+
+    report = compare_to_sources(obtained, sources, manifest.tolerances_for(name), manifest.wrap_angles_for(name), name)
+    return replace(report, provenance_flags=flags)
+
+
+def write_sources_outputs(report: MultiSourceReport, obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame],
+                          folder: Path, manifest: Manifest, plots: bool = True) -> tuple[Path | None, tuple[Path, ...]]:
+    """After a multi-source check: on failure the obtained history and a band plot per signal outside; else clean up."""
+    clear_check_outputs(folder)
+    if report.passed:
+        return None, ()
+    obtained_path = write_parquet(obtained, folder / OBTAINED_NAME, ARCHIVE_PARQUET_OPTIONS)
+    plot_paths = []
+    if plots:
+        from sortie.analysis.multi_source import signal_band
+        from sortie.analysis.multi_source_plots import plot_signal_band
+
+        tolerances = manifest.tolerances_for(report.scenario)
+        wrap = set(manifest.wrap_angles_for(report.scenario))
+        for row in report.rows:
+            if row.within or not row.sources:
+                continue
+            band = signal_band(obtained, sources, row.signal, tolerances.for_signal(row.signal), row.signal in wrap)
+            title = (f"{report.scenario}: {row.signal}  {row.outside_max:.3g} outside the band"
+                     + (f" from {row.time_outside_s:.2f} s" if row.time_outside_s is not None else ""))
+            plot_paths.append(plot_signal_band(band, folder / f"{sanitise_signal_name(row.signal)}.png", title))
+    return obtained_path, tuple(plot_paths)
+
+
+def check_against_sources(
+    scenario: Scenario,
+    csv_files: Mapping[str, Path | str],
+    mapping: ColumnMapping,
+    out_dir: Path | str = "runs/check",
+    manifest: Manifest | None = None,
+    plots: bool = True,
+) -> CheckResult:
+    """Fly ``scenario`` and compare it with several CSV histories of the same case, without storing them."""
+    started = time.perf_counter()
+    sources = read_csv_sources(csv_files, mapping)
+    manifest = manifest if manifest is not None else load_manifest()
+    from sortie.runner.run import run_scenario
+
+    result = run_scenario(scenario, out_dir, plot=False)
+    report = compare_sources(scenario.name, result.trace, sources, manifest,
+                             (f"{len(sources)} sources from CSV files: {', '.join(map(str, csv_files.values()))}",))
+    obtained_path, plot_paths = write_sources_outputs(report, result.trace, sources, result.run_dir, manifest, plots)
+    return CheckResult(scenario.name, report, result.run_dir, result.run_dir, obtained_path, plot_paths,
+                       time.perf_counter() - started,
+                       result.record.stop_reason if result.record.status == "failed" else None)
 
 
 def check_against_csv(

@@ -1,0 +1,272 @@
+"""Comparison of a trace with several histories of the same case (other simulations, other tools).
+
+Pure, like :mod:`sortie.analysis.regression`: traces in (``time_s`` and one column per signal,
+JSBSim property names verbatim), a :class:`MultiSourceReport` out; no runner, no JSBSim. The
+rules (``docs/regression.md``, "Multi-source references"):
+
+- Each source is compared on its own time stamps over the span it shares with the obtained trace
+  (the obtained trace interpolated onto them): ``d_i = source_i - obtained``, wrapped for angles.
+- The band the sources span is, at each obtained time stamp, ``[min_i d_i, max_i d_i]`` (each
+  ``d_i`` interpolated there, from the sources that have the signal and cover that time). The
+  obtained value lies in the band, widened by the signal's tolerance ``abs + rel * |obtained|``,
+  when ``min_i d_i - tol <= 0 <= max_i d_i + tol``. With one source the band is that source.
+- Per signal the report gives the largest difference to each source, to the nearest source (the
+  smallest of those), to the sources' mean, the band's largest width, how far outside the widened
+  band the obtained value gets and when it first leaves it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass
+from types import MappingProxyType
+
+import numpy as np
+import pandas as pd
+
+from sortie.analysis.regression import (
+    DEFAULT_WRAP_ANGLES,
+    Tolerance,
+    ToleranceTable,
+    align_signal,
+    time_base,
+)
+from sortie.errors import AnalysisError
+from sortie.io import jsonable
+from sortie.trace import TIME_COLUMN
+
+
+@dataclass(frozen=True)
+class BandResult:
+    """One signal: the obtained trace against every source that has it. Differences in the signal's unit."""
+
+    signal: str
+    sources: tuple[str, ...]  # the sources that have the signal
+    max_abs_difference: Mapping[str, float]  # source -> max |source - obtained|
+    nearest_source: str | None  # the source with the smallest max |difference|
+    nearest_max_abs: float  # that smallest max |difference|
+    mean_max_abs: float  # max |mean of the sources - obtained|
+    band_width_max: float  # max of (max_i d_i - min_i d_i): how far the sources disagree
+    outside_max: float  # max distance of the obtained value outside the widened band (0: always within)
+    time_outside_s: float | None  # first time outside the widened band; None if never
+    abs_tol: float
+    rel_tol: float
+    within: bool
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["max_abs_difference"] = dict(self.max_abs_difference)
+        data["sources"] = list(self.sources)
+        return jsonable(data, "multi-source report")
+
+
+@dataclass(frozen=True)
+class MultiSourceReport:
+    """The comparison of one trace with the sources of a multi-source reference."""
+
+    scenario: str
+    sources: tuple[str, ...]
+    rows: tuple[BandResult, ...]
+    missing_signals: tuple[str, ...]  # in a source, not in the obtained trace
+    span_note: str | None = None  # the obtained trace ends before a source does
+    provenance_flags: tuple[str, ...] = ()  # where the sources came from (reported, never a failure)
+
+    @property
+    def passed(self) -> bool:
+        return not self.missing_signals and self.span_note is None and all(row.within for row in self.rows)
+
+    @property
+    def failing_signals(self) -> tuple[str, ...]:
+        return tuple(row.signal for row in self.rows if not row.within) + self.missing_signals
+
+    def worst(self) -> str:
+        """The signal furthest outside its widened band, as "outside signal", or "within"."""
+        outside = [row for row in self.rows if not row.within]
+        if not outside:
+            return "within"
+        row = max(outside, key=lambda r: r.outside_max)
+        return f"{row.outside_max:.3g} outside {row.signal}"
+
+    def row(self, signal: str) -> BandResult:
+        for row in self.rows:
+            if row.signal == signal:
+                return row
+        raise KeyError(f"{signal!r} is not in the report of {self.scenario!r}")
+
+    def to_dict(self) -> dict:
+        return {"scenario": self.scenario, "passed": self.passed, "sources": list(self.sources),
+                "rows": [row.to_dict() for row in self.rows], "missing_signals": list(self.missing_signals),
+                "span_note": self.span_note, "provenance_flags": list(self.provenance_flags),
+                "failing_signals": list(self.failing_signals)}
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per signal; the differences to each source as columns ``diff <source>``."""
+        records = []
+        for row in self.rows:
+            record = {k: v for k, v in asdict(row).items() if k not in ("max_abs_difference", "sources")}
+            record["sources"] = len(row.sources)
+            record.update({f"diff {name}": row.max_abs_difference.get(name, math.nan) for name in self.sources})
+            records.append(record)
+        return pd.DataFrame(records)
+
+    def format_table(self, failing_only: bool = False) -> str:
+        """Plain text: a header line, then one line per signal (differences to each source, the band)."""
+        verdict = "PASS" if self.passed else f"FAIL ({len(self.failing_signals)} outside)"
+        lines = [f"{self.scenario}: {verdict} against {len(self.sources)} sources ({', '.join(self.sources)})"]
+        lines += [f"  flag: {flag}" for flag in self.provenance_flags]
+        if self.span_note:
+            lines.append(f"  span: {self.span_note}")
+        if self.missing_signals:
+            lines.append(f"  missing from the obtained trace: {', '.join(self.missing_signals)}")
+        rows = [row for row in self.rows if not (failing_only and row.within)]
+        if rows:
+            width = max(len("signal"), *(len(row.signal) for row in rows))
+            lines.append(f"  {'signal':<{width}}  {'nearest':>10}  {'(source)':<8}  {'to mean':>10}  {'band':>10}  "
+                         f"{'outside':>10}  {'from [s]':>8}  {'abs tol':>8}  {'rel tol':>8}  result  per source")
+            for row in rows:
+                per_source = " ".join(f"{name}:{value:.3g}" for name, value in row.max_abs_difference.items())
+                lines.append(
+                    f"  {row.signal:<{width}}  {row.nearest_max_abs:10.3g}  {row.nearest_source or '-':<8}  "
+                    f"{row.mean_max_abs:10.3g}  {row.band_width_max:10.3g}  {row.outside_max:10.3g}  "
+                    f"{'-' if row.time_outside_s is None else format(row.time_outside_s, '8.2f'):>8}  "
+                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {'within' if row.within else 'OUTSIDE'}  {per_source}"
+                    + (f"  ({row.note})" if row.note else ""))
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class SignalBand:
+    """One signal on the obtained trace's time stamps: the obtained value and the sources around it (for plots)."""
+
+    signal: str
+    time_s: np.ndarray
+    obtained: np.ndarray
+    differences: Mapping[str, np.ndarray]  # source -> source - obtained (NaN outside its span)
+    allowed: np.ndarray  # the widening: abs + rel * |obtained|
+
+    @property
+    def lower(self) -> np.ndarray:
+        return _nan_reduce(np.fmin, self.differences.values(), len(self.time_s))
+
+    @property
+    def upper(self) -> np.ndarray:
+        return _nan_reduce(np.fmax, self.differences.values(), len(self.time_s))
+
+
+def signal_band(obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], signal: str, tolerance: Tolerance,
+                wrap_angle: bool = False) -> SignalBand:
+    """The sources of one signal about the obtained trace, on the obtained trace's time stamps."""
+    t_obt = time_base(obtained, "obtained")
+    values = obtained[signal].to_numpy(dtype=float)
+    differences = {}
+    for name, source in sources.items():
+        if signal not in source.columns or source[signal].isna().all():
+            continue
+        aligned = align_signal(obtained, source, signal, tolerance, wrap_angle)
+        if len(aligned.time_s) == 0:
+            continue
+        d = -aligned.error  # source - obtained, wrapped for angles
+        good = ~np.isnan(d)
+        inside = (t_obt >= aligned.time_s[0] - 1e-9) & (t_obt <= aligned.time_s[-1] + 1e-9)
+        on_obtained = np.full(len(t_obt), np.nan)
+        if good.sum() >= 1:
+            on_obtained[inside] = np.interp(t_obt[inside], aligned.time_s[good], d[good])
+        differences[name] = on_obtained
+    return SignalBand(signal, t_obt, values, MappingProxyType(differences), tolerance.allowed(values))
+
+
+def compare_to_sources(
+    obtained: pd.DataFrame,
+    sources: Mapping[str, pd.DataFrame],
+    tolerances: ToleranceTable | None = None,
+    angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
+    scenario: str = "",
+) -> MultiSourceReport:
+    """Compare ``obtained`` with each of ``sources`` and with the band they span, signal by signal.
+
+    Parameters
+    ----------
+    obtained
+        The trace under test: ``time_s`` [s] and one column per signal.
+    sources
+        Source name -> trace (any sampling, any subset of the signals; NaN where a source has no value).
+    tolerances
+        How far beyond the band the obtained value may lie, per signal (default: the regression
+        defaults per kind, far below any physical difference between simulations).
+    angle_signals
+        Signals compared by their wrapped difference.
+    scenario
+        Name put in the report.
+
+    Raises
+    ------
+    AnalysisError
+        No sources, or a trace without an increasing ``time_s`` column.
+    """
+    if not sources:
+        raise AnalysisError(f"{scenario or 'multi-source comparison'}: no sources to compare with")
+    table = tolerances or ToleranceTable()
+    wrap = frozenset(angle_signals)
+    t_obt = time_base(obtained, "obtained")
+    signals = list(dict.fromkeys(c for s in sources.values() for c in s.columns if c != TIME_COLUMN))
+    missing = tuple(s for s in signals if s not in obtained.columns)
+    span_note = None
+    ends = {name: float(time_base(s, f"source {name}")[-1]) for name, s in sources.items() if len(s)}
+    late = {name: end for name, end in ends.items() if len(t_obt) and end > t_obt[-1] + _sample(sources[name])}
+    if late:
+        span_note = (f"the obtained trace ends at {t_obt[-1]:.3f} s, before "
+                     + ", ".join(f"{name} ({end:.3f} s)" for name, end in late.items()))
+    rows = []
+    for signal in signals:
+        if signal in missing:
+            continue
+        tol = table.for_signal(signal)
+        band = signal_band(obtained, sources, signal, tol, signal in wrap)
+        rows.append(_band_row(band, tol, signal in wrap))
+    return MultiSourceReport(scenario=scenario, sources=tuple(sources), rows=tuple(rows), missing_signals=missing,
+                             span_note=span_note)
+
+
+def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
+    notes = ["angle compared with wrap-around"] if wrapped else []
+    if not band.differences:
+        return BandResult(band.signal, (), MappingProxyType({}), None, math.nan, math.nan, math.nan, math.nan, None,
+                          tol.abs, tol.rel, False, "no source covers the obtained span")
+    per_source = {name: float(np.nanmax(np.abs(d))) for name, d in band.differences.items()}
+    nearest = min(per_source, key=per_source.get)
+    stacked = np.vstack(list(band.differences.values()))
+    covered = ~np.all(np.isnan(stacked), axis=0)
+    mean = np.full(len(band.time_s), np.nan)
+    mean[covered] = np.nanmean(stacked[:, covered], axis=0)
+    lower, upper = band.lower, band.upper
+    allowed = np.where(np.isnan(band.allowed), 0.0, band.allowed)
+    outside = np.maximum(0.0, np.maximum(lower - allowed, -(upper + allowed)))
+    outside = np.where(covered, outside, 0.0)
+    nan_obtained = covered & np.isnan(band.obtained)
+    if nan_obtained.any():
+        notes.append(f"NaN in the obtained trace from {band.time_s[np.argmax(nan_obtained)]:.3f} s")
+        outside = np.where(nan_obtained, np.inf, outside)
+    leaving = outside > 0
+    return BandResult(
+        signal=band.signal, sources=tuple(band.differences), max_abs_difference=MappingProxyType(per_source),
+        nearest_source=nearest, nearest_max_abs=per_source[nearest],
+        mean_max_abs=float(np.nanmax(np.abs(mean))) if covered.any() else math.nan,
+        band_width_max=float(np.nanmax(upper - lower)) if covered.any() else math.nan,
+        outside_max=float(np.max(outside)) if len(outside) else 0.0,
+        time_outside_s=float(band.time_s[np.argmax(leaving)]) if leaving.any() else None,
+        abs_tol=tol.abs, rel_tol=tol.rel, within=not bool(leaving.any()), note="; ".join(notes),
+    )
+
+
+def _nan_reduce(function, arrays, length: int) -> np.ndarray:
+    result = np.full(length, np.nan)
+    for array in arrays:
+        result = function(result, array)  # fmin/fmax ignore NaN where the other has a value
+    return result
+
+
+def _sample(trace: pd.DataFrame) -> float:
+    t = trace[TIME_COLUMN].to_numpy(dtype=float)
+    return float(np.median(np.diff(t))) * (1 + 1e-6) + 1e-9 if len(t) > 1 else 1e-9
