@@ -232,7 +232,7 @@ def compare_to_sources(
 def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
     notes = ["angle compared with wrap-around"] if wrapped else []
     if not band.differences:
-        return BandResult(band.signal, (), MappingProxyType({}), None, math.nan, math.nan, math.nan, math.nan, None,
+        return BandResult(band.signal, (), {}, None, math.nan, math.nan, math.nan, math.nan, None,
                           tol.abs, tol.rel, False, "no source covers the obtained span")
     per_source = {name: float(np.nanmax(np.abs(d))) for name, d in band.differences.items()}
     nearest = min(per_source, key=per_source.get)
@@ -250,7 +250,7 @@ def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
         outside = np.where(nan_obtained, np.inf, outside)
     leaving = outside > 0
     return BandResult(
-        signal=band.signal, sources=tuple(band.differences), max_abs_difference=MappingProxyType(per_source),
+        signal=band.signal, sources=tuple(band.differences), max_abs_difference=per_source,
         nearest_source=nearest, nearest_max_abs=per_source[nearest],
         mean_max_abs=float(np.nanmax(np.abs(mean))) if covered.any() else math.nan,
         band_width_max=float(np.nanmax(upper - lower)) if covered.any() else math.nan,

@@ -30,7 +30,7 @@ from sortie.provenance import Provenance, file_hash
 from sortie.runner.record.csv_import import ColumnMapping, import_csv_reference
 from sortie.runner.record.references import SOURCES_NAME
 from sortie.runner.record.trace_writer import check_trace
-from sortie.schema import Reader
+from sortie.schema import FOLDER_NAME_EXPECTED, Reader, folder_name_problem, show_value
 from sortie.trace import TIME_COLUMN
 
 SOURCES_DIR = "sources"
@@ -138,6 +138,10 @@ def import_sources(
     """
     if not csv_files:
         raise AnalysisError(f"{name}: no CSV files to import as sources")
+    for source in csv_files:
+        problem = folder_name_problem(source)
+        if problem:
+            raise AnalysisError(f"{name}: source name {show_value(source)} {problem}; expected {FOLDER_NAME_EXPECTED}")
     folder = child_path(references_dir, name, "reference name")
     store = make_dir(references_dir, "reference store")
     staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{name}.", suffix=".new"))
@@ -145,7 +149,6 @@ def import_sources(
     try:
         (staging / SOURCES_DIR).mkdir()
         for source, path in csv_files.items():
-            child_path(staging / SOURCES_DIR, source, "source name")
             trace = _read_source(path, mapping)
             relative = f"{SOURCES_DIR}/{source}.parquet"
             write_parquet(trace, staging / relative, ARCHIVE_PARQUET_OPTIONS)

@@ -26,6 +26,7 @@ from sortie.runner.record.references import (
     list_references,
     read_reference,
 )
+from sortie.runner.record.sources import is_sources_reference
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.check import CheckResult, check_scenario_reference
 
@@ -66,6 +67,8 @@ def perturbed(tmp_path: Path, old: str, new: str):
 @pytest.mark.jsbsim
 def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path):
     name = shipped_scenario_name
+    if is_sources_reference(REFERENCES_DIR / name):
+        pytest.skip("a multi-source reference (other tools' histories): tests/runner/test_nesc_cases.py checks it")
     assert name in list_references(REFERENCES_DIR), (
         f"{name} has no reference in {REFERENCES_DIR} (make it with: sortie check --update {SHIPPED[name]})")
     result = check_scenario_reference(load_scenario(SHIPPED[name]), REFERENCES_DIR, tmp_path)
@@ -76,7 +79,8 @@ def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path)
 
 def test_shipped_references_are_small():
     size = sum(p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}"))
-    assert 0 < size < 20e6
+    sources = sum(p.stat().st_size for p in REFERENCES_DIR.glob("*/sources/*.parquet"))
+    assert 0 < size < 20e6 and sources < 5e6
 
 
 @pytest.mark.jsbsim

@@ -1,0 +1,103 @@
+"""Multi-source comparison: differences to each source, the band they span, wrap-around, gaps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from sortie.analysis.multi_source import compare_to_sources, signal_band
+from sortie.analysis.regression import Tolerance, ToleranceTable
+from sortie.errors import AnalysisError
+
+T = np.linspace(0.0, 10.0, 101)
+ZERO = ToleranceTable(default=Tolerance(0.0, 0.0), kinds={})
+
+
+def trace(time, **signals):
+    return pd.DataFrame({"time_s": time, **{k.replace("__", "/"): v for k, v in signals.items()}})
+
+
+def sources(offsets, time=T):
+    return {f"sim-{i}": trace(time, x__h_ft=1000.0 + time + offset) for i, offset in enumerate(offsets)}
+
+
+def test_within_the_band_reports_nearest_and_mean():
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([-2.0, 0.5, 3.0]), ZERO, (), "case")
+    row = report.row("x/h_ft")
+    assert report.passed and row.within and row.outside_max == 0.0 and row.time_outside_s is None
+    assert row.max_abs_difference == pytest.approx({"sim-0": 2.0, "sim-1": 0.5, "sim-2": 3.0})
+    assert (row.nearest_source, row.nearest_max_abs) == ("sim-1", pytest.approx(0.5))
+    assert row.mean_max_abs == pytest.approx(0.5) and row.band_width_max == pytest.approx(5.0)
+
+
+def test_outside_the_band_says_by_how_much_and_when():
+    obtained = trace(T, x__h_ft=1000.0 + T + np.where(T >= 4.0, 4.0, 0.0))  # leaves the band at 4 s
+    report = compare_to_sources(obtained, sources([-2.0, 0.5, 3.0]), ZERO, (), "case")
+    row = report.row("x/h_ft")
+    assert not report.passed and report.failing_signals == ("x/h_ft",)
+    assert row.outside_max == pytest.approx(1.0) and row.time_outside_s == pytest.approx(4.0)
+    assert "OUTSIDE" in report.format_table() and report.worst() == "1 outside x/h_ft"
+
+
+def test_the_tolerance_widens_the_band():
+    obtained = trace(T, x__h_ft=1000.0 + T + 3.5)
+    widened = ToleranceTable(default=Tolerance(0.0, 0.0), kinds={"_ft": Tolerance(abs=0.6, rel=0.0)})
+    assert compare_to_sources(obtained, sources([-2.0, 3.0]), widened, ()).passed
+    assert not compare_to_sources(obtained, sources([-2.0, 3.0]), ZERO, ()).passed
+
+
+def test_one_source_is_a_band_of_one():
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([1e-3]), ZERO, ())
+    assert not report.passed and report.row("x/h_ft").outside_max == pytest.approx(1e-3)
+
+
+def test_angles_wrap_across_the_turn():
+    psi = "attitude/psi-deg"
+    others = {"a": pd.DataFrame({"time_s": T, psi: 0.1}), "b": pd.DataFrame({"time_s": T, psi: 359.8})}
+    report = compare_to_sources(pd.DataFrame({"time_s": T, psi: 359.9}), others, ZERO, (psi,))
+    row = report.row(psi)
+    assert row.within and row.max_abs_difference == pytest.approx({"a": 0.2, "b": 0.1})
+
+
+def test_sources_at_other_rates_and_with_gaps():
+    fine = np.linspace(0.0, 10.0, 1001)
+    mixed = {"coarse": trace(T, x__h_ft=1000.0 + T - 1.0), "fine": trace(fine, x__h_ft=1000.0 + fine + 1.0),
+             "short": trace(T[:50], x__h_ft=1000.0 + T[:50] + 5.0)}  # ends at 4.9 s
+    band = signal_band(trace(T, x__h_ft=1000.0 + T), mixed, "x/h_ft", Tolerance(0.0, 0.0))
+    assert np.isnan(band.differences["short"][60]) and band.upper[60] == pytest.approx(1.0)
+    assert band.upper[10] == pytest.approx(5.0)
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), mixed, ZERO, ())
+    assert report.passed and report.row("x/h_ft").sources == ("coarse", "fine", "short")
+
+
+def test_a_signal_only_some_sources_have_and_one_the_trace_lacks():
+    partial = {"a": trace(T, x__h_ft=1000.0 + T, x__v_fps=T), "b": trace(T, x__h_ft=1000.0 + T)}
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T, x__v_fps=T), partial, ZERO, ())
+    assert report.row("x/v_fps").sources == ("a",) and report.passed
+    lacking = compare_to_sources(trace(T, x__h_ft=1000.0 + T), partial, ZERO, ())
+    assert not lacking.passed and lacking.missing_signals == ("x/v_fps",)
+
+
+def test_nan_in_the_obtained_trace_is_outside():
+    values = 1000.0 + T
+    values[70:] = np.nan
+    row = compare_to_sources(trace(T, x__h_ft=values), sources([-1.0, 1.0]), ZERO, ()).row("x/h_ft")
+    assert not row.within and row.time_outside_s == pytest.approx(7.0) and "NaN" in row.note
+
+
+def test_obtained_trace_ending_early_fails():
+    report = compare_to_sources(trace(T[:51], x__h_ft=1000.0 + T[:51]), sources([-1.0, 1.0]), ZERO, ())
+    assert not report.passed and "ends at 5.000 s" in report.span_note
+
+
+def test_report_tables():
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([-2.0, 0.5]), ZERO, (), "case")
+    frame = report.to_pandas()
+    assert list(frame["signal"]) == ["x/h_ft"] and frame.loc[0, "diff sim-0"] == pytest.approx(2.0)
+    assert report.to_dict()["rows"][0]["max_abs_difference"] == pytest.approx({"sim-0": 2.0, "sim-1": 0.5})
+
+
+def test_no_sources_is_an_error():
+    with pytest.raises(AnalysisError, match="no sources"):
+        compare_to_sources(trace(T, x__h_ft=T), {}, ZERO)

@@ -1,0 +1,63 @@
+"""The NESC check cases against the NESC simulations' histories: within their spread, except where known.
+
+Each shipped ``nesc-*`` scenario is flown and checked as ``sortie check`` does. A signal outside
+the band the simulations span (widened by the manifest's tolerance) must be one listed here, with
+its cause (README, "NESC check cases") and a bound on how far outside it may be; any other signal
+leaving the band, or a listed one moving further out, fails.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from sortie.runner.record.manifest import MANIFEST_NAME
+from sortie.runner.record.references import list_references
+from sortie.runner.record.sources import read_sources_reference
+from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.studies.check import check_scenario_reference
+
+ROOT = Path(__file__).resolve().parents[2]
+REFERENCES = ROOT / "references"
+CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml"))
+# signal -> how far outside the widened band it may be [its unit], with the cause
+KNOWN_OUTSIDE = {
+    # converged in step size (the same at 1000 and 4000 Hz); agrees with sim-05 to 2e-4 deg and 6e-7 rad/s,
+    # just beyond it at 0.3 s: the simulations differ in which rates the damping acts on (README)
+    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/psi-deg": 1e-4,
+                                      "velocities/pi-rad_sec": 1e-7},
+    # JSBSim's sea-level density is 0.00237691 slug/ft^3, 8e-6 above US 1976's 1.225 kg/m^3 (0.00237689)
+    "nesc-09-eastward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
+    "nesc-10-northward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
+}
+
+
+def test_the_eight_cases_are_shipped_with_their_sources():
+    assert [name.split("-")[1] for name in CASES] == ["01", "02", "03", "06", "07", "08", "09", "10"]
+    for name in CASES:
+        assert name in list_references(REFERENCES)
+        reference = read_sources_reference(REFERENCES, name)
+        assert len(reference.traces) >= 5
+        assert all("70754e6916afc206e8c0abb386d1a9c98bf8f561" in entry.origin for entry in reference.meta.sources)
+        assert (reference.folder / "PROVENANCE.md").is_file()
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+@pytest.mark.parametrize("name", CASES)
+def test_case_lies_within_the_nesc_spread(name, tmp_path):
+    store = tmp_path / "references"  # a copy: a signal outside its band writes the obtained history beside it
+    shutil.copytree(REFERENCES / name, store / name, ignore=shutil.ignore_patterns("obtained*", "*.png"))
+    shutil.copy(REFERENCES / MANIFEST_NAME, store / MANIFEST_NAME)
+    result = check_scenario_reference(load_scenario(ROOT / "scenarios" / f"{name}.toml"), store, tmp_path / "runs")
+    report = result.report
+    assert not report.missing_signals and report.span_note is None
+    assert len(report.rows) == 14
+    outside = {row.signal: row.outside_max for row in report.rows if not row.within}
+    known = KNOWN_OUTSIDE.get(name, {})
+    assert set(outside) == set(known), report.format_table(failing_only=True)
+    for signal, bound in known.items():
+        assert outside[signal] <= bound, report.format_table(failing_only=True)
+    assert {path.name for path in result.plot_paths} == {f"{s.replace('/', '_')}.png" for s in known}
