@@ -42,7 +42,7 @@ def plot_case_bands(bands: Sequence[SignalBand], path: Path | str, title: str = 
     """One panel per signal: every source and the obtained trace about the sources' mean, the spread shaded."""
     columns = 3
     rows = -(-len(bands) // columns)
-    figure = new_figure((4.2 * columns, 2.6 * rows + 0.6))
+    figure = new_figure((3.3 * columns, 2.1 * rows + 0.5))
     axes_grid = np.atleast_2d(figure.subplots(rows, columns, sharex=True, squeeze=False))
     for index, axes in enumerate(axes_grid.flat):
         if index >= len(bands):
@@ -58,8 +58,9 @@ def plot_case_bands(bands: Sequence[SignalBand], path: Path | str, title: str = 
                           np.nanmax(np.where(covered, about, np.nan), axis=0), color="0.8", label="sources' spread")
         for name, row in zip(band.differences, about):
             axes.plot(band.time_s, row, linewidth=0.7, alpha=0.8, label=name)
-        axes.plot(band.time_s, -mean, color="tab:red", linewidth=1.6, label=obtained_label)
-        axes.set_title(labels[index] if labels else band.signal, fontsize="medium")
+        axes.plot(band.time_s, -mean, color="black", linewidth=1.4, linestyle="--", label=obtained_label)
+        axes.set_title(labels[index] if labels else band.signal, fontsize="small")
+        axes.tick_params(labelsize="x-small")
         axes.grid(linewidth=0.4, alpha=0.5)
         if index // columns == rows - 1:
             axes.set_xlabel("time [s]")

@@ -1,0 +1,93 @@
+"""NESC check cases: sortie against the NESC simulations, one figure per case and the README table.
+
+Flies every shipped ``scenarios/nesc-*.toml``, compares it with its multi-source reference as
+``sortie check`` does (the manifest's tolerances widen the band), draws each key signal of
+every history about the simulations' mean (``docs/nesc/<scenario>.png``) and prints the README's
+table: per case the largest difference to the nearest simulation and to the simulations' mean,
+for altitude, position, attitude and body rates, and whether sortie lies within their spread.
+
+Usage: python bench/nesc_report.py [--out DIR]   (from the project folder)
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+from pathlib import Path
+
+from sortie.analysis.multi_source import signal_band
+from sortie.analysis.multi_source_plots import plot_case_bands
+from sortie.runner.flight.fdm import WGS84_SEMIMAJOR_FT
+from sortie.runner.record.manifest import load_manifest
+from sortie.runner.record.sources import read_sources_reference
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.studies.check import compare_sources
+
+ROOT = Path(__file__).resolve().parent.parent
+FT_PER_DEG = math.pi / 180.0 * WGS84_SEMIMAJOR_FT  # along the ground near the equator [ft/deg]
+PANELS = (  # signal, label, factor into the unit shown
+    ("position/geod-alt-ft", "altitude [ft]", 1.0),
+    ("position/lat-geod-deg", "north (latitude) [ft]", FT_PER_DEG),
+    ("position/long-gc-deg", "east (longitude) [ft]", FT_PER_DEG),
+    ("velocities/v-north-fps", "v north [ft/s]", 1.0),
+    ("velocities/v-east-fps", "v east [ft/s]", 1.0),
+    ("velocities/v-down-fps", "v down [ft/s]", 1.0),
+    ("attitude/phi-deg", "roll angle [deg]", 1.0),
+    ("attitude/theta-deg", "pitch angle [deg]", 1.0),
+    ("attitude/psi-deg", "heading [deg]", 1.0),
+    ("velocities/pi-rad_sec", "p inertial [deg/s]", 180.0 / math.pi),
+    ("velocities/qi-rad_sec", "q inertial [deg/s]", 180.0 / math.pi),
+    ("velocities/ri-rad_sec", "r inertial [deg/s]", 180.0 / math.pi),
+)
+GROUPS = (  # README column, signals, unit
+    ("altitude", ("position/geod-alt-ft",), "ft"),
+    ("position", ("position/lat-geod-deg", "position/long-gc-deg"), "ft"),
+    ("attitude", ("attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg"), "deg"),
+    ("body rates", ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec"), "deg/s"),
+)
+FACTOR = {signal: factor for signal, _, factor in PANELS}
+
+
+def report_case(path: Path, out_dir: Path, manifest) -> list[str]:
+    scenario = load_scenario(path)
+    reference = read_sources_reference(ROOT / "references", scenario.name)
+    with tempfile.TemporaryDirectory() as runs:
+        trace = run_scenario(scenario, runs, plot=False).trace
+    report = compare_sources(scenario.name, trace, reference.traces, manifest)
+    tolerances, wrap = manifest.tolerances_for(scenario.name), set(manifest.wrap_angles_for(scenario.name))
+    bands = []
+    for signal, _, factor in PANELS:
+        band = signal_band(trace, reference.traces, signal, tolerances.for_signal(signal), signal in wrap)
+        bands.append(type(band)(band.signal, band.time_s, band.obtained * factor,
+                                {k: v * factor for k, v in band.differences.items()}, band.allowed * factor))
+    figure = plot_case_bands(bands, out_dir / f"{scenario.name}.png", f"{scenario.name}: sortie (JSBSim) and "
+                             f"{len(reference.traces)} NESC simulations", labels=[label for _, label, _ in PANELS])
+    cells = [f"{int(scenario.name.split('-')[1])}", f"`{scenario.name}`"]
+    for _, signals, _ in GROUPS:
+        rows = [report.row(s) for s in signals if any(r.signal == s for r in report.rows)]
+        nearest = max(row.nearest_max_abs * FACTOR[row.signal] for row in rows)
+        mean = max(row.mean_max_abs * FACTOR[row.signal] for row in rows)
+        cells.append(f"{nearest:.2g} / {mean:.2g}")
+    outside = [row for row in report.rows if not row.within]
+    cells.append("yes" if not outside else "no: " + ", ".join(
+        f"{row.signal.split('/')[-1]} by {row.outside_max:.1g}" for row in outside))
+    print(f"{scenario.name}: {figure}")
+    return cells
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "nesc", help="where the figures go")
+    args = parser.parse_args()
+    manifest = load_manifest(ROOT / "references" / "manifest.toml")
+    lines = ["| case | scenario | " + " | ".join(f"{name} [{unit}]" for name, _, unit in GROUPS)
+             + " | within the spread |", "|---" * (len(GROUPS) + 3) + "|"]
+    for path in sorted((ROOT / "scenarios").glob("nesc-*.toml")):
+        lines.append("| " + " | ".join(report_case(path, args.out, manifest)) + " |")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
