@@ -42,8 +42,8 @@ class ScenarioRegression:
 
         Returns
         -------
-        RegressionReport
-            When it passes.
+        RegressionReport or MultiSourceReport
+            When it passes (the latter for a multi-source reference, e.g. the NESC cases).
 
         Raises
         ------

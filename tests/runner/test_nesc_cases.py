@@ -62,3 +62,10 @@ def test_case_lies_within_the_nesc_spread(name, tmp_path):
     for signal, bound in known.items():
         assert outside[signal] <= bound, report.format_table(failing_only=True)
     assert {path.name for path in result.plot_paths} == {f"{s.replace('/', '_')}.png" for s in known}
+
+
+@pytest.mark.jsbsim
+def test_the_pytest_fixture_checks_a_multi_source_reference(scenario_regression):
+    report = scenario_regression.check("nesc-06-sphere-ellipsoid")
+    assert report.passed and len(report.sources) == 6
+    assert report.row("position/geod-alt-ft").nearest_max_abs < 0.01  # ft, after 30 s and 15 000 ft of fall
