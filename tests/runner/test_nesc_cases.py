@@ -24,7 +24,7 @@ REFERENCES = ROOT / "references"
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml"))
 # signal -> how far outside the widened band it may be [its unit], with the cause
 KNOWN_OUTSIDE = {
-    # the same at 1000 and 4000 Hz; agrees with sim-05 to 2e-4 deg and 6e-7 rad/s and lies just beyond the band
+    # the same at 1000 and 4000 Hz; agrees with sim-05 to 2e-4 deg and 1.5e-6 rad/s and lies just beyond the band
     # near 0.3 s. The simulations split on which rates the damping acts on (sims 01, 02, 04 end at zero inertial
     # rate, 05, 06 and JSBSim turning with the Earth); the residual itself is not explained (README)
     "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/psi-deg": 1e-4,
