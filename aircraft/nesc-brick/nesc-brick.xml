@@ -8,7 +8,7 @@
     <note>Data: NESC_data/All_models/brick_aero.dml, Mod C 2013-04-19 (SWING, BSPAN, CBAR, CD, CL, CY, CLP_DAMPING, CLR_DAMPING, CMQ_DAMPING, CNP_DAMPING, CNR_DAMPING, PBO2V, QCO2V, RBO2V, Cl, Cm, Cn)</note>
     <note>Data: NESC_data/All_models/brick_inertia.dml (XMASS, XIXX, XIYY, XIZZ, XIZX, XIXY, XIYZ, DXCG, DYCG, DZCG)</note>
     <note>Decoding: Values and formulas typed in by hand from the DAVE-ML initialValue attributes and MathML calculations (no DAVE-ML reader yet): Cl = Clp p b/2V + Clr r b/2V, Cm = Cmq q c/2V, Cn = Cnp p b/2V + Cnr r b/2V. CD and the damping derivatives are parameters so that case 2 (no damping, no drag) and case 3 (no drag) set them from their scenarios.</note>
-    <note>Assumption: The airspeed in the rate normalisation is bounded below by 0.5 ft/s, as the DAVE-ML file's VRW minValue (so not JSBSim's aero/bi2vel): in the first 16 ms of the drop from rest the damping is the file's, which moves the rates at 0.1 s by about 1e-6 rad/s.</note>
+    <note>Assumption: The rates are normalised by the true airspeed velocities/vt-fps in the formula (not JSBSim's aero/bi2vel and aero/ci2vel: with those, case 3 depended on the step near zero airspeed, 0.19 deg of roll outside the NESC spread at 100 Hz, 0.005 deg at 1000 Hz). The airspeed is bounded below by 1e-6 ft/s only against a division by zero at rest; the DAVE-ML file's VRW minValue of 0.5 ft/s is not applied: with it case 3 leaves the NESC spread in the first second of the drop (1e-5 deg of roll at 0.3 s, 1e-4 deg later), without it it stays within, so the NESC simulations evidently do not apply it either.</note>
     <note>Assumption: The rates are JSBSim's air-relative body rates (velocities/p-aero-rad_sec ...): the DAVE-ML file's 'body roll rate w.r.t. airmass'.</note>
     <note>Assumption: The reference point is the centre of mass (DXCG = DYCG = DZCG = 0).</note>
   </fileheader>
@@ -79,7 +79,7 @@
           <value>2.0</value>
           <max>
             <property>velocities/vt-fps</property>
-            <value>0.5</value>
+            <value>1e-06</value>
           </max>
         </product>
       </quotient>
@@ -95,7 +95,7 @@
           <value>2.0</value>
           <max>
             <property>velocities/vt-fps</property>
-            <value>0.5</value>
+            <value>1e-06</value>
           </max>
         </product>
       </quotient>
@@ -111,7 +111,7 @@
           <value>2.0</value>
           <max>
             <property>velocities/vt-fps</property>
-            <value>0.5</value>
+            <value>1e-06</value>
           </max>
         </product>
       </quotient>

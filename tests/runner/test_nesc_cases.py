@@ -24,11 +24,9 @@ REFERENCES = ROOT / "references"
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml"))
 # signal -> how far outside the widened band it may be [its unit], with the cause
 KNOWN_OUTSIDE = {
-    # the same at 1000 and 4000 Hz; agrees with sim-05 to 2e-4 deg and 1.5e-6 rad/s and lies just beyond the band
-    # near 0.3 s. The simulations split on which rates the damping acts on (sims 01, 02, 04 end at zero inertial
-    # rate, 05, 06 and JSBSim turning with the Earth); the residual itself is not explained (README)
-    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/psi-deg": 1e-4,
-                                      "velocities/pi-rad_sec": 1e-7},
+    # the same at 1000 and 4000 Hz: at 8.2 s every simulation's q is below sortie's, the nearest (sim-05, which
+    # sortie follows to 3.5e-7 rad/s) by 2.8e-8 rad/s, just over the 2e-8 rad/s tolerance floor (README)
+    "nesc-03-tumbling-brick-damped": {"velocities/qi-rad_sec": 1e-8},
     # JSBSim's sea-level density is 0.00237691 slug/ft^3, 8e-6 above US 1976's 1.225 kg/m^3 (0.00237689)
     "nesc-09-eastward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
     "nesc-10-northward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
