@@ -24,6 +24,7 @@ from sortie.runner.flight.trim import (
 )
 from sortie.runner.record.run_record import EventRecord
 from sortie.runner.scenario.model import GRAVITY_MODELS, INTEGRATOR_CODES, InputSignal, Scenario, WindProfile
+from sortie.units import FT, LBF
 
 # Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
 # group lists alternatives, the first the model has is taken.
@@ -324,6 +325,7 @@ def surface_maps_of(model: AircraftModel, scenario: Scenario) -> dict[str, Defle
     return {surface: table.deflection_map(surface) for surface in CONTROL_SURFACES}
 
 
+US1976_SEA_LEVEL_PRESSURE_PSF = 101325.0 / (LBF / FT**2)  # 2116.2166 psf; JSBSim's own is 2116.228 psf
 WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 _RATE_PROPERTIES = ("ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
 _INERTIAL_RATES = ("velocities/pi-rad_sec", "velocities/qi-rad_sec", "velocities/ri-rad_sec")
@@ -338,6 +340,8 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
         load_planet(fdm, planet.shape, planet.rotating, GRAVITY_MODELS[planet.gravity])
     for key, name in scenario.integrators.items():
         fdm[INTEGRATOR_PROPERTIES[key]] = INTEGRATOR_CODES[name]
+    if scenario.atmosphere is not None and scenario.atmosphere.model == "us1976":
+        fdm["atmosphere/P-sl-psf"] = US1976_SEA_LEVEL_PRESSURE_PSF  # JSBSim recomputes its layers from it
     # position first: changing latitude after the speed re-derives the speed from the new altitude
     fdm["ic/lat-geod-deg"] = ic.latitude_deg
     fdm["ic/long-gc-deg"] = ic.longitude_deg

@@ -37,7 +37,9 @@ DEFAULT_INTEGRATORS = MappingProxyType(
 BODY_RATE_FRAMES = ("earth", "inertial")
 PLANET_SHAPES = ("wgs84", "sphere")
 GRAVITY_MODELS = {"spherical": 0, "j2": 1}  # JSBSim's simulation/gravity-model codes
-ATMOSPHERE_MODELS = ("us1976",)  # JSBSim 1.3's FGStandardAtmosphere (the only one it builds)
+# JSBSim 1.3's FGStandardAtmosphere (the only atmosphere it builds): "jsbsim" as it comes (sea-level
+# pressure 2116.228 psf), "us1976" with the US 1976 standard's sea-level pressure, 101 325 Pa.
+ATMOSPHERE_MODELS = ("jsbsim", "us1976")
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,7 @@ class WindProfile:
 class Atmosphere:
     """The atmosphere model and the wind: constant (``wind_ned_fps``) or by altitude (``wind_profile``)."""
 
-    model: str = "us1976"  # one of ATMOSPHERE_MODELS
+    model: str = "jsbsim"  # one of ATMOSPHERE_MODELS
     wind_ned_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)  # towards north, east, down [ft/s]
     wind_profile: WindProfile | None = None
 

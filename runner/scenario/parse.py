@@ -294,7 +294,7 @@ class _Parser(Reader):
             wind = self.numbers(table["wind_ned_fps"], f"{where}.wind_ned_fps", 3,
                                 "[north, east, down]: the wind's velocity towards them [ft/s]")
         profile = self.wind_profile(table["wind_profile"]) if "wind_profile" in table else None
-        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "us1976"),
+        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "jsbsim"),
                           wind_ned_fps=wind, wind_profile=profile)
 
     def wind_profile(self, value: Any) -> WindProfile:

@@ -24,12 +24,10 @@ REFERENCES = ROOT / "references"
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml"))
 # signal -> how far outside the widened band it may be [its unit], with the cause
 KNOWN_OUTSIDE = {
-    # the same at 1000 and 4000 Hz: at 8.2 s every simulation's q is below sortie's, the nearest (sim-05, which
-    # sortie follows to 3.5e-7 rad/s) by 2.8e-8 rad/s, just over the 2e-8 rad/s tolerance floor (README)
-    "nesc-03-tumbling-brick-damped": {"velocities/qi-rad_sec": 1e-8},
-    # JSBSim's sea-level density is 0.00237691 slug/ft^3, 8e-6 above US 1976's 1.225 kg/m^3 (0.00237689)
-    "nesc-09-eastward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
-    "nesc-10-northward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
+    # the same at 1000 and 4000 Hz; sortie follows sim-05 to 1.5e-4 deg and 4e-7 rad/s, sim-05 is the band's edge
+    # there, and with JSBSim's density at 30 000 ft raised by 1.8e-6 to sim-05's sortie lies within (README)
+    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/theta-deg": 1e-5, "attitude/psi-deg": 5e-5,
+                                      "velocities/pi-rad_sec": 2e-7, "velocities/ri-rad_sec": 4e-7},
 }
 
 

@@ -96,3 +96,13 @@ def test_wind_profile_follows_the_altitude(tmp_path):
     assert altitude[-1] < altitude[0] - 300.0
     np.testing.assert_allclose(trace["atmosphere/wind-east-fps"], -20.0 + 90.0 * altitude / 30000.0, rtol=0, atol=1e-9)
     assert (trace["atmosphere/wind-north-fps"] == 5.0).all()
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize(("table", "pressure_psf"), [("", 2116.228), ('model = "jsbsim"', 2116.228),
+                                                      ('model = "us1976"', 101325.0 / 47.88025898033584)])
+def test_atmosphere_model_sets_the_sea_level_pressure(table, pressure_psf):
+    fdm = initialised(f"[atmosphere]\n{table}")
+    assert fdm["atmosphere/P-sl-psf"] == pytest.approx(pressure_psf, rel=1e-12)
+    # JSBSim recomputes its layers from it: at 30 000 ft the pressure scales with the sea-level one
+    assert fdm["atmosphere/P-psf"] / pressure_psf == pytest.approx(629.668773034877 / 2116.228, rel=1e-9)

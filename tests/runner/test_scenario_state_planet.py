@@ -73,7 +73,7 @@ def test_bad_planet_is_one_line(table, message):
 
 def test_constant_wind_and_profile():
     steady = scenario(extra="[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]").atmosphere
-    assert steady == Atmosphere(model="us1976", wind_ned_fps=(0.0, 20.0, 0.0))
+    assert steady == Atmosphere(model="jsbsim", wind_ned_fps=(0.0, 20.0, 0.0))
     shear = scenario(extra="[atmosphere]\nwind_profile = { altitude_ft = [0.0, 30000.0], east_fps = [-20.0, 70.0] }"
                      ).atmosphere.wind_profile
     assert shear == WindProfile((0.0, 30000.0), (0.0, 0.0), (-20.0, 70.0), (0.0, 0.0))
@@ -83,7 +83,7 @@ def test_constant_wind_and_profile():
 
 
 @pytest.mark.parametrize(("table", "message"), [
-    ('model = "msis"', r"atmosphere\.model: value 'msis' is not a valid choice; expected one of 'us1976'"),
+    ('model = "msis"', r"atmosphere\.model: value 'msis' is not a valid choice; expected one of 'jsbsim', 'us1976'"),
     ("wind_ned_fps = [0.0, 1.0, 0.0]\nwind_profile = { altitude_ft = [0.0], east_fps = [1.0] }",
      "give wind_ned_fps .* or wind_profile .*, not both"),
     ("wind_profile = { altitude_ft = [0.0, 0.0], east_fps = [1.0, 2.0] }",
