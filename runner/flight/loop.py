@@ -379,12 +379,27 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
         for prop, value, earth in zip(_RATE_PROPERTIES, rates_rad_s, earth_b):
             fdm[prop] = value - earth
         fdm.run_ic()
-    if scenario.atmosphere is not None:  # after the IC, which resets JSBSim's wind
-        atmosphere = scenario.atmosphere
-        profile = atmosphere.wind_profile
-        for prop, value in zip(WIND_PROPERTIES, profile.at(ic.altitude_ft) if profile else atmosphere.wind_ned_fps):
-            fdm[prop] = value
+    apply_wind(fdm, scenario)
 
+
+def initial_wind_ned_fps(scenario: Scenario) -> tuple[float, float, float]:
+    """The wind at the start [ft/s towards north, east, down]: the constant one, or the profile's at the initial altitude."""
+    atmosphere = scenario.atmosphere
+    if atmosphere is None:
+        return (0.0, 0.0, 0.0)
+    profile = atmosphere.wind_profile
+    return profile.at(scenario.initial.altitude_ft) if profile else atmosphere.wind_ned_fps
+
+
+def apply_wind(fdm, scenario: Scenario) -> None:
+    """Set the scenario's wind at the start on JSBSim's atmosphere (after the IC, which resets it to the IC's own).
+
+    The parser allows a wind only with ``velocity_ned_fps`` and ``trim = "none"``: JSBSim's trim
+    re-runs the IC (dropping this wind) and its IC's own wind changes what an airspeed means.
+    """
+    if scenario.atmosphere is not None:
+        for prop, value in zip(WIND_PROPERTIES, initial_wind_ned_fps(scenario)):
+            fdm[prop] = value
 
 class WindByAltitude:
     """Sets JSBSim's wind from a profile at the current altitude (``position/h-sl-ft``), every step."""

@@ -212,6 +212,8 @@ class _Parser(Reader):
             field_performance = self.field_performance(data["field_performance"], events_t)
         planet = self.planet(data["planet"]) if "planet" in data else None
         atmosphere = self.atmosphere(data["atmosphere"]) if "atmosphere" in data else None
+        if atmosphere is not None:
+            self.check_wind_state(atmosphere, initial, trim)
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             planet=planet, atmosphere=atmosphere,
@@ -296,6 +298,17 @@ class _Parser(Reader):
         profile = self.wind_profile(table["wind_profile"]) if "wind_profile" in table else None
         return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "jsbsim"),
                           wind_ned_fps=wind, wind_profile=profile)
+
+    def check_wind_state(self, atmosphere: Atmosphere, initial: InitialCondition, trim: TrimMode) -> None:
+        """A wind needs the state as a velocity relative to the Earth, flown untrimmed: JSBSim's trim
+        re-runs its initial condition, which resets the wind, and its initial wind changes what an
+        airspeed means."""
+        key = "wind_profile" if atmosphere.wind_profile is not None else "wind_ned_fps"
+        if atmosphere.wind_profile is None and not any(atmosphere.wind_ned_fps):
+            return
+        if initial.velocity_ned_fps is None or trim != TrimMode.NONE:
+            raise self.fail(f"atmosphere.{key}", "a wind needs initial.velocity_ned_fps and scenario.trim = 'none' "
+                                                 "(JSBSim's trim and airspeed initial conditions do not keep it)")
 
     def wind_profile(self, value: Any) -> WindProfile:
         where = "atmosphere.wind_profile"

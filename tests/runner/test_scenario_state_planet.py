@@ -99,6 +99,15 @@ def test_bad_atmosphere_is_one_line(table, message):
     assert "\n" not in str(caught.value)
 
 
+@pytest.mark.parametrize(("initial", "trim"), [("mach = 0.3", "none"), ("velocity_ned_fps = [0.0, 0.0, 0.0]", "level")])
+def test_a_wind_needs_an_earth_relative_untrimmed_state(initial, trim):
+    text = HEAD.replace('trim = "none"', f'trim = "{trim}"') + f"\n[initial]\naltitude_ft = 30000.0\n{initial}\n"
+    with pytest.raises(ScenarioError, match=r"atmosphere\.wind_ned_fps: a wind needs initial\.velocity_ned_fps and "
+                                            r"scenario\.trim = 'none'"):
+        parse_scenario(text + "[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]", "drop.toml")
+    assert parse_scenario(text + "[atmosphere]\nmodel = \"us1976\"", "drop.toml").atmosphere.model == "us1976"
+
+
 def test_to_dict_carries_planet_and_atmosphere():
     data = scenario(extra='[planet]\nrotating = false\n[atmosphere]\nwind_ned_fps = [1.0, 2.0, 3.0]').to_dict()
     assert data["planet"] == {"shape": "wgs84", "rotating": False, "gravity": "j2"}
