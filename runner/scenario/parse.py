@@ -189,6 +189,10 @@ class _Parser(Reader):
         baseline_run = self.boolean(head, "baseline_run", "scenario", False)
 
         initial = self.initial(data["initial"])
+        for key, given in (("velocity_ned_fps", initial.velocity_ned_fps), ("body_rates_deg_s", initial.body_rates_deg_s)):
+            if given is not None and trim != TrimMode.NONE:
+                raise self.fail(f"initial.{key}", f"a state given directly is flown as given (a trim would replace it); "
+                                                  f"expected scenario.trim = 'none', not {trim.value!r}")
         log = self.log(data.get("log", {}), rate_hz, duration_s)
         inputs = [self.input_signal(item, i, duration_s, rate_hz)
                   for i, item in enumerate(self.array(data, "inputs", ""))]
@@ -306,9 +310,9 @@ class _Parser(Reader):
         key = "wind_profile" if atmosphere.wind_profile is not None else "wind_ned_fps"
         if atmosphere.wind_profile is None and not any(atmosphere.wind_ned_fps):
             return
-        if initial.velocity_ned_fps is None or trim != TrimMode.NONE:
-            raise self.fail(f"atmosphere.{key}", "a wind needs initial.velocity_ned_fps and scenario.trim = 'none' "
-                                                 "(JSBSim's trim and airspeed initial conditions do not keep it)")
+        if initial.velocity_ned_fps is None:
+            raise self.fail(f"atmosphere.{key}", "a wind needs initial.velocity_ned_fps (and so scenario.trim = "
+                                                 "'none'): JSBSim's trim and airspeed initial conditions do not keep it")
 
     def wind_profile(self, value: Any) -> WindProfile:
         where = "atmosphere.wind_profile"

@@ -99,13 +99,19 @@ def test_bad_atmosphere_is_one_line(table, message):
     assert "\n" not in str(caught.value)
 
 
-@pytest.mark.parametrize(("initial", "trim"), [("mach = 0.3", "none"), ("velocity_ned_fps = [0.0, 0.0, 0.0]", "level")])
-def test_a_wind_needs_an_earth_relative_untrimmed_state(initial, trim):
-    text = HEAD.replace('trim = "none"', f'trim = "{trim}"') + f"\n[initial]\naltitude_ft = 30000.0\n{initial}\n"
-    with pytest.raises(ScenarioError, match=r"atmosphere\.wind_ned_fps: a wind needs initial\.velocity_ned_fps and "
-                                            r"scenario\.trim = 'none'"):
+def test_a_wind_needs_an_earth_relative_untrimmed_state():
+    text = HEAD.replace('trim = "none"', 'trim = "level"') + "\n[initial]\naltitude_ft = 30000.0\nmach = 0.3\n"
+    with pytest.raises(ScenarioError, match=r"atmosphere\.wind_ned_fps: a wind needs initial\.velocity_ned_fps"):
         parse_scenario(text + "[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]", "drop.toml")
     assert parse_scenario(text + "[atmosphere]\nmodel = \"us1976\"", "drop.toml").atmosphere.model == "us1976"
+
+
+@pytest.mark.parametrize("initial", ["velocity_ned_fps = [0.0, 0.0, 0.0]", "mach = 0.3\nbody_rates_deg_s = [1.0, 0.0, 0.0]"])
+def test_a_state_given_directly_is_not_trimmed(initial):
+    text = HEAD.replace('trim = "none"', 'trim = "level"') + f"\n[initial]\naltitude_ft = 30000.0\n{initial}\n"
+    with pytest.raises(ScenarioError, match=r"initial\.(velocity_ned_fps|body_rates_deg_s): a state given directly is "
+                                            r"flown as given .*expected scenario\.trim = 'none', not 'level'"):
+        parse_scenario(text, "drop.toml")
 
 
 def test_to_dict_carries_planet_and_atmosphere():
