@@ -19,14 +19,15 @@ LENGTH_UNITS_M = {"M": 1.0, "FT": 0.3048, "IN": 0.0254}  # reference_points.unit
 
 _TOP_KEYS = {
     "aircraft": True, "provenance": True, "metrics": True, "mass": True, "reference_points": True,
-    "propulsion": True, "controls": True, "symbols": True, "coefficients": True,
-    "ground_reactions": False, "store_stations": False, "alpha_tables": False,
+    "propulsion": False, "controls": False, "symbols": True, "coefficients": True,
+    "ground_reactions": False, "store_stations": False, "alpha_tables": False, "parameters": False,
 }
 _QUANTITY_KEYS = {"value": True, "unit": True, "source": False}
 _SECTION_KEYS = {
     "aircraft": {"name": True, "title": True, "description": True, "alpha_limits_deg": False,
                  "alpha_limits_reason": False},
-    "provenance": {"source": True, "tables": True, "decoding": True, "uncertain": False, "assumptions": False},
+    "provenance": {"source": True, "tables": True, "decoding": True, "uncertain": False, "assumptions": False,
+                   "authors": False, "date": False},
     "metrics": {"wing_area": True, "wing_span": True, "chord": True},
     "mass": {"mass": True, "ixx": True, "iyy": True, "izz": True, "ixz": True},
     "reference_points": {"unit": True, "cg": True, "aero_reference": True, "eyepoint": True},
@@ -48,6 +49,7 @@ _ALPHA_TABLE_KEYS = {
 }
 INTERPOLATIONS = ("linear",)  # JSBSim's <table>: linear between breakpoints, the end values held beyond
 ALPHA_TABLE_PROPERTY = "aero/table/{name}"
+_PARAMETER_KEYS = {"property": True, "value": True, "unit": True, "source": True}
 _COEFFICIENT_KEYS = {
     "name": True, "property": True, "description": True, "source": True, "axis": False,
     "formula": False, "alpha_deg": False, "piecewise_in": False, "branches": False,
@@ -144,7 +146,7 @@ class AircraftTable:
         return self.path.parent
 
     def deflection_map(self, surface: str) -> DeflectionMap:
-        """The pilot-command to deflection map of "elevator", "aileron" or "rudder"."""
+        """The pilot-command to deflection map of "elevator", "aileron" or "rudder" (a table with [controls])."""
         return DeflectionMap(*self.data["controls"][surface]["deflection_at_full_command_deg"])
 
     def store_stations(self) -> tuple[StoreStation, ...]:
@@ -161,6 +163,7 @@ class AircraftTable:
         symbols = {name: entry["property"] for name, entry in self.data["symbols"].items()}
         if self.alpha_tables is not None:
             symbols.update({name: self.alpha_tables.property(name) for name in self.alpha_tables.columns})
+        symbols.update({name: entry["property"] for name, entry in self.data.get("parameters", {}).items()})
         symbols.update({c.name: c.property for c in self.coefficients})
         return symbols
 
@@ -189,7 +192,8 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     reader = Reader(str(path), ModelError)
     reader.table(data, "", _TOP_KEYS, "the aircraft table file")
     for section, keys in _SECTION_KEYS.items():
-        reader.table(data[section], section, keys, f"[{section}]")
+        if section in data or _TOP_KEYS[section]:
+            reader.table(data[section], section, keys, f"[{section}]")
     if "alpha_limits_deg" in data["aircraft"]:
         low, high = _pair(reader, data["aircraft"], "alpha_limits_deg", "aircraft")
         if not low < high:
@@ -199,13 +203,23 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     for section in ("metrics", "mass"):
         for quantity in data[section]:
             _quantity(reader, data[section], quantity, section)
-    _quantity(reader, data["propulsion"], "max_thrust", "propulsion")
-    reader.number(data["propulsion"], "thrust_coefficient", "propulsion")
     reader.choice(data["reference_points"], "unit", "reference_points", LENGTH_UNITS_M)
     for point in ("cg", "aero_reference", "eyepoint"):
         _vector(reader, data["reference_points"][point], f"reference_points.{point}")
-    _vector(reader, data["propulsion"]["location"], "propulsion.location")
-    _check_controls(reader, data["controls"])
+    if "propulsion" in data:  # a glider, a store or a test body has none
+        _quantity(reader, data["propulsion"], "max_thrust", "propulsion")
+        reader.number(data["propulsion"], "thrust_coefficient", "propulsion")
+        _vector(reader, data["propulsion"]["location"], "propulsion.location")
+    if "controls" in data:
+        _check_controls(reader, data["controls"])
+    parameters = reader.mapping(data.get("parameters", {}), "parameters",
+                                "a table of name = { property, value, unit, source }")
+    for name, entry in parameters.items():
+        where = key_path("parameters", name)
+        reader.table(entry, where, _PARAMETER_KEYS, "a parameter")
+        reader.number(entry, "value", where)
+        if name in data["symbols"]:
+            raise reader.fail(where, f"{name!r} is also a symbol; expected a parameter name not in [symbols]")
     if "ground_reactions" in data:
         _check_gear(reader, data["ground_reactions"])
     for i, station in enumerate(reader.array(data, "store_stations", "")):
@@ -351,7 +365,8 @@ def _parse_branch(reader: Reader, entry: Any, where: str) -> Branch:
 
 
 def _check_formula_symbols(table: AircraftTable) -> None:
-    known = set(table.data["symbols"]) | {"alpha"} | set(table.alpha_tables.columns if table.alpha_tables else ())
+    known = (set(table.data["symbols"]) | set(table.data.get("parameters", {})) | {"alpha"}
+             | set(table.alpha_tables.columns if table.alpha_tables else ()))
     for coefficient in table.coefficients:
         formulas = [coefficient.formula] if coefficient.formula else [b.formula for b in coefficient.branches]
         for formula in formulas:
