@@ -9,6 +9,10 @@ class ModelError(SortieError, ValueError):
     """An aircraft table file or aircraft name is invalid."""
 
 
+class DaveMLError(ModelError):
+    """A DAVE-ML file is malformed or uses an element or table form the reader does not translate."""
+
+
 class TrimError(SortieError, RuntimeError):
     """JSBSim's trimmer found no equilibrium at the requested condition."""
 

@@ -1,0 +1,75 @@
+"""Evaluate a DAVE-ML file's ``checkData`` inside JSBSim, at frozen states (no time step).
+
+JSBSim's function properties compute on read, so setting a case's inputs and reading its
+outputs evaluates the generated functions exactly as a flight would, with nothing integrated.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import jsbsim
+
+from sortie.aircraft.daveml.checks import CHECK_AIRCRAFT_NAME, check_setups, render_check_aircraft
+from sortie.aircraft.daveml.model import DaveModel
+from sortie.aircraft.daveml.reader import read_daveml
+from sortie.errors import ModelError
+from sortie.io import write_text
+
+
+@dataclass(frozen=True)
+class CheckOutcome:
+    """One checked output of one case."""
+
+    case: str
+    signal: str
+    expected: float
+    obtained: float
+    tolerance: float
+
+    @property
+    def passed(self) -> bool:
+        return abs(self.obtained - self.expected) <= self.tolerance
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "passed": self.passed}
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """Every checked output of a file."""
+
+    path: str
+    outcomes: tuple[CheckOutcome, ...]
+
+    @property
+    def failures(self) -> tuple[CheckOutcome, ...]:
+        return tuple(o for o in self.outcomes if not o.passed)
+
+    def to_dict(self) -> dict:
+        return {"path": self.path, "outcomes": [o.to_dict() for o in self.outcomes]}
+
+
+def run_daveml_checks(model: DaveModel | str | Path, prefix: str = "model") -> CheckReport:
+    """Evaluate every ``staticShot`` of a DAVE-ML model in JSBSim and compare with the file."""
+    model = model if isinstance(model, DaveModel) else read_daveml(model)
+    text, rendered = render_check_aircraft(model, prefix)
+    setups = check_setups(model, rendered)
+    outcomes = []
+    with tempfile.TemporaryDirectory(prefix="sortie-daveml-") as folder:
+        aircraft_dir = Path(folder) / CHECK_AIRCRAFT_NAME
+        aircraft_dir.mkdir()
+        write_text(aircraft_dir / f"{CHECK_AIRCRAFT_NAME}.xml", text)
+        fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+        fdm.set_debug_level(0)
+        fdm.set_aircraft_path(folder)
+        if not fdm.load_model(CHECK_AIRCRAFT_NAME):
+            raise ModelError(f"{model.path}: JSBSim could not load the rendered model")
+        for setup in setups:
+            for name, value in setup.inputs.items():
+                fdm[name] = value
+            for point in setup.outputs:
+                outcomes.append(CheckOutcome(setup.case, point.signal, point.expected, fdm[point.property], point.tolerance))
+    return CheckReport(path=str(model.path), outcomes=tuple(outcomes))
