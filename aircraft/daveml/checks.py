@@ -76,9 +76,8 @@ def render_check_aircraft(model: DaveModel, prefix: str) -> tuple[str, RenderedM
     ET.SubElement(mass, "emptywt", unit="LBS").text = "1.0"
     mass.append(_origin("CG"))
     ET.SubElement(root, "ground_reactions")
-    system = ET.SubElement(root, "system", name=f"DAVE-ML {model.path.name}")
-    system.extend(rendered.elements)
-    ET.SubElement(root, "aerodynamics")
+    ET.SubElement(root, "flight_control", name="inputs").extend(rendered.declarations)
+    ET.SubElement(root, "aerodynamics").extend(rendered.functions)  # where the aircraft build puts them
     ET.indent(root, space="  ")
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n", rendered
 

@@ -27,6 +27,7 @@ class Binding:
 
     property: str
     units: str
+    scale: float = 1.0  # a sign or gain between the two conventions (-1: JSBSim's elevator command is +stick forward)
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,13 @@ class RenderedModel:
     """A model's JSBSim elements and the property of each of its variables."""
 
     properties: dict[str, str]  # varID -> JSBSim property
-    elements: tuple[ET.Element, ...]  # to be placed, in order, inside a <system>
+    declarations: tuple[ET.Element, ...]  # <property> elements of the free inputs (for <flight_control>)
+    functions: tuple[ET.Element, ...]  # <function> elements in dependency order (for <aerodynamics>)
+
+    @property
+    def elements(self) -> tuple[ET.Element, ...]:
+        """Declarations, then functions."""
+        return self.declarations + self.functions
 
 
 def variable_property(prefix: str, var_id: str, units: str) -> str:
@@ -90,13 +97,15 @@ def render_model(model: DaveModel, prefix: str, bindings: Mapping[str, Binding] 
             dependencies[var_id] = set()
         else:
             raise DaveMLError(f"{where}: defines no value (no calculation, table, initialValue, nor isInput)")
-    order = _dependency_order(model, dependencies)
-    return RenderedModel(properties=properties, elements=tuple(elements[v] for v in order))
+    ordered = [elements[v] for v in _dependency_order(model, dependencies)]
+    return RenderedModel(properties=properties, declarations=tuple(e for e in ordered if e.tag == "property"),
+                         functions=tuple(e for e in ordered if e.tag == "function"))
 
 
 def _bound_input(variable, name: str, binding: Binding, where: str) -> ET.Element:
-    factor = conversion_factor(binding.units, variable.units, where=f"{where} (bound to {binding.property})")
-    function = _function(name, f"{variable.description} (from {binding.property} [{binding.units}])")
+    factor = binding.scale * conversion_factor(binding.units, variable.units, where=f"{where} (bound to {binding.property})")
+    scale = f" x {binding.scale!r}" if binding.scale != 1.0 else ""
+    function = _function(name, f"{variable.description} (from {binding.property} [{binding.units}]{scale})")
     source = ET.Element("property")
     source.text = binding.property
     if factor == 1.0:
