@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from sortie.aircraft.daveml.model import CheckCase, DaveModel
 from sortie.aircraft.daveml.render import RenderedModel, render_model
 from sortie.aircraft.daveml.units import conversion_factor
+from sortie.errors import DaveMLError
 
 CHECK_AIRCRAFT_NAME = "daveml_check"
 
@@ -43,14 +44,13 @@ def check_setups(model: DaveModel, rendered: RenderedModel) -> tuple[CheckSetup,
 
 def _setup(model: DaveModel, rendered: RenderedModel, case: CheckCase) -> CheckSetup:
     where = f"{model.path}: checkData staticShot {case.name!r}"
-    inputs = {
-        rendered.properties[v.var_id]: v.initial_value or 0.0 for v in model.variables.values()
-        if v.is_input and v.calculation is None and v.var_id not in model.function_outputs
-    }
+    inputs = {name: model.variables[var_id].initial_value or 0.0 for var_id, name in rendered.input_properties.items()}
     for signal in case.inputs:
         variable = model.by_name(signal.name)
+        if variable.var_id not in rendered.input_properties:
+            raise DaveMLError(f"{where}: input {signal.name!r} is not a free input of the model")
         factor = conversion_factor(signal.units, variable.units, where=f"{where} input {signal.name!r}")
-        inputs[rendered.properties[variable.var_id]] = signal.value * factor
+        inputs[rendered.input_properties[variable.var_id]] = signal.value * factor
     outputs = []
     for signal in case.outputs:
         variable = model.by_name(signal.name)

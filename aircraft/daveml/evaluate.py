@@ -18,7 +18,7 @@ def evaluate_variables(model: DaveModel, inputs: Mapping[str, float], wanted: li
     for var_id in inputs:
         if var_id not in model.variables or not model.variables[var_id].is_input:
             raise DaveMLError(f"{model.path}: {var_id!r} is not an input of the model")
-    values: dict[str, float] = dict(inputs)
+    values = {var_id: _limited(model.variables[var_id], value) for var_id, value in inputs.items()}
 
     def value(var_id: str, chain: tuple[str, ...]) -> float:
         if var_id in values:
@@ -38,6 +38,16 @@ def evaluate_variables(model: DaveModel, inputs: Mapping[str, float], wanted: li
             values[var_id] = variable.initial_value
         else:
             raise DaveMLError(f"{where}: has no value (no calculation nor initialValue)")
+        values[var_id] = _limited(variable, values[var_id])
         return values[var_id]
 
     return {var_id: value(var_id, ()) for var_id in wanted}
+
+
+def _limited(variable, value: float) -> float:
+    """``value`` within the variable's minValue and maxValue."""
+    if variable.min_value is not None:
+        value = max(value, variable.min_value)
+    if variable.max_value is not None:
+        value = min(value, variable.max_value)
+    return value

@@ -16,6 +16,8 @@ class Variable:
     units: str
     description: str
     initial_value: float | None
+    min_value: float | None  # the file's limits on the variable's value (minValue, maxValue)
+    max_value: float | None
     is_input: bool
     is_output: bool
     calculation: ET.Element | None  # the MathML ``<math>`` element, when the variable is calculated

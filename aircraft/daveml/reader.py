@@ -96,6 +96,8 @@ def _variable(path: Path, element: ET.Element) -> Variable:
         units=element.get("units", "nd"),
         description=" ".join(_text(_child(element, "description")).split()),
         initial_value=initial_value,
+        min_value=_optional_float(path, element, "minValue", f"variable {var_id!r}"),
+        max_value=_optional_float(path, element, "maxValue", f"variable {var_id!r}"),
         is_input=_child(element, "isInput") is not None,
         is_output=_child(element, "isOutput") is not None,
         calculation=math,

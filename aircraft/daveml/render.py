@@ -4,7 +4,9 @@ Every variable becomes one JSBSim property, ``daveml/<prefix>/<varID>-<units>`` 
 ``nd``), holding the value in the file's unit: an input a settable ``<property>`` (or, when bound,
 a function converting a JSBSim property into the file's unit), a table output a ``<function>``
 holding a ``<table>``, a calculation a ``<function>`` translated from its MathML, a constant a
-``<function>`` of its value. They are written in dependency order.
+``<function>`` of its value. They are written in dependency order. A variable's ``minValue`` and
+``maxValue`` limit its value (``<max>``/``<min>`` around it); a free input with limits is set at
+``daveml/<prefix>/<varID>-<units>`` and read by the model through ``daveml/<prefix>/limited/...``.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ class Binding:
 class RenderedModel:
     """A model's JSBSim elements and the property of each of its variables."""
 
-    properties: dict[str, str]  # varID -> JSBSim property
+    properties: dict[str, str]  # varID -> the JSBSim property holding the variable's value
+    input_properties: dict[str, str]  # varID of each free input -> the property to set
     declarations: tuple[ET.Element, ...]  # <property> elements of the free inputs (for <flight_control>)
     functions: tuple[ET.Element, ...]  # <function> elements in dependency order (for <aerodynamics>)
 
@@ -63,13 +66,20 @@ def render_model(model: DaveModel, prefix: str, bindings: Mapping[str, Binding] 
         Input varID -> the JSBSim property it reads; unbound inputs are settable properties.
     """
     bindings = dict(bindings or {})
-    properties = {v.var_id: variable_property(prefix, v.var_id, v.units) for v in model.variables.values()}
     tables = model.function_outputs
+    free = [v.var_id for v in model.variables.values()
+            if v.is_input and v.var_id not in bindings and v.var_id not in tables and v.calculation is None]
+    input_properties = {var_id: variable_property(prefix, var_id, model.variables[var_id].units) for var_id in free}
+    properties = {}
+    for v in model.variables.values():
+        limited = v.var_id in input_properties and (v.min_value is not None or v.max_value is not None)
+        properties[v.var_id] = variable_property(f"{prefix}/limited" if limited else prefix, v.var_id, v.units)
     for var_id in bindings:
         if var_id not in model.variables or not model.variables[var_id].is_input:
             inputs = ", ".join(v.var_id for v in model.variables.values() if v.is_input)
             raise DaveMLError(f"{model.path}: binding {var_id!r} is not an input of the model; inputs: {inputs}")
     elements: dict[str, ET.Element] = {}
+    extra: dict[str, ET.Element] = {}  # the limited copy of a free input, after its declaration
     dependencies: dict[str, set[str]] = {}
     for variable in model.variables.values():
         var_id, where = variable.var_id, f"{model.path}: variable {variable.var_id!r}"
@@ -85,11 +95,15 @@ def render_model(model: DaveModel, prefix: str, bindings: Mapping[str, Binding] 
             function.append(mathml_to_xml(variable.calculation, properties, where=where))
             elements[var_id] = function
             dependencies[var_id] = mathml_symbols(variable.calculation)
-        elif variable.is_input:
+        elif var_id in input_properties:
             declaration = ET.Element("property", value=repr(variable.initial_value or 0.0))
-            declaration.text = name
+            declaration.text = input_properties[var_id]
             elements[var_id] = declaration
             dependencies[var_id] = set()
+            if name != input_properties[var_id]:
+                function = _function(name, f"{variable.description} (within its limits)")
+                ET.SubElement(function, "property").text = input_properties[var_id]
+                extra[var_id] = function
         elif variable.initial_value is not None:
             function = _function(name, variable.description)
             ET.SubElement(function, "value").text = repr(variable.initial_value)
@@ -97,9 +111,34 @@ def render_model(model: DaveModel, prefix: str, bindings: Mapping[str, Binding] 
             dependencies[var_id] = set()
         else:
             raise DaveMLError(f"{where}: defines no value (no calculation, table, initialValue, nor isInput)")
-    ordered = [elements[v] for v in _dependency_order(model, dependencies)]
-    return RenderedModel(properties=properties, declarations=tuple(e for e in ordered if e.tag == "property"),
+    for var_id, element in elements.items():
+        variable = model.variables[var_id]
+        function = extra.get(var_id, element)
+        if function.tag == "function" and (variable.min_value is not None or variable.max_value is not None):
+            _limit(function, variable)
+    ordered = []
+    for var_id in _dependency_order(model, dependencies):
+        ordered += [elements[var_id]] + ([extra[var_id]] if var_id in extra else [])
+    return RenderedModel(properties=properties, input_properties=input_properties,
+                         declarations=tuple(e for e in ordered if e.tag == "property"),
                          functions=tuple(e for e in ordered if e.tag == "function"))
+
+
+def _limit(function: ET.Element, variable) -> None:
+    """Wrap the function's value in the variable's minValue/maxValue limits."""
+    value = function[-1]
+    function.remove(value)
+    if variable.max_value is not None:
+        upper = ET.Element("min")
+        ET.SubElement(upper, "value").text = repr(variable.max_value)
+        upper.append(value)
+        value = upper
+    if variable.min_value is not None:
+        lower = ET.Element("max")
+        ET.SubElement(lower, "value").text = repr(variable.min_value)
+        lower.append(value)
+        value = lower
+    function.append(value)
 
 
 def _bound_input(variable, name: str, binding: Binding, where: str) -> ET.Element:

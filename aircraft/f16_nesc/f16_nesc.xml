@@ -170,20 +170,48 @@
   </external_reactions>
   <aerodynamics>
     <!-- DAVE-ML model control (F16_control.dml) -->
+    <function name="daveml/control/limited/throttle-frac">
+      <description>Pilot throttle control position (within its limits)</description>
+      <max>
+        <value>0.0</value>
+        <min>
+          <value>1.0</value>
+          <property>daveml/control/throttle-frac</property>
+        </min>
+      </max>
+    </function>
     <function name="daveml/control/longStk-frac">
       <description>Longitudinal (pitch) control position (from fcs/elevator-cmd-norm [frac] x -1.0)</description>
-      <product>
-        <property>fcs/elevator-cmd-norm</property>
+      <max>
         <value>-1.0</value>
-      </product>
+        <min>
+          <value>1.0</value>
+          <product>
+            <property>fcs/elevator-cmd-norm</property>
+            <value>-1.0</value>
+          </product>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/latStk-frac">
       <description>Lateral (roll) control position (from fcs/aileron-cmd-norm [frac])</description>
-      <property>fcs/aileron-cmd-norm</property>
+      <max>
+        <value>-1.0</value>
+        <min>
+          <value>1.0</value>
+          <property>fcs/aileron-cmd-norm</property>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/pedal-frac">
       <description>Directional (yaw) control position (from fcs/rudder-cmd-norm [frac])</description>
-      <property>fcs/rudder-cmd-norm</property>
+      <max>
+        <value>-1.0</value>
+        <min>
+          <value>1.0</value>
+          <property>fcs/rudder-cmd-norm</property>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/altMsl-ft">
       <description>Geometric altitude above mean sea level (ft) (from position/h-sl-ft [ft])</description>
@@ -256,10 +284,16 @@
     </function>
     <function name="daveml/control/deltaThetaCmd-deg">
       <description>Calculates change in pitch attitude from trimmed value to correct an error in altitude.</description>
-      <product>
-        <property>daveml/control/altErr-ft</property>
-        <property>daveml/control/thetaCmdAltErrGain-deg_ft</property>
-      </product>
+      <max>
+        <value>-5.0</value>
+        <min>
+          <value>5.0</value>
+          <product>
+            <property>daveml/control/altErr-ft</property>
+            <property>daveml/control/thetaCmdAltErrGain-deg_ft</property>
+          </product>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/trimmedTheta-deg">
       <description>Flight control system design pitch angle of vehicle relative to local level (deg), +nose up</description>
@@ -289,10 +323,16 @@
     </function>
     <function name="daveml/control/deltaChiCmd-deg">
       <description>Commanded track angle adjustment from base course to intercept and/or track desired course; limited to a specified range.</description>
-      <product>
-        <property>daveml/control/chiCmdYErrGain-deg_ft</property>
-        <property>daveml/control/latOffset-ft</property>
-      </product>
+      <max>
+        <value>-30.0</value>
+        <min>
+          <value>30.0</value>
+          <product>
+            <property>daveml/control/chiCmdYErrGain-deg_ft</property>
+            <property>daveml/control/latOffset-ft</property>
+          </product>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/chiCmd-deg">
       <description>Commanded true track angle to intercept and/or track desired course.</description>
@@ -336,10 +376,16 @@
     </function>
     <function name="daveml/control/phiCmd-deg">
       <description>Generate bank angle command to move back on-course</description>
-      <product>
-        <property>daveml/control/phiCmdChiErrGain-deg_deg</property>
-        <property>daveml/control/chiErr-deg</property>
-      </product>
+      <max>
+        <value>-30.0</value>
+        <min>
+          <value>30.0</value>
+          <product>
+            <property>daveml/control/phiCmdChiErrGain-deg_deg</property>
+            <property>daveml/control/chiErr-deg</property>
+          </product>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/trimmedAlpha-deg">
       <description>Flight control system design angle of attack (deg)</description>
@@ -632,7 +678,7 @@
           <property>daveml/control/apOn</property>
           <value>0.5</value>
         </lt>
-        <property>daveml/control/throttle-frac</property>
+        <property>daveml/control/limited/throttle-frac</property>
         <value>0.0</value>
       </ifthen>
     </function>
@@ -660,33 +706,57 @@
     </function>
     <function name="daveml/control/totLongStk-frac">
       <description>Longitudinal input command to surface mixer. Combines trimmed position, pilot input (if AP off), and stabization (and possibly autopilot) commands (if SAS on).</description>
-      <sum>
-        <property>daveml/control/longStkTrim-frac</property>
-        <property>daveml/control/longStkSw-frac</property>
-        <property>daveml/control/longLQRsw-frac</property>
-      </sum>
+      <max>
+        <value>-1.0</value>
+        <min>
+          <value>1.0</value>
+          <sum>
+            <property>daveml/control/longStkTrim-frac</property>
+            <property>daveml/control/longStkSw-frac</property>
+            <property>daveml/control/longLQRsw-frac</property>
+          </sum>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/totLatStk-frac">
       <description>Lateral input command to surface mixer. Combines pilot input (if AP off) with stabilization (and possibly autopilot) commands (if SAS on).</description>
-      <sum>
-        <property>daveml/control/latStkSw-frac</property>
-        <property>daveml/control/latLQRsw-frac</property>
-      </sum>
+      <max>
+        <value>-1.0</value>
+        <min>
+          <value>1.0</value>
+          <sum>
+            <property>daveml/control/latStkSw-frac</property>
+            <property>daveml/control/latLQRsw-frac</property>
+          </sum>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/totPedal-frac">
       <description>Directional input command to surface mixer. Combines pilot input (if AP off) with stabilization (and possibly autopilot) commands (if SAS on).</description>
-      <sum>
-        <property>daveml/control/pedalSw-frac</property>
-        <property>daveml/control/dirLQRsw-frac</property>
-      </sum>
+      <max>
+        <value>-1.0</value>
+        <min>
+          <value>1.0</value>
+          <sum>
+            <property>daveml/control/pedalSw-frac</property>
+            <property>daveml/control/dirLQRsw-frac</property>
+          </sum>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/totThrottle-frac">
       <description>Throttle command to power lever output. Combines trimmed throttle position, pilot input (if AP off) with stabilization (and possibly autopilot) commands (if SAS on).</description>
-      <sum>
-        <property>daveml/control/throttleTrim-frac</property>
-        <property>daveml/control/throttleSw-frac</property>
-        <property>daveml/control/throttleLQRsw-frac</property>
-      </sum>
+      <max>
+        <value>0.0</value>
+        <min>
+          <value>1.0</value>
+          <sum>
+            <property>daveml/control/throttleTrim-frac</property>
+            <property>daveml/control/throttleSw-frac</property>
+            <property>daveml/control/throttleLQRsw-frac</property>
+          </sum>
+        </min>
+      </max>
     </function>
     <function name="daveml/control/el-deg">
       <description>Elevator deflection angle, in degrees (+TED)</description>
@@ -851,7 +921,10 @@
     <!-- DAVE-ML model aero (F16_aero.dml) -->
     <function name="daveml/aero/vt-ft_s">
       <description>True airspeed, ft/sec (from velocities/vt-fps [ft_s])</description>
-      <property>velocities/vt-fps</property>
+      <max>
+        <value>0.1</value>
+        <property>velocities/vt-fps</property>
+      </max>
     </function>
     <function name="daveml/aero/alpha-deg">
       <description>Instantaneous true angle-of-attack, in degrees (from aero/alpha-deg [deg])</description>

@@ -7,6 +7,8 @@ outputs evaluates the generated functions exactly as a flight would, with nothin
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -56,8 +58,39 @@ def run_daveml_checks(model: DaveModel | str | Path, prefix: str = "model") -> C
     """Evaluate every ``staticShot`` of a DAVE-ML model in JSBSim and compare with the file."""
     model = model if isinstance(model, DaveModel) else read_daveml(model)
     text, rendered = render_check_aircraft(model, prefix)
-    setups = check_setups(model, rendered)
     outcomes = []
+    with _loaded(model, text) as fdm:
+        for setup in check_setups(model, rendered):
+            for name, value in setup.inputs.items():
+                fdm[name] = value
+            for point in setup.outputs:
+                outcomes.append(CheckOutcome(setup.case, point.signal, point.expected, fdm[point.property], point.tolerance))
+    return CheckReport(path=str(model.path), outcomes=tuple(outcomes))
+
+
+def evaluate_daveml(model: DaveModel | str | Path, points: list[dict[str, float]], outputs: list[str]) -> list[dict[str, float]]:
+    """The ``outputs`` (varIDs) of a model evaluated in JSBSim at each point (input varID -> value, in the file's units).
+
+    Inputs a point does not give are at their initial values (0 without one).
+    """
+    model = model if isinstance(model, DaveModel) else read_daveml(model)
+    text, rendered = render_check_aircraft(model, "model")
+    free = {var_id: model.variables[var_id].initial_value or 0.0 for var_id in rendered.input_properties}
+    results = []
+    with _loaded(model, text) as fdm:
+        for point in points:
+            unknown = set(point) - set(free)
+            if unknown:
+                raise ModelError(f"{model.path}: {', '.join(sorted(unknown))} are not free inputs of the model")
+            for var_id, value in (free | point).items():
+                fdm[rendered.input_properties[var_id]] = value
+            results.append({var_id: fdm[rendered.properties[var_id]] for var_id in outputs})
+    return results
+
+
+@contextmanager
+def _loaded(model: DaveModel, text: str) -> Iterator[jsbsim.FGFDMExec]:
+    """A JSBSim instance of the model's check aircraft (in a temporary folder)."""
     with tempfile.TemporaryDirectory(prefix="sortie-daveml-") as folder:
         aircraft_dir = Path(folder) / CHECK_AIRCRAFT_NAME
         aircraft_dir.mkdir()
@@ -67,9 +100,4 @@ def run_daveml_checks(model: DaveModel | str | Path, prefix: str = "model") -> C
         fdm.set_aircraft_path(folder)
         if not fdm.load_model(CHECK_AIRCRAFT_NAME):
             raise ModelError(f"{model.path}: JSBSim could not load the rendered model")
-        for setup in setups:
-            for name, value in setup.inputs.items():
-                fdm[name] = value
-            for point in setup.outputs:
-                outcomes.append(CheckOutcome(setup.case, point.signal, point.expected, fdm[point.property], point.tolerance))
-    return CheckReport(path=str(model.path), outcomes=tuple(outcomes))
+        yield fdm

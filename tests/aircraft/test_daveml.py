@@ -6,6 +6,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from sortie.aircraft.daveml.evaluate import evaluate_variables
 from sortie.aircraft.daveml.mathml import evaluate_mathml, mathml_to_xml
 from sortie.aircraft.daveml.reader import read_daveml
 from sortie.aircraft.daveml.render import render_model
@@ -38,7 +39,8 @@ def test_reads_the_f16_files(name, variables, functions, checks):
     model = read_daveml(F16_DIR / f"{name}.dml")
     assert (len(model.variables), len(model.functions), len(model.checks)) == (variables, functions, checks)
     rendered = render_model(model, name.lower())
-    assert len(rendered.elements) == variables
+    defined = {e.text if e.tag == "property" else e.get("name") for e in rendered.elements}
+    assert set(rendered.properties.values()) <= defined and len(rendered.properties) == variables
 
 
 def test_a_gridded_table_keeps_the_files_order():
@@ -139,3 +141,18 @@ def test_units_convert_within_a_dimension_only():
     assert conversion_factor("nd", "pct", where="t") == pytest.approx(100.0)
     with pytest.raises(DaveMLError, match="cannot convert 'ft' \\(length\\) to 'deg' \\(angle\\)"):
         conversion_factor("ft", "deg", where="t")
+
+
+def test_variable_limits_clip_the_value(tmp_path):
+    # minValue/maxValue limit a variable (F16_control's totLatStk is -1..1), inputs included
+    path = _dml(tmp_path, '<variableDef name="x" varID="x" units="nd" minValue="0" maxValue="1"><isInput/></variableDef>'
+                f'<variableDef name="z" varID="z" units="nd" minValue="-1" maxValue="1"><calculation><math {MATHML}>'
+                '<apply><times/><cn>3</cn><ci>x</ci></apply></math></calculation></variableDef>')
+    model = read_daveml(path)
+    assert [evaluate_variables(model, {"x": x}, ["z"])["z"] for x in (-2.0, 0.2, 0.5)] == [0.0, pytest.approx(0.6), 1.0]
+    rendered = render_model(model, "m")
+    assert rendered.input_properties == {"x": "daveml/m/x"} and rendered.properties["x"] == "daveml/m/limited/x"
+    z = next(e for e in rendered.functions if e.get("name") == "daveml/m/z")
+    assert ET.tostring(z.find("max"), encoding="unicode") == (
+        "<max><value>-1.0</value><min><value>1.0</value><product><value>3.0</value>"
+        "<property>daveml/m/limited/x</property></product></min></max>")
