@@ -19,6 +19,7 @@ from sortie.aircraft.daveml.model import DaveModel
 from sortie.aircraft.daveml.reader import read_daveml
 from sortie.errors import ModelError
 from sortie.io import write_text
+from sortie.runner.flight.fdm import AircraftModel, captured_native_output, create_fdm
 
 
 @dataclass(frozen=True)
@@ -94,10 +95,8 @@ def _loaded(model: DaveModel, text: str) -> Iterator[jsbsim.FGFDMExec]:
     with tempfile.TemporaryDirectory(prefix="sortie-daveml-") as folder:
         aircraft_dir = Path(folder) / CHECK_AIRCRAFT_NAME
         aircraft_dir.mkdir()
-        write_text(aircraft_dir / f"{CHECK_AIRCRAFT_NAME}.xml", text)
-        fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
-        fdm.set_debug_level(0)
-        fdm.set_aircraft_path(folder)
-        if not fdm.load_model(CHECK_AIRCRAFT_NAME):
-            raise ModelError(f"{model.path}: JSBSim could not load the rendered model")
+        xml_path = aircraft_dir / f"{CHECK_AIRCRAFT_NAME}.xml"
+        write_text(xml_path, text)
+        with captured_native_output():
+            fdm = create_fdm(AircraftModel(CHECK_AIRCRAFT_NAME, xml_path, origin="derived"))
         yield fdm

@@ -1,0 +1,56 @@
+"""The NESC F-16 built from its DAVE-ML files, in JSBSim: trim at case 11 and the autopilot holding it."""
+
+from __future__ import annotations
+
+import pytest
+
+from sortie.runner.flight.fdm import create_fdm
+
+# NESC check case 11 (nesc_case11.py): 10 013 ft above KFFA, 400 ft/s north and east, heading 45 deg
+CASE_11 = {"ic/h-sl-ft": 10013.0, "ic/vt-fps": 565.6854, "ic/psi-true-deg": 45.0, "ic/lat-geod-deg": 36.01916667,
+           "ic/long-gc-deg": -75.67444444, "ic/gamma-deg": 0.0}
+# At t = 0 of the NESC histories (Atmos_11_sim_02, _04, _05): trimmed pitch attitude and body aero forces
+NESC_THETA_DEG = (2.643330876, 2.63872639635, 2.6389261150480663)
+NESC_AERO_X_LBF = (-1419.334281, -1420.44198427, -1420.326904051171)
+NESC_AERO_Z_LBF = (-20423.73475, -20401.3025899, -20401.300545620466)
+
+
+@pytest.fixture
+def trimmed_f16():
+    fdm = create_fdm("f16_nesc")
+    for name, value in CASE_11.items():
+        fdm[name] = value
+    fdm.run_ic()
+    fdm.do_trim(0)  # longitudinal: elevator (pitch trim) and throttle, wings level
+    return fdm
+
+
+@pytest.mark.jsbsim
+def test_trim_lies_within_the_nesc_simulations(trimmed_f16):
+    fdm = trimmed_f16
+    for value, spread in ((fdm["attitude/theta-deg"], NESC_THETA_DEG), (fdm["aero/force/X_lbs"], NESC_AERO_X_LBF),
+                          (fdm["aero/force/Z_lbs"], NESC_AERO_Z_LBF)):
+        assert min(spread) <= value <= max(spread)
+    # the README of the F-16 package: stick 12.96 % aft, throttle 13.9 %, horizontal tail -3.24 deg
+    assert -fdm["fcs/pitch-trim-cmd-norm"] == pytest.approx(0.1296, abs=0.001)
+    assert fdm["daveml/control/PWR-pct"] == pytest.approx(13.90, abs=0.05)
+    assert fdm["fcs/elevator-pos-deg"] == pytest.approx(-3.241, abs=0.01)
+
+
+@pytest.mark.jsbsim
+def test_autopilot_captures_altitude_and_heading_steps(trimmed_f16):
+    # F16_control.dml's autopilot: +100 ft and +15 deg of heading commanded at once (cases 13.1 and 13.3 together)
+    fdm = trimmed_f16
+    keas = fdm["velocities/ve-kts"]
+    for name, value in (("sasOn", 1.0), ("apOn", 1.0), ("altCmd-ft", 10113.0), ("keasCmd-nmi_h", keas),
+                        ("baseChiCmd-deg", 60.0)):
+        fdm[f"daveml/control/{name}"] = value
+    max_bank_deg = 0.0
+    while fdm.get_sim_time() < 15.0:
+        fdm.run()
+        max_bank_deg = max(max_bank_deg, fdm["attitude/phi-deg"])
+    assert 28.0 < max_bank_deg < 40.0  # the law commands its 30-deg bank limit; the LQR overshoots it a little
+    # type-0 loops (no integrators): small steady offsets remain (README of the F-16 package)
+    assert fdm["position/h-sl-ft"] == pytest.approx(10113.0, abs=5.0)
+    assert fdm["attitude/psi-deg"] == pytest.approx(60.0, abs=1.0)
+    assert fdm["velocities/ve-kts"] == pytest.approx(keas, abs=1.0)
