@@ -214,8 +214,8 @@
       </max>
     </function>
     <function name="daveml/control/altMsl-ft">
-      <description>Geometric altitude above mean sea level (ft) (from position/h-sl-ft [ft])</description>
-      <property>position/h-sl-ft</property>
+      <description>Geometric altitude above mean sea level (ft) (from position/geod-alt-ft [ft])</description>
+      <property>position/geod-alt-ft</property>
     </function>
     <function name="daveml/control/Vequiv-nmi_h">
       <description>Equivalent airspeed (kt) (from velocities/ve-kts [nmi_h])</description>
@@ -798,8 +798,8 @@
       <property>daveml/control/PWR-pct</property>
     </function>
     <function name="daveml/prop/ALT-ft">
-      <description>Altitude above sea level (from position/h-sl-ft [ft])</description>
-      <property>position/h-sl-ft</property>
+      <description>Altitude above sea level (from position/geod-alt-ft [ft])</description>
+      <property>position/geod-alt-ft</property>
     </function>
     <function name="daveml/prop/RMACH">
       <description>Flight Mach number (from velocities/mach [nd])</description>

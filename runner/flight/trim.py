@@ -8,6 +8,7 @@ from types import MappingProxyType
 import jsbsim
 
 from sortie.errors import TrimError
+from sortie.runner.flight.earth_trim import refine_level_over_earth
 from sortie.runner.flight.fdm import (
     AircraftModel,
     captured_native_output,
@@ -23,6 +24,7 @@ _FGTRIM = MappingProxyType({
     TrimMode.LONGITUDINAL: (0, "longitudinal"),
     TrimMode.GROUND: (2, "ground"),
     TrimMode.PULLUP: (3, "pullup"),
+    TrimMode.LEVEL_OVER_EARTH: (0, "longitudinal"),  # then refined (earth_trim)
     TrimMode.TURN: (5, "turn"),
     TrimMode.NONE: (None, "none"),
 })
@@ -117,6 +119,8 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
                             f"(trim = \"ground\")")
         if failed:
             raise TrimError(_explain_failure(fdm, aircraft, condition, mode, jsbsim_words[0]))
+        if mode is TrimMode.LEVEL_OVER_EARTH:
+            refine_level_over_earth(fdm, aircraft)
     return read_trim_result(fdm, aircraft, mode)
 
 

@@ -92,6 +92,7 @@ class TrimMode(enum.StrEnum):
     GROUND = "ground"
     TURN = "turn"
     PULLUP = "pullup"
+    LEVEL_OVER_EARTH = "level-over-earth"  # longitudinal, refined to level flight over the curved, rotating Earth
     NONE = "none"  # fly from the initial condition as given
 
     def __repr__(self) -> str:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 
+from sortie.runner.flight.earth_trim import refine_level_over_earth
 from sortie.runner.flight.fdm import create_fdm
 
 # NESC check case 11 (nesc_case11.py): 10 013 ft above KFFA, 400 ft/s north and east, heading 45 deg
-CASE_11 = {"ic/h-sl-ft": 10013.0, "ic/vt-fps": 565.6854, "ic/psi-true-deg": 45.0, "ic/lat-geod-deg": 36.01916667,
-           "ic/long-gc-deg": -75.67444444, "ic/gamma-deg": 0.0}
+CASE_11 = {"ic/lat-geod-deg": 36.01916667, "ic/long-gc-deg": -75.67444444, "ic/h-sl-ft": 10013.050968,
+           "ic/psi-true-deg": 45.0, "ic/vt-fps": 565.685424949238, "ic/gamma-deg": 0.0}  # position first, as the runner
 # At t = 0 of the NESC histories (Atmos_11_sim_02, _04, _05): trimmed pitch attitude and body aero forces
 NESC_THETA_DEG = (2.643330876, 2.63872639635, 2.6389261150480663)
 NESC_AERO_X_LBF = (-1419.334281, -1420.44198427, -1420.326904051171)
@@ -54,3 +55,25 @@ def test_autopilot_captures_altitude_and_heading_steps(trimmed_f16):
     assert fdm["position/h-sl-ft"] == pytest.approx(10113.0, abs=5.0)
     assert fdm["attitude/psi-deg"] == pytest.approx(60.0, abs=1.0)
     assert fdm["velocities/ve-kts"] == pytest.approx(keas, abs=1.0)
+
+
+@pytest.mark.jsbsim
+def test_level_over_the_earth_holds_altitude_where_jsbsims_trim_climbs(trimmed_f16):
+    # JSBSim's trim flies straight in the Earth-fixed frame; the refinement turns with the horizon
+    straight = trimmed_f16
+    level = create_fdm("f16_nesc")
+    for name, value in CASE_11.items():
+        level[name] = value
+    level.run_ic()
+    level.do_trim(0)
+    refine_level_over_earth(level, "f16_nesc")
+    assert level["velocities/q-rad_sec"] == pytest.approx(-565.685 / 20.9e6, rel=0.01)  # V / R, nose down
+    assert level["velocities/ve-kts"] == pytest.approx(287.981165, abs=1e-6)  # the KEAS the case-13 scenarios command
+    # sim-05 of the NESC histories at t = 0: theta 2.638926 deg
+    assert level["attitude/theta-deg"] == pytest.approx(2.638926, abs=1e-4)
+    for fdm in (straight, level):
+        fdm.set_dt(1.0 / 120.0)
+        while fdm.get_sim_time() < 30.0:
+            fdm.run()
+    assert straight["position/geod-alt-ft"] - 10013.0 > 3.0
+    assert abs(level["position/geod-alt-ft"] - 10013.0) < 0.05
