@@ -6,7 +6,7 @@ every history about the simulations' mean (``docs/nesc/<scenario>.png``) and pri
 table: per case the largest difference to the nearest simulation and to the simulations' mean,
 for altitude, position, attitude and body rates, and whether sortie lies within their spread.
 
-Usage: python bench/nesc_report.py [--out DIR]   (from the project folder)
+Usage: python bench/nesc_report.py [--out DIR] [SCENARIO...]   (from the project folder; default every case)
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def report_case(path: Path, out_dir: Path, manifest) -> list[str]:
                                 {k: v * factor for k, v in band.differences.items()}, band.allowed * factor))
     figure = plot_case_bands(bands, out_dir / f"{scenario.name}.png", f"{scenario.name}: sortie (JSBSim) and "
                              f"{len(reference.traces)} NESC simulations", labels=[label for _, label, _ in PANELS])
-    cells = [f"{int(scenario.name.split('-')[1])}", f"`{scenario.name}`"]
+    cells = [scenario.name.split("-")[1].lstrip("0").replace("p", "."), f"`{scenario.name}`"]
     for _, signals, _ in GROUPS:
         rows = [report.row(s) for s in signals if any(r.signal == s for r in report.rows)]
         nearest = max(row.nearest_max_abs * FACTOR[row.signal] for row in rows)
@@ -80,11 +80,14 @@ def report_case(path: Path, out_dir: Path, manifest) -> list[str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "nesc", help="where the figures go")
+    parser.add_argument("names", nargs="*", metavar="SCENARIO", help="cases to report (default: every nesc-* scenario)")
     args = parser.parse_args()
     manifest = load_manifest(ROOT / "references" / "manifest.toml")
     lines = ["| case | scenario | " + " | ".join(f"{name} [{unit}]" for name, _, unit in GROUPS)
              + " | within the spread |", "|---" * (len(GROUPS) + 3) + "|"]
     for path in sorted((ROOT / "scenarios").glob("nesc-*.toml")):
+        if args.names and path.stem not in args.names:
+            continue
         lines.append("| " + " | ".join(report_case(path, args.out, manifest)) + " |")
     print("\n".join(lines))
 

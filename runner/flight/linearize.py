@@ -54,7 +54,8 @@ def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, 
     fdm = create_fdm(model, scenario.rate_hz)
     apply_initial_condition(fdm, scenario, model)
     load_stores(fdm, plan_stores(scenario, model))  # trimmed as it flies: carrying its stores
-    trim = trim_fdm(fdm, scenario.trim, model.name, f"the initial condition of {scenario.source_path or scenario.name}")
+    trim = trim_fdm(fdm, scenario.trim, model.name, f"the initial condition of {scenario.source_path or scenario.name}",
+                    scenario.initial.refine_with)
     return fdm, model, trim
 
 

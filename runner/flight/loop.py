@@ -65,7 +65,7 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     if stores is not None:
         stores.load()  # the carrier trims with its stores
     condition = f"the initial condition of {scenario.source_path or scenario.name}"
-    record.trim = trim_fdm(fdm, scenario.trim, model.name, condition).to_dict()
+    record.trim = trim_fdm(fdm, scenario.trim, model.name, condition, scenario.initial.refine_with).to_dict()
     clock.start()  # scenario time counts from the trim
     record.events.append(EventRecord("trim", 0.0, scenario.trim))
     record.write(run_dir)

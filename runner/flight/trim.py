@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 
@@ -85,7 +86,8 @@ class TrimResult:
         return asdict(self)
 
 
-def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: str) -> TrimResult:
+def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: str,
+             refine_with: Mapping[str, float] = MappingProxyType({})) -> TrimResult:
     """Trim an initialised JSBSim instance in place.
 
     Parameters
@@ -96,6 +98,8 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
         Trim mode (a scenario's ``trim``).
     aircraft, condition
         Names used in the result and in error messages.
+    refine_with
+        ``level-over-earth`` only: properties set after JSBSim's trim, before the refinement.
 
     Raises
     ------
@@ -120,6 +124,8 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
         if failed:
             raise TrimError(_explain_failure(fdm, aircraft, condition, mode, jsbsim_words[0]))
         if mode is TrimMode.LEVEL_OVER_EARTH:
+            for name, value in refine_with.items():
+                fdm[name] = value
             refine_level_over_earth(fdm, aircraft)
     return read_trim_result(fdm, aircraft, mode)
 

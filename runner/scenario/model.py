@@ -131,6 +131,8 @@ class InitialCondition:
     mass_scale: float = 1.0  # multiplies the empty weight
     thrust_scale: float = 1.0  # propulsion/thrust-scale (sortie models only)
     properties: Mapping[str, float] = field(default_factory=_empty_mapping)  # set before trim
+    # level-over-earth only: set after JSBSim's trim, before the refinement (a feedback law engaged in the trim)
+    refine_with: Mapping[str, float] = field(default_factory=_empty_mapping)
     # the state given directly instead of by airspeed (vt_fps and mach are then None)
     velocity_ned_fps: tuple[float, float, float] | None = None  # relative to the Earth [ft/s]
     pitch_deg: float | None = None  # theta, only with velocity_ned_fps

@@ -67,7 +67,7 @@ _SCENARIO_KEYS = {
 _INITIAL_KEYS = {
     "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
     "heading_deg": False, "gamma_deg": False, "latitude_deg": False, "longitude_deg": False,
-    "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False,
+    "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False, "refine_with": False,
     "velocity_ned_fps": False, "pitch_deg": False, "roll_deg": False, "body_rates_deg_s": False,
     "body_rates_frame": False,
 }
@@ -189,6 +189,8 @@ class _Parser(Reader):
         baseline_run = self.boolean(head, "baseline_run", "scenario", False)
 
         initial = self.initial(data["initial"])
+        if initial.refine_with and trim is not TrimMode.LEVEL_OVER_EARTH:
+            raise self.fail("initial.refine_with", f'expected it only with scenario.trim = "level-over-earth" (trim is {trim.value!r})')
         log = self.log(data.get("log", {}), rate_hz, duration_s)
         inputs = [self.input_signal(item, i, duration_s, rate_hz)
                   for i, item in enumerate(self.array(data, "inputs", ""))]
@@ -268,6 +270,7 @@ class _Parser(Reader):
             mass_scale=self.number(table, "mass_scale", where, 1.0, low=0.0, low_open=True),
             thrust_scale=self.number(table, "thrust_scale", where, 1.0, low=0.0),
             properties=self.property_values(table, "properties", where),
+            refine_with=self.property_values(table, "refine_with", where),
             velocity_ned_fps=velocity_ned,
             pitch_deg=self.number(table, "pitch_deg", where, None, low=-90.0, high=90.0),
             roll_deg=self.number(table, "roll_deg", where, None, low=-180.0, high=180.0),

@@ -77,3 +77,15 @@ def test_level_over_the_earth_holds_altitude_where_jsbsims_trim_climbs(trimmed_f
             fdm.run()
     assert straight["position/geod-alt-ft"] - 10013.0 > 3.0
     assert abs(level["position/geod-alt-ft"] - 10013.0) < 0.05
+
+
+def test_refine_with_is_only_for_the_level_over_earth_trim():
+    from sortie.errors import ScenarioError
+    from sortie.runner.scenario.parse import parse_scenario
+
+    text = ('[scenario]\nname = "t"\ndescription = ""\naircraft = "f16_nesc"\nduration_s = 1.0\ntrim = "{trim}"\n'
+            '[initial]\naltitude_ft = 10000.0\nvt_fps = 500.0\nrefine_with = {{ "daveml/control/apOn" = 1.0 }}\n')
+    scenario = parse_scenario(text.format(trim="level-over-earth"))
+    assert dict(scenario.initial.refine_with) == {"daveml/control/apOn": 1.0}
+    with pytest.raises(ScenarioError, match='initial.refine_with: expected it only with scenario.trim = "level-over-earth"'):
+        parse_scenario(text.format(trim="longitudinal"))

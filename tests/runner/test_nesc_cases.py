@@ -21,7 +21,8 @@ from sortie.runner.studies.check import check_scenario_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = ROOT / "references"
-CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml"))
+# the F-16 cases (nesc-1*-f16-*) are checked by tests/runner/test_nesc_f16_cases.py
+CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml") if "-f16-" not in path.stem)
 # signal -> how far outside the widened band it may be [its unit], with the cause
 KNOWN_OUTSIDE = {
     # the same at 1000 and 4000 Hz; agrees with sim-05 to 2e-4 deg and 6e-7 rad/s and lies just beyond the band

@@ -407,10 +407,10 @@ REAL_KEYS = [
     "start_inputs", "end_run", "ground_contact", "alpha_range_deg", "divergence", "max_rate_rad_s",
     "ic/phi-deg", "fcs/elevator-cmd-norm", "velocity_ned_fps", "pitch_deg", "roll_deg", "body_rates_deg_s",
     "body_rates_frame", "planet", "atmosphere", "shape", "rotating", "gravity", "model", "wind_ned_fps",
-    "wind_profile", "east_fps",
+    "wind_profile", "east_fps", "refine_with",
 ]
 REAL_STRINGS = ["elevator", "throttle", "pulse", "step", "3211", "chirp", "piecewise", "sine", "level",
-                "buss1", "go", "a < 1", "wgs84", "sphere", "j2", "inertial", "us1976", "position/h-agl-ft <= 50", "fcs/flap-cmd-norm", "f18", ""]
+                "buss1", "go", "a < 1", "wgs84", "sphere", "j2", "inertial", "us1976", "level-over-earth", "position/h-agl-ft <= 50", "fcs/flap-cmd-norm", "f18", ""]
 
 keys = st.one_of(st.sampled_from(REAL_KEYS), st.text(max_size=8))
 scalars = st.one_of(
