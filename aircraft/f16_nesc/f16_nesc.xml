@@ -63,9 +63,47 @@
     <property value="0.0">daveml/control/apOn</property>
     <property value="0.0">daveml/control/keasCmd-nmi_h</property>
     <property value="0.0">daveml/control/altCmd-ft</property>
-    <property value="0.0">daveml/control/latOffset-ft</property>
     <property value="0.0">daveml/control/baseChiCmd-deg</property>
     <property value="35.0">daveml/inertia/CG_PCT_MAC-pct</property>
+    <property value="0.0">nesc/lateral-deviation-on</property>
+    <property value="0.0">nesc/lateral-offset-ft</property>
+    <channel name="Integrals of the description">
+      <!-- Distance flown right of the commanded course (trueBaseCourseCommand): the integral of v_e cos(chi) - v_n sin(chi) [ft] -->
+      <fcs_function name="nesc/cross-track-ft-step">
+        <function>
+          <product>
+            <product>
+              <property>nesc/lateral-deviation-on</property>
+              <difference>
+                <product>
+                  <property>velocities/v-east-fps</property>
+                  <cos>
+                    <product>
+                      <property>daveml/control/baseChiCmd-deg</property>
+                      <value>0.017453292519943295</value>
+                    </product>
+                  </cos>
+                </product>
+                <product>
+                  <property>velocities/v-north-fps</property>
+                  <sin>
+                    <product>
+                      <property>daveml/control/baseChiCmd-deg</property>
+                      <value>0.017453292519943295</value>
+                    </product>
+                  </sin>
+                </product>
+              </difference>
+            </product>
+            <property>simulation/dt</property>
+          </product>
+        </function>
+      </fcs_function>
+      <summer name="nesc/cross-track-ft">
+        <input>nesc/cross-track-ft</input>
+        <input>nesc/cross-track-ft-step</input>
+      </summer>
+    </channel>
     <channel name="DAVE-ML outputs">
       <!-- Copies for display: the models read their own variables, not these. -->
       <pure_gain name="daveml/outputs/fcs-elevator-pos-deg">
@@ -169,6 +207,14 @@
     </moment>
   </external_reactions>
   <aerodynamics>
+    <!-- Signals of the description -->
+    <function name="nesc/lateral-deviation-ft">
+      <description>lateralDeviationError: the distance right of the course plus the offset [ft]</description>
+      <sum>
+        <property>nesc/cross-track-ft</property>
+        <property>nesc/lateral-offset-ft</property>
+      </sum>
+    </function>
     <!-- DAVE-ML model control (F16_control.dml) -->
     <function name="daveml/control/limited/throttle-frac">
       <description>Pilot throttle control position (within its limits)</description>
@@ -212,6 +258,10 @@
           <property>fcs/rudder-cmd-norm</property>
         </min>
       </max>
+    </function>
+    <function name="daveml/control/latOffset-ft">
+      <description>Lateral deviation from desired courseline (ft, +right of course) for autopilot (from nesc/lateral-deviation-ft [ft])</description>
+      <property>nesc/lateral-deviation-ft</property>
     </function>
     <function name="daveml/control/altMsl-ft">
       <description>Geometric altitude above mean sea level (ft) (from position/geod-alt-ft [ft])</description>

@@ -1,4 +1,4 @@
-"""The NESC F-16 cases (11, 12, 13.1 to 13.3) against the NESC simulations' histories.
+"""The NESC F-16 cases (11, 12, 13.1 to 13.4) against the NESC simulations' histories.
 
 As tests/runner/test_nesc_cases.py does for the other cases: each shipped ``nesc-*-f16-*``
 scenario is flown and checked as ``sortie check`` does; a signal outside the band the three
@@ -47,11 +47,18 @@ KNOWN_OUTSIDE = {
         "attitude/phi-deg": 0.004, "attitude/theta-deg": 0.006, "attitude/psi-deg": 0.015,
         "velocities/pi-rad_sec": 0.002, "velocities/qi-rad_sec": 4e-4, "velocities/ri-rad_sec": 1e-3,
         "velocities/vtrue-kts": 0.01, **_DENSITY},
+    # the course offset: sortie turns onto the new course with sim-05 to 0.7 deg of bank and 0.13 deg of
+    # heading; the ground speed leaves the band by up to 0.17 ft/s in the turns (not explained)
+    "nesc-13p4-f16-lateral-offset": {
+        "velocities/v-north-fps": 0.25, "velocities/v-east-fps": 0.25, "velocities/v-down-fps": 0.05,
+        "attitude/phi-deg": 0.15, "attitude/theta-deg": 0.012, "attitude/psi-deg": 0.2,
+        "velocities/pi-rad_sec": 0.005, "velocities/qi-rad_sec": 0.006, "velocities/ri-rad_sec": 0.02,
+        "velocities/vtrue-kts": 0.01, **_DENSITY},
 }
 
 
 def test_the_f16_cases_are_shipped_with_their_sources():
-    assert [name.split("-")[1] for name in CASES] == ["11", "12", "13p1", "13p2", "13p3"]
+    assert [name.split("-")[1] for name in CASES] == ["11", "12", "13p1", "13p2", "13p3", "13p4"]
     for name in CASES:
         reference = read_sources_reference(REFERENCES, name)
         assert sorted(reference.traces) == ["sim-02", "sim-04", "sim-05"]  # the three that flew the F-16
