@@ -24,6 +24,7 @@ from typing import Any
 
 from sortie.errors import (
     AnalysisError,
+    DaveMLError,
     ModelError,
     OutputError,
     RegressionMismatch,
@@ -66,7 +67,7 @@ _API = {
 
 __all__ = [
     "__version__",
-    "SortieError", "AnalysisError", "ModelError", "OutputError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
+    "SortieError", "AnalysisError", "DaveMLError", "ModelError", "OutputError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
     *_API,
 ]
 
