@@ -89,3 +89,32 @@ def test_refine_with_is_only_for_the_level_over_earth_trim():
     assert dict(scenario.initial.refine_with) == {"daveml/control/apOn": 1.0}
     with pytest.raises(ScenarioError, match='initial.refine_with: expected it only with scenario.trim = "level-over-earth"'):
         parse_scenario(text.format(trim="longitudinal"))
+
+
+@pytest.mark.jsbsim
+def test_gnc_autopilot_circles_the_equator_date_line_point():
+    # F16_gnc.dml, translated like F16_control.dml: with selectCircumnavigator_disc = 0 it flies a
+    # 3-nm counter-clockwise circle about latitude 0, longitude 180 (README of the F-16 package)
+    import math
+
+    fdm = create_fdm("f16_nesc_gnc")
+    for name, value in (("ic/lat-geod-deg", 0.0), ("ic/long-gc-deg", -179.95), ("ic/h-sl-ft", 10013.0),
+                        ("ic/psi-true-deg", 45.0), ("ic/vt-fps", 565.685), ("ic/gamma-deg", 0.0)):
+        fdm[name] = value
+    for name, value in (("altCmd-ft", 10013.0), ("keasCmd-nmi_h", 287.98)):
+        fdm[f"daveml/control/{name}"] = value
+    fdm.run_ic()
+    fdm.do_trim(0)
+    for name in ("sasOn", "apOn"):
+        fdm[f"daveml/control/{name}"] = 1.0
+    distances_nm, lon_signs = [], set()
+    while fdm.get_sim_time() < 360.0:  # a circle takes about 3.5 min
+        fdm.run()
+        lat, lon = fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"]
+        lon_signs.add(lon > 0)
+        if fdm.get_sim_time() > 150.0:  # once on the circle (it first flies out to 5.1 nm)
+            d_lon = (lon - 180.0 + 180.0) % 360.0 - 180.0
+            distances_nm.append(math.hypot(lat, d_lon) * 60.0)  # at the equator: 1 deg = 60 nm
+    assert lon_signs == {True, False}  # it crosses the date line
+    # type-0 loops: it settles 0.07 nm outside the commanded 3 nm
+    assert 3.0 < min(distances_nm) and max(distances_nm) < 3.15
