@@ -191,6 +191,10 @@ class _Parser(Reader):
         initial = self.initial(data["initial"])
         if initial.refine_with and trim is not TrimMode.LEVEL_OVER_EARTH:
             raise self.fail("initial.refine_with", f'expected it only with scenario.trim = "level-over-earth" (trim is {trim.value!r})')
+        for key, given in (("velocity_ned_fps", initial.velocity_ned_fps), ("body_rates_deg_s", initial.body_rates_deg_s)):
+            if given is not None and trim != TrimMode.NONE:
+                raise self.fail(f"initial.{key}", f"a state given directly is flown as given (a trim would replace it); "
+                                                  f"expected scenario.trim = 'none', not {trim.value!r}")
         log = self.log(data.get("log", {}), rate_hz, duration_s)
         inputs = [self.input_signal(item, i, duration_s, rate_hz)
                   for i, item in enumerate(self.array(data, "inputs", ""))]
@@ -214,6 +218,8 @@ class _Parser(Reader):
             field_performance = self.field_performance(data["field_performance"], events_t)
         planet = self.planet(data["planet"]) if "planet" in data else None
         atmosphere = self.atmosphere(data["atmosphere"]) if "atmosphere" in data else None
+        if atmosphere is not None:
+            self.check_wind_state(atmosphere, initial, trim)
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             planet=planet, atmosphere=atmosphere,
@@ -297,8 +303,19 @@ class _Parser(Reader):
             wind = self.numbers(table["wind_ned_fps"], f"{where}.wind_ned_fps", 3,
                                 "[north, east, down]: the wind's velocity towards them [ft/s]")
         profile = self.wind_profile(table["wind_profile"]) if "wind_profile" in table else None
-        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "us1976"),
+        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "jsbsim"),
                           wind_ned_fps=wind, wind_profile=profile)
+
+    def check_wind_state(self, atmosphere: Atmosphere, initial: InitialCondition, trim: TrimMode) -> None:
+        """A wind needs the state as a velocity relative to the Earth, flown untrimmed: JSBSim's trim
+        re-runs its initial condition, which resets the wind, and its initial wind changes what an
+        airspeed means."""
+        key = "wind_profile" if atmosphere.wind_profile is not None else "wind_ned_fps"
+        if atmosphere.wind_profile is None and not any(atmosphere.wind_ned_fps):
+            return
+        if initial.velocity_ned_fps is None:
+            raise self.fail(f"atmosphere.{key}", "a wind needs initial.velocity_ned_fps (and so scenario.trim = "
+                                                 "'none'): JSBSim's trim and airspeed initial conditions do not keep it")
 
     def wind_profile(self, value: Any) -> WindProfile:
         where = "atmosphere.wind_profile"

@@ -25,14 +25,10 @@ REFERENCES = ROOT / "references"
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml") if "-f16-" not in path.stem)
 # signal -> how far outside the widened band it may be [its unit], with the cause
 KNOWN_OUTSIDE = {
-    # the same at 1000 and 4000 Hz; agrees with sim-05 to 2e-4 deg and 6e-7 rad/s and lies just beyond the band
-    # near 0.3 s. The simulations split on which rates the damping acts on (sims 01, 02, 04 end at zero inertial
-    # rate, 05, 06 and JSBSim turning with the Earth); the residual itself is not explained (README)
-    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/psi-deg": 1e-4,
-                                      "velocities/pi-rad_sec": 1e-7},
-    # JSBSim's sea-level density is 0.00237691 slug/ft^3, 8e-6 above US 1976's 1.225 kg/m^3 (0.00237689)
-    "nesc-09-eastward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
-    "nesc-10-northward-cannonball": {"atmosphere/rho-slugs_ft3": 1e-8},
+    # the same at 1000 and 4000 Hz; sortie follows sim-05 to 1.5e-4 deg and 4e-7 rad/s, sim-05 is the band's edge
+    # there, and with JSBSim's density at 30 000 ft raised by 1.8e-6 to sim-05's sortie lies within (README)
+    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/theta-deg": 1e-5, "attitude/psi-deg": 5e-5,
+                                      "velocities/pi-rad_sec": 2e-7, "velocities/ri-rad_sec": 4e-7},
 }
 
 
@@ -63,3 +59,10 @@ def test_case_lies_within_the_nesc_spread(name, tmp_path):
     for signal, bound in known.items():
         assert outside[signal] <= bound, report.format_table(failing_only=True)
     assert {path.name for path in result.plot_paths} == {f"{s.replace('/', '_')}.png" for s in known}
+
+
+@pytest.mark.jsbsim
+def test_the_pytest_fixture_checks_a_multi_source_reference(scenario_regression):
+    report = scenario_regression.check("nesc-06-sphere-ellipsoid")
+    assert report.passed and len(report.sources) == 6
+    assert report.row("position/geod-alt-ft").nearest_max_abs < 0.01  # ft, after 30 s and 15 000 ft of fall

@@ -73,7 +73,7 @@ def test_bad_planet_is_one_line(table, message):
 
 def test_constant_wind_and_profile():
     steady = scenario(extra="[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]").atmosphere
-    assert steady == Atmosphere(model="us1976", wind_ned_fps=(0.0, 20.0, 0.0))
+    assert steady == Atmosphere(model="jsbsim", wind_ned_fps=(0.0, 20.0, 0.0))
     shear = scenario(extra="[atmosphere]\nwind_profile = { altitude_ft = [0.0, 30000.0], east_fps = [-20.0, 70.0] }"
                      ).atmosphere.wind_profile
     assert shear == WindProfile((0.0, 30000.0), (0.0, 0.0), (-20.0, 70.0), (0.0, 0.0))
@@ -83,7 +83,7 @@ def test_constant_wind_and_profile():
 
 
 @pytest.mark.parametrize(("table", "message"), [
-    ('model = "msis"', r"atmosphere\.model: value 'msis' is not a valid choice; expected one of 'us1976'"),
+    ('model = "msis"', r"atmosphere\.model: value 'msis' is not a valid choice; expected one of 'jsbsim', 'us1976'"),
     ("wind_ned_fps = [0.0, 1.0, 0.0]\nwind_profile = { altitude_ft = [0.0], east_fps = [1.0] }",
      "give wind_ned_fps .* or wind_profile .*, not both"),
     ("wind_profile = { altitude_ft = [0.0, 0.0], east_fps = [1.0, 2.0] }",
@@ -97,6 +97,21 @@ def test_bad_atmosphere_is_one_line(table, message):
     with pytest.raises(ScenarioError, match=message) as caught:
         scenario(extra=f"[atmosphere]\n{table}")
     assert "\n" not in str(caught.value)
+
+
+def test_a_wind_needs_an_earth_relative_untrimmed_state():
+    text = HEAD.replace('trim = "none"', 'trim = "level"') + "\n[initial]\naltitude_ft = 30000.0\nmach = 0.3\n"
+    with pytest.raises(ScenarioError, match=r"atmosphere\.wind_ned_fps: a wind needs initial\.velocity_ned_fps"):
+        parse_scenario(text + "[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]", "drop.toml")
+    assert parse_scenario(text + "[atmosphere]\nmodel = \"us1976\"", "drop.toml").atmosphere.model == "us1976"
+
+
+@pytest.mark.parametrize("initial", ["velocity_ned_fps = [0.0, 0.0, 0.0]", "mach = 0.3\nbody_rates_deg_s = [1.0, 0.0, 0.0]"])
+def test_a_state_given_directly_is_not_trimmed(initial):
+    text = HEAD.replace('trim = "none"', 'trim = "level"') + f"\n[initial]\naltitude_ft = 30000.0\n{initial}\n"
+    with pytest.raises(ScenarioError, match=r"initial\.(velocity_ned_fps|body_rates_deg_s): a state given directly is "
+                                            r"flown as given .*expected scenario\.trim = 'none', not 'level'"):
+        parse_scenario(text, "drop.toml")
 
 
 def test_to_dict_carries_planet_and_atmosphere():
