@@ -21,16 +21,17 @@ from sortie.runner.studies.check import check_scenario_reference
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = ROOT / "references"
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*-f16-*.toml"))
-# JSBSim's sea-level density is 8e-6 above US 1976's (tests/runner/test_nesc_cases.py): 2.4e-9 slug/ft^3 here
+# JSBSim's US 1976 density aloft lies about 2e-6 of itself below sim-05's (README, NESC check cases, case 3):
+# up to 2.4e-9 slug/ft^3 here
 _DENSITY = {"atmosphere/rho-slugs_ft3": 3e-9}
 # signal -> how far outside the widened band it may be [its unit]
 KNOWN_OUTSIDE = {
     # level flight: sortie follows sim-05 to 1.4e-5 deg of pitch and 1e-3 ft over 180 s; where sims 04 and 05
     # agree to 1e-5 the band is that narrow and sortie lies just beyond it (not explained further)
     "nesc-11-f16-trim-subsonic": {"velocities/v-down-fps": 5e-6, "attitude/theta-deg": 2e-5,
-                                  "velocities/pi-rad_sec": 4e-7, "velocities/ri-rad_sec": 2e-7, **_DENSITY},
-    "nesc-12-f16-trim-supersonic": {"velocities/v-down-fps": 1e-5, "velocities/pi-rad_sec": 1e-6,
-                                    "velocities/ri-rad_sec": 6e-7},
+                                  "velocities/pi-rad_sec": 4e-7, "velocities/ri-rad_sec": 2e-7},
+    "nesc-12-f16-trim-supersonic": {"velocities/v-down-fps": 1e-5, "attitude/theta-deg": 1e-5,
+                                    "velocities/pi-rad_sec": 1e-6, "velocities/ri-rad_sec": 6e-7, **_DENSITY},
     # autopilot steps: the surfaces saturate and the state moves fast just after the step, where a
     # sample-time offset of 1 ms moves pitch by 0.02 deg; ground speed leaves the band by 0.01 to 0.04 ft/s
     # from the start (not explained)
