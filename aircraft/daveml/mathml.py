@@ -41,7 +41,7 @@ _PYTHON = {
 
 def mathml_symbols(math_element: ET.Element) -> set[str]:
     """The variables (``<ci>``) an expression uses."""
-    return {"".join(e.itertext()).strip() for e in math_element.iter() if _local(e) == "ci"}
+    return {"".join(e.itertext()).strip() for e in math_element.iter() if local_name(e) == "ci"}
 
 
 def mathml_to_xml(math_element: ET.Element, properties: Mapping[str, str], *, where: str) -> ET.Element:
@@ -71,7 +71,7 @@ class _Walker:
         self.where = where
 
     def node(self, element: ET.Element):
-        tag = _local(element)
+        tag = local_name(element)
         if tag == "cn":
             return self.number(_number(element, self.where))
         if tag == "ci":
@@ -86,7 +86,7 @@ class _Walker:
         if len(element) == 0:
             raise DaveMLError(f"{self.where}: an empty MathML <apply>")
         head, args = element[0], list(element[1:])
-        tag = _local(head)
+        tag = local_name(head)
         if tag == "piecewise" and not args:  # <apply><piecewise>...</piecewise></apply>, as S-119 files write it
             return self.piecewise(head)
         if tag == "csymbol":
@@ -99,7 +99,7 @@ class _Walker:
                 return self.operation("product", [self.number(-1.0), self.node(args[0])])
             jsbsim_tag, arity = "difference", 2
         elif tag == "root":
-            if any(_local(a) == "degree" for a in args):
+            if any(local_name(a) == "degree" for a in args):
                 self.unsupported("root with <degree>")
             jsbsim_tag, arity = "pow", 1
             self.check_arity(tag, args, 1)
@@ -121,7 +121,7 @@ class _Walker:
     def piecewise(self, element: ET.Element):
         pieces, otherwise = [], None
         for child in element:
-            tag = _local(child)
+            tag = local_name(child)
             if tag == "piece" and len(child) == 2:
                 pieces.append((child[0], child[1]))
             elif tag == "otherwise" and len(child) == 1 and otherwise is None:
@@ -210,5 +210,6 @@ def _element(tag: str, text: str) -> ET.Element:
     return element
 
 
-def _local(element: ET.Element) -> str:
+def local_name(element: ET.Element) -> str:
+    """An element's tag without its namespace (DAVE-ML files come with and without one)."""
     return element.tag.rsplit("}", 1)[-1] if isinstance(element.tag, str) else ""

@@ -12,6 +12,7 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from sortie.aircraft.daveml.mathml import local_name
 from sortie.aircraft.daveml.model import (
     CheckCase,
     CheckSignal,
@@ -40,8 +41,8 @@ def read_daveml(path: str | Path) -> DaveModel:
         root = ET.parse(path).getroot()
     except (OSError, ET.ParseError) as exc:
         raise DaveMLError(f"{path}: cannot read as XML ({exc})") from None
-    if _local(root) != "DAVEfunc":
-        raise DaveMLError(f"{path}: root element is <{_local(root)}>, expected <DAVEfunc>")
+    if local_name(root) != "DAVEfunc":
+        raise DaveMLError(f"{path}: root element is <{local_name(root)}>, expected <DAVEfunc>")
     header = _child(root, "fileHeader")
     variables = {}
     for element in _children(root, "variableDef"):
@@ -181,7 +182,7 @@ def _function_table(path, where, definition, breakpoints, tables) -> GriddedTabl
         if table_id not in tables:
             raise DaveMLError(f"{path}: {where} refers to griddedTableDef {table_id!r}, which the file does not define")
         return tables[table_id]
-    form = next((_local(child) for child in definition), "nothing")
+    form = next((local_name(child) for child in definition), "nothing")
     _unsupported(path, where, f"functionDefn holding <{form}>", "expected griddedTableDef or griddedTableRef")
 
 
@@ -232,12 +233,8 @@ def _unsupported(path: Path, where: str, element: str, why: str):
     raise DaveMLError(f"{path}: {where}: <{element}> is not supported ({why})")
 
 
-def _local(element: ET.Element) -> str:
-    return element.tag.rsplit("}", 1)[-1] if isinstance(element.tag, str) else ""
-
-
 def _children(element: ET.Element | None, name: str) -> list[ET.Element]:
-    return [] if element is None else [child for child in element if _local(child) == name]
+    return [] if element is None else [child for child in element if local_name(child) == name]
 
 
 def _child(element: ET.Element | None, name: str) -> ET.Element | None:
