@@ -103,12 +103,12 @@ def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, 
     fdm.set_systems_path(str(JSBSIM_ROOT / "systems"))
     if not load:
         return fdm
+    fdm.set_dt(1.0 / rate_hz)  # before loading: each FCS component (actuator, filter, integrator) keeps the dt it loads with
     if not fdm.load_model(model.name):
         raise ModelError(f"{model.xml_path}: JSBSim could not load this model")
     fdm.disable_output()
     if not network_input:
         close_network_input(fdm)
-    fdm.set_dt(1.0 / rate_hz)
     return fdm
 
 

@@ -74,3 +74,18 @@ def test_actuator_position_and_rate_limits(surface):
             previous = fdm[position]
         assert steepest == pytest.approx(rate, rel=1e-9)  # moves at exactly the rate limit, never faster
         assert fdm[position] == pytest.approx(stop, abs=1e-12)
+
+
+@pytest.mark.parametrize("rate_hz", [60.0, 1000.0])
+def test_actuator_rate_limit_holds_at_the_scenario_step_rate(rate_hz):
+    """JSBSim's FCS components keep the time step they load with: create_fdm sets it first."""
+    fdm = create_fdm("pss", rate_hz)
+    fdm["ic/h-sl-ft"], fdm["ic/mach"] = CONDITIONS["pss"][1], CONDITIONS["pss"][0]
+    fdm.run_ic()
+    fdm["fcs/elevator-cmd-norm"] = 1.0
+    previous, steepest = fdm["fcs/elevator-pos-deg"], 0.0
+    for _ in range(int(0.2 * rate_hz)):
+        fdm.run()
+        steepest = max(steepest, abs(fdm["fcs/elevator-pos-deg"] - previous) * rate_hz)
+        previous = fdm["fcs/elevator-pos-deg"]
+    assert steepest == pytest.approx(40.0, rel=1e-9)  # Table 2.4's 40 deg/s, not 40 * 120 / rate_hz
