@@ -13,13 +13,17 @@ rules (``docs/regression.md``, "Multi-source references"):
 - Per signal the report gives the largest difference to each source, to the nearest source (the
   smallest of those), to the sources' mean, the band's largest width, how far outside the widened
   band the obtained value gets and when it first leaves it.
+- A signal may be declared *known outside* (:class:`KnownOutside`: a bound and a cause). Strict,
+  like a strict xfail: outside by no more than the bound it passes, reported with its cause;
+  further outside it fails; within the band it fails too (the declaration is stale). The band and
+  the tolerances are not widened by it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from types import MappingProxyType
 
 import numpy as np
@@ -38,6 +42,24 @@ from sortie.trace import TIME_COLUMN
 
 
 @dataclass(frozen=True)
+class KnownOutside:
+    """A signal known to lie outside its widened band: by at most ``by`` [the signal's unit], for ``cause``."""
+
+    by: float
+    cause: str
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.by, (int, float)) and math.isfinite(self.by) and self.by > 0):
+            raise AnalysisError(f"known outside by {self.by!r}: expected a finite number > 0")
+        if not isinstance(self.cause, str) or not self.cause.strip():
+            raise AnalysisError(f"known outside cause {self.cause!r}: expected a non-empty string")
+
+
+# BandResult.result: the row's verdict
+WITHIN, OUTSIDE, KNOWN, BEYOND_KNOWN, STALE_KNOWN = "within", "outside", "known outside", "beyond known", "stale known"
+
+
+@dataclass(frozen=True)
 class BandResult:
     """One signal: the obtained trace against every source that has it. Differences in the signal's unit."""
 
@@ -52,13 +74,39 @@ class BandResult:
     time_outside_s: float | None  # first time outside the widened band; None if never
     abs_tol: float
     rel_tol: float
-    within: bool
+    within: bool  # within the widened band everywhere (a known-outside declaration does not change it)
     note: str = ""
+    known: KnownOutside | None = None  # declared known outside (manifest ``known_outside``)
+
+    @property
+    def result(self) -> str:
+        """``within``, ``outside``, ``known outside`` (by no more than its bound: passes), ``beyond known``
+        (further outside than its bound) or ``stale known`` (declared known outside but within)."""
+        if self.known is None:
+            return WITHIN if self.within else OUTSIDE
+        if self.within:
+            return STALE_KNOWN
+        return KNOWN if self.outside_max <= self.known.by else BEYOND_KNOWN
+
+    @property
+    def passed(self) -> bool:
+        return self.result in (WITHIN, KNOWN)
+
+    def explanation(self) -> str:
+        """What a known-outside declaration says of this row ("" without one)."""
+        if self.known is None:
+            return ""
+        bound = f"{self.known.by:.3g}"
+        return {KNOWN: f"outside (known: {self.known.cause}; by <= {bound})",
+                BEYOND_KNOWN: f"outside by more than its known bound {bound} (known: {self.known.cause})",
+                STALE_KNOWN: "listed as known outside but now within: remove it from the manifest"}[self.result]
 
     def to_dict(self) -> dict:
         data = asdict(self)
         data["max_abs_difference"] = dict(self.max_abs_difference)
         data["sources"] = list(self.sources)
+        data["result"] = self.result
+        data["passed"] = self.passed
         return jsonable(data, "multi-source report")
 
 
@@ -72,22 +120,37 @@ class MultiSourceReport:
     missing_signals: tuple[str, ...]  # in a source, not in the obtained trace
     span_note: str | None = None  # the obtained trace ends before a source does
     provenance_flags: tuple[str, ...] = ()  # where the sources came from (reported, never a failure)
+    unmatched_known: tuple[str, ...] = ()  # declared known outside, but no source has them (a failure)
 
     @property
     def passed(self) -> bool:
-        return not self.missing_signals and self.span_note is None and all(row.within for row in self.rows)
+        return (not self.missing_signals and self.span_note is None and not self.unmatched_known
+                and all(row.passed for row in self.rows))
 
     @property
     def failing_signals(self) -> tuple[str, ...]:
-        return tuple(row.signal for row in self.rows if not row.within) + self.missing_signals
+        return tuple(row.signal for row in self.rows if not row.passed) + self.missing_signals + self.unmatched_known
+
+    @property
+    def known_outside_signals(self) -> tuple[str, ...]:
+        """The signals outside their band by no more than their declared bound (they pass)."""
+        return tuple(row.signal for row in self.rows if row.result == KNOWN)
 
     def worst(self) -> str:
-        """The signal furthest outside its widened band, as "outside signal", or "within"."""
-        outside = [row for row in self.rows if not row.within]
-        if not outside:
-            return "within"
-        row = max(outside, key=lambda r: r.outside_max)
-        return f"{row.outside_max:.3g} outside {row.signal}"
+        """The failing signal furthest outside its band ("outside signal"), else the stale declarations
+        ("stale known signal"), else the known one furthest outside ("outside signal (known)"), else "within"."""
+        failing = [row for row in self.rows if not row.passed and not row.within]
+        stale = [row.signal for row in self.rows if row.result == STALE_KNOWN] + list(self.unmatched_known)
+        known = [row for row in self.rows if row.result == KNOWN]
+        if failing:
+            row = max(failing, key=lambda r: r.outside_max)
+            return f"{row.outside_max:.3g} outside {row.signal}"
+        if stale:
+            return "stale known " + ", ".join(stale)
+        if known:
+            row = max(known, key=lambda r: r.outside_max)
+            return f"{row.outside_max:.3g} outside {row.signal} (known)"
+        return "within"
 
     def row(self, signal: str) -> BandResult:
         for row in self.rows:
@@ -99,28 +162,39 @@ class MultiSourceReport:
         return {"scenario": self.scenario, "passed": self.passed, "sources": list(self.sources),
                 "rows": [row.to_dict() for row in self.rows], "missing_signals": list(self.missing_signals),
                 "span_note": self.span_note, "provenance_flags": list(self.provenance_flags),
-                "failing_signals": list(self.failing_signals)}
+                "unmatched_known": list(self.unmatched_known), "failing_signals": list(self.failing_signals),
+                "known_outside_signals": list(self.known_outside_signals)}
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per signal; the differences to each source as columns ``diff <source>``."""
         records = []
         for row in self.rows:
-            record = {k: v for k, v in asdict(row).items() if k not in ("max_abs_difference", "sources")}
+            record = {k: v for k, v in asdict(row).items() if k not in ("max_abs_difference", "sources", "known")}
             record["sources"] = len(row.sources)
+            record.update(result=row.result, passed=row.passed, known_by=row.known.by if row.known else math.nan,
+                          known_cause=row.known.cause if row.known else None)
             record.update({f"diff {name}": row.max_abs_difference.get(name, math.nan) for name in self.sources})
             records.append(record)
         return pd.DataFrame(records)
 
     def format_table(self, failing_only: bool = False) -> str:
-        """Plain text: a header line, then one line per signal (differences to each source, the band)."""
-        verdict = "PASS" if self.passed else f"FAIL ({len(self.failing_signals)} outside)"
+        """Plain text: a header line, then one line per signal (differences to each source, the band).
+
+        With ``failing_only`` the rows that are not plainly within: the failing ones and the known outside.
+        """
+        known = self.known_outside_signals
+        verdict = ("PASS" if self.passed else f"FAIL ({len(self.failing_signals)} failing)") + (
+            f", {len(known)} known outside" if known else "")
         lines = [f"{self.scenario}: {verdict} against {len(self.sources)} sources ({', '.join(self.sources)})"]
         lines += [f"  flag: {flag}" for flag in self.provenance_flags]
         if self.span_note:
             lines.append(f"  span: {self.span_note}")
         if self.missing_signals:
             lines.append(f"  missing from the obtained trace: {', '.join(self.missing_signals)}")
-        rows = [row for row in self.rows if not (failing_only and row.within)]
+        if self.unmatched_known:
+            lines.append(f"  listed as known outside but compared with no source: {', '.join(self.unmatched_known)} "
+                         f"(remove them from the manifest)")
+        rows = [row for row in self.rows if not (failing_only and row.result == WITHIN)]
         if rows:
             width = max(len("signal"), *(len(row.signal) for row in rows))
             lines.append(f"  {'signal':<{width}}  {'nearest':>10}  {'(source)':<8}  {'to mean':>10}  {'band':>10}  "
@@ -131,9 +205,12 @@ class MultiSourceReport:
                     f"  {row.signal:<{width}}  {row.nearest_max_abs:10.3g}  {row.nearest_source or '-':<8}  "
                     f"{row.mean_max_abs:10.3g}  {row.band_width_max:10.3g}  {row.outside_max:10.3g}  "
                     f"{'-' if row.time_outside_s is None else format(row.time_outside_s, '8.2f'):>8}  "
-                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {'within' if row.within else 'OUTSIDE'}  {per_source}"
-                    + (f"  ({row.note})" if row.note else ""))
+                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_RESULT_TEXT[row.result]}  {per_source}"
+                    + (f"  ({row.note})" if row.note else "") + (f"  {row.explanation()}" if row.known else ""))
         return "\n".join(lines)
+
+
+_RESULT_TEXT = {WITHIN: "within", OUTSIDE: "OUTSIDE", KNOWN: "known", BEYOND_KNOWN: "BEYOND", STALE_KNOWN: "STALE"}
 
 
 @dataclass(frozen=True)
@@ -183,6 +260,7 @@ def compare_to_sources(
     tolerances: ToleranceTable | None = None,
     angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
     scenario: str = "",
+    known_outside: Mapping[str, KnownOutside] | None = None,
 ) -> MultiSourceReport:
     """Compare ``obtained`` with each of ``sources`` and with the band they span, signal by signal.
 
@@ -199,6 +277,9 @@ def compare_to_sources(
         Signals compared by their wrapped difference.
     scenario
         Name put in the report.
+    known_outside
+        Signal -> its declared known exceedance: passes when outside by no more than its bound,
+        fails when further out or within (stale); a signal no source has fails too.
 
     Raises
     ------
@@ -209,6 +290,7 @@ def compare_to_sources(
         raise AnalysisError(f"{scenario or 'multi-source comparison'}: no sources to compare with")
     table = tolerances or ToleranceTable()
     wrap = frozenset(angle_signals)
+    known = dict(known_outside or {})
     t_obt = time_base(obtained, "obtained")
     signals = list(dict.fromkeys(c for s in sources.values() for c in s.columns if c != TIME_COLUMN))
     missing = tuple(s for s in signals if s not in obtained.columns)
@@ -224,9 +306,10 @@ def compare_to_sources(
             continue
         tol = table.for_signal(signal)
         band = signal_band(obtained, sources, signal, tol, signal in wrap)
-        rows.append(_band_row(band, tol, signal in wrap))
+        rows.append(replace(_band_row(band, tol, signal in wrap), known=known.get(signal)))
+    unmatched = tuple(signal for signal in known if signal not in signals)
     return MultiSourceReport(scenario=scenario, sources=tuple(sources), rows=tuple(rows), missing_signals=missing,
-                             span_note=span_note)
+                             span_note=span_note, unmatched_known=unmatched)
 
 
 def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:

@@ -201,6 +201,9 @@ def _progress(result: CheckResult, to_stderr: bool = False) -> None:
     verdict = "ERROR" if result.error else "pass" if report.passed else "FAIL"
     failing = [s for s in report.failing_signals]
     detail = f"  {result.error}" if result.error else f"  failing: {', '.join(failing)}" if failing else ""
+    known = getattr(report, "known_outside_signals", ())  # a multi-source report
+    if known and not result.error:
+        detail += f"  known outside: {', '.join(known)}"
     flags = f"  [{'; '.join(report.provenance_flags)}]" if report.provenance_flags else ""
     print(f"{report.scenario:32s} {verdict}  {len(report.rows):3d} rows  {result.wall_time_s:6.2f} s{detail}{flags}",
           file=sys.stderr if to_stderr else sys.stdout, flush=True)
@@ -222,7 +225,9 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
     from sortie.runner.cli.tables import print_table
 
     for result in results:
-        if not isinstance(result, InvalidScenario) and not result.error and (verbose or not result.passed):
+        if isinstance(result, InvalidScenario) or result.error:
+            continue
+        if verbose or not result.passed or getattr(result.report, "known_outside_signals", ()):
             print(result.report.format_table(failing_only=not verbose))
             if result.obtained_path:
                 print(f"  obtained history: {result.obtained_path}")
@@ -261,7 +266,8 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
 
     A scenario whose history differs from its reference is a *failure* listing the failing
     signals; one that could not be checked (an invalid scenario, a trim failure or another error
-    while flying) is an *error*.
+    while flying) is an *error*. Provenance flags and the known-outside signals of a multi-source
+    reference (with their verdict and cause) go to the case's ``system-out``.
     """
     path = Path(path)
     errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error)
@@ -283,8 +289,10 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
             failure = ET.SubElement(case, "failure", type="RegressionMismatch",
                                     message="failing signals: " + ", ".join(report.failing_signals))
             failure.text = report.format_table(failing_only=True)
-        if report.provenance_flags:
-            ET.SubElement(case, "system-out").text = "\n".join(report.provenance_flags)
+        notes = list(report.provenance_flags) + [f"{row.signal}: {row.explanation()}" for row in report.rows
+                                                 if getattr(row, "known", None) is not None]
+        if notes:
+            ET.SubElement(case, "system-out").text = "\n".join(notes)
     path.parent.mkdir(parents=True, exist_ok=True)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
     return path

@@ -14,6 +14,7 @@ from types import MappingProxyType
 from typing import Any
 
 from sortie import project
+from sortie.analysis.multi_source import KnownOutside
 from sortie.analysis.regression import (
     DEFAULT_KIND_TOLERANCES,
     DEFAULT_TOLERANCE,
@@ -27,8 +28,10 @@ from sortie.schema import Reader, key_path, read_toml
 MANIFEST_NAME = "manifest.toml"
 _MANIFEST_KEYS = {"wrap_angles": False, "tolerances": False, "scenarios": False}
 _TOLERANCES_KEYS = {"default": False, "kinds": False, "signals": False}
-_SCENARIO_KEYS = {"default": False, "kinds": False, "tolerances": False, "wrap_angles": False}
+_SCENARIO_KEYS = {"default": False, "kinds": False, "tolerances": False, "wrap_angles": False,
+                  "known_outside": False}
 _TOLERANCE_KEYS = {"abs": False, "rel": False}
+_KNOWN_OUTSIDE_KEYS = {"by": True, "cause": True}
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,10 @@ class Manifest:
     def wrap_angles_for(self, scenario: str) -> tuple[str, ...]:
         return tuple(self.scenarios.get(scenario, {}).get("wrap_angles", self.wrap_angles))
 
+    def known_outside_for(self, scenario: str) -> Mapping[str, KnownOutside]:
+        """The signals of one scenario declared known outside its multi-source band (signal -> bound, cause)."""
+        return self.scenarios.get(scenario, {}).get("known_outside", MappingProxyType({}))
+
 
 def load_manifest(path: Path | str | None = None) -> Manifest:
     """Read a manifest of tolerances; a missing file gives the defaults.
@@ -66,8 +73,9 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
     Raises
     ------
     AnalysisError
-        Not TOML, an unknown key, or a tolerance that is not a number >= 0; the message names the
-        file, the key path, the value and what was expected.
+        Not TOML, an unknown key, a tolerance that is not a number >= 0, or a known-outside entry
+        without a bound ``by`` > 0 or a non-empty ``cause``; the message names the file, the key
+        path, the value and what was expected.
     """
     path = Path(path) if path is not None else project.references_dir() / MANIFEST_NAME
     if not path.is_file():
@@ -78,7 +86,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
     tolerances = reader.table(data.get("tolerances", {}), "tolerances", _TOLERANCES_KEYS, "[tolerances]")
     scenarios = {}
     for name, entry in reader.mapping(data.get("scenarios", {}), "scenarios", "a table of scenario name = "
-                                      "{ default, kinds, tolerances, wrap_angles }").items():
+                                      "{ default, kinds, tolerances, wrap_angles, known_outside }").items():
         where = key_path("scenarios", name)
         entry = reader.table(entry, where, _SCENARIO_KEYS, f"[{where}]")
         own: dict[str, Any] = {}
@@ -89,6 +97,8 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
                 own[key] = _tolerance_map(reader, entry, key, where)
         if "wrap_angles" in entry:
             own["wrap_angles"] = reader.strings(entry, "wrap_angles", where, "a property name")
+        if "known_outside" in entry:
+            own["known_outside"] = _known_outside_map(reader, entry["known_outside"], key_path(where, "known_outside"))
         scenarios[name] = MappingProxyType(own)
     return Manifest(
         default=_tolerance(reader, tolerances["default"], "tolerances.default") if "default" in tolerances
@@ -111,3 +121,14 @@ def _tolerance_map(reader: Reader, table: Mapping[str, Any], key: str, where: st
     where = key_path(where, key)
     entries = reader.mapping(table.get(key, {}), where, "a table of name = { abs, rel }")
     return MappingProxyType({name: _tolerance(reader, entry, key_path(where, name)) for name, entry in entries.items()})
+
+
+def _known_outside_map(reader: Reader, value: Any, where: str) -> Mapping[str, KnownOutside]:
+    entries = reader.mapping(value, where, 'a table of signal = { by = <how far outside, > 0>, cause = "..." }')
+    known = {}
+    for signal, entry in entries.items():
+        at = key_path(where, signal)
+        entry = reader.table(entry, at, _KNOWN_OUTSIDE_KEYS, "a known-outside entry")
+        known[signal] = KnownOutside(by=reader.number(entry, "by", at, low=0.0, low_open=True),
+                                     cause=reader.string(entry, "cause", at, expected="a non-empty string (the cause)"))
+    return MappingProxyType(known)

@@ -150,6 +150,9 @@ def check_scenario_reference(
                             manifest.wrap_angles_for(scenario.name), scenario.name,
                             allow_extra=reference.meta.origin == "imported")
     flags = provenance_flags(reference.meta, scenario, result.record)
+    if manifest.known_outside_for(scenario.name):
+        flags += (f"{manifest.source}: known_outside of {scenario.name!r} ignored: it applies to multi-source "
+                  f"references only",)
     report = replace(report, provenance_flags=flags)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
     error = result.record.stop_reason if result.record.status == "failed" else None
@@ -178,16 +181,18 @@ def _check_sources(scenario: Scenario, references_dir: Path, out_dir, manifest: 
 
 def compare_sources(name: str, obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], manifest: Manifest,
                     flags: tuple[str, ...] = ()) -> MultiSourceReport:
-    """The multi-source comparison with the manifest's tolerances (the band's widening) and wrap-around angles."""
+    """The multi-source comparison with the manifest's tolerances (the band's widening), wrap-around angles
+    and known-outside signals."""
     from sortie.analysis.multi_source import compare_to_sources
 
-    report = compare_to_sources(obtained, sources, manifest.tolerances_for(name), manifest.wrap_angles_for(name), name)
+    report = compare_to_sources(obtained, sources, manifest.tolerances_for(name), manifest.wrap_angles_for(name), name,
+                                manifest.known_outside_for(name))
     return replace(report, provenance_flags=flags)
 
 
 def write_sources_outputs(report: MultiSourceReport, obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame],
                           folder: Path, manifest: Manifest, plots: bool = True) -> tuple[Path | None, tuple[Path, ...]]:
-    """After a multi-source check: on failure the obtained history and a band plot per signal outside; else clean up."""
+    """After a multi-source check: on failure the obtained history and a band plot per failing signal; else clean up."""
     clear_check_outputs(folder)
     if report.passed:
         return None, ()
@@ -200,7 +205,7 @@ def write_sources_outputs(report: MultiSourceReport, obtained: pd.DataFrame, sou
         tolerances = manifest.tolerances_for(report.scenario)
         wrap = set(manifest.wrap_angles_for(report.scenario))
         for row in report.rows:
-            if row.within or not row.sources:
+            if row.passed or not row.sources:
                 continue
             band = signal_band(obtained, sources, row.signal, tolerances.for_signal(row.signal), row.signal in wrap)
             title = (f"{report.scenario}: {row.signal}  {row.outside_max:.3g} outside the band"
