@@ -16,7 +16,8 @@ rules (``docs/regression.md``, "Multi-source references"):
 - A signal may be declared *known outside* (:class:`KnownOutside`: a bound and a cause). Strict,
   like a strict xfail: outside by no more than the bound it passes, reported with its cause;
   further outside it fails; within the band it fails too (the declaration is stale). The band and
-  the tolerances are not widened by it.
+  the tolerances are not widened by it. Likewise a run may be declared to end up to so many seconds
+  before the longest source (sources that wrote more than the case's duration).
 """
 
 from __future__ import annotations
@@ -121,10 +122,27 @@ class MultiSourceReport:
     span_note: str | None = None  # the obtained trace ends before a source does
     provenance_flags: tuple[str, ...] = ()  # where the sources came from (reported, never a failure)
     unmatched_known: tuple[str, ...] = ()  # declared known outside, but no source has them (a failure)
+    span_short_s: float = 0.0  # how far the obtained trace ends before the last source ends [s] (0: it covers all)
+    span_known: KnownOutside | None = None  # declared: the run may end up to ``by`` s before the last source
+
+    @property
+    def span_result(self) -> str:
+        """As :attr:`BandResult.result` for the span: ``within`` (the run covers every source), ``outside``
+        (it ends earlier), ``known outside``, ``beyond known`` or ``stale known``."""
+        short = self.span_note is not None
+        if self.span_known is None:
+            return OUTSIDE if short else WITHIN
+        if not short:
+            return STALE_KNOWN
+        return KNOWN if self.span_short_s <= self.span_known.by else BEYOND_KNOWN
+
+    @property
+    def span_passed(self) -> bool:
+        return self.span_result in (WITHIN, KNOWN)
 
     @property
     def passed(self) -> bool:
-        return (not self.missing_signals and self.span_note is None and not self.unmatched_known
+        return (not self.missing_signals and self.span_passed and not self.unmatched_known
                 and all(row.passed for row in self.rows))
 
     @property
@@ -162,6 +180,8 @@ class MultiSourceReport:
         return {"scenario": self.scenario, "passed": self.passed, "sources": list(self.sources),
                 "rows": [row.to_dict() for row in self.rows], "missing_signals": list(self.missing_signals),
                 "span_note": self.span_note, "provenance_flags": list(self.provenance_flags),
+                "span_short_s": self.span_short_s, "span_result": self.span_result,
+                "span_known": asdict(self.span_known) if self.span_known else None,
                 "unmatched_known": list(self.unmatched_known), "failing_signals": list(self.failing_signals),
                 "known_outside_signals": list(self.known_outside_signals)}
 
@@ -187,8 +207,9 @@ class MultiSourceReport:
             f", {len(known)} known outside" if known else "")
         lines = [f"{self.scenario}: {verdict} against {len(self.sources)} sources ({', '.join(self.sources)})"]
         lines += [f"  flag: {flag}" for flag in self.provenance_flags]
-        if self.span_note:
-            lines.append(f"  span: {self.span_note}")
+        if self.span_note or self.span_known:
+            lines.append(f"  span: {self.span_note or 'the obtained trace covers every source'}"
+                         + (f"  {self._span_explanation()}" if self.span_known else ""))
         if self.missing_signals:
             lines.append(f"  missing from the obtained trace: {', '.join(self.missing_signals)}")
         if self.unmatched_known:
@@ -208,6 +229,15 @@ class MultiSourceReport:
                     f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_RESULT_TEXT[row.result]}  {per_source}"
                     + (f"  ({row.note})" if row.note else "") + (f"  {row.explanation()}" if row.known else ""))
         return "\n".join(lines)
+
+
+    def _span_explanation(self) -> str:
+        known = self.span_known
+        return {KNOWN: f"(known: {known.cause}; by <= {known.by:g} s)",
+                BEYOND_KNOWN: f"ends {self.span_short_s:.3g} s early, more than its known bound {known.by:g} s "
+                              f"(known: {known.cause})",
+                STALE_KNOWN: "listed as a known early end but the run now covers every source: "
+                             "remove it from the manifest"}[self.span_result]
 
 
 _RESULT_TEXT = {WITHIN: "within", OUTSIDE: "OUTSIDE", KNOWN: "known", BEYOND_KNOWN: "BEYOND", STALE_KNOWN: "STALE"}
@@ -261,6 +291,7 @@ def compare_to_sources(
     angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
     scenario: str = "",
     known_outside: Mapping[str, KnownOutside] | None = None,
+    known_early_end: KnownOutside | None = None,
 ) -> MultiSourceReport:
     """Compare ``obtained`` with each of ``sources`` and with the band they span, signal by signal.
 
@@ -280,6 +311,9 @@ def compare_to_sources(
     known_outside
         Signal -> its declared known exceedance: passes when outside by no more than its bound,
         fails when further out or within (stale); a signal no source has fails too.
+    known_early_end
+        The obtained trace may end up to ``by`` seconds before the last source ends (strict in the
+        same way: a run that ends earlier, or covers every source, fails).
 
     Raises
     ------
@@ -294,12 +328,13 @@ def compare_to_sources(
     t_obt = time_base(obtained, "obtained")
     signals = list(dict.fromkeys(c for s in sources.values() for c in s.columns if c != TIME_COLUMN))
     missing = tuple(s for s in signals if s not in obtained.columns)
-    span_note = None
+    span_note, short_s = None, 0.0
     ends = {name: float(time_base(s, f"source {name}")[-1]) for name, s in sources.items() if len(s)}
     late = {name: end for name, end in ends.items() if len(t_obt) and end > t_obt[-1] + _sample(sources[name])}
     if late:
         span_note = (f"the obtained trace ends at {t_obt[-1]:.3f} s, before "
                      + ", ".join(f"{name} ({end:.3f} s)" for name, end in late.items()))
+        short_s = max(late.values()) - float(t_obt[-1])
     rows = []
     for signal in signals:
         if signal in missing:
@@ -309,7 +344,8 @@ def compare_to_sources(
         rows.append(replace(_band_row(band, tol, signal in wrap), known=known.get(signal)))
     unmatched = tuple(signal for signal in known if signal not in signals)
     return MultiSourceReport(scenario=scenario, sources=tuple(sources), rows=tuple(rows), missing_signals=missing,
-                             span_note=span_note, unmatched_known=unmatched)
+                             span_note=span_note, unmatched_known=unmatched, span_short_s=short_s,
+                             span_known=known_early_end)
 
 
 def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:

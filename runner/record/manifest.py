@@ -29,7 +29,7 @@ MANIFEST_NAME = "manifest.toml"
 _MANIFEST_KEYS = {"wrap_angles": False, "tolerances": False, "scenarios": False}
 _TOLERANCES_KEYS = {"default": False, "kinds": False, "signals": False}
 _SCENARIO_KEYS = {"default": False, "kinds": False, "tolerances": False, "wrap_angles": False,
-                  "known_outside": False}
+                  "known_outside": False, "known_early_end": False}
 _TOLERANCE_KEYS = {"abs": False, "rel": False}
 _KNOWN_OUTSIDE_KEYS = {"by": True, "cause": True}
 
@@ -61,6 +61,10 @@ class Manifest:
         """The signals of one scenario declared known outside its multi-source band (signal -> bound, cause)."""
         return self.scenarios.get(scenario, {}).get("known_outside", MappingProxyType({}))
 
+    def known_early_end_for(self, scenario: str) -> KnownOutside | None:
+        """How far [s] the run of one scenario may end before the last source of its multi-source reference, and why."""
+        return self.scenarios.get(scenario, {}).get("known_early_end")
+
 
 def load_manifest(path: Path | str | None = None) -> Manifest:
     """Read a manifest of tolerances; a missing file gives the defaults.
@@ -86,7 +90,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
     tolerances = reader.table(data.get("tolerances", {}), "tolerances", _TOLERANCES_KEYS, "[tolerances]")
     scenarios = {}
     for name, entry in reader.mapping(data.get("scenarios", {}), "scenarios", "a table of scenario name = "
-                                      "{ default, kinds, tolerances, wrap_angles, known_outside }").items():
+                                      "{ default, kinds, tolerances, wrap_angles, known_outside, known_early_end }").items():
         where = key_path("scenarios", name)
         entry = reader.table(entry, where, _SCENARIO_KEYS, f"[{where}]")
         own: dict[str, Any] = {}
@@ -99,6 +103,8 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
             own["wrap_angles"] = reader.strings(entry, "wrap_angles", where, "a property name")
         if "known_outside" in entry:
             own["known_outside"] = _known_outside_map(reader, entry["known_outside"], key_path(where, "known_outside"))
+        if "known_early_end" in entry:
+            own["known_early_end"] = _known(reader, entry["known_early_end"], key_path(where, "known_early_end"))
         scenarios[name] = MappingProxyType(own)
     return Manifest(
         default=_tolerance(reader, tolerances["default"], "tolerances.default") if "default" in tolerances
@@ -125,10 +131,10 @@ def _tolerance_map(reader: Reader, table: Mapping[str, Any], key: str, where: st
 
 def _known_outside_map(reader: Reader, value: Any, where: str) -> Mapping[str, KnownOutside]:
     entries = reader.mapping(value, where, 'a table of signal = { by = <how far outside, > 0>, cause = "..." }')
-    known = {}
-    for signal, entry in entries.items():
-        at = key_path(where, signal)
-        entry = reader.table(entry, at, _KNOWN_OUTSIDE_KEYS, "a known-outside entry")
-        known[signal] = KnownOutside(by=reader.number(entry, "by", at, low=0.0, low_open=True),
-                                     cause=reader.string(entry, "cause", at, expected="a non-empty string (the cause)"))
-    return MappingProxyType(known)
+    return MappingProxyType({signal: _known(reader, entry, key_path(where, signal)) for signal, entry in entries.items()})
+
+
+def _known(reader: Reader, value: Any, where: str) -> KnownOutside:
+    entry = reader.table(value, where, _KNOWN_OUTSIDE_KEYS, "a known-outside entry")
+    return KnownOutside(by=reader.number(entry, "by", where, low=0.0, low_open=True),
+                        cause=reader.string(entry, "cause", where, expected="a non-empty string (the cause)"))

@@ -150,9 +150,9 @@ def check_scenario_reference(
                             manifest.wrap_angles_for(scenario.name), scenario.name,
                             allow_extra=reference.meta.origin == "imported")
     flags = provenance_flags(reference.meta, scenario, result.record)
-    if manifest.known_outside_for(scenario.name):
-        flags += (f"{manifest.source}: known_outside of {scenario.name!r} ignored: it applies to multi-source "
-                  f"references only",)
+    if manifest.known_outside_for(scenario.name) or manifest.known_early_end_for(scenario.name):
+        flags += (f"{manifest.source}: known_outside/known_early_end of {scenario.name!r} ignored: they apply to "
+                  f"multi-source references only",)
     report = replace(report, provenance_flags=flags)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
     error = result.record.stop_reason if result.record.status == "failed" else None
@@ -186,7 +186,7 @@ def compare_sources(name: str, obtained: pd.DataFrame, sources: Mapping[str, pd.
     from sortie.analysis.multi_source import compare_to_sources
 
     report = compare_to_sources(obtained, sources, manifest.tolerances_for(name), manifest.wrap_angles_for(name), name,
-                                manifest.known_outside_for(name))
+                                manifest.known_outside_for(name), manifest.known_early_end_for(name))
     return replace(report, provenance_flags=flags)
 
 

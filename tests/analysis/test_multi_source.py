@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sortie.analysis.multi_source import compare_to_sources, signal_band
+from sortie.analysis.multi_source import KnownOutside, compare_to_sources, signal_band
 from sortie.analysis.regression import Tolerance, ToleranceTable
 from sortie.errors import AnalysisError
 
@@ -101,3 +101,77 @@ def test_report_tables():
 def test_no_sources_is_an_error():
     with pytest.raises(AnalysisError, match="no sources"):
         compare_to_sources(trace(T, x__h_ft=T), {}, ZERO)
+
+
+# known outside: strict, like a strict xfail
+
+OUT_BY_1 = trace(T, x__h_ft=1000.0 + T + 4.0)  # 1 ft above the band [-2, 3]
+BAND = sources([-2.0, 0.5, 3.0])
+
+
+def test_a_known_outside_signal_within_its_bound_passes_and_says_why():
+    plain = compare_to_sources(OUT_BY_1, BAND, ZERO, (), "case")
+    report = compare_to_sources(OUT_BY_1, BAND, ZERO, (), "case", {"x/h_ft": KnownOutside(1.5, "the density aloft")})
+    row = report.row("x/h_ft")
+    assert report.passed and report.failing_signals == () and report.known_outside_signals == ("x/h_ft",)
+    assert row.passed and row.result == "known outside" and not row.within  # the band is not widened
+    assert row.outside_max == plain.row("x/h_ft").outside_max == pytest.approx(1.0)
+    table = report.format_table(failing_only=True)
+    assert "PASS, 1 known outside" in table and "outside (known: the density aloft; by <= 1.5)" in table
+    assert report.worst() == "1 outside x/h_ft (known)"
+    data = report.to_dict()
+    assert data["passed"] and data["known_outside_signals"] == ["x/h_ft"]
+    assert data["rows"][0]["known"] == {"by": 1.5, "cause": "the density aloft"}
+    assert data["rows"][0]["result"] == "known outside" and data["rows"][0]["outside_max"] == pytest.approx(1.0)
+    assert report.to_pandas().loc[0, "known_cause"] == "the density aloft"
+
+
+def test_a_known_outside_signal_beyond_its_bound_fails():
+    report = compare_to_sources(OUT_BY_1, BAND, ZERO, (), "case", {"x/h_ft": KnownOutside(0.5, "the density aloft")})
+    row = report.row("x/h_ft")
+    assert not report.passed and report.failing_signals == ("x/h_ft",) and row.result == "beyond known"
+    assert "outside by more than its known bound 0.5" in report.format_table(failing_only=True)
+    assert report.worst() == "1 outside x/h_ft"
+
+
+def test_a_known_outside_signal_now_within_fails_as_stale():
+    within = trace(T, x__h_ft=1000.0 + T)
+    report = compare_to_sources(within, BAND, ZERO, (), "case", {"x/h_ft": KnownOutside(1.5, "the density aloft")})
+    assert not report.passed and report.failing_signals == ("x/h_ft",)
+    assert report.row("x/h_ft").result == "stale known" and report.row("x/h_ft").within
+    assert "listed as known outside but now within: remove it from the manifest" in report.format_table(True)
+    assert report.worst() == "stale known x/h_ft"
+
+
+def test_an_unlisted_signal_outside_still_fails_beside_a_known_one():
+    obtained = trace(T, x__h_ft=1000.0 + T + 4.0, x__v_fps=T + 1.0)
+    both = {name: source.assign(**{"x/v_fps": T}) for name, source in BAND.items()}
+    report = compare_to_sources(obtained, both, ZERO, (), "case", {"x/h_ft": KnownOutside(1.5, "the density aloft")})
+    assert not report.passed and report.failing_signals == ("x/v_fps",) and report.known_outside_signals == ("x/h_ft",)
+    assert report.row("x/v_fps").result == "outside" and "FAIL (1 failing), 1 known outside" in report.format_table()
+
+
+def test_a_known_outside_signal_no_source_has_fails():
+    report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), BAND, ZERO, (), "case",
+                                {"x/typo_ft": KnownOutside(1.0, "a cause")})
+    assert not report.passed and report.unmatched_known == ("x/typo_ft",) and report.failing_signals == ("x/typo_ft",)
+    assert "compared with no source: x/typo_ft" in report.format_table()
+
+
+@pytest.mark.parametrize("by, cause", [(0.0, "a cause"), (-1.0, "a cause"), (float("nan"), "a cause"), (1.0, " ")])
+def test_a_known_outside_needs_a_positive_bound_and_a_cause(by, cause):
+    with pytest.raises(AnalysisError, match="expected a"):
+        KnownOutside(by, cause)
+
+
+def test_a_known_early_end_passes_within_its_bound_and_fails_beyond_or_stale():
+    short = trace(T[:51], x__h_ft=1000.0 + T[:51])  # ends at 5 s, the sources at 10 s
+    known = compare_to_sources(short, sources([-1.0, 1.0]), ZERO, (), "case", known_early_end=KnownOutside(6.0, "wrote more"))
+    assert known.passed and known.span_result == "known outside" and known.span_short_s == pytest.approx(5.0)
+    assert "ends at 5.000 s" in known.span_note and "(known: wrote more; by <= 6 s)" in known.format_table()
+    assert known.to_dict()["span_known"] == {"by": 6.0, "cause": "wrote more"}
+    beyond = compare_to_sources(short, sources([-1.0, 1.0]), ZERO, (), "case", known_early_end=KnownOutside(4.0, "wrote more"))
+    assert not beyond.passed and beyond.span_result == "beyond known" and "more than its known bound 4 s" in beyond.format_table()
+    full = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([-1.0, 1.0]), ZERO, (), "case",
+                              known_early_end=KnownOutside(6.0, "wrote more"))
+    assert not full.passed and full.span_result == "stale known" and "remove it from the manifest" in full.format_table()

@@ -1,9 +1,10 @@
 """The NESC check cases against the NESC simulations' histories: within their spread, except where known.
 
 Each shipped ``nesc-*`` scenario is flown and checked as ``sortie check`` does. A signal outside
-the band the simulations span (widened by the manifest's tolerance) must be one listed here, with
-its cause (README, "NESC check cases") and a bound on how far outside it may be; any other signal
-leaving the band, or a listed one moving further out, fails.
+the band the simulations span (widened by the manifest's tolerance) must be one the manifest
+declares known outside (``[scenarios."NAME".known_outside]``, with its cause: README, "NESC check
+cases", and a bound on how far outside it may be); any other signal leaving the band, a listed
+one moving further out, or a listed one now within, fails.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from sortie.runner.record.manifest import MANIFEST_NAME
+from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.references import list_references
 from sortie.runner.record.sources import read_sources_reference
 from sortie.runner.scenario.parse import load_scenario
@@ -23,13 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = ROOT / "references"
 # the F-16 cases (nesc-1*-f16-*) are checked by tests/runner/test_nesc_f16_cases.py
 CASES = sorted(path.stem for path in (ROOT / "scenarios").glob("nesc-*.toml") if "-f16-" not in path.stem)
-# signal -> how far outside the widened band it may be [its unit], with the cause
-KNOWN_OUTSIDE = {
-    # the same at 1000 and 4000 Hz; sortie follows sim-05 to 1.5e-4 deg and 4e-7 rad/s, sim-05 is the band's edge
-    # there, and with JSBSim's density at 30 000 ft raised by 1.8e-6 to sim-05's sortie lies within (README)
-    "nesc-03-tumbling-brick-damped": {"attitude/phi-deg": 2e-4, "attitude/theta-deg": 1e-5, "attitude/psi-deg": 5e-5,
-                                      "velocities/pi-rad_sec": 2e-7, "velocities/ri-rad_sec": 4e-7},
-}
+MANIFEST = load_manifest(REFERENCES / MANIFEST_NAME)  # its known_outside: signal -> bound, cause
 
 
 def test_the_eight_cases_are_shipped_with_their_sources():
@@ -54,11 +49,12 @@ def test_case_lies_within_the_nesc_spread(name, tmp_path):
     assert not report.missing_signals and report.span_note is None
     assert len(report.rows) == 14
     outside = {row.signal: row.outside_max for row in report.rows if not row.within}
-    known = KNOWN_OUTSIDE.get(name, {})
-    assert set(outside) == set(known), report.format_table(failing_only=True)
-    for signal, bound in known.items():
-        assert outside[signal] <= bound, report.format_table(failing_only=True)
-    assert {path.name for path in result.plot_paths} == {f"{s.replace('/', '_')}.png" for s in known}
+    known = MANIFEST.known_outside_for(name)
+    assert set(outside) == set(known), report.format_table(failing_only=True)  # none unlisted, none stale
+    for signal, entry in known.items():
+        assert outside[signal] <= entry.by, report.format_table(failing_only=True)
+    assert result.passed and report.known_outside_signals == tuple(r.signal for r in report.rows if r.signal in known)
+    assert result.plot_paths == () and result.obtained_path is None  # passing: nothing written beside it
 
 
 @pytest.mark.jsbsim

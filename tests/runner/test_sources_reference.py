@@ -114,3 +114,37 @@ def test_cli_checks_against_several_csv_files_and_stores_them(tmp_path, short_dr
     out = capsys.readouterr().out
     assert "position/h-sl-ft" in out and "OUTSIDE" in out
     assert (tmp_path / "runs" / "nesc-01-dropped-sphere" / "position_h-sl-ft.png").is_file()
+
+
+@pytest.mark.jsbsim
+def test_cli_passes_a_known_outside_signal_and_says_why(tmp_path, short_drop, capsys):
+    store = tmp_path / "refs"
+    store.mkdir()
+    (tmp_path / "map.toml").write_text(MAPPING, encoding="utf-8")
+    above, high = (write_csv(tmp_path / f"{name}.csv", offset, with_vd=False) for name, offset in (("above", 1.0), ("high", 0.5)))
+    common = ["--references", str(store), "--out", str(tmp_path / "runs"), "--no-plots"]
+    assert cli(str(short_drop), "--against", str(above), str(high), "--mapping", str(tmp_path / "map.toml"),
+               "--update", *common) == 0
+    capsys.readouterr()
+    manifest = store / MANIFEST_NAME
+
+    def declare(by: float) -> None:
+        manifest.write_text('[scenarios.nesc-01-dropped-sphere.known_outside]\n'
+                            f'"position/h-sl-ft" = {{ by = {by}, cause = "the sources start higher" }}\n', encoding="utf-8")
+
+    declare(3.0)  # the run lies about 0.5 m (1.6 ft) below both sources
+    assert cli(str(short_drop), *common, "--junit", str(tmp_path / "junit.xml")) == 0
+    out = capsys.readouterr().out
+    assert "PASS, 1 known outside" in out and "outside (known: the sources start higher; by <= 3)" in out
+    assert "known outside: position/h-sl-ft" in out and "(known)" in out and "1 passed, 0 failed" in out
+    assert "the sources start higher" in (tmp_path / "junit.xml").read_text(encoding="utf-8")
+    assert cli(str(short_drop), *common, "--json") == 0
+    (row,) = json.loads(capsys.readouterr().out)[0]["report"]["rows"][:1]
+    assert row["signal"] == "position/h-sl-ft" and row["result"] == "known outside" and not row["within"]
+    assert row["known"] == {"by": 3.0, "cause": "the sources start higher"} and 1.0 < row["outside_max"] < 3.0
+    declare(0.1)  # further outside than declared
+    assert cli(str(short_drop), *common) == 1
+    assert "outside by more than its known bound 0.1" in capsys.readouterr().out
+    manifest.write_text("", encoding="utf-8")  # not declared: outside fails as before
+    assert cli(str(short_drop), *common) == 1
+    assert "OUTSIDE" in capsys.readouterr().out
