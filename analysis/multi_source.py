@@ -154,11 +154,17 @@ class MultiSourceReport:
         """The signals outside their band by no more than their declared bound (they pass)."""
         return tuple(row.signal for row in self.rows if row.result == KNOWN)
 
+    @property
+    def has_known(self) -> bool:
+        """Something passes only because it is declared: a known-outside signal or a known early end."""
+        return bool(self.known_outside_signals) or self.span_result == KNOWN
+
     def worst(self) -> str:
         """The failing signal furthest outside its band ("outside signal"), else the stale declarations
         ("stale known signal"), else the known one furthest outside ("outside signal (known)"), else "within"."""
         failing = [row for row in self.rows if not row.passed and not row.within]
-        stale = [row.signal for row in self.rows if row.result == STALE_KNOWN] + list(self.unmatched_known)
+        stale = [row.signal for row in self.rows if row.result == STALE_KNOWN] + list(self.unmatched_known) + (
+            ["early end"] if self.span_result == STALE_KNOWN else [])
         known = [row for row in self.rows if row.result == KNOWN]
         if failing:
             row = max(failing, key=lambda r: r.outside_max)
@@ -229,7 +235,6 @@ class MultiSourceReport:
                     f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_RESULT_TEXT[row.result]}  {per_source}"
                     + (f"  ({row.note})" if row.note else "") + (f"  {row.explanation()}" if row.known else ""))
         return "\n".join(lines)
-
 
     def _span_explanation(self) -> str:
         known = self.span_known

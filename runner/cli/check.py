@@ -227,7 +227,7 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
     for result in results:
         if isinstance(result, InvalidScenario) or result.error:
             continue
-        if verbose or not result.passed or getattr(result.report, "known_outside_signals", ()):
+        if verbose or not result.passed or getattr(result.report, "has_known", False):  # multi-source: say what is known
             print(result.report.format_table(failing_only=not verbose))
             if result.obtained_path:
                 print(f"  obtained history: {result.obtained_path}")
