@@ -268,6 +268,17 @@ def test_manifest_overrides_and_unknown_keys(store, tmp_path):
             load_manifest(manifest)
 
 
+@pytest.mark.jsbsim
+def test_known_outside_is_ignored_for_a_single_trace_reference_and_flagged(store, tmp_path):
+    manifest = store / MANIFEST_NAME
+    manifest.write_text(manifest.read_text() + '\n[scenarios."f18-elevator-pulse".known_outside]\n'
+                        '"aero/alpha-deg" = { by = 1.0, cause = "a cause" }\n')
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
+    report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
+    assert "aero/alpha-deg" in report.failing_signals  # not passed by the declaration: a regression is a regression
+    assert any("known_outside/known_early_end of 'f18-elevator-pulse' ignored" in flag for flag in report.provenance_flags)
+
+
 def test_meta_json_errors_name_the_key(store):
     meta_path = store / "f18-elevator-pulse" / META_NAME
     data = json.loads(meta_path.read_text())
