@@ -2,7 +2,9 @@
 
 The method is the flight-test engineers' one (Klein & Morelli, *Aircraft System
 Identification*): an output-error fit of a low-order linear model to the manoeuvre, with the
-measured surface positions as inputs, started from an eigensystem-realization (ERA) estimate,
+pilot's inputs as inputs (:mod:`sortie.analysis.control_inputs`: a surface position where no
+control system moves it, the pilot command where one does; or, asked for, the surface
+positions of the bare airframe), started from an eigensystem-realization (ERA) estimate,
 with Cramér–Rao bounds (corrected for coloured residuals) as standard errors.
 
 - ERA gives the starting poles from free-response data on two windows: the fast modes from a
@@ -27,6 +29,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, signal
 
+from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_inputs
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, signal_values
@@ -39,7 +42,7 @@ LONGITUDINAL = {"inputs": {"elevator": "rad"},
 LATERAL = {"inputs": {"aileron": "rad", "rudder": "rad"},
            "outputs": {"beta": "rad", "p": "rad_sec", "r": "rad_sec", "phi": "rad"},
            "modes": ((ModeName.DUTCH_ROLL, "complex"), (ModeName.ROLL, "real"), (ModeName.SPIRAL, "real"))}
-INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
+INPUT_MOVED_RAD = 1e-5  # a surface (or a normalised command) that moves less than this is not an input
 FAST_WINDOW_S = 20.0
 MIN_FREE_SAMPLES = 50
 SLOW_SAMPLE_HZ = 2.0
@@ -87,6 +90,9 @@ class ModeEstimate:
     diagnostics: tuple[str, ...]
     method: str = "output error (variable projection, first-order hold), started from ERA"
     era_start: tuple[complex, ...] = field(default_factory=tuple)
+    input_columns: dict[str, str] = field(default_factory=dict)  # input -> the logged column used
+    identifies: str = PILOT  # "pilot": the aircraft as the pilot flies it; "bare-airframe": from the surfaces
+    feedback: tuple[Feedback, ...] = ()  # surfaces a control system moves
 
     def mode(self, name: str) -> ModeFit:
         for mode in self.modes:
@@ -103,7 +109,8 @@ class ModeEstimate:
         return pd.DataFrame([asdict(m) for m in self.modes]).set_index("name")
 
 
-def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None) -> list[ModeEstimate]:
+def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None,
+                   inputs: str = PILOT) -> list[ModeEstimate]:
     """Identify the modes a manoeuvre excites.
 
     Parameters
@@ -115,6 +122,10 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     baseline
         A companion trace flown without the input (same time base); its drift from trim is
         subtracted from every signal before fitting.
+    inputs
+        "pilot" (default): the aircraft as the pilot flies it, control system included;
+        "bare-airframe": the airframe alone, from the surface positions (see
+        :func:`sortie.analysis.control_inputs.select_inputs`).
 
     Raises
     ------
@@ -130,11 +141,11 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     axes = _moved_axes(trace) if axis == "auto" else [axis]
     if not axes:
         raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
-    return [identify_axis(trace, a) for a in axes]
+    return [identify_axis(trace, a, inputs) for a in axes]
 
 
-def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
-    """Identify the modes of one axis ("longitudinal" or "lateral")."""
+def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEstimate:
+    """Identify the modes of one axis ("longitudinal" or "lateral"); ``inputs`` as for :func:`identify_modes`."""
     spec = {"longitudinal": LONGITUDINAL, "lateral": LATERAL}.get(axis)
     if spec is None:
         raise AnalysisError(f"axis {axis!r}; expected 'longitudinal', 'lateral' or 'auto'")
@@ -142,21 +153,20 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     dt = float(np.median(np.diff(time_s)))
     if not np.allclose(np.diff(time_s), dt, rtol=1e-6, atol=1e-9):
         raise AnalysisError("trace is not uniformly sampled; resample it onto a fixed time step first")
-    inputs = {name: values for name, unit in spec["inputs"].items()
-              if (values := signal_values(trace, name, unit, required=False)) is not None}
-    inputs = {name: u - u[0] for name, u in inputs.items() if np.ptp(u) > INPUT_MOVED_RAD}
-    if not inputs:
-        raise AnalysisError(f"{axis}: none of the surfaces {', '.join(spec['inputs'])} moved")
+    if inputs not in ("pilot", "bare-airframe"):
+        raise AnalysisError(f"inputs {inputs!r}; expected 'pilot' or 'bare-airframe'")
     outputs = {name: signal_values(trace, name, unit) for name, unit in spec["outputs"].items()}
-    for name, values in {TIME_COLUMN: time_s, **inputs, **outputs}.items():
-        bad = ~np.isfinite(values)
-        if bad.any():
-            raise AnalysisError(f"{axis}: signal {name!r}: value {float(values[bad][0])!r} at sample {int(np.argmax(bad))} "
-                                f"is not finite; expected finite samples (did the run diverge?)")
-    u = np.column_stack(list(inputs.values()))
+    _check_finite(axis, {TIME_COLUMN: time_s, **outputs})
+    selection = select_inputs(trace, spec["inputs"], {n: v - v[0] for n, v in outputs.items()}, dt, inputs)
+    inputs_used = selection.values
+    if not inputs_used:
+        what = "surfaces" if inputs != PILOT else "surfaces or pilot commands"
+        raise AnalysisError(f"{axis}: none of the {what} of {', '.join(spec['inputs'])} moved")
+    _check_finite(axis, inputs_used)
+    u = np.column_stack(list(inputs_used.values()))
     y = np.column_stack([v - v[0] for v in outputs.values()])
 
-    diagnostics = []
+    diagnostics = [f.describe() for f in selection.feedback] + list(selection.notes)
     first_move = int(np.argmax(np.any(np.abs(u) > INPUT_MOVED_RAD, axis=1)))
     last_move = len(u) - 1 - int(np.argmax(np.any(np.abs(np.diff(u, axis=0)) > INPUT_MOVED_RAD * dt, axis=1)[::-1]))
     start = max(0, first_move - int(round(1.0 / dt)))  # a second of trim before the input
@@ -187,7 +197,7 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     return ModeEstimate(
         axis=axis,
         modes=tuple(modes),
-        inputs=tuple(inputs),
+        inputs=tuple(inputs_used),
         outputs=names,
         window_s=(float(trace[TIME_COLUMN].iloc[start]), float(trace[TIME_COLUMN].iloc[-1])),
         sample_rate_hz=1.0 / dt,
@@ -195,6 +205,9 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
         fit_fraction={n: float(explained.get(n, float("nan"))) for n in names},
         diagnostics=tuple(diagnostics),
         era_start=tuple(era),
+        input_columns=dict(selection.columns),
+        identifies=inputs,
+        feedback=selection.feedback,
     )
 
 
@@ -467,14 +480,8 @@ def _mode_amplitude(poles, kinds, index, time_s, u, y, dt, weights):
 
 
 def _moved_axes(trace):
-    axes = []
-    for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL)):
-        for name, unit in spec["inputs"].items():
-            values = signal_values(trace, name, unit, required=False)
-            if values is not None and np.ptp(values) > INPUT_MOVED_RAD:
-                axes.append(axis)
-                break
-    return axes
+    return [axis for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL))
+            if axis_moved(trace, spec["inputs"])]
 
 
 def _remove_drift(trace, baseline):
@@ -485,6 +492,14 @@ def _remove_drift(trace, baseline):
         if column != TIME_COLUMN and column in baseline.columns and not column.startswith("fcs/"):
             corrected[column] = trace[column] - (baseline[column] - baseline[column].iloc[0])
     return corrected
+
+
+def _check_finite(axis, signals):
+    for name, values in signals.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise AnalysisError(f"{axis}: signal {name!r}: value {float(values[bad][0])!r} at sample {int(np.argmax(bad))} "
+                                f"is not finite; expected finite samples (did the run diverge?)")
 
 
 def _check_trim_before(y_before, y_after, dt, names):

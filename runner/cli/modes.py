@@ -16,6 +16,9 @@ def add_commands(subparsers) -> None:
     modes.add_argument("--class", dest="aircraft_class", default="IV",
                        help="aircraft class for flying qualities: I, II-C, II-L, III or IV (default IV, fighters)")
     modes.add_argument("--category", default="A", help="flight-phase category: A, B or C (default A)")
+    modes.add_argument("--bare-airframe", action="store_true",
+                       help="identify the airframe alone, from the surface positions (default: the aircraft as the "
+                            "pilot flies it, from the pilot commands where a control system moves a surface)")
     modes.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
     modes.add_argument("--json", action="store_true", help="print the result as JSON")
     modes.set_defaults(handler=_modes)
@@ -24,7 +27,8 @@ def add_commands(subparsers) -> None:
 def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
 
-    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize).to_dict()
+    inputs = "bare-airframe" if args.bare_airframe else "pilot"
+    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs).to_dict()
     if not args.no_linearize and result["linearized"] is None:  # the comparison column stays empty: say so
         reasons = [n for n in result["notes"] if n.startswith("no linearization")] or ["no linearization"]
         print(f"sortie modes: warning: {'; '.join(reasons)}; fitted modes only", file=sys.stderr)
@@ -32,7 +36,8 @@ def _modes(args: argparse.Namespace) -> int:
         print(to_json(result), end="")
         return 0
     for estimate in result["estimates"]:
-        print(f"{estimate['axis']}: inputs {', '.join(estimate['inputs'])}; outputs {', '.join(estimate['outputs'])}; "
+        used = ", ".join(f"{name} ({estimate['input_columns'].get(name, '?')})" for name in estimate["inputs"])
+        print(f"{estimate['axis']}: inputs {used}; outputs {', '.join(estimate['outputs'])}; "
               f"window {estimate['window_s'][0]:g}-{estimate['window_s'][1]:g} s")
         for line in estimate["diagnostics"]:
             print(f"  ! {line}")
@@ -48,7 +53,7 @@ def _modes(args: argparse.Namespace) -> int:
         level = f"Level {c['level']}" if c["level"] <= 3 else "worse than Level 3"
         margin = f"margin {c['margin_std']:.1f} std" if c["margin_std"] is not None else ""
         flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
-        print(f"  {c['criterion']:34s} {c['value']:10.4g}  {level:18s} {margin}{flag} {c['note']}")
+        print(f"  {c['criterion']:34s} {_fmt(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
     print(f"\nwrote {args.run_dir / 'modes.json'}")
     return 0
 

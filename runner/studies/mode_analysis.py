@@ -51,7 +51,7 @@ class ModeAnalysis:
 
 def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source: str = "<scenario>",
                   baseline: pd.DataFrame | None = None, aircraft_class: str = "IV", category: str = "A",
-                  linearize: bool = True) -> ModeAnalysis:
+                  linearize: bool = True, inputs: str = "pilot") -> ModeAnalysis:
     """Identify, compare and grade the modes in ``trace``.
 
     Parameters
@@ -69,9 +69,15 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         MIL-F-8785C aircraft class and flight-phase category for the flying qualities.
     linearize
         Linearize the scenario with JSBSim for the comparison.
+    inputs
+        "pilot": the aircraft as the pilot flies it (control system included, as in the
+        linearization); "bare-airframe": the airframe from the surface positions.
     """
-    estimates = tuple(identify_modes(trace, baseline=baseline))
+    estimates = tuple(identify_modes(trace, baseline=baseline, inputs=inputs))
     notes = [] if baseline is None else ["baseline companion run subtracted"]
+    if inputs == "bare-airframe" and any(e.feedback for e in estimates):
+        notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
+                     "differences are the feedback's effect, not errors of the fit")
     linear = None
     if linearize:
         linear, note = _linear_modes(scenario_text, source)
@@ -88,7 +94,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
 
 
 def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
-                linearize: bool = True) -> ModeAnalysis:
+                linearize: bool = True, inputs: str = "pilot") -> ModeAnalysis:
     """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` there."""
     run_dir = Path(run_dir)
     try:
@@ -100,7 +106,7 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     is_scenario = "runscript" not in record.get("scenario", {})
     text = record.get("scenario_text") if is_scenario else None
     source = f"{run_dir / 'run.json'}: scenario_text"
-    analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize)
+    analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
     extra = ("no linearization: the run flew a JSBSim script, not a scenario",) if linearize and not is_scenario else ()
     analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
     write_json(run_dir / MODES_FILE, analysis)

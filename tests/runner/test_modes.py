@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
 import pytest
 
 from sortie.analysis.flying_qualities import estimate_n_alpha
+from sortie.analysis.linear_modes import classify_modes
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
@@ -23,6 +26,9 @@ CASES = [
     ("pss-elevator-doublet.toml", ("short period", "phugoid")),
     ("pss-aileron-doublet.toml", ("dutch roll", "roll", "spiral")),
     ("c172p-elevator-pulse.toml", ("short period", "phugoid")),  # a stock JSBSim model
+    # the stock 737 with its yaw damper in the loop: identified as the pilot flies it (pedal command)
+    ("737-rudder-pulse.toml", ("dutch roll", "roll", "spiral")),
+    ("737-aileron-pulse.toml", ("dutch roll", "roll", "spiral")),
 ]
 
 
@@ -49,7 +55,39 @@ def test_fitted_modes_agree_with_the_linearization(analysed, name, modes):
             assert abs(rows[(mode, "zeta")]["difference_percent"]) < 10.0, rows[(mode, "zeta")]
     # measured (jsbsim 1.3.3): F-18 short period +1.3 % in omega_n and +2.0 % in zeta, Dutch roll
     # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %;
-    # c172p short period +0.4 % / +0.9 %.
+    # c172p short period +0.4 % / +0.9 %; 737 rudder pulse Dutch roll +0.36 % / -0.84 %, roll
+    # +0.43 %, spiral -0.05 %; 737 aileron pulse Dutch roll +0.15 % / -0.50 %, roll +0.12 %.
+
+
+def test_the_737_yaw_damper_is_found_and_the_pedal_command_is_the_input(analysed):
+    (estimate,) = analysed["737-rudder-pulse.toml"]["estimates"]
+    (loop,) = estimate["feedback"]
+    assert loop["channel"] == "rudder" and loop["follows"] == "r" and loop["r_squared"] > 0.95
+    assert estimate["input_columns"] == {"rudder": "fcs/rudder-cmd-norm"} and estimate["identifies"] == "pilot"
+    assert any("control system in the loop" in d for d in estimate["diagnostics"])
+    (estimate,) = analysed["737-aileron-pulse.toml"]["estimates"]  # pedals still: the rudder is no input
+    assert estimate["input_columns"] == {"aileron": "fcs/left-aileron-pos-deg"}
+    assert [f["channel"] for f in estimate["feedback"]] == ["rudder"]
+    (estimate,) = analysed["f18-aileron-pulse.toml"]["estimates"]  # open loop: no feedback, surfaces in
+    assert estimate["feedback"] == [] and estimate["input_columns"] == {"aileron": "fcs/aileron-pos-deg"}
+
+
+def test_bare_airframe_of_the_737_from_the_rudder_position(flown_scenario, tmp_path):
+    run = flown_scenario("737-rudder-pulse", copy_to=tmp_path)
+    result = analyse_run(run.run_dir, inputs="bare-airframe").to_dict()
+    (estimate,) = result["estimates"]
+    assert estimate["input_columns"] == {"rudder": "fcs/rudder-pos-deg"}
+    assert any("correlated with the outputs" in d for d in estimate["diagnostics"])
+    assert any("includes the control system" in n for n in result["notes"])
+    # the bare airframe's linear model: the linearization with the yaw damper (rudder sum =
+    # pedals + r, both in the pedal command's unit) taken out, A_bare = A - B_pedals e_r'
+    linear = linearize_scenario(parse_scenario((SCENARIOS / "737-rudder-pulse.toml").read_text()))
+    a = linear.A.copy()
+    a[:, linear.state_names.index("velocities/r-rad_sec")] -= linear.B[:, linear.input_names.index("fcs/rudder-cmd-norm")]
+    bare = classify_modes(dataclasses.replace(linear, A=a)).by_name("dutch roll")  # 2.042 rad/s, zeta 0.109
+    fitted = {m["name"]: m for m in estimate["modes"]}["dutch roll"]
+    assert fitted["omega_n_rad_s"] == pytest.approx(bare.omega_n_rad_s, rel=0.02)  # measured +0.4 %
+    assert fitted["zeta"] == pytest.approx(bare.zeta, rel=0.10)  # measured -2.6 %
 
 
 def test_differences_beyond_the_standard_errors_are_explained(analysed):
@@ -97,5 +135,7 @@ def test_cli_modes(tmp_path, capsys, flown_scenario):
     assert main(["modes", str(run.run_dir), "--category", "C"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "short period" in out and "Level" in out and "linearized" in out
+    assert main(["modes", str(run.run_dir), "--bare-airframe", "--json"]) == EXIT_OK
+    assert json.loads(capsys.readouterr().out)["estimates"][0]["identifies"] == "bare-airframe"
     assert main(["modes", str(tmp_path / "nothing-here")]) == EXIT_BAD_INPUT
     assert "not a run directory" in capsys.readouterr().err
