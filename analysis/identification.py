@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, signal
+from threadpoolctl import threadpool_limits
 
 from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_inputs
 from sortie.analysis.mode_names import ModeName
@@ -141,7 +142,10 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     axes = _moved_axes(trace) if axis == "auto" else [axis]
     if not axes:
         raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
-    return [identify_axis(trace, a, inputs) for a in axes]
+    # one BLAS thread: the matrices are tall and thin, and threads fighting over shared cores
+    # made the fit up to ten times slower
+    with threadpool_limits(limits=1, user_api="blas"):
+        return [identify_axis(trace, a, inputs) for a in axes]
 
 
 def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEstimate:
@@ -275,15 +279,18 @@ def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
 
     An orthonormal basis by Cholesky QR applied twice (CholeskyQR2): as accurate as
     Householder QR for the condition numbers met here, and several times faster on tall data.
+    Each pass multiplies by the inverse of the small triangular factor (one matrix product)
+    rather than solving with the tall matrix as right-hand side.
     """
     q = basis / np.where((norm := np.linalg.norm(basis, axis=0)) > 0, norm, 1.0)
+    identity = np.eye(q.shape[1])
     for _ in range(2):
         try:
             r = linalg.cholesky(q.T @ q, lower=False, check_finite=False)
         except linalg.LinAlgError:  # numerically dependent columns: fall back to pivoted QR
             coefficients, *_ = linalg.lstsq(q, y, lapack_driver="gelsy", check_finite=False)
             return y - q @ coefficients
-        q = linalg.solve_triangular(r, q.T, trans="T", lower=False, check_finite=False).T
+        q = q @ linalg.solve_triangular(r, identity, lower=False, check_finite=False)
     return y - q @ (q.T @ y)
 
 
@@ -322,20 +329,29 @@ def _cramer_rao(jacobian, weighted_residual):
 
     ``jacobian`` is that of the variable-projection residual, whose covariance for the
     nonlinear parameters equals that of the full problem (Golub & Pereyra). With white
-    residuals the correction reduces to the usual (J'J)^-1 sigma^2.
+    residuals the correction reduces to the usual (J'J)^-1 sigma^2. The middle term
+    sum_(t,s) R(t-s) j_t j_s' (R the residual's autocorrelation up to :data:`RESIDUAL_LAGS`)
+    is J' (R * J): each Jacobian column convolved with R.
     """
     n, n_outputs = weighted_residual.shape
     inverse = np.linalg.pinv(jacobian.T @ jacobian)
     j = jacobian.reshape(n, n_outputs, -1)
+    lags = min(RESIDUAL_LAGS, n - 1)
     middle = np.zeros_like(inverse)
     for k in range(n_outputs):
-        r, jk = weighted_residual[:, k], j[:, k, :]
-        middle += np.dot(r, r) / n * (jk.T @ jk)
-        for lag in range(1, min(RESIDUAL_LAGS, n - 1) + 1):
-            cross = jk[: n - lag].T @ jk[lag:]
-            middle += np.dot(r[: n - lag], r[lag:]) / n * (cross + cross.T)
+        kernel = _autocorrelation(weighted_residual[:, k], lags) * n  # sum_t r_t r_(t+lag), lags 0..L
+        kernel = np.r_[kernel[:0:-1], kernel] / n
+        smoothed = signal.oaconvolve(j[:, k, :], kernel[:, None], mode="same", axes=0)
+        middle += j[:, k, :].T @ smoothed
     covariance = inverse @ middle @ inverse
     return 0.5 * (covariance + covariance.T)
+
+
+def _autocorrelation(x, lags):
+    """sum_t x_t x_(t+lag) / n for lag 0..lags, by FFT."""
+    n = len(x)
+    spectrum = np.fft.rfft(x, 2 * n)
+    return np.fft.irfft(spectrum * np.conj(spectrum), 2 * n)[: lags + 1] / n
 
 
 # ----------------------------------------------------------------------------- ERA start
