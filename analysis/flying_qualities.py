@@ -98,7 +98,7 @@ def grade_flying_qualities(
     category: str = "A",
     n_alpha_g_per_rad: tuple[float, float] | None = None,
 ) -> FlyingQualities:
-    """Level of each criterion the identified (and excited) modes allow.
+    """Level of each criterion the identified (excited, unflagged) modes allow.
 
     Parameters
     ----------
@@ -115,7 +115,7 @@ def grade_flying_qualities(
         raise AnalysisError(f"aircraft class {aircraft_class!r}; expected one of {', '.join(CLASSES)}")
     if category not in CATEGORIES:
         raise AnalysisError(f"flight-phase category {category!r}; expected one of {', '.join(CATEGORIES)}")
-    modes = {m.name: m for e in estimates for m in e.modes if m.excited}
+    modes = {m.name: m for e in estimates for m in e.modes if m.excited and not m.flags}
     results = []
     if (sp := modes.get(ModeName.SHORT_PERIOD)) is not None:
         results.append(_banded("short-period damping", sp.zeta, sp.zeta_std, _SHORT_PERIOD_ZETA[category]))

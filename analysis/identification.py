@@ -32,6 +32,7 @@ from threadpoolctl import threadpool_limits
 
 from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_inputs
 from sortie.analysis.mode_names import ModeName
+from sortie.analysis.model_adequacy import POOR_FIT_FRACTION, UNFIT_FRACTION, ResidualTests, residual_tests
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, signal_values
 
@@ -53,6 +54,12 @@ SLOW_SAMPLE_HZ = 2.0
 EXCITED_ABOVE = 15.0  # mode contribution [residual standard deviations, root-sum-square]
 MAX_RELATIVE_STD = 0.05
 RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bounds
+COARSE_STEP = 0.2  # the first pass of the fit samples the fastest starting pole at |lambda| dt <= this
+# A mode whose numbers move more than this when one output is left out of the fit depends on
+# the chosen outputs: the shipped cases move by at most 1.5 % in omega_n or lambda and 0.01 in zeta.
+OUTPUT_SET_RELATIVE = 0.05
+OUTPUT_SET_ZETA = 0.05
+FEEDBACK_DOMINATES = 0.5  # a bare-airframe input moved mostly by feedback (share of its travel) has no independent excitation
 
 
 @dataclass(frozen=True)
@@ -74,6 +81,8 @@ class ModeFit:
     time_to_double_std_s: float | None = None
     excited: bool = True
     amplitude: float = 0.0  # root-sum-square contribution to the weighted outputs [residual std]
+    flags: tuple[str, ...] = ()  # why the model does not support this mode; a flagged mode has no error bars
+    output_set_spread: dict[str, float] = field(default_factory=dict)  # largest change, one output left out
 
 
 @dataclass(frozen=True)
@@ -94,6 +103,10 @@ class ModeEstimate:
     input_columns: dict[str, str] = field(default_factory=dict)  # input -> the logged column used
     identifies: str = PILOT  # "pilot": the aircraft as the pilot flies it; "bare-airframe": from the surfaces
     feedback: tuple[Feedback, ...] = ()  # surfaces a control system moves
+    residual_tests: ResidualTests | None = None
+    cramer_rao: str = ("Cramér–Rao bounds corrected for coloured residuals (Morelli & Klein, residual "
+                       f"autocorrelation to {RESIDUAL_LAGS} lags); statistical only: they do not cover a model "
+                       "structure or amplitude error, which output_set_spread indicates")
 
     def mode(self, name: str) -> ModeFit:
         for mode in self.modes:
@@ -172,7 +185,11 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
 
     diagnostics = [f.describe() for f in selection.feedback] + list(selection.notes)
     first_move = int(np.argmax(np.any(np.abs(u) > INPUT_MOVED_RAD, axis=1)))
-    last_move = len(u) - 1 - int(np.argmax(np.any(np.abs(np.diff(u, axis=0)) > INPUT_MOVED_RAD * dt, axis=1)[::-1]))
+    # the input's last move: a fed-back surface (bare airframe) creeps on with the states, so
+    # motion below a thousandth of its fastest counts as still
+    steps = np.abs(np.diff(u, axis=0))
+    moving = steps > np.maximum(INPUT_MOVED_RAD * dt, 1e-3 * steps.max(axis=0))
+    last_move = len(u) - 1 - int(np.argmax(np.any(moving, axis=1)[::-1]))
     start = max(0, first_move - int(round(1.0 / dt)))  # a second of trim before the input
     diagnostics += _check_trim_before(y[:first_move], y[first_move:], dt, list(outputs))
     diagnostics += _check_input_back(u, first_move, last_move, dt)
@@ -184,17 +201,23 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
 
     kinds = [kind for _, kind in spec["modes"]]
     era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))
-    poles, cov, weights, residual = _fit_output_error(time_s, u, y, dt, kinds, era)
+    poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era)
     modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, weights)
     modes = _flag_duplicates(modes)
+    left_out = _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual)
+    modes = [replace(m, output_set_spread=_spread(m, [p[i] for p in left_out.values()])) for i, m in enumerate(modes)]
+    names = tuple(outputs)
+    tests = residual_tests(residual, u, names, tuple(inputs_used))
+    variance = np.var(y, axis=0)
+    explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
+    common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
+    modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
+             for i, (m, era_pole) in enumerate(zip(modes, era))]
     diagnostics += _check_durations(modes, time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0])
     diagnostics += [f"{m.name}: not excited (contribution {m.amplitude:.1f} residual standard deviations, "
                     f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)"
                     for m in modes if not m.excited]
-    variance = np.var(y, axis=0)
-    names = tuple(outputs)
-    explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
-    poor = [f"{n} {100 * f:.0f} %" for n, f in explained.items() if f < 0.95]
+    poor = [f"{n} {100 * f:.0f} %" for n, f in explained.items() if f < POOR_FIT_FRACTION]
     if poor:
         diagnostics.append(f"poor fit: the linear model explains only {', '.join(poor)} of the response "
                            f"variance: the manoeuvre may be too large for a linear model")
@@ -212,6 +235,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
         input_columns=dict(selection.columns),
         identifies=inputs,
         feedback=selection.feedback,
+        residual_tests=tests,
     )
 
 
@@ -295,22 +319,32 @@ def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _fit_output_error(time_s, u, y, dt, kinds, start_poles):
-    """Poles minimising the weighted output error, their covariance, weights and residuals."""
+    """Poles minimising the weighted output error, their covariance, weights, residuals and Jacobian.
+
+    Two passes, each output weighted by its residual standard deviation from the pass before:
+    the first on the record decimated as far as the fastest starting pole allows
+    (|lambda| dt <= :data:`COARSE_STEP`), the second on every sample from there.
+    """
     weights = 1.0 / np.where(np.std(y, axis=0) > 0, np.std(y, axis=0), 1.0)
     params = _params(start_poles, kinds)
+    fastest = max(abs(p) for p in start_poles)
+    every = max(1, int(COARSE_STEP / (fastest * dt)))
 
-    def weighted_residual(p):
+    def weighted_residual(p, time_s=time_s, u=u, y=y, dt=dt):
         return (_project(_basis(p, kinds, time_s, u, dt), y) * weights).ravel()
 
-    for _ in range(2):  # refit with each output weighted by its residual standard deviation
+    passes = ((time_s[::every], u[::every], y[::every], dt * every, 1e-8), (time_s, u, y, dt, 1e-10))
+    for t_pass, u_pass, y_pass, dt_pass, tolerance in passes:
         result = optimize.least_squares(weighted_residual, params, method="lm", x_scale="jac",
-                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 * len(params))
+                                        xtol=tolerance, ftol=tolerance, gtol=tolerance, max_nfev=100 * len(params),
+                                        args=(t_pass, u_pass, y_pass, dt_pass))
         params = result.x
         residual = _project(_basis(params, kinds, time_s, u, dt), y)
         rms = np.sqrt(np.mean(residual**2, axis=0))
         weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
-    cov = _cramer_rao(_jacobian(weighted_residual, params), residual * weights)
-    return _pole_vector(params, kinds), cov, weights, residual
+    jacobian = _jacobian(weighted_residual, params)
+    cov = _cramer_rao(jacobian, residual * weights)
+    return _pole_vector(params, kinds), cov, weights, residual, jacobian
 
 
 def _jacobian(function, params):
@@ -466,6 +500,104 @@ def _flag_duplicates(modes):
             if abs(a - b) < 1e-3 * max(abs(a), abs(b)):
                 flagged[j] = replace(second, excited=False)
     return flagged
+
+
+def _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual):
+    """The poles refitted with each output left out in turn.
+
+    Variable projection solves each output's linear terms on its own, so leaving an output out
+    only drops its terms from the sum of squares: one Gauss–Newton step from the fit, with the
+    fit's own Jacobian, estimates the new poles. Where that step moves a mode beyond the
+    output-set tolerances, a full refit started from the fit confirms it.
+    """
+    n, n_outputs = y.shape
+    params = _params(poles, kinds)
+    j = jacobian.reshape(n, n_outputs, -1)
+    r = residual * weights
+    found = {}
+    for left in range(n_outputs):
+        keep = [k for k in range(n_outputs) if k != left]
+        normal = sum(j[:, k, :].T @ j[:, k, :] for k in keep)
+        gradient = sum(j[:, k, :].T @ r[:, k] for k in keep)
+        step = -np.linalg.lstsq(normal, gradient, rcond=None)[0]
+        estimate = _pole_vector(params + step, kinds)
+        if not any(_moved_by(m, p) for m, p in zip(_pole_modes(poles, kinds), estimate)):
+            found[left] = estimate
+            continue
+        subset, w = y[:, keep], weights[keep]
+
+        def weighted_residual(p, subset=subset, w=w):
+            return (_project(_basis(p, kinds, time_s, u, dt), subset) * w).ravel()
+
+        result = optimize.least_squares(weighted_residual, params, method="lm", x_scale="jac",
+                                        xtol=1e-8, ftol=1e-8, max_nfev=20 * len(params))
+        found[left] = _pole_vector(result.x, kinds)
+    return found
+
+
+def _pole_modes(poles, kinds):
+    """Bare ModeFits of poles (enough for :func:`_moved_by`)."""
+    return [ModeFit(name=ModeName.SPIRAL, kind=kind, eigenvalue_real=p.real, eigenvalue_imag=p.imag,
+                    omega_n_rad_s=abs(p), zeta=-p.real / abs(p) if abs(p) else 0.0) for p, kind in zip(poles, kinds)]
+
+
+def _spread(mode, poles):
+    """The largest change of the mode's numbers over the refits without one output."""
+    if not poles:
+        return {}
+    if mode.kind == "complex":
+        wn = [abs(p) for p in poles]
+        zeta = [-p.real / abs(p) for p in poles]
+        return {"omega_n_rad_s": max(abs(w - mode.omega_n_rad_s) for w in wn),
+                "zeta": max(abs(z - mode.zeta) for z in zeta),
+                "eigenvalue_real": max(abs(p.real - mode.eigenvalue_real) for p in poles)}
+    return {"eigenvalue_real": max(abs(p.real - mode.eigenvalue_real) for p in poles)}
+
+
+def _common_flags(explained, tests, feedback, inputs_used):
+    """Reasons that hold for every mode of the fit: the model does not describe the data."""
+    flags = [f"poor fit: the model explains {100 * f:.1f} % of {n}'s variance (at least {100 * UNFIT_FRACTION:g} % wanted)"
+             for n, f in explained.items() if f < UNFIT_FRACTION]
+    flags += [f"the residual of {n} follows the input {tests.input_correlation_with[n]} (correlation "
+              f"{tests.input_correlation_max[n]:.2f}): the model misses a path from that input"
+              for n in tests.input_paths_missing()]
+    flags += [f"{f.channel} is moved by feedback ({100 * f.share:.0f} % of its travel with its command still): "
+              f"as a bare-airframe input it carries no independent excitation" for f in feedback
+              if f.channel in inputs_used and f.share > FEEDBACK_DOMINATES]
+    return flags
+
+
+def _flagged(mode, era_pole, common, left_out):
+    """The mode with the reasons not to trust it; a flagged mode keeps no standard errors."""
+    flags = list(common)
+    if mode.excited and (era_pole.real < 0) != (mode.eigenvalue_real < 0):
+        flags.append(f"stability flipped: {'stable' if era_pole.real < 0 else 'unstable'} in the ERA start "
+                     f"(real part {era_pole.real:.4g}), {'stable' if mode.eigenvalue_real < 0 else 'unstable'} "
+                     f"in the fit ({mode.eigenvalue_real:.4g})")
+    for output, pole in left_out.items():
+        moved = _moved_by(mode, pole)
+        if moved:
+            flags.append(f"depends on the outputs: without {output}, {moved}")
+            break
+    if not flags:
+        return mode
+    cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+    return replace(mode, flags=tuple(flags), **cleared)
+
+
+def _moved_by(mode, pole):
+    """How a refit pole differs from the mode beyond the output-set tolerances ("" if it does not)."""
+    if (pole.real < 0) != (mode.eigenvalue_real < 0):
+        return f"the real part is {pole.real:.4g} against {mode.eigenvalue_real:.4g} (stability flips)"
+    if mode.kind == "complex":
+        wn, zeta = abs(pole), -pole.real / abs(pole)
+        if abs(wn - mode.omega_n_rad_s) > OUTPUT_SET_RELATIVE * mode.omega_n_rad_s:
+            return f"omega_n {wn:.4g} against {mode.omega_n_rad_s:.4g} rad/s"
+        if abs(zeta - mode.zeta) > OUTPUT_SET_ZETA:
+            return f"zeta {zeta:.3g} against {mode.zeta:.3g}"
+    elif abs(pole.real - mode.eigenvalue_real) > OUTPUT_SET_RELATIVE * abs(mode.eigenvalue_real):
+        return f"lambda {pole.real:.4g} against {mode.eigenvalue_real:.4g} 1/s"
+    return ""
 
 
 def _std(gradient, covariance):

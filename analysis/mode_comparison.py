@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 from sortie.analysis.identification import ModeEstimate
 from sortie.analysis.linear_modes import ModeSet
 from sortie.analysis.mode_names import ModeName
 
-# (quantity, ModeFit attribute, its standard error, linear Mode attribute)
+# (quantity, ModeFit attribute, its standard error)
 _QUANTITIES = (
     ("omega_n_rad_s", "omega_n_rad_s", "omega_n_std_rad_s"),
     ("zeta", "zeta", "zeta_std"),
@@ -28,6 +29,8 @@ class ModeDifference:
     linearized: float | None
     difference_percent: float | None
     difference_in_std: float | None  # |fitted - linearized| / fitted_std
+    output_set_spread: float | None = None  # largest change with one output left out of the fit
+    flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
 
 
 @dataclass(frozen=True)
@@ -65,7 +68,11 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> Mode
                 other = getattr(reference, attribute) if reference is not None else None
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
-                rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std))
+                rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std,
+                                           _spread(fitted, quantity), fitted.flags))
+    flagged = {r.mode: r.flags for r in rows if r.flags}
+    for mode, flags in flagged.items():
+        notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
     real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0]
     if real:
         listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
@@ -78,6 +85,17 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> Mode
     if linear is None:
         notes.append("no linear model to compare with")
     return ModeComparison(rows=tuple(rows), notes=tuple(notes))
+
+
+def _spread(fitted, quantity):
+    """The output-set spread of a quantity (time constants and times to double from the eigenvalue's)."""
+    spread = fitted.output_set_spread
+    if quantity in spread:
+        return spread[quantity]
+    if "eigenvalue_real" in spread and fitted.eigenvalue_real:
+        scale = 1.0 if quantity == "time_constant_s" else math.log(2)
+        return scale * spread["eigenvalue_real"] / fitted.eigenvalue_real**2
+    return None
 
 
 def _linear_mode(linear: ModeSet | None, name: str):

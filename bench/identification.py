@@ -1,13 +1,15 @@
 """Mode-identification cost: the fit of a 300-s trace logged at 50 Hz, against the time to fly it.
 
 The F-18 elevator pulse is flown for 300 s (integration 100 Hz, log 50 Hz: 15 001 samples of
-the default signals) and identified; both wall times and their ratio are printed. Target: the
-fit under 1 s. Usage: python bench/identification.py [--repeat N]
+the default signals) and identified (model-adequacy checks included); both wall times, their
+ratio and the machine's load average are printed. Target: the fit in at most 0.3 s.
+Usage: python bench/identification.py [--repeat N]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -41,7 +43,8 @@ def main() -> None:
     sp, ph = estimate.mode(ModeName.SHORT_PERIOD), estimate.mode(ModeName.PHUGOID)
     print(f"trace: {len(trace)} samples x {len(trace.columns) - 1} signals over {trace[TIME_COLUMN].iloc[-1]:.0f} s")
     print(f"fly (runner, no plot): {fly_s:.3f} s")
-    print(f"identify (longitudinal): {fit_s:.3f} s  (target < 1 s); fit / fly = {fit_s / fly_s:.2f}")
+    print(f"identify (longitudinal): {fit_s:.3f} s  (target <= 0.3 s); fit / fly = {fit_s / fly_s:.2f}")
+    print(f"load average (1, 5, 15 min): {', '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     print(f"short period {sp.omega_n_rad_s:.4f} rad/s, zeta {sp.zeta:.4f}; phugoid {ph.omega_n_rad_s:.4f} rad/s, zeta {ph.zeta:.4f}")
 
 

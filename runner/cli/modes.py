@@ -41,10 +41,13 @@ def _modes(args: argparse.Namespace) -> int:
               f"window {estimate['window_s'][0]:g}-{estimate['window_s'][1]:g} s")
         for line in estimate["diagnostics"]:
             print(f"  ! {line}")
-    print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'linearized':>12s} {'diff %':>8s} {'diff/std':>8s}")
+    print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
+          f"{'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:
-        print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} {_fmt(row['fitted_std'], '10.2g')} "
-              f"{_fmt(row['linearized'], '12.5g')} {_fmt(row['difference_percent'], '8.2f')} {_fmt(row['difference_in_std'], '8.1f')}")
+        print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
+              f"{_fmt(row['fitted_std'], '10.2g') if not row['flags'] else format('flagged', '>10s')} "
+              f"{_fmt(row['output_set_spread'], '10.2g')} {_fmt(row['linearized'], '12.5g')} "
+              f"{_fmt(row['difference_percent'], '8.2f')} {_fmt(row['difference_in_std'], '8.1f')}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

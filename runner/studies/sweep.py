@@ -348,7 +348,7 @@ def result_spec_problem(spec: str) -> str:
         return "" if spec[18:] else f"no field-performance key; {choices}"
     if spec.startswith("modes."):
         mode_names = [name for axis in (LONGITUDINAL, LATERAL) for name, _ in axis["modes"]]
-        fields = [f.name for f in dataclasses.fields(ModeFit) if f.name not in ("name", "kind", "excited")]
+        fields = [f.name for f in dataclasses.fields(ModeFit) if f.name not in ("name", "kind", "excited", "flags", "output_set_spread")]
         mode, _, field = spec[6:].rpartition(".")
         if mode not in mode_names:
             return f"unknown mode {mode!r}; valid modes: {join_names(mode_names)}"

@@ -173,3 +173,79 @@ def test_data_from_outside_the_simulator(tmp_path):
     # the CSV keeps 15-17 significant digits: the modes come back to 1e-6
     np.testing.assert_allclose(estimate.mode("short period").omega_n_rad_s, 3.0, rtol=1e-6)
     np.testing.assert_allclose(estimate.mode("phugoid").zeta, 0.05, rtol=1e-6)
+
+
+def closed_loop_trace(gain=0.3, duration_s=120.0, rate_hz=50.0):
+    """A lateral system whose rudder is its pedal command plus ``gain`` times the yaw-rate output."""
+    a, b, c = modal_system([(1.5, 0.1)], real_poles=(-1.2, -0.02), seed=5)
+    c_r = c[2:3]  # the yaw-rate row (the third lateral output)
+    closed = a + gain * b @ c_r
+    time_s = np.arange(0.0, duration_s + 1e-9, 1.0 / rate_hz)
+    command = 0.02 * np.clip(np.minimum((time_s - 1.0) / 0.1, (2.1 - time_s) / 0.1), 0.0, 1.0)
+    _, y, _ = signal.lsim((closed, b, c, np.zeros((4, 1))), command, time_s, interp=True)
+    trace = pd.DataFrame(y, columns=LATERAL_COLUMNS)
+    trace.insert(0, "time_s", time_s)
+    trace["fcs/rudder-cmd-norm"] = command
+    trace["fcs/rudder-pos-rad"] = command + gain * y[:, 2]
+    return trace, np.linalg.eigvals(a), np.linalg.eigvals(closed)
+
+
+def _dutch_roll(poles):
+    pole = next(p for p in poles if p.imag > 0)
+    return abs(pole), -pole.real / abs(pole)
+
+
+def test_feedback_is_found_and_the_pilot_command_gives_the_closed_loop_modes():
+    trace, _, closed = closed_loop_trace()
+    (estimate,) = identify_modes(trace)
+    (loop,) = estimate.feedback
+    assert loop.channel == "rudder" and loop.follows == "r" and loop.r_squared > 0.999
+    assert estimate.input_columns == {"rudder": "fcs/rudder-cmd-norm"}
+    omega_n, zeta = _dutch_roll(closed)
+    np.testing.assert_allclose(estimate.mode("dutch roll").omega_n_rad_s, omega_n, rtol=1e-6)
+    np.testing.assert_allclose(estimate.mode("dutch roll").zeta, zeta, rtol=1e-6)
+    assert not any(m.flags for m in estimate.modes)
+
+
+def test_bare_airframe_from_a_surface_moved_mostly_by_feedback_is_flagged():
+    """Started from the closed-loop free response, the fit lands in a local minimum (measured: it
+    explains 85 % of r); the report warns and every mode is flagged, without error bars."""
+    trace, _, _ = closed_loop_trace()
+    (estimate,) = identify_modes(trace, inputs="bare-airframe")
+    assert estimate.input_columns == {"rudder": "fcs/rudder-pos-rad"} and estimate.identifies == "bare-airframe"
+    assert any("correlated with the outputs" in d for d in estimate.diagnostics)
+    for mode in estimate.modes:
+        assert any("no independent excitation" in f for f in mode.flags), mode.flags
+        assert mode.omega_n_std_rad_s is None and mode.time_constant_std_s is None
+
+
+def test_the_surface_alone_is_used_when_no_feedback_moves_it():
+    trace, _, _ = closed_loop_trace(gain=0.0)
+    (estimate,) = identify_modes(trace)
+    assert estimate.feedback == () and estimate.input_columns == {"rudder": "fcs/rudder-pos-rad"}
+
+
+def test_noise_residuals_are_white_and_unflagged():
+    trace = synthetic_trace(modal_system([SHORT_PERIOD, PHUGOID]), LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad",
+                            noise=0.01, noise_seed=1)
+    (estimate,) = identify_modes(trace)
+    tests = estimate.residual_tests
+    assert tests.white and max(tests.autocorrelation_outside.values()) < 0.15  # about 5 % of lags by chance
+    assert max(tests.input_correlation_max.values()) < 0.1 and not tests.input_paths_missing()
+    assert all(not m.flags and m.omega_n_std_rad_s > 0 for m in estimate.modes)
+    data = estimate.to_dict()
+    assert data["residual_tests"]["white_band"] == pytest.approx(1.96 / np.sqrt(len(trace) - 0), rel=0.01)
+    assert "coloured residuals" in data["cramer_rao"]
+
+
+def test_a_mode_that_depends_on_the_outputs_is_flagged_without_error_bars():
+    """q corrupted by the input's integral (no mode of the model makes it): the short period
+    absorbs it, and comes back (3 rad/s) when q is left out of the fit."""
+    system = modal_system([SHORT_PERIOD, PHUGOID])
+    trace = synthetic_trace(system, LONGITUDINAL_COLUMNS, "fcs/elevator-pos-rad", pulse=(1.0, 20.0, 0.02))
+    ramp = np.cumsum(trace["fcs/elevator-pos-rad"].to_numpy()) / 50.0  # the input's integral, not a mode
+    trace["velocities/q-rad_sec"] += 5.0 * np.std(trace["velocities/q-rad_sec"]) * ramp / np.ptp(ramp)
+    (estimate,) = identify_modes(trace)
+    short_period = estimate.mode("short period")
+    assert any(f.startswith("depends on the outputs: without q") for f in short_period.flags), short_period.flags
+    assert short_period.omega_n_std_rad_s is None and short_period.zeta_std is None

@@ -139,3 +139,30 @@ def test_cli_modes(tmp_path, capsys, flown_scenario):
     assert json.loads(capsys.readouterr().out)["estimates"][0]["identifies"] == "bare-airframe"
     assert main(["modes", str(tmp_path / "nothing-here")]) == EXIT_BAD_INPUT
     assert "not a run directory" in capsys.readouterr().err
+
+
+def test_the_737_aileron_pulse_fitted_from_the_surfaces_is_flagged(flown_scenario, tmp_path, capsys):
+    """The yaw damper alone moves the rudder: as an input it gives an unstable Dutch roll
+    (measured: 0.53 rad/s, zeta -0.86), which must not come out as a confident answer."""
+    run = flown_scenario("737-aileron-pulse", copy_to=tmp_path)
+    result = analyse_run(run.run_dir, inputs="bare-airframe").to_dict()
+    (estimate,) = result["estimates"]
+    modes = {m["name"]: m for m in estimate["modes"]}
+    unstable = [m for m in modes.values() if m["eigenvalue_real"] > 0]
+    assert unstable and all(m["flags"] for m in unstable)
+    assert any("stability flipped" in f for f in modes["dutch roll"]["flags"])
+    assert all(m["flags"] and m["omega_n_std_rad_s"] is None and m["time_constant_std_s"] is None
+               for m in modes.values())
+    assert not any(r["difference_in_std"] for r in result["comparison"]["rows"])
+    assert not [c for c in result["flying_qualities"]["criteria"] if c["criterion"].startswith("Dutch roll")]
+    assert main(["modes", str(run.run_dir), "--bare-airframe"]) == EXIT_OK
+    assert "flagged" in capsys.readouterr().out
+
+
+def test_no_unflagged_mode_of_the_default_fits_is_unstable_or_flagged(analysed):
+    for name, _ in CASES:
+        for estimate in analysed[name]["estimates"]:
+            for mode in estimate["modes"]:
+                if mode["excited"]:
+                    assert not mode["flags"], (name, mode["name"], mode["flags"])
+                    assert mode["eigenvalue_real"] < 0, (name, mode["name"])
