@@ -8,7 +8,9 @@ level indeterminate. Tables: shared/reference/modes-and-flying-qualities.md.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -37,6 +39,7 @@ _CAP = {  # [g^-1 s^-2]; Level 3 is anything outside Level 2
 _CAP_MIN_OMEGA = {"A": (1.0, 0.6)}  # category A also needs omega_sp >= these [rad/s]
 _PHUGOID_ZETA_MIN = (0.04, 0.0)  # Levels 1, 2; Level 3: time to double >= 55 s
 _PHUGOID_L3_DOUBLE_S = 55.0
+_EQUIVALENT_DELAY_MAX_S = (0.10, 0.20, 0.25)  # MIL-STD-1797A: tau_theta and tau_p for Levels 1, 2, 3
 
 
 def _dutch_roll_minimums(category: str, aircraft_class: str) -> tuple[tuple[float, float, float], ...]:
@@ -141,6 +144,45 @@ def grade_flying_qualities(
         else:
             results.append(CriterionResult("spiral time to double [s]", math.inf, None, 1, (), None, True,
                                            note=f"stable spiral (time constant {spiral.time_constant_s:.0f} s)"))
+    return FlyingQualities(aircraft_class, category, tuple(results))
+
+
+def grade_equivalent_systems(fits: Sequence, speed_m_s: float, aircraft_class: str = "IV",
+                             category: str = "A") -> FlyingQualities:
+    """MIL-STD-1797A levels of low-order equivalent systems (:mod:`sortie.analysis.loes`).
+
+    Short period: zeta_sp, CAP = omega_sp^2 / (n/alpha) with n/alpha = V / (g T_theta2), and the
+    equivalent time delay tau_theta. Roll: T_R and tau_p. Dutch roll: its damping and frequency
+    minimums. No standard errors: the fits report their mismatch cost instead (in each note).
+    """
+    if aircraft_class not in CLASSES:
+        raise AnalysisError(f"aircraft class {aircraft_class!r}; expected one of {', '.join(CLASSES)}")
+    if category not in CATEGORIES:
+        raise AnalysisError(f"flight-phase category {category!r}; expected one of {', '.join(CATEGORIES)}")
+    results = []
+    for fit in fits:
+        cost = ", ".join(f"{k} {v:.1f}" for k, v in fit.mismatch_cost.items())
+        note = f"LOES mismatch cost {cost}"
+        p = fit.parameters
+        if fit.name == ModeName.SHORT_PERIOD:
+            omega, zeta = p["omega_sp_rad_s"], p["zeta_sp"]
+            results.append(replace(_banded("LOES short-period damping", zeta, None, _SHORT_PERIOD_ZETA[category]), note=note))
+            n_alpha = speed_m_s * p["inv_T_theta2"] / G0
+            cap = _cap(SimpleNamespace(omega_n_rad_s=omega, omega_n_std_rad_s=None), (n_alpha, 0.0), category)
+            results.append(CriterionResult("LOES CAP [1/(g s^2)]", cap.value, None, cap.level, cap.boundaries, None, True,
+                                           note=f"{cap.note + '; ' if cap.note else ''}n/alpha {n_alpha:.3g} g/rad; {note}"))
+            results.append(replace(_maximum("LOES pitch time delay tau_theta [s]", p["tau_theta_s"], None,
+                                    _EQUIVALENT_DELAY_MAX_S), note=note))
+        elif fit.name == ModeName.ROLL:
+            results.append(replace(_maximum("LOES roll time constant [s]", 1.0 / p["inv_T_R"], None,
+                                    _roll_time_constant_max(category, aircraft_class)), note=note))
+            results.append(replace(_maximum("LOES roll time delay tau_p [s]", p["tau_p_s"], None,
+                                    _EQUIVALENT_DELAY_MAX_S), note=note))
+        elif fit.name == ModeName.DUTCH_ROLL:
+            minimums = _dutch_roll_minimums(category, aircraft_class)
+            zeta, omega = p["zeta_d"], p["omega_d_rad_s"]
+            results.append(_minimum("LOES Dutch roll damping", zeta, None, tuple(m[0] for m in minimums), note))
+            results.append(_minimum("LOES Dutch roll omega_n [rad/s]", omega, None, tuple(m[2] for m in minimums), note))
     return FlyingQualities(aircraft_class, category, tuple(results))
 
 

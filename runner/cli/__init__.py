@@ -23,6 +23,7 @@ from sortie.runner.cli import (
     build_aircraft,
     check,
     examples,
+    freq,
     linear,
     linearize,
     modes,
@@ -38,8 +39,8 @@ from sortie.runner.cli.json_output import ArgumentParser as JsonArgumentParser
 from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
-COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, static_margin, sweep, check, roll,
-                   view, examples)
+COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
+                   roll, view, examples)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
