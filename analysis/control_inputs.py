@@ -89,7 +89,11 @@ def select_inputs(trace: pd.DataFrame, channels: dict[str, str], outputs: dict[s
         elif surface is not None and np.ptp(surface) > MOVED:
             notes.append(f"{channel}: no pilot command logged ({COMMAND_STEMS[channel]}-norm): the surface position "
                          f"is the input and cannot be checked for feedback")
-        use_command = command is not None and (surface is None or (loop is not None and inputs == PILOT))
+        still_surface = surface is not None and np.ptp(surface) <= MOVED
+        if still_surface and command is not None and np.ptp(command) > MOVED:
+            notes.append(f"{channel}: the surface ({surface_found.column}) did not move while the pilot command "
+                         f"({command_found.column}) did: this model moves another surface; the command is the input")
+        use_command = command is not None and (surface is None or still_surface or (loop is not None and inputs == PILOT))
         chosen, column = (command, command_found) if use_command else (surface, surface_found)
         if chosen is not None and not np.ptp(chosen) <= MOVED:  # non-finite values are kept, to be reported
             values[channel] = chosen - chosen[0]
@@ -107,13 +111,16 @@ def select_inputs(trace: pd.DataFrame, channels: dict[str, str], outputs: dict[s
     return InputSelection(values, columns, tuple(feedback), tuple(notes))
 
 
-def axis_moved(trace: pd.DataFrame, channels: dict[str, str]) -> bool:
-    """Whether any surface or pilot command of the channels moved."""
+def axis_moved(trace: pd.DataFrame, channels: dict[str, str], inputs: str = PILOT) -> bool:
+    """Whether the inputs of the channels moved: for ``"pilot"`` a logged pilot command (else the
+    surface), for ``"bare-airframe"`` a surface. A surface that only feedback moves (its pilot
+    command still) does not make an axis the pilot flew."""
     for channel, unit in channels.items():
-        for values in (signal_values(trace, channel, unit, required=False),
-                       signal_values(trace, COMMAND_STEMS[channel], "norm", required=False)):
-            if values is not None and np.ptp(values) > MOVED:
-                return True
+        surface = signal_values(trace, channel, unit, required=False)
+        command = signal_values(trace, COMMAND_STEMS[channel], "norm", required=False)
+        values = surface if inputs == BARE_AIRFRAME or command is None else command
+        if values is not None and np.ptp(values) > MOVED:
+            return True
     return False
 
 

@@ -152,7 +152,7 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
         raise AnalysisError(f"trace has {len(trace)} samples; expected a sampled response (many samples)")
     if baseline is not None:
         trace = _remove_drift(trace, baseline)
-    axes = _moved_axes(trace) if axis == "auto" else [axis]
+    axes = _moved_axes(trace, inputs) if axis == "auto" else [axis]
     if not axes:
         raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
     # one BLAS thread: the matrices are tall and thin, and threads fighting over shared cores
@@ -213,7 +213,10 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
     common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
     modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
              for i, (m, era_pole) in enumerate(zip(modes, era))]
-    diagnostics += _check_durations(modes, time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0])
+    free_s = time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0]
+    diagnostics += _check_durations(modes, free_s)
+    modes = [_flag_short_record(m, free_s) for m in modes]
+    modes = _flag_structure(modes)
     diagnostics += [f"{m.name}: not excited (contribution {m.amplitude:.1f} residual standard deviations, "
                     f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)"
                     for m in modes if not m.excited]
@@ -585,6 +588,41 @@ def _flagged(mode, era_pole, common, left_out):
     return replace(mode, flags=tuple(flags), **cleared)
 
 
+def _flag_structure(modes):
+    """Flags for a fit whose modes are not the assumed set: an oscillatory slot fitted by a double
+    real pole (an overdamped Dutch roll or short period) leaves the real slots' names unreliable;
+    a mode not excited is not in the data."""
+    collapsed = [m.name for m in modes if m.kind == "complex" and m.eigenvalue_imag < 1e-3 * abs(m.eigenvalue_real)]
+    flagged = []
+    for mode in modes:
+        reasons = []
+        if collapsed:
+            reasons.append(f"model structure: the {', '.join(collapsed)} came out as a double real pole (overdamped), "
+                           f"so this axis does not have the oscillatory and real modes assumed and the names may be swapped")
+        if not mode.excited:
+            reasons.append(f"not excited (contribution {mode.amplitude:.1f} residual standard deviations, "
+                           f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)")
+        if reasons:
+            cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+            mode = replace(mode, flags=mode.flags + tuple(reasons), **cleared)
+        flagged.append(mode)
+    return flagged
+
+
+def _flag_short_record(mode, free_s):
+    """A mode the response after the input does not hold a period or a time constant of is not determined."""
+    if mode.period_s and free_s < 2 * mode.period_s:
+        reason = (f"not determined: {free_s:.0f} s of response after the input, less than two periods "
+                  f"({mode.period_s:.0f} s each)")
+    elif mode.time_constant_s and free_s < mode.time_constant_s:
+        reason = (f"not determined: {free_s:.0f} s of response after the input, shorter than the time constant "
+                  f"({mode.time_constant_s:.0f} s)")
+    else:
+        return mode
+    cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+    return replace(mode, flags=mode.flags + (reason,), **cleared)
+
+
 def _moved_by(mode, pole):
     """How a refit pole differs from the mode beyond the output-set tolerances ("" if it does not)."""
     if (pole.real < 0) != (mode.eigenvalue_real < 0):
@@ -627,9 +665,9 @@ def _mode_amplitude(poles, kinds, index, time_s, u, y, dt, weights):
 # ----------------------------------------------------------------------------- checks
 
 
-def _moved_axes(trace):
+def _moved_axes(trace, inputs):
     return [axis for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL))
-            if axis_moved(trace, spec["inputs"])]
+            if axis_moved(trace, spec["inputs"], inputs)]
 
 
 def _remove_drift(trace, baseline):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from sortie.analysis.frequency_response import COHERENCE_USABLE, FrequencyResponse, frequency_responses
+from sortie.analysis.frequency_response import FrequencyResponse, frequency_responses
 from sortie.analysis.loes import fit_roll, fit_short_period
 
 OMEGA, ZETA, INV_T, GAIN = 3.0, 0.4, 1.2, -2.0  # q/dE = GAIN (s + INV_T) / (s^2 + 2 ZETA OMEGA s + OMEGA^2)

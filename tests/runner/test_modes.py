@@ -159,10 +159,13 @@ def test_the_737_aileron_pulse_fitted_from_the_surfaces_is_flagged(flown_scenari
     assert "flagged" in capsys.readouterr().out
 
 
-def test_no_unflagged_mode_of_the_default_fits_is_unstable_or_flagged(analysed):
-    for name, _ in CASES:
+def test_the_compared_modes_are_unflagged_and_no_unflagged_mode_is_unstable(analysed):
+    for name, compared in CASES:
         for estimate in analysed[name]["estimates"]:
             for mode in estimate["modes"]:
-                if mode["excited"]:
+                if mode["name"] in compared:
                     assert not mode["flags"], (name, mode["name"], mode["flags"])
+                if not mode["flags"]:
                     assert mode["eigenvalue_real"] < 0, (name, mode["name"])
+                else:  # a flagged mode keeps no error bars
+                    assert mode["omega_n_std_rad_s"] is None and mode["time_constant_std_s"] is None
