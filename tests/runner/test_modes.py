@@ -29,6 +29,12 @@ CASES = [
     # the stock 737 with its yaw damper in the loop: identified as the pilot flies it (pedal command)
     ("737-rudder-pulse.toml", ("dutch roll", "roll", "spiral")),
     ("737-aileron-pulse.toml", ("dutch roll", "roll", "spiral")),
+    # more stock aircraft: two with a yaw damper, one open loop (whose logged rudder position
+    # stays still: it moves another surface, so the pedal command is the input), one in pitch
+    ("b747-rudder-pulse.toml", ("dutch roll", "roll", "spiral")),
+    ("787-8-rudder-pulse.toml", ("dutch roll", "roll", "spiral")),
+    ("t38-rudder-pulse.toml", ("dutch roll", "roll", "spiral")),
+    ("787-8-elevator-pulse.toml", ("short period",)),
 ]
 
 
@@ -56,7 +62,8 @@ def test_fitted_modes_agree_with_the_linearization(analysed, name, modes):
     # measured (jsbsim 1.3.3): F-18 short period +1.3 % in omega_n and +2.0 % in zeta, Dutch roll
     # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %;
     # c172p short period +0.4 % / +0.9 %; 737 rudder pulse Dutch roll +0.36 % / -0.84 %, roll
-    # +0.43 %, spiral -0.05 %; 737 aileron pulse Dutch roll +0.15 % / -0.50 %, roll +0.12 %.
+    # +0.43 %, spiral -0.05 %; 737 aileron pulse Dutch roll +0.15 % / -0.50 %, roll +0.12 %;
+    # B747 Dutch roll +0.09 % / -0.48 %; 787-8 +0.08 % / -0.58 %; T38 +0.09 % / -2.76 %.
 
 
 def test_the_737_yaw_damper_is_found_and_the_pedal_command_is_the_input(analysed):
@@ -70,6 +77,20 @@ def test_the_737_yaw_damper_is_found_and_the_pedal_command_is_the_input(analysed
     assert [f["channel"] for f in estimate["feedback"]] == ["rudder"]
     (estimate,) = analysed["f18-aileron-pulse.toml"]["estimates"]  # open loop: no feedback, surfaces in
     assert estimate["feedback"] == [] and estimate["input_columns"] == {"aileron": "fcs/aileron-pos-deg"}
+
+
+@pytest.mark.parametrize(("name", "fed_back", "follows", "column"), [
+    ("b747-rudder-pulse.toml", ["rudder"], ["p"], "fcs/rudder-cmd-norm"),
+    ("787-8-rudder-pulse.toml", ["rudder"], ["r"], "fcs/rudder-cmd-norm"),
+    ("t38-rudder-pulse.toml", [], [], "fcs/rudder-cmd-norm"),
+])
+def test_stock_aircraft_control_systems_are_found(analysed, name, fed_back, follows, column):
+    (estimate,) = analysed[name]["estimates"]
+    assert [f["channel"] for f in estimate["feedback"]] == fed_back
+    assert [f["follows"] for f in estimate["feedback"]] == follows
+    assert estimate["input_columns"]["rudder"] == column
+    if not fed_back:  # the T38's logged rudder position never moves
+        assert any("did not move while the pilot command" in d for d in estimate["diagnostics"])
 
 
 def test_bare_airframe_of_the_737_from_the_rudder_position(flown_scenario, tmp_path):
