@@ -307,7 +307,8 @@ COMMAND_OPTIONS = {
     "smd": ["--mass", "--stiffness", "--damping", "--x0", "--duration", "--out"],
     "servo": ["--amplifier-gain", "--k1", "--tm", "--duration", "--out"],
     "tf-response": ["--num", "--den", "--duration", "--out"],
-    "modes": ["--class", "--category", "--no-linearize"],
+    "modes": ["--class", "--category", "--no-linearize", "--bare-airframe"],
+    "freq": ["--class", "--category", "--no-linearize", "--no-plots"],
     "validate": [],
 }
 
