@@ -59,6 +59,10 @@ COARSE_STEP = 0.2  # the first pass of the fit samples the fastest starting pole
 # the chosen outputs: the shipped cases move by at most 1.5 % in omega_n or lambda and 0.01 in zeta.
 OUTPUT_SET_RELATIVE = 0.05
 OUTPUT_SET_ZETA = 0.05
+# a residual that follows the input but holds under 1 % of the output's variance (a sweep's fast
+# end through an actuator the modal model has no state for: correlation 0.56 on the F-18 chirps,
+# whose modes still match the linearization within 1 %) does not flag the fit
+SMALL_RESIDUAL_FIT = 0.99
 FEEDBACK_DOMINATES = 0.5  # a bare-airframe input moved mostly by feedback (share of its travel) has no independent excitation
 
 
@@ -213,7 +217,8 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
     common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
     modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
              for i, (m, era_pole) in enumerate(zip(modes, era))]
-    free_s = time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0]
+    # the response the modes show in: from the input's start (a sweep's forced response counts)
+    free_s = time_s[-1] - time_s[first_move - start]
     diagnostics += _check_durations(modes, free_s)
     modes = [_flag_short_record(m, free_s) for m in modes]
     modes = _flag_structure(modes)
@@ -562,8 +567,9 @@ def _common_flags(explained, tests, feedback, inputs_used):
     flags = [f"poor fit: the model explains {100 * f:.1f} % of {n}'s variance (at least {100 * UNFIT_FRACTION:g} % wanted)"
              for n, f in explained.items() if f < UNFIT_FRACTION]
     flags += [f"the residual of {n} follows the input {tests.input_correlation_with[n]} (correlation "
-              f"{tests.input_correlation_max[n]:.2f}): the model misses a path from that input"
-              for n in tests.input_paths_missing()]
+              f"{tests.input_correlation_max[n]:.2f}) and holds {100 * (1 - explained[n]):.1f} % of its variance: "
+              f"the model misses a path from that input"
+              for n in tests.input_paths_missing() if explained.get(n, 1.0) < SMALL_RESIDUAL_FIT]
     flags += [f"{f.channel} is moved by feedback ({100 * f.share:.0f} % of its travel with its command still): "
               f"as a bare-airframe input it carries no independent excitation" for f in feedback
               if f.channel in inputs_used and f.share > FEEDBACK_DOMINATES]
@@ -610,13 +616,13 @@ def _flag_structure(modes):
 
 
 def _flag_short_record(mode, free_s):
-    """A mode the response after the input does not hold a period or a time constant of is not determined."""
+    """A mode the response from the input's start does not hold two periods or a time constant of is not determined."""
     if mode.period_s and free_s < 2 * mode.period_s:
-        reason = (f"not determined: {free_s:.0f} s of response after the input, less than two periods "
+        reason = (f"not determined: {free_s:.0f} s of response from the input's start, less than two periods "
                   f"({mode.period_s:.0f} s each)")
     elif mode.time_constant_s and free_s < mode.time_constant_s:
-        reason = (f"not determined: {free_s:.0f} s of response after the input, shorter than the time constant "
-                  f"({mode.time_constant_s:.0f} s)")
+        reason = (f"not determined: {free_s:.0f} s of response from the input's start, shorter than the time "
+                  f"constant ({mode.time_constant_s:.0f} s)")
     else:
         return mode
     cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
@@ -714,7 +720,7 @@ def _check_durations(modes, free_s):
     notes = []
     for mode in modes:
         if mode.period_s and free_s < mode.period_s:
-            notes.append(f"{mode.name}: trace too short: {free_s:.0f} s of response after the input "
+            notes.append(f"{mode.name}: trace too short: {free_s:.0f} s of response from the input's start "
                          f"against a {mode.period_s:.0f}-s period (two periods are wanted)")
         elif mode.period_s and free_s < 2 * mode.period_s:
             notes.append(f"{mode.name}: {free_s / mode.period_s:.1f} periods of response; two are wanted")
