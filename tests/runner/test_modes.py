@@ -59,7 +59,7 @@ def test_fitted_modes_agree_with_the_linearization(analysed, name, modes):
         assert abs(frequency["difference_percent"]) < 2.0, frequency  # the 2 %
         if (mode, "zeta") in rows:
             assert abs(rows[(mode, "zeta")]["difference_percent"]) < 10.0, rows[(mode, "zeta")]
-    # measured (jsbsim 1.3.3): F-18 short period +1.3 % in omega_n and +2.0 % in zeta, Dutch roll
+    # measured (jsbsim 1.3.3): F-18 short period +1.5 % in omega_n and +2.2 % in zeta, Dutch roll
     # -1.2 % in zeta; PSS short-period zeta -1.3 %, Dutch roll zeta -3.6 %, phugoid zeta +3 %;
     # c172p short period +0.4 % / +0.9 %; 737 rudder pulse Dutch roll +0.36 % / -0.84 %, roll
     # +0.43 %, spiral -0.05 %; 737 aileron pulse Dutch roll +0.15 % / -0.50 %, roll +0.12 %;
