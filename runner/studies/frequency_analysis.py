@@ -44,6 +44,7 @@ OUTPUTS = {
 }
 UNITS = {"q": "rad/s", "alpha": "rad", "theta": "rad", "n_z": "g", "p": "rad/s", "phi": "rad", "beta": "rad", "r": "rad/s"}
 MOVED = 1e-5
+TRANSIENT_SHARE = 0.25  # an input acting for less of the record than this is a transient, not a sweep
 
 
 @dataclass(frozen=True)
@@ -106,6 +107,13 @@ def analyse_frequency(trace: pd.DataFrame, linear: LinearModel | None, aircraft_
         if command not in trace.columns or np.ptp(trace[command].to_numpy(dtype=float)) <= MOVED:
             continue
         u = trace[command].to_numpy(dtype=float)
+        active = np.flatnonzero(np.abs(u - u[0]) > 0.01 * np.ptp(u))
+        active_s = (active[-1] - active[0]) * dt if len(active) else 0.0
+        if active_s < TRANSIENT_SHARE * (time_s[-1] - time_s[0]):
+            notes.append(f"{channel}: the input acts for {active_s:.1f} s of {time_s[-1] - time_s[0]:.0f} s: windowed "
+                         f"spectra of a short transient are biased (a window cuts the response from the input that "
+                         f"caused it) and noise-free coherence does not show it; a sweep (a chirp input) is what "
+                         f"this analysis is for")
         outputs = {name: _output(trace, name, spec, time_s, speed_fps) for name, spec in OUTPUTS[channel].items()}
         found = frequency_responses(u - u[0], outputs, dt, channel)
         responses += found

@@ -83,3 +83,10 @@ def test_cli_freq_writes_json_and_bode_plots(flown_scenario, tmp_path, capsys):
     assert main(["freq", str(run.run_dir), "--no-plots", "--no-linearize"]) == EXIT_OK
     out = capsys.readouterr().out
     assert "LOES short period" in out and "mismatch cost" in out and "Level" in out
+
+
+def test_a_pulse_is_said_to_be_no_sweep(flown_scenario):
+    pulse = analyse_frequency(flown_scenario("737-rudder-pulse").trace, None)
+    sweep = analyse_frequency(flown_scenario("f18-yaw-chirp").trace, None)
+    assert any("a sweep (a chirp input) is what this analysis is for" in n for n in pulse.notes)
+    assert not any("chirp input" in n for n in sweep.notes)
