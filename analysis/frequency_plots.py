@@ -24,7 +24,10 @@ def plot_frequency_analysis(analysis, out_dir: Path | str) -> list[Path]:
     for input_name in dict.fromkeys(r.input for r in analysis.responses):
         responses = [r for r in analysis.responses if r.input == input_name]
         figure = new_figure((3.2 * len(responses), 7.0))
-        axes = figure.subplots(3, len(responses), sharex=True, squeeze=False, height_ratios=(2, 2, 1))
+        figure.set_layout_engine("none")  # fixed margins: a constrained layout of 12 axes cost 2 s a figure
+        axes = figure.subplots(3, len(responses), sharex=True, squeeze=False,
+                               gridspec_kw={"height_ratios": (2, 2, 1), "left": 0.07, "right": 0.99, "top": 0.95,
+                                            "bottom": 0.07, "wspace": 0.3, "hspace": 0.12})
         for column, response in enumerate(responses):
             gain_ax, phase_ax, coherence_ax = axes[:, column]
             usable = response.usable
