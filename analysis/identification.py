@@ -2,7 +2,9 @@
 
 The method is the flight-test engineers' one (Klein & Morelli, *Aircraft System
 Identification*): an output-error fit of a low-order linear model to the manoeuvre, with the
-measured surface positions as inputs, started from an eigensystem-realization (ERA) estimate,
+pilot's inputs as inputs (:mod:`sortie.analysis.control_inputs`: a surface position where no
+control system moves it, the pilot command where one does; or, asked for, the surface
+positions of the bare airframe), started from an eigensystem-realization (ERA) estimate,
 with Cramér–Rao bounds (corrected for coloured residuals) as standard errors.
 
 - ERA gives the starting poles from free-response data on two windows: the fast modes from a
@@ -26,8 +28,11 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, signal
+from threadpoolctl import threadpool_limits
 
+from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_inputs
 from sortie.analysis.mode_names import ModeName
+from sortie.analysis.model_adequacy import POOR_FIT_FRACTION, UNFIT_FRACTION, ResidualTests, residual_tests
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, signal_values
 
@@ -39,7 +44,7 @@ LONGITUDINAL = {"inputs": {"elevator": "rad"},
 LATERAL = {"inputs": {"aileron": "rad", "rudder": "rad"},
            "outputs": {"beta": "rad", "p": "rad_sec", "r": "rad_sec", "phi": "rad"},
            "modes": ((ModeName.DUTCH_ROLL, "complex"), (ModeName.ROLL, "real"), (ModeName.SPIRAL, "real"))}
-INPUT_MOVED_RAD = 1e-5  # a surface that moves less than this is not an input
+INPUT_MOVED_RAD = 1e-5  # a surface (or a normalised command) that moves less than this is not an input
 FAST_WINDOW_S = 20.0
 MIN_FREE_SAMPLES = 50
 SLOW_SAMPLE_HZ = 2.0
@@ -49,6 +54,16 @@ SLOW_SAMPLE_HZ = 2.0
 EXCITED_ABOVE = 15.0  # mode contribution [residual standard deviations, root-sum-square]
 MAX_RELATIVE_STD = 0.05
 RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bounds
+COARSE_STEP = 0.2  # the first pass of the fit samples the fastest starting pole at |lambda| dt <= this
+# A mode whose numbers move more than this when one output is left out of the fit depends on
+# the chosen outputs: the shipped cases move by at most 1.5 % in omega_n or lambda and 0.01 in zeta.
+OUTPUT_SET_RELATIVE = 0.05
+OUTPUT_SET_ZETA = 0.05
+# a residual that follows the input but holds under 1 % of the output's variance (a sweep's fast
+# end through an actuator the modal model has no state for: correlation 0.56 on the F-18 chirps,
+# whose modes still match the linearization within 1 %) does not flag the fit
+SMALL_RESIDUAL_FIT = 0.99
+FEEDBACK_DOMINATES = 0.5  # a bare-airframe input moved mostly by feedback (share of its travel) has no independent excitation
 
 
 @dataclass(frozen=True)
@@ -70,6 +85,8 @@ class ModeFit:
     time_to_double_std_s: float | None = None
     excited: bool = True
     amplitude: float = 0.0  # root-sum-square contribution to the weighted outputs [residual std]
+    flags: tuple[str, ...] = ()  # why the model does not support this mode; a flagged mode has no error bars
+    output_set_spread: dict[str, float] = field(default_factory=dict)  # largest change, one output left out
 
 
 @dataclass(frozen=True)
@@ -87,6 +104,13 @@ class ModeEstimate:
     diagnostics: tuple[str, ...]
     method: str = "output error (variable projection, first-order hold), started from ERA"
     era_start: tuple[complex, ...] = field(default_factory=tuple)
+    input_columns: dict[str, str] = field(default_factory=dict)  # input -> the logged column used
+    identifies: str = PILOT  # "pilot": the aircraft as the pilot flies it; "bare-airframe": from the surfaces
+    feedback: tuple[Feedback, ...] = ()  # surfaces a control system moves
+    residual_tests: ResidualTests | None = None
+    cramer_rao: str = ("Cramér–Rao bounds corrected for coloured residuals (Morelli & Klein, residual "
+                       f"autocorrelation to {RESIDUAL_LAGS} lags); statistical only: they do not cover a model "
+                       "structure or amplitude error, which output_set_spread indicates")
 
     def mode(self, name: str) -> ModeFit:
         for mode in self.modes:
@@ -103,7 +127,8 @@ class ModeEstimate:
         return pd.DataFrame([asdict(m) for m in self.modes]).set_index("name")
 
 
-def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None) -> list[ModeEstimate]:
+def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None,
+                   inputs: str = PILOT) -> list[ModeEstimate]:
     """Identify the modes a manoeuvre excites.
 
     Parameters
@@ -115,6 +140,10 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     baseline
         A companion trace flown without the input (same time base); its drift from trim is
         subtracted from every signal before fitting.
+    inputs
+        "pilot" (default): the aircraft as the pilot flies it, control system included;
+        "bare-airframe": the airframe alone, from the surface positions (see
+        :func:`sortie.analysis.control_inputs.select_inputs`).
 
     Raises
     ------
@@ -127,14 +156,17 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
         raise AnalysisError(f"trace has {len(trace)} samples; expected a sampled response (many samples)")
     if baseline is not None:
         trace = _remove_drift(trace, baseline)
-    axes = _moved_axes(trace) if axis == "auto" else [axis]
+    axes = _moved_axes(trace, inputs) if axis == "auto" else [axis]
     if not axes:
         raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
-    return [identify_axis(trace, a) for a in axes]
+    # one BLAS thread: the matrices are tall and thin, and threads fighting over shared cores
+    # made the fit up to ten times slower
+    with threadpool_limits(limits=1, user_api="blas"):
+        return [identify_axis(trace, a, inputs) for a in axes]
 
 
-def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
-    """Identify the modes of one axis ("longitudinal" or "lateral")."""
+def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEstimate:
+    """Identify the modes of one axis ("longitudinal" or "lateral"); ``inputs`` as for :func:`identify_modes`."""
     spec = {"longitudinal": LONGITUDINAL, "lateral": LATERAL}.get(axis)
     if spec is None:
         raise AnalysisError(f"axis {axis!r}; expected 'longitudinal', 'lateral' or 'auto'")
@@ -142,23 +174,26 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
     dt = float(np.median(np.diff(time_s)))
     if not np.allclose(np.diff(time_s), dt, rtol=1e-6, atol=1e-9):
         raise AnalysisError("trace is not uniformly sampled; resample it onto a fixed time step first")
-    inputs = {name: values for name, unit in spec["inputs"].items()
-              if (values := signal_values(trace, name, unit, required=False)) is not None}
-    inputs = {name: u - u[0] for name, u in inputs.items() if np.ptp(u) > INPUT_MOVED_RAD}
-    if not inputs:
-        raise AnalysisError(f"{axis}: none of the surfaces {', '.join(spec['inputs'])} moved")
+    if inputs not in ("pilot", "bare-airframe"):
+        raise AnalysisError(f"inputs {inputs!r}; expected 'pilot' or 'bare-airframe'")
     outputs = {name: signal_values(trace, name, unit) for name, unit in spec["outputs"].items()}
-    for name, values in {TIME_COLUMN: time_s, **inputs, **outputs}.items():
-        bad = ~np.isfinite(values)
-        if bad.any():
-            raise AnalysisError(f"{axis}: signal {name!r}: value {float(values[bad][0])!r} at sample {int(np.argmax(bad))} "
-                                f"is not finite; expected finite samples (did the run diverge?)")
-    u = np.column_stack(list(inputs.values()))
+    _check_finite(axis, {TIME_COLUMN: time_s, **outputs})
+    selection = select_inputs(trace, spec["inputs"], {n: v - v[0] for n, v in outputs.items()}, dt, inputs)
+    inputs_used = selection.values
+    if not inputs_used:
+        what = "surfaces" if inputs != PILOT else "surfaces or pilot commands"
+        raise AnalysisError(f"{axis}: none of the {what} of {', '.join(spec['inputs'])} moved")
+    _check_finite(axis, inputs_used)
+    u = np.column_stack(list(inputs_used.values()))
     y = np.column_stack([v - v[0] for v in outputs.values()])
 
-    diagnostics = []
+    diagnostics = [f.describe() for f in selection.feedback] + list(selection.notes)
     first_move = int(np.argmax(np.any(np.abs(u) > INPUT_MOVED_RAD, axis=1)))
-    last_move = len(u) - 1 - int(np.argmax(np.any(np.abs(np.diff(u, axis=0)) > INPUT_MOVED_RAD * dt, axis=1)[::-1]))
+    # the input's last move: a fed-back surface (bare airframe) creeps on with the states, so
+    # motion below a thousandth of its fastest counts as still
+    steps = np.abs(np.diff(u, axis=0))
+    moving = steps > np.maximum(INPUT_MOVED_RAD * dt, 1e-3 * steps.max(axis=0))
+    last_move = len(u) - 1 - int(np.argmax(np.any(moving, axis=1)[::-1]))
     start = max(0, first_move - int(round(1.0 / dt)))  # a second of trim before the input
     diagnostics += _check_trim_before(y[:first_move], y[first_move:], dt, list(outputs))
     diagnostics += _check_input_back(u, first_move, last_move, dt)
@@ -170,24 +205,34 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
 
     kinds = [kind for _, kind in spec["modes"]]
     era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))
-    poles, cov, weights, residual = _fit_output_error(time_s, u, y, dt, kinds, era)
+    poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era)
     modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, weights)
     modes = _flag_duplicates(modes)
-    diagnostics += _check_durations(modes, time_s[-1] - time_s[free_from - 1 if free_from > 0 else 0])
+    left_out = _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual)
+    modes = [replace(m, output_set_spread=_spread(m, [p[i] for p in left_out.values()])) for i, m in enumerate(modes)]
+    names = tuple(outputs)
+    tests = residual_tests(residual, u, names, tuple(inputs_used))
+    variance = np.var(y, axis=0)
+    explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
+    common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
+    modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
+             for i, (m, era_pole) in enumerate(zip(modes, era))]
+    # the response the modes show in: from the input's start (a sweep's forced response counts)
+    free_s = time_s[-1] - time_s[first_move - start]
+    diagnostics += _check_durations(modes, free_s)
+    modes = [_flag_short_record(m, free_s) for m in modes]
+    modes = _flag_structure(modes)
     diagnostics += [f"{m.name}: not excited (contribution {m.amplitude:.1f} residual standard deviations, "
                     f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)"
                     for m in modes if not m.excited]
-    variance = np.var(y, axis=0)
-    names = tuple(outputs)
-    explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
-    poor = [f"{n} {100 * f:.0f} %" for n, f in explained.items() if f < 0.95]
+    poor = [f"{n} {100 * f:.0f} %" for n, f in explained.items() if f < POOR_FIT_FRACTION]
     if poor:
         diagnostics.append(f"poor fit: the linear model explains only {', '.join(poor)} of the response "
                            f"variance: the manoeuvre may be too large for a linear model")
     return ModeEstimate(
         axis=axis,
         modes=tuple(modes),
-        inputs=tuple(inputs),
+        inputs=tuple(inputs_used),
         outputs=names,
         window_s=(float(trace[TIME_COLUMN].iloc[start]), float(trace[TIME_COLUMN].iloc[-1])),
         sample_rate_hz=1.0 / dt,
@@ -195,6 +240,10 @@ def identify_axis(trace: pd.DataFrame, axis: str) -> ModeEstimate:
         fit_fraction={n: float(explained.get(n, float("nan"))) for n in names},
         diagnostics=tuple(diagnostics),
         era_start=tuple(era),
+        input_columns=dict(selection.columns),
+        identifies=inputs,
+        feedback=selection.feedback,
+        residual_tests=tests,
     )
 
 
@@ -262,35 +311,48 @@ def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
 
     An orthonormal basis by Cholesky QR applied twice (CholeskyQR2): as accurate as
     Householder QR for the condition numbers met here, and several times faster on tall data.
+    Each pass multiplies by the inverse of the small triangular factor (one matrix product)
+    rather than solving with the tall matrix as right-hand side.
     """
     q = basis / np.where((norm := np.linalg.norm(basis, axis=0)) > 0, norm, 1.0)
+    identity = np.eye(q.shape[1])
     for _ in range(2):
         try:
             r = linalg.cholesky(q.T @ q, lower=False, check_finite=False)
         except linalg.LinAlgError:  # numerically dependent columns: fall back to pivoted QR
             coefficients, *_ = linalg.lstsq(q, y, lapack_driver="gelsy", check_finite=False)
             return y - q @ coefficients
-        q = linalg.solve_triangular(r, q.T, trans="T", lower=False, check_finite=False).T
+        q = q @ linalg.solve_triangular(r, identity, lower=False, check_finite=False)
     return y - q @ (q.T @ y)
 
 
 def _fit_output_error(time_s, u, y, dt, kinds, start_poles):
-    """Poles minimising the weighted output error, their covariance, weights and residuals."""
+    """Poles minimising the weighted output error, their covariance, weights, residuals and Jacobian.
+
+    Two passes, each output weighted by its residual standard deviation from the pass before:
+    the first on the record decimated as far as the fastest starting pole allows
+    (|lambda| dt <= :data:`COARSE_STEP`), the second on every sample from there.
+    """
     weights = 1.0 / np.where(np.std(y, axis=0) > 0, np.std(y, axis=0), 1.0)
     params = _params(start_poles, kinds)
+    fastest = max(abs(p) for p in start_poles)
+    every = max(1, int(COARSE_STEP / (fastest * dt)))
 
-    def weighted_residual(p):
+    def weighted_residual(p, time_s=time_s, u=u, y=y, dt=dt):
         return (_project(_basis(p, kinds, time_s, u, dt), y) * weights).ravel()
 
-    for _ in range(2):  # refit with each output weighted by its residual standard deviation
+    passes = ((time_s[::every], u[::every], y[::every], dt * every, 1e-8), (time_s, u, y, dt, 1e-10))
+    for t_pass, u_pass, y_pass, dt_pass, tolerance in passes:
         result = optimize.least_squares(weighted_residual, params, method="lm", x_scale="jac",
-                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=100 * len(params))
+                                        xtol=tolerance, ftol=tolerance, gtol=tolerance, max_nfev=100 * len(params),
+                                        args=(t_pass, u_pass, y_pass, dt_pass))
         params = result.x
         residual = _project(_basis(params, kinds, time_s, u, dt), y)
         rms = np.sqrt(np.mean(residual**2, axis=0))
         weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
-    cov = _cramer_rao(_jacobian(weighted_residual, params), residual * weights)
-    return _pole_vector(params, kinds), cov, weights, residual
+    jacobian = _jacobian(weighted_residual, params)
+    cov = _cramer_rao(jacobian, residual * weights)
+    return _pole_vector(params, kinds), cov, weights, residual, jacobian
 
 
 def _jacobian(function, params):
@@ -309,20 +371,29 @@ def _cramer_rao(jacobian, weighted_residual):
 
     ``jacobian`` is that of the variable-projection residual, whose covariance for the
     nonlinear parameters equals that of the full problem (Golub & Pereyra). With white
-    residuals the correction reduces to the usual (J'J)^-1 sigma^2.
+    residuals the correction reduces to the usual (J'J)^-1 sigma^2. The middle term
+    sum_(t,s) R(t-s) j_t j_s' (R the residual's autocorrelation up to :data:`RESIDUAL_LAGS`)
+    is J' (R * J): each Jacobian column convolved with R.
     """
     n, n_outputs = weighted_residual.shape
     inverse = np.linalg.pinv(jacobian.T @ jacobian)
     j = jacobian.reshape(n, n_outputs, -1)
+    lags = min(RESIDUAL_LAGS, n - 1)
     middle = np.zeros_like(inverse)
     for k in range(n_outputs):
-        r, jk = weighted_residual[:, k], j[:, k, :]
-        middle += np.dot(r, r) / n * (jk.T @ jk)
-        for lag in range(1, min(RESIDUAL_LAGS, n - 1) + 1):
-            cross = jk[: n - lag].T @ jk[lag:]
-            middle += np.dot(r[: n - lag], r[lag:]) / n * (cross + cross.T)
+        kernel = _autocorrelation(weighted_residual[:, k], lags) * n  # sum_t r_t r_(t+lag), lags 0..L
+        kernel = np.r_[kernel[:0:-1], kernel] / n
+        smoothed = signal.oaconvolve(j[:, k, :], kernel[:, None], mode="same", axes=0)
+        middle += j[:, k, :].T @ smoothed
     covariance = inverse @ middle @ inverse
     return 0.5 * (covariance + covariance.T)
+
+
+def _autocorrelation(x, lags):
+    """sum_t x_t x_(t+lag) / n for lag 0..lags, by FFT."""
+    n = len(x)
+    spectrum = np.fft.rfft(x, 2 * n)
+    return np.fft.irfft(spectrum * np.conj(spectrum), 2 * n)[: lags + 1] / n
 
 
 # ----------------------------------------------------------------------------- ERA start
@@ -439,6 +510,140 @@ def _flag_duplicates(modes):
     return flagged
 
 
+def _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual):
+    """The poles refitted with each output left out in turn.
+
+    Variable projection solves each output's linear terms on its own, so leaving an output out
+    only drops its terms from the sum of squares: one Gauss–Newton step from the fit, with the
+    fit's own Jacobian, estimates the new poles. Where that step moves a mode beyond the
+    output-set tolerances, a full refit started from the fit confirms it.
+    """
+    n, n_outputs = y.shape
+    params = _params(poles, kinds)
+    j = jacobian.reshape(n, n_outputs, -1)
+    r = residual * weights
+    found = {}
+    for left in range(n_outputs):
+        keep = [k for k in range(n_outputs) if k != left]
+        normal = sum(j[:, k, :].T @ j[:, k, :] for k in keep)
+        gradient = sum(j[:, k, :].T @ r[:, k] for k in keep)
+        step = -np.linalg.lstsq(normal, gradient, rcond=None)[0]
+        estimate = _pole_vector(params + step, kinds)
+        if not any(_moved_by(m, p) for m, p in zip(_pole_modes(poles, kinds), estimate)):
+            found[left] = estimate
+            continue
+        subset, w = y[:, keep], weights[keep]
+
+        def weighted_residual(p, subset=subset, w=w):
+            return (_project(_basis(p, kinds, time_s, u, dt), subset) * w).ravel()
+
+        result = optimize.least_squares(weighted_residual, params, method="lm", x_scale="jac",
+                                        xtol=1e-8, ftol=1e-8, max_nfev=20 * len(params))
+        found[left] = _pole_vector(result.x, kinds)
+    return found
+
+
+def _pole_modes(poles, kinds):
+    """Bare ModeFits of poles (enough for :func:`_moved_by`)."""
+    return [ModeFit(name=ModeName.SPIRAL, kind=kind, eigenvalue_real=p.real, eigenvalue_imag=p.imag,
+                    omega_n_rad_s=abs(p), zeta=-p.real / abs(p) if abs(p) else 0.0) for p, kind in zip(poles, kinds)]
+
+
+def _spread(mode, poles):
+    """The largest change of the mode's numbers over the refits without one output."""
+    if not poles:
+        return {}
+    if mode.kind == "complex":
+        wn = [abs(p) for p in poles]
+        zeta = [-p.real / abs(p) for p in poles]
+        return {"omega_n_rad_s": max(abs(w - mode.omega_n_rad_s) for w in wn),
+                "zeta": max(abs(z - mode.zeta) for z in zeta),
+                "eigenvalue_real": max(abs(p.real - mode.eigenvalue_real) for p in poles)}
+    return {"eigenvalue_real": max(abs(p.real - mode.eigenvalue_real) for p in poles)}
+
+
+def _common_flags(explained, tests, feedback, inputs_used):
+    """Reasons that hold for every mode of the fit: the model does not describe the data."""
+    flags = [f"poor fit: the model explains {100 * f:.1f} % of {n}'s variance (at least {100 * UNFIT_FRACTION:g} % wanted)"
+             for n, f in explained.items() if f < UNFIT_FRACTION]
+    flags += [f"the residual of {n} follows the input {tests.input_correlation_with[n]} (correlation "
+              f"{tests.input_correlation_max[n]:.2f}) and holds {100 * (1 - explained[n]):.1f} % of its variance: "
+              f"the model misses a path from that input"
+              for n in tests.input_paths_missing() if explained.get(n, 1.0) < SMALL_RESIDUAL_FIT]
+    flags += [f"{f.channel} is moved by feedback ({100 * f.share:.0f} % of its travel with its command still): "
+              f"as a bare-airframe input it carries no independent excitation" for f in feedback
+              if f.channel in inputs_used and f.share > FEEDBACK_DOMINATES]
+    return flags
+
+
+def _flagged(mode, era_pole, common, left_out):
+    """The mode with the reasons not to trust it; a flagged mode keeps no standard errors."""
+    flags = list(common)
+    if mode.excited and (era_pole.real < 0) != (mode.eigenvalue_real < 0):
+        flags.append(f"stability flipped: {'stable' if era_pole.real < 0 else 'unstable'} in the ERA start "
+                     f"(real part {era_pole.real:.4g}), {'stable' if mode.eigenvalue_real < 0 else 'unstable'} "
+                     f"in the fit ({mode.eigenvalue_real:.4g})")
+    for output, pole in left_out.items():
+        moved = _moved_by(mode, pole)
+        if moved:
+            flags.append(f"depends on the outputs: without {output}, {moved}")
+            break
+    if not flags:
+        return mode
+    cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+    return replace(mode, flags=tuple(flags), **cleared)
+
+
+def _flag_structure(modes):
+    """Flags for a fit whose modes are not the assumed set: an oscillatory slot fitted by a double
+    real pole (an overdamped Dutch roll or short period) leaves the real slots' names unreliable;
+    a mode not excited is not in the data."""
+    collapsed = [m.name for m in modes if m.kind == "complex" and m.eigenvalue_imag < 1e-3 * abs(m.eigenvalue_real)]
+    flagged = []
+    for mode in modes:
+        reasons = []
+        if collapsed:
+            reasons.append(f"model structure: the {', '.join(collapsed)} came out as a double real pole (overdamped), "
+                           f"so this axis does not have the oscillatory and real modes assumed and the names may be swapped")
+        if not mode.excited:
+            reasons.append(f"not excited (contribution {mode.amplitude:.1f} residual standard deviations, "
+                           f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)")
+        if reasons:
+            cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+            mode = replace(mode, flags=mode.flags + tuple(reasons), **cleared)
+        flagged.append(mode)
+    return flagged
+
+
+def _flag_short_record(mode, free_s):
+    """A mode the response from the input's start does not hold two periods or a time constant of is not determined."""
+    if mode.period_s and free_s < 2 * mode.period_s:
+        reason = (f"not determined: {free_s:.0f} s of response from the input's start, less than two periods "
+                  f"({mode.period_s:.0f} s each)")
+    elif mode.time_constant_s and free_s < mode.time_constant_s:
+        reason = (f"not determined: {free_s:.0f} s of response from the input's start, shorter than the time "
+                  f"constant ({mode.time_constant_s:.0f} s)")
+    else:
+        return mode
+    cleared = {f: None for f in ("omega_n_std_rad_s", "zeta_std", "time_constant_std_s", "time_to_double_std_s")}
+    return replace(mode, flags=mode.flags + (reason,), **cleared)
+
+
+def _moved_by(mode, pole):
+    """How a refit pole differs from the mode beyond the output-set tolerances ("" if it does not)."""
+    if (pole.real < 0) != (mode.eigenvalue_real < 0):
+        return f"the real part is {pole.real:.4g} against {mode.eigenvalue_real:.4g} (stability flips)"
+    if mode.kind == "complex":
+        wn, zeta = abs(pole), -pole.real / abs(pole)
+        if abs(wn - mode.omega_n_rad_s) > OUTPUT_SET_RELATIVE * mode.omega_n_rad_s:
+            return f"omega_n {wn:.4g} against {mode.omega_n_rad_s:.4g} rad/s"
+        if abs(zeta - mode.zeta) > OUTPUT_SET_ZETA:
+            return f"zeta {zeta:.3g} against {mode.zeta:.3g}"
+    elif abs(pole.real - mode.eigenvalue_real) > OUTPUT_SET_RELATIVE * abs(mode.eigenvalue_real):
+        return f"lambda {pole.real:.4g} against {mode.eigenvalue_real:.4g} 1/s"
+    return ""
+
+
 def _std(gradient, covariance):
     return float(math.sqrt(max(float(gradient @ covariance @ gradient), 0.0)))
 
@@ -466,15 +671,9 @@ def _mode_amplitude(poles, kinds, index, time_s, u, y, dt, weights):
 # ----------------------------------------------------------------------------- checks
 
 
-def _moved_axes(trace):
-    axes = []
-    for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL)):
-        for name, unit in spec["inputs"].items():
-            values = signal_values(trace, name, unit, required=False)
-            if values is not None and np.ptp(values) > INPUT_MOVED_RAD:
-                axes.append(axis)
-                break
-    return axes
+def _moved_axes(trace, inputs):
+    return [axis for axis, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL))
+            if axis_moved(trace, spec["inputs"], inputs)]
 
 
 def _remove_drift(trace, baseline):
@@ -485,6 +684,14 @@ def _remove_drift(trace, baseline):
         if column != TIME_COLUMN and column in baseline.columns and not column.startswith("fcs/"):
             corrected[column] = trace[column] - (baseline[column] - baseline[column].iloc[0])
     return corrected
+
+
+def _check_finite(axis, signals):
+    for name, values in signals.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise AnalysisError(f"{axis}: signal {name!r}: value {float(values[bad][0])!r} at sample {int(np.argmax(bad))} "
+                                f"is not finite; expected finite samples (did the run diverge?)")
 
 
 def _check_trim_before(y_before, y_after, dt, names):
@@ -513,7 +720,7 @@ def _check_durations(modes, free_s):
     notes = []
     for mode in modes:
         if mode.period_s and free_s < mode.period_s:
-            notes.append(f"{mode.name}: trace too short: {free_s:.0f} s of response after the input "
+            notes.append(f"{mode.name}: trace too short: {free_s:.0f} s of response from the input's start "
                          f"against a {mode.period_s:.0f}-s period (two periods are wanted)")
         elif mode.period_s and free_s < 2 * mode.period_s:
             notes.append(f"{mode.name}: {free_s / mode.period_s:.1f} periods of response; two are wanted")
