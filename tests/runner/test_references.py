@@ -78,9 +78,11 @@ def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path)
 
 
 def test_shipped_references_are_small():
-    size = sum(p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}"))
+    """Each reference stays under 2 MB (its scenario's own log rate, zstd Parquet); all of them together under 35 MB."""
+    sizes = {p.parent.name: p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}")}
     sources = sum(p.stat().st_size for p in REFERENCES_DIR.glob("*/sources/*.parquet"))
-    assert 0 < size < 20e6 and sources < 5e6
+    assert {name: size for name, size in sizes.items() if size >= 2e6} == {}
+    assert 0 < sum(sizes.values()) < 35e6 and sources < 5e6
 
 
 @pytest.mark.jsbsim
