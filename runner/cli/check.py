@@ -45,8 +45,10 @@ def add_commands(subparsers) -> None:
     check.add_argument("--verbose", action="store_true", help="print every signal's row, not only failing ones")
     check.add_argument("--json", action="store_true", help="print the reports as JSON")
     csv = check.add_argument_group("references from other tools (one FILE)")
-    csv.add_argument("--against", type=Path, metavar="CSV",
-                     help="compare with this CSV history (with --update: store it as the reference)")
+    csv.add_argument("--against", type=Path, nargs="+", metavar="CSV",
+                     help="compare with this CSV history (with --update: store it as the reference); with "
+                          "several, with each of them and the band they span (a multi-source reference, "
+                          "sources named by the files' stems)")
     csv.add_argument("--mapping", type=Path, metavar="TOML", help="column mapping file (see docs/regression.md)")
     csv.add_argument("--map", dest="maps", action="append", default=[], metavar="COL=PROP[:CONV]",
                      help="map a CSV column onto a JSBSim property, optionally converting units "
@@ -105,6 +107,9 @@ def _check_csv(args: argparse.Namespace) -> int:
         raise AnalysisError(f"--against compares one scenario; got {len(args.files)} FILE arguments")
     mapping = column_mapping(args.mapping, args.maps)
     (scenario,) = _scenarios(args)
+    if len(args.against) > 1:
+        return _check_sources(args, scenario, mapping)
+    args.against = args.against[0]
     if args.update:
         meta = import_reference(scenario.name, args.against, mapping.columns, mapping.units, mapping.time_column,
                                 args.references)
@@ -117,6 +122,32 @@ def _check_csv(args: argparse.Namespace) -> int:
         return EXIT_OK
     result = check_against_csv(scenario, args.against, mapping.columns, mapping.units, mapping.time_column,
                                args.out, load_manifest(args.references / MANIFEST_NAME), plots=not args.no_plots)
+    _progress(result, args.json)
+    return _finish(args, [result])
+
+
+def _check_sources(args: argparse.Namespace, scenario: Scenario, mapping: ColumnMapping) -> int:
+    from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
+    from sortie.runner.record.sources import import_sources
+    from sortie.runner.studies.check import check_against_sources
+
+    files = {}
+    for path in args.against:
+        if path.stem in files:
+            raise AnalysisError(f"--against: {files[path.stem]} and {path} have the same stem {path.stem!r}, "
+                                "which names the source; expected one file per stem")
+        files[path.stem] = path
+    if args.update:
+        meta = import_sources(scenario.name, files, mapping, args.references)
+        print(f"{scenario.name}: imported {len(meta.sources)} sources as its reference "
+              f"({', '.join(entry.name for entry in meta.sources)})", file=sys.stderr if args.json else sys.stdout)
+        if args.json:
+            from sortie.io import to_json
+
+            print(to_json([meta.to_dict()]), end="")
+        return EXIT_OK
+    result = check_against_sources(scenario, files, mapping, args.out, load_manifest(args.references / MANIFEST_NAME),
+                                   plots=not args.no_plots)
     _progress(result, args.json)
     return _finish(args, [result])
 
@@ -170,6 +201,9 @@ def _progress(result: CheckResult, to_stderr: bool = False) -> None:
     verdict = "ERROR" if result.error else "pass" if report.passed else "FAIL"
     failing = [s for s in report.failing_signals]
     detail = f"  {result.error}" if result.error else f"  failing: {', '.join(failing)}" if failing else ""
+    known = getattr(report, "known_outside_signals", ())  # a multi-source report
+    if known and not result.error:
+        detail += f"  known outside: {', '.join(known)}"
     flags = f"  [{'; '.join(report.provenance_flags)}]" if report.provenance_flags else ""
     print(f"{report.scenario:32s} {verdict}  {len(report.rows):3d} rows  {result.wall_time_s:6.2f} s{detail}{flags}",
           file=sys.stderr if to_stderr else sys.stdout, flush=True)
@@ -191,7 +225,9 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
     from sortie.runner.cli.tables import print_table
 
     for result in results:
-        if not isinstance(result, InvalidScenario) and not result.error and (verbose or not result.passed):
+        if isinstance(result, InvalidScenario) or result.error:
+            continue
+        if verbose or not result.passed or getattr(result.report, "has_known", False):  # multi-source: say what is known
             print(result.report.format_table(failing_only=not verbose))
             if result.obtained_path:
                 print(f"  obtained history: {result.obtained_path}")
@@ -213,6 +249,8 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
 
 def _worst(report: RegressionReport) -> str:
     """The row closest to (or furthest past) its absolute tolerance, as "ratio signal"."""
+    if hasattr(report, "worst"):  # a multi-source report: the signal furthest outside its band
+        return report.worst()
     rows = [r for r in report.rows if r.signal != TIME_COLUMN and r.time_of_max_s is not None]
     if not rows:
         return "-"
@@ -228,7 +266,8 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
 
     A scenario whose history differs from its reference is a *failure* listing the failing
     signals; one that could not be checked (an invalid scenario, a trim failure or another error
-    while flying) is an *error*.
+    while flying) is an *error*. Provenance flags and the known-outside signals of a multi-source
+    reference (with their verdict and cause) go to the case's ``system-out``.
     """
     path = Path(path)
     errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error)
@@ -250,8 +289,10 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
             failure = ET.SubElement(case, "failure", type="RegressionMismatch",
                                     message="failing signals: " + ", ".join(report.failing_signals))
             failure.text = report.format_table(failing_only=True)
-        if report.provenance_flags:
-            ET.SubElement(case, "system-out").text = "\n".join(report.provenance_flags)
+        notes = list(report.provenance_flags) + [f"{row.signal}: {row.explanation()}" for row in report.rows
+                                                 if getattr(row, "known", None) is not None]
+        if notes:
+            ET.SubElement(case, "system-out").text = "\n".join(notes)
     path.parent.mkdir(parents=True, exist_ok=True)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
     return path

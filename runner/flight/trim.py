@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 
 import jsbsim
 
 from sortie.errors import TrimError
+from sortie.runner.flight.earth_trim import refine_level_over_earth
 from sortie.runner.flight.fdm import (
     AircraftModel,
     captured_native_output,
@@ -23,6 +25,7 @@ _FGTRIM = MappingProxyType({
     TrimMode.LONGITUDINAL: (0, "longitudinal"),
     TrimMode.GROUND: (2, "ground"),
     TrimMode.PULLUP: (3, "pullup"),
+    TrimMode.LEVEL_OVER_EARTH: (0, "longitudinal"),  # then refined (earth_trim)
     TrimMode.TURN: (5, "turn"),
     TrimMode.NONE: (None, "none"),
 })
@@ -83,7 +86,8 @@ class TrimResult:
         return asdict(self)
 
 
-def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: str) -> TrimResult:
+def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: str,
+             refine_with: Mapping[str, float] = MappingProxyType({})) -> TrimResult:
     """Trim an initialised JSBSim instance in place.
 
     Parameters
@@ -94,6 +98,8 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
         Trim mode (a scenario's ``trim``).
     aircraft, condition
         Names used in the result and in error messages.
+    refine_with
+        ``level-over-earth`` only: properties set after JSBSim's trim, before the refinement.
 
     Raises
     ------
@@ -117,6 +123,10 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, mode: TrimMode, aircraft: str, condition: st
                             f"(trim = \"ground\")")
         if failed:
             raise TrimError(_explain_failure(fdm, aircraft, condition, mode, jsbsim_words[0]))
+        if mode is TrimMode.LEVEL_OVER_EARTH:
+            for name, value in refine_with.items():
+                fdm[name] = value
+            refine_level_over_earth(fdm, aircraft)
     return read_trim_result(fdm, aircraft, mode)
 
 

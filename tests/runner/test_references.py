@@ -26,6 +26,7 @@ from sortie.runner.record.references import (
     list_references,
     read_reference,
 )
+from sortie.runner.record.sources import is_sources_reference
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.check import CheckResult, check_scenario_reference
 
@@ -66,6 +67,8 @@ def perturbed(tmp_path: Path, old: str, new: str):
 @pytest.mark.jsbsim
 def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path):
     name = shipped_scenario_name
+    if is_sources_reference(REFERENCES_DIR / name):
+        pytest.skip("a multi-source reference (other tools' histories): tests/runner/test_nesc_cases.py checks it")
     assert name in list_references(REFERENCES_DIR), (
         f"{name} has no reference in {REFERENCES_DIR} (make it with: sortie check --update {SHIPPED[name]})")
     result = check_scenario_reference(load_scenario(SHIPPED[name]), REFERENCES_DIR, tmp_path)
@@ -75,8 +78,11 @@ def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path)
 
 
 def test_shipped_references_are_small():
-    size = sum(p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}"))
-    assert 0 < size < 20e6
+    """Each reference stays under 2 MB (its scenario's own log rate, zstd Parquet); all of them together under 35 MB."""
+    sizes = {p.parent.name: p.stat().st_size for p in REFERENCES_DIR.glob(f"*/{TRACE_NAME}")}
+    sources = sum(p.stat().st_size for p in REFERENCES_DIR.glob("*/sources/*.parquet"))
+    assert {name: size for name, size in sizes.items() if size >= 2e6} == {}
+    assert 0 < sum(sizes.values()) < 35e6 and sources < 5e6
 
 
 @pytest.mark.jsbsim
@@ -262,6 +268,17 @@ def test_manifest_overrides_and_unknown_keys(store, tmp_path):
         manifest.write_text(bad)
         with pytest.raises(AnalysisError, match=f"^{re.escape(str(manifest))}: {match}"):
             load_manifest(manifest)
+
+
+@pytest.mark.jsbsim
+def test_known_outside_is_ignored_for_a_single_trace_reference_and_flagged(store, tmp_path):
+    manifest = store / MANIFEST_NAME
+    manifest.write_text(manifest.read_text() + '\n[scenarios."f18-elevator-pulse".known_outside]\n'
+                        '"aero/alpha-deg" = { by = 1.0, cause = "a cause" }\n')
+    scenario = perturbed(tmp_path, "amplitude_deg = 2.0", "amplitude_deg = 1.9")
+    report = check_scenario_reference(scenario, store, tmp_path / "runs", plots=False).report
+    assert "aero/alpha-deg" in report.failing_signals  # not passed by the declaration: a regression is a regression
+    assert any("known_outside/known_early_end of 'f18-elevator-pulse' ignored" in flag for flag in report.provenance_flags)
 
 
 def test_meta_json_errors_name_the_key(store):
