@@ -29,7 +29,13 @@ from typing import Any
 from sortie.aircraft.daveml.evaluate import evaluate_variables
 from sortie.aircraft.daveml.model import DaveModel
 from sortie.aircraft.daveml.reader import read_daveml
-from sortie.aircraft.daveml.render import Binding, RenderedModel, render_model, variable_property
+from sortie.aircraft.daveml.render import (
+    Binding,
+    RenderedModel,
+    append_scaled_property,
+    render_model,
+    variable_property,
+)
 from sortie.aircraft.daveml.units import conversion_factor
 from sortie.aircraft.expressions import formula_to_xml
 from sortie.errors import DaveMLError
@@ -337,14 +343,7 @@ def _thrust(aircraft: DaveAircraft, rendered: dict[str, RenderedModel]) -> ET.El
             element = ET.SubElement(reactions, kind, name=f"thrust-{kind}-{axis.lower()}", frame="BODY", unit=unit)
             function = ET.SubElement(element, "function")
             ET.SubElement(function, "description").text = f"{variable.name} of {model.path.name}"
-            source = ET.Element("property")
-            source.text = properties[var_id]
-            if factor == 1.0:
-                function.append(source)
-            else:
-                product = ET.SubElement(function, "product")
-                product.append(source)
-                ET.SubElement(product, "value").text = repr(factor)
+            append_scaled_property(function, properties[var_id], factor)
             if kind == "force":
                 element.append(_location(None, cg))
             direction = ET.SubElement(element, "direction")

@@ -145,15 +145,20 @@ def _bound_input(variable, name: str, binding: Binding, where: str) -> ET.Elemen
     factor = binding.scale * conversion_factor(binding.units, variable.units, where=f"{where} (bound to {binding.property})")
     scale = f" x {binding.scale!r}" if binding.scale != 1.0 else ""
     function = _function(name, f"{variable.description} (from {binding.property} [{binding.units}]{scale})")
+    append_scaled_property(function, binding.property, factor)
+    return function
+
+
+def append_scaled_property(parent: ET.Element, name: str, factor: float) -> None:
+    """Append the JSBSim property ``name`` times ``factor`` (the property alone when the factor is 1)."""
     source = ET.Element("property")
-    source.text = binding.property
+    source.text = name
     if factor == 1.0:
-        function.append(source)
+        parent.append(source)
     else:
-        product = ET.SubElement(function, "product")
+        product = ET.SubElement(parent, "product")
         product.append(source)
         ET.SubElement(product, "value").text = repr(factor)
-    return function
 
 
 def _table_function(model: DaveModel, table_function: TableFunction, name: str, properties: Mapping[str, str]) -> ET.Element:
