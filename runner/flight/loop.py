@@ -401,6 +401,7 @@ def apply_wind(fdm, scenario: Scenario) -> None:
         for prop, value in zip(WIND_PROPERTIES, initial_wind_ned_fps(scenario)):
             fdm[prop] = value
 
+
 class WindByAltitude:
     """Sets JSBSim's wind from a profile at the current altitude (``position/h-sl-ft``), every step."""
 

@@ -18,7 +18,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -102,21 +102,32 @@ def write_reference(references_dir: Path | str, trace: pd.DataFrame, meta: Refer
     so stale results of a previous failed check (obtained history, plots) go with the old one and
     an interrupted update leaves the old reference as it was.
     """
-    folder = child_path(references_dir, meta.scenario, "reference name")
-    store = make_dir(references_dir, "reference store")
-    staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{meta.scenario}.", suffix=".new"))
-    try:  # the new reference is made whole beside the old one, then swapped in
+    def fill(staging: Path) -> None:
         write_parquet(trace, staging / TRACE_NAME, ARCHIVE_PARQUET_OPTIONS)
         write_json(staging / META_NAME, meta)
-        old = store / f".{meta.scenario}.old"
+
+    return replace_reference_folder(references_dir, meta.scenario, fill)
+
+
+def replace_reference_folder(references_dir: Path | str, name: str, fill: Callable[[Path], None]) -> Path:
+    """Make the reference folder ``name`` whole beside the old one (``fill`` writes into it), then swap it in.
+
+    On any failure, Ctrl-C included, the new folder is dropped and the old reference is left as it was.
+    """
+    folder = child_path(references_dir, name, "reference name")
+    store = make_dir(references_dir, "reference store")
+    staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{name}.", suffix=".new"))
+    old = store / f".{name}.old"
+    try:
+        fill(staging)
         shutil.rmtree(old, ignore_errors=True)
         if folder.exists():
             os.replace(folder, old)
         os.replace(staging, folder)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
-        if not folder.exists() and (store / f".{meta.scenario}.old").exists():
-            os.replace(store / f".{meta.scenario}.old", folder)  # put the old reference back
+        if not folder.exists() and old.exists():
+            os.replace(old, folder)  # put the old reference back
         raise
     shutil.rmtree(old, ignore_errors=True)
     fsync_dir(store)

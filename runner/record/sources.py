@@ -14,9 +14,6 @@ comparison is :func:`sortie.analysis.multi_source.compare_to_sources`. No JSBSim
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,10 +22,10 @@ from typing import Any
 import pandas as pd
 
 from sortie.errors import AnalysisError
-from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, fsync_dir, make_dir, read_parquet, write_json, write_parquet
+from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, read_parquet, write_json, write_parquet
 from sortie.provenance import Provenance, file_hash
 from sortie.runner.record.csv_import import ColumnMapping, import_csv_reference
-from sortie.runner.record.references import SOURCES_NAME
+from sortie.runner.record.references import SOURCES_NAME, replace_reference_folder
 from sortie.runner.record.trace_writer import check_trace
 from sortie.schema import FOLDER_NAME_EXPECTED, Reader, folder_name_problem, show_value
 from sortie.trace import TIME_COLUMN
@@ -142,12 +139,11 @@ def import_sources(
         problem = folder_name_problem(source)
         if problem:
             raise AnalysisError(f"{name}: source name {show_value(source)} {problem}; expected {FOLDER_NAME_EXPECTED}")
-    folder = child_path(references_dir, name, "reference name")
-    store = make_dir(references_dir, "reference store")
-    staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{name}.", suffix=".new"))
-    entries = []
-    try:
+    made: list[SourcesMeta] = []
+
+    def fill(staging: Path) -> None:
         (staging / SOURCES_DIR).mkdir()
+        entries = []
         for source, path in csv_files.items():
             trace = _read_source(path, mapping)
             relative = f"{SOURCES_DIR}/{source}.parquet"
@@ -156,21 +152,13 @@ def import_sources(
             entries.append(SourceEntry(source, relative, (origins or {}).get(source, str(path)), file_hash(path),
                                        len(trace), float(t.iloc[0]), float(t.iloc[-1]),
                                        tuple(c for c in trace.columns if c != TIME_COLUMN)))
-        meta = SourcesMeta(name, description, Provenance.capture(with_jsbsim=False),
-                           {"time_column": mapping.time_column, "columns": dict(mapping.columns),
-                            "units": dict(mapping.units)}, tuple(entries))
-        write_json(staging / SOURCES_NAME, meta)
-        old = store / f".{name}.old"
-        shutil.rmtree(old, ignore_errors=True)
-        if folder.exists():
-            os.replace(folder, old)
-        os.replace(staging, folder)
-        shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    fsync_dir(store)
-    return meta
+        made.append(SourcesMeta(name, description, Provenance.capture(with_jsbsim=False),
+                                {"time_column": mapping.time_column, "columns": dict(mapping.columns),
+                                 "units": dict(mapping.units)}, tuple(entries)))
+        write_json(staging / SOURCES_NAME, made[0])
+
+    replace_reference_folder(references_dir, name, fill)
+    return made[0]
 
 
 def read_sources_reference(references_dir: Path | str, name: str) -> SourcesReference:
