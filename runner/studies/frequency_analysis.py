@@ -25,9 +25,8 @@ from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, write_json
 from sortie.runner.flight.linearize import linearize_scenario
-from sortie.runner.record.run_record import read_run_record
-from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.mode_analysis import NO_LINEARIZATION_OF_SCRIPT, read_finished_run, run_scenario_text
 from sortie.trace import TIME_COLUMN, signal_values
 from sortie.units import FT, G0
 
@@ -146,20 +145,16 @@ def analyse_run_frequency(run_dir: Path | str, aircraft_class: str = "IV", categ
                           linearize: bool = True, plots: bool = True) -> FrequencyAnalysis:
     """:func:`analyse_frequency` on a run directory; writes ``frequency.json`` (and Bode plots) there."""
     run_dir = Path(run_dir)
-    try:
-        trace = read_trace(run_dir)
-        record = read_run_record(run_dir)
-    except (FileNotFoundError, ValueError) as exc:
-        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
+    trace, record = read_finished_run(run_dir)
     linear, notes = None, []
-    text = record.get("scenario_text") if "runscript" not in record.get("scenario", {}) else None
+    text, source = run_scenario_text(run_dir, record)
     if linearize and text is not None:
         try:
-            linear = linearize_scenario(parse_scenario(text, f"{run_dir / 'run.json'}: scenario_text"))
+            linear = linearize_scenario(parse_scenario(text, source))
         except SortieError as exc:
             notes.append(f"no linearization: {exc}")
     elif linearize:
-        notes.append("no linearization: the run flew a JSBSim script, not a scenario")
+        notes.append(NO_LINEARIZATION_OF_SCRIPT)
     analysis = analyse_frequency(trace, linear, aircraft_class, category)
     written = ()
     if plots:

@@ -97,20 +97,31 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
                 linearize: bool = True, inputs: str = "pilot") -> ModeAnalysis:
     """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` there."""
     run_dir = Path(run_dir)
-    try:
-        trace = read_trace(run_dir)
-        record = read_run_record(run_dir)
-    except (FileNotFoundError, ValueError) as exc:
-        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
+    trace, record = read_finished_run(run_dir)
     baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
-    is_scenario = "runscript" not in record.get("scenario", {})
-    text = record.get("scenario_text") if is_scenario else None
-    source = f"{run_dir / 'run.json'}: scenario_text"
+    text, source = run_scenario_text(run_dir, record)
     analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
-    extra = ("no linearization: the run flew a JSBSim script, not a scenario",) if linearize and not is_scenario else ()
+    extra = (NO_LINEARIZATION_OF_SCRIPT,) if linearize and text is None else ()
     analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
     write_json(run_dir / MODES_FILE, analysis)
     return analysis
+
+
+NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
+
+
+def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, dict]:
+    """A run directory's trace and run record; raises AnalysisError when it is not a run directory."""
+    try:
+        return read_trace(run_dir), read_run_record(run_dir)
+    except (FileNotFoundError, ValueError) as exc:
+        raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
+
+
+def run_scenario_text(run_dir: Path, record: dict) -> tuple[str | None, str]:
+    """The scenario a run flew, as its record keeps it (None for a JSBSim script), and where it comes from."""
+    text = record.get("scenario_text") if "runscript" not in record.get("scenario", {}) else None
+    return text, f"{run_dir / 'run.json'}: scenario_text"
 
 
 def _linear_modes(scenario_text: str | None, source: str) -> tuple[ModeSet | None, str]:
