@@ -219,7 +219,7 @@ class _Parser(Reader):
         planet = self.planet(data["planet"]) if "planet" in data else None
         atmosphere = self.atmosphere(data["atmosphere"]) if "atmosphere" in data else None
         if atmosphere is not None:
-            self.check_wind_state(atmosphere, initial, trim)
+            self.check_wind_state(atmosphere, initial)
         return Scenario(
             name=name, description=description, aircraft=aircraft, duration_s=duration_s,
             planet=planet, atmosphere=atmosphere,
@@ -306,7 +306,7 @@ class _Parser(Reader):
         return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "jsbsim"),
                           wind_ned_fps=wind, wind_profile=profile)
 
-    def check_wind_state(self, atmosphere: Atmosphere, initial: InitialCondition, trim: TrimMode) -> None:
+    def check_wind_state(self, atmosphere: Atmosphere, initial: InitialCondition) -> None:
         """A wind needs the state as a velocity relative to the Earth, flown untrimmed: JSBSim's trim
         re-runs its initial condition, which resets the wind, and its initial wind changes what an
         airspeed means."""
