@@ -58,6 +58,20 @@ DIFFERENT = {  # what differs, and why (each is checked to still differ: strict 
 # before that trim; sortie's first row is the trimmed state that is flown. Every later row is compared.
 TRIMMED_AT_START = {"B737_Runway.xml", "b737_runway_new.xml"}
 FAST_EQUALITY = ("c1722.xml", "rudder_kick.xml", "B737_Runway.xml")
+# The longest scripts (25-155 s each here at full length) are compared over the first part of the same
+# script, its <run end> moved earlier: each span still holds the script's first events (listed).
+SHORTER_SPAN_S = {
+    "Short_S23_1.xml": 20.0,  # of 200 s: the events at 0, 1 and 10 s and the engine start
+    "Short_S23_2.xml": 30.0,  # of 300 s: the events at 0 and 1 s and the first notifications
+    "Short_S23_3.xml": 30.0,  # of 300 s: likewise
+    "ball.xml": 2000.0,  # of 10 800 s: three notifications
+    "ball_orbit.xml": 1300.0,  # of 10 800 s: two notifications (every 600 s)
+    "ball_orbit_g_torque.xml": 1300.0,  # of 10 800 s: gravitational torque on at the start, two notifications
+    "ball_orbit_phase.xml": 1300.0,  # of 11 000 s: the events at 10 and 12 s, two notifications
+    "ah1s_flight_test.xml": 320.0,  # of 2 800 s: the events up to 300 s
+    "ZLT-NT-moored-1.xml": 40.0,  # of 240 s: every timed event (up to 30 s)
+    "Submarine_Scout_1.xml": 40.0,  # of 480 s: the events up to 30 s
+}
 
 
 def script_cases():
@@ -73,9 +87,23 @@ def script_cases():
         yield pytest.param(name, marks=marks, id=name)
 
 
+def script_to_compare(name, out_dir):
+    """The script ``name``, or for the longest scripts a copy in ``out_dir`` that ends after its shorter span."""
+    if name not in SHORTER_SPAN_S:
+        return SCRIPTS / name
+    tree = ET.parse(SCRIPTS / name)
+    run = tree.getroot().find("run")
+    assert float(run.get("end")) > SHORTER_SPAN_S[name], name
+    run.set("end", repr(SHORTER_SPAN_S[name]))
+    path = out_dir / name
+    tree.write(path, encoding="utf-8", xml_declaration=True)
+    return path
+
+
 def test_every_listed_script_exists_and_is_or_is_not_a_runscript():
     names = {p.name for p in SCRIPTS.glob("*.xml")}
-    assert NOT_SCRIPTS | set(TOO_LONG) | set(DIFFERENT) | TRIMMED_AT_START | set(FAST_EQUALITY) <= names
+    listed = NOT_SCRIPTS | set(TOO_LONG) | set(DIFFERENT) | TRIMMED_AT_START | set(FAST_EQUALITY) | set(SHORTER_SPAN_S)
+    assert listed <= names
     for name in names:
         assert (ET.parse(SCRIPTS / name).getroot().tag == "runscript") == (name not in NOT_SCRIPTS), name
 
@@ -88,7 +116,7 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
     # step and sample limits refuse that unless raised, which this comparison does on purpose
     monkeypatch.setenv("SORTIE_MAX_STEPS", "1e8")
     monkeypatch.setenv("SORTIE_MAX_LOG_SAMPLES", "1e8")
-    script = SCRIPTS / name
+    script = script_to_compare(name, tmp_path)
     dt_s = load_script_info(script).dt_s
     rate_hz = 1.0 / (max(1, round(1.0 / (40.0 * dt_s))) * dt_s)  # a whole number of steps: no rounding to differ
     result = run_script(script, tmp_path / "sortie", log_rate_hz=rate_hz, plot=False)
