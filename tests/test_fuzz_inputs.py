@@ -31,6 +31,8 @@ from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep import dump_toml, parse_sweep
 
+pytestmark = pytest.mark.xdist_group("fuzz_inputs")  # one worker: the counts test reads the other tests' counters
+
 SCALE = float(os.environ.get("SORTIE_FUZZ_SCALE", "1"))
 FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500}  # 11 000 in all
 SMOKE = {name: 40 for name in FULL}
