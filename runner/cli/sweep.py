@@ -8,9 +8,7 @@ from pathlib import Path
 
 from sortie.io import to_json
 from sortie.runner.cli.options import OUTPUT_DIR, worker_count
-
-EXIT_OK = 0
-EXIT_FAILURE = 1
+from sortie.runner.cli.status import EXIT_FAILURE, EXIT_OK
 
 
 def add_commands(subparsers) -> None:
