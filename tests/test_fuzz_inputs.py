@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -29,7 +30,7 @@ from sortie.io import child_path
 from sortie.provenance import Provenance
 from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta, read_reference
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import dump_toml, parse_sweep
+from sortie.runner.studies.sweep import parse_sweep
 
 SCALE = float(os.environ.get("SORTIE_FUZZ_SCALE", "1"))
 FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500}  # 11 000 in all
@@ -135,8 +136,8 @@ def mutated(draw, base):
 
 def toml_text(draw, data) -> str:
     try:
-        text = dump_toml(data)
-    except (SortieError, RecursionError, ValueError, TypeError):
+        text = tomli_w.dumps(data)
+    except (RecursionError, ValueError, TypeError):
         text = "x = 1\n"
     edit = draw(st.sampled_from(["none", "none", "none", "bom", "cut", "insert"]))
     if edit == "bom":

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import tomli_w
 
 from sortie.aircraft import load_aircraft_table
 from sortie.errors import AnalysisError, ModelError
@@ -224,13 +225,14 @@ def equilibrium_scenario_text(aircraft: str, altitude_ft: float, throttle_norm: 
     a, b = alpha + math.radians(alpha_offset_deg), beta + math.radians(beta_offset_deg)
     u, v, w = V * math.cos(a) * math.cos(b), V * math.sin(b), V * math.sin(a) * math.cos(b)
     properties = {"ic/phi-rad": phi, "ic/theta-rad": theta, "ic/u-fps": u, "ic/v-fps": v, "ic/w-fps": w,
-                  "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r, "fcs/throttle-cmd-norm": throttle_norm,
-                  "fcs/elevator-cmd-norm": command, "fcs/pitch-trim-cmd-norm": 0.0}
-    shown = ", ".join(f'"{k}" = {value!r}' for k, value in properties.items())
-    text = (f'[scenario]\nname = "{name}"\ndescription = """{description}"""\naircraft = "{aircraft}"\n'
-            f'duration_s = {float(duration_s)!r}\ntrim = "none"\n\n[initial]\naltitude_ft = {float(altitude_ft)!r}\n'
-            f'vt_fps = {V!r}\nproperties = {{ {shown} }}\n')
+                  "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r, "fcs/throttle-cmd-norm": float(throttle_norm),
+                  "fcs/elevator-cmd-norm": float(command), "fcs/pitch-trim-cmd-norm": 0.0}
+    scenario = {
+        "scenario": {"name": name, "description": description, "aircraft": aircraft, "duration_s": float(duration_s),
+                     "trim": "none"},
+        "initial": {"altitude_ft": float(altitude_ft), "vt_fps": V, "properties": properties},
+    }
     if elevator_step_deg:
-        text += (f'\n[[inputs]]\nchannel = "elevator"\nshape = "step"\nstart_s = 1.0\n'
-                 f'amplitude_deg = {float(elevator_step_deg)!r}\n')
-    return text
+        scenario["inputs"] = [{"channel": "elevator", "shape": "step", "start_s": 1.0,
+                               "amplitude_deg": float(elevator_step_deg)}]
+    return tomli_w.dumps(scenario)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import tomli_w
 
 from sortie.aircraft import load_aircraft_table
 from sortie.analysis.linear_modes import classify_modes
@@ -35,7 +36,7 @@ from sortie.io import jsonable, write_json, write_text
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario, trim_scenario
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import SweepResult, dump_toml, load_sweep, parse_sweep, run_sweep
+from sortie.runner.studies.sweep import SweepResult, load_sweep, parse_sweep, run_sweep
 
 STATIC_MARGIN_SWEEP = examples_dir("sweeps") / "f18-static-margin.toml"  # shipped with sortie
 CG_SHIFT_KEY = "initial.cg_shift_x_in"  # the sweep's parameters the study sets
@@ -137,7 +138,7 @@ def run_static_margin_study(out_dir: Path | str = "runs/static-margin", static_m
             raise SweepError(f"{sweep_path}: parameters: the static-margin study sets {key!r}; the file has "
                              f"{', '.join(repr(k) for k in data['parameters'])}")
     # the base scenario as written (the reference CG): its trim sets the curves' elevator
-    base = parse_scenario(dump_toml(shipped.base), str(shipped.scenario_path or sweep_path))
+    base = parse_scenario(tomli_w.dumps(shipped.base), str(shipped.scenario_path or sweep_path))
     fdm, _, trim = trim_scenario(base)
     trim_elevator_deg = trim.surfaces["fcs/elevator-pos-deg"]
     chord_in = 12.0 * fdm["metrics/cbarw-ft"]
@@ -189,4 +190,4 @@ def _with_cases(data: dict, shifts, pulse_deg: float, static_margins) -> str:
                         f"pulse at static margins {margins} % c-bar"},
               "parameters": {**data["parameters"], CG_SHIFT_KEY: [float(s) for s in shifts], PULSE_KEY: float(pulse_deg)},
               "collect": {**collect, "results": list(dict.fromkeys([*collect.get("results", []), *CASE_RESULTS]))}}
-    return dump_toml(edited)
+    return tomli_w.dumps(edited)

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
+import tomli_w
 
 from sortie.errors import OutputError, ScenarioError, SweepError
 from sortie.io import child_path, jsonable, make_dir, write_json, write_parquet, write_text
@@ -116,7 +117,7 @@ class Sweep:
 
     def sweep_hash(self) -> str:
         """SHA-256 of the sweep file's text and the base scenario's data."""
-        blob = self.source_text + "\n" + dump_toml(self.base)
+        blob = self.source_text + "\n" + tomli_w.dumps(self.base)
         return hashlib.sha256(blob.encode("utf-8")).hexdigest()
 
     def parameter_names(self) -> tuple[str, ...]:
@@ -138,7 +139,7 @@ class Sweep:
             for key_path, value in values.items():
                 set_key_path(data, key_path, value, self._where())
             data["scenario"]["name"] = name
-            cases.append(SweepCase(index, name, values, dump_toml(data), self.results))
+            cases.append(SweepCase(index, name, values, tomli_w.dumps(data), self.results))
         return tuple(cases)
 
     def _where(self) -> str:
@@ -190,7 +191,7 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
             raise reader.fail("sweep.scenario", f"value {show_value(head['scenario'])}: this file is itself the "
                               "scenario (it has a [scenario] table); drop sweep.scenario")
         base_data = {k: v for k, v in data.items() if k not in _TOP_KEYS}
-        base = parse_scenario(dump_toml(base_data), source)
+        base = parse_scenario(tomli_w.dumps(base_data), source)
         scenario_path = None
     else:
         if "scenario" not in head:
@@ -373,7 +374,7 @@ def _check_key_paths(sweep: Sweep, reader: Reader, scenario_source: str) -> None
         data = copy.deepcopy(dict(sweep.base))
         set_key_path(data, parameter.key_path, value, reader.source, where=where, scenario=scenario_source)
         try:
-            parse_scenario(dump_toml(data), scenario_source)
+            parse_scenario(tomli_w.dumps(data), scenario_source)
         except ScenarioError as exc:
             if "unknown key" in str(exc):
                 raise reader.fail(where, f"key path {parameter.key_path!r} is not a key of the scenario: {exc}") from None
@@ -417,7 +418,7 @@ def expand_parameters(mode: str, parameters: Sequence[Parameter], cases: int | N
 
 
 # --------------------------------------------------------------------------------------------
-# Key paths and TOML text
+# Key paths
 
 
 def parse_key_path(key_path: str, where: str = "", source: str = "<sweep>") -> list[str | int]:
@@ -471,57 +472,6 @@ def set_key_path(data: dict, key_path: str, value: Any, source: str = "<sweep>",
         else:
             node = node[step]
             walked += f"[{step}]" if isinstance(step, int) else (f".{_quote(step)}" if walked else _quote(step))
-
-
-def dump_toml(data: Mapping[str, Any]) -> str:
-    """TOML text for plain data (tables, arrays, strings, numbers, booleans), read back equal by tomllib.
-
-    Top-level tables and arrays of tables get headers; anything nested deeper is inline.
-    """
-    lines: list[str] = []
-    tables, arrays = [], []
-    for key, value in data.items():
-        if isinstance(value, Mapping):
-            tables.append((key, value))
-        elif isinstance(value, list) and value and all(isinstance(v, Mapping) for v in value):
-            arrays.append((key, value))
-        else:
-            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
-    for key, table in tables:
-        lines += ["", f"[{_toml_key(key)}]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
-    for key, items in arrays:
-        for item in items:
-            lines += ["", f"[[{_toml_key(key)}]]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in item.items()]
-    return "\n".join(lines).lstrip("\n") + "\n"
-
-
-def _toml_key(key: str) -> str:
-    return key if re.fullmatch(r"[A-Za-z0-9_\-]+", key) else _toml_string(key)
-
-
-def _toml_string(text: str) -> str:
-    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, Mapping):
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }" if value else "{}"
-    raise SweepError(f"cannot write {type(value).__name__} value {show_value(value)} as TOML")
 
 
 # --------------------------------------------------------------------------------------------

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import datetime
 import json
 import math
 import re
 from pathlib import Path
 
 import pytest
+import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -433,32 +433,6 @@ values = st.recursive(
 )
 
 
-def toml_value(value: object) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (datetime.date, datetime.datetime)):
-        return value.isoformat()
-    if isinstance(value, list):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(value)
-
-
-def toml_document(data: dict) -> str:
-    return "".join(f"{json.dumps(k)} = {toml_value(v)}\n" for k, v in data.items())
-
-
 def near_valid_documents() -> st.SearchStrategy[dict]:
     """The valid scenario with random sub-trees replaced or added."""
     import tomllib
@@ -489,8 +463,8 @@ def near_valid_documents() -> st.SearchStrategy[dict]:
 
 
 documents = st.one_of(
-    st.dictionaries(keys, values, max_size=6).map(toml_document),
-    near_valid_documents().map(toml_document),
+    st.dictionaries(keys, values, max_size=6).map(tomli_w.dumps),
+    near_valid_documents().map(tomli_w.dumps),
     st.text(max_size=200),
     st.binary(max_size=200).map(lambda b: b.decode("utf-8", "replace")),
     st.lists(st.sampled_from(VALID.splitlines()), max_size=40).map("\n".join),

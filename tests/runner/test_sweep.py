@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import tomli_w
 from numpy.testing import assert_allclose
 
 from sortie.analysis.sweep_plots import plot_sweep_summary
@@ -23,7 +24,6 @@ from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep import (
     TIMING_COLUMNS,
     Parameter,
-    dump_toml,
     expand_parameters,
     load_sweep,
     parse_key_path,
@@ -166,17 +166,22 @@ def test_unknown_mode_is_an_error_with_choices():
 # ---------------------------------------------------------------------------- TOML writer
 
 
+# Each case's scenario.toml is written by tomli-w: every shipped scenario, and the values the
+# hand-written writer it replaced had to escape, read back equal.
+
+
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("*.toml")), ids=lambda p: p.stem)
-def test_dump_toml_reads_back_equal(path):
+def test_toml_writer_reads_back_equal(path):
     data = tomllib.loads(path.read_text())
-    assert tomllib.loads(dump_toml(data)) == data
+    assert tomllib.loads(tomli_w.dumps(data)) == data
 
 
-def test_dump_toml_special_values():
+def test_toml_writer_special_values():
     data = {"t": {"s": 'quote " back \\ tab \t nl \n del \x7f é', "inf": float("inf"), "tiny": 1e-300,
                   "nested": {"a/b": [1, 2.5, True]}, "empty": [], "arr": [{"x": 1}, {"y": "z"}]}}
-    out = tomllib.loads(dump_toml(data))
+    out = tomllib.loads(tomli_w.dumps(data))
     assert out == data
+    assert np.isnan(tomllib.loads(tomli_w.dumps({"nan": float("nan")}))["nan"])
 
 
 # ---------------------------------------------------------------------------- running
