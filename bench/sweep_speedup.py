@@ -2,7 +2,7 @@
 of 2 local worker processes over 1, in one run.
 
 1. Per case (in this process, ``--cases`` of the sweep): the case as the sweep runs it
-   (:func:`sortie.runner.studies.sweep.run_case`: scenario, model load, trim, flight with its
+   (:func:`sortie.runner.studies.sweep_case.run_case`: scenario, model load, trim, flight with its
    trace and run.json, the trace read back, the results collected), with its parts timed, against
    a bare ``fdm.run()`` loop of the same case (same model, rate, duration, trimmed state).
    Target: case / bare loop <= 1.2.
@@ -30,11 +30,13 @@ import sortie.runner.flight.loop as loop
 import sortie.runner.record.run_directory as run_directory
 import sortie.runner.record.trace_writer as trace_writer
 import sortie.runner.run as run_module
-import sortie.runner.studies.sweep as sweep_module
+import sortie.runner.studies.sweep_case as sweep_case
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import TIMING_COLUMNS, load_sweep, run_case, run_sweep
+from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_case import run_case
+from sortie.runner.studies.sweep_file import TIMING_COLUMNS, load_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SWEEP = ROOT / "sweeps" / "f18-mach-altitude-dispersion.toml"
@@ -50,7 +52,7 @@ def timed_case(case: dict, out: Path) -> tuple[float, dict[str, float]]:
         timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")
         timers.wrap(stack, run_directory.RunRecord, "write", "run.json")
         timers.wrap(stack, trace_writer, "read_trace", "trace read back")
-        timers.wrap(stack, sweep_module, "_collect", "collect")
+        timers.wrap(stack, sweep_case, "_collect", "collect")
         started = time.perf_counter()
         row = run_case(case, str(out))
         total = time.perf_counter() - started

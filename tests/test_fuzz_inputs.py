@@ -30,7 +30,7 @@ from sortie.io import child_path
 from sortie.provenance import Provenance
 from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta, read_reference
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import parse_sweep
+from sortie.runner.studies.sweep_file import parse_sweep
 
 SCALE = float(os.environ.get("SORTIE_FUZZ_SCALE", "1"))
 FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500}  # 11 000 in all

@@ -44,7 +44,8 @@ def _sweep(args: argparse.Namespace) -> int:
     )
 
     from sortie.project import SWEEPS, project_settings, resolve_file
-    from sortie.runner.studies.sweep import load_sweep, run_sweep
+    from sortie.runner.studies.sweep import run_sweep
+    from sortie.runner.studies.sweep_file import load_sweep
 
     sweep = load_sweep(resolve_file(args.file, SWEEPS))
     plot = project_settings().sweep_plot if args.plot is None else args.plot

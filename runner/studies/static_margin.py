@@ -36,7 +36,9 @@ from sortie.io import jsonable, write_json, write_text
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario, trim_scenario
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import SweepResult, load_sweep, parse_sweep, run_sweep
+from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_file import load_sweep, parse_sweep
+from sortie.runner.studies.sweep_outputs import SweepResult
 
 STATIC_MARGIN_SWEEP = examples_dir("sweeps") / "f18-static-margin.toml"  # shipped with sortie
 CG_SHIFT_KEY = "initial.cg_shift_x_in"  # the sweep's parameters the study sets

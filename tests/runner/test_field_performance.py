@@ -15,7 +15,8 @@ from sortie.runner.flight.fdm import resolve_aircraft
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
-from sortie.runner.studies.sweep import load_sweep, run_sweep
+from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_file import load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"

@@ -270,7 +270,7 @@ def test_every_output_option_is_checked(tmp_path, capsys, argv):
 
 
 def test_an_unreachable_dask_scheduler_fails_fast():
-    from sortie.runner.studies.sweep import connect_dask
+    from sortie.runner.studies.sweep_executors import connect_dask
 
     started = time.perf_counter()
     with pytest.raises(SweepError, match=r"^--dask: value 'tcp://127.0.0.1:1': no Dask scheduler answered"):
@@ -363,7 +363,7 @@ def test_a_long_log_is_rejected_at_the_log_rate():
 
 
 def test_a_sweep_with_too_many_cases_is_rejected_before_allocating(tmp_path):
-    from sortie.runner.studies.sweep import parse_sweep
+    from sortie.runner.studies.sweep_file import parse_sweep
 
     base = tmp_path / "s.toml"
     base.write_text(scenario_text("s"))
@@ -545,7 +545,7 @@ def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, 
 
 
 def test_a_sweep_name_leaves_room_for_its_case_numbers(tmp_path):
-    from sortie.runner.studies.sweep import parse_sweep
+    from sortie.runner.studies.sweep_file import parse_sweep
 
     base = tmp_path / "s.toml"
     base.write_text(scenario_text("s"))

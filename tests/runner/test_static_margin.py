@@ -20,7 +20,7 @@ from sortie.runner.studies.static_margin import (
     STATIC_MARGIN_SWEEP,
     run_static_margin_study,
 )
-from sortie.runner.studies.sweep import load_sweep
+from sortie.runner.studies.sweep_file import load_sweep
 
 
 @pytest.fixture(scope="module")

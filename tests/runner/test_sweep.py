@@ -21,16 +21,9 @@ from sortie.analysis.sweep_plots import plot_sweep_summary
 from sortie.errors import SweepError
 from sortie.runner.cli import sweep as sweep_cli
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.sweep import (
-    TIMING_COLUMNS,
-    Parameter,
-    expand_parameters,
-    load_sweep,
-    parse_key_path,
-    parse_sweep,
-    run_sweep,
-    set_key_path,
-)
+from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_file import TIMING_COLUMNS, Parameter, expand_parameters, load_sweep, parse_sweep
+from sortie.runner.studies.sweep_key_paths import parse_key_path, set_key_path
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"

@@ -1,0 +1,201 @@
+"""One case of a sweep: build its scenario, fly it, and collect its results into a row.
+
+:func:`run_case` is pure and picklable, the same function on local processes and on Dask
+workers, so both give the same row. A case that cannot be built, flown or analysed is a row with
+status ``"error"`` (or the run's ``"failed"``) and its error.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from sortie.io import child_path, write_text
+from sortie.schema import show_value
+from sortie.trace import TIME_COLUMN
+
+CASES_DIR = "cases"
+CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run directory
+
+
+def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
+    """Build, fly and measure one case; never raises: a failure is the row's status and error.
+
+    Pure and picklable, the same function on local processes and on Dask workers. ``case`` is
+    :meth:`SweepCase.to_dict`; the run directory is ``out_dir/cases/<case name>``.
+
+    Returns
+    -------
+    dict
+        The row: case, name, parameters, status, stop_reason, results, error, run_dir (relative
+        to ``out_dir``), wall_time_s.
+    """
+    started = time.perf_counter()
+    row: dict[str, Any] = {"case": int(case["index"]), "name": case["name"], **case["parameters"],
+                           "status": "error", "stop_reason": None}
+    results = [r for r in case["results"] if r not in ("status", "stop_reason")]
+    row.update({r: math.nan for r in results})
+    row["error"] = None
+    run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
+    row["run_dir"] = str(Path(CASES_DIR) / case["name"])
+    errors = []
+    try:
+        from sortie.runner.run import run_scenario
+        from sortie.runner.scenario.parse import parse_scenario
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
+        scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
+        result = run_scenario(scenario, run_dir.parent, plot=False)
+        record = result.record
+        row["status"], row["stop_reason"] = str(record.status), record.stop_reason
+        if record.status == "failed":
+            errors.append(record.stop_reason.removeprefix("error: "))
+        else:
+            context = _CaseContext(record, result.trace, result.baseline.trace if result.baseline else None)
+            for spec in results:
+                try:
+                    row[spec] = _collect(spec, context)
+                except _ModesFailed as exc:
+                    errors += [] if str(exc) in errors else [str(exc)]
+                except Exception as exc:  # noqa: BLE001 -- one result's failure is recorded, the rest go on
+                    errors.append(f"{spec}: {type(exc).__name__}: {exc}")
+            if errors:
+                row["status"] = "error"
+    except Exception as exc:  # noqa: BLE001 -- the case fails, not the sweep
+        errors.append(f"{type(exc).__name__}: {exc}")
+        row["status"] = "error"
+    row["error"] = "; ".join(errors) if errors else None
+    row["wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+def error_row(case: Mapping[str, Any], exc: BaseException, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """The row of a case whose worker died; a case killed mid-flight says so (its run.json was left running)."""
+    status, stop_reason = "error", None
+    if sweep_dir is not None:
+        from sortie.runner.record.run_record import read_run_record
+
+        with contextlib.suppress(OSError, ValueError):
+            record = read_run_record(Path(sweep_dir) / CASES_DIR / case["name"])
+            if record.get("status") == "killed":
+                status, stop_reason = "killed", record.get("stop_reason")
+    row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": status,
+           "stop_reason": stop_reason, "error": f"{type(exc).__name__}: {exc}",
+           "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan}
+    row.update({r: math.nan for r in case["results"] if r not in ("status", "stop_reason")})
+    return row
+
+
+def interrupted_row(case: Mapping[str, Any], sweep_dir: Path) -> dict[str, Any]:
+    """The row of a case the sweep's interruption left unfinished (its run, if it started, keeps its trace)."""
+    row = error_row(case, KeyboardInterrupt("the sweep was interrupted"), sweep_dir)
+    if row["status"] == "error":
+        row["status"], row["stop_reason"] = "interrupted", "sweep interrupted"
+    return row
+
+
+class _ModesFailed(Exception):
+    """The case's mode identification failed (one error for every modes.* result)."""
+
+
+class _CaseContext:
+    """A flown case as its results are collected: the run record, the trace, the baseline run's
+    trace (None without one), all in memory; the modes identified once, on first use."""
+
+    def __init__(self, record, trace: pd.DataFrame, baseline: pd.DataFrame | None) -> None:
+        self.record, self.trace, self.baseline = record, trace, baseline
+        self._modes = None
+
+    def modes(self) -> dict[str, dict]:
+        if self._modes is None:
+            # imported here, not with the module: a Dask worker that imports jsbsim while it
+            # unpickles a task loses what JSBSim's trimmer prints (measured: the stop reason of
+            # a failed trim then lacks the trimmer's words)
+            from sortie.runner.studies.mode_analysis import analyse_modes
+
+            try:
+                analysis = analyse_modes(self.trace, baseline=self.baseline, linearize=False).to_dict()
+                self._modes = {m["name"]: m for e in analysis["estimates"] for m in e["modes"]}
+            except Exception as exc:  # noqa: BLE001 -- recorded once for all of the case's mode results
+                self._modes = _ModesFailed(f"modes: {type(exc).__name__}: {exc}")
+        if isinstance(self._modes, _ModesFailed):
+            raise self._modes
+        return self._modes
+
+    def signal(self, name: str) -> pd.Series:
+        if name not in self.trace.columns:
+            raise KeyError(f"signal {name!r} is not in the trace; log it (scenario log.add)")
+        return self.trace[name]
+
+    def event_time_s(self, name: str) -> float:
+        times = [e.time_s for e in self.record.events if e.name == name]
+        return float(times[0]) if times else math.nan
+
+
+def _collect(spec: str, context: _CaseContext) -> float:
+    record = context.record
+    if spec == "end_time_s":
+        return _number(record.end_time_s, spec)
+    if spec.startswith("trim."):
+        node: Any = record.trim or {}
+        steps = spec[5:].split(".")
+        if len(steps) == 1 and steps[0] not in node:
+            node = node.get("state", {})
+        for step in steps:
+            if not isinstance(node, Mapping) or step not in node:
+                raise KeyError(f"no {step!r} in the trim result")
+            node = node[step]
+        return _number(node, spec)
+    if spec.startswith("field_performance."):
+        report = record.field_performance.to_dict() if record.field_performance is not None else {}
+        if "error" in report:
+            raise KeyError(f"no field-performance figures: {report['error']}")
+        return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)
+    if spec.startswith("modes."):
+        mode, _, field = spec[6:].rpartition(".")
+        found = context.modes().get(mode)
+        return math.nan if found is None or not found.get("excited", True) else _number(found.get(field), spec)
+    kind, _, rest = spec.partition(":")
+    if kind == "event":
+        return context.event_time_s(rest)
+    if kind == "at":
+        event, _, name = rest.rpartition(":")
+        t = context.event_time_s(event)
+        series = context.signal(name)
+        return math.nan if math.isnan(t) else float(np.interp(t, context.trace[TIME_COLUMN], series))
+    values = context.signal(rest).to_numpy(dtype=float)
+    if values.size == 0:
+        return math.nan
+    return float({"max": np.max, "min": np.min, "mean": np.mean,
+                  "initial": lambda v: v[0], "final": lambda v: v[-1]}[kind](values))
+
+
+def _walk(node: Any, steps: list[str], what: str) -> Any:
+    """Follow dotted ``steps`` into nested mappings; a key may itself hold dots
+    (``distance_to_clear_m.50.0``): the shortest run of steps that names a key is taken."""
+    i = 0
+    while i < len(steps):
+        for j in range(i + 1, len(steps) + 1):
+            key = ".".join(steps[i:j])
+            if isinstance(node, Mapping) and key in node:
+                node, i = node[key], j
+                break
+        else:
+            raise KeyError(f"no {steps[i]!r} in {what}")
+    return node
+
+
+def _number(value: Any, spec: str) -> float:
+    if value is None:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise TypeError(f"{spec} is {show_value(value)}, not a number")
+    return float(value)
