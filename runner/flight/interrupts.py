@@ -1,10 +1,13 @@
-"""SIGINT and SIGTERM during a run: noted by a handler, acted on at the next logged sample."""
+"""SIGINT and SIGTERM: during a run, noted by a handler and acted on at the next logged sample;
+around a sweep, raised as KeyboardInterrupt. Both installed explicitly, whatever disposition the
+process inherited (a background job, ``nohup ... &``, starts with SIGINT ignored, and Python then
+installs no Ctrl-C handler of its own)."""
 
 from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 
@@ -21,19 +24,36 @@ def _request_interrupt(signum, frame) -> None:
     _INTERRUPT.append(signal.Signals(signum).name)
 
 
+def _raise_keyboard_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 @contextmanager
-def interrupt_handlers() -> Iterator[None]:
-    """SIGINT and SIGTERM request a clean stop inside the block (on the main thread only: Dask
-    workers run tasks on other threads, where the worker's own handling stays)."""
-    _INTERRUPT.clear()
+def _handlers(handler: Callable) -> Iterator[None]:
+    """``handler`` for SIGINT and SIGTERM inside the block, on the main thread only (Dask workers
+    run tasks on other threads, where the worker's own handling stays); the previous ones after."""
     on_main_thread = threading.current_thread() is threading.main_thread()
-    previous = ({s: signal.signal(s, _request_interrupt) for s in (signal.SIGTERM, signal.SIGINT)}
-                if on_main_thread else {})
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGINT)} if on_main_thread else {}
     try:
         yield
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
+@contextmanager
+def interrupt_handlers() -> Iterator[None]:
+    """SIGINT and SIGTERM request a clean stop of the run inside the block (:func:`check_interrupt`)."""
+    _INTERRUPT.clear()
+    with _handlers(_request_interrupt):
+        yield
+
+
+@contextmanager
+def keyboard_interrupt_handlers() -> Iterator[None]:
+    """SIGINT and SIGTERM raise KeyboardInterrupt inside the block (a sweep waiting on its cases)."""
+    with _handlers(_raise_keyboard_interrupt):
+        yield
 
 
 def check_interrupt() -> None:

@@ -22,8 +22,9 @@ from typing import Any
 from sortie.errors import OutputError, SweepError
 from sortie.io import child_path, make_dir
 from sortie.provenance import Provenance
-from sortie.runner.studies.sweep_case import interrupted_row
-from sortie.runner.studies.sweep_executors import connect_dask, run_on_dask, run_on_processes, sigterm_as_interrupt
+from sortie.runner.flight.interrupts import keyboard_interrupt_handlers
+from sortie.runner.studies.sweep_case import unreturned_case_row
+from sortie.runner.studies.sweep_executors import connect_dask, run_on_dask, run_on_processes
 from sortie.runner.studies.sweep_file import Sweep
 from sortie.runner.studies.sweep_outputs import SweepResult, write_sweep_outputs
 
@@ -77,7 +78,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     rows: list[dict[str, Any]] = []  # filled as cases end, so an interrupted sweep keeps them
     interrupted = False
     try:
-        with sigterm_as_interrupt():
+        with keyboard_interrupt_handlers():
             if dask_address is not None:
                 run_on_dask(cases, sweep_dir, dask_address, progress, rows)
             else:
@@ -87,7 +88,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: write what was flown, the rest as interrupted
         interrupted = True
         done = {row["case"] for row in rows}
-        rows += [interrupted_row(case, sweep_dir) for case in cases if case["index"] not in done]
+        stopped = KeyboardInterrupt("the sweep was interrupted")
+        rows += [unreturned_case_row(case, sweep_dir, stopped) for case in cases if case["index"] not in done]
     result = write_sweep_outputs(sweep, rows, sweep_dir, executor, provenance, started, plot)
     if interrupted:
         finished = int((result.table["status"] != "interrupted").sum())

@@ -7,7 +7,6 @@ status ``"error"`` (or the run's ``"failed"``) and its error.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from collections.abc import Mapping
@@ -38,68 +37,85 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
         to ``out_dir``), wall_time_s.
     """
     started = time.perf_counter()
-    row: dict[str, Any] = {"case": int(case["index"]), "name": case["name"], **case["parameters"],
-                           "status": "error", "stop_reason": None}
-    results = [r for r in case["results"] if r not in ("status", "stop_reason")]
-    row.update({r: math.nan for r in results})
-    row["error"] = None
-    run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
-    row["run_dir"] = str(Path(CASES_DIR) / case["name"])
-    errors = []
+    row = _blank_row(case)
     try:
         from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import parse_scenario
 
+        run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
         run_dir.mkdir(parents=True, exist_ok=True)
         write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
         result = run_scenario(scenario, run_dir.parent, plot=False)
-        record = result.record
-        row["status"], row["stop_reason"] = str(record.status), record.stop_reason
-        if record.status == "failed":
-            errors.append(record.stop_reason.removeprefix("error: "))
-        else:
-            context = _CaseContext(record, result.trace, result.baseline.trace if result.baseline else None)
-            for spec in results:
-                try:
-                    row[spec] = _collect(spec, context)
-                except _ModesFailed as exc:
-                    errors += [] if str(exc) in errors else [str(exc)]
-                except Exception as exc:  # noqa: BLE001 -- one result's failure is recorded, the rest go on
-                    errors.append(f"{spec}: {type(exc).__name__}: {exc}")
-            if errors:
-                row["status"] = "error"
+        _collect_results(row, case, result.record.to_dict(), result.run_dir)
     except Exception as exc:  # noqa: BLE001 -- the case fails, not the sweep
-        errors.append(f"{type(exc).__name__}: {exc}")
-        row["status"] = "error"
-    row["error"] = "; ".join(errors) if errors else None
+        row["status"], row["error"] = "error", f"{type(exc).__name__}: {exc}"
     row["wall_time_s"] = time.perf_counter() - started
     return row
 
 
-def error_row(case: Mapping[str, Any], exc: BaseException, sweep_dir: Path | None = None) -> dict[str, Any]:
-    """The row of a case whose worker died; a case killed mid-flight says so (its run.json was left running)."""
-    status, stop_reason = "error", None
-    if sweep_dir is not None:
-        from sortie.runner.record.run_record import read_run_record
+def unreturned_case_row(case: Mapping[str, Any], out_dir: str | Path, exc: BaseException) -> dict[str, Any]:
+    """The row of a case whose worker returned none: it died (``exc``), or the sweep stopped
+    waiting for it (``exc`` a KeyboardInterrupt).
 
-        with contextlib.suppress(OSError, ValueError):
-            record = read_run_record(Path(sweep_dir) / CASES_DIR / case["name"])
-            if record.get("status") == "killed":
-                status, stop_reason = "killed", record.get("stop_reason")
-    row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": status,
-           "stop_reason": stop_reason, "error": f"{type(exc).__name__}: {exc}",
-           "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan}
-    row.update({r: math.nan for r in case["results"] if r not in ("status", "stop_reason")})
-    return row
+    A case whose run folder finished (its run ended and no process owns the folder) is a finished
+    case: its results are collected from the folder, as :func:`run_case` would have. Otherwise
+    the row says how the run stands: "killed" mid-flight, "interrupted" by the sweep, or "error".
+    """
+    from sortie.runner.record.run_lock import in_use
+    from sortie.runner.record.run_record import read_run_record
 
-
-def interrupted_row(case: Mapping[str, Any], sweep_dir: Path) -> dict[str, Any]:
-    """The row of a case the sweep's interruption left unfinished (its run, if it started, keeps its trace)."""
-    row = error_row(case, KeyboardInterrupt("the sweep was interrupted"), sweep_dir)
-    if row["status"] == "error":
+    row = _blank_row(case)
+    run_dir = Path(out_dir) / CASES_DIR / case["name"]
+    try:
+        record = read_run_record(run_dir)
+    except (OSError, ValueError):
+        record = {}
+    if record.get("status") not in (None, "running", "killed") and not in_use(run_dir):
+        try:
+            _collect_results(row, case, record, run_dir)
+        except Exception as error:  # noqa: BLE001 -- e.g. a trace the dying worker left unreadable
+            row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"
+        return row
+    if record.get("status") == "killed":
+        row["status"], row["stop_reason"] = "killed", record.get("stop_reason")
+    elif isinstance(exc, KeyboardInterrupt):
         row["status"], row["stop_reason"] = "interrupted", "sweep interrupted"
+    row["error"] = f"{type(exc).__name__}: {exc}"
     return row
+
+
+def _blank_row(case: Mapping[str, Any]) -> dict[str, Any]:
+    """A case's row before it has flown: status "error", no results (NaN)."""
+    row: dict[str, Any] = {"case": int(case["index"]), "name": case["name"], **case["parameters"],
+                           "status": "error", "stop_reason": None}
+    row.update({r: math.nan for r in case["results"] if r not in ("status", "stop_reason")})
+    row.update({"error": None, "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan})
+    return row
+
+
+def _collect_results(row: dict[str, Any], case: Mapping[str, Any], record: Mapping[str, Any], run_dir: Path) -> None:
+    """Fill ``row`` from a finished run: its record (as in ``run.json``) and the traces in ``run_dir``."""
+    from sortie.runner.record.run_directory import BASELINE_RUN_NAME
+    from sortie.runner.record.trace_writer import read_trace
+
+    row["status"], row["stop_reason"] = str(record["status"]), record["stop_reason"]
+    errors = []
+    if record["status"] == "failed":
+        errors.append(record["stop_reason"].removeprefix("error: "))
+    else:
+        baseline_dir = run_dir / BASELINE_RUN_NAME
+        context = _CaseContext(record, read_trace(run_dir), read_trace(baseline_dir) if baseline_dir.is_dir() else None)
+        for spec in (r for r in case["results"] if r not in ("status", "stop_reason")):
+            try:
+                row[spec] = _collect(spec, context)
+            except _ModesFailed as exc:
+                errors += [] if str(exc) in errors else [str(exc)]
+            except Exception as exc:  # noqa: BLE001 -- one result's failure is recorded, the rest go on
+                errors.append(f"{spec}: {type(exc).__name__}: {exc}")
+        if errors:
+            row["status"] = "error"
+    row["error"] = "; ".join(errors) if errors else None
 
 
 class _ModesFailed(Exception):
@@ -107,10 +123,10 @@ class _ModesFailed(Exception):
 
 
 class _CaseContext:
-    """A flown case as its results are collected: the run record, the trace, the baseline run's
-    trace (None without one), all in memory; the modes identified once, on first use."""
+    """A flown case as its results are collected: the run record (as in ``run.json``), the trace,
+    the baseline run's trace (None without one), all in memory; the modes identified once, on first use."""
 
-    def __init__(self, record, trace: pd.DataFrame, baseline: pd.DataFrame | None) -> None:
+    def __init__(self, record: Mapping[str, Any], trace: pd.DataFrame, baseline: pd.DataFrame | None) -> None:
         self.record, self.trace, self.baseline = record, trace, baseline
         self._modes = None
 
@@ -136,16 +152,16 @@ class _CaseContext:
         return self.trace[name]
 
     def event_time_s(self, name: str) -> float:
-        times = [e.time_s for e in self.record.events if e.name == name]
+        times = [e["time_s"] for e in self.record["events"] if e["name"] == name]
         return float(times[0]) if times else math.nan
 
 
 def _collect(spec: str, context: _CaseContext) -> float:
     record = context.record
     if spec == "end_time_s":
-        return _number(record.end_time_s, spec)
+        return _number(record["end_time_s"], spec)
     if spec.startswith("trim."):
-        node: Any = record.trim or {}
+        node: Any = record["trim"] or {}
         steps = spec[5:].split(".")
         if len(steps) == 1 and steps[0] not in node:
             node = node.get("state", {})
@@ -155,7 +171,7 @@ def _collect(spec: str, context: _CaseContext) -> float:
             node = node[step]
         return _number(node, spec)
     if spec.startswith("field_performance."):
-        report = record.field_performance.to_dict() if record.field_performance is not None else {}
+        report = record["field_performance"] or {}
         if "error" in report:
             raise KeyError(f"no field-performance figures: {report['error']}")
         return _number(_walk(report, spec[18:].split("."), "the field-performance report"), spec)

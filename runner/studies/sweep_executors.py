@@ -6,31 +6,13 @@ import concurrent.futures
 import contextlib
 import hashlib
 import multiprocessing
+import os
 import signal
-import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 from sortie.errors import SweepError
-from sortie.runner.studies.sweep_case import error_row, run_case
-
-
-@contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """SIGTERM ends the sweep as Ctrl-C does (main thread only; elsewhere the default stays)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+from sortie.runner.studies.sweep_case import run_case, unreturned_case_row
 
 
 def _pool_context():
@@ -40,22 +22,64 @@ def _pool_context():
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+_STOP = None  # in a pool's worker process: the sweep's event "fly no more cases" (from _start_worker)
+
+
+def _start_worker(stop) -> None:
+    """A pool worker's start: it keeps the sweep's stop event, and ignores SIGINT between flights
+    (Ctrl-C reaches the whole process group: the sweep decides; a flight under way stops through
+    its own handler, :func:`~sortie.runner.flight.interrupts.interrupt_handlers`)."""
+    global _STOP
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_pooled_case(case, out_dir: str) -> dict | None:
+    """:func:`run_case` in a pool worker; None (not flown) once the sweep is stopping."""
+    return None if _STOP.is_set() else run_case(case, out_dir)
+
+
 def run_on_processes(cases, sweep_dir: Path, workers: int, progress, rows: list[dict]) -> None:
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
-        futures = {pool.submit(run_case, case, str(sweep_dir)): case for case in cases}
+    """Fly ``cases`` on ``workers`` local processes, appending each case's row to ``rows`` as it ends.
+
+    On KeyboardInterrupt no further case starts, the flights under way are asked to stop (SIGINT:
+    each ends "interrupted" at its next logged sample), and their rows are taken in before the
+    KeyboardInterrupt goes on.
+    """
+    context = _pool_context()
+    stop = context.Event()
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker,
+                                                initargs=(stop,)) as pool:
+        pending: dict[concurrent.futures.Future, dict] = {}
         try:
-            for future in concurrent.futures.as_completed(futures):
-                try:
-                    row = future.result()
-                except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
-                    row = error_row(futures[future], exc, sweep_dir)
-                rows.append(row)
-                if progress:
-                    progress(len(rows), len(cases), row)
-        except BaseException:
-            for future in futures:
+            for case in cases:
+                pending[pool.submit(_run_pooled_case, case, str(sweep_dir))] = case
+            _take_rows(pending, sweep_dir, progress, rows, len(cases))
+        except KeyboardInterrupt:
+            stop.set()
+            for future in pending:
                 future.cancel()
+            for pid in list(pool._processes or {}):  # the pool's workers (there is no public way to them)
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGINT)
+            _take_rows({f: case for f, case in pending.items() if not f.cancelled()}, sweep_dir, progress, rows,
+                       len(cases))
             raise
+
+
+def _take_rows(pending: dict, sweep_dir: Path, progress, rows: list[dict], total: int) -> None:
+    """Append the row of each future of ``pending`` (future: case) as it ends, taking it out of ``pending``."""
+    for future in concurrent.futures.as_completed(list(pending)):
+        case = pending.pop(future)
+        try:
+            row = future.result()
+        except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
+            row = unreturned_case_row(case, sweep_dir, exc)
+        if row is None:  # not flown: the sweep is stopping
+            continue
+        rows.append(row)
+        if progress:
+            progress(len(rows), total, row)
 
 
 DASK_CONNECT_TIMEOUT_S = 10.0  # how long a Dask scheduler has to answer before the sweep gives up
@@ -100,7 +124,7 @@ def run_on_dask(cases, sweep_dir: Path, address, progress, rows: list[dict]) -> 
             try:
                 row = future.result()
             except Exception as exc:  # noqa: BLE001 -- the worker died or the task was lost
-                row = error_row(futures[future], exc, sweep_dir)
+                row = unreturned_case_row(futures[future], sweep_dir, exc)
             rows.append(row)
             if progress:
                 progress(len(rows), len(cases), row)

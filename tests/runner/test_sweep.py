@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -20,8 +21,11 @@ from numpy.testing import assert_allclose
 from sortie.analysis.sweep_plots import plot_sweep_summary
 from sortie.errors import SweepError
 from sortie.runner.cli import sweep as sweep_cli
+from sortie.runner.record.run_lock import in_use
+from sortie.runner.record.run_record import read_run_record
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_case import run_case, unreturned_case_row
 from sortie.runner.studies.sweep_file import TIMING_COLUMNS, Parameter, expand_parameters, load_sweep, parse_sweep
 from sortie.runner.studies.sweep_key_paths import parse_key_path, set_key_path
 
@@ -280,27 +284,81 @@ def test_plot_one_and_two_parameters(tmp_path):
     assert plot_sweep_summary(grid, ["a"], ["status"], "text only", tmp_path / "t.png") is None
 
 
+def finished_on_disk(run_dir: Path) -> bool:
+    """Whether a case's run folder finished: its run ended and no process owns the folder."""
+    try:
+        record = read_run_record(run_dir)
+    except (OSError, ValueError):
+        return False
+    return record["status"] not in ("running", "killed") and not in_use(run_dir)
+
+
+# How the sweep is stopped: the signal, sent to the sweep's process or to its whole process group
+# (Ctrl-C in a terminal: the workers get it too), and whether the sweep starts with SIGINT ignored
+# (a background job, `nohup ... &`, as CI runners start the suite: Python then has no handler).
+STOPS = [
+    pytest.param(signal.SIGINT, "process", False, id="SIGINT"),
+    pytest.param(signal.SIGTERM, "process", False, id="SIGTERM"),
+    pytest.param(signal.SIGINT, "group", False, id="Ctrl-C-to-the-process-group"),
+    pytest.param(signal.SIGINT, "process", True, id="SIGINT-inherited-ignored"),
+]
+
+
 @pytest.mark.jsbsim
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupted_sweep_writes_the_cases_it_has(tmp_path, signum):
+@pytest.mark.parametrize("signum, to, sigint_ignored", STOPS)
+def test_an_interrupted_sweep_writes_the_cases_it_has(tmp_path, signum, to, sigint_ignored):
     """Nothing lost: the cases flown before Ctrl-C (or SIGTERM) are in results.parquet, the rest marked."""
     text = (ROOT / "sweeps" / "f18-pulse-amplitude.toml").read_text(encoding="utf-8")
     sweep_path = tmp_path / "pulses.toml"
     sweep_path.write_text(text.replace("../scenarios/", f"{(ROOT / 'scenarios').as_posix()}/"), encoding="utf-8")
     out = tmp_path / "runs"
-    process = subprocess.Popen([sys.executable, "-m", "sortie", "sweep", str(sweep_path), "--out", str(out),
-                                "--workers", "1", "--quiet", "--no-plot"], stderr=subprocess.PIPE, text=True)
-    second = out / "f18-pulse-amplitude" / "cases" / "f18-pulse-amplitude-0001" / "run.json"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not second.is_file():  # one worker: case 0 has returned its row
-        time.sleep(0.05)
-    time.sleep(0.5)  # for the sweep to take that row in
-    process.send_signal(signum)
-    _, stderr = process.communicate(timeout=120)
+    # The child's SIGINT is set either way, as exec passes it on (ignored stays ignored, a handler
+    # becomes the default): pytest may itself run with SIGINT ignored.
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN if sigint_ignored else signal.default_int_handler)
+    try:
+        process = subprocess.Popen([sys.executable, "-m", "sortie", "sweep", str(sweep_path), "--out", str(out),
+                                    "--workers", "1", "--quiet", "--no-plot"], stderr=subprocess.PIPE, text=True,
+                                   start_new_session=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    cases = out / "f18-pulse-amplitude" / "cases"
+    try:
+        while not finished_on_disk(cases / "f18-pulse-amplitude-0000"):  # one worker: case 1 is next
+            assert process.poll() is None, process.communicate()[1]
+            time.sleep(0.05)
+        if to == "group":
+            os.killpg(process.pid, signum)
+        else:
+            process.send_signal(signum)
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
     assert process.returncode == 130, stderr
-    assert "interrupted" in stderr and "results.parquet holds every case" in stderr
     table = pd.read_parquet(out / "f18-pulse-amplitude" / "results.parquet")
     assert len(table) == 9 and table.loc[0, "status"] == "completed"
     assert (table["status"] == "interrupted").any()  # nine 200-s pulses take longer than one
+    # A case whose run folder finished is a finished case, and the message counts it.
+    for row in table.itertuples():
+        if finished_on_disk(cases / row.name) and read_run_record(cases / row.name)["status"] == "completed":
+            assert row.status == "completed", row.name
+    finished = int((table["status"] != "interrupted").sum())
+    assert f"interrupted after {finished} of 9 cases" in stderr and "results.parquet holds every case" in stderr
     record = json.loads((out / "f18-pulse-amplitude" / "sweep.json").read_text())
     assert record["cases"] == 9
+
+
+@pytest.mark.jsbsim
+def test_a_case_whose_run_folder_finished_is_collected_from_it(tmp_path):
+    """A finished case the sweep has no row of (its worker died, or Ctrl-C came first) gets the row
+    run_case gave, from the folder's files; an unstarted one is "interrupted"."""
+    first, second = parse_sweep(_sweep_text('"scenario.duration_s" = [5.0, 6.0]', mode="list",
+                                            collect='["stop_reason", "end_time_s", "trim.alpha_deg", '
+                                                    '"max:aero/alpha-deg"]')).cases()
+    flown = run_case(first.to_dict(), str(tmp_path))
+    assert flown["status"] == "completed" and flown["error"] is None
+    again = unreturned_case_row(first.to_dict(), tmp_path, KeyboardInterrupt("the sweep was interrupted"))
+    assert {k: v for k, v in again.items() if k not in TIMING_COLUMNS} == \
+        {k: v for k, v in flown.items() if k not in TIMING_COLUMNS}
+    unstarted = unreturned_case_row(second.to_dict(), tmp_path, KeyboardInterrupt("the sweep was interrupted"))
+    assert unstarted["status"] == "interrupted" and np.isnan(unstarted["end_time_s"])
