@@ -112,6 +112,9 @@ def connect_dask(address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S):
 
 
 def run_on_dask(cases, sweep_dir: Path, address, progress, rows: list[dict]) -> None:
+    """Fly ``cases`` on the Dask cluster at ``address`` (or a ``distributed.Client``), appending each
+    case's row to ``rows`` as it ends; on KeyboardInterrupt the sweep stops waiting (the tasks
+    under way finish on their workers)."""
     from distributed import Client, as_completed
 
     own_client = not isinstance(address, Client) or getattr(address, "_sortie_owned", False)
