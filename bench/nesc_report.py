@@ -1,10 +1,11 @@
-"""NESC check cases: sortie against the NESC simulations, one figure per case and the README table.
+"""NESC check cases: sortie against the NESC simulations, one figure per case and the agreement table.
 
 Flies every shipped ``scenarios/nesc-*.toml``, compares it with its multi-source reference as
 ``sortie check`` does (the manifest's tolerances widen the band), draws each key signal of
-every history about the simulations' mean (``docs/nesc/<scenario>.png``) and prints the README's
-table: per case the largest difference to the nearest simulation and to the simulations' mean,
-for altitude, position, attitude and body rates, and whether sortie lies within their spread.
+every history about the simulations' mean (``docs/nesc/<scenario>.png``) and prints the table of
+docs/validation/nesc.md (docs/validation/nesc-f16.md for the F-16 cases): per case the largest
+difference to the nearest simulation and to the simulations' mean, for altitude, position,
+attitude and body rates, and whether sortie lies within their spread.
 
 Usage: python bench/nesc_report.py [--out DIR] [SCENARIO...]   (from the project folder; default every case)
 """
@@ -41,7 +42,7 @@ PANELS = (  # signal, label, factor into the unit shown
     ("velocities/qi-rad_sec", "q inertial [deg/s]", 180.0 / math.pi),
     ("velocities/ri-rad_sec", "r inertial [deg/s]", 180.0 / math.pi),
 )
-GROUPS = (  # README column, signals, unit
+GROUPS = (  # table column, signals, unit
     ("altitude", ("position/geod-alt-ft",), "ft"),
     ("position", ("position/lat-geod-deg", "position/long-gc-deg"), "ft"),
     ("attitude", ("attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg"), "deg"),

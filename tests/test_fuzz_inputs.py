@@ -4,8 +4,8 @@ Each generated input, valid or malformed, is accepted or rejected with the proje
 :class:`~sortie.errors.SortieError` of one line, or argparse's exit 2) -- never another
 exception, never a write outside the output folder. Nothing here flies JSBSim.
 
-The full run (about 11 000 cases, marked ``slow``) is what the README's figure counts; the fast
-suite runs a smoke share of each. ``SORTIE_FUZZ_SCALE`` multiplies the counts.
+The full run (about 11 000 cases, marked ``slow``) is what the figure in docs/errors.md counts; the
+fast suite runs a smoke share of each. ``SORTIE_FUZZ_SCALE`` multiplies the counts.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def check_error(error: BaseException) -> None:
 
 def profile(kind: str, full: bool):
     count = max(1, int((FULL if full else SMOKE)[kind] * SCALE))
-    return settings(max_examples=count, deadline=None, database=None, derandomize=True,  # the same cases each run: the README counts them
+    return settings(max_examples=count, deadline=None, database=None, derandomize=True,  # the same cases each run: docs/errors.md counts them
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                            HealthCheck.filter_too_much, HealthCheck.data_too_large])
 

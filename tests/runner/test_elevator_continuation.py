@@ -4,8 +4,9 @@ The continuation runs at 20 000 ft with the throttle of the level trim at Mach 0
 the post-stall descents flown from its equilibria (up to 130 ft/s) stay well above the ground; the
 same folds and Hopf points, at the same angles of attack (table breakpoints), are found at the
 book's Trim State 1 (2110 ft, throttle 0.768: `sortie elevator-continuation f18-harv --mach 0.206
---altitude-ft 2110`, the README's table). Each flight starts at an equilibrium of the branch (JSBSim's
-initial condition, no trim) with a small perturbation or an elevator step across a fold.
+--altitude-ft 2110`, the table in docs/validation/f18-harv.md). Each flight starts at an equilibrium
+of the branch (JSBSim's initial condition, no trim) with a small perturbation or an elevator step
+across a fold.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def test_folds_and_hopf_points(study):
 
 
 def test_eigenvalues_at_the_start_match_the_pulse_fit():
-    # at Trim State 1 the model's Jacobian has the modes fitted from the book's pulses (README):
+    # at Trim State 1 the model's Jacobian has the modes fitted from the book's pulses (docs/validation/f18-harv.md):
     # short period 1.005 rad/s, Dutch roll 1.514 rad/s, roll 1.78 s, spiral 37.5 s (density frozen here)
     from sortie.analysis.continuation import correct_equilibrium, jacobian
 

@@ -2,8 +2,8 @@
 
 Each shipped ``nesc-*`` scenario is flown and checked as ``sortie check`` does. A signal outside
 the band the simulations span (widened by the manifest's tolerance) must be one the manifest
-declares known outside (``[scenarios."NAME".known_outside]``, with its cause: README, "NESC check
-cases", and a bound on how far outside it may be); any other signal leaving the band, a listed
+declares known outside (``[scenarios."NAME".known_outside]``, with its cause:
+docs/validation/nesc.md, and a bound on how far outside it may be); any other signal leaving the band, a listed
 one moving further out, or a listed one now within, fails.
 """
 

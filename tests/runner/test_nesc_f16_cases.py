@@ -3,7 +3,7 @@
 As tests/runner/test_nesc_cases.py does for the other cases: each shipped ``nesc-*-f16-*``
 scenario is flown and checked as ``sortie check`` does; a signal outside the band the three
 simulations span (widened by the manifest's default tolerances) must be declared known outside
-in the manifest, with its cause (README, "DAVE-ML models and the NESC F-16") and a bound on how
+in the manifest, with its cause (docs/validation/nesc-f16.md) and a bound on how
 far outside it may be; none declared may be within.
 """
 
@@ -74,7 +74,7 @@ def _trimmed_pitch_and_density(scenario, sea_level_pressure_scale: float) -> tup
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("name", ["nesc-11-f16-trim-subsonic", "nesc-12-f16-trim-supersonic"])
 def test_the_trimmed_pitch_lies_above_sim_05s_by_the_density_alone(name):
-    # the cause of cases 11 and 12's known-outside pitch (README, "DAVE-ML models and the NESC F-16"):
+    # the cause of cases 11 and 12's known-outside pitch (docs/validation/nesc-f16.md):
     # JSBSim's US 1976 density lies below sim-05's (2.5e-6 of itself at 10 013 ft, 7.4e-6 at 30 013 ft),
     # so the trim needs more angle of attack; with sim-05's density the trim is sim-05's
     scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml")
@@ -91,7 +91,7 @@ def test_the_trimmed_pitch_lies_above_sim_05s_by_the_density_alone(name):
 @pytest.mark.jsbsim
 @pytest.mark.slow
 def test_case_11s_vertical_speed_is_sim_05s_with_sim_05s_pitch_trim_residual(tmp_path):
-    # the cause of case 11's known-outside vertical speed (README, "DAVE-ML models and the NESC F-16"):
+    # the cause of case 11's known-outside vertical speed (docs/validation/nesc-f16.md):
     # sim-05's trim leaves a pitch acceleration of -3.9e-8 rad/s^2 (sortie's 1e-15), as sortie's does with
     # its pitch trim 8.8e-9 further nose-down (fitted to sim-05 over the 180 s); its phugoid is then sim-05's
     # (over 30 s: the largest difference is there by 20 s)
@@ -122,7 +122,7 @@ AB2 = 'rotational = "adams-bashforth-2", translational = "adams-bashforth-2"'
 @pytest.mark.jsbsim
 @pytest.mark.parametrize(("name", "ab2_rate_hz"), [("nesc-11-f16-trim-subsonic", 90.0), ("nesc-12-f16-trim-supersonic", 170.0)])
 def test_sim_05s_roll_and_yaw_rates_are_sortie_flown_with_a_second_order_integrator(name, ab2_rate_hz, tmp_path):
-    # the cause of cases 11 and 12's known-outside roll and yaw rates (README, "DAVE-ML models and the NESC F-16"):
+    # the cause of cases 11 and 12's known-outside roll and yaw rates (docs/validation/nesc-f16.md):
     # sim-05's lateral transient differs from sortie's (1000 Hz, 4th-order Adams-Bashforth: converged) as a
     # second-order integrator's leading error; flown with JSBSim's 2nd-order Adams-Bashforth at 90 Hz (case 11) and
     # 170 Hz (case 12) sortie follows sim-05 to 4-13 % of the difference (first 12 s: the transient)
