@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 import unicodedata
 from pathlib import Path
@@ -34,6 +35,7 @@ def slug(heading: str) -> str:
     return kept.replace(" ", "-")
 
 
+@functools.cache
 def anchors(page: Path) -> set[str]:
     """The anchors of a markdown page's headings (a repeated heading gets -1, -2, ...)."""
     seen: dict[str, int] = {}
