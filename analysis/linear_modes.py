@@ -44,6 +44,7 @@ import numpy as np
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
+from sortie.formatting import format_number
 
 OTHER_PREFIX = "other: "
 
@@ -174,9 +175,8 @@ class ModeSet:
             else:
                 time = ""
             dominant = ", ".join(f"{s.rsplit('/', 1)[-1]} {m.state_participation[s]:.0%}" for s in m.dominant_states)
-            rows.append((
-                m.name, eigenvalue, _fmt(m.omega_n_rad_s), _fmt(m.zeta, ".3f"), _fmt(m.period_s), time, dominant,
-            ))
+            rows.append((m.name, eigenvalue, format_number(m.omega_n_rad_s, missing=""),
+                         format_number(m.zeta, ".3f", missing=""), format_number(m.period_s, missing=""), time, dominant))
         return rows
 
 
@@ -354,7 +354,3 @@ def _dropped_note(model: LinearModel, dropped: tuple[str, ...], kept: tuple[str,
 
 def _complex_dict(value: complex) -> dict[str, float]:
     return {"real": float(value.real), "imag": float(value.imag)}
-
-
-def _fmt(value: float | None, spec: str = ".4g") -> str:
-    return "" if value is None else format(value, spec)

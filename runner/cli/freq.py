@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from sortie.formatting import format_number
 from sortie.io import to_json
 from sortie.runner.cli.options import add_flying_qualities_options
 
@@ -37,9 +38,9 @@ def _freq(args: argparse.Namespace) -> int:
           f"{'rms dG':>7s} {'rms dphi':>8s}")
     for c in result["comparisons"]:
         band = f"{c['band_rad_s'][0]:.2f}-{c['band_rad_s'][1]:.1f}" if c["band_rad_s"] else "-"
-        print(f"{c['output'] + ' / ' + c['input']:22s} {c['points']:6d} {band:>14s} {_fmt(c['max_gain_difference_db'])} "
-              f"{_fmt(c['max_phase_difference_deg'], 15)} {_fmt(c['rms_gain_difference_db'], 7)} "
-              f"{_fmt(c['rms_phase_difference_deg'], 8)}")
+        print(f"{c['output'] + ' / ' + c['input']:22s} {c['points']:6d} {band:>14s} {format_number(c['max_gain_difference_db'], '12.3g')} "
+              f"{format_number(c['max_phase_difference_deg'], '15.3g')} {format_number(c['rms_gain_difference_db'], '7.3g')} "
+              f"{format_number(c['rms_phase_difference_deg'], '8.3g')}")
     for fit in result["equivalent_systems"]:
         parameters = ", ".join(f"{k} {v:.4g}" for k, v in fit["parameters"].items())
         costs = ", ".join(f"{k} {v:.1f}" for k, v in fit["mismatch_cost"].items())
@@ -64,7 +65,3 @@ def _freq(args: argparse.Namespace) -> int:
         print(f"wrote {plot}")
     print(f"wrote {args.run_dir / FREQUENCY_FILE}")
     return 0
-
-
-def _fmt(value, width=12):
-    return format(value, f"{width}.3g") if value is not None else format("-", f">{width}")

@@ -11,12 +11,12 @@ parsers has an option that looks like a negative number, so argparse reads ``-1.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
+from sortie.formatting import format_number
 from sortie.io import to_json
+from sortie.runner.cli.status import EXIT_OK
 
-EXIT_OK = 0
 DEFAULT_OUT = "runs/linear"
 from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
 
@@ -107,10 +107,6 @@ def _emit(args: argparse.Namespace, result: dict, lines: list[str], plot: Path) 
     return EXIT_OK
 
 
-def _fmt(value: float, spec: str = ".6g") -> str:
-    return format(value, spec) if math.isfinite(value) else "inf" if value > 0 else str(value)
-
-
 def _quartic(args: argparse.Namespace) -> int:
     from sortie.analysis.linear_plots import plot_quartic_modes
     from sortie.analysis.quartic import (
@@ -124,10 +120,10 @@ def _quartic(args: argparse.Namespace) -> int:
     for mode in result.modes:
         if hasattr(mode, "omega_n"):
             lines.append(f"{mode.name:13s} ωn = {mode.omega_n:.6g} rad/s  ζ = {mode.zeta:.6g}  "
-                         f"period = {_fmt(mode.period, '.4g')} s  roots {mode.roots[0]:.6g}, {mode.roots[1]:.6g}")
+                         f"period = {format_number(mode.period, '.4g')} s  roots {mode.roots[0]:.6g}, {mode.roots[1]:.6g}")
         else:
-            timing = (f"time constant = {_fmt(mode.time_constant, '.4g')} s" if mode.stable
-                      else f"divergent, time to double = {_fmt(mode.time_to_double, '.4g')} s")
+            timing = (f"time constant = {format_number(mode.time_constant, '.4g')} s" if mode.stable
+                      else f"divergent, time to double = {format_number(mode.time_to_double, '.4g')} s")
             lines.append(f"{mode.name:13s} λ = {mode.root:.6g} 1/s  {timing}")
     plot = plot_quartic_modes(result, Path(args.out) / ("quartic-lateral.png" if args.lateral else "quartic.png"))
     return _emit(args, result.to_dict(), lines, plot)
@@ -155,10 +151,10 @@ def _bode(args: argparse.Namespace) -> int:
 
     result = compute_frequency_response(args.num, args.den)
     m = result.margins
-    lines = [f"gain margin {_fmt(m.gain_margin)} ({_fmt(m.gain_margin_db, '.4g')} dB) at "
-             f"{_fmt(m.phase_crossover_frequency)} rad/s",
-             f"phase margin {_fmt(m.phase_margin_deg, '.4g')} deg at {_fmt(m.gain_crossover_frequency)} rad/s",
-             f"stability margin {_fmt(m.stability_margin)} at {_fmt(m.stability_margin_frequency)} rad/s"]
+    lines = [f"gain margin {format_number(m.gain_margin, '.6g')} ({format_number(m.gain_margin_db, '.4g')} dB) at "
+             f"{format_number(m.phase_crossover_frequency, '.6g')} rad/s",
+             f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg at {format_number(m.gain_crossover_frequency, '.6g')} rad/s",
+             f"stability margin {format_number(m.stability_margin, '.6g')} at {format_number(m.stability_margin_frequency, '.6g')} rad/s"]
     plot = plot_bode(result, Path(args.out) / "bode.png")
     return _emit(args, result.to_dict(), lines, plot)
 
@@ -183,7 +179,7 @@ def _pzmap(args: argparse.Namespace) -> int:
     result = compute_pole_zero_map(args.num, args.den)
     lines = [f"poles {', '.join(f'{p:.6g}' for p in result.poles) or 'none'}",
              f"zeros {', '.join(f'{z:.6g}' for z in result.zeros) or 'none'}",
-             f"gain k = {result.gain:.6g}, DC gain = {_fmt(result.dc_gain)}, stable: {result.stable}"]
+             f"gain k = {result.gain:.6g}, DC gain = {format_number(result.dc_gain, '.6g')}, stable: {result.stable}"]
     plot = plot_pole_zero_map(result, Path(args.out) / "pzmap.png")
     return _emit(args, result.to_dict(), lines, plot)
 
@@ -230,8 +226,8 @@ def _servo(args: argparse.Namespace) -> int:
     m = result.margins
     lines = [f"open loop {list(result.open_loop_num)} / {list(result.open_loop_den)} ({result.parameters_source})",
              f"closed-loop poles {', '.join(f'{p:.5g}' for p in result.closed_loop_poles)}; stable: {result.stable}",
-             f"gain margin {_fmt(m.gain_margin)} ({_fmt(m.gain_margin_db, '.4g')} dB), "
-             f"phase margin {_fmt(m.phase_margin_deg, '.4g')} deg"]
+             f"gain margin {format_number(m.gain_margin, '.6g')} ({format_number(m.gain_margin_db, '.4g')} dB), "
+             f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg"]
     if result.step_info:
         info = result.step_info
         lines.append(f"step: overshoot {info['Overshoot']:.4g} %, rise time {info['RiseTime']:.4g} s, "

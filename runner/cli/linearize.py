@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 
 from sortie.io import to_json
-
-EXIT_OK = 0
+from sortie.runner.cli.status import EXIT_OK
 
 
 def add_commands(subparsers) -> None:

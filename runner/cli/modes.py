@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from sortie.formatting import format_number
 from sortie.io import to_json
 from sortie.runner.cli.options import add_flying_qualities_options
 
@@ -44,9 +45,9 @@ def _modes(args: argparse.Namespace) -> int:
           f"{'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:
         print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
-              f"{_fmt(row['fitted_std'], '10.2g') if not row['flags'] else format('flagged', '>10s')} "
-              f"{_fmt(row['output_set_spread'], '10.2g')} {_fmt(row['linearized'], '12.5g')} "
-              f"{_fmt(row['difference_percent'], '8.2f')} {_fmt(row['difference_in_std'], '8.1f')}")
+              f"{format_number(row['fitted_std'], '10.2g') if not row['flags'] else format('flagged', '>10s')} "
+              f"{format_number(row['output_set_spread'], '10.2g')} {format_number(row['linearized'], '12.5g')} "
+              f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]
@@ -55,10 +56,6 @@ def _modes(args: argparse.Namespace) -> int:
         level = f"Level {c['level']}" if c["level"] <= 3 else "worse than Level 3"
         margin = f"margin {c['margin_std']:.1f} std" if c["margin_std"] is not None else ""
         flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
-        print(f"  {c['criterion']:34s} {_fmt(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
+        print(f"  {c['criterion']:34s} {format_number(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
     print(f"\nwrote {args.run_dir / 'modes.json'}")
     return 0
-
-
-def _fmt(value, spec):
-    return format(value, spec) if value is not None else format("-", ">" + spec.split(".")[0].rstrip("fg"))

@@ -6,6 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
+from sortie.formatting import format_number
 from sortie.io import to_json, write_json
 
 # sortie.analysis.roll_coupling.AXES and sortie.runner.studies.steady_roll.P_MAX_RAD_S, written
@@ -44,10 +45,6 @@ def add_commands(subparsers) -> None:
     cubic.set_defaults(handler=_bifurcation_example)
 
 
-def _fmt(value) -> str:
-    return "stable" if value is None or math.isnan(value) else f"{value:.3f}"
-
-
 def _steady_roll(args: argparse.Namespace) -> int:
     from sortie.analysis.figures import save_figure
     from sortie.analysis.roll_coupling import AXES, plot_root_locus
@@ -77,7 +74,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
     print("  ".join(f"{h:>12s}" for h in ("alpha [deg]", "Mach", "elev [deg]", *(f"{a} axis" for a in axes))))
     for row in study.to_pandas().to_dict(orient="records"):
         cells = [f"{row['alpha_deg']:.2f}", f"{row['mach']:.3f}", f"{row['elevator_deg']:.2f}"]
-        cells += [_fmt(row[f"critical_p_{a}_rad_s"]) for a in axes]
+        cells += [format_number(row[f"critical_p_{a}_rad_s"], ".3f", missing="stable") for a in axes]
         print("  ".join(f"{c:>12s}" for c in cells))
     for path in written:
         print(f"wrote {path}")

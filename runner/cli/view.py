@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-EXIT_OK = 0
-EXIT_BAD_INPUT = 2
 from sortie.runner.cli.options import OUTPUT_FILE, PORT
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 
 
 def add_commands(subparsers) -> None:

@@ -179,10 +179,6 @@ def _fire(event, t: float, fdm, by_name, record, controller_by_name, stores=None
     return f"event: {event.name}" if event.end_run else ""
 
 
-def _next_multiple(step: int, every: int) -> int:
-    return (step // every + 1) * every
-
-
 def _first_step_at(time_s: float, dt: float) -> int:
     """The first step whose time reaches ``time_s`` (with the same tolerance as the event check)."""
     return max(0, math.ceil((time_s - 1e-9) / dt - 1e-9))
