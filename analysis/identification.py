@@ -36,6 +36,7 @@ from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_i
 from sortie.analysis.mode_names import ModeName
 from sortie.analysis.model_adequacy import POOR_FIT_FRACTION, UNFIT_FRACTION, ResidualTests, residual_tests
 from sortie.errors import AnalysisError
+from sortie.io import json_complex
 from sortie.trace import TIME_COLUMN, signal_values
 
 # Each axis's inputs and outputs: quantity -> the unit it is fitted in (sortie.trace's names:
@@ -133,7 +134,7 @@ class ModeEstimate:
 
     def to_dict(self) -> dict:
         data = asdict(self)
-        data["era_start"] = [[z.real, z.imag] for z in self.era_start]
+        data["era_start"] = [json_complex(z) for z in self.era_start]
         return data
 
     def to_pandas(self) -> pd.DataFrame:

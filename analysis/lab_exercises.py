@@ -26,6 +26,7 @@ from sortie.analysis.transfer_functions import (
     simulate_response,
 )
 from sortie.errors import AnalysisError
+from sortie.io import json_complex
 
 MANUAL = "ACS College of Engineering, BAEL606 Flight Simulation Lab manual (2024-25)"
 
@@ -193,7 +194,7 @@ class ServoResult:
             "motor_time_constant": self.motor_time_constant, "parameters_source": self.parameters_source,
             "open_loop": {"num": list(self.open_loop_num), "den": list(self.open_loop_den)},
             "closed_loop": {"num": list(self.closed_loop_num), "den": list(self.closed_loop_den)},
-            "closed_loop_poles": [{"real": p.real, "imag": p.imag} for p in self.closed_loop_poles],
+            "closed_loop_poles": [json_complex(p) for p in self.closed_loop_poles],
             "stable": self.stable, "margins": self.margins.to_dict(), "step": self.step.to_dict(),
             "step_info": dict(self.step_info), "source": f"{MANUAL}, experiment 5 (structure only)",
         }

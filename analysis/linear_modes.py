@@ -45,6 +45,7 @@ from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
 from sortie.formatting import format_number
+from sortie.io import json_complex
 
 OTHER_PREFIX = "other: "
 
@@ -106,8 +107,8 @@ class Mode:
     def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
-            "eigenvalue": _complex_dict(self.eigenvalue),
-            "eigenvalues": [_complex_dict(v) for v in self.eigenvalues],
+            "eigenvalue": json_complex(self.eigenvalue),
+            "eigenvalues": [json_complex(v) for v in self.eigenvalues],
             "omega_n_rad_s": self.omega_n_rad_s,
             "zeta": self.zeta,
             "period_s": self.period_s,
@@ -350,7 +351,3 @@ def _dropped_note(model: LinearModel, dropped: tuple[str, ...], kept: tuple[str,
     shift = max((float(np.min(np.abs(full - lam))) for lam in reduced), default=0.0)
     return (f"kinematic states dropped before taking modes: {', '.join(dropped)} (heading and position "
             f"integrators); largest shift of a remaining root by dropping them: {shift:.2g} 1/s")
-
-
-def _complex_dict(value: complex) -> dict[str, float]:
-    return {"real": float(value.real), "imag": float(value.imag)}

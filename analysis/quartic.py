@@ -24,19 +24,11 @@ import numpy as np
 
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
+from sortie.io import json_complex, json_number
 
 #: A root is complex when |Im λ| > tolerance · |λ|: np.roots spreads a double real root into a
 #: pair about sqrt(machine epsilon) ~ 1.5e-8 apart, well below this.
 IMAGINARY_TOLERANCE = 1e-6
-
-
-def _optional(value: float) -> float | None:
-    """JSON has no infinity or NaN: those become ``None``."""
-    return float(value) if math.isfinite(value) else None
-
-
-def _root_dict(root: complex) -> dict[str, float]:
-    return {"real": float(np.real(root)), "imag": float(np.imag(root))}
 
 
 @dataclass(frozen=True)
@@ -108,14 +100,14 @@ class SecondOrderMode:
     def to_dict(self) -> dict:
         return {
             "name": self.name,
-            "roots": [_root_dict(r) for r in self.roots],
+            "roots": [json_complex(r) for r in self.roots],
             "omega_n": self.omega_n,
             "zeta": self.zeta,
             "oscillatory": self.oscillatory,
             "damped_frequency": self.damped_frequency,
-            "period": _optional(self.period),
-            "time_to_half": _optional(self.time_to_half),
-            "time_to_double": _optional(self.time_to_double),
+            "period": json_number(self.period),
+            "time_to_half": json_number(self.time_to_half),
+            "time_to_double": json_number(self.time_to_double),
             "quadratic": list(self.quadratic),
         }
 
@@ -161,10 +153,10 @@ class FirstOrderMode:
         return {
             "name": self.name,
             "root": self.root,
-            "time_constant": _optional(self.time_constant),
+            "time_constant": json_number(self.time_constant),
             "stable": self.stable,
-            "time_to_half": _optional(self.time_to_half),
-            "time_to_double": _optional(self.time_to_double),
+            "time_to_half": json_number(self.time_to_half),
+            "time_to_double": json_number(self.time_to_double),
         }
 
 
@@ -195,7 +187,7 @@ class LongitudinalModes:
         return {
             "kind": "longitudinal",
             "coefficients": list(self.coefficients),
-            "roots": [_root_dict(r) for r in self.roots],
+            "roots": [json_complex(r) for r in self.roots],
             "short_period": self.short_period.to_dict(),
             "phugoid": self.phugoid.to_dict(),
         }
@@ -233,7 +225,7 @@ class LateralModes:
         return {
             "kind": "lateral",
             "coefficients": list(self.coefficients),
-            "roots": [_root_dict(r) for r in self.roots],
+            "roots": [json_complex(r) for r in self.roots],
             "dutch_roll": self.dutch_roll.to_dict(),
             "roll": self.roll.to_dict(),
             "spiral": self.spiral.to_dict(),

@@ -32,14 +32,11 @@ from scipy.optimize import brentq, linear_sum_assignment
 
 from sortie.analysis.input_kinds import InputKind
 from sortie.errors import AnalysisError
+from sortie.io import json_complex, json_number
 
 
-def _optional(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
-def _complex_list(values) -> list[dict[str, float]]:
-    return [{"real": float(np.real(v)), "imag": float(np.imag(v))} for v in values]
+def _complex_list(values) -> list[dict[str, float | None]]:
+    return [json_complex(v) for v in values]
 
 
 def check_polynomials(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -299,7 +296,7 @@ class PoleZeroMap:
 
     def to_dict(self) -> dict:
         return {"num": list(self.num), "den": list(self.den), "poles": _complex_list(self.poles),
-                "zeros": _complex_list(self.zeros), "gain": self.gain, "dc_gain": _optional(self.dc_gain),
+                "zeros": _complex_list(self.zeros), "gain": self.gain, "dc_gain": json_number(self.dc_gain),
                 "stable": self.stable}
 
 
@@ -348,7 +345,7 @@ class Margins:
     stability_margin_frequency: float
 
     def to_dict(self) -> dict:
-        return {name: _optional(getattr(self, name)) for name in self.__dataclass_fields__}
+        return {name: json_number(getattr(self, name)) for name in self.__dataclass_fields__}
 
 
 def compute_margins(num: Sequence[float], den: Sequence[float]) -> Margins:

@@ -10,7 +10,8 @@ death of the process, since the kernel holds what was written (docs/architecture
 
 JSON policy (one for every file and every ``--json``): strict JSON, so NaN and ±infinity are
 written as ``null``; numeric mapping keys become strings (as ``json.dumps`` makes them); NumPy scalars and arrays become numbers and lists, tuples lists, paths and
-enums strings, complex numbers ``[real, imag]``, objects with ``to_dict()`` their dict.
+enums strings, complex numbers ``{"real": …, "imag": …}`` (:func:`json_complex`), objects with
+``to_dict()`` their dict.
 
 Only the standard library is imported here; pyarrow is imported by the Parquet writer itself.
 """
@@ -109,11 +110,11 @@ def jsonable(value: Any, where: str = "value") -> Any:
     if isinstance(value, int):
         return int(value)
     if isinstance(value, float):
-        return float(value) if math.isfinite(value) else None
+        return json_number(value)
     if isinstance(value, str):
         return str(value)
     if isinstance(value, complex):
-        return [jsonable(value.real), jsonable(value.imag)]
+        return json_complex(value)
     if hasattr(value, "tolist") and hasattr(value, "dtype"):  # NumPy scalar or array
         return jsonable(value.tolist(), where)
     if isinstance(value, Path):
@@ -136,6 +137,17 @@ def jsonable(value: Any, where: str = "value") -> Any:
     if isinstance(value, (list, tuple)):
         return [jsonable(item, f"{where}[{i}]") for i, item in enumerate(value)]
     raise TypeError(f"{where}: a {type(value).__name__} ({value!r:.60}) cannot be stored in JSON")
+
+
+def json_number(value: float) -> float | None:
+    """A real number by the JSON policy: itself when finite, else None (JSON has no NaN or infinity)."""
+    return float(value) if math.isfinite(value) else None
+
+
+def json_complex(value: complex) -> dict[str, float | None]:
+    """A complex number by the JSON policy, the one form every file holds: ``{"real": …, "imag": …}``."""
+    value = complex(value)
+    return {"real": json_number(value.real), "imag": json_number(value.imag)}
 
 
 def write_parquet(table, path: Path | str, options: Mapping[str, Any] = PARQUET_OPTIONS) -> Path:

@@ -236,6 +236,8 @@ def test_noise_residuals_are_white_and_unflagged():
     data = estimate.to_dict()
     assert data["residual_tests"]["white_band"] == pytest.approx(1.96 / np.sqrt(len(trace) - 0), rel=0.01)
     assert "coloured residuals" in data["standard_errors"] and "model-structure" in data["standard_errors"]
+    # the ERA starting poles in the one complex form every JSON holds
+    assert data["era_start"] == [{"real": z.real, "imag": z.imag} for z in estimate.era_start] and data["era_start"]
     # white residuals hold no model error: the structure part of the standard errors is nil
     for mode in estimate.modes:
         assert mode.structure_std == {"omega_n_rad_s": 0.0, "zeta": 0.0}, mode.structure_std
