@@ -19,9 +19,10 @@ import numpy as np
 
 from sortie.analysis.geodesy import radii_of_curvature_m
 from sortie.errors import TrimError
+from sortie.runner.scenario.model import CHANNEL_TARGETS, TRIM_COMMANDS
 from sortie.units import FT
 
-_CONTROLS = ("ic/alpha-deg", "fcs/pitch-trim-cmd-norm", "fcs/throttle-cmd-norm")
+_CONTROLS = ("ic/alpha-deg", TRIM_COMMANDS["elevator"], CHANNEL_TARGETS["throttle"])
 _STEPS = (1e-4, 1e-5, 1e-5)  # finite-difference steps of the controls [deg, -, -]
 _RESIDUALS = ("accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2", "accelerations/qdot-rad_sec2")
 _SCALE = np.array([1.0, 1.0, 100.0])  # qdot [rad/s^2] weighed like 0.01 ft/s^2

@@ -21,7 +21,7 @@ from sortie.runner.flight.fdm import (
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import load_stores, plan_stores
 from sortie.runner.flight.trim import TrimResult, trim_fdm
-from sortie.runner.scenario.model import Scenario
+from sortie.runner.scenario.model import CHANNEL_TARGETS, Scenario
 
 # FGLinearization's state and input names -> (the JSBSim property each is, the unit it reports).
 # The states are FGStateSpace's: body rates, geocentric latitude and longitude, altitude above
@@ -39,10 +39,10 @@ PROPERTY_OF = {
     "Latitude": ("position/lat-gc-rad", "rad"),
     "Longitude": ("position/long-gc-rad", "rad"),
     "Alt": ("position/h-sl-ft", "ft"),
-    "ThtlCmd": ("fcs/throttle-cmd-norm", "norm"),
-    "DaCmd": ("fcs/aileron-cmd-norm", "norm"),
-    "DeCmd": ("fcs/elevator-cmd-norm", "norm"),
-    "DrCmd": ("fcs/rudder-cmd-norm", "norm"),
+    "ThtlCmd": (CHANNEL_TARGETS["throttle"], "norm"),
+    "DaCmd": (CHANNEL_TARGETS["aileron"], "norm"),
+    "DeCmd": (CHANNEL_TARGETS["elevator"], "norm"),
+    "DrCmd": (CHANNEL_TARGETS["rudder"], "norm"),
 }
 
 

@@ -23,14 +23,22 @@ from sortie.runner.flight.trim import (
     trim_fdm,
 )
 from sortie.runner.record.run_record import EventRecord
-from sortie.runner.scenario.model import GRAVITY_MODELS, INTEGRATOR_CODES, InputSignal, Scenario, WindProfile
+from sortie.runner.scenario.model import (
+    CHANNEL_TARGETS,
+    GRAVITY_MODELS,
+    INTEGRATOR_CODES,
+    TRIM_COMMANDS,
+    InputSignal,
+    Scenario,
+    WindProfile,
+)
 from sortie.units import FT, LBF
 
 # Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
 # group lists alternatives, the first the model has is taken.
 DEFAULT_SIGNAL_CHOICES = (
-    ("fcs/elevator-cmd-norm",), ("fcs/pitch-trim-cmd-norm",), ("fcs/aileron-cmd-norm",),
-    ("fcs/rudder-cmd-norm",), ("fcs/throttle-cmd-norm",),
+    (CHANNEL_TARGETS["elevator"],), (TRIM_COMMANDS["elevator"],), (CHANNEL_TARGETS["aileron"],),
+    (CHANNEL_TARGETS["rudder"],), (CHANNEL_TARGETS["throttle"],),
     ("fcs/elevator-pos-deg",), ("fcs/aileron-pos-deg", "fcs/aileron-pos-rad", "fcs/left-aileron-pos-deg"),
     ("fcs/rudder-pos-deg",),
     *((name,) for name in (
@@ -41,9 +49,6 @@ DEFAULT_SIGNAL_CHOICES = (
         "position/distance-from-start-lat-mt", "position/distance-from-start-lon-mt",
     )),
 )
-
-
-SURFACE_TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm", "rudder": "fcs/yaw-trim-cmd-norm"}
 
 
 class ScenarioClock:
@@ -274,7 +279,7 @@ class _ActiveInput:
         self.to_command = None
         if signal_.unit == "deg":
             deflection_map = surface_maps[signal_.channel]
-            trimmed_total = self.base + fdm[SURFACE_TRIMS[signal_.channel]]
+            trimmed_total = self.base + fdm[TRIM_COMMANDS[signal_.channel]]
             trimmed_deg = deflection_map.to_deg(trimmed_total)
             self.to_command = lambda offset_deg: deflection_map.to_command(trimmed_deg + offset_deg) - trimmed_total
 

@@ -16,7 +16,7 @@ from sortie.runner.flight.fdm import (
     create_fdm,
     resolve_aircraft,
 )
-from sortie.runner.scenario.model import TrimMode
+from sortie.runner.scenario.model import CHANNEL_TARGETS, TRIM_COMMANDS, TrimMode
 
 # What JSBSim's FGTrim does for each trim mode: (its mode number, its name); NONE skips trimming.
 _FGTRIM = MappingProxyType({
@@ -40,13 +40,8 @@ STATE_PROPERTIES = {
     "vt_fps": "velocities/vt-fps",
     "altitude_ft": "position/h-sl-ft",
 }
-COMMAND_PROPERTIES = (
-    "fcs/throttle-cmd-norm",
-    "fcs/elevator-cmd-norm",
-    "fcs/pitch-trim-cmd-norm",
-    "fcs/aileron-cmd-norm",
-    "fcs/rudder-cmd-norm",
-)
+COMMAND_PROPERTIES = (CHANNEL_TARGETS["throttle"], CHANNEL_TARGETS["elevator"], TRIM_COMMANDS["elevator"],
+                      CHANNEL_TARGETS["aileron"], CHANNEL_TARGETS["rudder"])
 SURFACE_PROPERTIES = (
     "fcs/elevator-pos-deg",
     "fcs/elevator-pos-rad",
@@ -196,7 +191,7 @@ def _explain_failure(
             f"the condition needs {needed_throttle:.4f} x full throttle, more thrust than the engine gives"
         )
     else:
-        pitch = fdm["fcs/pitch-trim-cmd-norm"] + fdm["fcs/elevator-cmd-norm"]
+        pitch = fdm[TRIM_COMMANDS["elevator"]] + fdm[CHANNEL_TARGETS["elevator"]]
         alpha_deg = fdm["aero/alpha-deg"]
         if abs(pitch) >= 1.0 - SATURATION_MARGIN:
             reasons.append(f"the pitch control reached its stop ({pitch:+.2f}): not enough elevator authority")
@@ -218,7 +213,7 @@ def _throttle_needed(fdm: jsbsim.FGFDMExec, mode: TrimMode) -> float | None:
         fdm.run_ic()
         with captured_native_output():
             fdm.do_trim(_FGTRIM[mode][0])
-        return fdm["fcs/throttle-cmd-norm"] * DIAGNOSTIC_THRUST_SCALE
+        return fdm[CHANNEL_TARGETS["throttle"]] * DIAGNOSTIC_THRUST_SCALE
     except jsbsim.TrimFailureError:
         return None
     finally:

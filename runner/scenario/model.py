@@ -105,12 +105,20 @@ class TrimMode(enum.StrEnum):
         return repr(self.value)  # as the plain string: messages that list the choices keep today's text
 
 
-CHANNEL_TARGETS = {
+# The pilot's commands (JSBSim's FCS inputs) by channel: the one table of these property names,
+# for inputs, pilot models, trims, linearizations and studies.
+CHANNEL_TARGETS = MappingProxyType({
     "elevator": "fcs/elevator-cmd-norm",
     "aileron": "fcs/aileron-cmd-norm",
     "rudder": "fcs/rudder-cmd-norm",
     "throttle": "fcs/throttle-cmd-norm",
-}
+})
+# The trim commands that add to a surface's pilot command, by channel.
+TRIM_COMMANDS = MappingProxyType({
+    "elevator": "fcs/pitch-trim-cmd-norm",
+    "aileron": "fcs/roll-trim-cmd-norm",
+    "rudder": "fcs/yaw-trim-cmd-norm",
+})
 SURFACE_CHANNELS = ("elevator", "aileron", "rudder")  # the channels that accept degrees
 SHAPES = ("pulse", "step", "doublet", "3211", "ramp", "sine", "chirp", "piecewise")
 UNITS = ("deg", "norm")

@@ -8,8 +8,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-ELEVATOR, AILERON, THROTTLE = "fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/throttle-cmd-norm"
-RUDDER, PSI, R = "fcs/rudder-cmd-norm", "attitude/psi-deg", "velocities/r-rad_sec"
+from sortie.runner.scenario.model import CHANNEL_TARGETS
+
+ELEVATOR, AILERON, RUDDER, THROTTLE = (CHANNEL_TARGETS[c] for c in ("elevator", "aileron", "rudder", "throttle"))
+PSI, R = "attitude/psi-deg", "velocities/r-rad_sec"
 THETA, Q, H, HDOT = "attitude/theta-deg", "velocities/q-rad_sec", "position/h-sl-ft", "velocities/h-dot-fps"
 PHI, P, VT = "attitude/phi-deg", "velocities/p-rad_sec", "velocities/vtrue-kts"
 HAGL, DISTANCE, VG = "position/h-agl-ft", "position/distance-from-start-mag-mt", "velocities/vg-fps"

@@ -30,6 +30,7 @@ from sortie.errors import AnalysisError, ModelError
 from sortie.io import jsonable
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.trim import start_engines, trim_aircraft
+from sortie.runner.scenario.model import CHANNEL_TARGETS, TRIM_COMMANDS
 
 if TYPE_CHECKING:
     from sortie.analysis.continuation import Branch
@@ -37,8 +38,7 @@ if TYPE_CHECKING:
 STATE_NAMES = ("vt_100fps", "alpha_rad", "beta_rad", "p_rad_s", "q_rad_s", "r_rad_s", "phi_rad", "theta_rad")
 SPEED_UNIT_FPS = 100.0  # V is carried in 100 ft/s, so that all states are of order one in the arclength
 _MAX_SETTLE = 400
-_TRIMS = ("fcs/pitch-trim-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/yaw-trim-cmd-norm")
-_HELD = {"aileron": "fcs/aileron-cmd-norm", "rudder": "fcs/rudder-cmd-norm"}
+_HELD = {channel: CHANNEL_TARGETS[channel] for channel in ("aileron", "rudder")}
 
 
 class FlightEquilibriumModel:
@@ -72,9 +72,9 @@ class FlightEquilibriumModel:
         self.fdm = fdm = create_fdm(model)
         fdm["ic/h-sl-ft"] = self.altitude_ft
         fdm["ic/vt-fps"] = 300.0
-        for prop in (*_TRIMS, *_HELD.values()):
+        for prop in (*TRIM_COMMANDS.values(), *_HELD.values()):
             fdm[prop] = 0.0
-        fdm["fcs/throttle-cmd-norm"] = self.throttle_norm
+        fdm[CHANNEL_TARGETS["throttle"]] = self.throttle_norm
         start_engines(fdm)
         fdm.run_ic()
         limits = table.data["aircraft"].get("alpha_limits_deg")
@@ -111,7 +111,7 @@ class FlightEquilibriumModel:
         if not (a_low <= alpha <= a_high and abs(beta) < 1.0 and v100 > 0.3 and abs(theta) < 1.5):
             raise AnalysisError(f"{self.aircraft}: state {list(x)} outside the model's range")
         fdm = self.fdm
-        fdm["fcs/elevator-cmd-norm"] = self._map.to_command(math.degrees(elevator_rad))
+        fdm[CHANNEL_TARGETS["elevator"]] = self._map.to_command(math.degrees(elevator_rad))
         V = v100 * SPEED_UNIT_FPS
         for prop, value in (("ic/vt-fps", V), ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/p-rad_sec", p),
                             ("ic/q-rad_sec", q), ("ic/r-rad_sec", r), ("ic/phi-rad", phi), ("ic/theta-rad", theta)):
@@ -193,7 +193,7 @@ def elevator_continuation_study(aircraft: str, mach: float, altitude_ft: float, 
     from sortie.analysis.continuation import continue_equilibria
 
     trim = trim_aircraft(aircraft, mach, altitude_ft)
-    throttle = trim.commands["fcs/throttle-cmd-norm"]
+    throttle = trim.commands[CHANNEL_TARGETS["throttle"]]
     model = FlightEquilibriumModel(aircraft, altitude_ft, throttle)
     elevator = math.radians(trim.surfaces["fcs/elevator-pos-deg"])
     s = trim.state
@@ -224,8 +224,8 @@ def equilibrium_scenario_text(aircraft: str, altitude_ft: float, throttle_norm: 
     a, b = alpha + math.radians(alpha_offset_deg), beta + math.radians(beta_offset_deg)
     u, v, w = V * math.cos(a) * math.cos(b), V * math.sin(b), V * math.sin(a) * math.cos(b)
     properties = {"ic/phi-rad": phi, "ic/theta-rad": theta, "ic/u-fps": u, "ic/v-fps": v, "ic/w-fps": w,
-                  "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r, "fcs/throttle-cmd-norm": throttle_norm,
-                  "fcs/elevator-cmd-norm": command, "fcs/pitch-trim-cmd-norm": 0.0}
+                  "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r, CHANNEL_TARGETS["throttle"]: throttle_norm,
+                  CHANNEL_TARGETS["elevator"]: command, TRIM_COMMANDS["elevator"]: 0.0}
     shown = ", ".join(f'"{k}" = {value!r}' for k, value in properties.items())
     text = (f'[scenario]\nname = "{name}"\ndescription = """{description}"""\naircraft = "{aircraft}"\n'
             f'duration_s = {float(duration_s)!r}\ntrim = "none"\n\n[initial]\naltitude_ft = {float(altitude_ft)!r}\n'

@@ -25,13 +25,14 @@ from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, write_json
 from sortie.runner.flight.linearize import linearize_scenario
+from sortie.runner.scenario.model import CHANNEL_TARGETS, SURFACE_CHANNELS
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import NO_LINEARIZATION_OF_SCRIPT, read_finished_run, run_scenario_text
 from sortie.trace import TIME_COLUMN, signal_values
 from sortie.units import FT, G0
 
 FREQUENCY_FILE = "frequency.json"
-COMMANDS = {"elevator": "fcs/elevator-cmd-norm", "aileron": "fcs/aileron-cmd-norm", "rudder": "fcs/rudder-cmd-norm"}
+COMMANDS = {channel: CHANNEL_TARGETS[channel] for channel in SURFACE_CHANNELS}
 # each channel's outputs: name -> (trace quantity, unit, the linear model's state); n_z is derived
 OUTPUTS = {
     "elevator": {"q": ("q", "rad_sec", "velocities/q-rad_sec"), "alpha": ("alpha", "rad", "aero/alpha-rad"),
@@ -119,8 +120,8 @@ def analyse_frequency(trace: pd.DataFrame, linear: LinearModel | None, aircraft_
         for response in found:
             comparisons.append(_compare(response, linear, command, OUTPUTS[channel][response.output], speed_fps))
     if not responses:
-        raise AnalysisError("no pilot command moved (fcs/elevator-cmd-norm, fcs/aileron-cmd-norm, fcs/rudder-cmd-norm): "
-                            "nothing to take a frequency response of")
+        raise AnalysisError(f"no pilot command moved ({', '.join(COMMANDS.values())}): nothing to take a frequency "
+                            f"response of")
     if linear is None:
         notes.append("no linear model to compare with")
     by_pair = {(r.input, r.output): r for r in responses}

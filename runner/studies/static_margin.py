@@ -34,6 +34,7 @@ from sortie.examples import examples_dir
 from sortie.io import jsonable, write_json, write_text
 from sortie.runner.flight.fdm import create_fdm, freeze_state
 from sortie.runner.flight.linearize import linearize_scenario, trim_scenario
+from sortie.runner.scenario.model import CHANNEL_TARGETS
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep import SweepResult, dump_toml, load_sweep, parse_sweep, run_sweep
 
@@ -89,7 +90,7 @@ def coefficient_curves(cg_shifts_in, elevator_deg: float, aircraft: str = "f18",
         for alpha in _ALPHA_DEG:
             fdm["ic/h-sl-ft"], fdm["ic/vt-fps"], fdm["ic/alpha-deg"] = altitude_ft, vt_fps, alpha
             fdm.run_ic()
-            fdm["fcs/elevator-cmd-norm"] = elevator.to_command(elevator_deg)
+            fdm[CHANNEL_TARGETS["elevator"]] = elevator.to_command(elevator_deg)
             for _ in range(_SETTLE_STEPS):
                 fdm.run()
             qs = fdm["aero/qbar-psf"] * fdm["metrics/Sw-sqft"]

@@ -30,7 +30,7 @@ from sortie.aircraft import load_aircraft_table
 from sortie.errors import AnalysisError, ModelError
 from sortie.io import jsonable
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
-from sortie.runner.scenario.model import Scenario
+from sortie.runner.scenario.model import CHANNEL_TARGETS, TRIM_COMMANDS, Scenario
 from sortie.units import FT, G0
 
 if TYPE_CHECKING:  # the numerics (and matplotlib with them) are imported where they are used
@@ -39,9 +39,8 @@ if TYPE_CHECKING:  # the numerics (and matplotlib with them) are imported where 
 
 STATE_NAMES = ("alpha_rad", "beta_rad", "p_rad_s", "q_rad_s", "r_rad_s")
 CONTROL_NAMES = ("aileron_rad", "elevator_rad", "rudder_rad")
-_COMMANDS = {"aileron": "fcs/aileron-cmd-norm", "elevator": "fcs/elevator-cmd-norm", "rudder": "fcs/rudder-cmd-norm"}
+_COMMANDS = {surface: CHANNEL_TARGETS[surface] for surface in ("aileron", "elevator", "rudder")}  # the order of u
 _MAX_SETTLE = 400
-_TRIMS = ("fcs/pitch-trim-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/yaw-trim-cmd-norm")
 
 
 class SteadyRollModel:
@@ -74,7 +73,7 @@ class SteadyRollModel:
         fdm = self.fdm
         fdm["ic/h-sl-ft"] = self.altitude_ft
         fdm["ic/vt-fps"] = self.vt_fps
-        for prop in _TRIMS:
+        for prop in TRIM_COMMANDS.values():
             fdm[prop] = 0.0
         fdm.run_ic()
         self.mass_slug = fdm["inertia/mass-slugs"]
