@@ -1,4 +1,4 @@
-"""One IO toolkit: atomic writes that honour the umask, one JSON policy, the Parquet options.
+"""One IO toolkit: atomic writes that honour the umask, one JSON policy and reader, the Parquet options.
 
 Every file sortie writes appears under its final name only once it is whole: the data goes to a
 hidden temporary file in the same folder, which is given the permissions an ordinary ``open``
@@ -90,6 +90,29 @@ def write_json(path: Path | str, value: Any, durable: bool = True) -> Path:
     return write_text(path, to_json(value), durable)
 
 
+def read_json(path: Path | str, error: type[Exception], what: str) -> Any:
+    """The JSON value in ``path``, read as UTF-8.
+
+    ``what`` names what the file should hold, for the message ("a meta.json written by sortie").
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no ``path`` (the caller says what its absence means).
+    error
+        The file cannot be read or is not valid JSON; one line naming the file and why.
+    """
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise error(f"{path}: cannot read the file ({exc.strerror or exc}); expected {what}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise error(f"{path}: not valid JSON ({reason}); expected {what}") from None
+
+
 def to_json(value: Any) -> str:
     """``value`` as indented strict JSON text with a final newline, by the module's policy."""
     return json.dumps(jsonable(value), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
@@ -172,6 +195,16 @@ def current_umask() -> int:
     mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but nothing here races it)
     os.umask(mask)
     return mask
+
+
+def make_staging_dir(parent: Path | str, prefix: str, suffix: str) -> Path:
+    """A new folder with a unique name in ``parent``, with the permissions ``mkdir`` gives under the umask.
+
+    For a folder filled before it is renamed into place (``tempfile.mkdtemp`` alone makes it 0700).
+    """
+    folder = Path(tempfile.mkdtemp(dir=parent, prefix=prefix, suffix=suffix))
+    os.chmod(folder, 0o777 & ~current_umask())
+    return folder
 
 
 def fsync_dir(path: Path | str) -> None:

@@ -14,10 +14,8 @@ Reading and writing only: no JSBSim. References are made on request, by flying
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,7 +25,17 @@ import pandas as pd
 
 from sortie import project
 from sortie.errors import AnalysisError
-from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, fsync_dir, make_dir, read_parquet, write_json, write_parquet
+from sortie.io import (
+    ARCHIVE_PARQUET_OPTIONS,
+    child_path,
+    fsync_dir,
+    make_dir,
+    make_staging_dir,
+    read_json,
+    read_parquet,
+    write_json,
+    write_parquet,
+)
 from sortie.provenance import Provenance
 from sortie.runner.record.trace_writer import check_trace
 from sortie.schema import Reader
@@ -116,7 +124,7 @@ def replace_reference_folder(references_dir: Path | str, name: str, fill: Callab
     """
     folder = child_path(references_dir, name, "reference name")
     store = make_dir(references_dir, "reference store")
-    staging = Path(tempfile.mkdtemp(dir=store, prefix=f".{name}.", suffix=".new"))
+    staging = make_staging_dir(store, f".{name}.", ".new")
     old = store / f".{name}.old"
     try:
         fill(staging)
@@ -147,11 +155,7 @@ def read_reference(references_dir: Path | str, name: str) -> Reference:
     if not trace_path.is_file() or not meta_path.is_file():
         raise AnalysisError(f"{folder}: no reference for {name!r} (needs {TRACE_NAME} and {META_NAME}; "
                             f"make one with `sortie check --update SCENARIO_FILE`)")
-    try:
-        data = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
-        raise AnalysisError(f"{meta_path}: not JSON ({str(exc) or 'nested too deeply'}); expected a meta.json written by sortie") from None
-    meta = ReferenceMeta.from_dict(data, str(meta_path))
+    meta = ReferenceMeta.from_dict(read_json(meta_path, AnalysisError, f"a {META_NAME} written by sortie"), str(meta_path))
     trace = check_trace(read_parquet(trace_path, AnalysisError, "reference trace"), str(trace_path))
     return Reference(name=name, folder=folder, trace=trace, meta=meta)
 

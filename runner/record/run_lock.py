@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import contextlib
 import datetime as dt
-import json
 import os
 import socket
 from collections.abc import Iterator
 from pathlib import Path
 
 from sortie.errors import OutputError
+from sortie.io import read_json, to_json
 
 LOCK_FILE = "run.lock"
 
@@ -24,10 +24,10 @@ LOCK_FILE = "run.lock"
 def lock_owner(run_dir: Path) -> dict | None:
     """The owner recorded in ``run_dir/run.lock`` (pid, host, started_utc), or None when there is no lock."""
     try:
-        owner = json.loads((Path(run_dir) / LOCK_FILE).read_text(encoding="utf-8"))
+        owner = read_json(Path(run_dir) / LOCK_FILE, OutputError, "a run lock")
     except FileNotFoundError:
         return None
-    except (OSError, ValueError):
+    except OutputError:
         return {}  # being written, or garbage: an owner we cannot name
     return owner if isinstance(owner, dict) else {}
 
@@ -85,7 +85,7 @@ def own_run_directory(run_dir: Path) -> Iterator[None]:
     owner = {"pid": os.getpid(), "host": socket.gethostname(),
              "started_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds")}
     with os.fdopen(fd, "w", encoding="utf-8") as file:
-        json.dump(owner, file)
+        file.write(to_json(owner))
     try:
         yield
     finally:

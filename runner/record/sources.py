@@ -13,7 +13,6 @@ comparison is :func:`sortie.analysis.multi_source.compare_to_sources`. No JSBSim
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,7 +21,7 @@ from typing import Any
 import pandas as pd
 
 from sortie.errors import AnalysisError
-from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, read_parquet, write_json, write_parquet
+from sortie.io import ARCHIVE_PARQUET_OPTIONS, child_path, read_json, read_parquet, write_json, write_parquet
 from sortie.provenance import Provenance, file_hash
 from sortie.runner.record.csv_import import ColumnMapping, import_csv_reference
 from sortie.runner.record.references import SOURCES_NAME, replace_reference_folder
@@ -173,11 +172,7 @@ def read_sources_reference(references_dir: Path | str, name: str) -> SourcesRefe
     meta_path = folder / SOURCES_NAME
     if not meta_path.is_file():
         raise AnalysisError(f"{folder}: no multi-source reference for {name!r} (needs {SOURCES_NAME})")
-    try:
-        data = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
-        raise AnalysisError(f"{meta_path}: not JSON ({exc}); expected a {SOURCES_NAME} written by sortie") from None
-    meta = SourcesMeta.from_dict(data, str(meta_path))
+    meta = SourcesMeta.from_dict(read_json(meta_path, AnalysisError, f"a {SOURCES_NAME} written by sortie"), str(meta_path))
     traces = {}
     for entry in meta.sources:
         path = folder / entry.file

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +18,7 @@ from sortie.runner.cli import check as check_cli
 from sortie.runner.record.csv_import import load_column_mapping
 from sortie.runner.record.manifest import MANIFEST_NAME
 from sortie.runner.record.references import list_references
-from sortie.runner.record.sources import SOURCES_NAME, import_sources, is_sources_reference, read_sources_reference
+from sortie.runner.record.sources import SOURCES_DIR, SOURCES_NAME, import_sources, is_sources_reference, read_sources_reference
 from sortie.runner.scenario.parse import load_scenario
 from sortie.runner.studies.check import update_reference
 
@@ -56,6 +58,19 @@ def test_import_keeps_the_mapped_columns_each_source_has(tmp_path, mapping):
     assert reference.traces["sim-b"]["position/h-sl-ft"].iloc[0] == pytest.approx(30000.0 + 0.3 / 0.3048)
     stored = json.loads((tmp_path / "refs" / "drop" / SOURCES_NAME).read_text(encoding="utf-8"))
     assert stored["mapping"]["units"] == {"h_m": "m->ft"} and len(stored["sources"][0]["sha256"]) == 64
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002], ids=["umask-022", "umask-002"])
+def test_an_imported_reference_follows_the_umask(tmp_path, mapping, umask):
+    """The folder is made under a temporary name first (mkdtemp: 0700); it ends with mkdir's mode."""
+    previous = os.umask(umask)
+    try:
+        import_sources("drop", {"sim-a": write_csv(tmp_path / "a.csv")}, mapping, tmp_path / "refs")
+    finally:
+        os.umask(previous)
+    folder = tmp_path / "refs" / "drop"
+    assert {path.name: stat.S_IMODE(path.stat().st_mode) for path in (folder, folder / SOURCES_DIR, folder / SOURCES_NAME)} == {
+        "drop": 0o777 & ~umask, SOURCES_DIR: 0o777 & ~umask, SOURCES_NAME: 0o666 & ~umask}
 
 
 def test_import_errors(tmp_path, mapping):
