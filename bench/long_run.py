@@ -11,13 +11,14 @@ Usage: python bench/long_run.py [--long-s 20000] [--repeat N] [--no-plot]
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from sortie.runner.record.run_record import read_run_record
 
 ROOT = Path(__file__).resolve().parent.parent
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -38,9 +39,9 @@ def fly(duration_s: float, out: Path, plot: bool) -> dict:
     wall_s = time.perf_counter() - started
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit(f"{' '.join(command)} failed")
-    record = json.loads((runs / "f18-elevator-pulse" / "run.json").read_text(encoding="utf-8"))
+    record = read_run_record(runs / "f18-elevator-pulse")
     steps = round(duration_s * RATE_HZ)
-    return {"steps": steps, "runner_us": 1e6 * record["wall_time_s"] / steps, "process_s": wall_s,
+    return {"steps": steps, "runner_us": 1e6 * record.wall_time_s / steps, "process_s": wall_s,
             "rss_mb": usage.ru_maxrss / 1024.0}
 
 

@@ -3,19 +3,21 @@
 ``run.json`` starts with ``format_version`` (:data:`RUN_RECORD_FORMAT`, raised when a field changes
 meaning or type). Every field has one JSON type; ``null`` stands for "none" (a step input without
 a duration, a run still going, an initial condition not given), never a second type.
+:func:`read_run_record` gives it back as the :class:`RunRecord` that wrote it.
 """
 
 from __future__ import annotations
 
 import enum
-import json
-from dataclasses import asdict, dataclass, field
+import math
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from sortie.io import jsonable, write_json
+from sortie.io import jsonable, read_json, write_json
 from sortie.provenance import Provenance
 from sortie.runner.record.run_lock import in_use
+from sortie.schema import Reader, key_path
 
 RUN_RECORD_FILE = "run.json"
 RUN_RECORD_FORMAT = 1  # the format_version this sortie writes and reads
@@ -65,7 +67,7 @@ class RunRecord:
     events: list[EventRecord] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     # take-off or landing figures: a FieldPerformanceReport or FieldPerformanceFailure
-    # (runner/studies/field_performance.py), stored as its to_dict()
+    # (runner/studies/field_performance.py), stored as its to_dict() and read back typed
     field_performance: Any = None
     stores: list[dict] = field(default_factory=list)  # per store: release, impact, vacuum prediction (runner/stores.py)
 
@@ -88,6 +90,59 @@ class RunRecord:
         typed = {"provenance": self.provenance.to_dict(), "field_performance": self.field_performance}
         return jsonable({"format_version": RUN_RECORD_FORMAT} | asdict(self) | typed, "run record")
 
+    @classmethod
+    def from_dict(cls, data: Any, source: str = RUN_RECORD_FILE) -> RunRecord:
+        """The record :meth:`to_dict` gave ``data`` (``run.json``'s content), with its typed parts.
+
+        Numbers stored as ``null`` come back as None where a field may be None, else as NaN (an
+        event's time). A record without ``format_version`` (before versions) is read as format 1.
+
+        Raises
+        ------
+        ValueError
+            ``data`` is not a run record (a key missing or unknown, a value of the wrong type) or
+            is of a newer format than this sortie reads; the message names ``source`` and the key.
+        """
+        reader = Reader(source, ValueError)
+        reader.mapping(data, "", "a run record (a JSON object)")
+        version = data.get("format_version", RUN_RECORD_FORMAT)
+        if not isinstance(version, int) or isinstance(version, bool) or version > RUN_RECORD_FORMAT:
+            raise reader.bad_value("format_version", version, "is not a run record format this sortie reads",
+                                   f"an integer up to {RUN_RECORD_FORMAT} (a newer sortie wrote it?)")
+        keys = {f.name: f.default is MISSING and f.default_factory is MISSING for f in fields(cls)}
+        reader.table(data, "", {"format_version": False, **keys}, "a run record")
+
+        def nullable(key: str, read) -> Any:
+            return None if data.get(key) is None else read(key)
+
+        def text(key: str) -> str:
+            return reader.string(data, key, "", "", non_empty=False)
+
+        def field_performance(key: str):
+            from sortie.runner.studies.field_performance import read_field_performance  # its types are the study's
+
+            return read_field_performance(data[key], reader, key)
+
+        return cls(
+            scenario_name=text("scenario_name"),
+            scenario_path=nullable("scenario_path", text),
+            scenario=reader.mapping(data["scenario"], "scenario"),
+            scenario_text=text("scenario_text"),
+            aircraft=text("aircraft"),
+            aircraft_file=text("aircraft_file"),
+            provenance=Provenance.from_dict(data["provenance"], source, ValueError),
+            status=reader.choice(data, "status", "", [str(s) for s in RunStatus], str(RunStatus.RUNNING)),
+            stop_reason=text("stop_reason"),
+            end_time_s=nullable("end_time_s", lambda key: reader.number(data, key, "")),
+            wall_time_s=nullable("wall_time_s", lambda key: reader.number(data, key, "")),
+            trim=nullable("trim", lambda key: reader.mapping(data[key], key)),
+            events=[_event(item, reader, f"events[{i}]") for i, item in enumerate(reader.array(data, "events", ""))],
+            notes=list(reader.strings(data, "notes", "", "a note")),
+            field_performance=nullable("field_performance", field_performance),
+            stores=[reader.mapping(item, f"stores[{i}]", "a store's record")
+                    for i, item in enumerate(reader.array(data, "stores", ""))],
+        )
+
     def write(self, run_dir: Path) -> Path:
         """Write ``run_dir/run.json`` atomically (temporary file, rename: whole after a kill; not
         fsynced, as nothing of a run is: docs/architecture.md, "Durability").
@@ -107,8 +162,8 @@ class RunRecord:
         return write_json(run_dir / RUN_RECORD_FILE, self.to_dict(), durable=False)
 
 
-def read_run_record(run_dir: Path) -> dict:
-    """Read ``run_dir/run.json`` as a dict.
+def read_run_record(run_dir: Path) -> RunRecord:
+    """Read ``run_dir/run.json`` (:meth:`RunRecord.from_dict`).
 
     A record still ``running`` whose process is gone (no live owner of ``run.lock``) is returned
     as ``killed``, with a stop reason saying so.
@@ -118,27 +173,25 @@ def read_run_record(run_dir: Path) -> dict:
     FileNotFoundError
         ``run_dir`` has no ``run.json``.
     ValueError
-        ``run.json`` is not valid JSON (the message names the file, line and column), or was written
-        in a newer format than this sortie reads.
+        ``run.json`` is not valid JSON (the message names the file, line and column), is not a run
+        record (the message names the key) or was written in a newer format than this sortie reads.
     """
     path = Path(run_dir) / RUN_RECORD_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{Path(run_dir)}: no {RUN_RECORD_FILE}")
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as error:
-        raise ValueError(f"{path}: not valid JSON: {error}") from None
-    if not isinstance(record, dict):
-        raise ValueError(f"{path}: value {type(record).__name__} is not a run record; expected a JSON object")
-    version = record.get("format_version", 0)  # 0: before versions
-    if not isinstance(version, int) or isinstance(version, bool) or version > RUN_RECORD_FORMAT:
-        raise ValueError(f"{path}: format_version: value {version!r} is not a run record format this sortie reads "
-                         f"(expected an integer up to {RUN_RECORD_FORMAT}; a newer sortie wrote it?)")
-    if record.get("status") == RunStatus.RUNNING and not in_use(Path(run_dir)):
-        record["status"] = str(RunStatus.KILLED)
-        record["stop_reason"] = ("killed: its process ended without closing the run (SIGKILL, a crash or power "
-                                 "loss); the trace holds the chunks written before")
+    record = RunRecord.from_dict(read_json(path, ValueError, "a run.json written by sortie"), str(path))
+    if record.status == RunStatus.RUNNING and not in_use(Path(run_dir)):
+        record.status = str(RunStatus.KILLED)
+        record.stop_reason = ("killed: its process ended without closing the run (SIGKILL, a crash or power "
+                              "loss); the trace holds the chunks written before")
     return record
+
+
+def _event(data: Any, reader: Reader, where: str) -> EventRecord:
+    reader.table(data, where, {"name": True, "time_s": True, "detail": False}, "an event")
+    time_s = math.nan if data["time_s"] is None else reader.number(data, "time_s", where, allow_inf=True)
+    return EventRecord(reader.string(data, "name", where, non_empty=False), time_s,
+                       reader.string(data, "detail", where, "", non_empty=False))
 
 
 def _check_status(status: str) -> None:

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -40,6 +42,7 @@ from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
 from sortie.runner.record.run_record import RunRecord
 from sortie.runner.scenario.model import Scenario
+from sortie.schema import Reader, key_path
 from sortie.trace import TIME_COLUMN
 from sortie.units import FT, LBF, SLUG
 
@@ -106,6 +109,66 @@ class FieldPerformanceFailure:
 
 
 _AT_SPEED_KEYS = tuple(f.name for f in dataclasses.fields(AtSimulatedSpeed))
+_REPORT_KEYS = tuple(f.name for f in dataclasses.fields(FieldPerformanceReport))
+
+
+def read_field_performance(data: Any, reader: Reader, where: str) -> FieldPerformanceReport | FieldPerformanceFailure:
+    """A report or failure back from its ``to_dict()`` (``run.json``'s ``field_performance``).
+
+    Numbers stored as ``null`` are NaN again (None in the fields that may be None); failures are
+    ``reader``'s errors naming ``where`` and the key.
+    """
+    reader.mapping(data, where, "a field performance report or failure")
+    kind = reader.choice(data, "kind", where, ("takeoff", "landing"))
+    if "error" in data:
+        reader.table(data, where, {"kind": True, "error": True}, "a field performance failure")
+        return FieldPerformanceFailure(kind, reader.string(data, "error", where, non_empty=False))
+    reader.table(data, where, dict.fromkeys(_REPORT_KEYS, True), "a field performance report")
+    takeoff = kind == "takeoff"
+    ratios = reader.table(data["ratios"], key_path(where, "ratios"),
+                          dict.fromkeys(_TAKEOFF_RATIOS if takeoff else _LANDING_RATIOS, True), "ratios")
+    return FieldPerformanceReport(
+        kind=kind, cl_max=_stored_value(float, data["cl_max"], reader, key_path(where, "cl_max")),
+        cl_max_source=reader.string(data, "cl_max_source", where, non_empty=False),
+        measured=_stored(TakeoffPerformance if takeoff else LandingPerformance, data["measured"], reader,
+                         key_path(where, "measured")),
+        estimate=_stored(TakeoffEstimate if takeoff else LandingEstimate, data["estimate"], reader,
+                         key_path(where, "estimate")),
+        estimate_at_simulated_speed=_stored(AtSimulatedSpeed, data["estimate_at_simulated_speed"], reader,
+                                            key_path(where, "estimate_at_simulated_speed")),
+        ratios={name: _stored_value(float, value, reader, key_path(where, f"ratios.{name}")) for name, value in ratios.items()})
+
+
+def _stored(cls: type, data: Any, reader: Reader, where: str) -> Any:
+    """A dataclass of numbers back from its stored dict, each field by its annotation."""
+    hints = typing.get_type_hints(cls)
+    keys = {f.name: f.default is dataclasses.MISSING for f in dataclasses.fields(cls)}
+    reader.table(data, where, keys, where.rpartition(".")[2])
+    return cls(**{name: _stored_value(hints[name], value, reader, key_path(where, name)) for name, value in data.items()})
+
+
+def _stored_value(hint: Any, value: Any, reader: Reader, where: str) -> Any:
+    if hint is float or hint == float | None:
+        if value is None:  # NaN was stored as null; where a field may be None, null is None
+            return math.nan if hint is float else None
+        return reader.as_number(value, where, allow_inf=True)
+    if hint is int or hint is bool:
+        if type(value) is not hint:
+            raise reader.bad_value(where, value, f"is not {'an integer' if hint is int else 'a boolean'}",
+                                   "an integer" if hint is int else "true or false")
+        return value
+    if typing.get_origin(hint) is dict:  # obstacle height [ft] -> number; JSON keys are strings ("35.0")
+        table = reader.mapping(value, where, "a table of obstacle heights [ft]")
+        try:
+            heights = [float(height) for height in table]
+        except ValueError:
+            raise reader.bad_value(where, list(table), "holds a key that is not a number", "obstacle heights [ft]") from None
+        return {height: _stored_value(float, item, reader, key_path(where, key))
+                for height, (key, item) in zip(heights, table.items())}
+    if typing.get_origin(hint) is tuple:
+        return tuple(_stored_value(float, item, reader, f"{where}[{i}]")
+                     for i, item in enumerate(reader.as_array(value, where)))
+    raise TypeError(f"{where}: no stored form for a {hint}")
 
 
 def report_key_problem(kind: str, key: str) -> str:

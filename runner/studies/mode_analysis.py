@@ -17,7 +17,7 @@ from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, write_json
 from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
-from sortie.runner.record.run_record import read_run_record
+from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, read_run_record
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.scenario.model import JSBSIM_INTEGRATORS, Scenario
 from sortie.runner.scenario.parse import parse_scenario
@@ -112,7 +112,7 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
 
 
-def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, dict]:
+def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, RunRecord]:
     """A run directory's trace and run record; raises AnalysisError when it is not a run directory."""
     try:
         return read_trace(run_dir), read_run_record(run_dir)
@@ -120,10 +120,10 @@ def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, dict]:
         raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
 
 
-def run_scenario_text(run_dir: Path, record: dict) -> tuple[str | None, str]:
+def run_scenario_text(run_dir: Path, record: RunRecord) -> tuple[str | None, str]:
     """The scenario a run flew, as its record keeps it (None for a JSBSim script), and where it comes from."""
-    text = record.get("scenario_text") if "runscript" not in record.get("scenario", {}) else None
-    return text, f"{run_dir / 'run.json'}: scenario_text"
+    text = record.scenario_text if "runscript" not in record.scenario else None
+    return text, f"{run_dir / RUN_RECORD_FILE}: scenario_text"
 
 
 # a control system in the loop reads the state one frame old: at 120 Hz that moved the B747's

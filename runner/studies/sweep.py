@@ -882,8 +882,8 @@ def _error_row(case: Mapping[str, Any], exc: BaseException, sweep_dir: Path | No
 
         with contextlib.suppress(OSError, ValueError):
             record = read_run_record(Path(sweep_dir) / CASES_DIR / case["name"])
-            if record.get("status") == "killed":
-                status, stop_reason = "killed", record.get("stop_reason")
+            if record.status == "killed":
+                status, stop_reason = "killed", record.stop_reason
     row = {"case": case["index"], "name": case["name"], **case["parameters"], "status": status,
            "stop_reason": stop_reason, "error": f"{type(exc).__name__}: {exc}",
            "run_dir": str(Path(CASES_DIR) / case["name"]), "wall_time_s": math.nan}

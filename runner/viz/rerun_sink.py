@@ -429,7 +429,7 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
     try:
         record = read_run_record(run_dir)
     except FileNotFoundError:
-        record = {}
+        record = None
     signals = [c for c in trace.columns if c != TIME_COLUMN]
     sink.start(signals)
     if reference is not None:
@@ -438,7 +438,7 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
         block = trace[[TIME_COLUMN, *signals]].to_numpy(dtype=np.float64)
         if len(block):
             sink.send_rows(block)
-        for store in record.get("stores", []):  # second bodies, drawn from the aircraft's origin
+        for store in record.stores if record else []:  # second bodies, drawn from the aircraft's origin
             try:
                 store_trace = read_trace(run_dir / "stores" / store["name"])
             except FileNotFoundError:  # never released
@@ -446,12 +446,12 @@ def send_run(sink: RerunSink, run_dir: Path | str, reference: Path | str | None 
             columns = [c for c in store_trace.columns if c != TIME_COLUMN]
             for row in store_trace[[TIME_COLUMN, *columns]].to_numpy(dtype=np.float64).tolist():
                 sink.append_body(store["name"], row, columns)
-        for event in record.get("events", []):
-            sink.event(event["name"], event["time_s"], event.get("detail", ""))
-        if record.get("end_time_s") is not None:
-            sink.event(f"end: {record.get('status')}", record["end_time_s"], record.get("stop_reason", ""))
-        elif record.get("status") == "killed" and len(trace):  # the last sample that survived
-            sink.event("end: killed", float(trace[TIME_COLUMN].iloc[-1]), record.get("stop_reason", ""))
+        for event in record.events if record else []:
+            sink.event(event.name, event.time_s, event.detail)
+        if record and record.end_time_s is not None:
+            sink.event(f"end: {record.status}", record.end_time_s, record.stop_reason)
+        elif record and record.status == "killed" and len(trace):  # the last sample that survived
+            sink.event("end: killed", float(trace[TIME_COLUMN].iloc[-1]), record.stop_reason)
         if reference is not None:
             path = Path(reference)
             path = path / "trace.parquet" if path.is_dir() else path

@@ -12,6 +12,7 @@ import pytest
 
 from sortie.errors import ScenarioError, SweepError
 from sortie.runner.flight.fdm import resolve_aircraft
+from sortie.runner.record.run_record import RunRecord, read_run_record
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
@@ -37,6 +38,15 @@ def test_tail_strike_angle_and_cl_max_come_from_the_model():
     alpha = tail_strike_alpha_deg(model)
     assert model_cl_max(model, alpha) == pytest.approx(-0.00148 * alpha**2 + 0.106 * alpha + 0.569, rel=1e-6)
     assert tail_strike_alpha_deg(resolve_aircraft("pss")) is None  # no gear
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name", ["f18-takeoff", "f18-landing", "f18-landing-reverse-thrust"])
+def test_run_json_reads_back_as_the_flown_record(flown, name):
+    """The typed report (measured, estimates, ratios), events, trim and provenance come back as flown."""
+    record = flown[name].record
+    assert RunRecord.from_dict(record.to_dict()) == record
+    assert read_run_record(flown[name].run_dir) == record
 
 
 @pytest.mark.jsbsim

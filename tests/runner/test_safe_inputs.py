@@ -23,6 +23,7 @@ from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK
 from sortie.runner.record import references
 from sortie.runner.record.references import META_NAME, TRACE_NAME, ReferenceMeta, read_reference, write_reference
+from sortie.runner.record.run_record import RunRecord
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.schema import FOLDER_NAME_MAX_CHARS
 
@@ -143,7 +144,7 @@ def test_markup_in_a_check_summary_is_escaped(capsys):
 def _run_dir(tmp_path: Path, trace_bytes: bytes | None = None, trace: pd.DataFrame | None = None) -> Path:
     run_dir = tmp_path / "run"
     run_dir.mkdir()
-    (run_dir / "run.json").write_text(json.dumps({"scenario": {}, "status": "completed"}))
+    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False), status="completed").write(run_dir)
     if trace is not None:
         trace.to_parquet(run_dir / TRACE_NAME, index=False)
     else:
@@ -429,13 +430,13 @@ def test_a_stale_lock_is_taken_over(tmp_path):
 def test_a_record_left_running_by_a_dead_process_reads_as_killed(tmp_path):
     from sortie.runner.record.run_record import read_run_record
 
-    (tmp_path / "run.json").write_text(json.dumps({"status": "running", "stop_reason": ""}))
-    assert read_run_record(tmp_path)["status"] == "killed"
+    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False), status="running").write(tmp_path)
+    assert read_run_record(tmp_path).status == "killed"
     (tmp_path / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
-    assert read_run_record(tmp_path)["status"] == "running"  # its owner is alive: still flying
+    assert read_run_record(tmp_path).status == "running"  # its owner is alive: still flying
     (tmp_path / "run.lock").write_text(json.dumps({"pid": _dead_pid(), "host": socket.gethostname()}))
     record = read_run_record(tmp_path)
-    assert record["status"] == "killed" and "SIGKILL" in record["stop_reason"]
+    assert record.status == "killed" and "SIGKILL" in record.stop_reason
 
 
 @pytest.mark.jsbsim
@@ -455,7 +456,7 @@ def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path):
     process.send_signal(signal.SIGKILL)
     process.wait()
     record = read_run_record(tmp_path / "long")
-    assert record["status"] == "killed"
+    assert record.status == "killed"
     trace = read_trace(tmp_path / "long")
     assert len(trace) > 0 and trace["time_s"].iloc[-1] > 0
 
@@ -540,7 +541,7 @@ def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, 
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == EXIT_INTERRUPTED
     err = capsys.readouterr().err
     assert err.strip() == "sortie run: interrupted (Ctrl-C); what was written so far is kept"
-    assert read_run_record(tmp_path / "out" / "s")["status"] == "completed"
+    assert read_run_record(tmp_path / "out" / "s").status == "completed"
     assert not (tmp_path / "out" / "s" / "run.lock").exists()  # the lock is released on the way out
 
 

@@ -270,8 +270,9 @@ def test_rows_interpolate_angles_the_short_way_round():
 @pytest.mark.jsbsim
 def test_run_json_keeps_the_stores(flown):
     result = flown["f18-bomb-drop-moving-tank"]
-    on_disk = read_run_record(result.run_dir)["stores"]
+    on_disk = read_run_record(result.run_dir).stores
     assert on_disk == result.record.to_dict()["stores"]
+    assert read_run_record(result.run_dir) == result.record  # the whole record reads back as flown
     entry = on_disk[0]
     assert set(entry) >= {"name", "model", "station", "aerodynamics", "weight_lbs", "model_file", "model_hash",
                           "status", "release", "impact", "vacuum", "target"}
@@ -350,7 +351,7 @@ def test_an_interrupted_run_keeps_the_store_trace_and_record(tmp_path, kind):
     assert result.record.status == kind
     trace = read_trace(result.run_dir / "stores" / "mk82")
     assert trace["time_s"].iloc[0] == 5.0 and trace["time_s"].iloc[-1] == pytest.approx(10.0, abs=0.05)
-    entry = read_run_record(result.run_dir)["stores"][0]
+    entry = read_run_record(result.run_dir).stores[0]
     assert entry["status"] == "falling" and entry["release"]["time_s"] == 5.0 and entry["impact"] is None
     assert "before the store reached the ground" in entry["note"]
 
