@@ -176,8 +176,9 @@ class ModeSet:
             else:
                 time = ""
             dominant = ", ".join(f"{s.rsplit('/', 1)[-1]} {m.state_participation[s]:.0%}" for s in m.dominant_states)
-            rows.append((m.name, eigenvalue, format_number(m.omega_n_rad_s, missing=""),
-                         format_number(m.zeta, ".3f", missing=""), format_number(m.period_s, missing=""), time, dominant))
+            numbers = (format_number(m.omega_n_rad_s, missing=""), format_number(m.zeta, ".3f", missing=""),
+                       format_number(m.period_s, missing=""))
+            rows.append((m.name, eigenvalue, *numbers, time, dominant))
         return rows
 
 

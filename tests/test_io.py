@@ -21,7 +21,8 @@ def test_complex_numbers_have_one_form():
 
 
 def test_non_finite_numbers_are_null():
-    assert [json_number(v) for v in (1.25, math.nan, math.inf, -math.inf, np.float64(2.0))] == [1.25, None, None, None, 2.0]
+    values = (1.25, math.nan, math.inf, -math.inf, np.float64(2.0))
+    assert [json_number(v) for v in values] == [1.25, None, None, None, 2.0]
 
 
 def test_read_json_gives_back_what_was_written(tmp_path):
@@ -31,7 +32,8 @@ def test_read_json_gives_back_what_was_written(tmp_path):
 
 @pytest.mark.parametrize(("content", "reason"), [
     (b'{"a": ', "not valid JSON (Expecting value: line 1 column 7 (char 6)); expected a test file"),
-    (b"\xff\xfe", "not valid JSON ('utf-8' codec can't decode byte 0xff in position 0: invalid start byte); expected a test file"),
+    (b"\xff\xfe", ("not valid JSON ('utf-8' codec can't decode byte 0xff in position 0: invalid start byte); "
+                   "expected a test file")),
     (b"[" * 100_000 + b"]" * 100_000, "not valid JSON (nested too deeply); expected a test file"),
 ], ids=["truncated", "not-utf8", "too-deep"])
 def test_read_json_errors_name_the_file_in_one_line(tmp_path, content, reason):

@@ -11,6 +11,10 @@ from sortie.formatting import format_number
 from sortie.io import to_json
 from sortie.runner.cli.options import add_flying_qualities_options
 
+# the difference columns of the comparison table and their widths
+_DIFFERENCE_WIDTHS = (("max_gain_difference_db", 12), ("max_phase_difference_deg", 15), ("rms_gain_difference_db", 7),
+                      ("rms_phase_difference_deg", 8))
+
 
 def add_commands(subparsers) -> None:
     freq = subparsers.add_parser("freq", help="frequency responses of a run (a sweep) beside the linearization, with LOES")
@@ -38,9 +42,8 @@ def _freq(args: argparse.Namespace) -> int:
           f"{'rms dG':>7s} {'rms dphi':>8s}")
     for c in result["comparisons"]:
         band = f"{c['band_rad_s'][0]:.2f}-{c['band_rad_s'][1]:.1f}" if c["band_rad_s"] else "-"
-        print(f"{c['output'] + ' / ' + c['input']:22s} {c['points']:6d} {band:>14s} {format_number(c['max_gain_difference_db'], '12.3g')} "
-              f"{format_number(c['max_phase_difference_deg'], '15.3g')} {format_number(c['rms_gain_difference_db'], '7.3g')} "
-              f"{format_number(c['rms_phase_difference_deg'], '8.3g')}")
+        numbers = " ".join(format_number(c[key], f"{width}.3g") for key, width in _DIFFERENCE_WIDTHS)
+        print(f"{c['output'] + ' / ' + c['input']:22s} {c['points']:6d} {band:>14s} {numbers}")
     for fit in result["equivalent_systems"]:
         parameters = ", ".join(f"{k} {v:.4g}" for k, v in fit["parameters"].items())
         costs = ", ".join(f"{k} {v:.1f}" for k, v in fit["mismatch_cost"].items())

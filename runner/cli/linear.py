@@ -120,7 +120,8 @@ def _quartic(args: argparse.Namespace) -> int:
     for mode in result.modes:
         if hasattr(mode, "omega_n"):
             lines.append(f"{mode.name:13s} ωn = {mode.omega_n:.6g} rad/s  ζ = {mode.zeta:.6g}  "
-                         f"period = {format_number(mode.period, '.4g')} s  roots {mode.roots[0]:.6g}, {mode.roots[1]:.6g}")
+                         f"period = {format_number(mode.period, '.4g')} s  "
+                         f"roots {mode.roots[0]:.6g}, {mode.roots[1]:.6g}")
         else:
             timing = (f"time constant = {format_number(mode.time_constant, '.4g')} s" if mode.stable
                       else f"divergent, time to double = {format_number(mode.time_to_double, '.4g')} s")
@@ -153,8 +154,10 @@ def _bode(args: argparse.Namespace) -> int:
     m = result.margins
     lines = [f"gain margin {format_number(m.gain_margin, '.6g')} ({format_number(m.gain_margin_db, '.4g')} dB) at "
              f"{format_number(m.phase_crossover_frequency, '.6g')} rad/s",
-             f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg at {format_number(m.gain_crossover_frequency, '.6g')} rad/s",
-             f"stability margin {format_number(m.stability_margin, '.6g')} at {format_number(m.stability_margin_frequency, '.6g')} rad/s"]
+             (f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg at "
+              f"{format_number(m.gain_crossover_frequency, '.6g')} rad/s"),
+             (f"stability margin {format_number(m.stability_margin, '.6g')} at "
+              f"{format_number(m.stability_margin_frequency, '.6g')} rad/s")]
     plot = plot_bode(result, Path(args.out) / "bode.png")
     return _emit(args, result.to_dict(), lines, plot)
 

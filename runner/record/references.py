@@ -155,7 +155,8 @@ def read_reference(references_dir: Path | str, name: str) -> Reference:
     if not trace_path.is_file() or not meta_path.is_file():
         raise AnalysisError(f"{folder}: no reference for {name!r} (needs {TRACE_NAME} and {META_NAME}; "
                             f"make one with `sortie check --update SCENARIO_FILE`)")
-    meta = ReferenceMeta.from_dict(read_json(meta_path, AnalysisError, f"a {META_NAME} written by sortie"), str(meta_path))
+    data = read_json(meta_path, AnalysisError, f"a {META_NAME} written by sortie")
+    meta = ReferenceMeta.from_dict(data, str(meta_path))
     trace = check_trace(read_parquet(trace_path, AnalysisError, "reference trace"), str(trace_path))
     return Reference(name=name, folder=folder, trace=trace, meta=meta)
 

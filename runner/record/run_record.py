@@ -17,7 +17,7 @@ from typing import Any
 from sortie.io import jsonable, read_json, write_json
 from sortie.provenance import Provenance
 from sortie.runner.record.run_lock import in_use
-from sortie.schema import Reader, key_path
+from sortie.schema import Reader
 
 RUN_RECORD_FILE = "run.json"
 RUN_RECORD_FORMAT = 1  # the format_version this sortie writes and reads

@@ -172,7 +172,8 @@ def read_sources_reference(references_dir: Path | str, name: str) -> SourcesRefe
     meta_path = folder / SOURCES_NAME
     if not meta_path.is_file():
         raise AnalysisError(f"{folder}: no multi-source reference for {name!r} (needs {SOURCES_NAME})")
-    meta = SourcesMeta.from_dict(read_json(meta_path, AnalysisError, f"a {SOURCES_NAME} written by sortie"), str(meta_path))
+    data = read_json(meta_path, AnalysisError, f"a {SOURCES_NAME} written by sortie")
+    meta = SourcesMeta.from_dict(data, str(meta_path))
     traces = {}
     for entry in meta.sources:
         path = folder / entry.file

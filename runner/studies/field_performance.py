@@ -112,7 +112,8 @@ _AT_SPEED_KEYS = tuple(f.name for f in dataclasses.fields(AtSimulatedSpeed))
 _REPORT_KEYS = tuple(f.name for f in dataclasses.fields(FieldPerformanceReport))
 
 
-def read_field_performance(data: Any, reader: Reader, where: str) -> FieldPerformanceReport | FieldPerformanceFailure:
+def read_field_performance(data: Any, reader: Reader,
+                           where: str) -> FieldPerformanceReport | FieldPerformanceFailure:
     """A report or failure back from its ``to_dict()`` (``run.json``'s ``field_performance``).
 
     Numbers stored as ``null`` are NaN again (None in the fields that may be None); failures are
@@ -136,7 +137,8 @@ def read_field_performance(data: Any, reader: Reader, where: str) -> FieldPerfor
                          key_path(where, "estimate")),
         estimate_at_simulated_speed=_stored(AtSimulatedSpeed, data["estimate_at_simulated_speed"], reader,
                                             key_path(where, "estimate_at_simulated_speed")),
-        ratios={name: _stored_value(float, value, reader, key_path(where, f"ratios.{name}")) for name, value in ratios.items()})
+        ratios={name: _stored_value(float, value, reader, key_path(where, f"ratios.{name}"))
+                for name, value in ratios.items()})
 
 
 def _stored(cls: type, data: Any, reader: Reader, where: str) -> Any:
@@ -144,7 +146,8 @@ def _stored(cls: type, data: Any, reader: Reader, where: str) -> Any:
     hints = typing.get_type_hints(cls)
     keys = {f.name: f.default is dataclasses.MISSING for f in dataclasses.fields(cls)}
     reader.table(data, where, keys, where.rpartition(".")[2])
-    return cls(**{name: _stored_value(hints[name], value, reader, key_path(where, name)) for name, value in data.items()})
+    return cls(**{name: _stored_value(hints[name], value, reader, key_path(where, name))
+                  for name, value in data.items()})
 
 
 def _stored_value(hint: Any, value: Any, reader: Reader, where: str) -> Any:
@@ -162,7 +165,8 @@ def _stored_value(hint: Any, value: Any, reader: Reader, where: str) -> Any:
         try:
             heights = [float(height) for height in table]
         except ValueError:
-            raise reader.bad_value(where, list(table), "holds a key that is not a number", "obstacle heights [ft]") from None
+            raise reader.bad_value(where, list(table), "holds a key that is not a number",
+                                   "obstacle heights [ft]") from None
         return {height: _stored_value(float, item, reader, key_path(where, key))
                 for height, (key, item) in zip(heights, table.items())}
     if typing.get_origin(hint) is tuple:

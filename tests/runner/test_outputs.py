@@ -14,8 +14,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from sortie.runner.cli import main
 from sortie.provenance import Provenance
+from sortie.runner.cli import main
 from sortie.runner.record.run_record import RUN_RECORD_FORMAT, RunRecord, read_run_record
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
@@ -98,7 +98,8 @@ def test_a_run_record_of_a_newer_format_is_refused(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"format_version": RUN_RECORD_FORMAT + 1}))
     with pytest.raises(ValueError, match=r"run\.json: format_version: value 2 is not a run record format"):
         read_run_record(tmp_path)
-    record = RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False), status="completed")
+    record = RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False),
+                       status="completed")
     before_versions = {key: value for key, value in record.to_dict().items() if key != "format_version"}
     (tmp_path / "run.json").write_text(json.dumps(before_versions))  # before versions: read as it is
     assert read_run_record(tmp_path) == record

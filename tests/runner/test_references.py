@@ -151,13 +151,14 @@ def test_update_makes_a_reference_folder_that_follows_the_umask(tmp_path, umask)
     """``check --update`` fills the folder under a temporary name (mkdtemp: 0700), then gives it mkdir's mode."""
     text = (ROOT / "scenarios" / "nesc-01-dropped-sphere.toml").read_text(encoding="utf-8")
     scenario = tmp_path / "drop.toml"  # case 1 shortened to 1 s at 100 Hz: the flight is not what is tested
-    scenario.write_text(text.replace("duration_s = 30.0", "duration_s = 1.0").replace("rate_hz = 1000.0", "rate_hz = 100.0"),
-                        encoding="utf-8")
+    shortened = text.replace("duration_s = 30.0", "duration_s = 1.0").replace("rate_hz = 1000.0", "rate_hz = 100.0")
+    scenario.write_text(shortened, encoding="utf-8")
     previous = os.umask(umask)
     try:
-        assert cli(str(scenario), "--update", "--references", str(tmp_path / "refs"), "--out", str(tmp_path / "runs")) == 0
+        status = cli(str(scenario), "--update", "--references", str(tmp_path / "refs"), "--out", str(tmp_path / "runs"))
     finally:
         os.umask(previous)
+    assert status == 0
     folder = tmp_path / "refs" / "nesc-01-dropped-sphere"
     modes = {path.name: stat.S_IMODE(path.stat().st_mode) for path in (folder, *folder.iterdir())}
     assert modes == {folder.name: 0o777 & ~umask, TRACE_NAME: 0o666 & ~umask, META_NAME: 0o666 & ~umask}

@@ -140,11 +140,13 @@ def numbered(cls, **given):
 TAKEOFF = FieldPerformanceReport(
     kind="takeoff", cl_max=1.2, cl_max_source="the scenario's field_performance.cl_max",
     measured=TakeoffPerformance(brake_release_s=1.0, ground_roll_m=420.0, liftoff_speed_mps=71.5, liftoff_time_s=12.5,
-                                distance_to_clear_m={35.0: 610.0, 50.0: math.nan}, time_to_clear_s={35.0: 15.0, 50.0: math.nan},
+                                distance_to_clear_m={35.0: 610.0, 50.0: math.nan},
+                                time_to_clear_s={35.0: 15.0, 50.0: math.nan},
                                 heights_not_cleared_ft=(50.0,), bounce_count=1),
     estimate=numbered(TakeoffEstimate),
-    estimate_at_simulated_speed=AtSimulatedSpeed(speed_mps=71.5, average_speed_mps=50.05, thrust_n=1e5, drag_n=5e3,
-                                                 lift_n=3e4, rolling_friction=0.02, net_force_n=9e4, ground_roll_m=410.0),
+    estimate_at_simulated_speed=AtSimulatedSpeed(speed_mps=71.5, average_speed_mps=50.05, thrust_n=1e5,
+                                                 drag_n=5e3, lift_n=3e4, rolling_friction=0.02, net_force_n=9e4,
+                                                 ground_roll_m=410.0),
     ratios={"ground_roll": 1.02, "liftoff_speed": 0.98, "ground_roll_at_simulated_liftoff_speed": math.nan})
 LANDING = FieldPerformanceReport(
     kind="landing", cl_max=1.3, cl_max_source="the model's C_L",
@@ -199,8 +201,10 @@ def test_a_record_without_nan_round_trips_exactly(field_performance):
     ({"status": "done"}, r"run\.json: status: value 'done' is not a valid choice"),
     ({"events": [{"name": "e"}]}, r"run\.json: events\[0\]\.time_s: missing required key 'time_s'"),
     ({"end_time_s": "soon"}, r"run\.json: end_time_s: value 'soon' is not a number"),
-    ({"field_performance": {"kind": "takeoff", "error": 3}}, r"run\.json: field_performance\.error: value 3 is not a string"),
-    ({"field_performance": TAKEOFF.to_dict() | {"ratios": {}}}, r"field_performance\.ratios\.ground_roll: missing required key"),
+    ({"field_performance": {"kind": "takeoff", "error": 3}},
+     r"run\.json: field_performance\.error: value 3 is not a string"),
+    ({"field_performance": TAKEOFF.to_dict() | {"ratios": {}}},
+     r"field_performance\.ratios\.ground_roll: missing required key"),
     ({"provenance": {}}, r"run\.json: provenance\.\w+: missing required key"),
 ], ids=["unknown-key", "status", "event", "end-time", "failure", "ratios", "provenance"])
 def test_an_invalid_record_is_one_line_naming_the_key(tmp_path, change, message):

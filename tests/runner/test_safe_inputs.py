@@ -144,7 +144,8 @@ def test_markup_in_a_check_summary_is_escaped(capsys):
 def _run_dir(tmp_path: Path, trace_bytes: bytes | None = None, trace: pd.DataFrame | None = None) -> Path:
     run_dir = tmp_path / "run"
     run_dir.mkdir()
-    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False), status="completed").write(run_dir)
+    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False),
+              status="completed").write(run_dir)
     if trace is not None:
         trace.to_parquet(run_dir / TRACE_NAME, index=False)
     else:
@@ -430,7 +431,8 @@ def test_a_stale_lock_is_taken_over(tmp_path):
 def test_a_record_left_running_by_a_dead_process_reads_as_killed(tmp_path):
     from sortie.runner.record.run_record import read_run_record
 
-    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False), status="running").write(tmp_path)
+    RunRecord("s", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False),
+              status="running").write(tmp_path)
     assert read_run_record(tmp_path).status == "killed"
     (tmp_path / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname()}))
     assert read_run_record(tmp_path).status == "running"  # its owner is alive: still flying

@@ -18,7 +18,13 @@ from sortie.runner.cli import check as check_cli
 from sortie.runner.record.csv_import import load_column_mapping
 from sortie.runner.record.manifest import MANIFEST_NAME
 from sortie.runner.record.references import list_references
-from sortie.runner.record.sources import SOURCES_DIR, SOURCES_NAME, import_sources, is_sources_reference, read_sources_reference
+from sortie.runner.record.sources import (
+    SOURCES_DIR,
+    SOURCES_NAME,
+    import_sources,
+    is_sources_reference,
+    read_sources_reference,
+)
 from sortie.runner.scenario.parse import load_scenario
 from sortie.runner.studies.check import update_reference
 
@@ -69,8 +75,8 @@ def test_an_imported_reference_follows_the_umask(tmp_path, mapping, umask):
     finally:
         os.umask(previous)
     folder = tmp_path / "refs" / "drop"
-    assert {path.name: stat.S_IMODE(path.stat().st_mode) for path in (folder, folder / SOURCES_DIR, folder / SOURCES_NAME)} == {
-        "drop": 0o777 & ~umask, SOURCES_DIR: 0o777 & ~umask, SOURCES_NAME: 0o666 & ~umask}
+    modes = {path.name: stat.S_IMODE(path.stat().st_mode) for path in (folder, *folder.iterdir())}
+    assert modes == {"drop": 0o777 & ~umask, SOURCES_DIR: 0o777 & ~umask, SOURCES_NAME: 0o666 & ~umask}
 
 
 def test_import_errors(tmp_path, mapping):
