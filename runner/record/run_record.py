@@ -189,7 +189,7 @@ def read_run_record(run_dir: Path) -> RunRecord:
 
 def _event(data: Any, reader: Reader, where: str) -> EventRecord:
     reader.table(data, where, {"name": True, "time_s": True, "detail": False}, "an event")
-    time_s = math.nan if data["time_s"] is None else reader.number(data, "time_s", where, allow_inf=True)
+    time_s = math.nan if data["time_s"] is None else reader.number(data, "time_s", where)
     return EventRecord(reader.string(data, "name", where, non_empty=False), time_s,
                        reader.string(data, "detail", where, "", non_empty=False))
 

@@ -154,7 +154,7 @@ def _stored_value(hint: Any, value: Any, reader: Reader, where: str) -> Any:
     if hint is float or hint == float | None:
         if value is None:  # NaN was stored as null; where a field may be None, null is None
             return math.nan if hint is float else None
-        return reader.as_number(value, where, allow_inf=True)
+        return reader.as_number(value, where)
     if hint is int or hint is bool:
         if type(value) is not hint:
             raise reader.bad_value(where, value, f"is not {'an integer' if hint is int else 'a boolean'}",
