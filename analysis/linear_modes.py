@@ -44,6 +44,8 @@ import numpy as np
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError
+from sortie.formatting import format_number
+from sortie.io import json_complex
 
 OTHER_PREFIX = "other: "
 
@@ -105,8 +107,8 @@ class Mode:
     def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
-            "eigenvalue": _complex_dict(self.eigenvalue),
-            "eigenvalues": [_complex_dict(v) for v in self.eigenvalues],
+            "eigenvalue": json_complex(self.eigenvalue),
+            "eigenvalues": [json_complex(v) for v in self.eigenvalues],
             "omega_n_rad_s": self.omega_n_rad_s,
             "zeta": self.zeta,
             "period_s": self.period_s,
@@ -174,9 +176,9 @@ class ModeSet:
             else:
                 time = ""
             dominant = ", ".join(f"{s.rsplit('/', 1)[-1]} {m.state_participation[s]:.0%}" for s in m.dominant_states)
-            rows.append((
-                m.name, eigenvalue, _fmt(m.omega_n_rad_s), _fmt(m.zeta, ".3f"), _fmt(m.period_s), time, dominant,
-            ))
+            numbers = (format_number(m.omega_n_rad_s, missing=""), format_number(m.zeta, ".3f", missing=""),
+                       format_number(m.period_s, missing=""))
+            rows.append((m.name, eigenvalue, *numbers, time, dominant))
         return rows
 
 
@@ -350,11 +352,3 @@ def _dropped_note(model: LinearModel, dropped: tuple[str, ...], kept: tuple[str,
     shift = max((float(np.min(np.abs(full - lam))) for lam in reduced), default=0.0)
     return (f"kinematic states dropped before taking modes: {', '.join(dropped)} (heading and position "
             f"integrators); largest shift of a remaining root by dropping them: {shift:.2g} 1/s")
-
-
-def _complex_dict(value: complex) -> dict[str, float]:
-    return {"real": float(value.real), "imag": float(value.imag)}
-
-
-def _fmt(value: float | None, spec: str = ".4g") -> str:
-    return "" if value is None else format(value, spec)

@@ -1,4 +1,4 @@
-"""One IO toolkit: atomic writes that honour the umask, one JSON policy, the Parquet options.
+"""One IO toolkit: atomic writes that honour the umask, one JSON policy and reader, the Parquet options.
 
 Every file sortie writes appears under its final name only once it is whole: the data goes to a
 hidden temporary file in the same folder, which is given the permissions an ordinary ``open``
@@ -10,7 +10,8 @@ death of the process, since the kernel holds what was written (docs/architecture
 
 JSON policy (one for every file and every ``--json``): strict JSON, so NaN and ±infinity are
 written as ``null``; numeric mapping keys become strings (as ``json.dumps`` makes them); NumPy scalars and arrays become numbers and lists, tuples lists, paths and
-enums strings, complex numbers ``[real, imag]``, objects with ``to_dict()`` their dict.
+enums strings, complex numbers ``{"real": …, "imag": …}`` (:func:`json_complex`), objects with
+``to_dict()`` their dict.
 
 Only the standard library is imported here; pyarrow is imported by the Parquet writer itself.
 """
@@ -89,6 +90,29 @@ def write_json(path: Path | str, value: Any, durable: bool = True) -> Path:
     return write_text(path, to_json(value), durable)
 
 
+def read_json(path: Path | str, error: type[Exception], what: str) -> Any:
+    """The JSON value in ``path``, read as UTF-8.
+
+    ``what`` names what the file should hold, for the message ("a meta.json written by sortie").
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no ``path`` (the caller says what its absence means).
+    error
+        The file cannot be read or is not valid JSON; one line naming the file and why.
+    """
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise error(f"{path}: cannot read the file ({exc.strerror or exc}); expected {what}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise error(f"{path}: not valid JSON ({reason}); expected {what}") from None
+
+
 def to_json(value: Any) -> str:
     """``value`` as indented strict JSON text with a final newline, by the module's policy."""
     return json.dumps(jsonable(value), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
@@ -109,11 +133,11 @@ def jsonable(value: Any, where: str = "value") -> Any:
     if isinstance(value, int):
         return int(value)
     if isinstance(value, float):
-        return float(value) if math.isfinite(value) else None
+        return json_number(value)
     if isinstance(value, str):
         return str(value)
     if isinstance(value, complex):
-        return [jsonable(value.real), jsonable(value.imag)]
+        return json_complex(value)
     if hasattr(value, "tolist") and hasattr(value, "dtype"):  # NumPy scalar or array
         return jsonable(value.tolist(), where)
     if isinstance(value, Path):
@@ -138,6 +162,17 @@ def jsonable(value: Any, where: str = "value") -> Any:
     raise TypeError(f"{where}: a {type(value).__name__} ({value!r:.60}) cannot be stored in JSON")
 
 
+def json_number(value: float) -> float | None:
+    """A real number by the JSON policy: itself when finite, else None (JSON has no NaN or infinity)."""
+    return float(value) if math.isfinite(value) else None
+
+
+def json_complex(value: complex) -> dict[str, float | None]:
+    """A complex number by the JSON policy, the one form every file holds: ``{"real": …, "imag": …}``."""
+    value = complex(value)
+    return {"real": json_number(value.real), "imag": json_number(value.imag)}
+
+
 def write_parquet(table, path: Path | str, options: Mapping[str, Any] = PARQUET_OPTIONS) -> Path:
     """Write a pyarrow table or a DataFrame (without its index) to ``path`` atomically."""
     import pyarrow as pa
@@ -160,6 +195,16 @@ def current_umask() -> int:
     mask = os.umask(0o022)  # elsewhere: set and restore (not thread-safe, but nothing here races it)
     os.umask(mask)
     return mask
+
+
+def make_staging_dir(parent: Path | str, prefix: str, suffix: str) -> Path:
+    """A new folder with a unique name in ``parent``, with the permissions ``mkdir`` gives under the umask.
+
+    For a folder filled before it is renamed into place (``tempfile.mkdtemp`` alone makes it 0700).
+    """
+    folder = Path(tempfile.mkdtemp(dir=parent, prefix=prefix, suffix=suffix))
+    os.chmod(folder, 0o777 & ~current_umask())
+    return folder
 
 
 def fsync_dir(path: Path | str) -> None:

@@ -68,7 +68,7 @@ def unreturned_case_row(case: Mapping[str, Any], out_dir: str | Path, exc: BaseE
     row = _blank_row(case)
     run_dir = Path(out_dir) / CASES_DIR / case["name"]
     try:
-        record = read_run_record(run_dir)
+        record = read_run_record(run_dir).to_dict()  # the results' key paths are run.json's
     except (OSError, ValueError):
         record = {}
     if record.get("status") not in (None, "running", "killed") and not in_use(run_dir):

@@ -290,7 +290,7 @@ def finished_on_disk(run_dir: Path) -> bool:
         record = read_run_record(run_dir)
     except (OSError, ValueError):
         return False
-    return record["status"] not in ("running", "killed") and not in_use(run_dir)
+    return record.status not in ("running", "killed") and not in_use(run_dir)
 
 
 # How the sweep is stopped: the signal, sent to the sweep's process or to its whole process group
@@ -340,7 +340,7 @@ def test_an_interrupted_sweep_writes_the_cases_it_has(tmp_path, signum, to, sigi
     assert (table["status"] == "interrupted").any()  # nine 200-s pulses take longer than one
     # A case whose run folder finished is a finished case, and the message counts it.
     for row in table.itertuples():
-        if finished_on_disk(cases / row.name) and read_run_record(cases / row.name)["status"] == "completed":
+        if finished_on_disk(cases / row.name) and read_run_record(cases / row.name).status == "completed":
             assert row.status == "completed", row.name
     finished = int((table["status"] != "interrupted").sum())
     assert f"interrupted after {finished} of 9 cases" in stderr and "results.parquet holds every case" in stderr
