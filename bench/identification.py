@@ -32,7 +32,7 @@ def main() -> None:
     scenario = parse_scenario(text.replace("[log]\nrate_hz = 40.0", "[log]\nrate_hz = 50.0"), str(SCENARIO))
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
-        trace = run_scenario(scenario, Path(out), plot=False).trace
+        trace = run_scenario(scenario, Path(out)).trace
         fly_s = time.perf_counter() - started
     fits = []
     for _ in range(args.repeat):

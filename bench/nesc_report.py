@@ -54,7 +54,7 @@ def report_case(path: Path, out_dir: Path, manifest) -> list[str]:
     scenario = load_scenario(path)
     reference = read_sources_reference(ROOT / "references", scenario.name)
     with tempfile.TemporaryDirectory() as runs:
-        trace = run_scenario(scenario, runs, plot=False).trace
+        trace = run_scenario(scenario, runs).trace
     report = compare_sources(scenario.name, trace, reference.traces, manifest)
     tolerances, wrap = manifest.tolerances_for(scenario.name), set(manifest.wrap_angles_for(scenario.name))
     bands = []

@@ -35,12 +35,12 @@ def main() -> None:
     }
     best = {name: float("inf") for name in cases}
     with tempfile.TemporaryDirectory() as out:
-        run_scenario(scenario, out, plot=False)  # warm-up: model load, imports
+        run_scenario(scenario, out)  # warm-up: model load, imports
         for _ in range(args.repeat):
             for name, make_sink in cases.items():  # interleaved: drifts in machine speed hit all cases
                 sink = make_sink(out)
                 started = time.perf_counter()
-                run_scenario(scenario, out, plot=False, sink=sink)
+                run_scenario(scenario, out, sink=sink)
                 best[name] = min(best[name], time.perf_counter() - started)
     base = best["without Rerun"]
     print(f"{scenario.name}: {scenario.duration_s:g} s simulated, fastest of {args.repeat}")

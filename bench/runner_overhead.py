@@ -27,7 +27,8 @@ import sortie.runner.flight.loop as loop
 import sortie.runner.record.run_directory as run_directory
 import sortie.runner.record.trace_writer as trace_writer
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
-from sortie.runner.flight.loop import apply_initial_condition, catalogue_of, logged_signals
+from sortie.runner.flight.loop import apply_initial_condition
+from sortie.runner.flight.plan import catalogue_of, logged_signals
 from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
@@ -75,7 +76,7 @@ def runner_s(scenario, out: Path) -> tuple[float, dict[str, float], float]:
         timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")
         timers.wrap(stack, run_directory.RunRecord, "write", "run.json")
         cpu = time.process_time()
-        wall_s = run_scenario(scenario, out, plot=False).record.wall_time_s
+        wall_s = run_scenario(scenario, out).record.wall_time_s
         cpu = time.process_time() - cpu
     return wall_s, dict(timers.spent), cpu
 

@@ -70,7 +70,7 @@ def survey(aircraft: str, out: Path) -> tuple[dict[str, str], list[str], list[st
         text = SCENARIO.format(name=name, aircraft=aircraft, duration=duration, altitude=altitude, speed=speed,
                                channel=channel, width=width, amplitude=amplitude)
         try:
-            run = run_scenario(parse_scenario(text, name), out, plot=False)
+            run = run_scenario(parse_scenario(text, name), out)
             if run.record.status != "completed":
                 failures.append(f"{channel} pulse not flown: {run.record.stop_reason}")
                 continue

@@ -27,9 +27,9 @@ import pandas as pd
 from _timing import Timers
 
 import sortie.runner.flight.loop as loop
+import sortie.runner.flight.plan as plan_module
 import sortie.runner.record.run_directory as run_directory
 import sortie.runner.record.trace_writer as trace_writer
-import sortie.runner.run as run_module
 import sortie.runner.studies.sweep as sweep_module
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.trim import trim_fdm
@@ -44,7 +44,7 @@ def timed_case(case: dict, out: Path) -> tuple[float, dict[str, float]]:
     """One case as the sweep runs it, and the time of its parts [s]."""
     timers = Timers()
     with contextlib.ExitStack() as stack:
-        timers.wrap(stack, run_module, "create_fdm", "model load")
+        timers.wrap(stack, plan_module, "create_fdm", "model load")
         timers.wrap(stack, loop, "trim_fdm", "trim")
         timers.wrap(stack, trace_writer.TraceWriter, "flush", "trace chunks")
         timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")

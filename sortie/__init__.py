@@ -5,7 +5,7 @@ The Python API, in one place::
     import sortie
 
     scenario = sortie.load_scenario("scenarios/f18-elevator-pulse.toml")
-    result = sortie.run_scenario(scenario, "runs")            # trace, run record, plot
+    result = sortie.run_scenario(scenario, "runs", after=sortie.run_steps())  # trace, record, plot
     trace = sortie.read_trace(result.run_dir)                  # the trace as a DataFrame
     estimates = sortie.identify_modes(trace)                   # modes from the trace alone
     analysis = sortie.analyse_run(result.run_dir)              # ... beside the linearization
@@ -40,9 +40,11 @@ _API = {
     "load_scenario": "sortie.runner.scenario.parse",
     "parse_scenario": "sortie.runner.scenario.parse",
     "check_scenario": "sortie.runner.run",
+    "FlightPlan": "sortie.runner.flight.plan",
     "run_scenario": "sortie.runner.run",
     "run_script": "sortie.runner.run",
-    "RunResult": "sortie.runner.record.run_directory",
+    "RunResult": "sortie.runner.run",
+    "run_steps": "sortie.runner.pipeline",
     "RunRecord": "sortie.runner.record.run_record",
     "read_run_record": "sortie.runner.record.run_record",
     "read_trace": "sortie.runner.record.trace_writer",
@@ -74,13 +76,9 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name == "__version__":  # looked up when asked: importing sortie stays a few milliseconds
-        from importlib.metadata import PackageNotFoundError, version
+        from sortie.provenance import sortie_version
 
-        try:
-            value = version("sortie-flight")
-        except PackageNotFoundError:  # running from a source tree that was never installed
-            value = "0+unknown"
-        globals()[name] = value
+        globals()[name] = value = sortie_version()
         return value
     if name in _API:
         value = getattr(import_module(_API[name]), name)

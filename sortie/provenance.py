@@ -5,6 +5,7 @@ Run records, reference histories, linearizations and sweeps all carry it under `
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -34,11 +35,9 @@ class Provenance:
     def capture(cls, scenario_hash: str | None = None, model_hash: str | None = None,
                 with_jsbsim: bool = True) -> Provenance:
         """The provenance of a result made now, by the installed sortie (and JSBSim)."""
-        from sortie import __version__
-
         return cls(scenario_hash=scenario_hash, model_hash=model_hash,
                    jsbsim_version=_distribution_version("jsbsim") if with_jsbsim else None,
-                   sortie_version=__version__,
+                   sortie_version=sortie_version(),
                    created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"))
 
     def to_dict(self) -> dict[str, Any]:
@@ -67,6 +66,12 @@ def file_hash(path: Path | str) -> str:
 def text_hash(text: str) -> str:
     """SHA-256 hex digest of a text's UTF-8 bytes."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+@functools.cache
+def sortie_version() -> str:
+    """The installed sortie's version (``sortie.__version__``); ``0+unknown`` in a source tree never installed."""
+    return _distribution_version("sortie-flight") or "0+unknown"
 
 
 def _distribution_version(name: str) -> str | None:

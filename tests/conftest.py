@@ -168,13 +168,14 @@ class FlownScenarios:
         return replace(result, run_dir=run_dir, record=copy.deepcopy(result.record))
 
     def _fly(self, name: str):
+        from sortie.runner.pipeline import RUN_STEPS
         from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import load_scenario
 
         path = SCENARIOS_DIR / f"{name}.toml"
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no shipped scenario {name!r} (have: {', '.join(shipped_scenario_names())})")
-        return run_scenario(load_scenario(path), self.out_dir)
+        return run_scenario(load_scenario(path), self.out_dir, after=RUN_STEPS)
 
     def changed_run_dirs(self) -> list[str]:
         """What was written into or removed from the shared run directories since the last call."""

@@ -35,11 +35,12 @@ def _run(args: argparse.Namespace) -> int:
     from sortie.project import project_settings, resolve_file
     from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
+    from sortie.runner.pipeline import run_steps
     from sortie.runner.run import check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
 
     rerun = args.live or args.rrd is not None
-    plot = project_settings().run_plot if args.plot is None else args.plot
+    after = run_steps(project_settings().run_plot if args.plot is None else args.plot)
     sinks = []
 
     def sink_for(name: str):  # made when the run starts: a fresh recording per run
@@ -71,13 +72,12 @@ def _run(args: argparse.Namespace) -> int:
                       file=sys.stderr)
                 return EXIT_BAD_INPUT
             info = check_script(path)
-            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report, plot=plot)))
+            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report, after=after)))
         else:
-            scenario = load_scenario(path)
-            check_scenario(scenario)
-            jobs.append((scenario.name, scenario.duration_s,
-                         lambda report, scenario=scenario: run_scenario(scenario, args.out, on_progress=report, plot=plot,
-                                                                        sink=sink_for(scenario.name))))
+            plan = check_scenario(load_scenario(path))
+            jobs.append((plan.scenario.name, plan.scenario.duration_s,
+                         lambda report, plan=plan: run_scenario(plan, args.out, on_progress=report, after=after,
+                                                                sink=sink_for(plan.scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
     results = []
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),

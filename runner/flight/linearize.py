@@ -12,14 +12,10 @@ import numpy as np
 from sortie.analysis.linear_model import LinearModel
 from sortie.errors import AnalysisError
 from sortie.provenance import Provenance
-from sortie.runner.flight.fdm import (
-    AircraftModel,
-    captured_native_output,
-    create_fdm,
-    scenario_aircraft,
-)
+from sortie.runner.flight.fdm import AircraftModel, captured_native_output
 from sortie.runner.flight.loop import apply_initial_condition
-from sortie.runner.flight.stores import load_stores, plan_stores
+from sortie.runner.flight.plan import plan_flight
+from sortie.runner.flight.stores import load_stores
 from sortie.runner.flight.trim import TrimResult, trim_fdm
 from sortie.runner.scenario.model import Scenario
 
@@ -77,12 +73,13 @@ def trim_scenario(scenario: Scenario) -> tuple[jsbsim.FGFDMExec, AircraftModel, 
     """The scenario's aircraft trimmed at its initial condition as a run trims it (with its stores).
 
     Returns the trimmed JSBSim instance, the aircraft model and the trim result; raises
-    ``ModelError`` (the aircraft does not load) or ``TrimError`` (no trim) as :func:`linearize_scenario`.
+    ``ModelError`` (the aircraft does not load), ``ScenarioError`` (the scenario does not fit it) or
+    ``TrimError`` (no trim) as :func:`linearize_scenario`.
     """
-    model = scenario_aircraft(scenario)
-    fdm = create_fdm(model, scenario.rate_hz)
+    plan = plan_flight(scenario)
+    fdm, model = plan.fdm, plan.model
     apply_initial_condition(fdm, scenario, model)
-    load_stores(fdm, plan_stores(scenario, model))  # trimmed as it flies: carrying its stores
+    load_stores(fdm, plan.store_plans)  # trimmed as it flies: carrying its stores
     trim = trim_fdm(fdm, scenario.trim, model.name, f"the initial condition of {scenario.source_path or scenario.name}",
                     scenario.initial.refine_with)
     return fdm, model, trim
@@ -107,6 +104,8 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
     ------
     ModelError
         The aircraft is unknown or does not load.
+    ScenarioError
+        The scenario names what the aircraft does not have (:func:`~sortie.runner.flight.plan.plan_flight`).
     TrimError
         No trim at the scenario's condition.
     AnalysisError

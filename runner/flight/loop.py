@@ -5,43 +5,20 @@ from __future__ import annotations
 import math
 import operator
 
-from sortie.aircraft import (
-    BALLAST_WEIGHT_PROPERTY,
-    list_aircraft_tables,
-    load_aircraft_table,
-)
-from sortie.aircraft.table import CONTROL_SURFACES, DeflectionMap
-from sortie.errors import ScenarioError
+from sortie.aircraft import BALLAST_WEIGHT_PROPERTY
 from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.controllers import ActiveController
 from sortie.runner.flight.fdm import INTEGRATOR_PROPERTIES, AircraftModel, load_planet
 from sortie.runner.flight.inputs import input_offset
-from sortie.runner.flight.interrupts import check_interrupt
 from sortie.runner.flight.trim import (
     THRUST_SCALE_PROPERTY,
     start_engines,
     trim_fdm,
 )
+from sortie.runner.record.interrupts import check_interrupt
 from sortie.runner.record.run_record import EventRecord
 from sortie.runner.scenario.model import GRAVITY_MODELS, INTEGRATOR_CODES, InputSignal, Scenario, WindProfile
 from sortie.units import FT, LBF
-
-# Logged when a scenario gives no list: what the run plot and the mode analysis use. Where a
-# group lists alternatives, the first the model has is taken.
-DEFAULT_SIGNAL_CHOICES = (
-    ("fcs/elevator-cmd-norm",), ("fcs/pitch-trim-cmd-norm",), ("fcs/aileron-cmd-norm",),
-    ("fcs/rudder-cmd-norm",), ("fcs/throttle-cmd-norm",),
-    ("fcs/elevator-pos-deg",), ("fcs/aileron-pos-deg", "fcs/aileron-pos-rad", "fcs/left-aileron-pos-deg"),
-    ("fcs/rudder-pos-deg",),
-    *((name,) for name in (
-        "velocities/mach", "velocities/vt-fps", "aero/alpha-deg", "aero/beta-deg",
-        "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
-        "attitude/phi-deg", "attitude/theta-deg", "attitude/psi-deg", "flight-path/gamma-deg",
-        "position/h-sl-ft", "position/h-agl-ft",
-        "position/distance-from-start-lat-mt", "position/distance-from-start-lon-mt",
-    )),
-)
-
 
 SURFACE_TRIMS = {"elevator": "fcs/pitch-trim-cmd-norm", "aileron": "fcs/roll-trim-cmd-norm", "rudder": "fcs/yaw-trim-cmd-norm"}
 
@@ -299,32 +276,6 @@ class _ActiveInput:
         return not self.done
 
 
-def check_overrides(model: AircraftModel, scenario: Scenario, catalogue: set[str]) -> None:
-    """Thrust and mass overrides need what sortie-built aircraft carry (thrust scale, ballast)."""
-    ic, where = scenario.initial, scenario.source_path or f"<scenario {scenario.name!r}>"
-    supported = {"thrust_scale": THRUST_SCALE_PROPERTY in catalogue, "mass_scale": model.origin == "sortie"}
-    for key, value in (("thrust_scale", ic.thrust_scale), ("mass_scale", ic.mass_scale)):
-        if value != 1.0 and not supported[key]:
-            raise ScenarioError(
-                f"{where}: initial.{key}: value {value:g} is only supported on sortie-built aircraft "
-                f"({', '.join(list_aircraft_tables())}), not on {model.origin} model {model.name}"
-            )
-
-
-def surface_maps_of(model: AircraftModel, scenario: Scenario) -> dict[str, DeflectionMap]:
-    needs_deg = [s for s in scenario.inputs if s.unit == "deg"]
-    if not needs_deg:
-        return {}
-    if model.origin != "sortie" or model.name not in list_aircraft_tables():
-        raise ScenarioError(
-            f"{scenario.source_path or scenario.name}: inputs[{needs_deg[0].name}] uses amplitude_deg, but "
-            f"{model.name} is a stock JSBSim model whose command-to-deflection map sortie does not know; "
-            f"use amplitude_norm (normalised command)"
-        )
-    table = load_aircraft_table(model.name)
-    return {surface: table.deflection_map(surface) for surface in CONTROL_SURFACES}
-
-
 US1976_SEA_LEVEL_PRESSURE_PSF = 101325.0 / (LBF / FT**2)  # 2116.2166 psf; JSBSim's own is 2116.228 psf
 WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 _RATE_PROPERTIES = ("ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
@@ -420,20 +371,3 @@ def _model_alpha_range_deg(fdm) -> tuple[float, float] | None:
     """The model's declared angle-of-attack range (JSBSim's ``<alphalimits>``), if it has one."""
     low, high = (math.degrees(fdm[f"aero/alpha-{end}-rad"]) for end in ("min", "max"))
     return (low, high) if high > low else None
-
-
-def logged_signals(scenario: Scenario, catalogue: set[str]) -> tuple[str, ...]:
-    if scenario.log.signals:
-        return scenario.log.signals
-    return tuple(dict.fromkeys(default_signals(catalogue) + scenario.log.extra_signals))
-
-
-def default_signals(catalogue: set[str]) -> tuple[str, ...]:
-    """The default logged signals that the model has (the first of each group of alternatives)."""
-    return tuple(next(name for name in group if name in catalogue)
-                 for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group))
-
-
-def catalogue_of(fdm) -> set[str]:
-    """Names of every property of a loaded model."""
-    return {entry.split(" ")[0] for entry in fdm.get_property_catalog()}

@@ -26,8 +26,8 @@ from sortie.runner.flight.fdm import (
     create_fdm,
     resolve_aircraft,
 )
-from sortie.runner.flight.interrupts import check_interrupt
-from sortie.runner.flight.loop import catalogue_of, default_signals
+from sortie.runner.flight.plan import catalogue_of, default_signals
+from sortie.runner.record.interrupts import check_interrupt
 from sortie.runner.record.run_directory import new_run_record
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.schema import read_text
@@ -135,7 +135,7 @@ def prepare_script(
     progress_every = max(1, round(0.1 / info.dt_s))
     record = new_run_record(info.name, info.path, info.text,
                             {"runscript": str(info.path), "description": info.description,
-                             "log_every_steps": log_every}, model)
+                             "log_every_steps": log_every}, model.name, model.xml_path)
 
     def fly(writer: TraceWriter, run_dir: Path) -> None:
         read = [fdm.get_property_manager().get_node(name).get_double_value for name in signals]

@@ -28,8 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.aircraft import list_aircraft_tables, load_aircraft_table
-from sortie.aircraft.table import StoreStation
+from sortie.aircraft.table import AircraftTable, StoreStation
 from sortie.analysis.ballistics import miss_distance, release_lead_m, vacuum_drop
 from sortie.analysis.geodesy import LocalFrame, offset_position
 from sortie.errors import ModelError, ScenarioError
@@ -90,15 +89,10 @@ class ReleaseCondition:
     pqr_rad_s: tuple[float, float, float]
 
 
-def carrier_stations(carrier: AircraftModel) -> tuple[StoreStation, ...]:
-    """The store stations of a sortie aircraft (stock JSBSim models have none sortie knows)."""
-    if carrier.origin != "sortie" or carrier.name not in list_aircraft_tables():
-        return ()
-    return load_aircraft_table(carrier.name).store_stations()
-
-
-def plan_stores(scenario: Scenario, carrier: AircraftModel) -> tuple[StorePlan, ...]:
+def plan_stores(scenario: Scenario, carrier: AircraftModel, table: AircraftTable | None) -> tuple[StorePlan, ...]:
     """Check each store's station and model against the carrier and read the store's weight.
+
+    ``table`` is the carrier's source table (its store stations), None for a stock JSBSim model.
 
     Raises
     ------
@@ -109,7 +103,7 @@ def plan_stores(scenario: Scenario, carrier: AircraftModel) -> tuple[StorePlan, 
     if not scenario.stores:
         return ()
     source = scenario.source_path or f"<scenario {scenario.name!r}>"
-    stations = {s.name: s for s in carrier_stations(carrier)}
+    stations = {s.name: s for s in table.store_stations()} if table is not None else {}
     plans = []
     for i, store in enumerate(scenario.stores):
         if store.station not in stations:

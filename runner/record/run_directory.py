@@ -6,56 +6,31 @@ import math
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sortie.io import make_dir
-from sortie.provenance import Provenance, text_hash
-from sortie.runner.flight.fdm import AircraftModel
-from sortie.runner.flight.interrupts import Interrupted, interrupt_handlers
+from sortie.provenance import Provenance, file_hash, text_hash
+from sortie.runner.record.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.trace import TIME_COLUMN
 
 if TYPE_CHECKING:  # the trace writer (pyarrow) is loaded when a run starts: `sortie validate` never needs it
-    import pandas as pd
-
     from sortie.runner.record.trace_writer import TraceWriter
 
 
-@dataclass(frozen=True)
-class RunResult:
-    """What a finished (or stopped) run left in its directory.
-
-    The trace is read from the run directory when first asked for (``trace``), so a run whose
-    caller does not look at it (``sortie run --no-plot``, a long run plotted column by column)
-    never holds it in memory whole.
-    """
-
-    run_dir: Path
-    record: RunRecord
-    baseline: RunResult | None = None  # the companion run without inputs (scenario baseline_run), in baseline/
-
-    @cached_property
-    def trace(self) -> pd.DataFrame:
-        """The run's trace (:func:`~sortie.runner.record.trace_writer.read_trace`), read once."""
-        from sortie.runner.record.trace_writer import read_trace
-
-        return read_trace(self.run_dir)
-
-
 def new_run_record(name: str, source_path: Path | None, source_text: str, source: dict,
-                   model: AircraftModel) -> RunRecord:
-    """The record of a run about to start: what is flown, on what, by which versions."""
+                   aircraft: str, aircraft_file: Path) -> RunRecord:
+    """The record of a run about to start: what is flown, on what (the aircraft's name and JSBSim
+    file), by which versions."""
     return RunRecord(
         scenario_name=name,
         scenario_path=str(source_path) if source_path else None,
         scenario=source,
         scenario_text=source_text,
-        aircraft=model.name,
-        aircraft_file=str(model.xml_path),
-        provenance=Provenance.capture(text_hash(source_text), model.file_hash()),
+        aircraft=aircraft,
+        aircraft_file=str(aircraft_file),
+        provenance=Provenance.capture(text_hash(source_text), file_hash(aircraft_file)),
     )
 
 
@@ -87,8 +62,8 @@ def record_run(
     fly: Callable[[TraceWriter, Path], None],
     sim_time_s: Callable[[], float],
     sink=None,
-) -> RunResult:
-    """Run ``fly`` with the run directory's trace writer and record, keeping all on any exit.
+) -> RunRecord:
+    """Run ``fly`` with the run directory's trace writer and record, keeping all on any exit; return the record.
 
     ``fly`` logs into the writer and sets the record's status and stop reason; an exception,
     Ctrl-C or SIGTERM inside it ends the run as "failed" or "interrupted" with the trace so far.
@@ -120,7 +95,7 @@ def record_run(
         record.write(run_dir)
         if sink is not None:
             _close_sink(sink, tee, record)
-    return RunResult(run_dir=run_dir, record=record)
+    return record
 
 
 class _SinkTee:

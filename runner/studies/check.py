@@ -1,10 +1,12 @@
 """Fly and compare: a scenario's run checked against its reference history (``sortie check``).
 
+:func:`check_run` compares a run already flown; :func:`check_scenario_reference` flies, then
+calls it.
+
 The store is :mod:`sortie.runner.record.references`, the tolerances
 :mod:`sortie.runner.record.manifest`, CSV histories :mod:`sortie.runner.record.csv_import` and
-the comparison :func:`sortie.analysis.regression.compare_traces`; this module flies the scenario,
-compares, and on failure writes the obtained history and one plot per failing signal beside the
-reference.
+the comparison :func:`sortie.analysis.regression.compare_traces`; this module compares and, on
+failure, writes the obtained history and one plot per failing signal beside the reference.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from sortie.runner.record.references import (
     write_reference,
 )
 from sortie.runner.record.sources import is_sources_reference, read_csv_sources, read_sources_reference
+from sortie.runner.run import RunResult, run_scenario
 from sortie.runner.scenario.model import Scenario
 from sortie.trace import TIME_COLUMN
 
@@ -89,11 +92,9 @@ def update_reference(scenario: Scenario, references_dir: Path | str | None = Non
                             f"other tools); re-import it with `sortie check {scenario.name} --against CSV CSV ... "
                             f"--mapping TOML --update`, or remove the folder to make a sortie reference")
     with _run_parent(out_dir) as parent:
-        from sortie.runner.run import run_scenario
-
-        result = run_scenario(scenario, parent, plot=False)
-    record = result.record
-    trace = result.trace
+        result = run_scenario(scenario, parent)
+        record = result.record
+        trace = result.trace
     meta = ReferenceMeta(
         scenario=scenario.name, origin="sortie", provenance=record.provenance,
         signals=tuple(c for c in trace.columns if c != TIME_COLUMN),
@@ -113,15 +114,12 @@ def check_scenario_reference(
     manifest: Manifest | None = None,
     plots: bool = True,
 ) -> CheckResult:
-    """Fly ``scenario`` and compare its trace with its reference.
-
-    On failure the obtained history (``obtained.parquet``) and one overlay-and-difference plot
-    per failing signal are written in the reference's folder; on success stale ones are removed.
+    """Fly ``scenario`` and compare its trace with its reference (:func:`check_run`).
 
     Parameters
     ----------
     scenario
-        A validated scenario; its name selects the reference.
+        A validated scenario; its name selects the reference (none: nothing is flown).
     references_dir
         The reference store (default the project's ``references/``).
     out_dir
@@ -133,50 +131,67 @@ def check_scenario_reference(
     """
     started = time.perf_counter()
     references_dir = Path(references_dir) if references_dir is not None else project.references_dir()
-    folder = references_dir / scenario.name
     if scenario.name not in list_references(references_dir):
-        return CheckResult(scenario.name, missing_reference_report(scenario.name, references_dir), folder,
-                           None, None, (), time.perf_counter() - started)
+        return _missing(scenario.name, references_dir, started)
+    with _run_parent(out_dir) as parent:
+        checked = check_run(run_scenario(scenario, parent), references_dir, manifest, plots)
+    return replace(checked, run_dir=checked.run_dir if out_dir is not None else None,
+                   wall_time_s=time.perf_counter() - started)
+
+
+def check_run(result: RunResult, references_dir: Path | str | None = None, manifest: Manifest | None = None,
+              plots: bool = True) -> CheckResult:
+    """Compare a run already flown with its scenario's reference, single- or multi-source.
+
+    On failure the obtained history (``obtained.parquet``) and one plot per failing signal (an
+    overlay and difference, or the sources' band) are written in the reference's folder; on
+    success stale ones are removed. The run directory is only read.
+
+    Parameters
+    ----------
+    result
+        The run (:func:`sortie.runner.run.run_scenario`); its scenario's name selects the reference.
+    references_dir
+        The reference store (default the project's ``references/``).
+    manifest
+        Tolerances (default: ``manifest.toml`` of ``references_dir``).
+    plots
+        Draw the plots of failing signals.
+    """
+    started = time.perf_counter()
+    name = result.record.scenario_name
+    references_dir = Path(references_dir) if references_dir is not None else project.references_dir()
+    if name not in list_references(references_dir):
+        return _missing(name, references_dir, started)
     manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
-    if is_sources_reference(folder):
-        return _check_sources(scenario, references_dir, out_dir, manifest, plots, started)
-    reference = read_reference(references_dir, scenario.name)
-    with _run_parent(out_dir) as parent:
-        from sortie.runner.run import run_scenario
-
-        result = run_scenario(scenario, parent, plot=False)
-        run_dir = result.run_dir if out_dir is not None else None
-    report = compare_traces(result.trace, reference.trace, manifest.tolerances_for(scenario.name),
-                            manifest.wrap_angles_for(scenario.name), scenario.name,
-                            allow_extra=reference.meta.origin == "imported")
-    flags = provenance_flags(reference.meta, scenario, result.record)
-    if manifest.known_outside_for(scenario.name) or manifest.known_early_end_for(scenario.name):
-        flags += (f"{manifest.source}: known_outside/known_early_end of {scenario.name!r} ignored: they apply to "
-                  f"multi-source references only",)
-    report = replace(report, provenance_flags=flags)
-    obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
-    error = result.record.stop_reason if result.record.status == "failed" else None
-    return CheckResult(scenario.name, report, folder, run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started, error)
+    if is_sources_reference(references_dir / name):
+        reference = read_sources_reference(references_dir, name)
+        origins = sorted({entry.origin.rsplit("/", 1)[0] for entry in reference.meta.sources})
+        flag = f"{len(reference.traces)} sources imported from other tools ({'; '.join(origins)})"
+        report = compare_sources(name, result.trace, reference.traces, manifest, (flag,))
+        outputs = write_sources_outputs(report, result.trace, reference.traces, reference.folder, manifest, plots)
+    else:
+        reference = read_reference(references_dir, name)
+        report = compare_traces(result.trace, reference.trace, manifest.tolerances_for(name),
+                                manifest.wrap_angles_for(name), name, allow_extra=reference.meta.origin == "imported")
+        flags = provenance_flags(reference.meta, result.plan.scenario if result.plan else None, result.record)
+        if manifest.known_outside_for(name) or manifest.known_early_end_for(name):
+            flags += (f"{manifest.source}: known_outside/known_early_end of {name!r} ignored: they apply to "
+                      f"multi-source references only",)
+        report = replace(report, provenance_flags=flags)
+        outputs = write_check_outputs(report, result.trace, reference, manifest, plots)
+    return CheckResult(name, report, reference.folder, result.run_dir, *outputs, time.perf_counter() - started,
+                       _run_error(result))
 
 
-def _check_sources(scenario: Scenario, references_dir: Path, out_dir, manifest: Manifest, plots: bool,
-                   started: float) -> CheckResult:
-    """Fly ``scenario`` and compare it with every source of its multi-source reference and their band."""
-    reference = read_sources_reference(references_dir, scenario.name)
-    with _run_parent(out_dir) as parent:
-        from sortie.runner.run import run_scenario
+def _missing(name: str, references_dir: Path, started: float) -> CheckResult:
+    return CheckResult(name, missing_reference_report(name, references_dir), references_dir / name, None, None, (),
+                       time.perf_counter() - started)
 
-        result = run_scenario(scenario, parent, plot=False)
-        run_dir = result.run_dir if out_dir is not None else None
-    origins = sorted({entry.origin.rsplit("/", 1)[0] for entry in reference.meta.sources})
-    flag = f"{len(reference.traces)} sources imported from other tools ({'; '.join(origins)})"
-    report = compare_sources(scenario.name, result.trace, reference.traces, manifest, (flag,))
-    obtained_path, plot_paths = write_sources_outputs(report, result.trace, reference.traces, reference.folder,
-                                                      manifest, plots)
-    error = result.record.stop_reason if result.record.status == "failed" else None
-    return CheckResult(scenario.name, report, reference.folder, run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started, error)
+
+def _run_error(result: RunResult) -> str | None:
+    """The run's stop reason when it could not be flown."""
+    return result.record.stop_reason if result.record.status == "failed" else None
 
 
 def compare_sources(name: str, obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], manifest: Manifest,
@@ -226,15 +241,12 @@ def check_against_sources(
     started = time.perf_counter()
     sources = read_csv_sources(csv_files, mapping)
     manifest = manifest if manifest is not None else load_manifest()
-    from sortie.runner.run import run_scenario
-
-    result = run_scenario(scenario, out_dir, plot=False)
+    result = run_scenario(scenario, out_dir)
     report = compare_sources(scenario.name, result.trace, sources, manifest,
                              (f"{len(sources)} sources from CSV files: {', '.join(map(str, csv_files.values()))}",))
     obtained_path, plot_paths = write_sources_outputs(report, result.trace, sources, result.run_dir, manifest, plots)
     return CheckResult(scenario.name, report, result.run_dir, result.run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started,
-                       result.record.stop_reason if result.record.status == "failed" else None)
+                       time.perf_counter() - started, _run_error(result))
 
 
 def check_against_csv(
@@ -255,9 +267,7 @@ def check_against_csv(
     started = time.perf_counter()
     reference_trace = import_csv_reference(csv_path, mapping, units, time_column)
     manifest = manifest if manifest is not None else load_manifest()
-    from sortie.runner.run import run_scenario
-
-    result = run_scenario(scenario, out_dir, plot=False)
+    result = run_scenario(scenario, out_dir)
     report = compare_traces(result.trace, reference_trace, manifest.tolerances_for(scenario.name),
                             manifest.wrap_angles_for(scenario.name), scenario.name, allow_extra=True)
     report = replace(report, provenance_flags=(f"reference imported from {csv_path}",))
@@ -266,8 +276,7 @@ def check_against_csv(
     reference = Reference(scenario.name, result.run_dir, reference_trace, meta)
     obtained_path, plot_paths = write_check_outputs(report, result.trace, reference, manifest, plots)
     return CheckResult(scenario.name, report, result.run_dir, result.run_dir, obtained_path, plot_paths,
-                       time.perf_counter() - started,
-                       result.record.stop_reason if result.record.status == "failed" else None)
+                       time.perf_counter() - started, _run_error(result))
 
 
 def missing_reference_report(name: str, references_dir: Path | str) -> RegressionReport:

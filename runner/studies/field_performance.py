@@ -34,19 +34,15 @@ from sortie.analysis.field_performance import (
     stall_speed_mps,
     takeoff_estimate,
 )
-from sortie.errors import ScenarioError, SortieError
+from sortie.errors import SortieError
 from sortie.io import jsonable
-from sortie.runner.flight.contacts import Contact, model_contacts
 from sortie.runner.flight.fdm import AircraftModel, create_fdm, freeze_state
+from sortie.runner.flight.gear import FORCE_SIGNALS, main_wheels, tail_strike_alpha_deg, unit_property, wheels
 from sortie.runner.record.run_record import RunRecord
+from sortie.runner.run import RunResult
 from sortie.runner.scenario.model import Scenario
 from sortie.trace import TIME_COLUMN
 from sortie.units import FT, LBF, SLUG
-
-FORCE_SIGNALS = ("forces/fbx-prop-lbs", "forces/fbx-external-lbs", "forces/fwx-aero-lbs", "forces/fwz-aero-lbs", "inertia/weight-lbs",
-                 "atmosphere/rho-slugs_ft3", "fcs/left-brake-cmd-norm", "fcs/right-brake-cmd-norm")
-MOTION_SIGNALS = ("position/distance-from-start-mag-mt", "velocities/vt-fps", "velocities/vg-fps")
-
 
 _TAKEOFF_RATIOS = ("ground_roll", "liftoff_speed", "ground_roll_at_simulated_liftoff_speed")
 _LANDING_RATIOS = ("ground_roll", "touchdown_speed", "ground_roll_at_simulated_touchdown_speed")
@@ -130,59 +126,6 @@ def report_key_problem(kind: str, key: str) -> str:
     return ""
 
 
-def wheels(model: AircraftModel) -> tuple[Contact, ...]:
-    """The model's wheels (BOGEY contacts), in JSBSim's order."""
-    return tuple(c for c in model_contacts(model) if c.kind == "BOGEY")
-
-
-def main_wheels(model: AircraftModel) -> tuple[Contact, ...]:
-    """The wheels off the centre line (the main gear of a tricycle or a tail-dragger)."""
-    return tuple(c for c in wheels(model) if abs(c.location_ft[1]) > 1e-6)
-
-
-def _unit_property(contact: Contact, leaf: str) -> str:
-    # JSBSim's catalogue names unit 0 without its index
-    index = f"[{contact.index}]" if contact.index else ""
-    return f"gear/unit{index}/{leaf}"
-
-
-def field_signals(model: AircraftModel) -> tuple[str, ...]:
-    """What the measurement and the estimate read from the trace: wheel contact and height,
-    distance and speeds, forces, weight, density and brakes."""
-    units = wheels(model)
-    return (tuple(_unit_property(c, "WOW") for c in units) + tuple(_unit_property(c, "AGL-ft") for c in units)
-            + MOTION_SIGNALS + FORCE_SIGNALS)
-
-
-def check_field_performance(scenario: Scenario, model: AircraftModel) -> None:
-    """Fail before flying when the aircraft cannot give what ``[field_performance]`` needs.
-
-    Raises
-    ------
-    ScenarioError
-        No landing gear, or no ``cl_max`` and no tail-strike point to derive it from.
-    """
-    where = scenario.source_path or f"<scenario {scenario.name!r}>"
-    if not main_wheels(model):
-        raise ScenarioError(f"{where}: field_performance: aircraft {model.name} has no landing gear (no wheels off "
-                            f"the centre line in {model.xml_path})")
-    if scenario.field_performance.cl_max is None and tail_strike_alpha_deg(model) is None:
-        raise ScenarioError(f"{where}: field_performance.cl_max: aircraft {model.name} has no structure point "
-                            f"behind its main wheels to give a tail-strike angle; give cl_max")
-
-
-def tail_strike_alpha_deg(model: AircraftModel) -> float | None:
-    """The pitch angle at which a structure point behind the main wheels touches the runway with
-    the main struts extended (on a level runway, the angle of attack at lift-off), or None."""
-    mains = main_wheels(model)
-    if not mains:
-        return None
-    x_main, z_main = max(c.location_ft[0] for c in mains), min(c.location_ft[2] for c in mains)
-    angles = [math.degrees(math.atan2(c.location_ft[2] - z_main, c.location_ft[0] - x_main))
-              for c in model_contacts(model) if c.kind == "STRUCTURE" and c.location_ft[0] > x_main]
-    return min(angles) if angles else None
-
-
 def model_cl_max(model: AircraftModel, alpha_deg: float) -> float:
     """The model's lift coefficient at ``alpha_deg``, elevator neutral, by JSBSim at a frozen state."""
     fdm = create_fdm(model, 120.0)
@@ -236,8 +179,8 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
     """
     spec = scenario.field_performance
     units = wheels(model)
-    columns = {"wow_columns": [_unit_property(c, "WOW") for c in units],
-               "agl_columns": [_unit_property(c, "AGL-ft") for c in units]}
+    columns = {"wow_columns": [unit_property(c, "WOW") for c in units],
+               "agl_columns": [unit_property(c, "AGL-ft") for c in units]}
     mains = main_wheels(model)
     cl_max, cl_source = _cl_max(scenario, model)
     rolling = float(np.mean([c.rolling_friction for c in mains]))
@@ -288,6 +231,21 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
                   "ground_roll_at_simulated_touchdown_speed": measured.ground_roll_m / at_simulated.ground_roll_m}
     return FieldPerformanceReport(kind=spec.kind, cl_max=cl_max, cl_max_source=cl_source, measured=measured,
                                   estimate=manual, estimate_at_simulated_speed=at_simulated, ratios=ratios)
+
+
+def add_field_performance(result: RunResult) -> RunResult:
+    """After-step: the take-off or landing figures (or why they could not be had) in the run's record."""
+    plan = result.plan
+    if plan is None or plan.scenario.field_performance is None:
+        return result
+    record = result.record
+    try:
+        record.field_performance = report_field_performance(plan.scenario, plan.model, result.trace, record,
+                                                            plan.wing_area_ft2 * FT**2)
+    except SortieError as exc:
+        record.field_performance = FieldPerformanceFailure(plan.scenario.field_performance.kind, str(exc))
+    record.write(result.run_dir)
+    return result
 
 
 def _at_speed(estimate: TakeoffEstimate | LandingEstimate, speed_mps: float, force_key: str) -> AtSimulatedSpeed:

@@ -550,13 +550,14 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
     row["run_dir"] = str(Path(CASES_DIR) / case["name"])
     errors = []
     try:
-        from sortie.runner.run import run_scenario
+        from sortie.runner.run import fly_baseline, run_scenario
         from sortie.runner.scenario.parse import parse_scenario
+        from sortie.runner.studies.field_performance import add_field_performance
 
         run_dir.mkdir(parents=True, exist_ok=True)
         write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
-        result = run_scenario(scenario, run_dir.parent, plot=False)
+        result = run_scenario(scenario, run_dir.parent, after=(add_field_performance, fly_baseline))
         record = result.record
         row["status"], row["stop_reason"] = str(record.status), record.stop_reason
         if record.status == "failed":

@@ -11,9 +11,9 @@ import pandas as pd
 
 from sortie.analysis.ballistics import vacuum_trajectory
 from sortie.analysis.figures import new_figure, save_figure
-from sortie.runner.flight.stores import FT
 from sortie.runner.record.run_directory import STORES_DIR
 from sortie.runner.record.trace_writer import read_trace
+from sortie.units import FT
 
 STORES_PLOT = "stores.png"
 _NORTH_M = "position/distance-from-start-lat-mt"

@@ -46,7 +46,7 @@ def controller(kind: str, extra: str = "") -> str:
 
 
 def fly(tmp_path, text: str):
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     assert result.record.status == "completed", result.record.stop_reason
     return result.trace
 

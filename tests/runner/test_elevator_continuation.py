@@ -102,7 +102,7 @@ def fly(study, tmp_path, alpha_deg, duration_s, **perturbation):
     elevator, x, stable = point_at(study, alpha_deg)
     text = equilibrium_scenario_text("f18-harv", study.altitude_ft, study.throttle_norm, elevator, x,
                                      f"harv-equilibrium-{alpha_deg:g}", duration_s, "flown check", **perturbation)
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     assert result.record.status == "completed", result.record.stop_reason
     return result.trace, stable, math.degrees(elevator)
 

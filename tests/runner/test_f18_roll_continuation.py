@@ -46,7 +46,7 @@ def continuation():
 
 def flown_roll_rate(tmp_path, aileron_deg):
     scenario = parse_scenario(STEP.format(tag=f"{abs(aileron_deg):g}", aileron_deg=float(aileron_deg)))
-    trace = run_scenario(scenario, tmp_path, plot=False).trace
+    trace = run_scenario(scenario, tmp_path).trace
     held = (trace["time_s"] > 4.0) & (trace["time_s"] < 6.0)  # 3-5 s into the 5-s step
     return float(trace.loc[held, "velocities/p-rad_sec"].mean())
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,9 +13,11 @@ import pytest
 
 from sortie.errors import ScenarioError, SweepError
 from sortie.runner.flight.fdm import resolve_aircraft
+from sortie.runner.flight.gear import tail_strike_alpha_deg
+from sortie.runner.pipeline import report_field_performance, run_steps
 from sortie.runner.run import run_scenario
-from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.field_performance import model_cl_max, summary_line, tail_strike_alpha_deg
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.studies.field_performance import model_cl_max, summary_line
 from sortie.runner.studies.sweep import load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -123,12 +126,23 @@ def test_reverse_thrust_shortens_the_landing_roll(flown):
 
 
 @pytest.mark.jsbsim
+def test_the_figures_are_a_step_the_caller_asks_for_with_or_without_the_plot(flown, tmp_path):
+    without_plot = run_scenario(load_scenario(SCENARIOS / "f18-takeoff.toml"), tmp_path, after=run_steps(plot=False))
+    assert not (without_plot.run_dir / "plot.png").exists()
+    stored = json.loads((without_plot.run_dir / "run.json").read_text())["field_performance"]
+    assert stored == without_plot.record.field_performance.to_dict() == flown["f18-takeoff"].record.field_performance.to_dict()
+    assert report_field_performance(replace(without_plot, plan=None)).record is without_plot.record  # a script: none
+    bare = run_scenario(without_plot.plan.scenario, tmp_path / "bare")  # no steps: the trace and run.json alone
+    assert bare.record.field_performance is None and bare.trace.equals(without_plot.trace)
+
+
+@pytest.mark.jsbsim
 def test_tail_strike_stops_the_run_and_keeps_the_trace(tmp_path):
     # 1.5 times heavier, rotated to 20 deg: at 150 kt it needs more lift than 14.85 deg gives
     text = (SCENARIOS / "f18-takeoff.toml").read_text().replace("target = 12.0", "target = 20.0")
     text = text.replace('name = "f18-takeoff"', 'name = "over-rotation"').replace(
         "vt_fps = 0.0", "vt_fps = 0.0\nmass_scale = 1.5")
-    result = run_scenario(parse_scenario(text, "over-rotation.toml"), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text, "over-rotation.toml"), tmp_path)
     assert result.record.status == "stopped"
     assert result.record.stop_reason.startswith("tail strike: contact TAIL touched the ground (pitch 1")
     assert json.loads((result.run_dir / "run.json").read_text())["stop_reason"] == result.record.stop_reason

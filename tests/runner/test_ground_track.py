@@ -45,7 +45,7 @@ def test_rerun_draws_a_westbound_flight_west(tmp_path):
     text = PULSE.read_text().replace("mach = 0.3", "mach = 0.3\nheading_deg = 270.0").replace(
         "duration_s = 200.0", "duration_s = 20.0")
     rrd = tmp_path / "west.rrd"
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False, sink=RerunSink("west", rrd_path=rrd))
+    result = run_scenario(parse_scenario(text), tmp_path, sink=RerunSink("west", rrd_path=rrd))
     east = []
     for chunk in RrdReader(rrd).stream():
         if chunk.entity_path == "/world/aircraft/pose" and not chunk.is_static:

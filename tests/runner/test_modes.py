@@ -15,7 +15,7 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import scenario_aircraft
 from sortie.runner.flight.linearize import linearize_scenario, stateful_fcs_components
 from sortie.runner.record.trace_writer import read_trace
-from sortie.runner.run import run_scenario
+from sortie.runner.run import fly_baseline, run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
 
@@ -150,7 +150,7 @@ def test_the_simulations_own_integration_error_is_explained(tmp_path):
     integrators), beyond the bounds, and the notes say why."""
     text = (SCENARIOS / "pss-aileron-doublet.toml").read_text()
     integrators = next(line for line in text.splitlines() if line.startswith("integrators = "))
-    run = run_scenario(parse_scenario(text.replace(integrators, ""), "pss-aileron-doublet"), tmp_path, plot=False)
+    run = run_scenario(parse_scenario(text.replace(integrators, ""), "pss-aileron-doublet"), tmp_path)
     result = analyse_run(run.run_dir).to_dict()
     zeta = next(r for r in result["comparison"]["rows"] if (r["mode"], r["quantity"]) == ("dutch roll", "zeta"))
     assert -5.0 < zeta["difference_percent"] < -2.0 and zeta["difference_in_std"] > 3.0, zeta
@@ -178,7 +178,7 @@ def test_n_alpha_from_the_trace(flown_scenario):
 
 def test_baseline_companion_run(tmp_path):
     text = (SCENARIOS / "f18-elevator-pulse.toml").read_text().replace("duration_s = 200.0", "duration_s = 200.0\nbaseline_run = true", 1)
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path, after=(fly_baseline,))
     baseline = result.run_dir / "baseline"
     assert (baseline / "trace.parquet").is_file()
     assert json.loads((baseline / "run.json").read_text())["scenario"]["inputs"] == []
@@ -270,7 +270,7 @@ def test_the_notes_say_where_the_simulation_is_not_what_the_linearization_descri
     attitude integration: all three reasons why its trace's modes need not be the linearization's
     are in the notes (bench/stock_identification.py, at 480 Hz with fourth-order integrators,
     still finds its roll at 0.90 s against the linearization's 0.127 s)."""
-    run = run_scenario(parse_scenario(F16_RUDDER_PULSE, "f16-rudder-pulse"), tmp_path, plot=False)
+    run = run_scenario(parse_scenario(F16_RUDDER_PULSE, "f16-rudder-pulse"), tmp_path)
     notes = analyse_run(run.run_dir).to_dict()["notes"]
     assert any("integrates rotational_position with rectangular" in n for n in notes), notes
     assert any("one frame (8.3 ms) old" in n for n in notes), notes

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sortie.runner.flight.fdm import create_fdm
+from sortie.runner.flight.fdm import create_fdm, scenario_aircraft
 from sortie.runner.flight.loop import US1976_SEA_LEVEL_PRESSURE_PSF, apply_initial_condition
 from sortie.runner.flight.trim import trim_fdm
 from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.sources import read_sources_reference
-from sortie.runner.run import run_scenario, scenario_aircraft
+from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.check import check_scenario_reference
 from sortie.trace import TIME_COLUMN
@@ -108,7 +108,7 @@ def test_case_11s_vertical_speed_is_sim_05s_with_sim_05s_pitch_trim_residual(tmp
     sim_05 = sim_05[sim_05[TIME_COLUMN] <= 30.0]
     largest = {}
     for key, variant in (("as shipped", text), ("with the residual", text + residual)):
-        trace = run_scenario(parse_scenario(variant, name), tmp_path / key.replace(" ", "-"), plot=False).trace
+        trace = run_scenario(parse_scenario(variant, name), tmp_path / key.replace(" ", "-")).trace
         flown = np.interp(sim_05[TIME_COLUMN], trace[TIME_COLUMN], trace["velocities/v-down-fps"])
         largest[key] = np.max(np.abs(flown - sim_05["velocities/v-down-fps"]))
     assert largest["as shipped"] > 2e-5  # measured: 3.5e-5 ft/s
@@ -133,7 +133,7 @@ def test_sim_05s_roll_and_yaw_rates_are_sortie_flown_with_a_second_order_integra
     sim_05 = sim_05[sim_05[TIME_COLUMN] <= 12.0]
     rms = {}
     for key, variant in (("as shipped", text), ("second order", coarse)):
-        trace = run_scenario(parse_scenario(variant, name), tmp_path / key.replace(" ", "-"), plot=False).trace
+        trace = run_scenario(parse_scenario(variant, name), tmp_path / key.replace(" ", "-")).trace
         for signal in ("velocities/pi-rad_sec", "velocities/ri-rad_sec"):
             flown = np.interp(sim_05[TIME_COLUMN], trace[TIME_COLUMN], trace[signal])
             rms[key, signal] = np.sqrt(np.mean((flown - sim_05[signal]) ** 2))

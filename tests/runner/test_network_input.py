@@ -33,7 +33,7 @@ def test_the_737_opens_no_socket_unless_asked(capfd):
 
 def test_a_737_script_runs_without_sockets(tmp_path, capfd):
     seen = []
-    run_script(JSBSIM_ROOT / "scripts" / "737_test.xml", tmp_path, plot=False,
+    run_script(JSBSIM_ROOT / "scripts" / "737_test.xml", tmp_path,
                on_progress=lambda sim_s, end_s: seen.append(listening()))
     assert seen and all(opened == [] for opened in seen)
     assert "Could not bind" not in capfd.readouterr().out

@@ -15,6 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from sortie.runner.cli import main
+from sortie.runner.pipeline import RUN_STEPS
 from sortie.runner.record.run_record import RUN_RECORD_FORMAT, read_run_record
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
@@ -33,7 +34,7 @@ def pulse_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
     previous = os.umask(0o027)
     try:
-        result = run_scenario(load_scenario(PULSE), out)
+        result = run_scenario(load_scenario(PULSE), out, after=RUN_STEPS)
     finally:
         os.umask(previous)
     return result
@@ -81,7 +82,7 @@ def _types(value, path="", found=None):
 
 def test_run_json_has_a_format_version_and_one_type_per_field(pulse_run, tmp_path):
     step = run_scenario(parse_scenario(STEP.read_text().replace("duration_s = 500.0", "duration_s = 20.0"),
-                                       str(STEP)), tmp_path, plot=False)
+                                       str(STEP)), tmp_path)
     records = [json.loads((r.run_dir / "run.json").read_text()) for r in (pulse_run, step)]
     assert [r["format_version"] for r in records] == [RUN_RECORD_FORMAT, RUN_RECORD_FORMAT] == [1, 1]
     assert records[1]["scenario"]["inputs"][0]["duration_s"] is None  # a step without an end: null, not "inf"
@@ -106,7 +107,7 @@ def test_a_rerun_clears_the_previous_runs_modes(pulse_run, tmp_path):
     shutil.copytree(pulse_run.run_dir, run_dir)
     assert main(["modes", str(run_dir), "--no-linearize", "--json"]) == 0
     assert (run_dir / "modes.json").is_file()
-    run_scenario(load_scenario(PULSE), tmp_path, plot=False)
+    run_scenario(load_scenario(PULSE), tmp_path)
     assert not (run_dir / "modes.json").exists() and not (run_dir / "plot.png").exists()
 
 

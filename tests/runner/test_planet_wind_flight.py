@@ -79,7 +79,7 @@ def test_default_planet_is_jsbsims_rotating_wgs84_with_j2():
 def test_steady_wind_blows_the_sphere_east(tmp_path):
     text = ('[atmosphere]\nwind_ned_fps = [0.0, 20.0, 0.0]\n[log]\nrate_hz = 10.0\nsignals = '
             '["atmosphere/wind-east-fps", "velocities/v-east-fps", "position/h-sl-ft"]\n[stop]\nground_contact = false')
-    trace = run_scenario(parse_scenario(HEAD.format(duration=5.0) + text), tmp_path, plot=False).trace
+    trace = run_scenario(parse_scenario(HEAD.format(duration=5.0) + text), tmp_path).trace
     assert (trace["atmosphere/wind-east-fps"] == 20.0).all()
     east = trace["velocities/v-east-fps"].to_numpy()
     # drag pulls it towards the wind's speed, slowly in the thin air at 30 000 ft (0.1 ft/s after 5 s)
@@ -91,7 +91,7 @@ def test_wind_profile_follows_the_altitude(tmp_path):
     text = ('[atmosphere]\nwind_profile = { altitude_ft = [0.0, 30000.0], east_fps = [-20.0, 70.0], '
             'north_fps = [5.0, 5.0] }\n[log]\nrate_hz = 10.0\nsignals = '
             '["atmosphere/wind-east-fps", "atmosphere/wind-north-fps", "position/h-sl-ft"]\n[stop]\nground_contact = false')
-    trace = run_scenario(parse_scenario(HEAD.format(duration=5.0) + text), tmp_path, plot=False).trace
+    trace = run_scenario(parse_scenario(HEAD.format(duration=5.0) + text), tmp_path).trace
     altitude = trace["position/h-sl-ft"].to_numpy()
     assert altitude[-1] < altitude[0] - 300.0
     np.testing.assert_allclose(trace["atmosphere/wind-east-fps"], -20.0 + 90.0 * altitude / 30000.0, rtol=0, atol=1e-9)

@@ -68,7 +68,7 @@ def recorded(tmp_path_factory):
     """The elevator pulse flown once into an .rrd through run_scenario(sink=...)."""
     out = tmp_path_factory.mktemp("rerun")
     rrd = out / "pulse.rrd"
-    result = run_scenario(load_scenario(PULSE), out, plot=False, sink=RerunSink("f18-elevator-pulse", rrd_path=rrd))
+    result = run_scenario(load_scenario(PULSE), out, sink=RerunSink("f18-elevator-pulse", rrd_path=rrd))
     return result, rrd
 
 

@@ -17,6 +17,7 @@ import pytest
 from sortie.errors import ScenarioError
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.pipeline import RUN_STEPS
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
@@ -27,7 +28,7 @@ PULSE = Path(__file__).resolve().parents[2] / "scenarios" / "f18-elevator-pulse.
 
 
 def test_run_directory_holds_trace_record_and_plot(tmp_path):
-    result = run_scenario(load_scenario(PULSE), tmp_path)
+    result = run_scenario(load_scenario(PULSE), tmp_path, after=RUN_STEPS)
     run_dir = tmp_path / "f18-elevator-pulse"
     assert {p.name for p in run_dir.iterdir()} == {"trace.parquet", "run.json", "plot.png"}
     trace = pd.read_parquet(run_dir / "trace.parquet")
@@ -129,7 +130,7 @@ def test_cli_run_and_validate(tmp_path, capsys):
 @pytest.mark.parametrize(("key", "value"), [("mass_scale", 1.2), ("thrust_scale", 1.5)])
 def test_mass_and_thrust_overrides(tmp_path, flown_scenario, key, value):
     text = PULSE.read_text().replace("mach = 0.3", f"mach = 0.3\n{key} = {value}")
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     baseline = flown_scenario("f18-elevator-pulse")
     trim, base = result.record.trim, baseline.record.trim
     if key == "mass_scale":  # 20 % heavier: about 20 % more lift at the same speed, so higher alpha
@@ -151,7 +152,7 @@ def test_overrides_on_stock_aircraft_are_rejected_up_front(tmp_path, key):
 def test_ballast_sets_the_weight(tmp_path):
     text = PULSE.read_text().replace("mach = 0.3", "mach = 0.3\nmass_scale = 0.9\nproperties = {}").replace(
         "[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nadd = ["inertia/weight-lbs"]')
-    trace = run_scenario(parse_scenario(text), tmp_path, plot=False).trace
+    trace = run_scenario(parse_scenario(text), tmp_path).trace
     assert trace["inertia/weight-lbs"].iloc[0] == pytest.approx(0.9 * 15118.35 / 0.45359237, rel=1e-12)
 
 
@@ -170,7 +171,7 @@ def _with_stop(extra_toml: str, replace=()) -> str:
                                                   ("duration_s = 2.0", "duration_s = 60.0")), "ground contact"),
 ], ids=["alpha-range", "divergence", "ground-contact"])
 def test_stop_conditions_end_the_run_with_their_reason(tmp_path, stop_toml, replace, reason):
-    result = run_scenario(parse_scenario(_with_stop(stop_toml, replace)), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(_with_stop(stop_toml, replace)), tmp_path)
     assert result.record.status == "stopped"
     assert result.record.stop_reason.startswith(reason)
     assert result.trace["time_s"].iloc[-1] < 60.0
@@ -185,7 +186,7 @@ def test_stop_conditions_end_the_run_with_their_reason(tmp_path, stop_toml, repl
 def test_stop_conditions_hold_when_their_state_is_not_logged(tmp_path, stop_toml, reason):
     # the stop checks read alpha, p, q, r from JSBSim when the trace does not carry them
     only_altitude = ("[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nsignals = ["position/h-sl-ft"]')
-    result = run_scenario(parse_scenario(_with_stop(stop_toml, (only_altitude,))), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(_with_stop(stop_toml, (only_altitude,))), tmp_path)
     assert list(result.trace.columns) == ["time_s", "position/h-sl-ft"]
     assert result.record.stop_reason.startswith(reason)
 
@@ -194,7 +195,7 @@ def test_the_model_alpha_range_is_the_default_stop(tmp_path):
     # full nose-up stick at low speed takes the F-18 past the 40 deg edge of its data
     text = _with_stop("", (("mach = 0.3", "mach = 0.2"), ("amplitude_deg = 2.0", "amplitude_deg = -25.0"),
                            ("duration_s = 2.0", "duration_s = 30.0")))
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     assert result.record.stop_reason.startswith("alpha out of range:")
     assert "-5..40 deg" in result.record.stop_reason
 
@@ -214,7 +215,7 @@ start_s = 0.5
 amplitude_norm = -0.3
 
 [[inputs]]''', 1)
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     fired = {e.name: e.time_s for e in result.record.events}
     assert "slow" in fired and fired["slow"] > 0.5
     elevator = result.trace["fcs/elevator-pos-deg"]
@@ -239,7 +240,7 @@ airspeed_kts = 180.0
 gamma_deg = -10.0
 properties = { "ic/terrain-elevation-ft" = 0.0 }
 """
-    result = run_scenario(parse_scenario(text), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text), tmp_path)
     assert result.record.status == "stopped"
     reason = result.record.stop_reason
     assert reason.startswith("ground contact: touched down at a sink rate of ") and reason.endswith("(limit 10 ft/s)")
@@ -248,7 +249,7 @@ properties = { "ic/terrain-elevation-ft" = 0.0 }
     assert result.trace["time_s"].iloc[-1] < 7.0  # at the first contact, 5.6 s
     # with a limit above that sink rate the touchdown is no stop reason (the bounce then takes
     # alpha off the model's table)
-    lenient = run_scenario(parse_scenario(text + "\n[stop]\nmax_touchdown_sink_fps = 80.0\n"), tmp_path, plot=False)
+    lenient = run_scenario(parse_scenario(text + "\n[stop]\nmax_touchdown_sink_fps = 80.0\n"), tmp_path)
     assert lenient.record.stop_reason.startswith("alpha out of range")
 
 

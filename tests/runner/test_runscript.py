@@ -17,6 +17,7 @@ from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import JSBSIM_ROOT
 from sortie.runner.flight.runscript import load_script_info
+from sortie.runner.pipeline import run_steps
 from sortie.runner.run import run_script
 
 SCRIPTS = JSBSIM_ROOT / "scripts"
@@ -91,7 +92,7 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
     script = SCRIPTS / name
     dt_s = load_script_info(script).dt_s
     rate_hz = 1.0 / (max(1, round(1.0 / (40.0 * dt_s))) * dt_s)  # a whole number of steps: no rounding to differ
-    result = run_script(script, tmp_path / "sortie", log_rate_hz=rate_hz, plot=False)
+    result = run_script(script, tmp_path / "sortie", log_rate_hz=rate_hz)
     signals = [c for c in result.trace.columns if c != "time_s"]
     reference = jsbsim_own_trace(script, signals, rate_hz, tmp_path)
     assert len(reference) == len(result.trace)
@@ -109,7 +110,7 @@ def test_trace_equals_jsbsim_script_runner(tmp_path, name, monkeypatch):
 @pytest.mark.parametrize("name", SHORT_SCRIPTS)
 def test_shipped_scripts_leave_a_run_directory(tmp_path, name):
     in_root = {path: path.stat().st_mtime_ns for path in JSBSIM_ROOT.iterdir()}
-    result = run_script(SCRIPTS / name, tmp_path, plot=name == "c1722.xml")
+    result = run_script(SCRIPTS / name, tmp_path, after=run_steps(name == "c1722.xml"))
     # loading the script opened the model's own output files: not in JSBSim's root (the package folder)
     assert {path: path.stat().st_mtime_ns for path in JSBSIM_ROOT.iterdir()} == in_root
     run_dir = tmp_path / name.removesuffix(".xml")

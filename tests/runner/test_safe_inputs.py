@@ -408,7 +408,7 @@ def test_a_second_run_into_a_busy_run_directory_is_refused(tmp_path):
     (run_dir / "trace.parquet").write_bytes(b"the first run's")
     with own_run_directory(run_dir):
         with pytest.raises(OutputError, match=rf"busy: in use by another run \(process {os.getpid()} on "):
-            run_scenario(scenario, tmp_path, plot=False)
+            run_scenario(scenario, tmp_path)
         assert (run_dir / "trace.parquet").read_bytes() == b"the first run's"  # nothing of the first run touched
     assert not (run_dir / "run.lock").exists()
 
@@ -421,7 +421,7 @@ def test_a_stale_lock_is_taken_over(tmp_path):
     run_dir.mkdir()
     (run_dir / "run.lock").write_text(json.dumps({"pid": _dead_pid(), "host": socket.gethostname(),
                                                   "started_utc": "2026-01-01T00:00:00+00:00"}))
-    result = run_scenario(parse_scenario(scenario_text("stale")), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(scenario_text("stale")), tmp_path)
     assert result.record.status == "completed"
     assert not (run_dir / "run.lock").exists()
 
@@ -528,13 +528,13 @@ def test_validate_rejects_a_script_setting_an_unknown_property(tmp_path, capsys)
 
 @pytest.mark.jsbsim
 def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, capsys, monkeypatch):
-    from sortie.runner import run as run_module
     from sortie.runner.record.run_record import read_run_record
+    from sortie.runner.viz import plots
 
-    def interrupted_plot(result, title):
+    def interrupted_plot(path, title, png_path, events):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_module, "_plot", interrupted_plot)
+    monkeypatch.setattr(plots, "plot_trace_file", interrupted_plot)
     path = tmp_path / "s.toml"
     path.write_text(scenario_text("s"))
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == EXIT_INTERRUPTED

@@ -61,9 +61,9 @@ def test_each_drop_flies_to_the_impact_and_ends_after_it(flown, name):
 @pytest.mark.jsbsim
 def test_the_carrier_trims_with_the_store_and_drops_its_weight(tmp_path):
     text = DROP.read_text().replace("[log]\nrate_hz = 40.0", '[log]\nrate_hz = 40.0\nadd = ["inertia/weight-lbs"]')
-    with_store = run_scenario(parse_scenario(text, "drop"), tmp_path / "with", plot=False)
+    with_store = run_scenario(parse_scenario(text, "drop"), tmp_path / "with")
     without = run_scenario(parse_scenario(re.sub(r"\[\[stores\]\].*?\n\n|release_stores.*\n|\[stop\].*", "", text,
-                                                 flags=re.S), "clean"), tmp_path / "without", plot=False)
+                                                 flags=re.S), "clean"), tmp_path / "without")
     weight = with_store.trace.set_index("time_s")["inertia/weight-lbs"]
     empty = without.trace["inertia/weight-lbs"].iloc[0]
     assert weight.loc[0.0] == pytest.approx(empty + 500.0) and weight.loc[4.975] == pytest.approx(empty + 500.0)
@@ -249,7 +249,7 @@ def test_the_impact_is_the_same_when_the_nose_touches_first(flown, tmp_path):
     # the CG: the impact is extrapolated from the last step free of ground forces (3.4 steps on).
     # Without that, the nose contact's damping (200000 lb/(ft/s)) throws the bomb back up (it lands 27 s later).
     fine = parse_scenario(DROP.read_text().replace("rate_hz = 120.0", "rate_hz = 600.0"), "drop at 600 Hz")
-    impact = store_of(run_scenario(fine, tmp_path, plot=False))["impact"]
+    impact = store_of(run_scenario(fine, tmp_path))["impact"]
     at_120_hz = store_of(flown["f18-bomb-drop"])["impact"]
     assert impact["time_s"] == pytest.approx(at_120_hz["time_s"], abs=0.002)
     assert impact["range_m"] == pytest.approx(at_120_hz["range_m"], abs=0.5)
@@ -292,7 +292,7 @@ def test_the_vacuum_model_is_a_recorded_copy_without_aerodynamics(flown, tmp_pat
     assert f"Derived by sortie from {resolve_aircraft('mk82').xml_path} (SHA-256 {store['source_model_hash']})" in text
     # a relative output folder works too (JSBSim would look for a relative model path under its root)
     monkeypatch.chdir(tmp_path)
-    relative = run_scenario(load_scenario(SCENARIOS / "f18-bomb-drop-vacuum.toml"), "runs", plot=False)
+    relative = run_scenario(load_scenario(SCENARIOS / "f18-bomb-drop-vacuum.toml"), "runs")
     assert store_of(relative)["status"] == "impacted"
 
 
@@ -326,7 +326,7 @@ def test_the_store_is_in_the_live_recording(tmp_path):
     from sortie.runner.viz.rerun_sink import RerunSink
 
     rrd = tmp_path / "drop.rrd"
-    result = run_scenario(load_scenario(DROP), tmp_path, plot=False, sink=RerunSink("drop", rrd_path=rrd))
+    result = run_scenario(load_scenario(DROP), tmp_path, sink=RerunSink("drop", rrd_path=rrd))
     _store_in_recording(rrd, result.trace, read_trace(result.run_dir / "stores" / "mk82"))
 
 
@@ -346,7 +346,7 @@ def test_an_interrupted_run_keeps_the_store_trace_and_record(tmp_path, kind):
         if sim_s >= 10.0:
             raise KeyboardInterrupt if kind == "interrupted" else RuntimeError("lost the carrier")
 
-    result = run_scenario(load_scenario(DROP), tmp_path, on_progress=stop_at_10_s, plot=False)
+    result = run_scenario(load_scenario(DROP), tmp_path, on_progress=stop_at_10_s)
     assert result.record.status == kind
     trace = read_trace(result.run_dir / "stores" / "mk82")
     assert trace["time_s"].iloc[0] == 5.0 and trace["time_s"].iloc[-1] == pytest.approx(10.0, abs=0.05)
@@ -358,7 +358,7 @@ def test_an_interrupted_run_keeps_the_store_trace_and_record(tmp_path, kind):
 @pytest.mark.jsbsim
 def test_a_store_still_falling_at_the_end_of_the_run(tmp_path):
     short = parse_scenario(DROP.read_text().replace("duration_s = 60.0", "duration_s = 10.0"), "short")
-    result = run_scenario(short, tmp_path, plot=False)
+    result = run_scenario(short, tmp_path)
     assert result.record.status == "completed" and store_of(result)["status"] == "falling"
     assert read_trace(result.run_dir / "stores" / "mk82")["time_s"].iloc[-1] == 10.0
 
@@ -451,7 +451,7 @@ name = "pickle"
 at_s = 0.5
 release_stores = ["mk82"]
 """
-    result = run_scenario(parse_scenario(text, "ground-drop.toml"), tmp_path, plot=False)
+    result = run_scenario(parse_scenario(text, "ground-drop.toml"), tmp_path)
     assert result.record.stop_reason == "event: climb-out"
     (entry,) = result.record.stores
     assert entry["status"] == "impacted"
@@ -465,7 +465,7 @@ def test_a_target_faster_than_the_carrier_is_never_released_on_and_the_record_sa
     text = (SCENARIOS / "f18-bomb-drop-moving-tank.toml").read_text()
     assert "speed_m_s = 10.0" in text
     result = run_scenario(parse_scenario(text.replace("speed_m_s = 10.0", "speed_m_s = 200.0"), "fast-tank.toml"),
-                          tmp_path, plot=False)
+                          tmp_path)
     (entry,) = result.record.stores
     assert entry["status"] == "carried"
     (note,) = [n for n in result.record.notes if n.startswith("store mk82:")]
