@@ -17,8 +17,7 @@ import pytest
 from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.references import list_references
 from sortie.runner.record.sources import read_sources_reference
-from sortie.runner.scenario.parse import load_scenario
-from sortie.runner.studies.check import check_scenario_reference
+from sortie.runner.studies.check import check_run
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = ROOT / "references"
@@ -40,11 +39,11 @@ def test_the_eight_cases_are_shipped_with_their_sources():
 @pytest.mark.jsbsim
 @pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
-def test_case_lies_within_the_nesc_spread(name, tmp_path):
+def test_case_lies_within_the_nesc_spread(name, tmp_path, flown_scenario):
     store = tmp_path / "references"  # a copy: a signal outside its band writes the obtained history beside it
     shutil.copytree(REFERENCES / name, store / name, ignore=shutil.ignore_patterns("obtained*", "*.png"))
     shutil.copy(REFERENCES / MANIFEST_NAME, store / MANIFEST_NAME)
-    result = check_scenario_reference(load_scenario(ROOT / "scenarios" / f"{name}.toml"), store, tmp_path / "runs")
+    result = check_run(flown_scenario(name), store)  # the session's flight, only read
     report = result.report
     assert not report.missing_signals and report.span_note is None
     assert len(report.rows) == 14

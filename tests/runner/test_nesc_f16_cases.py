@@ -23,7 +23,7 @@ from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
 from sortie.runner.record.sources import read_sources_reference
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
-from sortie.runner.studies.check import check_scenario_reference
+from sortie.runner.studies.check import check_run
 from sortie.trace import TIME_COLUMN
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -44,12 +44,12 @@ def test_the_f16_cases_are_shipped_with_their_sources():
 @pytest.mark.jsbsim
 @pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
-def test_f16_case_lies_within_the_nesc_spread_except_where_known(name, tmp_path):
+def test_f16_case_lies_within_the_nesc_spread_except_where_known(name, tmp_path, flown_scenario):
     store = tmp_path / "references"  # a copy: a signal outside its band writes the obtained history beside it
     shutil.copytree(REFERENCES / name, store / name, ignore=shutil.ignore_patterns("obtained*", "*.png"))
     shutil.copy(REFERENCES / MANIFEST_NAME, store / MANIFEST_NAME)
-    result = check_scenario_reference(load_scenario(ROOT / "scenarios" / f"{name}.toml"), store, tmp_path / "runs",
-                                      plots=False)  # the plots cost 1 s per signal outside; bench/nesc_report.py draws them
+    result = check_run(flown_scenario(name), store,  # the session's flight, only read
+                       plots=False)  # the plots cost 1 s per signal outside; bench/nesc_report.py draws them
     report = result.report
     assert not report.missing_signals
     assert report.span_result == "known outside"  # sims that wrote more than the case's duration

@@ -28,7 +28,7 @@ from sortie.runner.record.references import (
 )
 from sortie.runner.record.sources import is_sources_reference
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
-from sortie.runner.studies.check import CheckResult, check_scenario_reference
+from sortie.runner.studies.check import CheckResult, check_run, check_scenario_reference
 
 ROOT = Path(__file__).resolve().parents[2]
 PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
@@ -65,16 +65,28 @@ def perturbed(tmp_path: Path, old: str, new: str):
 
 
 @pytest.mark.jsbsim
-def test_shipped_scenario_matches_its_reference(shipped_scenario_name, tmp_path):
+def test_shipped_scenario_matches_its_reference(shipped_scenario_name, flown_scenario):
     name = shipped_scenario_name
     if is_sources_reference(REFERENCES_DIR / name):
         pytest.skip("a multi-source reference (other tools' histories): tests/runner/test_nesc_cases.py checks it")
     assert name in list_references(REFERENCES_DIR), (
         f"{name} has no reference in {REFERENCES_DIR} (make it with: sortie check --update {SHIPPED[name]})")
-    result = check_scenario_reference(load_scenario(SHIPPED[name]), REFERENCES_DIR, tmp_path)
+    result = check_run(flown_scenario(name), REFERENCES_DIR)  # the session's flight, only read
     assert result.passed, result.report.format_table(failing_only=True)
     meta = read_reference(REFERENCES_DIR, name).meta
     assert meta.origin == "sortie" and meta.scenario_file == SHIPPED[name].relative_to(ROOT).as_posix()
+
+
+@pytest.mark.jsbsim
+def test_checking_a_flown_run_is_checking_the_scenario(store, tmp_path, flown_scenario):
+    flown = flown_scenario("f18-elevator-pulse")
+    checked = check_run(flown, store)  # reads the run, writes nothing into it
+    fresh = check_scenario_reference(load_scenario(PULSE), store, tmp_path / "runs")  # flies, then check_run
+    assert checked.passed and fresh.passed
+    assert checked.report.to_dict() == fresh.report.to_dict()
+    assert checked.run_dir == flown.run_dir and fresh.run_dir == tmp_path / "runs" / "f18-elevator-pulse"
+    missing = check_run(flown, tmp_path / "empty")
+    assert not missing.passed and missing.run_dir is None and "no reference" in missing.report.provenance_flags[0]
 
 
 def test_shipped_references_are_small():
