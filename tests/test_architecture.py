@@ -2,8 +2,10 @@
 
 aircraft data -> runner (only its ``flight`` subpackage talks to JSBSim) -> analysis (pure numerics
 on traces). Imports are read from the source with ``ast``: every import in a file, including those
-inside functions, with relative imports resolved against the file's package. The CLI is lazy:
-importing it loads no numerics, plotting or JSBSim (checked in a fresh interpreter).
+inside functions, with relative imports resolved against the file's package. What each package
+may import is the table of ``docs/architecture.md``, read from there: the doc and the check cannot
+differ. The CLI is lazy: importing it loads no numerics, plotting or JSBSim (checked in a fresh
+interpreter).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import ast
 import json
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -24,6 +27,8 @@ PACKAGE_DIRS = {package: ROOT / folder for package, folder in
                 tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
                 ["tool"]["setuptools"]["package-dir"].items()}
 HEAVY_MODULES = ("numpy", "matplotlib", "pandas", "jsbsim", "scipy", "pyarrow", "control")
+ARCHITECTURE_DOC = ROOT / "docs" / "architecture.md"
+TABLE_HEADER = "| package | what it holds | may import |"
 
 
 @dataclass(frozen=True)
@@ -96,6 +101,69 @@ def holds(rule: str, offending: list[Import]) -> None:
         pytest.fail(f"{rule}:\n  " + "\n  ".join(sorted({str(i) for i in offending})), pytrace=False)
 
 
+def architecture_table(text: str) -> dict[str, frozenset[str]]:
+    """The table of ``docs/architecture.md``: each package (a folder ``runner/flight/`` or a file
+    ``runner/run.py``, in backticks in the first column) -> the packages it may import (those in
+    backticks in the third column)."""
+    lines = text.splitlines()
+    start = lines.index(TABLE_HEADER) + 2  # past the header and its rule
+    table = {}
+    for line in lines[start:]:
+        if not line.startswith("|"):
+            break
+        package, _, allowed = (cell.strip() for cell in line.strip().strip("|").split("|"))
+        table[package.strip("`")] = frozenset(re.findall(r"`([^`]+)`", allowed))
+    return table
+
+
+def package_of(path: Path, table: dict) -> str | None:
+    """The table's package a source file belongs to: the row naming the file, else its deepest folder."""
+    relative = path.relative_to(ROOT).as_posix()
+    rows = [p for p in table if relative == p or (p.endswith("/") and relative.startswith(p))]
+    return max(rows, key=len) if rows else None
+
+
+def source_of(module: str) -> Path | None:
+    """The project file that defines ``module`` or, for a name inside a module, that module's file
+    (None outside the project)."""
+    parts = module.split(".")
+    for package in sorted(PACKAGE_DIRS, key=len, reverse=True):
+        if module != package and not module.startswith(package + "."):
+            continue
+        folder, rest = PACKAGE_DIRS[package], parts[len(package.split(".")):]
+        for n in range(len(rest), -1, -1):
+            base = folder.joinpath(*rest[:n])
+            for candidate in (base / "__init__.py", base.with_suffix(".py") if n else None):
+                if candidate is not None and candidate.is_file() and not any(
+                        candidate.is_relative_to(f) for p, f in PACKAGE_DIRS.items()
+                        if len(p) > len(package) and f.is_relative_to(folder)):
+                    return candidate
+    return None
+
+
+def disallowed(imports: list[Import], table: dict) -> list[Import]:
+    """The imports the table does not allow: into another package that the importer's row does not list.
+
+    ``from a import b`` names ``a`` only as the way to ``a.b`` when ``b`` is a submodule: the package
+    ``a`` itself is not counted then (its ``__init__`` runs whatever is imported below it).
+    """
+    via = {(i.file, i.line, i.module.rpartition(".")[0]) for i in imports if source_of(i.module) is not None
+           and source_of(i.module) != source_of(i.module.rpartition(".")[0])}
+    offending = []
+    for i in imports:
+        target = source_of(i.module)
+        if target is None or (i.file, i.line, i.module) in via:
+            continue
+        source, imported = package_of(i.file, table), package_of(target, table)
+        if imported != source and imported not in table.get(source, frozenset()):
+            offending.append(i)
+    return offending
+
+
+def project_imports() -> list[Import]:
+    return [i for package in PACKAGE_DIRS for i in imports_under(package)]
+
+
 # ----------------------------------------------------------------------------------------------
 # The scanner sees what it must see
 
@@ -127,6 +195,32 @@ class C:
     assert module_name(ROOT / "sortie" / "errors.py") == "sortie.errors"
 
 
+def test_the_table_check_fails_on_an_import_the_table_does_not_allow():
+    table = architecture_table(ARCHITECTURE_DOC.read_text(encoding="utf-8"))
+    run_py, plotter = ROOT / "runner" / "run.py", ROOT / "runner" / "viz" / "plots.py"
+    source = """
+from sortie.runner.flight.plan import plan_flight
+from sortie.runner.record import run_directory
+
+def later():
+    from sortie.runner.studies.field_performance import add_field_performance
+    from .viz.plots import plot_trace_file
+"""
+    found = disallowed(imports_of(source, "sortie.runner.run", is_package=False, file=run_py), table)
+    assert {(i.line, i.module) for i in found} == {
+        (6, "sortie.runner.studies.field_performance"), (6, "sortie.runner.studies.field_performance.add_field_performance"),
+        (7, "sortie.runner.viz.plots"), (7, "sortie.runner.viz.plots.plot_trace_file")}
+    # a plotter that reaches the flight (and so jsbsim) for a constant
+    found = disallowed(imports_of("from sortie.runner.flight.stores import FT\n", "sortie.runner.viz.store_plot",
+                                  is_package=False, file=plotter), table)
+    assert [i.module for i in found] == ["sortie.runner.flight.stores", "sortie.runner.flight.stores.FT"]
+    # `from sortie import project` runs the API's __init__ only on the way to sortie.project; asking it
+    # for a name of its own (`__version__`) is importing the API
+    base = ROOT / "sortie" / "trace.py"
+    assert not disallowed(imports_of("from sortie import project\n", "sortie.trace", False, base), table)
+    assert disallowed(imports_of("from sortie import __version__\n", "sortie.trace", False, base), table)
+
+
 def test_every_package_folder_has_sources():
     for package in ("sortie", "sortie.aircraft", "sortie.runner", "sortie.analysis"):
         assert imports_under(package), package
@@ -134,6 +228,31 @@ def test_every_package_folder_has_sources():
 
 # ----------------------------------------------------------------------------------------------
 # The rules
+
+
+def test_the_architecture_table_covers_every_source_file_and_names_only_its_packages():
+    table = architecture_table(ARCHITECTURE_DOC.read_text(encoding="utf-8"))
+    unplaced = [path.relative_to(ROOT).as_posix() for folder in PACKAGE_DIRS.values()
+                for path in folder.rglob("*.py") if package_of(path, table) is None]
+    assert not unplaced, f"{ARCHITECTURE_DOC.name}: no row for {unplaced}"
+    unknown = {name for may in table.values() for name in may} - set(table)
+    assert not unknown, f"{ARCHITECTURE_DOC.name}: 'may import' names no row: {sorted(unknown)}"
+
+
+def test_the_architecture_table_has_no_cycle():
+    table = architecture_table(ARCHITECTURE_DOC.read_text(encoding="utf-8"))
+    below = {package: set(may) - {package} for package, may in table.items()}
+    placed: set[str] = set()  # from the bottom up: a package whose every import is placed
+    while len(placed) < len(below):
+        ready = {p for p in below if p not in placed and below[p] <= placed}
+        assert ready, f"{ARCHITECTURE_DOC.name}: a cycle among {sorted(set(below) - placed)}"
+        placed |= ready
+
+
+def test_each_package_imports_only_what_the_architecture_table_allows():
+    table = architecture_table(ARCHITECTURE_DOC.read_text(encoding="utf-8"))
+    holds(f"an import {ARCHITECTURE_DOC.relative_to(ROOT)}'s table does not allow (package -> may import)",
+          disallowed(project_imports(), table))
 
 
 def test_analysis_imports_neither_the_runner_nor_jsbsim():
