@@ -11,7 +11,7 @@ from sortie.runner.record.trace_writer import TRACE_FILE
 from sortie.runner.run import AfterStep, RunResult, fly_baseline
 
 
-def plot_run(result: RunResult) -> RunResult:
+def draw_run_plot(result: RunResult) -> RunResult:
     """After-step: ``plot.png`` from the trace file (a long run is never in memory whole)."""
     from sortie.runner.viz.plots import plot_trace_file
 
@@ -21,7 +21,7 @@ def plot_run(result: RunResult) -> RunResult:
     return result
 
 
-def plot_run_stores(result: RunResult) -> RunResult:
+def draw_stores_plot(result: RunResult) -> RunResult:
     """After-step: ``stores.png``, the side view of the released stores (a run with stores)."""
     if result.plan is None or not result.plan.store_plans:
         return result
@@ -31,9 +31,10 @@ def plot_run_stores(result: RunResult) -> RunResult:
     return result
 
 
-def report_field_performance(result: RunResult) -> RunResult:
+def add_field_figures(result: RunResult) -> RunResult:
     """After-step: a take-off or landing scenario's figures in its record
-    (:func:`sortie.runner.studies.field_performance.add_field_performance`)."""
+    (:func:`sortie.runner.studies.field_performance.add_field_performance`, imported only for such
+    a scenario: another run loads no pandas for it)."""
     if result.plan is None or result.plan.scenario.field_performance is None:
         return result
     from sortie.runner.studies.field_performance import add_field_performance
@@ -47,8 +48,8 @@ def _title(result: RunResult) -> str:
 
 # Plotting and the field figures are imported where they are used: a run without plots
 # (``--no-plot``) and without field figures loads neither matplotlib nor pandas.
-PLOT_STEPS: tuple[AfterStep, ...] = (plot_run, plot_run_stores)
-STUDY_STEPS: tuple[AfterStep, ...] = (report_field_performance, fly_baseline)  # what a run gives without its plots
+PLOT_STEPS: tuple[AfterStep, ...] = (draw_run_plot, draw_stores_plot)
+STUDY_STEPS: tuple[AfterStep, ...] = (add_field_figures, fly_baseline)  # what a run gives without its plots
 RUN_STEPS: tuple[AfterStep, ...] = PLOT_STEPS + STUDY_STEPS  # ``sortie run``
 
 

@@ -8,7 +8,8 @@ aircraft's table (``model.toml``) is read at most once per plan.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Set
+from collections.abc import Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 
 import jsbsim
@@ -87,7 +88,7 @@ DEFAULT_SIGNAL_CHOICES = (
 )
 
 
-def check_overrides(model: AircraftModel, scenario: Scenario, catalogue: Set[str]) -> None:
+def check_overrides(model: AircraftModel, scenario: Scenario, catalogue: AbstractSet[str]) -> None:
     """Thrust and mass overrides need what sortie-built aircraft carry (thrust scale, ballast)."""
     ic, where = scenario.initial, scenario.source_path or f"<scenario {scenario.name!r}>"
     supported = {"thrust_scale": THRUST_SCALE_PROPERTY in catalogue, "mass_scale": model.origin == "sortie"}
@@ -113,14 +114,14 @@ def surface_maps_of(model: AircraftModel, scenario: Scenario, table: AircraftTab
     return {surface: table.deflection_map(surface) for surface in CONTROL_SURFACES}
 
 
-def logged_signals(scenario: Scenario, catalogue: Set[str]) -> tuple[str, ...]:
+def logged_signals(scenario: Scenario, catalogue: AbstractSet[str]) -> tuple[str, ...]:
     """The scenario's signals: its list, else the defaults the model has and its extra ones."""
     if scenario.log.signals:
         return scenario.log.signals
     return tuple(dict.fromkeys(default_signals(catalogue) + scenario.log.extra_signals))
 
 
-def default_signals(catalogue: Set[str]) -> tuple[str, ...]:
+def default_signals(catalogue: AbstractSet[str]) -> tuple[str, ...]:
     """The default logged signals that the model has (the first of each group of alternatives)."""
     return tuple(next(name for name in group if name in catalogue)
                  for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group))

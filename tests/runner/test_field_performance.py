@@ -14,7 +14,7 @@ import pytest
 from sortie.errors import ScenarioError, SweepError
 from sortie.runner.flight.fdm import resolve_aircraft
 from sortie.runner.flight.gear import tail_strike_alpha_deg
-from sortie.runner.pipeline import report_field_performance, run_steps
+from sortie.runner.pipeline import add_field_figures, run_steps
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.field_performance import model_cl_max, summary_line
@@ -131,7 +131,7 @@ def test_the_figures_are_a_step_the_caller_asks_for_with_or_without_the_plot(flo
     assert not (without_plot.run_dir / "plot.png").exists()
     stored = json.loads((without_plot.run_dir / "run.json").read_text())["field_performance"]
     assert stored == without_plot.record.field_performance.to_dict() == flown["f18-takeoff"].record.field_performance.to_dict()
-    assert report_field_performance(replace(without_plot, plan=None)).record is without_plot.record  # a script: none
+    assert add_field_figures(replace(without_plot, plan=None)).record is without_plot.record  # a script: none
     bare = run_scenario(without_plot.plan.scenario, tmp_path / "bare")  # no steps: the trace and run.json alone
     assert bare.record.field_performance is None and bare.trace.equals(without_plot.trace)
 
