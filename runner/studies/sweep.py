@@ -22,7 +22,7 @@ from typing import Any
 from sortie.errors import OutputError, SweepError
 from sortie.io import child_path, make_dir
 from sortie.provenance import Provenance
-from sortie.runner.flight.interrupts import keyboard_interrupt_handlers
+from sortie.runner.record.interrupts import keyboard_interrupt_handlers
 from sortie.runner.studies.sweep_case import unreturned_case_row
 from sortie.runner.studies.sweep_executors import connect_dask, run_on_dask, run_on_processes
 from sortie.runner.studies.sweep_file import Sweep

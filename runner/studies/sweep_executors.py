@@ -28,7 +28,7 @@ _STOP = None  # in a pool's worker process: the sweep's event "fly no more cases
 def _start_worker(stop) -> None:
     """A pool worker's start: it keeps the sweep's stop event, and ignores SIGINT between flights
     (Ctrl-C reaches the whole process group: the sweep decides; a flight under way stops through
-    its own handler, :func:`~sortie.runner.flight.interrupts.interrupt_handlers`)."""
+    its own handler, :func:`~sortie.runner.record.interrupts.interrupt_handlers`)."""
     global _STOP
     _STOP = stop
     signal.signal(signal.SIGINT, signal.SIG_IGN)
