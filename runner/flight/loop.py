@@ -18,7 +18,6 @@ from sortie.runner.flight.trim import (
 from sortie.runner.record.interrupts import check_interrupt
 from sortie.runner.record.run_record import EventRecord
 from sortie.runner.scenario.model import (
-    CHANNEL_TARGETS,
     GRAVITY_MODELS,
     INTEGRATOR_CODES,
     TRIM_COMMANDS,
@@ -27,7 +26,6 @@ from sortie.runner.scenario.model import (
     WindProfile,
 )
 from sortie.units import FT, LBF
-
 
 
 class ScenarioClock:

@@ -119,7 +119,8 @@ class RunRecord:
             return reader.string(data, key, "", "", non_empty=False)
 
         def field_performance(key: str):
-            from sortie.runner.studies.field_performance import read_field_performance  # its types are the study's
+            # imported here: its types load pandas, which a record without field figures does not need
+            from sortie.analysis.field_performance_report import read_field_performance
 
             return read_field_performance(data[key], reader, key)
 

@@ -277,7 +277,7 @@ def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, 
 def _check_field_performance_results(results: tuple[str, ...], base, reader: Reader) -> None:
     """``field_performance.*`` results need a base scenario with [field_performance] and a key its
     report has (checked now, not after every case has flown)."""
-    from sortie.runner.studies.field_performance import report_key_problem
+    from sortie.analysis.field_performance_report import report_key_problem
 
     for i, spec in enumerate(results):
         if not spec.startswith("field_performance."):

@@ -268,7 +268,7 @@ def test_field_performance_needs_gear_and_is_checked_before_flying(tmp_path):
 
 
 def test_a_report_that_could_not_be_measured_says_why():
-    from sortie.runner.studies.field_performance import FieldPerformanceFailure
+    from sortie.analysis.field_performance_report import FieldPerformanceFailure
 
     failure = FieldPerformanceFailure("landing", "the run ends before the aircraft stops")
     assert failure.to_dict() == {"kind": "landing", "error": "the run ends before the aircraft stops"}

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from sortie.analysis.field_performance import LandingEstimate, LandingPerformance, TakeoffEstimate, TakeoffPerformance
+from sortie.analysis.field_performance_report import AtSimulatedSpeed, FieldPerformanceFailure, FieldPerformanceReport
 from sortie.provenance import Provenance
 from sortie.runner.record.run_record import EventRecord, RunRecord, RunStatus, read_run_record
-from sortie.runner.studies.field_performance import AtSimulatedSpeed, FieldPerformanceFailure, FieldPerformanceReport
 
 
 def make_record(**changes) -> RunRecord:
