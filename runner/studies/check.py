@@ -45,6 +45,7 @@ from sortie.trace import TIME_COLUMN
 
 if TYPE_CHECKING:
     from sortie.analysis.multi_source import MultiSourceReport
+    from sortie.runner.record.run_record import RunRecord
 
 
 @dataclass(frozen=True)
@@ -174,7 +175,7 @@ def check_run(result: RunResult, references_dir: Path | str | None = None, manif
         reference = read_reference(references_dir, name)
         report = compare_traces(result.trace, reference.trace, manifest.tolerances_for(name),
                                 manifest.wrap_angles_for(name), name, allow_extra=reference.meta.origin == "imported")
-        flags = provenance_flags(reference.meta, result.plan.scenario if result.plan else None, result.record)
+        flags = provenance_flags(reference.meta, result.record)
         if manifest.known_outside_for(name) or manifest.known_early_end_for(name):
             flags += (f"{manifest.source}: known_outside/known_early_end of {name!r} ignored: they apply to "
                       f"multi-source references only",)
@@ -287,8 +288,8 @@ def missing_reference_report(name: str, references_dir: Path | str) -> Regressio
                                               f"(make one with `sortie check --update`)",))
 
 
-def provenance_flags(meta: ReferenceMeta, scenario: Scenario | None, record) -> tuple[str, ...]:
-    """What differs between what made the reference and this run (``record``: its RunRecord)."""
+def provenance_flags(meta: ReferenceMeta, record: RunRecord) -> tuple[str, ...]:
+    """What differs between what made the reference and this run (its record says what it flew)."""
     if meta.origin == "imported":
         return (f"reference imported from {meta.source} (not flown by sortie: versions and model unknown)",)
     flags = []
@@ -300,9 +301,9 @@ def provenance_flags(meta: ReferenceMeta, scenario: Scenario | None, record) -> 
     elif made.model_hash != now.model_hash:
         flags.append(f"aircraft model {record.aircraft} changed since the reference "
                      f"(file hash {_short(made.model_hash)} -> {_short(now.model_hash)})")
-    if scenario is not None and made.scenario_hash != scenario.scenario_hash():
+    if made.scenario_hash != now.scenario_hash:
         flags.append(f"scenario file changed since the reference "
-                     f"(hash {_short(made.scenario_hash)} -> {_short(scenario.scenario_hash())})")
+                     f"(hash {_short(made.scenario_hash)} -> {_short(now.scenario_hash)})")
     if made.sortie_version != now.sortie_version:
         flags.append(f"reference made with sortie {made.sortie_version}, this run {now.sortie_version}")
     if meta.run_status is not None and meta.run_status != record.status:
