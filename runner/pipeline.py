@@ -23,7 +23,7 @@ def draw_run_plot(result: RunResult) -> RunResult:
 
 def draw_stores_plot(result: RunResult) -> RunResult:
     """After-step: ``stores.png``, the side view of the released stores (a run with stores)."""
-    if result.plan is None or not result.plan.store_plans:
+    if not result.record.stores:
         return result
     from sortie.runner.viz.store_plot import plot_stores
 
