@@ -10,9 +10,11 @@
 from __future__ import annotations
 
 import copy
+import fcntl
 import os
 import shutil
 import tempfile
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -114,6 +116,23 @@ def _shared_runs_stay_unchanged(request):
 
 
 # ----------------------------------------------------------------------------------------------
+# pytest-xdist: tests that share a module's state run on one worker
+
+
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups (``--dist loadgroup``)
+def pytest_collection_modifyitems(items):
+    """A test that uses a module-scoped fixture runs on the worker of the other tests of its module,
+    so the fixture (often several flights) is made once per session, not once per worker; a module
+    marked ``xdist_group`` keeps its mark. Every other test goes to whichever worker is free."""
+    for item in items:
+        fixtures = getattr(item, "_fixtureinfo", None)
+        if item.get_closest_marker("xdist_group") is None and fixtures is not None and any(
+                definition.scope == "module"
+                for definitions in fixtures.name2fixturedefs.values() for definition in definitions):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
+# ----------------------------------------------------------------------------------------------
 # Fixtures
 
 
@@ -121,6 +140,27 @@ def _shared_runs_stay_unchanged(request):
 def make_fdm():
     """Factory for JSBSim instances (by aircraft name and integration rate [Hz])."""
     return create_fdm
+
+
+@pytest.fixture
+def wait_for_trace_chunks():
+    """``wait_for_trace_chunks(process, parts, count) -> rows``: wait until a run flying in ``process``
+    has ``count`` trace chunks in ``parts`` (``trace.parts/``) and return the rows they hold.
+
+    It waits for a state, never for a time, so a loaded machine only makes it wait longer; it fails
+    if the run ends first. A chunk is renamed into place whole, so it can be read as soon as it is seen.
+    """
+    import pyarrow.parquet as pq
+
+    def wait(process, parts: Path, count: int) -> int:
+        while True:
+            chunks = sorted(parts.glob("part-*.parquet")) if parts.is_dir() else []
+            if len(chunks) >= count:
+                return sum(pq.ParquetFile(chunk).metadata.num_rows for chunk in chunks)
+            assert process.poll() is None, "the run ended before it could be stopped"
+            time.sleep(0.05)
+
+    return wait
 
 
 def shipped_scenario_names() -> list[str]:
@@ -141,13 +181,17 @@ def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
 
 
 class FlownScenarios:
-    """The shipped scenarios, each flown on first request as ``sortie run`` flies it (with plots).
+    """The shipped scenarios, each flown on first request as ``sortie run --no-plot`` flies it.
 
     ``flown_scenario(name)`` returns the run's ``RunResult`` with a copy of its record (and of its
     trace, read afresh when asked for);
     its ``run_dir`` is shared by the whole session and must not be written to (checked after every
     test that uses it). ``flown_scenario(name, copy_to=folder)`` copies the run directory to
-    ``folder/<name>`` first, for a test that writes into it (``modes.json``, for instance).
+    ``folder/<name>`` first, for a test that writes into it (``modes.json``, ``plot.png``, ...).
+
+    A session's pytest-xdist workers share one folder: the first worker to ask for a scenario flies
+    it (holding the scenario's lock file), the others wait on the lock and read the run back, so each
+    shipped scenario is flown once per session however many workers ask for it.
     """
 
     def __init__(self, out_dir: Path):
@@ -157,7 +201,7 @@ class FlownScenarios:
 
     def __call__(self, name: str, copy_to: Path | str | None = None):
         if name not in self._results:
-            self._results[name] = self._fly(name)
+            self._results[name] = self._flown_once(name)
             self._snapshots[name] = _snapshot(self._results[name].run_dir)
         result = self._results[name]
         run_dir = result.run_dir
@@ -167,15 +211,26 @@ class FlownScenarios:
         # the trace is read from run_dir when asked for: each copy reads its own
         return replace(result, run_dir=run_dir, record=copy.deepcopy(result.record))
 
+    def _flown_once(self, name: str):
+        """The run of ``name``: flown here unless another worker of this session has flown it."""
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        done = self.out_dir / f"{name}.flown"
+        with open(self.out_dir / f"{name}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, however the block ends
+            if not done.exists():
+                self._fly(name)
+                done.touch()
+        return read_run_result(self.out_dir / name)
+
     def _fly(self, name: str):
-        from sortie.runner.pipeline import RUN_STEPS
+        from sortie.runner.pipeline import STUDY_STEPS
         from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import load_scenario
 
         path = SCENARIOS_DIR / f"{name}.toml"
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no shipped scenario {name!r} (have: {', '.join(shipped_scenario_names())})")
-        return run_scenario(load_scenario(path), self.out_dir, after=RUN_STEPS)
+        run_scenario(load_scenario(path), self.out_dir, after=STUDY_STEPS)  # what sortie run --no-plot does
 
     def changed_run_dirs(self) -> list[str]:
         """What was written into or removed from the shared run directories since the last call."""
@@ -186,7 +241,20 @@ class FlownScenarios:
         return changes
 
 
+def read_run_result(run_dir: Path):
+    """The ``RunResult`` of a finished run read back from its folder (with its baseline companion)."""
+    from sortie.runner.record.run_directory import BASELINE_RUN_NAME
+    from sortie.runner.record.run_record import read_run_record
+    from sortie.runner.run import RunResult
+
+    baseline = run_dir / BASELINE_RUN_NAME
+    return RunResult(run_dir, read_run_record(run_dir), baseline=read_run_result(baseline) if baseline.is_dir() else None)
+
+
 @pytest.fixture(scope="session")
-def flown_scenario(tmp_path_factory) -> FlownScenarios:
+def flown_scenario(request, tmp_path_factory) -> FlownScenarios:
     """``flown_scenario(name, copy_to=None) -> RunResult``: a shipped scenario, flown once per session."""
-    return FlownScenarios(tmp_path_factory.mktemp("shipped-runs"))
+    base = tmp_path_factory.getbasetemp()
+    if hasattr(request.config, "workerinput"):  # a pytest-xdist worker: its base's parent is the session's
+        base = base.parent
+    return FlownScenarios(base / "shipped-runs")

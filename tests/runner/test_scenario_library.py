@@ -7,15 +7,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sortie.runner.pipeline import PLOT_STEPS
 from sortie.runner.scenario.parse import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 @pytest.mark.jsbsim
-def test_shipped_scenario_flies(flown_scenario, shipped_scenario_name):
+def test_shipped_scenario_flies(flown_scenario, shipped_scenario_name, tmp_path):
     scenario = load_scenario(SCENARIOS / f"{shipped_scenario_name}.toml")
-    result = flown_scenario(shipped_scenario_name)
+    result = flown_scenario(shipped_scenario_name, copy_to=tmp_path)
+    for step in PLOT_STEPS:  # sortie run's plots, drawn on a copy of the session's flight (which has none)
+        result = step(result)
     # a scenario may end itself with an end_run event (e.g. the stall approaches stop at the stall)
     ending = {f"event: {e.name}" for e in scenario.events if e.end_run}
     if scenario.stop.after_stores_impact_s is not None and result.record.stop_reason.startswith("stores impacted"):
@@ -25,6 +28,7 @@ def test_shipped_scenario_flies(flown_scenario, shipped_scenario_name):
         shipped_scenario_name, result.record.status, result.record.stop_reason)
     assert result.record.scenario_name == shipped_scenario_name
     assert (result.run_dir / "trace.parquet").is_file() and (result.run_dir / "plot.png").is_file()
+    assert (result.run_dir / "stores.png").is_file() == bool(scenario.stores)
 
 
 @pytest.fixture

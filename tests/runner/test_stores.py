@@ -19,6 +19,7 @@ from sortie.errors import ScenarioError
 from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.flight.stores import STORE_COLUMNS, interpolate_row, release_condition
+from sortie.runner.pipeline import draw_stores_plot
 from sortie.runner.record.run_record import read_run_record
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import check_scenario, run_scenario
@@ -33,7 +34,7 @@ WGS84_A_M = 6378137.0
 
 @pytest.fixture(scope="module")
 def flown(flown_scenario):
-    """The three bomb-drop scenarios: name -> RunResult (with their plots; flown once per session)."""
+    """The three bomb-drop scenarios: name -> RunResult (without plots; flown once per session)."""
     return {name: flown_scenario(name) for name in ("f18-bomb-drop", "f18-bomb-drop-vacuum", "f18-bomb-drop-moving-tank")}
 
 
@@ -227,8 +228,8 @@ def test_the_moving_tank_is_hit(flown):
 
 
 @pytest.mark.jsbsim
-def test_the_store_trace(flown):
-    result = flown["f18-bomb-drop"]
+def test_the_store_trace(flown_scenario, tmp_path):
+    result = draw_stores_plot(flown_scenario("f18-bomb-drop", copy_to=tmp_path))  # the plot on a copy
     store = store_of(result)
     trace = read_trace(result.run_dir / "stores" / "mk82")
     assert tuple(trace.columns) == STORE_COLUMNS
