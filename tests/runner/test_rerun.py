@@ -247,23 +247,20 @@ def test_an_absent_viewer_does_not_stall(tmp_path):
     sink = RerunSink("no viewer", ["velocities/mach"], live=True, spawn=False, port=free_port(), log=messages.append)
     sink.append([0.0, 0.3])
     sink.close()
-    assert time.monotonic() - started < 3.0
+    assert time.monotonic() - started < 30.0  # a guard against a stall, far above the 0.2-s probe even when loaded
     assert "rerun --connect rerun+http://127.0.0.1:" in messages[0]
 
 
 @pytest.mark.jsbsim
-def test_sigterm_keeps_a_readable_recording(tmp_path):
+def test_sigterm_keeps_a_readable_recording(tmp_path, wait_for_trace_chunks):
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
     rrd = tmp_path / "long.rrd"
     process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path),
                                 "--quiet", "--rrd", str(rrd)])
-    parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
-    deadline = time.time() + 60
-    while not (parts.is_dir() and any(parts.glob("part-*.parquet"))) and time.time() < deadline:
-        time.sleep(0.05)
+    wait_for_trace_chunks(process, tmp_path / "f18-elevator-pulse" / "trace.parts", 1)
     process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=60) == 1
+    assert process.wait() == 1
     run_dir = tmp_path / "f18-elevator-pulse"
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")

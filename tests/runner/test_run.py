@@ -7,7 +7,6 @@ import math
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -80,40 +79,35 @@ def test_unknown_property_is_rejected_before_running(tmp_path):
     assert not (tmp_path / "f18-elevator-pulse").exists()
 
 
-def test_sigterm_leaves_trace_and_record(tmp_path):
+def test_sigterm_leaves_trace_and_record(tmp_path, wait_for_trace_chunks):
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
     process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path), "--quiet"])
     parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
-    deadline = time.time() + 60
-    while not (parts.is_dir() and any(parts.glob("part-*.parquet"))) and time.time() < deadline:
-        time.sleep(0.05)
+    rows_written = wait_for_trace_chunks(process, parts, 1)
     process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=60) == 1
+    assert process.wait() == 1
     run_dir = tmp_path / "f18-elevator-pulse"
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")
     trace = read_trace(run_dir)
-    assert len(trace) > 2500 and trace["time_s"].iloc[-1] == pytest.approx(record["end_time_s"], abs=0.05)
+    assert len(trace) >= rows_written and trace["time_s"].iloc[-1] == pytest.approx(record["end_time_s"], abs=0.05)
 
 
-def test_a_killed_run_leaves_every_file_it_wrote_readable(tmp_path):
+def test_a_killed_run_leaves_every_file_it_wrote_readable(tmp_path, wait_for_trace_chunks):
     # SIGKILL: no handler, no finaliser. What the kernel was given survives without fsync.
     slow = tmp_path / "long.toml"
     slow.write_text(PULSE.read_text().replace("duration_s = 200.0", "duration_s = 20000.0"))
     process = subprocess.Popen([sys.executable, "-m", "sortie.runner.cli", "run", str(slow), "--out", str(tmp_path),
                                 "--quiet", "--no-plot"])
     run_dir = tmp_path / "f18-elevator-pulse"
-    parts = run_dir / "trace.parts"
-    deadline = time.time() + 60
-    while len(list(parts.glob("part-*.parquet")) if parts.is_dir() else []) < 2 and time.time() < deadline:
-        time.sleep(0.05)
+    rows_written = wait_for_trace_chunks(process, run_dir / "trace.parts", 2)
     process.kill()
-    process.wait(timeout=60)
+    process.wait()
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "running" and record["events"][0]["name"] == "trim"  # the last record written
     trace = read_trace(run_dir)  # every chunk under its final name is whole
-    assert len(trace) >= 2 and np.all(np.diff(trace["time_s"]) > 0)
+    assert len(trace) >= rows_written and np.all(np.diff(trace["time_s"]) > 0)
     assert trace["time_s"].iloc[0] == 0.0
 
 

@@ -274,10 +274,11 @@ def test_every_output_option_is_checked(tmp_path, capsys, argv):
 def test_an_unreachable_dask_scheduler_fails_fast():
     from sortie.runner.studies.sweep_executors import connect_dask
 
+    timeout_s = 240.0  # the refused port must end the wait, not the timeout (it waited 32 s for a 10-s one)
     started = time.perf_counter()
     with pytest.raises(SweepError, match=r"^--dask: value 'tcp://127.0.0.1:1': no Dask scheduler answered"):
-        connect_dask("tcp://127.0.0.1:1")
-    assert time.perf_counter() - started < 8.0  # a refused port answers at once (was 32 s)
+        connect_dask("tcp://127.0.0.1:1", timeout_s=timeout_s)
+    assert time.perf_counter() - started < timeout_s / 2  # far from the bound even on a loaded machine
 
 
 # -- the rule, enforced in main -----------------------------------------------------------------
@@ -442,7 +443,7 @@ def test_a_record_left_running_by_a_dead_process_reads_as_killed(tmp_path):
 
 
 @pytest.mark.jsbsim
-def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path):
+def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path, wait_for_trace_chunks):
     from sortie.runner.record.run_record import read_run_record
     from sortie.runner.record.trace_writer import read_trace
 
@@ -450,11 +451,7 @@ def test_a_sigkilled_run_is_read_as_killed_with_its_trace(tmp_path):
     path.write_text(scenario_text("long").replace("duration_s = 1.0", "duration_s = 5000.0"))
     process = subprocess.Popen([sys.executable, "-m", "sortie", "run", str(path), "--out", str(tmp_path), "--quiet"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    parts = tmp_path / "long" / "trace.parts"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (parts.is_dir() and any(parts.glob("part-*.parquet"))):
-        assert process.poll() is None, "the run ended before it could be killed"
-        time.sleep(0.1)
+    wait_for_trace_chunks(process, tmp_path / "long" / "trace.parts", 1)
     process.send_signal(signal.SIGKILL)
     process.wait()
     record = read_run_record(tmp_path / "long")
@@ -490,7 +487,7 @@ def test_a_fifo_given_as_a_scenario_file_is_refused_at_once(tmp_path, capsys):
     os.mkfifo(fifo)
     started = time.perf_counter()
     assert main(["validate", str(fifo)]) == EXIT_BAD_INPUT
-    assert time.perf_counter() - started < 5
+    assert time.perf_counter() - started < 60  # a guard against the hang (a FIFO without a writer blocks for ever)
     assert "cannot read the scenario file: it is not a regular file (a FIFO, socket or device); expected a scenario file" in capsys.readouterr().err
 
 
