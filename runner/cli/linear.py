@@ -15,10 +15,15 @@ from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
+from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
 from sortie.runner.cli.status import EXIT_OK
 
 DEFAULT_OUT = "runs/linear"
-from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+
+
+def _margin(value: float | None, spec: str) -> str:
+    """A stability margin; one the response does not have is "nan", as the docs' examples show."""
+    return format_number(value, spec, "nan")
 
 
 def add_commands(commands) -> None:
@@ -152,12 +157,12 @@ def _bode(args: argparse.Namespace) -> int:
 
     result = compute_frequency_response(args.num, args.den)
     m = result.margins
-    lines = [f"gain margin {format_number(m.gain_margin, '.6g')} ({format_number(m.gain_margin_db, '.4g')} dB) at "
-             f"{format_number(m.phase_crossover_frequency, '.6g')} rad/s",
-             (f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg at "
-              f"{format_number(m.gain_crossover_frequency, '.6g')} rad/s"),
-             (f"stability margin {format_number(m.stability_margin, '.6g')} at "
-              f"{format_number(m.stability_margin_frequency, '.6g')} rad/s")]
+    lines = [f"gain margin {_margin(m.gain_margin, '.6g')} ({_margin(m.gain_margin_db, '.4g')} dB) at "
+             f"{_margin(m.phase_crossover_frequency, '.6g')} rad/s",
+             (f"phase margin {_margin(m.phase_margin_deg, '.4g')} deg at "
+              f"{_margin(m.gain_crossover_frequency, '.6g')} rad/s"),
+             (f"stability margin {_margin(m.stability_margin, '.6g')} at "
+              f"{_margin(m.stability_margin_frequency, '.6g')} rad/s")]
     plot = plot_bode(result, Path(args.out) / "bode.png")
     return _emit(args, result.to_dict(), lines, plot)
 
@@ -229,8 +234,8 @@ def _servo(args: argparse.Namespace) -> int:
     m = result.margins
     lines = [f"open loop {list(result.open_loop_num)} / {list(result.open_loop_den)} ({result.parameters_source})",
              f"closed-loop poles {', '.join(f'{p:.5g}' for p in result.closed_loop_poles)}; stable: {result.stable}",
-             f"gain margin {format_number(m.gain_margin, '.6g')} ({format_number(m.gain_margin_db, '.4g')} dB), "
-             f"phase margin {format_number(m.phase_margin_deg, '.4g')} deg"]
+             f"gain margin {_margin(m.gain_margin, '.6g')} ({_margin(m.gain_margin_db, '.4g')} dB), "
+             f"phase margin {_margin(m.phase_margin_deg, '.4g')} deg"]
     if result.step_info:
         info = result.step_info
         lines.append(f"step: overshoot {info['Overshoot']:.4g} %, rise time {info['RiseTime']:.4g} s, "
