@@ -8,7 +8,8 @@ This module sits above both the flight and what consumes it, so neither imports 
 from __future__ import annotations
 
 from sortie.runner.record.trace_writer import TRACE_FILE
-from sortie.runner.run import AfterStep, RunResult, fly_baseline
+from sortie.runner.run import AfterStep, RunResult
+from sortie.runner.studies.after_flight import STUDY_STEPS
 
 
 def draw_run_plot(result: RunResult) -> RunResult:
@@ -31,17 +32,6 @@ def draw_stores_plot(result: RunResult) -> RunResult:
     return result
 
 
-def add_field_figures(result: RunResult) -> RunResult:
-    """After-step: a take-off or landing scenario's figures in its record
-    (:func:`sortie.runner.studies.field_performance.add_field_performance`, imported only for such
-    a scenario: another run loads no pandas for it)."""
-    if result.plan is None or result.plan.scenario.field_performance is None:
-        return result
-    from sortie.runner.studies.field_performance import add_field_performance
-
-    return add_field_performance(result)
-
-
 def _title(result: RunResult) -> str:
     return f"{result.record.scenario_name} ({result.record.aircraft})"
 
@@ -49,7 +39,6 @@ def _title(result: RunResult) -> str:
 # Plotting and the field figures are imported where they are used: a run without plots
 # (``--no-plot``) and without field figures loads neither matplotlib nor pandas.
 PLOT_STEPS: tuple[AfterStep, ...] = (draw_run_plot, draw_stores_plot)
-STUDY_STEPS: tuple[AfterStep, ...] = (add_field_figures, fly_baseline)  # what a run gives without its plots
 RUN_STEPS: tuple[AfterStep, ...] = PLOT_STEPS + STUDY_STEPS  # ``sortie run``
 
 

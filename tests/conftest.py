@@ -223,9 +223,9 @@ class FlownScenarios:
         return read_run_result(self.out_dir / name)
 
     def _fly(self, name: str):
-        from sortie.runner.pipeline import STUDY_STEPS
         from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import load_scenario
+        from sortie.runner.studies.after_flight import STUDY_STEPS
 
         path = SCENARIOS_DIR / f"{name}.toml"
         if not path.is_file():

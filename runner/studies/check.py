@@ -38,9 +38,15 @@ from sortie.runner.record.references import (
     read_reference,
     write_reference,
 )
-from sortie.runner.record.sources import is_sources_reference, read_csv_sources, read_sources_reference
+from sortie.runner.record.sources import (
+    SourcesReference,
+    is_sources_reference,
+    read_csv_sources,
+    read_sources_reference,
+)
 from sortie.runner.run import RunResult, run_scenario
 from sortie.runner.scenario.model import Scenario
+from sortie.runner.studies.after_flight import STUDY_STEPS
 from sortie.trace import TIME_COLUMN
 
 if TYPE_CHECKING:
@@ -93,7 +99,7 @@ def update_reference(scenario: Scenario, references_dir: Path | str | None = Non
                             f"other tools); re-import it with `sortie check {scenario.name} --against CSV CSV ... "
                             f"--mapping TOML --update`, or remove the folder to make a sortie reference")
     with _run_parent(out_dir) as parent:
-        result = run_scenario(scenario, parent)
+        result = run_scenario(scenario, parent, after=STUDY_STEPS)
         record = result.record
         trace = result.trace
     meta = ReferenceMeta(
@@ -134,8 +140,10 @@ def check_scenario_reference(
     references_dir = Path(references_dir) if references_dir is not None else project.references_dir()
     if scenario.name not in list_references(references_dir):
         return _missing(scenario.name, references_dir, started)
+    reference = _read_any_reference(references_dir, scenario.name)  # a broken reference fails before the flight
+    manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
     with _run_parent(out_dir) as parent:
-        checked = check_run(run_scenario(scenario, parent), references_dir, manifest, plots)
+        checked = _check_against(run_scenario(scenario, parent, after=STUDY_STEPS), reference, manifest, plots, started)
     return replace(checked, run_dir=checked.run_dir if out_dir is not None else None,
                    wall_time_s=time.perf_counter() - started)
 
@@ -165,14 +173,26 @@ def check_run(result: RunResult, references_dir: Path | str | None = None, manif
     if name not in list_references(references_dir):
         return _missing(name, references_dir, started)
     manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
+    return _check_against(result, _read_any_reference(references_dir, name), manifest, plots, started)
+
+
+def _read_any_reference(references_dir: Path, name: str) -> Reference | SourcesReference:
+    """The reference of ``name``: its single history, or the other tools' histories (a sources reference)."""
     if is_sources_reference(references_dir / name):
-        reference = read_sources_reference(references_dir, name)
+        return read_sources_reference(references_dir, name)
+    return read_reference(references_dir, name)
+
+
+def _check_against(result: RunResult, reference: Reference | SourcesReference, manifest: Manifest, plots: bool,
+                   started: float) -> CheckResult:
+    """:func:`check_run` once the reference is read."""
+    name = result.record.scenario_name
+    if isinstance(reference, SourcesReference):
         origins = sorted({entry.origin.rsplit("/", 1)[0] for entry in reference.meta.sources})
         flag = f"{len(reference.traces)} sources imported from other tools ({'; '.join(origins)})"
         report = compare_sources(name, result.trace, reference.traces, manifest, (flag,))
         outputs = write_sources_outputs(report, result.trace, reference.traces, reference.folder, manifest, plots)
     else:
-        reference = read_reference(references_dir, name)
         report = compare_traces(result.trace, reference.trace, manifest.tolerances_for(name),
                                 manifest.wrap_angles_for(name), name, allow_extra=reference.meta.origin == "imported")
         flags = provenance_flags(reference.meta, result.record)
@@ -242,7 +262,7 @@ def check_against_sources(
     started = time.perf_counter()
     sources = read_csv_sources(csv_files, mapping)
     manifest = manifest if manifest is not None else load_manifest()
-    result = run_scenario(scenario, out_dir)
+    result = run_scenario(scenario, out_dir, after=STUDY_STEPS)
     report = compare_sources(scenario.name, result.trace, sources, manifest,
                              (f"{len(sources)} sources from CSV files: {', '.join(map(str, csv_files.values()))}",))
     obtained_path, plot_paths = write_sources_outputs(report, result.trace, sources, result.run_dir, manifest, plots)
@@ -268,7 +288,7 @@ def check_against_csv(
     started = time.perf_counter()
     reference_trace = import_csv_reference(csv_path, mapping, units, time_column)
     manifest = manifest if manifest is not None else load_manifest()
-    result = run_scenario(scenario, out_dir)
+    result = run_scenario(scenario, out_dir, after=STUDY_STEPS)
     report = compare_traces(result.trace, reference_trace, manifest.tolerances_for(scenario.name),
                             manifest.wrap_angles_for(scenario.name), scenario.name, allow_extra=True)
     report = replace(report, provenance_flags=(f"reference imported from {csv_path}",))

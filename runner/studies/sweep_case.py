@@ -39,15 +39,15 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
     started = time.perf_counter()
     row = _blank_row(case)
     try:
-        from sortie.runner.run import fly_baseline, run_scenario
+        from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import parse_scenario
-        from sortie.runner.studies.field_performance import add_field_performance
+        from sortie.runner.studies.after_flight import STUDY_STEPS
 
         run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
         run_dir.mkdir(parents=True, exist_ok=True)
         write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
-        result = run_scenario(scenario, run_dir.parent, after=(add_field_performance, fly_baseline))
+        result = run_scenario(scenario, run_dir.parent, after=STUDY_STEPS)
         _collect_results(row, case, result.record.to_dict(), result.run_dir)
     except Exception as exc:  # noqa: BLE001 -- the case fails, not the sweep
         row["status"], row["error"] = "error", f"{type(exc).__name__}: {exc}"

@@ -14,10 +14,11 @@ import pytest
 from sortie.errors import ScenarioError, SweepError
 from sortie.runner.flight.fdm import resolve_aircraft
 from sortie.runner.flight.gear import tail_strike_alpha_deg
-from sortie.runner.pipeline import add_field_figures, run_steps
+from sortie.runner.pipeline import run_steps
 from sortie.runner.record.run_record import RunRecord, read_run_record
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.studies.after_flight import add_field_figures
 from sortie.runner.studies.field_performance import model_cl_max, summary_line
 from sortie.runner.studies.sweep import run_sweep
 from sortie.runner.studies.sweep_file import load_sweep

@@ -28,6 +28,7 @@ from sortie.runner.record.references import (
     list_references,
     read_reference,
 )
+from sortie.runner.record.run_record import read_run_record
 from sortie.runner.record.sources import is_sources_reference
 from sortie.runner.scenario.parse import load_scenario, parse_scenario
 from sortie.runner.studies.check import CheckResult, check_run, check_scenario_reference
@@ -324,6 +325,26 @@ def test_meta_json_errors_name_the_key(store):
         meta_path.write_text(json.dumps({**data, **edit}))
         with pytest.raises(AnalysisError, match=f"^{re.escape(str(meta_path))}: {match}"):
             read_reference(store, "f18-elevator-pulse")
+
+
+@pytest.mark.jsbsim
+def test_a_checked_run_holds_what_sortie_run_gives_without_its_plots(store, tmp_path):
+    shutil.copytree(REFERENCES_DIR / "f18-takeoff", store / "f18-takeoff",
+                    ignore=shutil.ignore_patterns("obtained*", "*.png"))
+    result = check_scenario_reference(load_scenario(ROOT / "scenarios" / "f18-takeoff.toml"), store, tmp_path / "runs")
+    assert result.passed, result.report.format_table(failing_only=True)
+    assert read_run_record(result.run_dir).field_performance.kind == "takeoff"  # the study steps ran
+    assert not (result.run_dir / "plot.png").exists()
+
+
+def test_a_broken_reference_fails_before_anything_is_flown(store, tmp_path, monkeypatch):
+    import sortie.runner.studies.check as check
+
+    meta_path = store / "f18-elevator-pulse" / META_NAME
+    meta_path.write_text("{not json")
+    monkeypatch.setattr(check, "run_scenario", lambda *args, **kwargs: pytest.fail("flown before its reference"))
+    with pytest.raises(AnalysisError, match=f"^{re.escape(str(meta_path))}: not valid JSON"):
+        check_scenario_reference(load_scenario(PULSE), store, tmp_path / "runs")
 
 
 @pytest.mark.jsbsim
