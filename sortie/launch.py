@@ -10,5 +10,5 @@ def main() -> int:
         from sortie.runner.cli import main as run_command_line
     except KeyboardInterrupt:
         print("sortie: interrupted (Ctrl-C)", file=sys.stderr)
-        return 130
+        return 130  # EXIT_INTERRUPTED: its owner, runner/cli/status.py, is behind the import Ctrl-C stopped
     return run_command_line()

@@ -7,6 +7,7 @@ import math
 
 from sortie.io import to_json, write_json
 from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+from sortie.runner.cli.status import EXIT_OK
 
 
 def add_commands(subparsers) -> None:
@@ -36,7 +37,7 @@ def _elevator_continuation(args: argparse.Namespace) -> int:
         save_figure(figure, args.out / "elevator-continuation.png")
     if args.json:
         print(to_json(study.to_dict()), end="")
-        return 0
+        return EXIT_OK
     print(f"{study.aircraft} at {study.altitude_ft:.0f} ft, throttle {study.throttle_norm:.4f} (the level trim at "
           f"Mach {study.start_mach:g}, elevator {math.degrees(study.start_elevator_rad):.3f} deg)")
     print(f"  {'point':5s} {'elevator [deg]':>14s} {'alpha [deg]':>11s} {'beta [deg]':>10s} {'V [ft/s]':>9s} "
@@ -47,4 +48,4 @@ def _elevator_continuation(args: argparse.Namespace) -> int:
               f"{p['vt_fps']:9.1f} {p['gamma_deg']:11.2f} {omega:>13s}")
     if args.out is not None:
         print(f"wrote {args.out / 'elevator-continuation.json'}, {args.out / 'elevator-continuation.png'}")
-    return 0
+    return EXIT_OK

@@ -10,6 +10,7 @@ from pathlib import Path
 from sortie.formatting import format_number
 from sortie.io import to_json
 from sortie.runner.cli.options import add_flying_qualities_options
+from sortie.runner.cli.status import EXIT_OK
 
 # the difference columns of the comparison table and their widths
 _DIFFERENCE_WIDTHS = (("max_gain_difference_db", 12), ("max_phase_difference_deg", 15), ("rms_gain_difference_db", 7),
@@ -36,7 +37,7 @@ def _freq(args: argparse.Namespace) -> int:
             print(f"sortie freq: warning: {note}; identified responses only", file=sys.stderr)
     if args.json:
         print(to_json(result), end="")
-        return 0
+        return EXIT_OK
     print(f"where coherence >= {result['coherence_usable']}: identified against the linearization")
     print(f"{'response':22s} {'points':>6s} {'band [rad/s]':>14s} {'max |dG| dB':>12s} {'max |dphi| deg':>15s} "
           f"{'rms dG':>7s} {'rms dphi':>8s}")
@@ -67,4 +68,4 @@ def _freq(args: argparse.Namespace) -> int:
     for plot in result["plots"]:
         print(f"wrote {plot}")
     print(f"wrote {args.run_dir / FREQUENCY_FILE}")
-    return 0
+    return EXIT_OK

@@ -10,6 +10,7 @@ from pathlib import Path
 from sortie.formatting import format_number
 from sortie.io import to_json
 from sortie.runner.cli.options import add_flying_qualities_options
+from sortie.runner.cli.status import EXIT_OK
 
 
 def add_commands(subparsers) -> None:
@@ -34,7 +35,7 @@ def _modes(args: argparse.Namespace) -> int:
         print(f"sortie modes: warning: {'; '.join(reasons)}; fitted modes only", file=sys.stderr)
     if args.json:
         print(to_json(result), end="")
-        return 0
+        return EXIT_OK
     for estimate in result["estimates"]:
         used = ", ".join(f"{name} ({estimate['input_columns'].get(name, '?')})" for name in estimate["inputs"])
         print(f"{estimate['axis']}: inputs {used}; outputs {', '.join(estimate['outputs'])}; "
@@ -58,4 +59,4 @@ def _modes(args: argparse.Namespace) -> int:
         flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
         print(f"  {c['criterion']:34s} {format_number(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
     print(f"\nwrote {args.run_dir / 'modes.json'}")
-    return 0
+    return EXIT_OK

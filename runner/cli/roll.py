@@ -14,6 +14,7 @@ from sortie.io import to_json, write_json
 AXIS_CHOICES = ("body", "velocity")
 P_MAX_DEFAULT_RAD_S = 7.0
 from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+from sortie.runner.cli.status import EXIT_OK
 
 
 def add_commands(subparsers) -> None:
@@ -69,7 +70,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
             written.append(save_figure(figure, args.out / f"root-locus-alpha{alpha:.1f}.png"))
     if args.json:
         print(to_json(study.to_dict()), end="")
-        return 0
+        return EXIT_OK
     print(f"{study.aircraft}: critical steady roll rate [rad/s] (first eigenvalue in the right half-plane, or fold)")
     print("  ".join(f"{h:>12s}" for h in ("alpha [deg]", "Mach", "elev [deg]", *(f"{a} axis" for a in axes))))
     for row in study.to_pandas().to_dict(orient="records"):
@@ -78,7 +79,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
         print("  ".join(f"{c:>12s}" for c in cells))
     for path in written:
         print(f"wrote {path}")
-    return 0
+    return EXIT_OK
 
 
 def _roll_continuation(args: argparse.Namespace) -> int:
@@ -95,7 +96,7 @@ def _roll_continuation(args: argparse.Namespace) -> int:
         save_figure(figure, args.out / "roll-continuation.png")
     if args.json:
         print(to_json(study.to_dict()), end="")
-        return 0
+        return EXIT_OK
     ref = study.reference
     print(f"{ref.aircraft} at Mach {ref.mach:.3f}, {ref.altitude_ft:.0f} ft, alpha {math.degrees(ref.alpha_rad):.2f} deg, "
           f"elevator {math.degrees(ref.elevator_rad):.2f} deg: {len(study.branches)} branch(es)")
@@ -105,7 +106,7 @@ def _roll_continuation(args: argparse.Namespace) -> int:
               f"rad/s; stable steady rolls there: {landing} rad/s")
     if args.out is not None:
         print(f"wrote {args.out / 'roll-continuation.json'}, {args.out / 'roll-continuation.png'}")
-    return 0
+    return EXIT_OK
 
 
 def _bifurcation_example(args: argparse.Namespace) -> int:
@@ -122,11 +123,11 @@ def _bifurcation_example(args: argparse.Namespace) -> int:
         out = branch.to_dict()
         out["analytic_folds_c2"] = list(cubic_fold_c2(args.c1))
         print(to_json(out), end="")
-        return 0
+        return EXIT_OK
     print(f"x' = x^3 + C1 x + C2, C1 = {args.c1:g}, C2 from -3 to 3: {len(branch.params)} points")
     for p, x in branch.folds:
         print(f"  fold at C2 = {p:+.6f}, x = {x[0]:+.6f}")
     if not branch.folds:
         print("  no fold")
     print(f"  analytic folds: {', '.join(f'{c:+.6f}' for c in cubic_fold_c2(args.c1)) or 'none'}")
-    return 0
+    return EXIT_OK

@@ -11,6 +11,7 @@ _COLUMNS = (("static_margin", "SM [%c]", 100.0, ".1f"), ("cg_shift_in", "CG [in]
             ("trim_alpha_deg", "trim a [deg]", 1.0, ".2f"), ("cm_zero_alpha_deg", "Cm=0 a [deg]", 1.0, ".2f"))
 _MODE_COLUMNS = ("short_period", "phugoid")
 from sortie.runner.cli.options import OUTPUT_DIR, number, worker_count
+from sortie.runner.cli.status import EXIT_OK
 
 # A static margin to fly, a fraction of the chord: stable (> 0) and with the CG on the airframe.
 STATIC_MARGIN = number(0.0, 0.25, low_open=True)
@@ -40,7 +41,7 @@ def _static_margin(args: argparse.Namespace) -> int:
                                     PULSE_DEG if args.pulse_deg is None else args.pulse_deg, workers=args.workers)
     if args.json:
         print(to_json(study.to_dict()), end="")
-        return 0
+        return EXIT_OK
     neutral = study.neutral_point
     print(f"neutral point {neutral.x_in:.2f} in aft of the reference CG "
           f"(c-bar {neutral.chord_in:.1f} in; CL_alpha {neutral.cl_alpha_per_deg:.4f} /deg)")
@@ -54,4 +55,4 @@ def _static_margin(args: argparse.Namespace) -> int:
         print("  ".join(f"{c:>12s}" for c in cells))
     print(f"wrote {study.plot_path}, {args.out / 'static-margin.json'}, {args.out / 'coefficient-curves.csv'}; "
           f"the pulses in {study.sweep.out_dir}")
-    return 0
+    return EXIT_OK
