@@ -28,6 +28,7 @@ SCENARIOS_DIR = ROOT / "scenarios"
 FDM_GUARD_DIR = Path(__file__).resolve().parent / "fdm_guard"
 JSBSIM_MARKER = "jsbsim"
 JSBSIM_FIXTURES = ("make_fdm", "flown_scenario")  # fixtures that load JSBSim models
+HANG_GUARD_S = 600.0  # a wait for a process's state fails after this: not a race, a guard against a hang
 
 
 # ----------------------------------------------------------------------------------------------
@@ -148,16 +149,20 @@ def wait_for_trace_chunks():
     has ``count`` trace chunks in ``parts`` (``trace.parts/``) and return the rows they hold.
 
     It waits for a state, never for a time, so a loaded machine only makes it wait longer; it fails
-    if the run ends first. A chunk is renamed into place whole, so it can be read as soon as it is seen.
+    if the run ends first, or after ``HANG_GUARD_S`` (a run that writes no chunk for that long hangs:
+    the first chunk is on disk within about a second of wall time). A chunk is renamed into place
+    whole, so it can be read as soon as it is seen.
     """
     import pyarrow.parquet as pq
 
     def wait(process, parts: Path, count: int) -> int:
+        hung_after = time.monotonic() + HANG_GUARD_S
         while True:
             chunks = sorted(parts.glob("part-*.parquet")) if parts.is_dir() else []
             if len(chunks) >= count:
                 return sum(pq.ParquetFile(chunk).metadata.num_rows for chunk in chunks)
             assert process.poll() is None, "the run ended before it could be stopped"
+            assert time.monotonic() < hung_after, f"no {count} trace chunks in {HANG_GUARD_S:g} s: the run hangs"
             time.sleep(0.05)
 
     return wait

@@ -86,7 +86,7 @@ def test_sigterm_leaves_trace_and_record(tmp_path, wait_for_trace_chunks):
     parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
     rows_written = wait_for_trace_chunks(process, parts, 1)
     process.send_signal(signal.SIGTERM)
-    assert process.wait() == 1
+    assert process.wait(timeout=600) == 1  # a hang guard, not a race: the run stops at its next sample
     run_dir = tmp_path / "f18-elevator-pulse"
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")
@@ -103,7 +103,7 @@ def test_a_killed_run_leaves_every_file_it_wrote_readable(tmp_path, wait_for_tra
     run_dir = tmp_path / "f18-elevator-pulse"
     rows_written = wait_for_trace_chunks(process, run_dir / "trace.parts", 2)
     process.kill()
-    process.wait()
+    process.wait(timeout=600)
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "running" and record["events"][0]["name"] == "trim"  # the last record written
     trace = read_trace(run_dir)  # every chunk under its final name is whole

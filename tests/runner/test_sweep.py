@@ -323,8 +323,10 @@ def test_an_interrupted_sweep_writes_the_cases_it_has(tmp_path, signum, to, sigi
         signal.signal(signal.SIGINT, previous)
     cases = out / "f18-pulse-amplitude" / "cases"
     try:
+        hung_after = time.monotonic() + 600.0  # a guard against a hang, not a race: a case takes about a second
         while not finished_on_disk(cases / "f18-pulse-amplitude-0000"):  # one worker: case 1 is next
             assert process.poll() is None, process.communicate()[1]
+            assert time.monotonic() < hung_after, "the sweep's first case did not finish in 600 s"
             time.sleep(0.05)
         if to == "group":
             os.killpg(process.pid, signum)
