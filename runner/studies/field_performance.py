@@ -152,11 +152,10 @@ def report_field_performance(scenario: Scenario, model: AircraftModel, trace: pd
 
 
 def add_field_performance(result: RunResult) -> RunResult:
-    """After-step: the take-off or landing figures (or why they could not be had) in the run's record."""
-    plan = result.plan
-    if plan is None or plan.scenario.field_performance is None:
-        return result
-    record = result.record
+    """The take-off or landing figures (or why they could not be had) in the record of a run whose
+    plan asks for them (the after-step that decides is
+    :func:`sortie.runner.studies.after_flight.add_field_figures`)."""
+    plan, record = result.plan, result.record
     try:
         record.field_performance = report_field_performance(plan.scenario, plan.model, result.trace, record,
                                                             plan.wing_area_ft2 * FT**2)
