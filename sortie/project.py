@@ -24,6 +24,7 @@ from pathlib import Path
 
 from sortie.errors import ScenarioError, SweepError
 from sortie.examples import examples_dir
+from sortie.schema import Boolean, Key, Table
 
 PROJECT_ENV = "SORTIE_PROJECT"
 SCENARIOS = "scenarios"
@@ -31,6 +32,16 @@ SWEEPS = "sweeps"
 REFERENCES = "references"
 SETTINGS_FILE = "sortie.toml"
 _TABLES = {SCENARIOS: "scenario", SWEEPS: "sweep"}  # the table whose `name` names a file of that kind
+
+
+def _settings_table(command: str, what: str) -> Table:
+    return Table(f"[{command}]", {"plot": Key(Boolean(), default=True, doc=f"sortie {command} draws {what}")})
+
+
+# The declared keys of sortie.toml (sortie.schema's vocabulary): read by them, and `sortie schema project`.
+PROJECT_FILE = Table("the project settings file", {
+    "run": Key(_settings_table("run", "plot.png")), "sweep": Key(_settings_table("sweep", "its summary plot")),
+})
 
 
 def project_dir() -> Path:
@@ -64,11 +75,12 @@ def project_settings() -> ProjectSettings:
         return ProjectSettings()
     _, data = read_toml(path, ScenarioError, "project settings file")
     reader = Reader(str(path), ScenarioError)
-    reader.table(data, "", {"run": False, "sweep": False}, "the project settings file")
+    reader.table(data, "", PROJECT_FILE, "the project settings file")
     plots = {}
     for command in ("run", "sweep"):
-        table = reader.table(data.get(command, {}), command, {"plot": False}, f"[{command}]")
-        plots[command] = reader.boolean(table, "plot", command, True)
+        spec = PROJECT_FILE.keys[command].kind
+        table = reader.table(data.get(command, {}), command, spec, spec.label)
+        plots[command] = reader.read(table, "plot", command, spec)
     return ProjectSettings(run_plot=plots["run"], sweep_plot=plots["sweep"])
 
 

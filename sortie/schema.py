@@ -8,17 +8,24 @@ A :class:`Reader` checks the data of one file and raises the file's own error cl
 
 Scenario, sweep, reference-manifest, CSV column-mapping and aircraft-table files are read through
 it (and the reference store's ``meta.json``, whose JSON has the same shape).
+
+A file kind's keys are declared once, as :class:`Table` specs of :class:`Key` kinds
+(:class:`Number`, :class:`String`, :class:`Choice`...): :meth:`Reader.table` and
+:meth:`Reader.read` check a file by them, and :func:`json_schema` turns them into the JSON Schema
+that editors (Taplo, Even Better TOML) validate and complete with (docs/schemas.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
 import math
 import re
 import reprlib
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +33,7 @@ from sortie.errors import SortieError
 from sortie.limits import Limit
 
 MISSING: Any = object()  # the default of a required key
+DECLARED: Any = object()  # the default of Reader.read: the key's declared one
 # A name that is also a folder name (scenarios, sweeps, stores, references): one path component,
 # never "." or "..", no separator, markup, space or control character, short enough for any file
 # system once suffixes (sweep case numbers, ".rrd") are added.
@@ -124,6 +132,265 @@ def parse_toml(text: str, source: str, error: type[SortieError]) -> dict[str, An
         raise error(f"{source}: not valid TOML ({exc}){hint}") from None
     except RecursionError:
         raise error(f"{source}: not valid TOML (nested too deeply)") from None
+
+
+# -- declared keys: what a file may hold, read by the Reader and turned into JSON Schema ------------
+
+
+def _anchored(pattern: str) -> str:
+    """A Python ``fullmatch`` pattern as a JSON Schema ``pattern`` (which searches)."""
+    return f"^(?:{pattern})$"
+
+
+@dataclass(frozen=True)
+class Number:
+    """A number (ints become floats), finite unless ``allow_inf``, within the bounds."""
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    allow_inf: bool = False
+
+    def expected(self) -> str:
+        return ("a finite number" if not self.allow_inf else "a number (inf allowed)") + range_text(
+            self.low, self.high, self.low_open, self.high_open)
+
+    def json_schema(self) -> dict[str, Any]:
+        # Taplo hands a TOML nan or inf to the schema as null: a number excludes both, and "inf allowed" lets null through.
+        schema: dict[str, Any] = {"type": ["number", "null"] if self.allow_inf else "number"}
+        if self.low is not None:
+            schema["exclusiveMinimum" if self.low_open else "minimum"] = self.low
+        if self.high is not None:
+            schema["exclusiveMaximum" if self.high_open else "maximum"] = self.high
+        return schema
+
+
+@dataclass(frozen=True)
+class Integer:
+    """An integer (not a boolean), at least ``low``."""
+
+    low: int | None = None
+
+    def expected(self) -> str:
+        return "an integer" + (f" >= {self.low}" if self.low is not None else "")
+
+    def json_schema(self) -> dict[str, Any]:
+        return {"type": "integer", **({"minimum": self.low} if self.low is not None else {})}
+
+
+@dataclass(frozen=True)
+class String:
+    """A string: not blank unless ``non_empty`` is false; ``pattern`` (a full match) and length when given."""
+
+    non_empty: bool = True
+    pattern: str | None = None
+    max_length: int | None = None
+    what: str = "a string"  # what it names, in messages: "a JSBSim property name"
+
+    def expected(self) -> str:
+        return self.what
+
+    def json_schema(self) -> dict[str, Any]:
+        schema: dict[str, Any] = {"type": "string"}
+        if self.pattern is not None:
+            schema["pattern"] = _anchored(self.pattern)
+        elif self.non_empty:
+            schema["pattern"] = r"\S"
+        if self.max_length is not None:
+            schema["maxLength"] = self.max_length
+        return schema
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of ``choices``."""
+
+    choices: tuple[str, ...]
+
+    def expected(self) -> str:
+        return f"one of {join_names(self.choices)}"
+
+    def json_schema(self) -> dict[str, Any]:
+        return {"type": "string", "enum": list(self.choices)}
+
+
+@dataclass(frozen=True)
+class Boolean:
+    """``true`` or ``false``."""
+
+    def expected(self) -> str:
+        return "true or false"
+
+    def json_schema(self) -> dict[str, Any]:
+        return {"type": "boolean"}
+
+
+@dataclass(frozen=True)
+class ArrayOf:
+    """An array of ``items``: exactly ``count`` of them when given, else at least ``min_items``."""
+
+    items: Any  # a kind
+    count: int | None = None
+    min_items: int = 0
+    what: str = ""
+
+    def expected(self) -> str:
+        return self.what or (f"an array of {self.count}" if self.count else "an array of ") + self.items.expected()
+
+    def json_schema(self) -> dict[str, Any]:
+        schema: dict[str, Any] = {"type": "array", "items": self.items.json_schema()}
+        if self.count is not None:
+            schema.update(minItems=self.count, maxItems=self.count)
+        elif self.min_items:
+            schema["minItems"] = self.min_items
+        return schema
+
+
+@dataclass(frozen=True)
+class MapOf:
+    """A table of any keys (each a full match of ``key_pattern`` when given) whose values are ``values``."""
+
+    values: Any  # a kind
+    key_pattern: str | None = None
+    what: str = "a table"
+
+    def expected(self) -> str:
+        return self.what
+
+    def json_schema(self) -> dict[str, Any]:
+        schema: dict[str, Any] = {"type": "object", "additionalProperties": self.values.json_schema()}
+        if self.key_pattern is not None:
+            schema["propertyNames"] = {"pattern": _anchored(self.key_pattern)}
+        return schema
+
+
+@dataclass(frozen=True)
+class Anything:
+    """Any value (another reader checks it: a swept scenario key's values)."""
+
+    what: str = "any value"
+
+    def expected(self) -> str:
+        return self.what
+
+    def json_schema(self) -> dict[str, Any]:
+        return {}
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a table: its kind, whether it is required, its default (None: none, or computed)."""
+
+    kind: Any
+    required: bool = False
+    default: Any = None
+    doc: str = ""  # what the key is for, shown by editors beside the expected value
+
+
+@dataclass(frozen=True)
+class Variant:
+    """The keys a table takes when its discriminator key has one value (an input's ``shape``)."""
+
+    keys: tuple[str, ...]
+    required: tuple[str, ...] = ()
+    exactly_one: tuple[tuple[str, ...], ...] = ()
+    kinds: Mapping[str, Any] = field(default_factory=dict)  # keys whose kind differs in this variant
+
+
+@dataclass(frozen=True, eq=False)
+class Table(Mapping[str, bool]):
+    """A table's keys, declared once; as a mapping, key -> required (what :meth:`Reader.table` takes).
+
+    ``exactly_one`` and ``at_most_one`` are groups of keys of which one (or at most one) is given;
+    ``variants`` is a discriminator key and, per value of it, the keys beyond ``common`` it takes;
+    ``others`` is the kind of keys beyond ``keys`` (None: none are allowed).
+    """
+
+    label: str
+    keys: Mapping[str, Key]
+    exactly_one: tuple[tuple[str, ...], ...] = ()
+    at_most_one: tuple[tuple[str, ...], ...] = ()
+    variants: tuple[str, Mapping[str, Variant]] | None = None
+    common: tuple[str, ...] = ()
+    others: Any = None
+    doc: str = ""
+    extra: Mapping[str, Any] = field(default_factory=dict)  # further JSON Schema keywords (a cross-table rule)
+
+    def __getitem__(self, key: str) -> bool:
+        return self.keys[key].required
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.keys)
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    def expected(self) -> str:
+        return f"a table with keys {', '.join(self.keys)}"
+
+    def json_schema(self) -> dict[str, Any]:
+        variants = self.variants[1] if self.variants is not None else {}
+        varying = {name for variant in variants.values() for name in variant.kinds}  # each variant says their kind
+        properties = {}
+        for name, key in self.keys.items():
+            schema = {} if name in varying else dict(key.kind.json_schema())
+            text = key.doc + ("; " if key.doc else "") + key.kind.expected()
+            if key.default is not None and _json_plain(key.default):
+                schema["default"] = key.default
+                text += f" (default {json.dumps(key.default)})"
+            schema.setdefault("description", text)
+            properties[name] = schema
+        schema = {"type": "object", "properties": properties,
+                  "additionalProperties": self.others.json_schema() if self.others is not None else False}
+        if self.doc:
+            schema["description"] = self.doc
+        required = [name for name, key in self.keys.items() if key.required]
+        if required:
+            schema["required"] = required
+        rules = [_exactly_one_schema(group) for group in self.exactly_one]
+        rules += [{"not": _any_two_schema(group)} for group in self.at_most_one]
+        if self.variants is not None:
+            discriminator, variants = self.variants
+            for value, variant in variants.items():
+                then: dict[str, Any] = {"propertyNames": {"enum": [*self.common, *variant.keys]}}
+                if variant.required:
+                    then["required"] = list(variant.required)
+                if variant.exactly_one:
+                    then["allOf"] = [_exactly_one_schema(group) for group in variant.exactly_one]
+                if varying:
+                    then["properties"] = {name: variant.kinds.get(name, self.keys[name].kind).json_schema()
+                                          for name in sorted(varying)}
+                rules.append({"if": {"properties": {discriminator: {"const": value}}, "required": [discriminator]},
+                              "then": then})
+        if rules:
+            schema["allOf"] = rules
+        schema.update(self.extra)
+        return schema
+
+
+def _json_plain(value: Any) -> bool:
+    return not (isinstance(value, float) and not math.isfinite(value))
+
+
+def _exactly_one_schema(group: tuple[str, ...]) -> dict[str, Any]:
+    return {"oneOf": [{"required": [key]} for key in group]}
+
+
+def _any_two_schema(group: tuple[str, ...]) -> dict[str, Any]:
+    pairs = [[a, b] for i, a in enumerate(group) for b in group[i + 1:]]
+    return {"anyOf": [{"required": pair} for pair in pairs]} if len(pairs) > 1 else {"required": pairs[0]}
+
+
+def json_schema(table: Table, title: str, schema_id: str | None = None) -> dict[str, Any]:
+    """The JSON Schema (draft 07) of a file whose top level is ``table``: what Taplo checks a TOML file by."""
+    schema = {"$schema": "http://json-schema.org/draft-07/schema#", "title": title}
+    if schema_id:
+        schema["$id"] = schema_id
+    return {**schema, **table.json_schema()}
+
+
+FOLDER_NAME = String(pattern=FOLDER_NAME_RE.pattern, max_length=FOLDER_NAME_MAX_CHARS, what=FOLDER_NAME_EXPECTED)
 
 
 class Reader:
@@ -293,6 +560,31 @@ class Reader:
         if not isinstance(value, bool):
             raise self.bad_value(key_path(where, key), value, "is not a boolean", "true or false")
         return value
+
+    def read(self, table: Mapping[str, Any], key: str, where: str, spec: Table, default: Any = DECLARED,
+             **bounds: float) -> Any:
+        """``table[key]`` checked by its declaration in ``spec``; absent, ``default`` when given
+        (:data:`MISSING`: required here), else the declared default (a required key has none). ``bounds`` narrow a number's declared ones
+        with what only the rest of the file says (``high`` = the scenario's duration). Scalars
+        only: a kind with its own method (arrays, tables) is read by it."""
+        item = spec.keys[key]
+        if default is DECLARED:
+            default = MISSING if item.required else item.default
+        kind = dataclasses.replace(item.kind, **bounds) if bounds else item.kind
+        if isinstance(kind, Number):
+            return self.number(table, key, where, default, low=kind.low, high=kind.high, low_open=kind.low_open,
+                               high_open=kind.high_open, allow_inf=kind.allow_inf)
+        if isinstance(kind, Integer):
+            return self.integer(table, key, where, default, low=kind.low)
+        if isinstance(kind, Choice):
+            return self.choice(table, key, where, kind.choices, default)
+        if isinstance(kind, Boolean):
+            return self.boolean(table, key, where, default)
+        if kind is FOLDER_NAME:
+            return self.folder_name(table, key, where)
+        if isinstance(kind, String) and kind.pattern is None:
+            return self.string(table, key, where, default, non_empty=kind.non_empty, expected=kind.what)
+        raise TypeError(f"{spec.label}: {key} is {type(kind).__name__}, which Reader.read does not read")
 
     # -- arrays --------------------------------------------------------------------------------
 

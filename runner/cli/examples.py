@@ -15,7 +15,8 @@ def add_commands(subparsers) -> None:
         description="The examples shipped with sortie. `sortie run NAME`, `sortie sweep NAME`, `sortie check NAME` "
                     "take these names where no file or project scenario of that name exists.")
     examples.add_argument("--copy", type=Path, metavar="DIR", default=None,
-                          help="copy them into DIR/scenarios and DIR/sweeps (a project to edit); existing files are kept")
+                          help="copy them into DIR/scenarios and DIR/sweeps (a project to edit), with the schemas their "
+                               "'#:schema' lines name in DIR/schemas (rewritten); existing files are kept")
     examples.set_defaults(handler=_examples)
 
 
@@ -37,6 +38,10 @@ def _examples(args: argparse.Namespace) -> int:
         print(f"{kind} ({project.examples_dir(kind)}):")
         for name in files:
             print(f"  {name}")
+    if args.copy is not None:  # the copies' "#:schema ../schemas/..." lines name these, for the installed version
+        from sortie.runner.cli.schema import SCHEMA_DIR, write_schemas
+
+        print(f"schemas: {len(write_schemas(args.copy / SCHEMA_DIR))} files in {args.copy / SCHEMA_DIR}")
     if args.copy is None:
         print("aircraft (built from source tables; any JSBSim aircraft works too):")
         for name in list_aircraft_tables():

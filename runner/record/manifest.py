@@ -23,15 +23,34 @@ from sortie.analysis.regression import (
     ToleranceTable,
 )
 from sortie.errors import AnalysisError
-from sortie.schema import Reader, key_path, read_toml
+from sortie.schema import ArrayOf, Key, MapOf, Number, Reader, String, Table, key_path, read_toml
 
 MANIFEST_NAME = "manifest.toml"
-_MANIFEST_KEYS = {"wrap_angles": False, "tolerances": False, "scenarios": False}
-_TOLERANCES_KEYS = {"default": False, "kinds": False, "signals": False}
-_SCENARIO_KEYS = {"default": False, "kinds": False, "tolerances": False, "wrap_angles": False,
-                  "known_outside": False, "known_early_end": False}
-_TOLERANCE_KEYS = {"abs": False, "rel": False}
-_KNOWN_OUTSIDE_KEYS = {"by": True, "cause": True}
+# The declared keys of a manifest (sortie.schema's vocabulary): read by them, and `sortie schema manifest`.
+_TOLERANCE_KEYS = Table("a tolerance", {"abs": Key(Number(low=0.0), default=0.0), "rel": Key(Number(low=0.0), default=0.0)},
+                        extra={"minProperties": 1})
+_TOLERANCE_MAP = MapOf(_TOLERANCE_KEYS, what="a table of name = { abs, rel }")
+_KNOWN_OUTSIDE_KEYS = Table("a known-outside entry", {
+    "by": Key(Number(low=0.0, low_open=True), True, doc="how far outside the band the signal may lie"),
+    "cause": Key(String(what="a non-empty string (the cause)"), True),
+})
+_PROPERTY_NAMES = ArrayOf(String(non_empty=False, what="a property name"))
+_TOLERANCES_KEYS = Table("[tolerances]", {
+    "default": Key(_TOLERANCE_KEYS), "kinds": Key(_TOLERANCE_MAP, doc="by unit suffix"), "signals": Key(_TOLERANCE_MAP),
+})
+_SCENARIO_KEYS = Table("[scenarios.NAME]", {
+    "default": Key(_TOLERANCE_KEYS), "kinds": Key(_TOLERANCE_MAP), "tolerances": Key(_TOLERANCE_MAP),
+    "wrap_angles": Key(_PROPERTY_NAMES),
+    "known_outside": Key(MapOf(_KNOWN_OUTSIDE_KEYS, what='a table of signal = { by = <how far outside, > 0>, cause = "..." }')),
+    "known_early_end": Key(_KNOWN_OUTSIDE_KEYS),
+})
+MANIFEST_FILE = Table("the manifest", {
+    "wrap_angles": Key(_PROPERTY_NAMES, doc="signals compared by their wrapped difference"),
+    "tolerances": Key(_TOLERANCES_KEYS),
+    "scenarios": Key(MapOf(_SCENARIO_KEYS, what="a table of scenario name = { default, kinds, tolerances, "
+                                                  "wrap_angles, known_outside, known_early_end }")),
+})
+_MANIFEST_KEYS = MANIFEST_FILE
 
 
 @dataclass(frozen=True)
@@ -120,7 +139,7 @@ def _tolerance(reader: Reader, value: Any, where: str) -> Tolerance:
     entry = reader.table(value, where, _TOLERANCE_KEYS, "a tolerance")
     if not entry:
         raise reader.bad_value(where, entry, "is empty", "abs, rel or both (a missing one is 0)")
-    return Tolerance(**{key: reader.number(entry, key, where, 0.0, low=0.0) for key in _TOLERANCE_KEYS})
+    return Tolerance(**{key: reader.read(entry, key, where, _TOLERANCE_KEYS) for key in _TOLERANCE_KEYS})
 
 
 def _tolerance_map(reader: Reader, table: Mapping[str, Any], key: str, where: str) -> Mapping[str, Tolerance]:
@@ -136,5 +155,5 @@ def _known_outside_map(reader: Reader, value: Any, where: str) -> Mapping[str, K
 
 def _known(reader: Reader, value: Any, where: str) -> KnownOutside:
     entry = reader.table(value, where, _KNOWN_OUTSIDE_KEYS, "a known-outside entry")
-    return KnownOutside(by=reader.number(entry, "by", where, low=0.0, low_open=True),
-                        cause=reader.string(entry, "cause", where, expected="a non-empty string (the cause)"))
+    return KnownOutside(by=reader.read(entry, "by", where, _KNOWN_OUTSIDE_KEYS),
+                        cause=reader.read(entry, "cause", where, _KNOWN_OUTSIDE_KEYS))

@@ -53,42 +53,151 @@ from sortie.runner.scenario.pilot_models import (
     DEFAULT_GAINS,
     TARGET_UNITS,
 )
-from sortie.schema import Reader, join_names, key_path, parse_toml, quote_key, read_toml, show_value
+from sortie.schema import (
+    FOLDER_NAME,
+    MISSING,
+    ArrayOf,
+    Boolean,
+    Choice,
+    Key,
+    MapOf,
+    Number,
+    Reader,
+    String,
+    Table,
+    Variant,
+    join_names,
+    key_path,
+    parse_toml,
+    quote_key,
+    read_toml,
+    show_value,
+)
 
-# Valid keys per table: name -> required.
-_TOP_KEYS = {
-    "scenario": True, "initial": True, "log": False, "inputs": False, "events": False, "controllers": False,
-    "stop": False, "field_performance": False, "stores": False, "planet": False, "atmosphere": False,
-}
-_SCENARIO_KEYS = {
-    "name": True, "description": True, "aircraft": True, "duration_s": True,
-    "rate_hz": False, "integrators": False, "trim": False, "baseline_run": False,
-}
-_INITIAL_KEYS = {
-    "altitude_ft": True, "mach": False, "airspeed_kts": False, "vt_fps": False,
-    "heading_deg": False, "gamma_deg": False, "latitude_deg": False, "longitude_deg": False,
-    "cg_shift_x_in": False, "mass_scale": False, "thrust_scale": False, "properties": False, "refine_with": False,
-    "velocity_ned_fps": False, "pitch_deg": False, "roll_deg": False, "body_rates_deg_s": False,
-    "body_rates_frame": False,
-}
+# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
+_PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
+_CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
+_DIGITS = r"\d(?:_?\d)*"  # as Python's float() reads them
+_FLOAT = rf"[+-]?(?:{_DIGITS}(?:\.(?:{_DIGITS})?)?|\.{_DIGITS})(?:[eE][+-]?{_DIGITS})?"
+
+# The declared keys of a scenario file (sortie.schema's vocabulary): the parser reads by them and
+# `sortie schema scenario` turns them into JSON Schema. Rules between keys or files (names that
+# link, rates that divide, frequencies under Nyquist...) stay in the parser: docs/schemas.md.
+PROPERTY_NAME = String(pattern=_PROPERTY_RE.pattern, what="a JSBSim property name")
+_CONDITION = String(pattern=rf"\s*{_PROPERTY_RE.pattern}\s*(?:<=|>=|==|!=|<|>)\s*{_FLOAT}\s*",
+                    what="'PROPERTY OP NUMBER' with OP one of < <= > >= == !=, e.g. 'position/h-agl-ft < 50'")
+_PROPERTY_VALUES = MapOf(Number(), _PROPERTY_RE.pattern, 'a table of property = number, e.g. { "ic/phi-deg" = 0.0 }')
+_NAME = String(non_empty=False)  # a name another key refers to
+_NAMES = ArrayOf(_NAME)
+_VECTOR = Number()
+
+_SCENARIO_KEYS = Table("[scenario]", {
+    "name": Key(FOLDER_NAME, True, doc="the run folder's and the reference's name"),
+    "description": Key(String(non_empty=False), True),
+    "aircraft": Key(String(), True, doc="a sortie aircraft or a JSBSim model name"),
+    "duration_s": Key(Number(low=0.0, low_open=True), True, doc="how long to fly [s]"),
+    "rate_hz": Key(Number(low=1.0, high=1e5), default=120.0, doc="integration rate [Hz]"),
+    "integrators": Key(Table("scenario.integrators", {
+        key: Key(Choice(tuple(INTEGRATOR_CODES)), default=DEFAULT_INTEGRATORS.get(key)) for key in INTEGRATOR_KEYS})),
+    "trim": Key(Choice(tuple(TrimMode)), default=TrimMode.LEVEL),
+    "baseline_run": Key(Boolean(), default=False, doc="also fly the scenario without its inputs"),
+})
 _SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps", "velocity_ned_fps")
-_PLANET_KEYS = {"shape": False, "rotating": False, "gravity": False}
-_ATMOSPHERE_KEYS = {"model": False, "wind_ned_fps": False, "wind_profile": False}
-_WIND_PROFILE_KEYS = {"altitude_ft": True, "north_fps": False, "east_fps": False, "down_fps": False}
-_LOG_KEYS = {"rate_hz": False, "signals": False, "add": False}
-_STOP_KEYS = {
-    "ground_contact": False, "alpha_range_deg": False, "divergence": False, "max_rate_rad_s": False,
-    "structure_contact": False, "after_stores_impact_s": False, "max_touchdown_sink_fps": False,
-}
+_INITIAL_KEYS = Table("[initial]", {
+    "altitude_ft": Key(Number(), True),
+    "mach": Key(Number(low=0.0)),
+    "airspeed_kts": Key(Number(low=0.0)),
+    "vt_fps": Key(Number(low=0.0)),
+    "heading_deg": Key(Number(), default=0.0),
+    "gamma_deg": Key(Number(low=-90.0, high=90.0), default=0.0),
+    "latitude_deg": Key(Number(low=-90.0, high=90.0), default=0.0),
+    "longitude_deg": Key(Number(low=-180.0, high=360.0), default=0.0),
+    "cg_shift_x_in": Key(Number(), default=0.0),
+    "mass_scale": Key(Number(low=0.0, low_open=True), default=1.0),
+    "thrust_scale": Key(Number(low=0.0), default=1.0),
+    "properties": Key(_PROPERTY_VALUES, doc="JSBSim initial-condition properties set before the trim"),
+    "refine_with": Key(_PROPERTY_VALUES),
+    "velocity_ned_fps": Key(ArrayOf(_VECTOR, 3, what="[north, east, down] velocity relative to the Earth [ft/s]")),
+    "pitch_deg": Key(Number(low=-90.0, high=90.0)),
+    "roll_deg": Key(Number(low=-180.0, high=180.0)),
+    "body_rates_deg_s": Key(ArrayOf(_VECTOR, 3, what="[p, q, r] [deg/s]")),
+    "body_rates_frame": Key(Choice(BODY_RATE_FRAMES), default="earth"),
+}, exactly_one=(_SPEED_KEYS,))
+_PLANET_KEYS = Table("[planet]", {
+    "shape": Key(Choice(PLANET_SHAPES), default="wgs84"),
+    "rotating": Key(Boolean(), default=True),
+    "gravity": Key(Choice(tuple(GRAVITY_MODELS)), default="j2"),
+})
+_WIND_COLUMNS = ("north_fps", "east_fps", "down_fps")
+_WIND_PROFILE_KEYS = Table("[atmosphere.wind_profile]", {
+    "altitude_ft": Key(ArrayOf(Number(), min_items=1, what="at least one altitude [ft]"), True),
+    **{key: Key(ArrayOf(Number())) for key in _WIND_COLUMNS},
+}, extra={"anyOf": [{"required": [key]} for key in _WIND_COLUMNS]})
+_ATMOSPHERE_KEYS = Table("[atmosphere]", {
+    "model": Key(Choice(ATMOSPHERE_MODELS), default="jsbsim"),
+    "wind_ned_fps": Key(ArrayOf(_VECTOR, 3, what="[north, east, down]: the wind's velocity towards them [ft/s]")),
+    "wind_profile": Key(_WIND_PROFILE_KEYS),
+}, at_most_one=(("wind_ned_fps", "wind_profile"),))
+_LOG_KEYS = Table("[log]", {
+    "rate_hz": Key(Number(low=0.0, low_open=True), doc="logging rate, dividing scenario.rate_hz [Hz]"),
+    "signals": Key(ArrayOf(PROPERTY_NAME), doc="exactly these signals"),
+    "add": Key(ArrayOf(PROPERTY_NAME), doc="signals appended to the default list"),
+}, at_most_one=(("signals", "add"),))
+_STOP_KEYS = Table("[stop]", {
+    "ground_contact": Key(Boolean(), default=True),
+    "alpha_range_deg": Key(ArrayOf(Number(), 2, what="[low, high] in degrees, low < high")),
+    "divergence": Key(Boolean(), default=True),
+    "max_rate_rad_s": Key(Number(low=0.0, low_open=True), default=10.0),
+    "structure_contact": Key(Boolean(), default=True),
+    "after_stores_impact_s": Key(Number(low=0.0)),
+    "max_touchdown_sink_fps": Key(Number(low=0.0, low_open=True), default=10.0),
+})
 FIELD_PERFORMANCE_KINDS = ("takeoff", "landing")
-_FIELD_PERFORMANCE_KEYS = {"kind": True, "cl_max": False, "obstacle_heights_ft": False, "brake_release_event": False}
-_EVENT_KEYS = {
-    "name": True, "at_s": False, "when": False, "set": False, "start_inputs": False, "start_controllers": False,
-    "stop_controllers": False, "release_stores": False, "end_run": False,
-}
-_CONTROLLER_KEYS = {"name": False, "kind": True, "start_s": False, "start_on": False, "target": False, "gains": False}
-_STORE_KEYS = {"name": True, "model": True, "station": True, "aerodynamics": False, "target": False}
-_STORE_TARGET_KEYS = {"distance_m": True, "speed_m_s": False}
+_FIELD_PERFORMANCE_KEYS = Table("[field_performance]", {
+    "kind": Key(Choice(FIELD_PERFORMANCE_KINDS), True),
+    "cl_max": Key(Number(low=0.0, low_open=True)),
+    "obstacle_heights_ft": Key(ArrayOf(Number(low=0.0, low_open=True), min_items=1,
+                                       what="positive heights in ft (a landing takes exactly one, e.g. [50.0])")),
+    "brake_release_event": Key(String(), doc="the event that releases the brakes (takeoff)"),
+}, variants=("kind", {
+    "takeoff": Variant(("kind", "cl_max", "obstacle_heights_ft", "brake_release_event")),
+    "landing": Variant(("kind", "cl_max", "obstacle_heights_ft"),
+                       kinds={"obstacle_heights_ft": ArrayOf(Number(low=0.0, low_open=True), 1)}),
+}))
+_EVENT_KEYS = Table("[[events]]", {
+    "name": Key(String(), True),
+    "at_s": Key(Number(low=0.0), doc="when, from the start [s] (at most scenario.duration_s)"),
+    "when": Key(_CONDITION),
+    "set": Key(_PROPERTY_VALUES),
+    "start_inputs": Key(_NAMES),
+    "start_controllers": Key(_NAMES),
+    "stop_controllers": Key(_NAMES),
+    "release_stores": Key(_NAMES),
+    "end_run": Key(Boolean(), default=False),
+}, exactly_one=(("at_s", "when"),))
+_CONTROLLER_COMMON_KEYS = ("name", "kind", "start_s", "start_on", "gains")
+_CONTROLLER_KEYS = Table("[[controllers]]", {
+    "name": Key(String()),
+    "kind": Key(Choice(CONTROLLER_KINDS), True),
+    "start_s": Key(Number(low=0.0)),
+    "start_on": Key(String()),
+    "target": Key(Number(), doc="the held value, in the kind's unit (default: the value at the start)"),
+    "gains": Key(MapOf(Number(low=0.0), what="a table of gain = number")),
+}, at_most_one=(("start_s", "start_on"),), common=_CONTROLLER_COMMON_KEYS, variants=("kind", {
+    kind: Variant(("target",) if TARGET_UNITS[kind] else (), kinds={"gains": Table(
+        f"the gains of kind {kind!r}", {gain: Key(Number(low=0.0), default=value) for gain, value in gains.items()})})
+    for kind, gains in DEFAULT_GAINS.items()}))
+_STORE_TARGET_KEYS = Table("[stores.target]", {
+    "distance_m": Key(Number(low=0.0, low_open=True), True),
+    "speed_m_s": Key(Number(), default=0.0),
+})
+_STORE_KEYS = Table("[[stores]]", {
+    "name": Key(FOLDER_NAME, True),
+    "model": Key(String(), True),
+    "station": Key(String(), True),
+    "aerodynamics": Key(Boolean(), default=True),
+    "target": Key(_STORE_TARGET_KEYS),
+})
 _INPUT_COMMON_KEYS = ("name", "channel", "property", "shape", "start_s", "start_on")
 # Keys each shape takes besides the common ones (the amplitude pair counts as one choice).
 _SHAPE_KEYS = {
@@ -101,11 +210,49 @@ _SHAPE_KEYS = {
     "chirp": ("duration_s", "amplitude_deg", "amplitude_norm", "start_frequency_hz", "end_frequency_hz"),
     "piecewise": ("times_s", "values_deg", "values_norm"),
 }
-_INPUT_KEYS = tuple(dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(), ())))
+_INPUT_KINDS = {
+    "name": Key(String()),
+    "channel": Key(Choice(tuple(CHANNEL_TARGETS))),
+    "property": Key(PROPERTY_NAME),
+    "shape": Key(Choice(SHAPES)),
+    "start_s": Key(Number(low=0.0), doc="when it starts [s] (at most scenario.duration_s)"),
+    "start_on": Key(String(), doc="the event that starts it"),
+    "duration_s": Key(Number(low=0.0, low_open=True)),
+    "amplitude_deg": Key(Number(), doc="surface channels only"),
+    "amplitude_norm": Key(Number()),
+    "frequency_hz": Key(Number(low=0.0, low_open=True), doc="below half scenario.rate_hz"),
+    "start_frequency_hz": Key(Number(low=0.0, low_open=True), doc="below half scenario.rate_hz"),
+    "end_frequency_hz": Key(Number(low=0.0, low_open=True), doc="below half scenario.rate_hz"),
+    "times_s": Key(ArrayOf(Number(low=0.0), min_items=1, what="at least one breakpoint time [s], increasing")),
+    "values_deg": Key(ArrayOf(Number())),
+    "values_norm": Key(ArrayOf(Number())),
+}
+_STEP_DURATION = Number(low=0.0, low_open=True, allow_inf=True)  # a step holds to the end without one
 
-# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
-_PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
-_CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
+
+def _shape_variant(shape: str) -> Variant:
+    keys = _SHAPE_KEYS[shape]
+    if shape == "piecewise":
+        return Variant(keys, ("times_s",), (("values_deg", "values_norm"),))
+    required = tuple(k for k in keys if k not in ("amplitude_deg", "amplitude_norm") and
+                     not (shape == "step" and k == "duration_s"))
+    return Variant(keys, required, (("amplitude_deg", "amplitude_norm"),),
+                   kinds={"duration_s": _STEP_DURATION} if shape == "step" else {})
+
+
+_INPUT_KEYS = Table("[[inputs]]", {key: _INPUT_KINDS[key] for key in
+                                   dict.fromkeys(_INPUT_COMMON_KEYS + sum(_SHAPE_KEYS.values(), ()))},
+                    exactly_one=(("channel", "property"),), at_most_one=(("start_s", "start_on"),),
+                    common=_INPUT_COMMON_KEYS, variants=("shape", {s: _shape_variant(s) for s in SHAPES}),
+                    extra={"required": ["shape"]})
+SCENARIO_FILE = Table("the scenario file", {
+    "scenario": Key(_SCENARIO_KEYS, True), "initial": Key(_INITIAL_KEYS, True), "log": Key(_LOG_KEYS),
+    "inputs": Key(ArrayOf(_INPUT_KEYS)), "events": Key(ArrayOf(_EVENT_KEYS)),
+    "controllers": Key(ArrayOf(_CONTROLLER_KEYS)), "stop": Key(_STOP_KEYS),
+    "field_performance": Key(_FIELD_PERFORMANCE_KEYS), "stores": Key(ArrayOf(_STORE_KEYS)),
+    "planet": Key(_PLANET_KEYS), "atmosphere": Key(_ATMOSPHERE_KEYS),
+})
+_TOP_KEYS = SCENARIO_FILE
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -178,15 +325,15 @@ class _Parser(Reader):
         self.table(data, "", _TOP_KEYS, "the scenario file")
         head = self.table(data["scenario"], "scenario", _SCENARIO_KEYS, "[scenario]")
         name = self.folder_name(head, "name", "scenario")  # the run directory's and the reference's name
-        description = self.string(head, "description", "scenario", non_empty=False)
-        aircraft = self.string(head, "aircraft", "scenario")
-        duration_s = self.number(head, "duration_s", "scenario", low=0.0, low_open=True)
-        rate_hz = self.number(head, "rate_hz", "scenario", 120.0, low=1.0, high=1e5)
+        description = self.read(head, "description", "scenario", _SCENARIO_KEYS)
+        aircraft = self.read(head, "aircraft", "scenario", _SCENARIO_KEYS)
+        duration_s = self.read(head, "duration_s", "scenario", _SCENARIO_KEYS)
+        rate_hz = self.read(head, "rate_hz", "scenario", _SCENARIO_KEYS)
         self.within(MAX_STEPS, duration_s * rate_hz, "scenario.duration_s", duration_s,
                     f"duration_s x rate_hz at most {MAX_STEPS.value():g}")
         integrators = self.integrators(head)
-        trim = TrimMode(self.choice(head, "trim", "scenario", TrimMode, TrimMode.LEVEL))
-        baseline_run = self.boolean(head, "baseline_run", "scenario", False)
+        trim = TrimMode(self.read(head, "trim", "scenario", _SCENARIO_KEYS))
+        baseline_run = self.read(head, "baseline_run", "scenario", _SCENARIO_KEYS)
 
         initial = self.initial(data["initial"])
         if initial.refine_with and trim is not TrimMode.LEVEL_OVER_EARTH:
@@ -233,11 +380,11 @@ class _Parser(Reader):
         if "integrators" not in head:
             return DEFAULT_INTEGRATORS
         where = "scenario.integrators"
-        given = self.table(head["integrators"], where, dict.fromkeys(INTEGRATOR_KEYS, False),
-                           "scenario.integrators")
+        spec = _SCENARIO_KEYS.keys["integrators"].kind
+        given = self.table(head["integrators"], where, spec, "scenario.integrators")
         result = dict(DEFAULT_INTEGRATORS)
         for key in given:
-            result[key] = self.choice(given, key, where, INTEGRATOR_CODES)
+            result[key] = self.read(given, key, where, spec)
         return MappingProxyType(result)
 
     def initial(self, value: Any) -> InitialCondition:
@@ -252,7 +399,7 @@ class _Parser(Reader):
                 raise self.fail(f"{where}.gamma_deg", "the flight path follows from velocity_ned_fps; expected "
                                                       "gamma_deg only with mach, airspeed_kts or vt_fps")
         else:
-            speed = self.number(table, speed_key, where, low=0.0)
+            speed = self.read(table, speed_key, where, _INITIAL_KEYS)
             mach = speed if speed_key == "mach" else None
             vt_fps = {"mach": None, "airspeed_kts": speed * KTS_TO_FPS, "vt_fps": speed}[speed_key]
             for key in ("pitch_deg", "roll_deg"):
@@ -265,32 +412,28 @@ class _Parser(Reader):
         elif "body_rates_frame" in table:
             raise self.fail(f"{where}.body_rates_frame", "expected it only with body_rates_deg_s")
         return InitialCondition(
-            altitude_ft=self.number(table, "altitude_ft", where),
+            altitude_ft=self.read(table, "altitude_ft", where, _INITIAL_KEYS),
             mach=mach,
             vt_fps=vt_fps,
-            heading_deg=self.number(table, "heading_deg", where, 0.0),
-            gamma_deg=self.number(table, "gamma_deg", where, 0.0, low=-90.0, high=90.0),
-            latitude_deg=self.number(table, "latitude_deg", where, 0.0, low=-90.0, high=90.0),
-            longitude_deg=self.number(table, "longitude_deg", where, 0.0, low=-180.0, high=360.0),
-            cg_shift_x_in=self.number(table, "cg_shift_x_in", where, 0.0),
-            mass_scale=self.number(table, "mass_scale", where, 1.0, low=0.0, low_open=True),
-            thrust_scale=self.number(table, "thrust_scale", where, 1.0, low=0.0),
+            **{key: self.read(table, key, where, _INITIAL_KEYS) for key in (
+                "heading_deg", "gamma_deg", "latitude_deg", "longitude_deg", "cg_shift_x_in", "mass_scale",
+                "thrust_scale")},
             properties=self.property_values(table, "properties", where),
             refine_with=self.property_values(table, "refine_with", where),
             velocity_ned_fps=velocity_ned,
-            pitch_deg=self.number(table, "pitch_deg", where, None, low=-90.0, high=90.0),
-            roll_deg=self.number(table, "roll_deg", where, None, low=-180.0, high=180.0),
+            pitch_deg=self.read(table, "pitch_deg", where, _INITIAL_KEYS),
+            roll_deg=self.read(table, "roll_deg", where, _INITIAL_KEYS),
             body_rates_deg_s=rates,
-            body_rates_frame=self.choice(table, "body_rates_frame", where, BODY_RATE_FRAMES, "earth"),
+            body_rates_frame=self.read(table, "body_rates_frame", where, _INITIAL_KEYS),
         )
 
     def planet(self, value: Any) -> Planet:
         where = "planet"
         table = self.table(value, where, _PLANET_KEYS, "[planet]")
         return Planet(
-            shape=self.choice(table, "shape", where, PLANET_SHAPES, "wgs84"),
-            rotating=self.boolean(table, "rotating", where, True),
-            gravity=self.choice(table, "gravity", where, GRAVITY_MODELS, "j2"),
+            shape=self.read(table, "shape", where, _PLANET_KEYS),
+            rotating=self.read(table, "rotating", where, _PLANET_KEYS),
+            gravity=self.read(table, "gravity", where, _PLANET_KEYS),
         )
 
     def atmosphere(self, value: Any) -> Atmosphere:
@@ -303,7 +446,7 @@ class _Parser(Reader):
             wind = self.numbers(table["wind_ned_fps"], f"{where}.wind_ned_fps", 3,
                                 "[north, east, down]: the wind's velocity towards them [ft/s]")
         profile = self.wind_profile(table["wind_profile"]) if "wind_profile" in table else None
-        return Atmosphere(model=self.choice(table, "model", where, ATMOSPHERE_MODELS, "jsbsim"),
+        return Atmosphere(model=self.read(table, "model", where, _ATMOSPHERE_KEYS),
                           wind_ned_fps=wind, wind_profile=profile)
 
     def check_wind_state(self, atmosphere: Atmosphere, initial: InitialCondition) -> None:
@@ -349,7 +492,7 @@ class _Parser(Reader):
         if "signals" in table and "add" in table:
             raise self.fail(where, "give signals (exactly these) or add (appended to the default list), not both")
         if "rate_hz" in table:
-            rate_hz = self.number(table, "rate_hz", where, low=0.0, low_open=True)
+            rate_hz = self.read(table, "rate_hz", where, _LOG_KEYS)
             ratio = integration_rate_hz / rate_hz
             if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
                 divisors = [integration_rate_hz / n for n in range(1, 9)]
@@ -381,19 +524,16 @@ class _Parser(Reader):
                 raise self.bad_value("stop.alpha_range_deg", pair, "is not increasing", "[low, high] with low < high")
             alpha_range = (low, high)
         return StopConditions(
-            ground_contact=self.boolean(table, "ground_contact", where, True),
             alpha_range_deg=alpha_range,
-            divergence=self.boolean(table, "divergence", where, True),
-            max_rate_rad_s=self.number(table, "max_rate_rad_s", where, 10.0, low=0.0, low_open=True),
-            structure_contact=self.boolean(table, "structure_contact", where, True),
-            max_touchdown_sink_fps=self.number(table, "max_touchdown_sink_fps", where, 10.0, low=0.0, low_open=True),
-            after_stores_impact_s=self.number(table, "after_stores_impact_s", where, None, low=0.0),
+            **{key: self.read(table, key, where, _STOP_KEYS) for key in (
+                "ground_contact", "divergence", "max_rate_rad_s", "structure_contact", "max_touchdown_sink_fps",
+                "after_stores_impact_s")},
         )
 
     def field_performance(self, value: Any, events: tuple[Event, ...]) -> FieldPerformance:
         where = "field_performance"
         table = self.table(value, where, _FIELD_PERFORMANCE_KEYS, "[field_performance]")
-        kind = self.choice(table, "kind", where, FIELD_PERFORMANCE_KINDS)
+        kind = self.read(table, "kind", where, _FIELD_PERFORMANCE_KEYS)
         heights = (35.0, 50.0) if kind == "takeoff" else (50.0,)
         if "obstacle_heights_ft" in table:
             given = self.array(table, "obstacle_heights_ft", where)
@@ -405,20 +545,20 @@ class _Parser(Reader):
         if "brake_release_event" in table:
             if kind != "takeoff":
                 raise self.fail(f"{where}.brake_release_event", "applies to kind 'takeoff' only")
-            release = self.string(table, "brake_release_event", where)
+            release = self.read(table, "brake_release_event", where, _FIELD_PERFORMANCE_KEYS)
             names = [e.name for e in events]
             if release not in names:
                 raise self.bad_value(f"{where}.brake_release_event", release, "names no event",
                                      f"one of the event names {join_names(names) or '(none defined)'}")
         return FieldPerformance(
-            kind=kind, cl_max=self.number(table, "cl_max", where, None, low=0.0, low_open=True),
+            kind=kind, cl_max=self.read(table, "cl_max", where, _FIELD_PERFORMANCE_KEYS),
             obstacle_heights_ft=heights, brake_release_event=release,
         )
 
     def input_signal(self, value: Any, index: int, scenario_duration_s: float, rate_hz: float) -> InputSignal:
         where = f"inputs[{index}]"
-        table = self.table(value, where, dict.fromkeys(_INPUT_KEYS, False), "[[inputs]]")
-        shape = self.choice(table, "shape", where, SHAPES)
+        table = self.table(value, where, _INPUT_KEYS, "[[inputs]]")
+        shape = self.read(table, "shape", where, _INPUT_KEYS, MISSING)
         allowed = _INPUT_COMMON_KEYS + _SHAPE_KEYS[shape]
         for key in table:
             if key not in allowed:
@@ -430,7 +570,7 @@ class _Parser(Reader):
 
         source_key = self.exactly_one(table, ("channel", "property"), where)
         if source_key == "channel":
-            channel = self.choice(table, "channel", where, CHANNEL_TARGETS)
+            channel = self.read(table, "channel", where, _INPUT_KEYS)
             target = CHANNEL_TARGETS[channel]
         else:
             channel = None
@@ -439,9 +579,9 @@ class _Parser(Reader):
         start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
         start_s = start_on = None
         if start_key == "start_s":
-            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+            start_s = self.read(table, "start_s", where, _INPUT_KEYS, high=scenario_duration_s)
         elif start_key == "start_on":
-            start_on = self.string(table, "start_on", where)
+            start_on = self.read(table, "start_on", where, _INPUT_KEYS)
 
         if shape == "piecewise":
             unit_key = self.exactly_one(table, ("values_deg", "values_norm"), where)
@@ -455,16 +595,16 @@ class _Parser(Reader):
             unit_key = self.exactly_one(table, ("amplitude_deg", "amplitude_norm"), where)
             unit = unit_key.removeprefix("amplitude_")
             self.check_unit(unit, unit_key, channel, where)
-            amplitude = self.number(table, unit_key, where)
+            amplitude = self.read(table, unit_key, where, _INPUT_KEYS)
             if shape == "step":
-                duration_s = self.number(table, "duration_s", where, math.inf, low=0.0, low_open=True, allow_inf=True)
+                duration_s = self.read(table, "duration_s", where, _INPUT_KEYS, math.inf, allow_inf=True)
             else:
-                duration_s = self.number(table, "duration_s", where, low=0.0, low_open=True)
+                duration_s = self.read(table, "duration_s", where, _INPUT_KEYS, MISSING)
             kwargs = {}
             nyquist = rate_hz / 2.0
             for key in ("frequency_hz", "start_frequency_hz", "end_frequency_hz"):
                 if key in _SHAPE_KEYS[shape]:
-                    frequency = self.number(table, key, where, low=0.0, low_open=True)
+                    frequency = self.read(table, key, where, _INPUT_KEYS, MISSING)
                     if frequency >= nyquist:
                         raise self.bad_value(
                             key_path(where, key), table[key],
@@ -473,7 +613,7 @@ class _Parser(Reader):
                         )
                     kwargs[key] = frequency
 
-        name = self.string(table, "name", where, f"{channel or target}-{shape}-{index}")
+        name = self.read(table, "name", where, _INPUT_KEYS, f"{channel or target}-{shape}-{index}")
         return InputSignal(
             name=name, target=target, channel=channel, shape=shape, amplitude=amplitude, unit=unit,
             start_s=start_s, start_on=start_on, duration_s=duration_s, **kwargs,
@@ -514,11 +654,11 @@ class _Parser(Reader):
     def event(self, value: Any, index: int, scenario_duration_s: float) -> Event:
         where = f"events[{index}]"
         table = self.table(value, where, _EVENT_KEYS, "[[events]]")
-        name = self.string(table, "name", where)
+        name = self.read(table, "name", where, _EVENT_KEYS)
         trigger = self.exactly_one(table, ("at_s", "when"), where)
         at_s = when = None
         if trigger == "at_s":
-            at_s = self.number(table, "at_s", where, low=0.0, high=scenario_duration_s)
+            at_s = self.read(table, "at_s", where, _EVENT_KEYS, high=scenario_duration_s)
         else:
             when = self.condition(table["when"], f"{where}.when")
         starts = {key: self.strings(table, key, where, f"the name of {what}")
@@ -528,7 +668,7 @@ class _Parser(Reader):
             name=name, at_s=at_s, when=when,
             set_properties=self.property_values(table, "set", where),
             start_inputs=starts["start_inputs"],
-            end_run=self.boolean(table, "end_run", where, False),
+            end_run=self.read(table, "end_run", where, _EVENT_KEYS),
             start_controllers=starts["start_controllers"],
             stop_controllers=starts["stop_controllers"],
             release_stores=starts["release_stores"],
@@ -537,25 +677,25 @@ class _Parser(Reader):
     def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
         where = f"controllers[{index}]"
         table = self.table(value, where, _CONTROLLER_KEYS, "[[controllers]]")
-        kind = self.choice(table, "kind", where, CONTROLLER_KINDS)
+        kind = self.read(table, "kind", where, _CONTROLLER_KEYS)
         start_key = self.exactly_one(table, ("start_s", "start_on"), where, required=False)
         start_s = start_on = None  # neither: link_starts makes it 0 unless an event starts it
         if start_key == "start_s":
-            start_s = self.number(table, "start_s", where, low=0.0, high=scenario_duration_s)
+            start_s = self.read(table, "start_s", where, _CONTROLLER_KEYS, high=scenario_duration_s)
         elif start_key == "start_on":
-            start_on = self.string(table, "start_on", where)
-        target = self.number(table, "target", where, None)
+            start_on = self.read(table, "start_on", where, _CONTROLLER_KEYS)
+        target = self.read(table, "target", where, _CONTROLLER_KEYS)
         if target is not None and not TARGET_UNITS[kind]:
             raise self.fail(f"{where}.target", f"kind {kind!r} takes no target (its path is set by its gains)")
         defaults = DEFAULT_GAINS[kind]
         gains = dict(defaults)
         if "gains" in table:
-            given = self.table(table["gains"], f"{where}.gains", dict.fromkeys(defaults, False),
-                               f"the gains of kind {kind!r}")
+            spec = _CONTROLLER_KEYS.variants[1][kind].kinds["gains"]
+            given = self.table(table["gains"], f"{where}.gains", spec, spec.label)
             for key in given:
-                gains[key] = self.number(given, key, f"{where}.gains", low=0.0)
+                gains[key] = self.read(given, key, f"{where}.gains", spec, MISSING)
         return Controller(
-            name=self.string(table, "name", where, f"{kind}-{index}"), kind=kind, command=COMMANDS[kind],
+            name=self.read(table, "name", where, _CONTROLLER_KEYS, f"{kind}-{index}"), kind=kind, command=COMMANDS[kind],
             start_s=start_s, start_on=start_on, target=target, gains=MappingProxyType(gains),
         )
 
@@ -566,13 +706,13 @@ class _Parser(Reader):
         if "target" in table:
             target_where = f"{where}.target"
             given = self.table(table["target"], target_where, _STORE_TARGET_KEYS, "[stores.target]")
-            target = StoreTarget(distance_m=self.number(given, "distance_m", target_where, low=0.0, low_open=True),
-                                 speed_m_s=self.number(given, "speed_m_s", target_where, 0.0))
+            target = StoreTarget(distance_m=self.read(given, "distance_m", target_where, _STORE_TARGET_KEYS),
+                                 speed_m_s=self.read(given, "speed_m_s", target_where, _STORE_TARGET_KEYS))
         name = self.folder_name(table, "name", where)  # a store's name is a folder name
         return Store(
-            name=name, model=self.string(table, "model", where),
-            station=self.string(table, "station", where),
-            aerodynamics=self.boolean(table, "aerodynamics", where, True), target=target,
+            name=name, model=self.read(table, "model", where, _STORE_KEYS),
+            station=self.read(table, "station", where, _STORE_KEYS),
+            aerodynamics=self.read(table, "aerodynamics", where, _STORE_KEYS), target=target,
         )
 
     def condition(self, value: Any, where: str) -> Condition:

@@ -26,7 +26,26 @@ import tomli_w
 from sortie.errors import ScenarioError, SweepError
 from sortie.limits import MAX_SWEEP_CASES
 from sortie.runner.studies.sweep_key_paths import parse_key_path, quote_key_path, set_key_path
-from sortie.schema import FOLDER_NAME_MAX_CHARS, Reader, join_names, parse_toml, read_text, show_value
+from sortie.schema import (
+    FOLDER_NAME,
+    FOLDER_NAME_MAX_CHARS,
+    Anything,
+    ArrayOf,
+    Choice,
+    Integer,
+    Key,
+    MapOf,
+    Number,
+    Reader,
+    String,
+    Table,
+    Variant,
+    join_names,
+    json_schema,
+    parse_toml,
+    read_text,
+    show_value,
+)
 
 SWEEP_MODES = ("grid", "list", "random")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -35,10 +54,44 @@ RUN_RESULTS = ("status", "stop_reason", "end_time_s")  # straight from the run r
 CASE_SUFFIX_CHARS = 8  # "-0042" .. "-9999999": a case's name is its sweep's and its index
 TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
 
-_SWEEP_KEYS = {"name": True, "scenario": False, "description": False, "mode": False, "seed": False, "cases": False}
-_TOP_KEYS = {"sweep": True, "parameters": True, "collect": False, "scaling": False}
-_SCALING_KEYS = {"x": True, "y": True, "expected_exponent": True, "x_label": False, "y_label": False}
-_COLLECT_KEYS = {"results": False}
+# The declared keys of a sweep file (sortie.schema's vocabulary): read by them, and `sortie schema sweep`.
+_SWEEP_NAME = dataclasses.replace(FOLDER_NAME, max_length=FOLDER_NAME_MAX_CHARS - CASE_SUFFIX_CHARS)
+_SWEEP_COMMON_KEYS = ("name", "scenario", "description", "mode")
+_SWEEP_KEYS = Table("[sweep]", {
+    "name": Key(_SWEEP_NAME, True, doc="the sweep's folder name; its cases are <name>-<NNNN>"),
+    "scenario": Key(String(what="the base scenario's file"), doc="relative to this file (not when it is itself a scenario)"),
+    "description": Key(String(non_empty=False), default=""),
+    "mode": Key(Choice(SWEEP_MODES), default="grid"),
+    "seed": Key(Integer(low=0), doc="mode = 'random' only"),
+    "cases": Key(Integer(low=1), doc="mode = 'random' only"),
+}, common=_SWEEP_COMMON_KEYS, variants=("mode", {
+    "grid": Variant(()), "list": Variant(()), "random": Variant(("seed", "cases"), ("seed", "cases")),
+}), extra={"if": {"not": {"required": ["mode"]}}, "then": {"propertyNames": {"enum": list(_SWEEP_COMMON_KEYS)}}})
+_SCALING_KEYS = Table("[scaling]", {
+    "x": Key(String(non_empty=False, what="a column of the results"), True),
+    "y": Key(String(non_empty=False, what="a column of the results"), True),
+    "expected_exponent": Key(Number(), True, doc="the p a formula predicts for y ~ x^p"),
+    "x_label": Key(String(non_empty=False)), "y_label": Key(String(non_empty=False)),
+})
+_COLLECT_KEYS = Table("[collect]", {"results": Key(ArrayOf(String(non_empty=False, what="a result specification")))})
+_TOP_KEYS = Table("the sweep file", {
+    "sweep": Key(_SWEEP_KEYS, True),
+    "parameters": Key(MapOf(Anything("a list of values, a distribution or a fixed value"),
+                            what="a table of key path = values"), True),
+    "collect": Key(_COLLECT_KEYS), "scaling": Key(_SCALING_KEYS),
+})
+
+
+def sweep_file_schema() -> dict[str, Any]:
+    """The JSON Schema of a sweep file: the sweep's tables, and a scenario's too when it is itself one."""
+    from sortie.runner.scenario.parse import SCENARIO_FILE
+
+    own = json_schema(_TOP_KEYS, "sortie sweep file")
+    embedded = SCENARIO_FILE.json_schema()
+    embedded["properties"] = {**embedded["properties"], **own["properties"]}
+    embedded["required"] = [*embedded["required"], *own["required"]]
+    return {**{k: own[k] for k in ("$schema", "title")}, "if": {"required": ["scenario"]}, "then": embedded,
+            "else": {k: v for k, v in own.items() if k not in ("$schema", "title")}}
 
 
 @dataclass(frozen=True)
@@ -145,15 +198,15 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
         raise reader.bad_value("sweep.name", name, f"is too long ({len(name)} characters)",
                                f"at most {FOLDER_NAME_MAX_CHARS - CASE_SUFFIX_CHARS} characters, so that the case "
                                f"names <name>-<NNNN> are folder names")
-    description = reader.string(head, "description", "sweep", "", non_empty=False)
-    mode = reader.choice(head, "mode", "sweep", SWEEP_MODES, "grid")
+    description = reader.read(head, "description", "sweep", _SWEEP_KEYS)
+    mode = reader.read(head, "mode", "sweep", _SWEEP_KEYS)
     for key in ("seed", "cases"):
         if key in head and mode != "random":
             raise reader.fail(f"sweep.{key}", f"value {show_value(head[key])}: {key!r} applies only to mode = 'random'")
         if key not in head and mode == "random":
             raise reader.fail(f"sweep.{key}", f"missing required key {key!r} (mode = 'random')")
-    seed = reader.integer(head, "seed", "sweep", None, low=0)
-    cases = reader.integer(head, "cases", "sweep", None, low=1)
+    seed = reader.read(head, "seed", "sweep", _SWEEP_KEYS)
+    cases = reader.read(head, "cases", "sweep", _SWEEP_KEYS)
 
     if embedded:
         if "scenario" in head:
@@ -268,7 +321,7 @@ def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, 
             raise reader.bad_value(f"scaling.{key}", table[key], "is not a column of the results",
                                    f"a parameter or a collected result: {join_names(columns)}")
     return MappingProxyType({
-        "x": table["x"], "y": table["y"], "expected_exponent": reader.number(table, "expected_exponent", "scaling"),
+        "x": table["x"], "y": table["y"], "expected_exponent": reader.read(table, "expected_exponent", "scaling", _SCALING_KEYS),
         "x_label": reader.string(table, "x_label", "scaling", table["x"], non_empty=False),
         "y_label": reader.string(table, "y_label", "scaling", table["y"], non_empty=False),
     })
