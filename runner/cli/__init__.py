@@ -28,6 +28,7 @@ from sortie.runner.cli import (
     linear,
     linearize,
     modes,
+    replay,
     roll,
     run,
     schema,
@@ -42,7 +43,7 @@ from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
-                   roll, equilibria, view, examples, schema)
+                   roll, equilibria, view, examples, schema, replay)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -56,6 +56,21 @@ FINITE = number()  # any finite number
 POSITIVE = number(0.0, low_open=True)  # a duration, a mass, a rate
 NON_NEGATIVE = number(0.0)
 PORT = integer(1, 65535)  # a TCP port on 127.0.0.1
+
+
+def host_port(default_host: str) -> Callable[[str], tuple[str, int]]:
+    """The type of a ``[HOST:]PORT`` option: (host, port), ``default_host`` when none is given."""
+    expected = "[HOST:]PORT with PORT an integer in [1, 65535], e.g. 5550 or 192.168.1.20:5550"
+
+    def parse(text: str) -> tuple[str, int]:
+        host, _, port = text.rpartition(":")
+        host = host.strip("[]") or default_host  # [::1]:5550
+        if not port.isdigit() or not 1 <= int(port) <= 65535 or any(c.isspace() for c in host):
+            raise argparse.ArgumentTypeError(f"value {text!r} is not an address; expected {expected}")
+        return host, int(port)
+
+    parse.__name__ = "address"
+    return parse
 worker_count = integer(1)  # local worker processes
 
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT
+from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT, host_port
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
@@ -24,6 +24,10 @@ def add_commands(subparsers) -> None:
     run.add_argument("--rrd", type=OUTPUT_PATH, metavar="PATH", default=None,
                      help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
     run.add_argument("--port", type=PORT, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
+    run.add_argument("--flightgear", type=host_port("127.0.0.1"), nargs="?", const=("127.0.0.1", 5550),
+                     default=None, metavar="[HOST:]PORT",
+                     help="send the flight to FlightGear by JSBSim's own FlightGear output, FGNetFDM over UDP at the "
+                          "log rate (default 127.0.0.1:5550; docs/flightgear.md)")
     run.set_defaults(handler=_run)
 
 
@@ -67,14 +71,18 @@ def _run(args: argparse.Namespace) -> int:
     for item in args.files:
         path = resolve_file(item)
         if is_jsbsim_script(path):
-            if rerun:
-                print(f"sortie run: error: {path}: --live and --rrd need a scenario file, not a JSBSim script",
-                      file=sys.stderr)
+            if rerun or args.flightgear is not None:
+                print(f"sortie run: error: {path}: --live, --rrd and --flightgear need a scenario file, not a JSBSim "
+                      "script", file=sys.stderr)
                 return EXIT_BAD_INPUT
             info = check_script(path)
             jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report, after=after)))
         else:
             plan = check_scenario(load_scenario(path))
+            if args.flightgear is not None:
+                from sortie.runner.flight.flightgear import send_to_flightgear
+
+                send_to_flightgear(plan.fdm, *args.flightgear, plan.scenario.log.rate_hz)
             jobs.append((plan.scenario.name, plan.scenario.duration_s,
                          lambda report, plan=plan: run_scenario(plan, args.out, on_progress=report, after=after,
                                                                 sink=sink_for(plan.scenario.name))))
