@@ -215,3 +215,78 @@ def test_schema_agrees_with_sortie_on_generated_files(full: bool, corpus: str, t
     check()
     print(f"schema vs sortie, {corpus}: {seen}")
     assert seen["rejected by both"] > 0
+
+
+# -- sweep, manifest and project files: the schema and the reader on the same edits ---------------
+
+PULSE = ROOT / "scenarios" / "f18-elevator-pulse.toml"
+SWEEP = f'[sweep]\nname = "t"\nscenario = "{PULSE.as_posix()}"\nmode = "grid"\n[parameters]\n"initial.mach" = [0.3]\n'
+MANIFEST = ('wrap_angles = ["attitude/psi-deg"]\n[tolerances.default]\nabs = 1e-9\n'
+            '[scenarios.s.known_outside]\n"attitude/phi-deg" = { by = 2e-4, cause = "c" }\n')
+PROJECT = "[run]\nplot = false\n"
+# kind -> (valid text, {case: (old, new)}), each edit refused by the reader and by the schema.
+OTHER_FILES = {
+    "sweep": (SWEEP, {
+        "unknown sweep key": ('mode = "grid"', 'mode = "grid"\ncolour = "red"'),
+        "seed in grid mode": ('mode = "grid"', 'mode = "grid"\nseed = 1'),
+        "random without cases": ('mode = "grid"', 'mode = "random"\nseed = 1'),
+        "bad mode": ('mode = "grid"', 'mode = "latin"'),
+        "name too long for its cases": ('name = "t"', f'name = "{"t" * 93}"'),
+        "no parameters": ('[parameters]\n"initial.mach" = [0.3]\n', ""),
+    }),
+    "embedded sweep": (PULSE.read_text(encoding="utf-8") + '\n[sweep]\nname = "inline"\n[parameters]\n'
+                       '"initial.mach" = [0.29, 0.31]\n', {
+        "unknown scenario key": ("[initial]", "[initial]\nmachh = 0.3"),
+        "unknown sweep key": ('name = "inline"', 'name = "inline"\ncases = 3'),
+    }),
+    "manifest": (MANIFEST, {
+        "negative tolerance": ("abs = 1e-9", "abs = -1e-9"),
+        "empty tolerance": ("abs = 1e-9", ""),
+        "bound not above 0": ("by = 2e-4", "by = 0.0"),
+        "empty cause": ('cause = "c"', 'cause = ""'),
+        "unknown key": ("abs = 1e-9", "abs = 1e-9\nrelative = 1e-6"),
+    }),
+    "project": (PROJECT, {
+        "not a boolean": ("plot = false", "plot = 0"),
+        "unknown table": ("[run]", "[walk]"),
+    }),
+}
+
+
+def read_as(kind: str, path: Path) -> None:
+    """Read ``path`` as sortie does its kind; raises the reader's error."""
+    if kind in ("sweep", "embedded sweep"):
+        from sortie.runner.studies.sweep_file import load_sweep
+
+        load_sweep(path)
+    elif kind == "manifest":
+        from sortie.runner.record.manifest import load_manifest
+
+        load_manifest(path)
+    else:
+        from sortie.project import project_settings
+
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv("SORTIE_PROJECT", str(path.parent))
+            project_settings()
+
+
+@pytest.mark.parametrize(("kind", "case"), [(kind, case) for kind, (_, cases) in OTHER_FILES.items()
+                                            for case in (None, *cases)],
+                         ids=[f"{kind}-{case or 'valid'}" for kind, (_, cases) in OTHER_FILES.items()
+                              for case in (None, *cases)])
+def test_schema_and_reader_agree_on_other_files(tmp_path: Path, kind: str, case: str | None) -> None:
+    text, cases = OTHER_FILES[kind]
+    if case is not None:
+        assert cases[case][0] in text
+        text = text.replace(*cases[case], 1)
+    path = tmp_path / ("sortie.toml" if kind == "project" else "manifest.toml" if kind == "manifest" else "f.toml")
+    path.write_text(with_directive(text, kind.removeprefix("embedded ")), encoding="utf-8")
+    if case is None:
+        read_as(kind, path)
+        result = taplo_lint(path)
+        assert result.returncode == 0, schema_errors(result)
+        return
+    with pytest.raises(SortieError):
+        read_as(kind, path)
+    assert taplo_lint(path).returncode != 0

@@ -64,6 +64,8 @@ def test_the_wheel_holds_every_module_and_the_aircraft_data(installed):
                 assert "/".join([*package.split("."), *relative.parts]) in names, (path, wheel.name)
     assert {"sortie/aircraft/f18/f18.xml", "sortie/aircraft/f18/model.toml", "sortie/aircraft/f18/Engines/f18_engine.xml",
             "sortie/aircraft/pss/pss.xml", "sortie/aircraft/pss/model.toml"} <= names
+    # the schemas the installed examples' "#:schema ../schemas/<kind>.schema.json" lines name
+    assert {f"sortie/examples/schemas/{kind}.schema.json" for kind in ("scenario", "sweep", "manifest", "project")} <= names
 
 
 def test_the_installed_package_imports_from_the_install_folder(installed, tmp_path):
