@@ -236,7 +236,7 @@ class ArrayOf:
     what: str = ""
 
     def expected(self) -> str:
-        return self.what or (f"an array of {self.count}" if self.count else "an array of ") + self.items.expected()
+        return self.what or f"an array of {self.count or 'any number of'} items, each {self.items.expected()}"
 
     def json_schema(self) -> dict[str, Any]:
         schema: dict[str, Any] = {"type": "array", "items": self.items.json_schema()}

@@ -167,7 +167,7 @@ _FIELD_PERFORMANCE_KEYS = Table("[field_performance]", {
 _EVENT_KEYS = Table("[[events]]", {
     "name": Key(String(), True),
     "at_s": Key(Number(low=0.0), doc="when, from the start [s] (at most scenario.duration_s)"),
-    "when": Key(_CONDITION),
+    "when": Key(_CONDITION, doc="or when a condition first holds"),
     "set": Key(_PROPERTY_VALUES),
     "start_inputs": Key(_NAMES),
     "start_controllers": Key(_NAMES),
@@ -177,8 +177,8 @@ _EVENT_KEYS = Table("[[events]]", {
 }, exactly_one=(("at_s", "when"),))
 _CONTROLLER_COMMON_KEYS = ("name", "kind", "start_s", "start_on", "gains")
 _CONTROLLER_KEYS = Table("[[controllers]]", {
-    "name": Key(String()),
-    "kind": Key(Choice(CONTROLLER_KINDS), True),
+    "name": Key(String(), doc="the controller's name (default <kind>-<index>)"),
+    "kind": Key(Choice(CONTROLLER_KINDS), True, doc="the pilot model; it decides the gains"),
     "start_s": Key(Number(low=0.0)),
     "start_on": Key(String()),
     "target": Key(Number(), doc="the held value, in the kind's unit (default: the value at the start)"),
@@ -211,13 +211,13 @@ _SHAPE_KEYS = {
     "piecewise": ("times_s", "values_deg", "values_norm"),
 }
 _INPUT_KINDS = {
-    "name": Key(String()),
-    "channel": Key(Choice(tuple(CHANNEL_TARGETS))),
-    "property": Key(PROPERTY_NAME),
-    "shape": Key(Choice(SHAPES)),
+    "name": Key(String(), doc="the input's name (default <channel or property>-<shape>-<index>)"),
+    "channel": Key(Choice(tuple(CHANNEL_TARGETS)), doc="the pilot command it adds to (or property)"),
+    "property": Key(PROPERTY_NAME, doc="the JSBSim property it adds to (or channel)"),
+    "shape": Key(Choice(SHAPES), doc="the input's shape; it decides the other keys"),
     "start_s": Key(Number(low=0.0), doc="when it starts [s] (at most scenario.duration_s)"),
     "start_on": Key(String(), doc="the event that starts it"),
-    "duration_s": Key(Number(low=0.0, low_open=True)),
+    "duration_s": Key(Number(low=0.0, low_open=True), doc="how long [s] (a step: inf, or absent, holds to the end)"),
     "amplitude_deg": Key(Number(), doc="surface channels only"),
     "amplitude_norm": Key(Number()),
     "frequency_hz": Key(Number(low=0.0, low_open=True), doc="below half scenario.rate_hz"),
