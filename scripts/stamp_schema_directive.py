@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sortie.runner.cli.schema import DIRECTIVE, SCHEMA_DIR, schema_file_name
+from sortie.runner.cli.schema import SCHEMA_DIR, schema_file_name
+from sortie.schema import SCHEMA_DIRECTIVE as DIRECTIVE
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = {"scenarios/*.toml": "scenario", "sweeps/*.toml": "sweep", "references/manifest.toml": "manifest"}

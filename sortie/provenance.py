@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sortie.errors import SortieError
-from sortie.schema import Reader
+from sortie.schema import Reader, without_schema_directive
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,11 @@ def file_hash(path: Path | str) -> str:
 def text_hash(text: str) -> str:
     """SHA-256 hex digest of a text's UTF-8 bytes."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def scenario_text_hash(text: str) -> str:
+    """The hash of a scenario file's text, without its editor ``#:schema`` line (not what is flown)."""
+    return text_hash(without_schema_directive(text))
 
 
 @functools.cache

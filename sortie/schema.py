@@ -612,3 +612,14 @@ class Reader:
         if not isinstance(value, list) or len(value) != count:
             raise self.bad_value(where, value, f"is not an array of {count} numbers", expected)
         return tuple(self.as_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+SCHEMA_DIRECTIVE = "#:schema "  # an editor's first-line comment (Taplo, Even Better TOML): not part of the file's content
+
+
+def without_schema_directive(text: str) -> str:
+    """``text`` without its leading ``#:schema`` line: what a file says, apart from where its editor schema is."""
+    if text.startswith(SCHEMA_DIRECTIVE):
+        return text.partition("\n")[2]
+    return text
+

@@ -23,8 +23,9 @@ from hypothesis import strategies as st
 from sortie.errors import SortieError
 from sortie.io import to_json
 from sortie.runner.cli import main
-from sortie.runner.cli.schema import DIRECTIVE, SCHEMA_DIR, SCHEMA_KINDS, file_schema, schema_file_name
+from sortie.runner.cli.schema import SCHEMA_DIR, SCHEMA_KINDS, file_schema, schema_file_name
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.schema import SCHEMA_DIRECTIVE as DIRECTIVE
 
 ROOT = Path(__file__).resolve().parents[1]
 TAPLO = shutil.which("taplo") or str(Path(sys.executable).with_name("taplo"))
@@ -81,6 +82,17 @@ def test_every_shipped_file_names_its_schema() -> None:
     wrong = [f"{path.relative_to(ROOT)}" for path, kind in files
              if path.read_text(encoding="utf-8").split("\n", 1)[0] != STAMP.directive_line(kind)]
     assert not wrong, f"no '#:schema' first line (run scripts/stamp_schema_directive.py): {wrong}"
+
+
+def test_the_directive_is_not_part_of_the_scenario_hash() -> None:
+    """A reference made before a file named its schema still matches it: the hash leaves the line out."""
+    path = ROOT / "scenarios" / "t38-rudder-pulse.toml"
+    text = path.read_text(encoding="utf-8")
+    meta = json.loads((ROOT / "references" / "t38-rudder-pulse" / "meta.json").read_text(encoding="utf-8"))
+    assert text.startswith(DIRECTIVE)
+    assert parse_scenario(text, path).scenario_hash() == meta["provenance"]["scenario_hash"]
+    edited = text + "\n# one more comment\n"
+    assert parse_scenario(edited, path).scenario_hash() != meta["provenance"]["scenario_hash"]
 
 
 def test_taplo_accepts_every_shipped_file() -> None:

@@ -14,7 +14,6 @@ from sortie.runner.cli.status import EXIT_OK
 
 SCHEMA_KINDS = ("scenario", "sweep", "manifest", "project")
 SCHEMA_DIR = "schemas"  # beside scenarios/, sweeps/ and references/: "#:schema ../schemas/<kind>.schema.json"
-DIRECTIVE = "#:schema "  # the first-line comment Taplo and Even Better TOML read
 
 
 def add_commands(subparsers) -> None:

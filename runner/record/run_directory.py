@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sortie.io import make_dir
-from sortie.provenance import Provenance, file_hash, text_hash
+from sortie.provenance import Provenance, file_hash, scenario_text_hash
 from sortie.runner.record.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.trace import TIME_COLUMN
@@ -30,7 +30,7 @@ def new_run_record(name: str, source_path: Path | None, source_text: str, source
         scenario_text=source_text,
         aircraft=aircraft,
         aircraft_file=str(aircraft_file),
-        provenance=Provenance.capture(text_hash(source_text), file_hash(aircraft_file)),
+        provenance=Provenance.capture(scenario_text_hash(source_text), file_hash(aircraft_file)),
     )
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from sortie.io import jsonable
-from sortie.provenance import text_hash
+from sortie.provenance import scenario_text_hash
 from sortie.units import FT, KT
 
 # A scenario's airspeed_kts in ft/s: the knot (KT / FT) to ten decimals, as the shipped references were
@@ -295,8 +295,8 @@ class Scenario:
     source_text: str  # the file's text, for hashing
 
     def scenario_hash(self) -> str:
-        """SHA-256 of the scenario file's text."""
-        return text_hash(self.source_text)
+        """SHA-256 of the scenario file's text, without its editor ``#:schema`` line (not what is flown)."""
+        return scenario_text_hash(self.source_text)
 
     def to_dict(self) -> dict:
         """The scenario as JSON data (:mod:`sortie.io`'s policy: an infinite duration is ``null``)."""
