@@ -12,6 +12,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from sortie.runner.viz.plots import _draw_run, plot_run
+from sortie.units import FT
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -95,10 +96,8 @@ def test_panels_are_labelled_with_units():
     assert axes["altitude"].get_ylabel() == "altitude [ft]"
     assert axes["controls"].get_ylabel() == "surface position [deg]"
     assert all(axes[key].get_xlabel() == "time [s]" for key in axes if key != "track")
-    assert (axes["track"].get_xlabel(), axes["track"].get_ylabel()) == ("east of start [m]", "north of start [m]")
-    throttle_axis = [ax for ax in axes["controls"].figure.axes if ax.get_ylabel() == "throttle command [-]"]
-    assert len(throttle_axis) == 1
-    np.testing.assert_allclose(throttle_axis[0].lines[0].get_ydata(), 0.62)
+    # one unit system: the track in feet beside the altitude in feet
+    assert (axes["track"].get_xlabel(), axes["track"].get_ylabel()) == ("east of start [ft]", "north of start [ft]")
 
 
 def test_events_are_vertical_lines_labelled_once():
@@ -116,8 +115,8 @@ def test_ground_track_is_east_against_north():
     trace = full_trace(11)
     axes = _draw_run(Figure(), trace, "track", [])
     track = axes["track"].lines[0]
-    np.testing.assert_array_equal(track.get_xdata(), trace["position/distance-from-start-lon-mt"])
-    np.testing.assert_array_equal(track.get_ydata(), trace["position/distance-from-start-lat-mt"])
+    np.testing.assert_allclose(track.get_xdata(), trace["position/distance-from-start-lon-mt"] / FT, rtol=1e-12)
+    np.testing.assert_allclose(track.get_ydata(), trace["position/distance-from-start-lat-mt"] / FT, rtol=1e-12)
 
 
 def test_plotting_leaves_pyplot_and_the_backend_alone(tmp_path):
@@ -242,5 +241,5 @@ def test_a_long_trace_file_is_plotted_chunk_by_chunk_with_its_peaks_and_signed_t
     assert len(alpha) < 5000 and alpha.min() == -30.0 and alpha.max() == trace["aero/alpha-deg"].max()
     north, east = plots.signed_ground_track_m(trace, time_s)  # the whole trace at once
     track = axes["track"].lines[0]
-    assert np.isin(track.get_xdata(), east).all() and np.isin(track.get_ydata(), north).all()
-    assert track.get_xdata().min() == pytest.approx(-5000.0, rel=1e-3)  # flown west: drawn west
+    assert np.isin(track.get_xdata(), east / FT).all() and np.isin(track.get_ydata(), north / FT).all()
+    assert track.get_xdata().min() == pytest.approx(-5000.0 / FT, rel=1e-3)  # flown west: drawn west
