@@ -3,7 +3,8 @@
 Flies the F-18 elevator pulse (200 s, the README's first scenario) once without a plot, then
 draws and saves its ``plot.png`` with this tree's :mod:`sortie.runner.viz.plots` and with the
 module as it was at ``--against`` (a git revision, loaded from ``git show`` beside this tree's
-other modules), in turns; prints the fastest wall time of each and their ratio. A 2 000-s pulse
+other modules), in turns; prints the fastest wall and CPU times of each and their ratios (on a
+shared machine the CPU time is the steadier). A 2 000-s pulse
 (a long run, read chunk by chunk) is drawn the same way with ``--long``.
 
 Usage: python bench/run_plot.py [--against main] [--repeat 5] [--long]
@@ -19,6 +20,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 from sortie.runner.record.run_record import read_run_record
 from sortie.runner.record.trace_writer import TRACE_FILE
@@ -48,11 +51,12 @@ def fly(duration_s: float, out: Path) -> Path:
     return run_scenario(parse_scenario(text), out / f"runs-{duration_s:g}").run_dir
 
 
-def fastest(draw, run_dir: Path, png: Path, times: list[float]) -> None:
+def timed(draw, run_dir: Path, png: Path, times: list[tuple[float, float]]) -> None:
+    """One ``draw`` of the run's plot; appends its (wall, CPU) time [s]."""
     record = read_run_record(run_dir)
-    started = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     draw(run_dir / TRACE_FILE, "bench", png, [(e.name, e.time_s) for e in record.events])
-    times.append(time.perf_counter() - started)
+    times.append((time.perf_counter() - wall, time.process_time() - cpu))
 
 
 def main() -> None:
@@ -68,13 +72,15 @@ def main() -> None:
         old = load_revision(args.against, out)
         cases = [(200.0, fly(200.0, out))] + ([(2000.0, fly(2000.0, out))] if args.long else [])
         for duration_s, run_dir in cases:
-            times: dict[str, list[float]] = {"this tree": [], args.against: []}
+            new: list[tuple[float, float]] = []
+            before: list[tuple[float, float]] = []
             for _ in range(args.repeat):
-                fastest(plots.plot_trace_file, run_dir, out / "new.png", times["this tree"])
-                fastest(old.plot_trace_file, run_dir, out / "old.png", times[args.against])
-            new_s, old_s = min(times["this tree"]), min(times[args.against])
-            print(f"{duration_s:g}-s pulse: plot {new_s:.3f} s, at {args.against} {old_s:.3f} s, "
-                  f"ratio {new_s / old_s:.2f} (fastest of {args.repeat}; load average {os.getloadavg()[0]:.1f})")
+                timed(plots.plot_trace_file, run_dir, out / "new.png", new)
+                timed(old.plot_trace_file, run_dir, out / "old.png", before)
+            (new_wall, new_cpu), (old_wall, old_cpu) = (np.min(new, axis=0), np.min(before, axis=0))
+            print(f"{duration_s:g}-s pulse, fastest of {args.repeat}: wall {new_wall:.3f} s against {old_wall:.3f} s "
+                  f"at {args.against} (ratio {new_wall / old_wall:.2f}), CPU {new_cpu:.3f} s against {old_cpu:.3f} s "
+                  f"(ratio {new_cpu / old_cpu:.2f}); load average {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

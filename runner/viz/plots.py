@@ -100,11 +100,12 @@ MOVE_FRACTION = 0.05
 # The ground track keeps equal scales on both axes unless its narrow side is under
 # TRACK_MIN_ASPECT of its long one (a straight line); then the narrow side spans
 # TRACK_MIN_SPAN_FRACTION of the long one and the title says so.
-TRACK_MIN_ASPECT = 0.4
+TRACK_MIN_ASPECT = 0.5
 TRACK_MIN_SPAN_FRACTION = 0.1
 TRACK_MIN_SPAN_FT = 100.0
 TICK_SPACING_IN = 0.8  # room for a tick label of six digits and a sign, on a panel narrowed to the track's shape
 EVENT_MERGE_FRACTION = 0.012  # events closer than this fraction of their axis share one label
+_EVENT_BOX = {"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.5}  # readable over a line
 
 
 def plot_run(trace: Any, title: str, path: Path, events: Sequence[tuple[str, float]] = (),
@@ -302,7 +303,7 @@ def _draw_run(figure: Figure, trace: Any, title: str, events: Sequence[tuple[str
         zoom = figure.add_subplot(grid[0, 3], sharey=controls)
         axes["zoom"] = zoom
         axes.update(_draw_zoom(zoom, window_trace if window_trace is not None else _WindowRows(trace, window),
-                               window, events))
+                               window, events, axes.get("throttle")))
 
     track = figure.add_subplot(grid[3, 2:])
     axes["track"] = track
@@ -353,9 +354,11 @@ def _constant_value(values: np.ndarray) -> float | None:
     return float(finite[0])
 
 
-def _draw_zoom(ax: Axes, rows: Any, window: tuple[float, float], events: list[tuple[str, float]]) -> dict[str, Axes]:
-    """The input's neighbourhood: the moving surfaces [deg] (on the controls panel's scale) and
-    the body rates [deg/s] on a second axis (returned as "zoom rates")."""
+def _draw_zoom(ax: Axes, rows: Any, window: tuple[float, float], events: list[tuple[str, float]],
+               throttle_axis: Axes | None) -> dict[str, Axes]:
+    """The input's neighbourhood: the moving surfaces [deg] and throttle on the controls panel's
+    scales (the throttle on an unlabelled axis sharing ``throttle_axis``'s limits) and the body
+    rates [deg/s] on a second axis (returned as "zoom rates", and "zoom throttle")."""
     ax.tick_params(labelleft=False)  # the controls panel's scale, labelled there
     ax.set_xlabel("time [s], around the input")
     ax.grid(True, linewidth=0.4, alpha=0.5)
@@ -366,7 +369,14 @@ def _draw_zoom(ax: Axes, rows: Any, window: tuple[float, float], events: list[tu
         found = _signal(rows, name, "deg")
         if found is not None and _constant_value(found[1]) is None:
             lines += _plot_history(ax, time_s, found[1], linewidth=1.2, label=name, **SURFACE_STYLES[name])
-    rates = ax.twinx()
+    zoomed = {}
+    throttle = _signal(rows, *THROTTLE) if throttle_axis is not None else None
+    if throttle is not None:
+        hidden = zoomed["zoom throttle"] = ax.twinx()
+        hidden.sharey(throttle_axis)
+        hidden.yaxis.set_visible(False)
+        lines += _plot_history(hidden, time_s, throttle[1], linewidth=1.0, color="0.3", linestyle="--", label="throttle")
+    rates = zoomed["zoom rates"] = ax.twinx()
     rates.set_ylabel("body rate [deg/s]")
     rate_values = []
     for name, color in RATES:
@@ -379,8 +389,8 @@ def _draw_zoom(ax: Axes, rows: Any, window: tuple[float, float], events: list[tu
     ax.set_xlim(*window)
     _draw_events(ax, events, label=False)
     if lines:
-        ax.legend(lines, [line.get_label() for line in lines], ncol=len(lines), **_LEGEND)
-    return {"zoom rates": rates}
+        ax.legend(lines, [line.get_label() for line in lines], ncol=min(len(lines), 4), **_LEGEND)
+    return zoomed
 
 
 def _set_min_span(ax: Axes, values: np.ndarray, min_span: float) -> float:
@@ -500,7 +510,7 @@ def _draw_events(ax: Axes, events: list[tuple[str, float]], label: bool) -> None
     for names, t in groups:
         near_right = (t - low) / span > 0.97
         ax.text(t, 0.97, ", ".join(names), transform=on_top, rotation=90, va="top",
-                ha="right" if near_right else "left", fontsize="x-small", color="0.3")
+                ha="right" if near_right else "left", fontsize="x-small", color="0.3", bbox=_EVENT_BOX)
 
 
 def _signal(trace: Any, quantity: str, unit: str | None) -> tuple[str, np.ndarray] | None:

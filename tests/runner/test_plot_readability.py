@@ -225,3 +225,16 @@ def test_a_lateral_pulse_keeps_its_lateral_panels(flown_scenario):
     assert low <= 1.0 and high >= 3.0
     assert "aileron" in [line.get_label() for line in axes["zoom"].lines]
     assert axes["track"].get_aspect() == 1.0  # the turn keeps its shape
+
+
+def test_a_throttle_step_is_zoomed_on_the_throttle_scale():
+    time_s = pulse_trace()["time_s"].to_numpy()
+    trace = pulse_trace(throttle=np.where(time_s < 20.0, 0.64, 0.74))
+    trace["fcs/elevator-pos-deg"] = -10.0  # the throttle is the only input
+    _, axes = drawn(trace)
+    low, high = axes["zoom"].get_xlim()
+    assert low <= 20.0 < high <= 20.0 + 2 * ZOOM_MIN_S
+    zoomed = axes["zoom throttle"]
+    assert zoomed.get_ylim() == axes["throttle"].get_ylim()  # the scale labelled on the controls panel
+    assert not zoomed.yaxis.get_visible()
+    assert "throttle" in [text.get_text() for text in axes["zoom"].get_legend().get_texts()]
