@@ -389,7 +389,8 @@ def _draw_zoom(ax: Axes, rows: Any, window: tuple[float, float], events: list[tu
     ax.set_xlim(*window)
     _draw_events(ax, events, label=False)
     if lines:
-        ax.legend(lines, [line.get_label() for line in lines], ncol=min(len(lines), 4), **_LEGEND)
+        ax.legend(lines, [line.get_label() for line in lines], ncol=len(lines) if len(lines) <= 4 else 3,
+                  **(_LEGEND | {"handlelength": 1.8, "columnspacing": 0.8}))  # the panel is narrow
     return zoomed
 
 

@@ -84,8 +84,14 @@ def test_events_at_one_instant_share_one_label():
     assert "pickle, release: mk82" in track_labels
 
 
-def test_legends_stand_outside_every_panel():
-    figure, axes = drawn(pulse_trace())
+@pytest.mark.parametrize("every_control_moves", [False, True], ids=["elevator pulse", "every control and the throttle"])
+def test_legends_stand_outside_every_panel(every_control_moves):
+    trace = pulse_trace()
+    if every_control_moves:  # the most legend entries: three surfaces, the throttle, three rates
+        pulse = trace["fcs/elevator-pos-deg"] + 10.0
+        trace["fcs/aileron-pos-deg"], trace["fcs/rudder-pos-deg"] = 0.5 * pulse, -pulse
+        trace["fcs/throttle-cmd-norm"] = 0.6 + 0.01 * pulse
+    figure, axes = drawn(trace)
     legends = [ax.get_legend() for ax in (axes["controls"], axes["zoom"])]
     assert all(legend is not None for legend in legends)
     frames = [ax.get_window_extent() for ax in figure.axes]
