@@ -127,7 +127,7 @@ def plot_run(trace: Any, title: str, path: Path, events: Sequence[tuple[str, flo
         ``(name, time_s)`` pairs [s], drawn as labelled vertical lines.
     window_trace
         The rows of the input's neighbourhood (:func:`input_window_s`) at full resolution, when
-        ``trace`` is a long run's envelope; None: taken from ``trace``.
+        ``trace`` is a long run's envelope (no rows: no zoomed panel); None: found in ``trace``.
 
     Returns
     -------
@@ -166,9 +166,9 @@ def plot_trace_file(path: Path, title: str, png_path: Path, events: Sequence[tup
         window = input_window_s(source)
         window_rows: list[dict[str, np.ndarray]] = []
         trace = reduce_chunks(_signed_chunks(source, window, window_rows), len(source))
-    window_trace = None
-    if window is not None and window_rows:
-        window_trace = ColumnTable({name: np.concatenate([rows[name] for rows in window_rows]) for name in window_rows[0]})
+    names = window_rows[0] if window_rows else [TIME_COLUMN]  # no rows: no zoomed panel
+    window_trace = ColumnTable({name: np.concatenate([rows[name] for rows in window_rows] or [np.empty(0)])
+                                for name in names})
     return plot_run(trace, title, png_path, events, window_trace)
 
 

@@ -244,3 +244,34 @@ def test_a_throttle_step_is_zoomed_on_the_throttle_scale():
     assert zoomed.get_ylim() == axes["throttle"].get_ylim()  # the scale labelled on the controls panel
     assert not zoomed.yaxis.get_visible()
     assert "throttle" in [text.get_text() for text in axes["zoom"].get_legend().get_texts()]
+
+
+def test_a_long_run_read_chunk_by_chunk_zooms_at_full_resolution(tmp_path, monkeypatch):
+    import sortie.runner.viz.plots as plots
+    from sortie.runner.record.trace_writer import TraceWriter
+
+    trace = pulse_trace(start_s=100.0, length_s=2.0, duration_s=400.0, rate_hz=20.0)
+    writer = TraceWriter(tmp_path / "run", list(trace.columns), rows_per_chunk=1000)
+    for row in trace.to_numpy():
+        writer.append(row)
+    path = writer.close()
+    drawn_axes = {}
+    monkeypatch.setattr(plots, "REDUCE_ABOVE_ROWS", 2_000)  # 8 001 rows: "long", read a chunk at a time
+    monkeypatch.setattr(plots, "_draw_run", lambda figure, t, *a: drawn_axes.setdefault("axes", _draw_run(figure, t, *a)))
+    plots.plot_trace_file(path, "long", tmp_path / "plot.png")
+
+    axes = drawn_axes["axes"]
+    low, high = axes["zoom"].get_xlim()
+    assert low <= 100.0 and high >= 102.0
+    q = next(line for line in axes["zoom rates"].lines if line.get_label() == "q")
+    inside = (trace["time_s"] >= low) & (trace["time_s"] <= high)
+    np.testing.assert_array_equal(q.get_xdata(), trace["time_s"][inside])  # every sample, not the envelope's
+    assert len(axes["q"].lines[0].get_xdata()) < len(trace) / 2  # the whole run: reduced
+
+    flat = trace.assign(**{"fcs/elevator-pos-deg": -10.0})  # no input: no zoom, long or short
+    writer = TraceWriter(tmp_path / "flat", list(flat.columns), rows_per_chunk=1000)
+    for row in flat.to_numpy():
+        writer.append(row)
+    drawn_axes.clear()
+    plots.plot_trace_file(writer.close(), "flat", tmp_path / "flat.png")
+    assert "zoom" not in drawn_axes["axes"]
