@@ -207,22 +207,25 @@ def input_window_s(trace: Any) -> tuple[float, float] | None:
     if finite_time.size < 2:
         return None
     first_s, last_s = finite_time.min(), finite_time.max()
-    moving = []  # (unit, values) of each control logged, NaN rows dropped
-    for quantity, unit in [(name, "deg") for name in SURFACES] + [THROTTLE]:
+    controls = [(name, "deg") for name in SURFACES] + [THROTTLE]
+    largest = dict.fromkeys(MOVE_TOLERANCE, 0.0)  # each column read twice, one at a time: a long run's stay small
+    for quantity, unit in controls:
         found = _signal(trace, quantity, unit)
         if found is not None:
-            moving.append((unit, found[1]))
-    largest = dict.fromkeys(MOVE_TOLERANCE, 0.0)
-    for unit, values in moving:
-        largest[unit] = max(largest[unit], np.nanmax(np.abs(values - values[0]), initial=0.0))
+            largest[unit] = max(largest[unit], np.nanmax(np.abs(found[1] - found[1][0]), initial=0.0))
     starts, ends = [], []
-    for unit, values in moving:
+    for quantity, unit in controls:
+        found = _signal(trace, quantity, unit)
+        if found is None:
+            continue
         tolerance = max(MOVE_TOLERANCE[unit], MOVE_FRACTION * largest[unit])
-        departed = np.flatnonzero(np.abs(values - values[0]) > tolerance)
-        if departed.size:
-            unsettled = np.flatnonzero(np.abs(values - values[-1]) > tolerance)
-            starts.append(time_s[departed[0]])
-            ends.append(time_s[min(unsettled[-1] + 1, time_s.size - 1)] if unsettled.size else time_s[departed[0]])
+        values = found[1]
+        departed = np.abs(values - values[0]) > tolerance
+        if departed.any():
+            unsettled = (np.abs(values - values[-1]) > tolerance)[::-1]
+            last = values.size - 1 - np.argmax(unsettled) if unsettled.any() else np.argmax(departed)
+            starts.append(time_s[np.argmax(departed)])
+            ends.append(time_s[min(last + 1, values.size - 1)])
     if not starts:
         return None
     start_s, end_s = min(starts), max(ends)
