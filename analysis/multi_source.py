@@ -5,7 +5,10 @@ JSBSim property names verbatim), a :class:`MultiSourceReport` out; no runner, no
 rules (``docs/regression.md``, "Multi-source references"):
 
 - Each source is compared on its own time stamps over the span it shares with the obtained trace
-  (the obtained trace interpolated onto them): ``d_i = source_i - obtained``, wrapped for angles.
+  (the obtained trace interpolated onto them): ``d_i = source_i - obtained``, wrapped for angles
+  (every signal :func:`~sortie.analysis.regression.is_angle` names one, and those listed), so the
+  band of an angle is that of its wrapped differences: across the date line or north, fractions of
+  a degree, not a turn.
 - The band the sources span is, at each obtained time stamp, ``[min_i d_i, max_i d_i]`` (each
   ``d_i`` interpolated there, from the sources that have the signal and cover that time). The
   obtained value lies in the band, widened by the signal's tolerance ``abs + rel * |obtained|``,
@@ -31,10 +34,10 @@ import numpy as np
 import pandas as pd
 
 from sortie.analysis.regression import (
-    DEFAULT_WRAP_ANGLES,
     Tolerance,
     ToleranceTable,
     align_signal,
+    is_angle,
     time_base,
 )
 from sortie.errors import AnalysisError
@@ -257,6 +260,7 @@ class SignalBand:
     obtained: np.ndarray
     differences: Mapping[str, np.ndarray]  # source -> source - obtained (NaN outside its span)
     allowed: np.ndarray  # the widening: abs + rel * |obtained|
+    wrapped: bool = False  # an angle: the differences are wrapped
 
     @property
     def lower(self) -> np.ndarray:
@@ -269,7 +273,10 @@ class SignalBand:
 
 def signal_band(obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], signal: str, tolerance: Tolerance,
                 wrap_angle: bool = False) -> SignalBand:
-    """The sources of one signal about the obtained trace, on the obtained trace's time stamps."""
+    """The sources of one signal about the obtained trace, on the obtained trace's time stamps.
+
+    ``wrap_angle``: compare it as an angle even if its name does not say so (:func:`is_angle`).
+    """
     t_obt = time_base(obtained, "obtained")
     values = obtained[signal].to_numpy(dtype=float)
     differences = {}
@@ -286,14 +293,15 @@ def signal_band(obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], sig
         if good.sum() >= 1:
             on_obtained[inside] = np.interp(t_obt[inside], aligned.time_s[good], d[good])
         differences[name] = on_obtained
-    return SignalBand(signal, t_obt, values, MappingProxyType(differences), tolerance.allowed(values))
+    return SignalBand(signal, t_obt, values, MappingProxyType(differences), tolerance.allowed(values),
+                      wrap_angle or is_angle(signal))
 
 
 def compare_to_sources(
     obtained: pd.DataFrame,
     sources: Mapping[str, pd.DataFrame],
     tolerances: ToleranceTable | None = None,
-    angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
+    angle_signals: Iterable[str] = (),
     scenario: str = "",
     known_outside: Mapping[str, KnownOutside] | None = None,
     known_early_end: KnownOutside | None = None,
@@ -310,7 +318,8 @@ def compare_to_sources(
         How far beyond the band the obtained value may lie, per signal (default: the regression
         defaults per kind, far below any physical difference between simulations).
     angle_signals
-        Signals compared by their wrapped difference.
+        Further signals compared by their wrapped difference, besides every angle
+        (:func:`~sortie.analysis.regression.is_angle`).
     scenario
         Name put in the report.
     known_outside
@@ -346,15 +355,15 @@ def compare_to_sources(
             continue
         tol = table.for_signal(signal)
         band = signal_band(obtained, sources, signal, tol, signal in wrap)
-        rows.append(replace(_band_row(band, tol, signal in wrap), known=known.get(signal)))
+        rows.append(replace(_band_row(band, tol), known=known.get(signal)))
     unmatched = tuple(signal for signal in known if signal not in signals)
     return MultiSourceReport(scenario=scenario, sources=tuple(sources), rows=tuple(rows), missing_signals=missing,
                              span_note=span_note, unmatched_known=unmatched, span_short_s=short_s,
                              span_known=known_early_end)
 
 
-def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
-    notes = ["angle compared with wrap-around"] if wrapped else []
+def _band_row(band: SignalBand, tol: Tolerance) -> BandResult:
+    notes = ["angle compared with wrap-around"] if band.wrapped else []
     if not band.differences:
         return BandResult(band.signal, (), {}, None, math.nan, math.nan, math.nan, math.nan, None,
                           tol.abs, tol.rel, False, "no source covers the obtained span")

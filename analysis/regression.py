@@ -11,8 +11,9 @@ The rules (``docs/regression.md``):
 - The obtained trace is interpolated onto the reference's time base over the span both cover
   (``numpy.interp``); when both have the same time stamps nothing is interpolated.
 - A signal passes when ``|obtained - reference| <= abs + rel * |reference|`` at every reference
-  sample of the common span. Angles listed as wrapping (headings, bank) are compared by their
-  wrapped difference, ``(d + 180) % 360 - 180`` (or the radian equivalent).
+  sample of the common span. Every angle (:func:`is_angle`: the name ends in an angle's unit) and
+  every signal listed as one is compared by its wrapped difference, ``(d + 180) % 360 - 180`` (or
+  the radian equivalent), and unwrapped before it is interpolated.
 - A signal of the reference missing from the obtained trace, a signal of the obtained trace
   missing from the reference (unless ``allow_extra``), and spans that differ by more than one
   reference sample interval (row ``time_s``) are failures.
@@ -74,9 +75,24 @@ DEFAULT_KIND_TOLERANCES = MappingProxyType({
     "-norm": Tolerance(abs=1e-9, rel=1e-6),      # normalised commands and positions [-]
     "-lbs": Tolerance(abs=1e-3, rel=1e-6),       # forces [lbf]
 })
-# Signals compared by their wrapped difference (their value jumps by a full turn at +-180 deg).
-DEFAULT_WRAP_ANGLES = ("attitude/psi-deg", "attitude/psi-rad", "attitude/phi-deg", "attitude/phi-rad",
-                       "flight-path/psi-gt-deg", "flight-path/psi-gt-rad", "attitude/heading-true-rad")
+# The unit suffixes of an angle: JSBSim's ``-deg`` / ``-rad`` (``aero/alpha-deg``,
+# ``position/long-gc-rad``), its few ``_deg`` / ``_rad`` names (``position/vrp-longitude_deg``) and
+# ``fcs/heading-true-degrees``. A rate (``-deg_sec``, ``-rad_sec2``) or a temperature (``-degF``)
+# ends otherwise.
+ANGLE_SUFFIXES_DEG = ("-deg", "_deg", "-degrees")
+ANGLE_SUFFIXES_RAD = ("-rad", "_rad")
+
+
+def is_angle(signal: str) -> bool:
+    """Whether ``signal`` is an angle, by the unit its name ends in (``-deg``, ``-rad``, ``_deg``, ``_rad``).
+
+    Every angle is compared by its wrapped difference: a difference of a whole turn is none. For an
+    angle whose range spans less than half a turn (latitude, pitch, flight-path angle, sideslip,
+    surface deflections) no two values lie more than half a turn apart, so the wrapped difference
+    is the plain one; for the periodic ones (longitude, heading, bank, angle of attack) it is the
+    only meaningful one.
+    """
+    return signal.endswith(ANGLE_SUFFIXES_DEG + ANGLE_SUFFIXES_RAD)
 
 
 @dataclass(frozen=True)
@@ -203,13 +219,14 @@ class AlignedSignal:
     error: np.ndarray  # obtained - reference, wrapped for angles
     allowed: np.ndarray  # abs + rel * |reference|
     interpolated: bool = False  # the obtained trace was interpolated onto the reference's time stamps
+    wrapped: bool = False  # compared as an angle (wrapped difference)
 
 
 def compare_traces(
     obtained: pd.DataFrame,
     reference: pd.DataFrame,
     tolerances: ToleranceTable | Mapping[str, Tolerance] | None = None,
-    angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
+    angle_signals: Iterable[str] = (),
     scenario: str = "",
     allow_extra: bool = False,
 ) -> RegressionReport:
@@ -224,8 +241,8 @@ def compare_traces(
         A :class:`ToleranceTable`, or signal -> :class:`Tolerance` (other signals get the
         defaults per kind); None: the defaults per kind.
     angle_signals
-        Signals compared by their wrapped difference; the period is 360 for names ending in
-        ``-deg``, 2 pi otherwise.
+        Further signals compared by their wrapped difference, besides every angle
+        (:func:`is_angle`); the period is 360 for names ending in ``deg`` or ``degrees``, 2 pi otherwise.
     scenario
         Name put in the report.
     allow_extra
@@ -260,7 +277,7 @@ def compare_traces(
                                      "missing from the obtained trace"))
             continue
         aligned = _align(obtained, reference, signal, t_obt, t_ref, in_span, tol, signal in wrap)
-        rows.append(_row(aligned, tol, signal in wrap, aligned.interpolated))
+        rows.append(_row(aligned, tol, aligned.wrapped, aligned.interpolated))
     for signal in extra:
         tol = table.for_signal(signal)
         rows.append(SignalResult(signal, math.nan, None, math.nan, None, tol.abs, tol.rel, allow_extra,
@@ -277,7 +294,10 @@ def align_signal(
     tolerance: Tolerance,
     wrap_angle: bool = False,
 ) -> AlignedSignal:
-    """One signal of both traces on the reference's time base over the common span (for plots)."""
+    """One signal of both traces on the reference's time base over the common span (for plots).
+
+    ``wrap_angle``: compare it as an angle even if its name does not say so (:func:`is_angle`).
+    """
     t_obt, t_ref = time_base(obtained, "obtained"), time_base(reference, "reference")
     _, _, in_span = _span_row(t_obt, t_ref)
     return _align(obtained, reference, signal, t_obt, t_ref, in_span, tolerance, wrap_angle)
@@ -287,7 +307,7 @@ def _align(obtained, reference, signal, t_obt, t_ref, in_span, tol, wrap_angle) 
     times = t_ref[in_span]
     ref = reference[signal].to_numpy(dtype=float)[in_span]
     obt = obtained[signal].to_numpy(dtype=float)
-    period = _period(signal) if wrap_angle else None
+    period = _period(signal) if wrap_angle or is_angle(signal) else None
     on_reference_base = (t_obt >= times[0]) & (t_obt <= times[-1]) if len(times) else np.zeros(len(t_obt), bool)
     if _same_times(t_obt[on_reference_base], times):  # same time stamps (one may be longer): no interpolation
         obt = obt[on_reference_base]
@@ -300,7 +320,7 @@ def _align(obtained, reference, signal, t_obt, t_ref, in_span, tol, wrap_angle) 
     error = obt - ref
     if period is not None:
         error = (error + period / 2) % period - period / 2
-    return AlignedSignal(signal, times, obt, ref, error, tol.allowed(ref), interpolated)
+    return AlignedSignal(signal, times, obt, ref, error, tol.allowed(ref), interpolated, period is not None)
 
 
 def _row(aligned: AlignedSignal, tol: Tolerance, wrapped: bool, interpolated: bool) -> SignalResult:
@@ -381,7 +401,7 @@ def time_base(trace: pd.DataFrame, label: str) -> np.ndarray:
 
 
 def _period(signal: str) -> float:
-    return 360.0 if signal.endswith("-deg") else 2 * math.pi
+    return 360.0 if signal.endswith(("deg", "degrees")) else 2 * math.pi
 
 
 def _unwrap(values: np.ndarray, period: float) -> np.ndarray:

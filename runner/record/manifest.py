@@ -18,7 +18,6 @@ from sortie.analysis.multi_source import KnownOutside
 from sortie.analysis.regression import (
     DEFAULT_KIND_TOLERANCES,
     DEFAULT_TOLERANCE,
-    DEFAULT_WRAP_ANGLES,
     Tolerance,
     ToleranceTable,
 )
@@ -60,7 +59,7 @@ class Manifest:
     default: Tolerance = DEFAULT_TOLERANCE
     kinds: Mapping[str, Tolerance] = field(default_factory=lambda: DEFAULT_KIND_TOLERANCES)
     signals: Mapping[str, Tolerance] = field(default_factory=lambda: MappingProxyType({}))
-    wrap_angles: tuple[str, ...] = DEFAULT_WRAP_ANGLES
+    wrap_angles: tuple[str, ...] = ()  # besides every angle (is_angle): names that are angles by other units
     scenarios: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
     source: str = "<defaults>"
 
@@ -130,7 +129,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
         else DEFAULT_TOLERANCE,
         kinds=MappingProxyType({**DEFAULT_KIND_TOLERANCES, **_tolerance_map(reader, tolerances, "kinds", "tolerances")}),
         signals=_tolerance_map(reader, tolerances, "signals", "tolerances"),
-        wrap_angles=reader.strings(data, "wrap_angles", "", "a property name", DEFAULT_WRAP_ANGLES),
+        wrap_angles=reader.strings(data, "wrap_angles", "", "a property name", ()),
         scenarios=MappingProxyType(scenarios), source=str(path),
     )
 

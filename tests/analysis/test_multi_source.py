@@ -60,6 +60,31 @@ def test_angles_wrap_across_the_turn():
     assert row.within and row.max_abs_difference == pytest.approx({"a": 0.2, "b": 0.1})
 
 
+LON = "position/long-gc-deg"
+
+
+def longitude(time, offset_deg=0.0):
+    """Eastward at 0.02 deg/s across the date line (at t = 5 s), in JSBSim's range [-180, 180)."""
+    return (179.9 + 0.02 * time + offset_deg + 180.0) % 360.0 - 180.0
+
+
+def test_a_longitude_across_the_date_line_has_the_band_of_an_angle():
+    fine, coarse = np.linspace(0.0, 10.0, 401), np.linspace(0.0, 10.0, 41)  # other rates: interpolated
+    others = {"a": trace(coarse, **{"position__long-gc-deg": longitude(coarse, 1e-4)}),
+              "b": trace(fine, **{"position__long-gc-deg": longitude(fine, -2e-4)}),
+              "c": trace(coarse, **{"position__long-gc-deg": longitude(coarse, 3e-4) + 360.0})}  # [0, 360)
+    row = compare_to_sources(trace(T, **{"position__long-gc-deg": longitude(T)}), others, ZERO).row(LON)
+    assert row.within and "wrap" in row.note
+    assert row.max_abs_difference == pytest.approx({"a": 1e-4, "b": 2e-4, "c": 3e-4}, rel=1e-6)
+    assert row.band_width_max == pytest.approx(5e-4, rel=1e-6) and row.mean_max_abs < 1e-4
+    # wrong by 0.01 deg only within 0.3 s of the crossing: outside the band there, by 0.01 - 3e-4
+    wrong = longitude(T) + np.where(np.abs(T - 5.0) < 0.3, 0.01, 0.0)
+    report = compare_to_sources(trace(T, **{"position__long-gc-deg": wrong}), others, ZERO)
+    row = report.row(LON)
+    assert not report.passed and row.outside_max == pytest.approx(0.01 - 3e-4, rel=1e-6)
+    assert 4.5 <= row.time_outside_s <= 5.0  # the coarse sources blur the step by one of their samples
+
+
 def test_sources_at_other_rates_and_with_gaps():
     fine = np.linspace(0.0, 10.0, 1001)
     mixed = {"coarse": trace(T, x__h_ft=1000.0 + T - 1.0), "fine": trace(fine, x__h_ft=1000.0 + fine + 1.0),

@@ -14,6 +14,7 @@ from sortie.analysis.regression import (
     ToleranceTable,
     align_signal,
     compare_traces,
+    is_angle,
 )
 from sortie.analysis.regression_plots import plot_signal_regression
 from sortie.errors import AnalysisError
@@ -79,10 +80,41 @@ def test_heading_wraps_around():
     assert report.passed
     assert report.row("attitude/psi-deg").max_abs_error < 1e-6
     assert "wrap" in report.row("attitude/psi-deg").note
-    # without wrap-around the same numbers are 360 deg apart
-    unwrapped = compare_traces(obtained, reference, angle_signals=())
-    assert unwrapped.failing_signals == ("attitude/psi-deg",)
-    assert unwrapped.row("attitude/psi-deg").max_abs_error == pytest.approx(360.0)
+    # a name that does not say it is an angle is compared plainly: the same numbers are 360 apart ...
+    for trace in (reference, obtained):
+        trace["fcs/heading-command"] = trace.pop("attitude/psi-deg")
+    unwrapped = compare_traces(obtained, reference)
+    assert unwrapped.failing_signals == ("fcs/heading-command",)
+    assert unwrapped.row("fcs/heading-command").max_abs_error == pytest.approx(360.0)
+    # ... until it is listed as one (the manifest's wrap_angles): its period is then 2 pi, not 360
+    listed = compare_traces(obtained, reference, angle_signals=("fcs/heading-command",))
+    assert listed.row("fcs/heading-command").max_abs_error == pytest.approx(360.0 - 2 * math.pi * 57)
+
+
+@pytest.mark.parametrize(("signal", "angle"), [
+    ("position/long-gc-deg", True), ("position/lat-geod-rad", True), ("aero/alpha-deg", True),
+    ("attitude/heading-true-rad", True), ("fcs/elevator-pos-rad", True), ("position/vrp-longitude_deg", True),
+    ("fcs/heading-true-degrees", True), ("orbital/true-anomaly-deg", True),
+    ("aero/alphadot-deg_sec", False), ("velocities/p-rad_sec", False), ("accelerations/pdot-rad_sec2", False),
+    ("propulsion/engine/egt-degF", False), ("position/radius-to-vehicle-ft", False), ("fcs/heading-command", False),
+], ids=lambda value: value if isinstance(value, str) else "")
+def test_an_angle_is_known_by_its_unit(signal, angle):
+    assert is_angle(signal) is angle
+
+
+def test_a_longitude_across_the_date_line_is_compared_as_an_angle():
+    # eastward at 0.02 deg/s through 180 deg: the longitude jumps from +180 to -180 at t = 5 s
+    reference, obtained = make_trace(rate_hz=10.0), make_trace(rate_hz=40.0)  # interpolated
+    for trace in (reference, obtained):
+        trace["position/long-gc-deg"] = (179.9 + 0.02 * trace["time_s"] + 180.0) % 360.0 - 180.0
+    report = compare_traces(obtained, reference)
+    assert report.passed, report.format_table()
+    assert report.row("position/long-gc-deg").max_abs_error < 1e-9
+    # wrong by 0.01 deg for half a second about the crossing only: fails there, and only there
+    near = (obtained["time_s"] > 4.75) & (obtained["time_s"] < 5.25)
+    obtained.loc[near, "position/long-gc-deg"] += 0.01
+    row = compare_traces(obtained, reference).row("position/long-gc-deg")
+    assert not row.passed and row.max_abs_error == pytest.approx(0.01) and 4.75 < row.first_exceedance_s < 5.25
 
 
 def test_heading_that_crosses_north_interpolates_without_smearing():
