@@ -19,11 +19,11 @@ from pathlib import Path
 
 from sortie.analysis.multi_source import signal_band
 from sortie.analysis.multi_source_plots import plot_case_bands
-from sortie.runner.flight.fdm import WGS84_SEMIMAJOR_FT
 from sortie.runner.record.manifest import load_manifest
 from sortie.runner.record.sources import read_sources_reference
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario
+from sortie.runner.scenario.planet import WGS84_SEMIMAJOR_FT
 from sortie.runner.studies.check import compare_sources
 
 ROOT = Path(__file__).resolve().parent.parent

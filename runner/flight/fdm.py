@@ -16,6 +16,7 @@ import jsbsim
 from sortie.aircraft import AIRCRAFT_DIR
 from sortie.errors import ModelError
 from sortie.provenance import file_hash
+from sortie.runner.scenario.model import GRAVITY_MODELS, SCENARIO_PLANET, Planet
 
 JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
 DEFAULT_RATE_HZ = 120.0
@@ -125,35 +126,35 @@ INTEGRATOR_PROPERTIES = {
 }
 
 
-# JSBSim's default planet (FGInertial's constructor): WGS-84 axes, rotation rate, GM and J2.
-WGS84_SEMIMAJOR_FT = 20925646.32546
-WGS84_SEMIMINOR_FT = 20855486.5951
-EARTH_ROTATION_RAD_S = 7.292115e-5
-EARTH_GM_FT3_S2 = 14.0764417572e15
-EARTH_J2 = 1.08262982e-3
 GRAVITY_MODEL_PROPERTY = "simulation/gravity-model"
 
 
-def planet_xml(shape: str, rotating: bool) -> str:
-    """A JSBSim ``<planet>`` file: the WGS-84 ellipsoid or a sphere of its semimajor axis, rotating or not."""
-    minor = WGS84_SEMIMINOR_FT if shape == "wgs84" else WGS84_SEMIMAJOR_FT
-    rate = EARTH_ROTATION_RAD_S if rotating else 0.0
-    return (f'<?xml version="1.0"?>\n<planet name="sortie {shape}{"" if rotating else ", not rotating"}">\n'
-            f'  <semimajor_axis unit="FT">{WGS84_SEMIMAJOR_FT!r}</semimajor_axis>\n'
-            f'  <semiminor_axis unit="FT">{minor!r}</semiminor_axis>\n'
-            f'  <rotation_rate unit="RAD/SEC">{rate!r}</rotation_rate>\n'
-            f'  <GM unit="FT3/SEC2">{EARTH_GM_FT3_S2!r}</GM>\n'
-            f'  <J2>{EARTH_J2!r}</J2>\n</planet>\n')
+def planet_xml(planet: Planet) -> str:
+    """A JSBSim ``<planet>`` file of ``planet``'s values (each element ``FGInertial::Load`` reads)."""
+    return (f'<?xml version="1.0"?>\n<planet name="sortie">\n'
+            f'  <semimajor_axis unit="FT">{planet.semimajor_axis_ft!r}</semimajor_axis>\n'
+            f'  <semiminor_axis unit="FT">{planet.semiminor_axis_ft!r}</semiminor_axis>\n'
+            f'  <rotation_rate unit="RAD/SEC">{planet.rotation_rate_rad_s!r}</rotation_rate>\n'
+            f'  <GM unit="FT3/SEC2">{planet.gm_ft3_s2!r}</GM>\n'
+            f'  <J2>{planet.j2!r}</J2>\n</planet>\n')
 
 
-def load_planet(fdm: jsbsim.FGFDMExec, shape: str, rotating: bool, gravity_code: int) -> None:
-    """Give a loaded model the planet (``<planet>`` file) and gravity model (``simulation/gravity-model``)."""
+def load_planet(fdm: jsbsim.FGFDMExec, planet: Planet) -> None:
+    """Give a loaded model ``planet``: its planet file as it is, or one written of its values; and its
+    gravity model (``simulation/gravity-model``). JSBSim's own planet (``planet.loaded`` false) is left."""
+    if not planet.loaded:
+        return
     with tempfile.TemporaryDirectory(prefix="sortie-planet-") as folder:
-        path = Path(folder) / "planet.xml"
-        path.write_text(planet_xml(shape, rotating), encoding="utf-8")
-        if not fdm.load_planet(str(path), False):
-            raise ModelError(f"{path}: JSBSim could not load the planet {shape!r}")
-    fdm[GRAVITY_MODEL_PROPERTY] = gravity_code
+        path = Path(planet.source) if planet.source != SCENARIO_PLANET else Path(folder) / "planet.xml"
+        if planet.source == SCENARIO_PLANET:
+            path.write_text(planet_xml(planet), encoding="utf-8")
+        try:
+            loaded = fdm.load_planet(str(path), False)
+        except jsbsim.BaseError as exc:  # JSBSim's unit and number errors
+            raise ModelError(f"{path}: JSBSim could not load the planet: {str(exc).strip()}") from None
+        if not loaded:
+            raise ModelError(f"{path}: JSBSim could not load the planet")
+    fdm[GRAVITY_MODEL_PROPERTY] = GRAVITY_MODELS[planet.gravity]
 
 
 def freeze_state(fdm: jsbsim.FGFDMExec) -> None:

@@ -18,7 +18,6 @@ from sortie.runner.flight.trim import (
 from sortie.runner.record.interrupts import check_interrupt
 from sortie.runner.record.run_record import EventRecord
 from sortie.runner.scenario.model import (
-    GRAVITY_MODELS,
     INTEGRATOR_CODES,
     TRIM_COMMANDS,
     InputSignal,
@@ -287,9 +286,7 @@ _EARTH_RATES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-ra
 def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> None:
     """Set planet, integrators, atmosphere, initial condition and overrides of ``scenario`` and run JSBSim's IC."""
     ic = scenario.initial
-    if scenario.planet is not None:
-        planet = scenario.planet
-        load_planet(fdm, planet.shape, planet.rotating, GRAVITY_MODELS[planet.gravity])
+    load_planet(fdm, scenario.planet)
     for key, name in scenario.integrators.items():
         fdm[INTEGRATOR_PROPERTIES[key]] = INTEGRATOR_CODES[name]
     if scenario.atmosphere is not None and scenario.atmosphere.model == "us1976":

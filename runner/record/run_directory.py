@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.io import make_dir
+from sortie.io import make_dir, to_json
 from sortie.provenance import Provenance, file_hash, scenario_text_hash
 from sortie.runner.record.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_record import EventRecord, RunRecord
@@ -50,9 +50,11 @@ def clear_run_directory(run_dir: Path) -> None:
 
 
 def trace_metadata(record: RunRecord) -> dict[str, str]:
-    """What a run's trace file says made it: the provenance, the scenario's name and the aircraft."""
+    """What a run's trace file says made it: the provenance, the scenario's name, the aircraft and the
+    planet flown on (the scenario's ``planet`` as JSON: its axes, GM, J2, rotation rate, gravity, source)."""
+    planet = record.scenario.get("planet")
     return {**record.provenance.to_metadata(), "scenario": record.scenario_name, "aircraft": record.aircraft,
-            "aircraft_file": record.aircraft_file}
+            "aircraft_file": record.aircraft_file, **({"planet": to_json(planet).strip()} if planet else {})}
 
 
 def record_run(

@@ -11,6 +11,13 @@ from types import MappingProxyType
 
 from sortie.io import jsonable
 from sortie.provenance import scenario_text_hash
+from sortie.runner.scenario.planet import (
+    EARTH_GM_FT3_S2,
+    EARTH_J2,
+    EARTH_ROTATION_RAD_S,
+    WGS84_SEMIMAJOR_FT,
+    WGS84_SEMIMINOR_FT,
+)
 from sortie.units import FT, KT
 
 # A scenario's airspeed_kts in ft/s: the knot (KT / FT) to ten decimals, as the shipped references were
@@ -46,13 +53,32 @@ GRAVITY_MODELS = {"spherical": 0, "j2": 1}  # JSBSim's simulation/gravity-model 
 ATMOSPHERE_MODELS = ("jsbsim", "us1976")
 
 
+JSBSIM_PLANET = "jsbsim"  # Planet.source: JSBSim's own, nothing loaded
+SCENARIO_PLANET = "scenario"  # Planet.source: the scenario's [planet] keys
+
+
 @dataclass(frozen=True)
 class Planet:
-    """The Earth model: JSBSim's ``<planet>`` (shape, rotation) and its gravity model."""
+    """The planet flown on: JSBSim's ``<planet>`` (ellipsoid, GM, J2, rotation) and its gravity model.
 
-    shape: str = "wgs84"  # one of PLANET_SHAPES; "sphere": radius = the WGS-84 semimajor axis
-    rotating: bool = True  # False: rotation rate 0 (inertial and Earth frames coincide)
+    The defaults are JSBSim's own (``FGInertial``: the rotating WGS-84 Earth, J2 gravity).
+    ``source`` says where the values come from: ``"jsbsim"`` (nothing is loaded), ``"scenario"``
+    (the ``[planet]`` keys: sortie writes a ``<planet>`` file of them) or the path of a JSBSim planet
+    file (loaded as it is; the values are read from it).
+    """
+
+    semimajor_axis_ft: float = WGS84_SEMIMAJOR_FT  # equatorial radius [ft]
+    semiminor_axis_ft: float = WGS84_SEMIMINOR_FT  # polar radius [ft]; = the semimajor axis: a sphere
+    gm_ft3_s2: float = EARTH_GM_FT3_S2  # gravitational parameter [ft^3/s^2]
+    j2: float = EARTH_J2  # second zonal harmonic [-] (used by gravity "j2")
+    rotation_rate_rad_s: float = EARTH_ROTATION_RAD_S  # about the polar axis [rad/s]; 0: not rotating
     gravity: str = "j2"  # one of GRAVITY_MODELS
+    source: str = JSBSIM_PLANET
+
+    @property
+    def loaded(self) -> bool:
+        """Whether the runner gives JSBSim a planet (else JSBSim keeps its own)."""
+        return self.source != JSBSIM_PLANET
 
 
 @dataclass(frozen=True)
@@ -289,7 +315,7 @@ class Scenario:
     stores: tuple[Store, ...] = ()
     stop: StopConditions
     field_performance: FieldPerformance | None = None
-    planet: Planet | None = None  # None: JSBSim's own (WGS-84, rotating, J2)
+    planet: Planet = Planet()  # default: JSBSim's own (WGS-84, rotating, J2), not loaded
     atmosphere: Atmosphere | None = None  # None: JSBSim's standard atmosphere, still air
     source_path: Path | None
     source_text: str  # the file's text, for hashing

@@ -29,6 +29,7 @@ from sortie.runner.scenario.model import (
     INTEGRATOR_KEYS,
     KTS_TO_FPS,
     PLANET_SHAPES,
+    SCENARIO_PLANET,
     SHAPES,
     SURFACE_CHANNELS,
     Atmosphere,
@@ -52,6 +53,16 @@ from sortie.runner.scenario.pilot_models import (
     CONTROLLER_KINDS,
     DEFAULT_GAINS,
     TARGET_UNITS,
+)
+from sortie.runner.scenario.planet import (
+    EARTH_GM_FT3_S2,
+    EARTH_J2,
+    EARTH_ROTATION_RAD_S,
+    WGS84_SEMIMAJOR_FT,
+    WGS84_SEMIMINOR_FT,
+    PlanetFileError,
+    planet_problem,
+    read_planet_file,
 )
 from sortie.schema import (
     FOLDER_NAME,
@@ -124,10 +135,23 @@ _INITIAL_KEYS = Table("[initial]", {
     "body_rates_frame": Key(Choice(BODY_RATE_FRAMES), default="earth"),
 }, exactly_one=(_SPEED_KEYS,))
 _PLANET_KEYS = Table("[planet]", {
-    "shape": Key(Choice(PLANET_SHAPES), default="wgs84"),
-    "rotating": Key(Boolean(), default=True),
+    "shape": Key(Choice(PLANET_SHAPES), default="wgs84",
+                 doc="wgs84 (JSBSim's Earth) or sphere (radius: the WGS-84 semimajor axis); or give the axes"),
+    "rotating": Key(Boolean(), default=True, doc="false: rotation rate 0; or give rotation_rate_rad_s"),
     "gravity": Key(Choice(tuple(GRAVITY_MODELS)), default="j2"),
-})
+    "radius_ft": Key(Number(low=0.0, low_open=True), doc="a sphere of this radius [ft] (instead of shape)"),
+    "semimajor_axis_ft": Key(Number(low=0.0, low_open=True), default=WGS84_SEMIMAJOR_FT,
+                             doc="equatorial radius [ft], with semiminor_axis_ft (instead of shape)"),
+    "semiminor_axis_ft": Key(Number(low=0.0, low_open=True), default=WGS84_SEMIMINOR_FT,
+                             doc="polar radius [ft], at most the semimajor axis"),
+    "gm_ft3_s2": Key(Number(low=0.0, low_open=True), default=EARTH_GM_FT3_S2, doc="gravitational parameter GM [ft^3/s^2]"),
+    "j2": Key(Number(low=0.0, high=1.0, high_open=True), default=EARTH_J2, doc="second zonal harmonic (gravity j2)"),
+    "rotation_rate_rad_s": Key(Number(), default=EARTH_ROTATION_RAD_S, doc="about the polar axis [rad/s] (instead of rotating)"),
+    "file": Key(String(what="the path of a JSBSim <planet> file"),
+                doc="a JSBSim <planet> file, loaded as it is (relative to the scenario file); only gravity goes with it"),
+}, at_most_one=(("shape", "radius_ft", "semimajor_axis_ft"), ("radius_ft", "semiminor_axis_ft"),
+                ("rotating", "rotation_rate_rad_s")))
+_PLANET_AXES = ("radius_ft", "semimajor_axis_ft", "semiminor_axis_ft")
 _WIND_COLUMNS = ("north_fps", "east_fps", "down_fps")
 _WIND_PROFILE_KEYS = Table("[atmosphere.wind_profile]", {
     "altitude_ft": Key(ArrayOf(Number(), min_items=1, what="at least one altitude [ft]"), True),
@@ -363,7 +387,7 @@ class _Parser(Reader):
         field_performance = None
         if "field_performance" in data:
             field_performance = self.field_performance(data["field_performance"], events_t)
-        planet = self.planet(data["planet"]) if "planet" in data else None
+        planet = self.planet(data["planet"], source_path) if "planet" in data else Planet()
         atmosphere = self.atmosphere(data["atmosphere"]) if "atmosphere" in data else None
         if atmosphere is not None:
             self.check_wind_state(atmosphere, initial)
@@ -427,14 +451,67 @@ class _Parser(Reader):
             body_rates_frame=self.read(table, "body_rates_frame", where, _INITIAL_KEYS),
         )
 
-    def planet(self, value: Any) -> Planet:
+    def planet(self, value: Any, source_path: Path | None) -> Planet:
         where = "planet"
         table = self.table(value, where, _PLANET_KEYS, "[planet]")
-        return Planet(
-            shape=self.read(table, "shape", where, _PLANET_KEYS),
-            rotating=self.read(table, "rotating", where, _PLANET_KEYS),
-            gravity=self.read(table, "gravity", where, _PLANET_KEYS),
-        )
+        gravity = self.read(table, "gravity", where, _PLANET_KEYS)
+        if "file" in table:
+            return self.planet_file(table, gravity, source_path)
+        axes = [key for key in _PLANET_AXES if key in table]
+        if "shape" in table and axes:
+            raise self.fail(where, f"give shape (a named planet) or {', '.join(axes)} (its size), not both")
+        if "radius_ft" in table and len(axes) > 1:
+            raise self.fail(where, "give radius_ft (a sphere) or semimajor_axis_ft and semiminor_axis_ft, not both")
+        if len(axes) == 1 and axes[0] != "radius_ft":
+            raise self.fail(key_path(where, axes[0]), "expected semimajor_axis_ft and semiminor_axis_ft together "
+                                                     "(or radius_ft for a sphere)")
+        if "rotating" in table and "rotation_rate_rad_s" in table:
+            raise self.fail(where, "give rotating or rotation_rate_rad_s, not both")
+        shape = self.read(table, "shape", where, _PLANET_KEYS)
+        a = self.read(table, "semimajor_axis_ft", where, _PLANET_KEYS)
+        b = self.read(table, "semiminor_axis_ft", where, _PLANET_KEYS, a if shape == "sphere" else WGS84_SEMIMINOR_FT)
+        if "radius_ft" in table:
+            a = b = self.read(table, "radius_ft", where, _PLANET_KEYS)
+        rotating = self.read(table, "rotating", where, _PLANET_KEYS)
+        planet = Planet(
+            semimajor_axis_ft=a, semiminor_axis_ft=b,
+            gm_ft3_s2=self.read(table, "gm_ft3_s2", where, _PLANET_KEYS),
+            j2=self.read(table, "j2", where, _PLANET_KEYS),
+            rotation_rate_rad_s=self.read(table, "rotation_rate_rad_s", where, _PLANET_KEYS,
+                                          EARTH_ROTATION_RAD_S if rotating else 0.0),
+            gravity=gravity, source=SCENARIO_PLANET)
+        return self.physical_planet(planet, where, "radius_ft" in table)
+
+    def planet_file(self, table: Mapping[str, Any], gravity: str, source_path: Path | None) -> Planet:
+        """``[planet] file``: a JSBSim planet file, loaded as it is; its values read for the record."""
+        where = key_path("planet", "file")
+        others = [key for key in table if key not in ("file", "gravity")]
+        if others:
+            raise self.fail("planet", f"give file (a JSBSim planet file) or {', '.join(others)}, not both "
+                                      f"(gravity goes with either)")
+        name = self.read(table, "file", "planet", _PLANET_KEYS)
+        path = Path(name) if Path(name).is_absolute() or source_path is None else source_path.parent / name
+        if not path.is_file():
+            raise self.bad_value(where, name, f"is not a file ({path})", "the path of a JSBSim <planet> file, "
+                                 "absolute or relative to the scenario file")
+        try:
+            values = read_planet_file(path)
+        except PlanetFileError as exc:
+            raise self.fail(where, str(exc)) from None
+        planet = Planet(**values, gravity=gravity, source=str(path.resolve()))
+        return self.physical_planet(planet, where)
+
+    def physical_planet(self, planet: Planet, where: str, radius_given: bool = False) -> Planet:
+        """``planet`` when it is physical (:func:`planet_problem`), else the error naming the key (or the file)."""
+        problem = planet_problem(planet.semimajor_axis_ft, planet.semiminor_axis_ft, planet.gm_ft3_s2, planet.j2,
+                                 planet.rotation_rate_rad_s)
+        if problem is None:
+            return planet
+        name, message = problem
+        if planet.source == SCENARIO_PLANET:
+            key = "radius_ft" if radius_given and name.endswith("axis_ft") else name
+            raise self.fail(key_path(where, key), f"value {message}")
+        raise self.fail(where, f"{planet.source}: {name} {message}")
 
     def atmosphere(self, value: Any) -> Atmosphere:
         where = "atmosphere"

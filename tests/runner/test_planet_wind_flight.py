@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from sortie.runner.flight.fdm import EARTH_GM_FT3_S2, WGS84_SEMIMAJOR_FT, create_fdm, resolve_aircraft
+from sortie.runner.flight.fdm import create_fdm, resolve_aircraft
 from sortie.runner.flight.loop import apply_initial_condition
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.scenario.planet import EARTH_GM_FT3_S2, WGS84_SEMIMAJOR_FT
 
 HEAD = """[scenario]
 name = "drop"

@@ -7,8 +7,15 @@ import math
 import pytest
 
 from sortie.errors import ScenarioError
-from sortie.runner.scenario.model import Atmosphere, Planet, WindProfile
-from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.scenario.model import SCENARIO_PLANET, Atmosphere, Planet, WindProfile
+from sortie.runner.scenario.parse import load_scenario, parse_scenario
+from sortie.runner.scenario.planet import (
+    EARTH_GM_FT3_S2,
+    EARTH_J2,
+    EARTH_ROTATION_RAD_S,
+    WGS84_SEMIMAJOR_FT,
+    WGS84_SEMIMINOR_FT,
+)
 
 HEAD = """[scenario]
 name = "drop"
@@ -33,7 +40,7 @@ def test_velocity_attitude_and_rates():
 
 def test_defaults_leave_jsbsim_alone():
     plain = scenario()
-    assert plain.planet is None and plain.atmosphere is None
+    assert plain.planet == Planet() and not plain.planet.loaded and plain.atmosphere is None
     assert plain.initial.body_rates_deg_s is None and plain.initial.body_rates_frame == "earth"
 
 
@@ -54,20 +61,78 @@ def test_bad_initial_state_is_one_line(initial, message):
 
 
 def test_planet_keys_and_defaults():
-    assert scenario(extra="[planet]").planet == Planet(shape="wgs84", rotating=True, gravity="j2")
+    # an empty [planet] is JSBSim's own planet, written out and loaded
+    assert scenario(extra="[planet]").planet == Planet(source=SCENARIO_PLANET)
+    assert Planet().semimajor_axis_ft == WGS84_SEMIMAJOR_FT and Planet().rotation_rate_rad_s == EARTH_ROTATION_RAD_S
     planet = scenario(extra='[planet]\nshape = "sphere"\nrotating = false\ngravity = "spherical"').planet
-    assert planet == Planet(shape="sphere", rotating=False, gravity="spherical")
+    assert planet == Planet(semiminor_axis_ft=WGS84_SEMIMAJOR_FT, rotation_rate_rad_s=0.0, gravity="spherical",
+                            source=SCENARIO_PLANET)
+    moon = scenario(extra="[planet]\nradius_ft = 5702559.05\ngm_ft3_s2 = 1.7314079e14\nj2 = 0.0\n"
+                          "rotation_rate_rad_s = 2.6617e-6").planet
+    assert (moon.semimajor_axis_ft, moon.semiminor_axis_ft, moon.gm_ft3_s2, moon.j2, moon.rotation_rate_rad_s) == (
+        5702559.05, 5702559.05, 1.7314079e14, 0.0, 2.6617e-6)
+    oblate = scenario(extra="[planet]\nsemimajor_axis_ft = 2.0e7\nsemiminor_axis_ft = 1.9e7").planet
+    assert (oblate.semimajor_axis_ft, oblate.semiminor_axis_ft, oblate.gm_ft3_s2) == (2.0e7, 1.9e7, EARTH_GM_FT3_S2)
+
+
+def test_a_jsbsim_planet_file_is_read_in_its_units(tmp_path):
+    (tmp_path / "mars.xml").write_text(
+        '<?xml version="1.0"?>\n<planet name="Mars">\n  <equatorial_radius unit="KM">3396.2</equatorial_radius>\n'
+        '  <polar_radius unit="M">3376200.0</polar_radius>\n  <rotation_rate unit="DEG/SEC">0.0040612</rotation_rate>\n'
+        '  <GM unit="M3/SEC2">4.282837e13</GM>\n  <J2>1.96045e-3</J2>\n</planet>\n', encoding="utf-8")
+    text = f"{HEAD}\n[initial]\naltitude_ft = 30000.0\nvelocity_ned_fps = [0.0, 0.0, 0.0]\n[planet]\nfile = \"mars.xml\"\n"
+    (tmp_path / "drop.toml").write_text(text, encoding="utf-8")
+    planet = load_scenario(tmp_path / "drop.toml").planet
+    assert planet.source == str((tmp_path / "mars.xml").resolve()) and planet.gravity == "j2"
+    # JSBSim's conversion factors (FGXMLElement): 3.2808399 ft/m, 35.3146667 ft^3/m^3
+    assert planet.semimajor_axis_ft == pytest.approx(3396.2 * 3280.8399, rel=1e-15)
+    assert planet.semiminor_axis_ft == pytest.approx(3376200.0 * 3.2808399, rel=1e-15)
+    assert planet.rotation_rate_rad_s == pytest.approx(math.radians(0.0040612), rel=1e-15)
+    assert planet.gm_ft3_s2 == pytest.approx(4.282837e13 * 35.3146667, rel=1e-15) and planet.j2 == 1.96045e-3
 
 
 @pytest.mark.parametrize(("table", "message"), [
     ('shape = "oblate"', r"planet\.shape: value 'oblate' is not a valid choice; expected one of 'wgs84', 'sphere'"),
     ('gravity = "j4"', r"planet\.gravity: value 'j4' is not a valid choice; expected one of 'spherical', 'j2'"),
     ("rotating = 1", r"planet\.rotating: value 1 is not a boolean"),
-    ("radius_ft = 1.0", r"planet\.radius_ft: unknown key 'radius_ft'"),
+    ("radius = 1.0", r"planet\.radius: unknown key 'radius' .*did you mean 'radius_ft'\?"),
+    ("radius_ft = -1.0", r"planet\.radius_ft: value -1\.0 is out of range; expected a finite number > 0"),
+    ("radius_ft = 0.0", r"planet\.radius_ft: value 0\.0 is out of range"),
+    ("gm_ft3_s2 = -1.0", r"planet\.gm_ft3_s2: value -1\.0 is out of range; expected a finite number > 0"),
+    ("j2 = 1.5", r"planet\.j2: value 1\.5 is out of range; expected a finite number in \[0, 1\)"),
+    ("rotation_rate_rad_s = inf", r"planet\.rotation_rate_rad_s: value inf is not finite"),
+    ('shape = "sphere"\nradius_ft = 1.0e7', r"planet: give shape \(a named planet\) or radius_ft \(its size\), not both"),
+    ("radius_ft = 1.0e7\nsemimajor_axis_ft = 1.0e7\nsemiminor_axis_ft = 1.0e7", r"give radius_ft \(a sphere\) or"),
+    ("semimajor_axis_ft = 1.0e7", r"planet\.semimajor_axis_ft: expected semimajor_axis_ft and semiminor_axis_ft together"),
+    ("semimajor_axis_ft = 1.0e7\nsemiminor_axis_ft = 1.1e7",
+     r"planet\.semiminor_axis_ft: value 11000000\.0 is longer than the semimajor axis"),
+    ("rotating = false\nrotation_rate_rad_s = 0.0", r"planet: give rotating or rotation_rate_rad_s, not both"),
+    # the Earth's GM on a 1-ft sphere turns it into a neutron star; turning once a second flings a 1 000 km sphere apart
+    ("radius_ft = 3.28e6\ngm_ft3_s2 = 1.4e16\nrotation_rate_rad_s = 7.0",
+     r"planet\.rotation_rate_rad_s: value 7\.0 rad/s spins the equator off the planet .*expected \|rate\| < 0\.0199"),
+    ("radius_ft = 3.28e6\ngm_ft3_s2 = 1.4e16\nrotation_rate_rad_s = -7.0", r"planet\.rotation_rate_rad_s: value -7\.0"),
+    ('file = "nowhere.xml"', r"planet\.file: value 'nowhere\.xml' is not a file"),
+    ('file = "x.xml"\nradius_ft = 1.0', r"planet: give file \(a JSBSim planet file\) or radius_ft, not both"),
 ])
 def test_bad_planet_is_one_line(table, message):
     with pytest.raises(ScenarioError, match=message) as caught:
         scenario(extra=f"[planet]\n{table}")
+    assert "\n" not in str(caught.value) and str(caught.value).startswith("drop.toml: ")
+
+
+@pytest.mark.parametrize(("xml", "message"), [
+    ("<planet><semimajor_axis unit=\"FURLONG\">1.0</semimajor_axis></planet>",
+     r"planet\.file: .*<semimajor_axis unit='FURLONG'> is not a unit JSBSim converts it from; expected one of 'FT', 'M'"),
+    ("<planet><GM>a lot</GM></planet>", r"planet\.file: .*<GM> 'a lot' is not a number"),
+    ("<aircraft/>", r"planet\.file: .*the root element is <aircraft>; expected <planet>"),
+    ("<planet>", r"planet\.file: .*not a readable XML file"),
+    ("<planet><semiminor_axis unit=\"FT\">3.0e7</semiminor_axis></planet>",
+     r"planet\.file: .*: semiminor_axis_ft 30000000\.0 is longer than the semimajor axis 20925646"),
+])
+def test_bad_planet_file_is_one_line(tmp_path, xml, message):
+    (tmp_path / "p.xml").write_text(xml, encoding="utf-8")
+    with pytest.raises(ScenarioError, match=message) as caught:
+        scenario(extra=f'[planet]\nfile = "{(tmp_path / "p.xml").as_posix()}"')
     assert "\n" not in str(caught.value)
 
 
@@ -116,5 +181,7 @@ def test_a_state_given_directly_is_not_trimmed(initial):
 
 def test_to_dict_carries_planet_and_atmosphere():
     data = scenario(extra='[planet]\nrotating = false\n[atmosphere]\nwind_ned_fps = [1.0, 2.0, 3.0]').to_dict()
-    assert data["planet"] == {"shape": "wgs84", "rotating": False, "gravity": "j2"}
+    assert data["planet"] == {"semimajor_axis_ft": WGS84_SEMIMAJOR_FT, "semiminor_axis_ft": WGS84_SEMIMINOR_FT,
+                              "gm_ft3_s2": EARTH_GM_FT3_S2, "j2": EARTH_J2, "rotation_rate_rad_s": 0.0,
+                              "gravity": "j2", "source": "scenario"}
     assert data["atmosphere"]["wind_ned_fps"] == [1.0, 2.0, 3.0] and data["atmosphere"]["wind_profile"] is None
