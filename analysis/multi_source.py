@@ -15,7 +15,8 @@ rules (``docs/regression.md``, "Multi-source references"):
   when ``min_i d_i - tol <= 0 <= max_i d_i + tol``. With one source the band is that source.
 - Per signal the report gives the largest difference to each source, to the nearest source (the
   smallest of those), to the sources' mean, the band's largest width, how far outside the widened
-  band the obtained value gets and when it first leaves it.
+  band the obtained value gets and when it first leaves it, and how far outside the sources' own
+  band: a signal within only by its tolerance (the floor) is listed as such (``floor_signals``).
 - A signal may be declared *known outside* (:class:`KnownOutside`: a bound and a cause). Strict,
   like a strict xfail: outside by no more than the bound it passes, reported with its cause;
   further outside it fails; within the band it fails too (the declaration is stale). The band and
@@ -81,6 +82,13 @@ class BandResult:
     within: bool  # within the widened band everywhere (a known-outside declaration does not change it)
     note: str = ""
     known: KnownOutside | None = None  # declared known outside (manifest ``known_outside``)
+    outside_band_max: float = 0.0  # max distance of the obtained value outside the sources' own band (not widened)
+
+    @property
+    def within_by_floor(self) -> bool:
+        """Within only because of the tolerance floor: outside the sources' own band, by less than the
+        tolerance (where the sources agree to the last digit, a last-digit difference)."""
+        return self.within and self.outside_band_max > 0
 
     @property
     def result(self) -> str:
@@ -111,6 +119,7 @@ class BandResult:
         data["sources"] = list(self.sources)
         data["result"] = self.result
         data["passed"] = self.passed
+        data["within_by_floor"] = self.within_by_floor
         return jsonable(data, "multi-source report")
 
 
@@ -158,6 +167,12 @@ class MultiSourceReport:
         return tuple(row.signal for row in self.rows if row.result == KNOWN)
 
     @property
+    def floor_signals(self) -> tuple[str, ...]:
+        """The signals within only by their tolerance floor (:attr:`BandResult.within_by_floor`): outside
+        the band the sources span, by less than the manifest's tolerance (they pass)."""
+        return tuple(row.signal for row in self.rows if row.within_by_floor and row.known is None)
+
+    @property
     def has_known(self) -> bool:
         """Something passes only because it is declared: a known-outside signal or a known early end."""
         return bool(self.known_outside_signals) or self.span_result == KNOWN
@@ -192,7 +207,8 @@ class MultiSourceReport:
                 "span_short_s": self.span_short_s, "span_result": self.span_result,
                 "span_known": asdict(self.span_known) if self.span_known else None,
                 "unmatched_known": list(self.unmatched_known), "failing_signals": list(self.failing_signals),
-                "known_outside_signals": list(self.known_outside_signals)}
+                "known_outside_signals": list(self.known_outside_signals),
+                "floor_signals": list(self.floor_signals)}
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per signal; the differences to each source as columns ``diff <source>``."""
@@ -210,11 +226,18 @@ class MultiSourceReport:
         """Plain text: a header line, then one line per signal (differences to each source, the band).
 
         With ``failing_only`` the rows that are not plainly within: the failing ones and the known outside.
+        A line lists the signals within only by their tolerance floor, with how far outside the sources'
+        band each lies; their rows read ``floor``.
         """
-        known = self.known_outside_signals
+        known, floor = self.known_outside_signals, self.floor_signals
         verdict = ("PASS" if self.passed else f"FAIL ({len(self.failing_signals)} failing)") + (
-            f", {len(known)} known outside" if known else "")
+            f", {len(known)} known outside" if known else "") + (f", {len(floor)} within by the tolerance floor only"
+                                                                 if floor else "")
         lines = [f"{self.scenario}: {verdict} against {len(self.sources)} sources ({', '.join(self.sources)})"]
+        if floor:
+            lines.append("  within by the tolerance floor only (outside the sources' band by less than the manifest's "
+                         "tolerance): " + ", ".join(f"{row.signal} by {row.outside_band_max:.3g}" for row in self.rows
+                                                    if row.signal in floor))
         lines += [f"  flag: {flag}" for flag in self.provenance_flags]
         if self.span_note or self.span_known:
             lines.append(f"  span: {self.span_note or 'the obtained trace covers every source'}"
@@ -235,7 +258,7 @@ class MultiSourceReport:
                     f"  {row.signal:<{width}}  {row.nearest_max_abs:10.3g}  {row.nearest_source or '-':<8}  "
                     f"{row.mean_max_abs:10.3g}  {row.band_width_max:10.3g}  {row.outside_max:10.3g}  "
                     f"{'-' if row.time_outside_s is None else format(row.time_outside_s, '8.2f'):>8}  "
-                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_RESULT_TEXT[row.result]}  {per_source}"
+                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_result_text(row)}  {per_source}"
                     + (f"  ({row.note})" if row.note else "") + (f"  {row.explanation()}" if row.known else ""))
         return "\n".join(lines)
 
@@ -249,6 +272,10 @@ class MultiSourceReport:
 
 
 _RESULT_TEXT = {WITHIN: "within", OUTSIDE: "OUTSIDE", KNOWN: "known", BEYOND_KNOWN: "BEYOND", STALE_KNOWN: "STALE"}
+
+
+def _result_text(row: BandResult) -> str:
+    return "floor " if row.result == WITHIN and row.within_by_floor else _RESULT_TEXT[row.result]
 
 
 @dataclass(frozen=True)
@@ -377,6 +404,7 @@ def _band_row(band: SignalBand, tol: Tolerance) -> BandResult:
     allowed = np.where(np.isnan(band.allowed), 0.0, band.allowed)
     outside = np.maximum(0.0, np.maximum(lower - allowed, -(upper + allowed)))
     outside = np.where(covered, outside, 0.0)
+    outside_band = np.where(covered, np.maximum(0.0, np.maximum(lower, -upper)), 0.0)
     nan_obtained = covered & np.isnan(band.obtained)
     if nan_obtained.any():
         notes.append(f"NaN in the obtained trace from {band.time_s[np.argmax(nan_obtained)]:.3f} s")
@@ -390,6 +418,7 @@ def _band_row(band: SignalBand, tol: Tolerance) -> BandResult:
         outside_max=float(np.max(outside)) if len(outside) else 0.0,
         time_outside_s=float(band.time_s[np.argmax(leaving)]) if leaving.any() else None,
         abs_tol=tol.abs, rel_tol=tol.rel, within=not bool(leaving.any()), note="; ".join(notes),
+        outside_band_max=float(np.nanmax(outside_band)) if len(outside_band) else 0.0,
     )
 
 

@@ -204,6 +204,9 @@ def _progress(result: CheckResult, to_stderr: bool = False) -> None:
     known = getattr(report, "known_outside_signals", ())  # a multi-source report
     if known and not result.error:
         detail += f"  known outside: {', '.join(known)}"
+    floor = getattr(report, "floor_signals", ())  # a multi-source report: within only by the tolerance floor
+    if floor and not result.error:
+        detail += f"  within by the tolerance floor only: {', '.join(floor)}"
     flags = f"  [{'; '.join(report.provenance_flags)}]" if report.provenance_flags else ""
     print(f"{report.scenario:32s} {verdict}  {len(report.rows):3d} rows  {result.wall_time_s:6.2f} s{detail}{flags}",
           file=sys.stderr if to_stderr else sys.stdout, flush=True)

@@ -47,6 +47,24 @@ def test_the_tolerance_widens_the_band():
     assert not compare_to_sources(obtained, sources([-2.0, 3.0]), ZERO, ()).passed
 
 
+def test_sources_that_agree_to_the_last_digit_leave_only_the_tolerance_floor():
+    same = {name: trace(T, x__h_ft=1000.0 + T, x__v_fps=T) for name in ("sim-a", "sim-b")}  # a band of width 0
+    obtained = trace(T, x__h_ft=1000.0 + T + 1e-9, x__v_fps=T)  # h a last digit off, v exact
+    floor = ToleranceTable(default=Tolerance(0.0, 0.0), kinds={"_ft": Tolerance(abs=1e-4, rel=0.0)})
+    report = compare_to_sources(obtained, same, floor, (), "case")
+    row = report.row("x/h_ft")
+    assert report.passed and row.within and row.within_by_floor
+    assert row.outside_band_max == pytest.approx(1e-9, rel=1e-3) and row.band_width_max == 0.0
+    assert report.floor_signals == ("x/h_ft",) and not report.row("x/v_fps").within_by_floor
+    table = report.format_table()
+    assert "1 within by the tolerance floor only" in table and "x/h_ft by 1e-09" in table and " floor " in table
+    assert report.to_dict()["floor_signals"] == ["x/h_ft"]
+    # with no floor the same run is outside; within the sources' band (not by the floor) it is plainly within
+    assert compare_to_sources(obtained, same, ZERO, ()).failing_signals == ("x/h_ft",)
+    spread = {"sim-a": same["sim-a"], "sim-b": trace(T, x__h_ft=1000.0 + T + 1e-8, x__v_fps=T)}
+    assert compare_to_sources(obtained, spread, floor, ()).floor_signals == ()
+
+
 def test_one_source_is_a_band_of_one():
     report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([1e-3]), ZERO, ())
     assert not report.passed and report.row("x/h_ft").outside_max == pytest.approx(1e-3)
