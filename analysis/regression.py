@@ -75,16 +75,17 @@ DEFAULT_KIND_TOLERANCES = MappingProxyType({
     "-norm": Tolerance(abs=1e-9, rel=1e-6),      # normalised commands and positions [-]
     "-lbs": Tolerance(abs=1e-3, rel=1e-6),       # forces [lbf]
 })
-# The unit suffixes of an angle: JSBSim's ``-deg`` / ``-rad`` (``aero/alpha-deg``,
-# ``position/long-gc-rad``), its few ``_deg`` / ``_rad`` names (``position/vrp-longitude_deg``) and
-# ``fcs/heading-true-degrees``. A rate (``-deg_sec``, ``-rad_sec2``) or a temperature (``-degF``)
-# ends otherwise.
-ANGLE_SUFFIXES_DEG = ("-deg", "_deg", "-degrees")
-ANGLE_SUFFIXES_RAD = ("-rad", "_rad")
+# An angle's unit: the last "-" part of the name's last component, "deg", "rad" or "degrees"
+# (aero/alpha-deg, position/long-gc-rad, fcs/heading-true-degrees); or a quantity's name then
+# "_deg" / "_rad" (JSBSim's position/vrp-longitude_deg, guidance/target_wp_latitude_rad). Not a
+# rate (-deg_sec, -rad_sec2), a temperature (-degF), nor a DAVE-ML gain per angle (-_deg for 1/deg,
+# -deg_deg, -s_rad).
+ANGLE_UNITS = ("deg", "rad", "degrees")
+_UNIT_WORDS = frozenset({"deg", "rad", "sec", "frac", "nmi", "min"})
 
 
 def is_angle(signal: str) -> bool:
-    """Whether ``signal`` is an angle, by the unit its name ends in (``-deg``, ``-rad``, ``_deg``, ``_rad``).
+    """Whether ``signal`` is an angle, by the unit its name ends in (see :data:`ANGLE_UNITS`).
 
     Every angle is compared by its wrapped difference: a difference of a whole turn is none. For an
     angle whose range spans less than half a turn (latitude, pitch, flight-path angle, sideslip,
@@ -92,7 +93,12 @@ def is_angle(signal: str) -> bool:
     is the plain one; for the periodic ones (longitude, heading, bank, angle of attack) it is the
     only meaningful one.
     """
-    return signal.endswith(ANGLE_SUFFIXES_DEG + ANGLE_SUFFIXES_RAD)
+    last = signal.rsplit("/", 1)[-1]
+    if "-" in last and last.rsplit("-", 1)[1] in ANGLE_UNITS:
+        return True
+    word, _, unit = last.rpartition("_")
+    quantity = word.rsplit("-", 1)[-1].rsplit("_", 1)[-1]
+    return unit in ("deg", "rad") and len(quantity) >= 3 and quantity.isalpha() and quantity not in _UNIT_WORDS
 
 
 @dataclass(frozen=True)

@@ -95,6 +95,9 @@ def test_heading_wraps_around():
     ("position/long-gc-deg", True), ("position/lat-geod-rad", True), ("aero/alpha-deg", True),
     ("attitude/heading-true-rad", True), ("fcs/elevator-pos-rad", True), ("position/vrp-longitude_deg", True),
     ("fcs/heading-true-degrees", True), ("orbital/true-anomaly-deg", True),
+    ("guidance/target_wp_latitude_rad", True), ("daveml/control/phi-deg", True),
+    ("daveml/control/latdLQR11-_deg", False), ("daveml/control/phiCmdChiErrGain-deg_deg", False),
+    ("daveml/aero/clp-s_rad", False), ("daveml/control/chiCmdYErrGain-deg_ft", False),
     ("aero/alphadot-deg_sec", False), ("velocities/p-rad_sec", False), ("accelerations/pdot-rad_sec2", False),
     ("propulsion/engine/egt-degF", False), ("position/radius-to-vehicle-ft", False), ("fcs/heading-command", False),
 ], ids=lambda value: value if isinstance(value, str) else "")
