@@ -28,6 +28,7 @@ from sortie.runner.cli import (
     linear,
     linearize,
     modes,
+    properties,
     replay,
     roll,
     run,
@@ -43,7 +44,7 @@ from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
-                   roll, equilibria, view, examples, schema, replay)
+                   roll, equilibria, view, examples, schema, replay, properties)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -49,4 +49,5 @@ def _examples(args: argparse.Namespace) -> int:
         print("aircraft (built from DAVE-ML models, aircraft/<name>/daveml.toml; docs/daveml.md for your own):")
         for name in list_daveml_aircraft():
             print(f"  {name}")
+        print("  (their DAVE-ML variables, daveml:NAME in scenarios: sortie properties AIRCRAFT)")
     return EXIT_OK

@@ -63,6 +63,8 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     controller_by_name = {c.spec.name: c for c in controllers}
     profile = scenario.atmosphere.wind_profile if scenario.atmosphere is not None else None
     wind = WindByAltitude(profile, fdm) if profile is not None else None
+    # the trimmed values events set (set_trimmed), read at scenario time 0
+    trimmed = {v.property: fdm[v.property] for e in scenario.events for v in e.set_trimmed.values()}
     timed = sorted((e for e in scenario.events if e.at_s is not None), key=lambda e: e.at_s)
     conditional = [e for e in scenario.events if e.when is not None]
 
@@ -77,11 +79,11 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     while True:
         t = step * dt
         while timed and t >= timed[0].at_s - 1e-9:
-            stop = _fire(timed.pop(0), t, fdm, by_name, record, controller_by_name, stores) or stop
+            stop = _fire(timed.pop(0), t, fdm, by_name, record, controller_by_name, trimmed, stores) or stop
         if conditional:
             for event in [e for e in conditional if e.when.evaluate(fdm[e.when.property])]:
                 conditional.remove(event)
-                stop = _fire(event, t, fdm, by_name, record, controller_by_name, stores) or stop
+                stop = _fire(event, t, fdm, by_name, record, controller_by_name, trimmed, stores) or stop
         busy = False
         if stores is not None:  # a falling store is stepped with the carrier: every step is busy
             busy = stores.update(t)
@@ -144,12 +146,17 @@ def fly_scenario(fdm, scenario: Scenario, model: AircraftModel, signals, surface
     record.stop_reason = stop
 
 
-def _fire(event, t: float, fdm, by_name, record, controller_by_name, stores=None) -> str:
-    """Carry out an event; return the stop reason it gives ("" if none)."""
+def _fire(event, t: float, fdm, by_name, record, controller_by_name, trimmed, stores=None) -> str:
+    """Carry out an event; return the stop reason it gives ("" if none). ``trimmed``: property ->
+    its value at scenario time 0, for ``set_trimmed`` (each value set is noted in the record)."""
     for name in event.stop_controllers:  # first: the event may then set the commands they held
         controller_by_name[name].stop()
     for prop, value in event.set_properties.items():
         fdm[prop] = value
+    for prop, source in event.set_trimmed.items():
+        fdm[prop] = trimmed[source.property] + source.add
+        record.notes.append(f"event {event.name!r} at {t:.6g} s: {prop} = {fdm[prop]!r} (trimmed {source.property} "
+                            f"{trimmed[source.property]!r}" + (f" + {source.add!r})" if source.add else ")"))
     for name in event.start_inputs:
         by_name[name].start_s = t
     for name in event.start_controllers:

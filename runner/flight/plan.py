@@ -17,11 +17,11 @@ import jsbsim
 from sortie.aircraft import list_aircraft_tables, load_aircraft_table
 from sortie.aircraft.table import CONTROL_SURFACES, AircraftTable, DeflectionMap
 from sortie.errors import ScenarioError
-from sortie.runner.flight.fdm import AircraftModel, create_fdm, scenario_aircraft
+from sortie.runner.flight.fdm import AircraftModel, create_fdm, resolve_aircraft, scenario_aircraft
 from sortie.runner.flight.gear import check_field_performance, field_signals
 from sortie.runner.flight.stores import StorePlan, plan_stores
 from sortie.runner.flight.trim import THRUST_SCALE_PROPERTY
-from sortie.runner.scenario.link import validate_properties
+from sortie.runner.scenario.link import resolve_daveml_names, validate_properties
 from sortie.runner.scenario.model import CHANNEL_TARGETS, TRIM_COMMANDS, Scenario
 
 
@@ -52,6 +52,7 @@ def plan_flight(scenario: Scenario) -> FlightPlan:
     model = scenario_aircraft(scenario)
     fdm = create_fdm(model, scenario.rate_hz)
     catalogue = frozenset(catalogue_of(fdm))
+    scenario = resolve_daveml_names(scenario, catalogue)  # daveml:VARID -> its JSBSim property
     validate_properties(scenario, catalogue)
     check_overrides(model, scenario, catalogue)
     signals = logged_signals(scenario, catalogue)
@@ -125,6 +126,17 @@ def default_signals(catalogue: AbstractSet[str]) -> tuple[str, ...]:
     """The default logged signals that the model has (the first of each group of alternatives)."""
     return tuple(next(name for name in group if name in catalogue)
                  for group in DEFAULT_SIGNAL_CHOICES if any(name in catalogue for name in group))
+
+
+def aircraft_catalogue(aircraft: str) -> frozenset[str]:
+    """The property catalogue of an aircraft by name, its model loaded (nothing flown).
+
+    Raises
+    ------
+    ModelError
+        No such aircraft, or JSBSim cannot load it.
+    """
+    return frozenset(catalogue_of(create_fdm(resolve_aircraft(aircraft))))
 
 
 def catalogue_of(fdm) -> set[str]:

@@ -216,6 +216,14 @@ class Condition:
 
 
 @dataclass(frozen=True)
+class TrimmedValue:
+    """A value taken from the trimmed state: ``property``'s value at scenario time 0, plus ``add``."""
+
+    property: str
+    add: float = 0.0  # in the property's unit
+
+
+@dataclass(frozen=True)
 class Event:
     """Something that happens at a time or when a condition first holds."""
 
@@ -228,6 +236,7 @@ class Event:
     start_controllers: tuple[str, ...] = ()  # names of controllers to start
     stop_controllers: tuple[str, ...] = ()  # names of controllers to stop (their commands keep their value)
     release_stores: tuple[str, ...] = ()  # names of stores to release
+    set_trimmed: Mapping[str, TrimmedValue] = field(default_factory=lambda: MappingProxyType({}))  # TOML "set_trimmed"
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ from sortie.runner.scenario.model import (
     StopConditions,
     Store,
     StoreTarget,
+    TrimmedValue,
     TrimMode,
     WindProfile,
 )
@@ -67,6 +68,7 @@ from sortie.runner.scenario.planet import (
 from sortie.schema import (
     FOLDER_NAME,
     MISSING,
+    Anything,
     ArrayOf,
     Boolean,
     Choice,
@@ -85,8 +87,9 @@ from sortie.schema import (
     show_value,
 )
 
-# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs.
-_PROPERTY_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
+# A JSBSim property name: slash-separated parts, each optionally indexed, e.g. propulsion/engine[1]/thrust-lbs;
+# or a DAVE-ML variable by its name (daveml:VARID, daveml:MODEL/VARID: runner/scenario/link.py).
+_PROPERTY_RE = re.compile(r"(daveml:)?[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?(/[A-Za-z0-9_][A-Za-z0-9_.\-]*(\[\d+\])?)*")
 _CONDITION_RE = re.compile(r"\s*(?P<property>[^<>=!\s]+)\s*(?P<operator><=|>=|==|!=|<|>)\s*(?P<value>\S+)\s*")
 _DIGITS = r"\d(?:_?\d)*"  # as Python's float() reads them
 _FLOAT = rf"[+-]?(?:{_DIGITS}(?:\.(?:{_DIGITS})?)?|\.{_DIGITS})(?:[eE][+-]?{_DIGITS})?"
@@ -198,7 +201,14 @@ _EVENT_KEYS = Table("[[events]]", {
     "stop_controllers": Key(_NAMES),
     "release_stores": Key(_NAMES),
     "end_run": Key(Boolean(), default=False),
+    "set_trimmed": Key(MapOf(Anything('"SIGNAL" or { property = "SIGNAL", add = number }'), _PROPERTY_RE.pattern,
+                             'a table of property = "signal" or { property = "signal", add = number }'),
+                       doc="properties set to a signal's value at the trimmed state (plus add)"),
 }, exactly_one=(("at_s", "when"),))
+_TRIMMED_KEYS = Table("a trimmed value", {
+    "property": Key(PROPERTY_NAME, True, doc="the signal whose trimmed value is taken"),
+    "add": Key(Number(), default=0.0, doc="added to it, in its unit"),
+})
 _CONTROLLER_COMMON_KEYS = ("name", "kind", "start_s", "start_on", "gains")
 _CONTROLLER_KEYS = Table("[[controllers]]", {
     "name": Key(String(), doc="the controller's name (default <kind>-<index>)"),
@@ -749,7 +759,27 @@ class _Parser(Reader):
             start_controllers=starts["start_controllers"],
             stop_controllers=starts["stop_controllers"],
             release_stores=starts["release_stores"],
+            set_trimmed=self.trimmed_values(table, where),
         )
+
+    def trimmed_values(self, table: Mapping[str, Any], where: str) -> Mapping[str, TrimmedValue]:
+        """``set_trimmed``: property = "SIGNAL" or { property = "SIGNAL", add = number } (the trimmed value)."""
+        if "set_trimmed" not in table:
+            return MappingProxyType({})
+        where = key_path(where, "set_trimmed")
+        value = self.mapping(table["set_trimmed"], where, 'a table of property = "signal" or '
+                             '{ property = "signal", add = number }, e.g. { "ap/airspeed-cmd-kts" = "velocities/ve-kts" }')
+        result = {}
+        for prop, source in value.items():
+            item_where = key_path(where, prop)
+            self.property_name(prop, item_where)
+            if isinstance(source, dict):
+                entry = self.table(source, item_where, _TRIMMED_KEYS, "a trimmed value")
+                source_name = self.property_name(entry["property"], key_path(item_where, "property"))
+                result[prop] = TrimmedValue(source_name, self.read(entry, "add", item_where, _TRIMMED_KEYS))
+            else:
+                result[prop] = TrimmedValue(self.property_name(source, item_where))
+        return MappingProxyType(result)
 
     def controller(self, value: Any, index: int, scenario_duration_s: float) -> Controller:
         where = f"controllers[{index}]"
@@ -890,7 +920,7 @@ class _Parser(Reader):
                                      "writes", "inputs on commands no controller drives")
         for e, event in enumerate(events):
             stopped = {controllers[[c.name for c in controllers].index(n)].command for n in event.stop_controllers}
-            for prop in event.set_properties:
+            for prop in (*event.set_properties, *event.set_trimmed):
                 if strip_zero_index(prop) in writers and strip_zero_index(prop) not in stopped:
                     raise self.fail(f"events[{e}].set.{quote_key(prop)}",
                                     f"property {prop!r} is written by {writers[strip_zero_index(prop)]}; "
