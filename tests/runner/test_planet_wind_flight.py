@@ -107,3 +107,21 @@ def test_atmosphere_model_sets_the_sea_level_pressure(table, pressure_psf):
     assert fdm["atmosphere/P-sl-psf"] == pytest.approx(pressure_psf, rel=1e-12)
     # JSBSim recomputes its layers from it: at 30 000 ft the pressure scales with the sea-level one
     assert fdm["atmosphere/P-psf"] / pressure_psf == pytest.approx(629.668773034877 / 2116.228, rel=1e-9)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize(("latitude_deg", "radius_key", "j2_factor"), [(0.0, "a", 1.5), (90.0, "b", -3.0)],
+                         ids=["equator", "pole"])
+def test_an_ellipsoid_with_its_own_gm_and_j2_reaches_jsbsim(latitude_deg, radius_key, j2_factor):
+    # J2 gravity (Stevens and Lewis 1.4-16, as FGInertial::GetGravityJ2): GM/r^2 (1 + 1.5 J2 (a/r)^2) at the
+    # equator, GM/r^2 (1 - 3 J2 (a/r)^2) at a pole
+    a, b, gm, j2 = 1.2e7, 1.1e7, 5.0e15, 3.0e-3
+    text = (HEAD.format(duration=1.0).replace("latitude_deg = 45.0", f"latitude_deg = {latitude_deg}")
+            + f"[planet]\nsemimajor_axis_ft = {a}\nsemiminor_axis_ft = {b}\ngm_ft3_s2 = {gm}\nj2 = {j2}\n"
+              "rotation_rate_rad_s = 0.0\n")
+    fdm = create_fdm("nesc-sphere", 100.0)
+    apply_initial_condition(fdm, parse_scenario(text), resolve_aircraft("nesc-sphere"))
+    assert fdm["inertial/sea-level-radius_ft"] == pytest.approx({"a": a, "b": b}[radius_key], rel=1e-12)
+    r = fdm["position/radius-to-vehicle-ft"]
+    assert r == pytest.approx({"a": a, "b": b}[radius_key] + 30000.0, rel=1e-12)
+    assert fdm["accelerations/gravity-ft_sec2"] == pytest.approx(gm / r**2 * (1 + j2_factor * j2 * (a / r) ** 2), rel=1e-12)
