@@ -21,8 +21,8 @@ from sortie.runner.scenario.parse import load_scenario, parse_scenario
 
 RATES_HZ = (100.0, 200.0)
 HALVED_STEP_RATIO = (3.5, 4.5)  # error(dt) / error(dt / 2) of a second-order error
-SIGNALS = ["position/radius-to-vehicle-ft", "position/long-gc-rad", "inertial/sea-level-radius_ft",
-           "accelerations/gravity-ft_sec2"]
+SIGNALS = ["position/radius-to-vehicle-ft", "position/long-gc-rad", "position/long-gc-deg",
+           "inertial/sea-level-radius_ft", "accelerations/gravity-ft_sec2"]
 
 
 def scenario_text(planet: str, altitude_ft: float, east_fps: float, duration_s: float, rate_hz: float) -> str:
@@ -181,6 +181,29 @@ def test_slow_rotation_deflects_as_the_textbook_says(tmp_path):
     east_ft = trace["position/long-gc-rad"].to_numpy()[-1] * radius
     # 3 ft after an 11-s fall; first order leaves out terms of (omega t)^2 = 6e-6 (measured: 4.9e-6)
     assert east_ft == pytest.approx(omega * g * t**3 / 3, rel=5e-5)
+
+
+@pytest.mark.jsbsim
+def test_an_orbit_across_the_date_line_is_checked_with_its_longitude_as_an_angle(tmp_path):
+    """sortie check's comparison (the shipped manifest) against three "sources": Kepler's longitude,
+    sampled at 2 Hz in [-180, 180), 1e-4 deg apart: the band stays 2e-4 deg wide through the jump."""
+    import pandas as pd
+
+    from sortie.runner.record.manifest import load_manifest
+    from sortie.runner.studies.check import compare_sources
+
+    radius, gm, _ = random_planet(7)
+    r0 = radius + 1.0e4
+    period_s = 2 * math.pi * math.sqrt(r0**3 / gm)
+    trace = fly(tmp_path, sphere(radius, gm, 0.0), 1.0e4, math.sqrt(gm / r0), round(0.7 * period_s, 1), 100.0).trace
+    assert trace["position/long-gc-deg"].min() < -100.0 < 100.0 < trace["position/long-gc-deg"].max()  # it crossed
+    t = np.arange(0.0, trace["time_s"].iloc[-1], 0.5)
+    sources = {f"kepler{offset:+g}": pd.DataFrame({"time_s": t, "position/long-gc-deg":
+                                                   (360.0 * t / period_s + offset + 180.0) % 360.0 - 180.0})
+               for offset in (-1e-4, 0.0, 1e-4)}
+    row = compare_sources("orbit", trace, sources, load_manifest()).row("position/long-gc-deg")
+    assert row.within and "wrap" in row.note
+    assert row.band_width_max == pytest.approx(2e-4, rel=1e-6) and row.nearest_max_abs < 1e-4
 
 
 @pytest.mark.jsbsim
