@@ -107,7 +107,7 @@ def test_a_jsbsim_planet_file_is_read_in_its_units(tmp_path):
     ("semimajor_axis_ft = 1.0e7\nsemiminor_axis_ft = 1.1e7",
      r"planet\.semiminor_axis_ft: value 11000000\.0 is longer than the semimajor axis"),
     ("rotating = false\nrotation_rate_rad_s = 0.0", r"planet: give rotating or rotation_rate_rad_s, not both"),
-    # the Earth's GM on a 1-ft sphere turns it into a neutron star; turning once a second flings a 1 000 km sphere apart
+    # a 1 000-km sphere of the Earth's GM turning 7 rad/s (its equator bound below 0.0199 rad/s)
     ("radius_ft = 3.28e6\ngm_ft3_s2 = 1.4e16\nrotation_rate_rad_s = 7.0",
      r"planet\.rotation_rate_rad_s: value 7\.0 rad/s spins the equator off the planet .*expected \|rate\| < 0\.0199"),
     ("radius_ft = 3.28e6\ngm_ft3_s2 = 1.4e16\nrotation_rate_rad_s = -7.0", r"planet\.rotation_rate_rad_s: value -7\.0"),
