@@ -39,12 +39,12 @@ _TOLERANCES_KEYS = Table("[tolerances]", {
 })
 _SCENARIO_KEYS = Table("[scenarios.NAME]", {
     "default": Key(_TOLERANCE_KEYS), "kinds": Key(_TOLERANCE_MAP), "tolerances": Key(_TOLERANCE_MAP),
-    "wrap_angles": Key(_PROPERTY_NAMES),
+    "wrap_angles": Key(_PROPERTY_NAMES, doc="further signals compared as angles (every -deg/-rad name already is)"),
     "known_outside": Key(MapOf(_KNOWN_OUTSIDE_KEYS, what='a table of signal = { by = <how far outside, > 0>, cause = "..." }')),
     "known_early_end": Key(_KNOWN_OUTSIDE_KEYS),
 })
 MANIFEST_FILE = Table("the manifest", {
-    "wrap_angles": Key(_PROPERTY_NAMES, doc="signals compared by their wrapped difference"),
+    "wrap_angles": Key(_PROPERTY_NAMES, doc="further signals compared as angles (every -deg/-rad name already is)"),
     "tolerances": Key(_TOLERANCES_KEYS),
     "scenarios": Key(MapOf(_SCENARIO_KEYS, what="a table of scenario name = { default, kinds, tolerances, "
                                                   "wrap_angles, known_outside, known_early_end }")),
