@@ -5,14 +5,18 @@ JSBSim property names verbatim), a :class:`MultiSourceReport` out; no runner, no
 rules (``docs/regression.md``, "Multi-source references"):
 
 - Each source is compared on its own time stamps over the span it shares with the obtained trace
-  (the obtained trace interpolated onto them): ``d_i = source_i - obtained``, wrapped for angles.
+  (the obtained trace interpolated onto them): ``d_i = source_i - obtained``, wrapped for angles
+  (every signal :func:`~sortie.analysis.regression.is_angle` names one, and those listed), so the
+  band of an angle is that of its wrapped differences: across the date line or north, fractions of
+  a degree, not a turn.
 - The band the sources span is, at each obtained time stamp, ``[min_i d_i, max_i d_i]`` (each
   ``d_i`` interpolated there, from the sources that have the signal and cover that time). The
   obtained value lies in the band, widened by the signal's tolerance ``abs + rel * |obtained|``,
   when ``min_i d_i - tol <= 0 <= max_i d_i + tol``. With one source the band is that source.
 - Per signal the report gives the largest difference to each source, to the nearest source (the
   smallest of those), to the sources' mean, the band's largest width, how far outside the widened
-  band the obtained value gets and when it first leaves it.
+  band the obtained value gets and when it first leaves it, and how far outside the sources' own
+  band: a signal within only by its tolerance (the floor) is listed as such (``floor_signals``).
 - A signal may be declared *known outside* (:class:`KnownOutside`: a bound and a cause). Strict,
   like a strict xfail: outside by no more than the bound it passes, reported with its cause;
   further outside it fails; within the band it fails too (the declaration is stale). The band and
@@ -31,10 +35,10 @@ import numpy as np
 import pandas as pd
 
 from sortie.analysis.regression import (
-    DEFAULT_WRAP_ANGLES,
     Tolerance,
     ToleranceTable,
     align_signal,
+    is_angle,
     time_base,
 )
 from sortie.errors import AnalysisError
@@ -78,6 +82,13 @@ class BandResult:
     within: bool  # within the widened band everywhere (a known-outside declaration does not change it)
     note: str = ""
     known: KnownOutside | None = None  # declared known outside (manifest ``known_outside``)
+    outside_band_max: float = 0.0  # max distance of the obtained value outside the sources' own band (not widened)
+
+    @property
+    def within_by_floor(self) -> bool:
+        """Within only because of the tolerance floor: outside the sources' own band, by less than the
+        tolerance (where the sources agree to the last digit, a last-digit difference)."""
+        return self.within and self.outside_band_max > 0
 
     @property
     def result(self) -> str:
@@ -108,6 +119,7 @@ class BandResult:
         data["sources"] = list(self.sources)
         data["result"] = self.result
         data["passed"] = self.passed
+        data["within_by_floor"] = self.within_by_floor
         return jsonable(data, "multi-source report")
 
 
@@ -155,6 +167,12 @@ class MultiSourceReport:
         return tuple(row.signal for row in self.rows if row.result == KNOWN)
 
     @property
+    def floor_signals(self) -> tuple[str, ...]:
+        """The signals within only by their tolerance floor (:attr:`BandResult.within_by_floor`): outside
+        the band the sources span, by less than the manifest's tolerance (they pass)."""
+        return tuple(row.signal for row in self.rows if row.within_by_floor and row.known is None)
+
+    @property
     def has_known(self) -> bool:
         """Something passes only because it is declared: a known-outside signal or a known early end."""
         return bool(self.known_outside_signals) or self.span_result == KNOWN
@@ -189,7 +207,8 @@ class MultiSourceReport:
                 "span_short_s": self.span_short_s, "span_result": self.span_result,
                 "span_known": asdict(self.span_known) if self.span_known else None,
                 "unmatched_known": list(self.unmatched_known), "failing_signals": list(self.failing_signals),
-                "known_outside_signals": list(self.known_outside_signals)}
+                "known_outside_signals": list(self.known_outside_signals),
+                "floor_signals": list(self.floor_signals)}
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per signal; the differences to each source as columns ``diff <source>``."""
@@ -207,11 +226,18 @@ class MultiSourceReport:
         """Plain text: a header line, then one line per signal (differences to each source, the band).
 
         With ``failing_only`` the rows that are not plainly within: the failing ones and the known outside.
+        A line lists the signals within only by their tolerance floor, with how far outside the sources'
+        band each lies; their rows read ``floor``.
         """
-        known = self.known_outside_signals
+        known, floor = self.known_outside_signals, self.floor_signals
         verdict = ("PASS" if self.passed else f"FAIL ({len(self.failing_signals)} failing)") + (
-            f", {len(known)} known outside" if known else "")
+            f", {len(known)} known outside" if known else "") + (f", {len(floor)} within by the tolerance floor only"
+                                                                 if floor else "")
         lines = [f"{self.scenario}: {verdict} against {len(self.sources)} sources ({', '.join(self.sources)})"]
+        if floor:
+            lines.append("  within by the tolerance floor only (outside the sources' band by less than the manifest's "
+                         "tolerance): " + ", ".join(f"{row.signal} by {row.outside_band_max:.3g}" for row in self.rows
+                                                    if row.signal in floor))
         lines += [f"  flag: {flag}" for flag in self.provenance_flags]
         if self.span_note or self.span_known:
             lines.append(f"  span: {self.span_note or 'the obtained trace covers every source'}"
@@ -232,7 +258,7 @@ class MultiSourceReport:
                     f"  {row.signal:<{width}}  {row.nearest_max_abs:10.3g}  {row.nearest_source or '-':<8}  "
                     f"{row.mean_max_abs:10.3g}  {row.band_width_max:10.3g}  {row.outside_max:10.3g}  "
                     f"{'-' if row.time_outside_s is None else format(row.time_outside_s, '8.2f'):>8}  "
-                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_RESULT_TEXT[row.result]}  {per_source}"
+                    f"{row.abs_tol:8.2g}  {row.rel_tol:8.2g}  {_result_text(row)}  {per_source}"
                     + (f"  ({row.note})" if row.note else "") + (f"  {row.explanation()}" if row.known else ""))
         return "\n".join(lines)
 
@@ -248,6 +274,10 @@ class MultiSourceReport:
 _RESULT_TEXT = {WITHIN: "within", OUTSIDE: "OUTSIDE", KNOWN: "known", BEYOND_KNOWN: "BEYOND", STALE_KNOWN: "STALE"}
 
 
+def _result_text(row: BandResult) -> str:
+    return "floor " if row.result == WITHIN and row.within_by_floor else _RESULT_TEXT[row.result]
+
+
 @dataclass(frozen=True)
 class SignalBand:
     """One signal on the obtained trace's time stamps: the obtained value and the sources around it (for plots)."""
@@ -257,6 +287,7 @@ class SignalBand:
     obtained: np.ndarray
     differences: Mapping[str, np.ndarray]  # source -> source - obtained (NaN outside its span)
     allowed: np.ndarray  # the widening: abs + rel * |obtained|
+    wrapped: bool = False  # an angle: the differences are wrapped
 
     @property
     def lower(self) -> np.ndarray:
@@ -269,7 +300,10 @@ class SignalBand:
 
 def signal_band(obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], signal: str, tolerance: Tolerance,
                 wrap_angle: bool = False) -> SignalBand:
-    """The sources of one signal about the obtained trace, on the obtained trace's time stamps."""
+    """The sources of one signal about the obtained trace, on the obtained trace's time stamps.
+
+    ``wrap_angle``: compare it as an angle even if its name does not say so (:func:`is_angle`).
+    """
     t_obt = time_base(obtained, "obtained")
     values = obtained[signal].to_numpy(dtype=float)
     differences = {}
@@ -286,14 +320,15 @@ def signal_band(obtained: pd.DataFrame, sources: Mapping[str, pd.DataFrame], sig
         if good.sum() >= 1:
             on_obtained[inside] = np.interp(t_obt[inside], aligned.time_s[good], d[good])
         differences[name] = on_obtained
-    return SignalBand(signal, t_obt, values, MappingProxyType(differences), tolerance.allowed(values))
+    return SignalBand(signal, t_obt, values, MappingProxyType(differences), tolerance.allowed(values),
+                      wrap_angle or is_angle(signal))
 
 
 def compare_to_sources(
     obtained: pd.DataFrame,
     sources: Mapping[str, pd.DataFrame],
     tolerances: ToleranceTable | None = None,
-    angle_signals: Iterable[str] = DEFAULT_WRAP_ANGLES,
+    angle_signals: Iterable[str] = (),
     scenario: str = "",
     known_outside: Mapping[str, KnownOutside] | None = None,
     known_early_end: KnownOutside | None = None,
@@ -310,7 +345,8 @@ def compare_to_sources(
         How far beyond the band the obtained value may lie, per signal (default: the regression
         defaults per kind, far below any physical difference between simulations).
     angle_signals
-        Signals compared by their wrapped difference.
+        Further signals compared by their wrapped difference, besides every angle
+        (:func:`~sortie.analysis.regression.is_angle`).
     scenario
         Name put in the report.
     known_outside
@@ -346,15 +382,15 @@ def compare_to_sources(
             continue
         tol = table.for_signal(signal)
         band = signal_band(obtained, sources, signal, tol, signal in wrap)
-        rows.append(replace(_band_row(band, tol, signal in wrap), known=known.get(signal)))
+        rows.append(replace(_band_row(band, tol), known=known.get(signal)))
     unmatched = tuple(signal for signal in known if signal not in signals)
     return MultiSourceReport(scenario=scenario, sources=tuple(sources), rows=tuple(rows), missing_signals=missing,
                              span_note=span_note, unmatched_known=unmatched, span_short_s=short_s,
                              span_known=known_early_end)
 
 
-def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
-    notes = ["angle compared with wrap-around"] if wrapped else []
+def _band_row(band: SignalBand, tol: Tolerance) -> BandResult:
+    notes = ["angle compared with wrap-around"] if band.wrapped else []
     if not band.differences:
         return BandResult(band.signal, (), {}, None, math.nan, math.nan, math.nan, math.nan, None,
                           tol.abs, tol.rel, False, "no source covers the obtained span")
@@ -368,6 +404,7 @@ def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
     allowed = np.where(np.isnan(band.allowed), 0.0, band.allowed)
     outside = np.maximum(0.0, np.maximum(lower - allowed, -(upper + allowed)))
     outside = np.where(covered, outside, 0.0)
+    outside_band = np.where(covered, np.maximum(0.0, np.maximum(lower, -upper)), 0.0)
     nan_obtained = covered & np.isnan(band.obtained)
     if nan_obtained.any():
         notes.append(f"NaN in the obtained trace from {band.time_s[np.argmax(nan_obtained)]:.3f} s")
@@ -381,6 +418,7 @@ def _band_row(band: SignalBand, tol: Tolerance, wrapped: bool) -> BandResult:
         outside_max=float(np.max(outside)) if len(outside) else 0.0,
         time_outside_s=float(band.time_s[np.argmax(leaving)]) if leaving.any() else None,
         abs_tol=tol.abs, rel_tol=tol.rel, within=not bool(leaving.any()), note="; ".join(notes),
+        outside_band_max=float(np.nanmax(outside_band)) if len(outside_band) else 0.0,
     )
 
 

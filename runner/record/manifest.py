@@ -18,7 +18,6 @@ from sortie.analysis.multi_source import KnownOutside
 from sortie.analysis.regression import (
     DEFAULT_KIND_TOLERANCES,
     DEFAULT_TOLERANCE,
-    DEFAULT_WRAP_ANGLES,
     Tolerance,
     ToleranceTable,
 )
@@ -40,12 +39,12 @@ _TOLERANCES_KEYS = Table("[tolerances]", {
 })
 _SCENARIO_KEYS = Table("[scenarios.NAME]", {
     "default": Key(_TOLERANCE_KEYS), "kinds": Key(_TOLERANCE_MAP), "tolerances": Key(_TOLERANCE_MAP),
-    "wrap_angles": Key(_PROPERTY_NAMES),
+    "wrap_angles": Key(_PROPERTY_NAMES, doc="further signals compared as angles (every -deg/-rad name already is)"),
     "known_outside": Key(MapOf(_KNOWN_OUTSIDE_KEYS, what='a table of signal = { by = <how far outside, > 0>, cause = "..." }')),
     "known_early_end": Key(_KNOWN_OUTSIDE_KEYS),
 })
 MANIFEST_FILE = Table("the manifest", {
-    "wrap_angles": Key(_PROPERTY_NAMES, doc="signals compared by their wrapped difference"),
+    "wrap_angles": Key(_PROPERTY_NAMES, doc="further signals compared as angles (every -deg/-rad name already is)"),
     "tolerances": Key(_TOLERANCES_KEYS),
     "scenarios": Key(MapOf(_SCENARIO_KEYS, what="a table of scenario name = { default, kinds, tolerances, "
                                                   "wrap_angles, known_outside, known_early_end }")),
@@ -60,7 +59,7 @@ class Manifest:
     default: Tolerance = DEFAULT_TOLERANCE
     kinds: Mapping[str, Tolerance] = field(default_factory=lambda: DEFAULT_KIND_TOLERANCES)
     signals: Mapping[str, Tolerance] = field(default_factory=lambda: MappingProxyType({}))
-    wrap_angles: tuple[str, ...] = DEFAULT_WRAP_ANGLES
+    wrap_angles: tuple[str, ...] = ()  # besides every angle (is_angle): names that are angles by other units
     scenarios: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
     source: str = "<defaults>"
 
@@ -130,7 +129,7 @@ def load_manifest(path: Path | str | None = None) -> Manifest:
         else DEFAULT_TOLERANCE,
         kinds=MappingProxyType({**DEFAULT_KIND_TOLERANCES, **_tolerance_map(reader, tolerances, "kinds", "tolerances")}),
         signals=_tolerance_map(reader, tolerances, "signals", "tolerances"),
-        wrap_angles=reader.strings(data, "wrap_angles", "", "a property name", DEFAULT_WRAP_ANGLES),
+        wrap_angles=reader.strings(data, "wrap_angles", "", "a property name", ()),
         scenarios=MappingProxyType(scenarios), source=str(path),
     )
 

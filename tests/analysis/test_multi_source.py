@@ -47,6 +47,24 @@ def test_the_tolerance_widens_the_band():
     assert not compare_to_sources(obtained, sources([-2.0, 3.0]), ZERO, ()).passed
 
 
+def test_sources_that_agree_to_the_last_digit_leave_only_the_tolerance_floor():
+    same = {name: trace(T, x__h_ft=1000.0 + T, x__v_fps=T) for name in ("sim-a", "sim-b")}  # a band of width 0
+    obtained = trace(T, x__h_ft=1000.0 + T + 1e-9, x__v_fps=T)  # h a last digit off, v exact
+    floor = ToleranceTable(default=Tolerance(0.0, 0.0), kinds={"_ft": Tolerance(abs=1e-4, rel=0.0)})
+    report = compare_to_sources(obtained, same, floor, (), "case")
+    row = report.row("x/h_ft")
+    assert report.passed and row.within and row.within_by_floor
+    assert row.outside_band_max == pytest.approx(1e-9, rel=1e-3) and row.band_width_max == 0.0
+    assert report.floor_signals == ("x/h_ft",) and not report.row("x/v_fps").within_by_floor
+    table = report.format_table()
+    assert "1 within by the tolerance floor only" in table and "x/h_ft by 1e-09" in table and " floor " in table
+    assert report.to_dict()["floor_signals"] == ["x/h_ft"]
+    # with no floor the same run is outside; within the sources' band (not by the floor) it is plainly within
+    assert compare_to_sources(obtained, same, ZERO, ()).failing_signals == ("x/h_ft",)
+    spread = {"sim-a": same["sim-a"], "sim-b": trace(T, x__h_ft=1000.0 + T + 1e-8, x__v_fps=T)}
+    assert compare_to_sources(obtained, spread, floor, ()).floor_signals == ()
+
+
 def test_one_source_is_a_band_of_one():
     report = compare_to_sources(trace(T, x__h_ft=1000.0 + T), sources([1e-3]), ZERO, ())
     assert not report.passed and report.row("x/h_ft").outside_max == pytest.approx(1e-3)
@@ -58,6 +76,31 @@ def test_angles_wrap_across_the_turn():
     report = compare_to_sources(pd.DataFrame({"time_s": T, psi: 359.9}), others, ZERO, (psi,))
     row = report.row(psi)
     assert row.within and row.max_abs_difference == pytest.approx({"a": 0.2, "b": 0.1})
+
+
+LON = "position/long-gc-deg"
+
+
+def longitude(time, offset_deg=0.0):
+    """Eastward at 0.02 deg/s across the date line (at t = 5 s), in JSBSim's range [-180, 180)."""
+    return (179.9 + 0.02 * time + offset_deg + 180.0) % 360.0 - 180.0
+
+
+def test_a_longitude_across_the_date_line_has_the_band_of_an_angle():
+    fine, coarse = np.linspace(0.0, 10.0, 401), np.linspace(0.0, 10.0, 41)  # other rates: interpolated
+    others = {"a": trace(coarse, **{"position__long-gc-deg": longitude(coarse, 1e-4)}),
+              "b": trace(fine, **{"position__long-gc-deg": longitude(fine, -2e-4)}),
+              "c": trace(coarse, **{"position__long-gc-deg": longitude(coarse, 3e-4) + 360.0})}  # [0, 360)
+    row = compare_to_sources(trace(T, **{"position__long-gc-deg": longitude(T)}), others, ZERO).row(LON)
+    assert row.within and "wrap" in row.note
+    assert row.max_abs_difference == pytest.approx({"a": 1e-4, "b": 2e-4, "c": 3e-4}, rel=1e-6)
+    assert row.band_width_max == pytest.approx(5e-4, rel=1e-6) and row.mean_max_abs < 1e-4
+    # wrong by 0.01 deg only within 0.3 s of the crossing: outside the band there, by 0.01 - 3e-4
+    wrong = longitude(T) + np.where(np.abs(T - 5.0) < 0.3, 0.01, 0.0)
+    report = compare_to_sources(trace(T, **{"position__long-gc-deg": wrong}), others, ZERO)
+    row = report.row(LON)
+    assert not report.passed and row.outside_max == pytest.approx(0.01 - 3e-4, rel=1e-6)
+    assert 4.5 <= row.time_outside_s <= 5.0  # the coarse sources blur the step by one of their samples
 
 
 def test_sources_at_other_rates_and_with_gaps():
