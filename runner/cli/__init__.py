@@ -22,6 +22,7 @@ from sortie.errors import (
 from sortie.runner.cli import (
     build_aircraft,
     check,
+    compare,
     equilibria,
     examples,
     freq,
@@ -41,7 +42,7 @@ from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
-                   roll, equilibria, view, examples)
+                   compare, roll, equilibria, view, examples)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

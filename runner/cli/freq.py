@@ -9,7 +9,7 @@ from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
-from sortie.runner.cli.options import add_flying_qualities_options
+from sortie.runner.cli.options import add_flying_qualities_options, add_measured_options, measured_mapping
 from sortie.runner.cli.status import EXIT_OK
 
 # the difference columns of the comparison table and their widths
@@ -19,8 +19,10 @@ _DIFFERENCE_WIDTHS = (("max_gain_difference_db", 12), ("max_phase_difference_deg
 
 def add_commands(subparsers) -> None:
     freq = subparsers.add_parser("freq", help="frequency responses of a run (a sweep) beside the linearization, with LOES")
-    freq.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (from sortie run), best a chirp")
+    freq.add_argument("run_dir", type=Path, metavar="RUN_DIR|FILE",
+                      help="a run directory (from sortie run), best a chirp; or a CSV or Parquet file with --mapping or --map")
     add_flying_qualities_options(freq)
+    add_measured_options(freq)
     freq.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
     freq.add_argument("--no-plots", action="store_true", help="write no Bode plots")
     freq.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -30,8 +32,17 @@ def add_commands(subparsers) -> None:
 def _freq(args: argparse.Namespace) -> int:
     from sortie.runner.studies.frequency_analysis import FREQUENCY_FILE, analyse_run_frequency
 
-    result = analyse_run_frequency(args.run_dir, args.aircraft_class, args.category, not args.no_linearize,
-                                   not args.no_plots).to_dict()
+    mapping = measured_mapping(args)
+    if mapping is None:
+        result = analyse_run_frequency(args.run_dir, args.aircraft_class, args.category, not args.no_linearize,
+                                       not args.no_plots).to_dict()
+        written = args.run_dir / FREQUENCY_FILE
+    else:
+        from sortie.runner.studies.measured_analysis import analyse_measured_frequency
+
+        result = analyse_measured_frequency(args.run_dir, mapping, args.aircraft_class, args.category, args.max_gap,
+                                            args.out, not args.no_plots).to_dict()
+        written = args.out / FREQUENCY_FILE if args.out is not None else None
     for note in result["notes"]:
         if note.startswith("no linearization"):
             print(f"sortie freq: warning: {note}; identified responses only", file=sys.stderr)
@@ -67,5 +78,6 @@ def _freq(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     for plot in result["plots"]:
         print(f"wrote {plot}")
-    print(f"wrote {args.run_dir / FREQUENCY_FILE}")
+    if written is not None:
+        print(f"wrote {written}")
     return EXIT_OK

@@ -1,5 +1,6 @@
 """``sortie modes RUN_DIR``: modes identified from a run's trace, beside JSBSim's linearization,
-with flying-qualities levels."""
+with flying-qualities levels; ``sortie modes FILE --mapping MAP``: the same from a CSV or Parquet
+history sortie did not fly (measured data: gaps, uneven sampling, a time offset)."""
 
 from __future__ import annotations
 
@@ -9,14 +10,30 @@ from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
-from sortie.runner.cli.options import add_flying_qualities_options
+from sortie.runner.cli.options import (
+    ERROR_BARS,
+    MAX_OFFSET_S,
+    POSITIVE,
+    add_flying_qualities_options,
+    add_measured_options,
+    measured_mapping,
+)
 from sortie.runner.cli.status import EXIT_OK
 
 
 def add_commands(subparsers) -> None:
     modes = subparsers.add_parser("modes", help="identify a run's modes and compare them with the linearization")
-    modes.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (from sortie run)")
+    modes.add_argument("run_dir", type=Path, metavar="RUN_DIR|FILE",
+                       help="a run directory (from sortie run), or a CSV or Parquet file with --mapping or --map")
     add_flying_qualities_options(modes)
+    add_measured_options(modes)
+    modes.add_argument("--time-offset", action="store_true",
+                       help="FILE: estimate the outputs' time offset against the inputs (fcs/ columns) with the modes")
+    modes.add_argument("--max-offset", type=POSITIVE, default=MAX_OFFSET_S, metavar="S",
+                       help=f"FILE: search the time offset in +-S seconds (default {MAX_OFFSET_S:g})")
+    modes.add_argument("--error-bars", choices=ERROR_BARS, default="residual",
+                       help="FILE: 'residual' (default): the Cramer-Rao bound corrected for coloured residuals; "
+                            "'with-structure': plus the model-structure bound, as for a run")
     modes.add_argument("--bare-airframe", action="store_true",
                        help="identify the airframe alone, from the surface positions (default: the aircraft as the "
                             "pilot flies it, from the pilot commands where a control system moves a surface)")
@@ -29,8 +46,18 @@ def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
 
     inputs = "bare-airframe" if args.bare_airframe else "pilot"
-    result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs).to_dict()
-    if not args.no_linearize and result["linearized"] is None:  # the comparison column stays empty: say so
+    mapping = measured_mapping(args)
+    if mapping is None:
+        result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs).to_dict()
+        written = args.run_dir / "modes.json"
+    else:
+        from sortie.runner.studies.measured_analysis import analyse_measured_modes
+
+        result = analyse_measured_modes(args.run_dir, mapping, args.aircraft_class, args.category, inputs,
+                                        args.time_offset, args.max_offset, args.error_bars, args.max_gap,
+                                        args.out).to_dict()
+        written = args.out / "modes.json" if args.out is not None else None
+    if mapping is None and not args.no_linearize and result["linearized"] is None:  # the comparison column stays empty: say so
         reasons = [n for n in result["notes"] if n.startswith("no linearization")] or ["no linearization"]
         print(f"sortie modes: warning: {'; '.join(reasons)}; fitted modes only", file=sys.stderr)
     if args.json:
@@ -58,5 +85,6 @@ def _modes(args: argparse.Namespace) -> int:
         margin = f"margin {c['margin_std']:.1f} std" if c["margin_std"] is not None else ""
         flag = "" if c["determinate"] else " (indeterminate: a boundary within 2 std)"
         print(f"  {c['criterion']:34s} {format_number(c['value'], '10.4g')}  {level:18s} {margin}{flag} {c['note']}")
-    print(f"\nwrote {args.run_dir / 'modes.json'}")
+    if written is not None:
+        print(f"\nwrote {written}")
     return EXIT_OK

@@ -109,3 +109,45 @@ def add_flying_qualities_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--class", dest="aircraft_class", default="IV",
                         help="aircraft class for flying qualities: I, II-C, II-L, III or IV (default IV, fighters)")
     parser.add_argument("--category", default="A", help="flight-phase category: A, B or C (default A)")
+
+
+# the measured-data options' defaults and choices (sortie.analysis.measured_identification checks them;
+# not imported from there to keep the CLI's start-up light)
+MAX_GAP_S = 0.5  # sortie.analysis.measured_trace.DEFAULT_MAX_GAP_S
+MAX_OFFSET_S = 0.25  # sortie.analysis.time_offset.DEFAULT_MAX_OFFSET_S
+ERROR_BARS = ("residual", "with-structure")  # sortie.analysis.measured_identification.ERROR_BARS
+
+
+def add_measured_options(parser: argparse.ArgumentParser) -> None:
+    """``--mapping``, ``--map``, ``--max-gap`` and ``--out``: reading a CSV or Parquet history sortie did not write."""
+    group = parser.add_argument_group("a history from outside sortie (a CSV or Parquet FILE)")
+    group.add_argument("--mapping", type=Path, metavar="TOML",
+                       help="column mapping file: column -> JSBSim property, conversions, time column (docs/regression.md)")
+    group.add_argument("--map", dest="maps", action="append", default=[], metavar="COL=PROP[:CONV]",
+                       help="map a column onto a JSBSim property ('alpha_rad=aero/alpha-deg:rad->deg'); "
+                            "'Time=time_s' names the time column")
+    group.add_argument("--max-gap", type=POSITIVE, default=MAX_GAP_S, metavar="S",
+                       help=f"bridge gaps (NaN, missing samples) up to S seconds by interpolation (default {MAX_GAP_S:g})")
+    group.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write the results (JSON, plots) in DIR")
+
+
+def measured_mapping(args: argparse.Namespace):
+    """The column mapping of ``--mapping``/``--map`` for a FILE, or None for a run directory.
+
+    Raises AnalysisError for a file without a mapping or a run directory with one.
+    """
+    from sortie.errors import AnalysisError
+    from sortie.runner.cli.check import column_mapping
+
+    given = args.mapping is not None or bool(args.maps)
+    if args.run_dir.is_dir():
+        if given:
+            raise AnalysisError(f"{args.run_dir}: a run directory needs no column mapping; --mapping and --map "
+                                f"are for CSV or Parquet files")
+        return None
+    if not given:
+        if args.run_dir.is_file():
+            raise AnalysisError(f"{args.run_dir}: a file sortie did not write needs a column mapping "
+                                f"(--mapping FILE or --map COLUMN=PROPERTY; docs/regression.md)")
+        return None  # neither: the run reader says so
+    return column_mapping(args.mapping, args.maps)

@@ -81,34 +81,41 @@ def import_csv_reference(
         columns map to one signal, or a value is not a number.
     """
     csv_path = Path(csv_path)
-    units = dict(units or {})
     try:
         table = pd.read_csv(csv_path, skipinitialspace=True)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise AnalysisError(f"{csv_path}: cannot read the CSV file ({exc})") from None
+    return map_columns(table, csv_path, mapping, units, time_column)
+
+
+def map_columns(table: pd.DataFrame, source: Path | str, mapping: Mapping[str, str],
+                units: Mapping[str, str] | None = None, time_column: str = "Time") -> pd.DataFrame:
+    """A table read from ``source`` (CSV or Parquet) as a trace: its mapped columns, converted, as in
+    :func:`import_csv_reference`. Missing values (empty cells, NaN) stay NaN."""
+    units = dict(units or {})
     table.columns = [str(c).strip() for c in table.columns]
     wanted = [time_column, *(c for c in mapping if c != time_column)]
     absent = [c for c in wanted + list(units) if c not in table.columns]
     if absent:
-        raise AnalysisError(f"{csv_path}: no column {', '.join(map(repr, absent))}; the columns are "
+        raise AnalysisError(f"{source}: no column {', '.join(map(repr, absent))}; the columns are "
                             f"{', '.join(map(repr, table.columns))}")
     for column, conversion in units.items():
         if conversion not in UNIT_CONVERSIONS:
-            raise AnalysisError(f"{csv_path}: column {column!r}: unknown unit conversion {conversion!r}; "
+            raise AnalysisError(f"{source}: column {column!r}: unknown unit conversion {conversion!r}; "
                                 f"expected one of {', '.join(UNIT_CONVERSIONS)}")
     targets = [mapping[c] for c in wanted[1:]]
     repeated = sorted({t for t in targets if targets.count(t) > 1} | ({TIME_COLUMN} & set(targets)))
     if repeated:
-        raise AnalysisError(f"{csv_path}: several columns map to {', '.join(map(repr, repeated))}")
+        raise AnalysisError(f"{source}: several columns map to {', '.join(map(repr, repeated))}")
     out = {}
     for column, target in zip(wanted, [TIME_COLUMN, *targets]):
         try:
             values = pd.to_numeric(table[column], errors="raise").to_numpy(dtype=float)
         except (ValueError, TypeError) as exc:
-            raise AnalysisError(f"{csv_path}: column {column!r} is not numeric ({exc})") from None
+            raise AnalysisError(f"{source}: column {column!r} is not numeric ({exc})") from None
         out[target] = UNIT_CONVERSIONS[units[column]](values) if column in units else values
     trace = pd.DataFrame(out)
-    time_base(trace, f"{csv_path}")
+    time_base(trace, f"{source}")
     return trace
 
 
