@@ -6,14 +6,14 @@ sensor reports NaN for a while. The output-error fit (:mod:`sortie.analysis.iden
 and the spectra (:mod:`sortie.analysis.frequency_response`) need every signal at every step, so
 :func:`regularise_trace`
 
-- puts the history on the grid of its median step by linear interpolation when every step is
+- puts the history on the grid of its mean step (gaps left out) by linear interpolation when every step is
   within :data:`JITTER_FRACTION` of it (jitter, rounded time stamps);
-- treats a step of 1.5 median steps or more as missing samples, and bridges those and NaN runs
+- treats a step of 1.5 steps or more as missing samples, and bridges those and NaN runs
   by linear interpolation when they last at most ``max_gap_s``;
 - drops leading and trailing rows where a signal is NaN;
 
 and refuses, naming the column and the time, what it cannot do without inventing data: steps
-shorter than half the median (mixed rates), and gaps longer than ``max_gap_s``. What it did is
+shorter than half the step (mixed rates), and gaps longer than ``max_gap_s``. What it did is
 in :attr:`RegularTrace.notes`. Bridged samples count as measurements in the fit; a few per cent
 of them move the fit's error bars by about as much (they are smoother than the noise).
 """
@@ -29,7 +29,7 @@ from sortie.analysis.regression import time_base
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN
 
-JITTER_FRACTION = 0.5  # steps within this fraction of the median step are jitter, not missing samples
+JITTER_FRACTION = 0.5  # steps within this fraction of the mean step are jitter, not missing samples
 UNIFORM_RTOL = 1e-6  # steps within this relative spread already are a fixed step
 DEFAULT_MAX_GAP_S = 0.5  # the longest gap bridged by interpolation [s]
 
@@ -46,14 +46,14 @@ class RegularTrace:
 
 
 def regularise_trace(trace: pd.DataFrame, max_gap_s: float = DEFAULT_MAX_GAP_S, label: str = "measured") -> RegularTrace:
-    """``trace`` on the fixed step of its median sample interval, gaps up to ``max_gap_s`` bridged.
+    """``trace`` on the fixed step of its mean sample interval (gaps left out), gaps up to ``max_gap_s`` bridged.
 
     Parameters
     ----------
     trace
         :data:`~sortie.trace.TIME_COLUMN` [s], strictly increasing, and signals (NaN where missing).
     max_gap_s
-        The longest run of missing samples (NaN, or a step of 1.5 median steps or more) bridged by
+        The longest run of missing samples (NaN, or a step of 1.5 steps or more) bridged by
         linear interpolation [s].
     label
         Names the trace in messages (its file).
@@ -62,7 +62,7 @@ def regularise_trace(trace: pd.DataFrame, max_gap_s: float = DEFAULT_MAX_GAP_S, 
     ------
     AnalysisError
         Too few samples, a time column with NaN or not increasing, steps shorter than half the
-        median (mixed rates), a gap longer than ``max_gap_s``, or a column with no finite value.
+        step (mixed rates), a gap longer than ``max_gap_s``, or a column with no finite value.
     """
     if TIME_COLUMN in trace.columns and trace[TIME_COLUMN].isna().any():
         row = int(np.flatnonzero(trace[TIME_COLUMN].isna().to_numpy())[0])
@@ -71,11 +71,13 @@ def regularise_trace(trace: pd.DataFrame, max_gap_s: float = DEFAULT_MAX_GAP_S, 
     if len(time_s) < 3:
         raise AnalysisError(f"{label}: {len(time_s)} samples; expected a sampled history (many samples)")
     steps = np.diff(time_s)
-    dt = float(np.median(steps))
+    # the mean of the steps that are not gaps: a clock printed coarsely steps unevenly about it
+    median = float(np.median(steps))
+    dt = float(np.mean(steps[steps < (1 + JITTER_FRACTION) * median]))
     short = np.flatnonzero(steps < (1 - JITTER_FRACTION) * dt)
     if len(short):
         i = int(short[0])
-        raise AnalysisError(f"{label}: samples {steps[i]:.6g} s apart at {time_s[i]:.6g} s against a median step of "
+        raise AnalysisError(f"{label}: samples {steps[i]:.6g} s apart at {time_s[i]:.6g} s against a mean step of "
                             f"{dt:.6g} s: mixed sample rates; expected one rate (resample the history first)")
     notes = []
     uniform = bool(np.allclose(steps, dt, rtol=UNIFORM_RTOL, atol=1e-9))

@@ -4,7 +4,8 @@ Flight-test inputs and outputs often come from different recorders, or a sensor 
 the outputs are stamped ``offset_s`` later than they happened relative to the inputs. An
 output-error fit that does not know this reads the delay as dynamics. :func:`identify_with_time_offset`
 estimates the offset as one more parameter of the output-error fit
-(:func:`sortie.analysis.identification.identify_axis`), by profiling: for each trial offset the
+(:func:`sortie.analysis.identification.identify_axis`), by profiling: for each trial offset (a
+grid of sample steps, refined by a parabola) the
 inputs (the ``fcs/`` columns) are delayed by it (linear interpolation, the first sample held
 before the start) and the modes fitted; the offset minimises the maximum-likelihood cost of
 unknown per-output noise variances, sum over outputs of log(residual variance). Its standard error
@@ -22,7 +23,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 from threadpoolctl import threadpool_limits
 
 from sortie.analysis.control_inputs import PILOT
@@ -32,7 +32,11 @@ from sortie.trace import TIME_COLUMN
 
 INPUT_PREFIX = "fcs/"  # the columns that are inputs (pilot commands and surface positions); the others are outputs
 DEFAULT_MAX_OFFSET_S = 0.25
-GRID_POINTS = 9  # trial offsets of the first, coarse pass over [-max, max]
+# the offset is searched on a grid of sample steps (coarser where that would take more than this many
+# steps), then refined by the parabola through the best point and its neighbours: the cost of a
+# noise-free simulation is jagged between neighbouring steps, so a local search from a coarse grid
+# missed the best offset by two samples on the stock rudder_kick script
+MAX_GRID_STEPS = 40
 _STD_FIELDS = {"omega_n_rad_s": "omega_n_std_rad_s", "zeta": "zeta_std", "time_constant_s": "time_constant_std_s",
                "time_to_double_s": "time_to_double_std_s"}
 
@@ -99,31 +103,31 @@ def identify_with_time_offset(trace: pd.DataFrame, axis: str, inputs: str = PILO
     def cost(offset_s: float) -> float:
         return float(sum(math.log(rms**2) for rms in fit(offset_s).residual_rms.values() if rms > 0))
 
-    grid = np.linspace(-max_offset_s, max_offset_s, GRID_POINTS)
+    step = max(dt, 2 * max_offset_s / MAX_GRID_STEPS)
+    reach = math.floor(max_offset_s / step + 1e-9)
+    grid = step * np.arange(-reach, reach + 1)
+    if len(grid) < 3:
+        raise AnalysisError(f"max_offset_s {max_offset_s!r}; expected at least the sample step ({dt:.4g} s)")
     with threadpool_limits(limits=1, user_api="blas"):  # as identify_modes: tall, thin matrices
-        return _search(trace, axis, max_offset_s, dt, grid, fit, cost, fits)
-
-
-def _search(trace, axis, max_offset_s, dt, grid, fit, cost, fits):
-    costs = [cost(float(t)) for t in grid]
-    best = int(np.argmin(costs))
-    if best in (0, len(grid) - 1):
-        raise AnalysisError(f"{axis}: the best time offset is at the edge of the {max_offset_s:g} s searched "
-                            f"({grid[best]:+.3g} s); expected an offset inside it (search further)")
-    step = grid[1] - grid[0]
-    found = optimize.minimize_scalar(cost, bounds=(grid[best] - step, grid[best] + step), method="bounded",
-                                     options={"xatol": 0.01 * dt})
-    offset = float(found.x)
-    estimate = fit(offset)
-    h = 0.5 * dt
-    low, high = fit(offset - h), fit(offset + h)
-    curvature = (cost(offset - h) - 2 * cost(offset) + cost(offset + h)) / h**2
+        costs = [cost(float(t)) for t in grid]
+        best = int(np.argmin(costs))
+        if best in (0, len(grid) - 1):
+            raise AnalysisError(f"{axis}: the best time offset is at the edge of the {max_offset_s:g} s searched "
+                                f"({grid[best]:+.3g} s); expected an offset inside it (search further)")
+        low, middle, high = costs[best - 1:best + 2]
+        if not low - 2 * middle + high > 0:
+            raise AnalysisError(f"{axis}: the fit does not change with the time offset about {grid[best]:+.3g} s: "
+                                f"the data do not determine it; expected a response to an input that moved")
+        curvature = (low - 2 * middle + high) / step**2
+        offset = float(grid[best] - step * (high - low) / (2 * (low - 2 * middle + high)))  # the parabola's vertex
+        estimate = fit(offset)
     samples = round((estimate.window_s[1] - estimate.window_s[0]) / dt) + 1
     # the log-likelihood is -(N/2) * cost: the offset's variance is 1 / (N/2 * curvature)
-    std = math.sqrt(2.0 / (samples * curvature)) if curvature > 0 else math.inf
-    modes = tuple(_widened(mode, low.mode(mode.name), high.mode(mode.name), h, std) for mode in estimate.modes)
+    std = math.sqrt(2.0 / (samples * curvature))
+    before, after = fits[float(grid[best - 1])], fits[float(grid[best + 1])]
+    modes = tuple(_widened(mode, before.mode(mode.name), after.mode(mode.name), step, std) for mode in estimate.modes)
     note = (f"time offset of the outputs against the inputs estimated: {offset:+.4g} ± {std:.2g} s "
-            f"(searched ±{max_offset_s:g} s); the error bars include its uncertainty")
+            f"(searched ±{max_offset_s:g} s in {step:.3g}-s steps); the error bars include its uncertainty")
     result = replace(estimate, modes=modes, diagnostics=estimate.diagnostics + (note,))
     return result, TimeOffset(offset, std, (-max_offset_s, max_offset_s), len(fits))
 
