@@ -22,9 +22,9 @@ from dataclasses import dataclass, replace
 
 import pandas as pd
 
-from sortie.analysis.control_inputs import PILOT
-from sortie.analysis.identification import ModeEstimate, ModeFit, identify_axis, identify_modes
-from sortie.analysis.measured_trace import DEFAULT_MAX_GAP_S, regularise_trace
+from sortie.analysis.control_inputs import PILOT, axis_moved
+from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, ModeFit, identify_axis, identify_modes
+from sortie.analysis.measured_trace import DEFAULT_MAX_GAP_S, RegularTrace, regularise_trace
 from sortie.analysis.time_offset import DEFAULT_MAX_OFFSET_S, TimeOffset, identify_with_time_offset
 from sortie.errors import AnalysisError
 
@@ -40,6 +40,7 @@ class MeasuredModes:
     estimates: tuple[ModeEstimate, ...]
     time_offsets: dict[str, TimeOffset]  # axis -> offset, where one was estimated
     notes: tuple[str, ...]
+    regular: RegularTrace  # the history as fitted: on a fixed step, gaps bridged
 
 
 def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str = PILOT, time_offset: bool = False,
@@ -74,7 +75,10 @@ def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str
     regular = regularise_trace(trace, max_gap_s, label)
     offsets = {}
     if time_offset:
-        axes = [e.axis for e in identify_modes(regular.trace, axis, inputs=inputs)] if axis == "auto" else [axis]
+        axes = [name for name, spec in (("longitudinal", LONGITUDINAL), ("lateral", LATERAL))
+                if axis_moved(regular.trace, spec["inputs"], inputs)] if axis == "auto" else [axis]
+        if not axes:
+            raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
         estimates = []
         for name in axes:
             estimate, offsets[name] = identify_with_time_offset(regular.trace, name, inputs, max_offset_s)
@@ -84,7 +88,7 @@ def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str
             else [identify_axis(regular.trace, axis, inputs)]
     if error_bars == "residual":
         estimates = [residual_error_bars(e) for e in estimates]
-    return MeasuredModes(tuple(estimates), offsets, regular.notes)
+    return MeasuredModes(tuple(estimates), offsets, regular.notes, regular)
 
 
 def residual_error_bars(estimate: ModeEstimate) -> ModeEstimate:

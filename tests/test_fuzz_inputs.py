@@ -310,8 +310,10 @@ COMMAND_OPTIONS = {
     "smd": ["--mass", "--stiffness", "--damping", "--x0", "--duration", "--out"],
     "servo": ["--amplifier-gain", "--k1", "--tm", "--duration", "--out"],
     "tf-response": ["--num", "--den", "--duration", "--out"],
-    "modes": ["--class", "--category", "--no-linearize", "--bare-airframe"],
-    "freq": ["--class", "--category", "--no-linearize", "--no-plots"],
+    "modes": ["--class", "--category", "--no-linearize", "--bare-airframe", "--mapping", "--map", "--max-gap",
+              "--out", "--time-offset", "--max-offset", "--error-bars"],
+    "freq": ["--class", "--category", "--no-linearize", "--no-plots", "--mapping", "--max-gap", "--out"],
+    "compare": ["--mapping", "--map", "--scenario", "--references", "--out", "--junit", "--json"],
     "validate": [],
 }
 

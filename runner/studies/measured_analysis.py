@@ -40,7 +40,7 @@ def analyse_measured_modes(path: Path | str, mapping: ColumnMapping, aircraft_cl
     n_alpha = None
     if any(e.axis == "longitudinal" for e in measured.estimates):
         try:
-            n_alpha = estimate_n_alpha(regularise_trace(trace, max_gap_s, str(path)).trace)
+            n_alpha = estimate_n_alpha(measured.regular.trace)
         except AnalysisError as exc:
             notes.append(f"CAP not graded: {exc}")
     estimates = list(measured.estimates)
