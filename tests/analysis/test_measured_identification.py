@@ -49,7 +49,7 @@ CLEAN = clean_response()
 def measured_trace(seed, skew_s=0.0):
     """The clean response as a flight-test recorder gives it: outputs late by ``skew_s``, white and
     coloured noise, a bias per output, a 3-sample NaN gap per output, 3 samples dropped, time
-    stamps printed to 10 ms. The input (the elevator) is measured without noise, as output error assumes."""
+    stamps printed to 10 ms (even at 20 Hz). The input (the elevator) is measured without noise, as output error assumes."""
     time_s, u, y = CLEAN
     rng = np.random.default_rng(seed)
     trace = pd.DataFrame({"time_s": time_s, "fcs/elevator-pos-rad": u})
@@ -102,7 +102,8 @@ def test_the_binomial_tolerance_is_what_the_comment_says():
 @pytest.mark.slow
 def test_error_bars_cover_the_truth_with_noise_biases_gaps_and_uneven_stamps():
     hits, rms_z, _ = coverage(DRAWS, 0.0, time_offset=False)
-    # measured: hits 14, 14, 15, 11; RMS(error / std) 1.00, 1.26, 1.13, 1.24
+    # measured: covered 13, 13, 11, 9; RMS(error / std) 1.12, 1.09, 1.31, 1.34 (about 20-30 % narrow:
+    # docs/measured-data.md)
     assert np.all((hits >= COVERED[0]) & (hits <= COVERED[1])), hits
     assert np.all((rms_z > RMS_Z[0]) & (rms_z < RMS_Z[1])), rms_z
 
@@ -111,13 +112,14 @@ def test_error_bars_cover_the_truth_with_noise_biases_gaps_and_uneven_stamps():
 def test_error_bars_cover_the_truth_with_a_time_skew_estimated():
     skew_s = 0.07  # 1.4 samples late
     hits, rms_z, offsets = coverage(DRAWS, skew_s, time_offset=True)
+    # measured: covered 14, 15, 11, 10; RMS(error / std) 1.09, 0.91, 1.26, 1.36; offsets 0.0739 s mean,
+    # 0.006 s scatter, 0.0125 s stated standard error
     assert np.all((hits >= COVERED[0]) & (hits <= COVERED[1])), hits
     assert np.all((rms_z > RMS_Z[0]) & (rms_z < RMS_Z[1])), rms_z
     found = np.array([o.offset_s for o in offsets])
-    # the offset is found to within a sample; its own standard error is the white-noise one, which
-    # the coloured noise makes optimistic (docs/identification.md), so only its mean is held to it
+    # the offset is found to within a sample, and on average to within its stated error
     assert np.all(np.abs(found - skew_s) < 1.0 / RATE_HZ), found
-    assert abs(np.mean(found) - skew_s) < 3 * np.sqrt(np.mean([o.std_s**2 for o in offsets]) / DRAWS) * 2
+    assert abs(np.mean(found) - skew_s) < np.mean([o.std_s for o in offsets])
 
 
 def test_an_unestimated_skew_biases_the_modes_and_the_estimated_one_removes_it():
