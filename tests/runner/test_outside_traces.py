@@ -107,6 +107,15 @@ def test_compare_a_run_with_jsbsims_csv_passes_and_a_changed_copy_fails(two_flig
 
 
 @pytest.mark.jsbsim
+def test_compare_two_run_folders_takes_the_runs_scenario_and_finds_them_identical(two_flights, tmp_path, capsys):
+    run_dir, _, _ = two_flights
+    assert main(["compare", str(run_dir), str(run_dir), "--out", str(tmp_path), "--json"]) == EXIT_OK
+    (result,) = json.loads(capsys.readouterr().out)
+    assert result["scenario"] == "rudder_kick" and result["report"]["passed"]
+    assert result["report"]["extra_signals"] == [] and all(r["max_abs_error"] == 0 for r in result["report"]["rows"])
+
+
+@pytest.mark.jsbsim
 def test_freq_takes_a_mapped_file(two_flights, tmp_path, capsys):
     _, csv, mapping = two_flights
     assert main(["freq", str(csv), "--mapping", str(mapping), "--out", str(tmp_path), "--json"]) == EXIT_OK
@@ -121,7 +130,8 @@ def test_freq_takes_a_mapped_file(two_flights, tmp_path, capsys):
     (["compare", "{csv}", "{csv}"], "needs a column mapping"),
     (["modes", "{csv}", "--map", "Time=time_s", "--map", "nosuch=aero/alpha-deg"], "no column 'nosuch'"),
     (["modes", "{txt}", "--map", "a=b"], "suffix '.txt'; expected a run directory, or a .csv or .parquet file"),
-], ids=["file-without-mapping", "run-with-mapping", "compare-without-mapping", "missing-column", "suffix"])
+    (["compare", "{csv}", "{run}/none.csv", "--map", "x=y"], "none.csv: no such run directory or file"),
+], ids=["file-without-mapping", "run-with-mapping", "compare-without-mapping", "missing-column", "suffix", "no-such-file"])
 def test_bad_inputs_are_one_line_errors(tmp_path, capsys, arguments, message):
     csv, run, txt = tmp_path / "a.csv", tmp_path / "run", tmp_path / "a.txt"
     csv.write_text("Time,x\n0,1\n1,2\n")
