@@ -25,12 +25,10 @@ import pandas as pd
 from sortie.analysis.control_inputs import PILOT, axis_moved
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, ModeFit, identify_axis, identify_modes
 from sortie.analysis.measured_trace import DEFAULT_MAX_GAP_S, RegularTrace, regularise_trace
-from sortie.analysis.time_offset import DEFAULT_MAX_OFFSET_S, TimeOffset, identify_with_time_offset
+from sortie.analysis.time_offset import DEFAULT_MAX_OFFSET_S, STD_FIELDS, TimeOffset, identify_with_time_offset
 from sortie.errors import AnalysisError
 
 ERROR_BARS = ("residual", "with-structure")
-_STD_OF = {"omega_n_rad_s": "omega_n_std_rad_s", "zeta": "zeta_std", "time_constant_s": "time_constant_std_s",
-           "time_to_double_s": "time_to_double_std_s"}
 
 
 @dataclass(frozen=True)
@@ -101,7 +99,7 @@ def residual_error_bars(estimate: ModeEstimate) -> ModeEstimate:
 
 def _without_structure(mode: ModeFit) -> ModeFit:
     changes = {}
-    for value_field, std_field in _STD_OF.items():
+    for value_field, std_field in STD_FIELDS.items():
         std, structure = getattr(mode, std_field), mode.structure_std.get(value_field)
         if std is not None and structure is not None:
             changes[std_field] = math.sqrt(max(std**2 - structure**2, 0.0))

@@ -33,12 +33,13 @@ from sortie.trace import TIME_COLUMN
 INPUT_PREFIX = "fcs/"  # the columns that are inputs (pilot commands and surface positions); the others are outputs
 DEFAULT_MAX_OFFSET_S = 0.25
 # the offset is searched on a grid of sample steps (coarser where that would take more than this many
-# steps), then refined by the parabola through the best point and its neighbours: the cost of a
-# noise-free simulation is jagged between neighbouring steps, so a local search from a coarse grid
-# missed the best offset by two samples on the stock rudder_kick script
+# steps), then refined by the parabola through the best point and its neighbours: the cost can be
+# jagged between neighbouring steps, and a local search from a coarse grid stopped in a dip two
+# samples off on the stock rudder_kick script (whose fit is ill-conditioned: docs/measured-data.md)
 MAX_GRID_STEPS = 40
-_STD_FIELDS = {"omega_n_rad_s": "omega_n_std_rad_s", "zeta": "zeta_std", "time_constant_s": "time_constant_std_s",
-               "time_to_double_s": "time_to_double_std_s"}
+STD_FIELDS = {  # a mode's quantity -> its standard error's field
+    "omega_n_rad_s": "omega_n_std_rad_s", "zeta": "zeta_std", "time_constant_s": "time_constant_std_s",
+    "time_to_double_s": "time_to_double_std_s"}
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,7 @@ def identify_with_time_offset(trace: pd.DataFrame, axis: str, inputs: str = PILO
 def _widened(mode: ModeFit, low: ModeFit, high: ModeFit, h: float, offset_std: float) -> ModeFit:
     """The mode with each standard error widened by its sensitivity to the offset times the offset's standard error."""
     changes = {}
-    for value_field, std_field in _STD_FIELDS.items():
+    for value_field, std_field in STD_FIELDS.items():
         std = getattr(mode, std_field)
         if std is None or getattr(low, value_field) is None or getattr(high, value_field) is None:
             continue
