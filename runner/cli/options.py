@@ -100,6 +100,22 @@ def _output(kind: str) -> Callable[[str], Path]:
 
 
 OUTPUT_DIR = _output("folder")  # --out: made if absent
+
+
+def OUTPUT_LOCATION(text: str) -> Path | str:  # noqa: N802 -- an argparse type, named as the others
+    """``--out`` of run and sweep: a folder (as :data:`OUTPUT_DIR`), or a store's URL (``s3://...``,
+    ``file://...``), kept as text: its store is reached when the command starts."""
+    if "://" in text:
+        from sortie.runner.record.out_store import local_path, shown_url
+
+        folder = local_path(text)
+        if folder is not None:
+            OUTPUT_DIR(str(folder))
+        elif not text.split("://", 1)[1].strip("/"):
+            raise argparse.ArgumentTypeError(f"value {shown_url(text)!r} names no bucket or folder; "
+                                             "expected a URL such as s3://bucket/prefix")
+        return text
+    return OUTPUT_DIR(text)
 OUTPUT_FILE = _output("file")  # --junit, --rrd
 OUTPUT_PATH = _output("path")  # run --rrd: a file, or a folder of them with several scenarios
 

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from sortie.io import to_json
-from sortie.runner.cli.options import OUTPUT_DIR, worker_count
+from sortie.runner.cli.options import OUTPUT_LOCATION, worker_count
 from sortie.runner.cli.status import EXIT_FAILURE, EXIT_OK
 
 
@@ -15,14 +15,17 @@ def add_commands(subparsers) -> None:
     sweep = subparsers.add_parser("sweep", help="fly every case of a sweep file in parallel; one table of results")
     sweep.add_argument("file", metavar="FILE", help="a sweep file (.toml), a scenario with a [sweep] table, or the name "
                        "of a sweep in sweeps/ or the shipped examples (`sortie examples`)")
-    sweep.add_argument("--out", type=OUTPUT_DIR, default=Path("runs"), metavar="DIR",
-                       help="parent of the sweep's folder <DIR>/<sweep name> (default runs/)")
+    sweep.add_argument("--out", type=OUTPUT_LOCATION, default=Path("runs"), metavar="DIR|URL",
+                       help="parent of the sweep's folder <DIR>/<sweep name> (default runs/): a folder, or a store's "
+                            "URL (s3://bucket/prefix, gs://..., file://...) that every worker writes its cases to")
+    sweep.add_argument("--resume", action="store_true",
+                       help="keep the cases an earlier run of this sweep finished (same case hash) and fly the rest")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--workers", type=worker_count, default=None, metavar="N",
                        help="local worker processes (default: the CPU count)")
     where.add_argument("--dask", default=None, metavar="ADDRESS",
                        help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
-                            "on a file system the workers share")
+                            "a store's URL or a folder on a file system the workers share")
     sweep.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
                        help="draw the summary plot (default: [sweep] plot in the project's sortie.toml, else yes)")
     sweep.add_argument("--fail-on-error", action="store_true",
@@ -59,7 +62,7 @@ def _sweep(args: argparse.Namespace) -> int:
             progress.update(task, completed=done, last=f"{row['name']}: {row['status']}")
 
         result = run_sweep(sweep, args.out, workers=args.workers, dask_address=args.dask, progress=report,
-                           plot=plot)
+                           plot=plot, resume=args.resume)
     failed = result.failed
     if args.json:
         print(to_json(result.to_dict()), end="")
@@ -77,5 +80,8 @@ def _sweep(args: argparse.Namespace) -> int:
                 f"p = {fit.exponent:.3f} +- {fit.exponent_std:.3f} (r^2 = {fit.r_squared:.4f}, "
                 f"{fit.n_points} cases) against the expected {scaling.expected_exponent:g}"))
         plots = [p for p in (record.summary_plot, scaling.plot_path if scaling else None) if p]
-        print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir / 'cases'}")
+        if record.resumed_cases:
+            print(f"resumed: {record.resumed_cases} cases kept from the earlier run, "
+                  f"{len(result.table) - record.resumed_cases} flown")
+        print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir}/cases")
     return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK

@@ -7,7 +7,11 @@ status ``"error"`` (or the run's ``"failed"``) and its error.
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
+import shutil
+import tempfile
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,34 +20,64 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from sortie.io import child_path, write_text
+from sortie.io import child_path, write_json, write_text
 from sortie.schema import show_value
 from sortie.trace import TIME_COLUMN
 
 CASES_DIR = "cases"
 CASE_SCENARIO_FILE = "scenario.toml"  # the case's scenario as flown, in its run directory
+CASE_ROW_FILE = "case.json"  # the case's hash and row, in its run directory
+UNFINISHED_STATUSES = ("interrupted", "killed")  # a case stopped from outside: --resume flies it again
 
 
-def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
+def run_case(case: Mapping[str, Any], out: str) -> dict[str, Any]:
     """Build, fly and measure one case; never raises: a failure is the row's status and error.
 
     Pure and picklable, the same function on local processes and on Dask workers. ``case`` is
-    :meth:`SweepCase.to_dict`; the run directory is ``out_dir/cases/<case name>``.
+    :meth:`SweepCase.to_dict`; ``out`` is the sweep's folder, a local path or a store's URL
+    (:mod:`~sortie.runner.record.out_store`): the run directory is ``<out>/cases/<case name>``, flown
+    in place on a local folder, else in a local staging folder uploaded when the case has ended.
+    The row is written beside the run (``case.json``, with the case's hash: what ``--resume`` keeps)
+    and returned: the sweep's table is made of the returned rows, no file is read back.
 
     Returns
     -------
     dict
         The row: case, name, parameters, status, stop_reason, results, error, run_dir (relative
-        to ``out_dir``), wall_time_s.
+        to ``out``), wall_time_s.
     """
+    from sortie.runner.record.out_store import OutStore, local_path
+
     started = time.perf_counter()
+    folder = local_path(out)
+    if folder is not None:
+        row = _fly_case(case, folder, started)
+        _write_case_row(folder / CASES_DIR / case["name"], case, row)
+        return row
+    staging = Path(tempfile.mkdtemp(prefix="sortie-case-"))
+    try:
+        row = _fly_case(case, staging, started)
+        run_dir = staging / CASES_DIR / case["name"]
+        if run_dir.is_dir():
+            _write_case_row(run_dir, case, row)
+            try:
+                OutStore(out).put_dir(run_dir, f"{CASES_DIR}/{case['name']}")
+            except Exception as exc:  # noqa: BLE001 -- the row says the run was not stored, the sweep goes on
+                row["status"], row["error"] = "error", f"the run folder could not be stored: {type(exc).__name__}: {exc}"
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return row
+
+
+def _fly_case(case: Mapping[str, Any], folder: Path, started: float) -> dict[str, Any]:
+    """Fly ``case`` into ``folder/cases/<case name>`` and collect its row."""
     row = _blank_row(case)
     try:
         from sortie.runner.run import run_scenario
         from sortie.runner.scenario.parse import parse_scenario
         from sortie.runner.studies.after_flight import STUDY_STEPS
 
-        run_dir = child_path(Path(out_dir) / CASES_DIR, case["name"], "case name")
+        run_dir = child_path(folder / CASES_DIR, case["name"], "case name")
         run_dir.mkdir(parents=True, exist_ok=True)
         write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
@@ -55,6 +89,27 @@ def run_case(case: Mapping[str, Any], out_dir: str) -> dict[str, Any]:
     return row
 
 
+def _write_case_row(run_dir: Path, case: Mapping[str, Any], row: Mapping[str, Any]) -> None:
+    """``case.json`` in the case's run folder: its hash and its row (a case whose run stopped with
+    the sweep is not kept by ``--resume``, so its row is not written)."""
+    if row["status"] in UNFINISHED_STATUSES or not run_dir.is_dir():
+        return
+    with contextlib.suppress(OSError):  # a row that cannot be kept is flown again by --resume
+        write_json(run_dir / CASE_ROW_FILE, {"hash": case["hash"], "row": row}, durable=False)
+
+
+def read_case_row(data: bytes, case: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The row in a case's ``case.json`` (its bytes), if it is the row of ``case`` (same hash); else None."""
+    try:
+        stored = json.loads(data)
+        row = stored["row"] if stored["hash"] == case["hash"] else None
+    except (ValueError, KeyError, TypeError):
+        return None
+    if not isinstance(row, dict) or row.get("case") != case["index"] or row.get("status") in UNFINISHED_STATUSES:
+        return None
+    return row
+
+
 def unreturned_case_row(case: Mapping[str, Any], out_dir: str | Path, exc: BaseException) -> dict[str, Any]:
     """The row of a case whose worker returned none: it died (``exc``), or the sweep stopped
     waiting for it (``exc`` a KeyboardInterrupt).
@@ -63,11 +118,27 @@ def unreturned_case_row(case: Mapping[str, Any], out_dir: str | Path, exc: BaseE
     case: its results are collected from the folder, as :func:`run_case` would have. Otherwise
     the row says how the run stands: "killed" mid-flight, "interrupted" by the sweep, or "error".
     """
+    from sortie.runner.record.out_store import OutStore, local_path
     from sortie.runner.record.run_lock import in_use
     from sortie.runner.record.run_record import read_run_record
 
     row = _blank_row(case)
-    run_dir = Path(out_dir) / CASES_DIR / case["name"]
+    folder = local_path(out_dir)
+    stored = None
+    with contextlib.suppress(Exception):  # an unreadable row is as good as none: the folder is looked at
+        if folder is not None:
+            stored = read_case_row((folder / CASES_DIR / case["name"] / CASE_ROW_FILE).read_bytes(), case)
+        else:
+            found = OutStore(str(out_dir)).read_many(f"{CASES_DIR}/{case['name']}/{CASE_ROW_FILE}")
+            stored = next((read_case_row(data, case) for data in found.values()), None)
+    if stored is not None:
+        return stored
+    if folder is None:  # a store holds a case's folder only once it has ended, with its row
+        if isinstance(exc, KeyboardInterrupt):
+            row["status"], row["stop_reason"] = "interrupted", "sweep interrupted"
+        row["error"] = f"{type(exc).__name__}: {exc}"
+        return row
+    run_dir = folder / CASES_DIR / case["name"]
     try:
         record = read_run_record(run_dir).to_dict()  # the results' key paths are run.json's
     except (OSError, ValueError):

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import concurrent.futures
+import concurrent.futures.process
 import contextlib
 import hashlib
+import itertools
 import multiprocessing
+import multiprocessing.connection
 import os
 import signal
+import threading
 import time
-from pathlib import Path
+from collections.abc import Callable, Iterable, Iterator
 
 from sortie.errors import SweepError
 from sortie.runner.studies.sweep_case import run_case, unreturned_case_row
@@ -23,63 +27,98 @@ def _pool_context():
 
 
 _STOP = None  # in a pool's worker process: the sweep's event "fly no more cases" (from _start_worker)
+PARENT_GONE_GRACE_S = 1.0  # a worker whose sweep died lets a flight under way close its files, then exits
+RowCallback = Callable[[dict], None]
 
 
 def _start_worker(stop) -> None:
-    """A pool worker's start: it keeps the sweep's stop event, and ignores SIGINT between flights
+    """A pool worker's start: it keeps the sweep's stop event, ignores SIGINT between flights
     (Ctrl-C reaches the whole process group: the sweep decides; a flight under way stops through
-    its own handler, :func:`~sortie.runner.record.interrupts.interrupt_handlers`)."""
+    its own handler, :func:`~sortie.runner.record.interrupts.interrupt_handlers`), and watches the
+    sweep's process: should it die (SIGKILL), the worker stops its flight and exits."""
     global _STOP
     _STOP = stop
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent.sentinel,), daemon=True,
+                         name="sortie-parent-watch").start()
 
 
-def _run_pooled_case(case, out_dir: str) -> dict | None:
+def _exit_with_parent(sentinel) -> None:
+    # The sentinel is a pipe the sweep's process holds open: readable (at end of file) once it is gone.
+    # Without this a worker waits on its call queue for ever, keeping the forkserver and the
+    # resource tracker alive with it.
+    multiprocessing.connection.wait([sentinel])
+    os.kill(os.getpid(), signal.SIGINT)  # a flight under way ends "interrupted", its files whole
+    time.sleep(PARENT_GONE_GRACE_S)
+    os._exit(1)
+
+
+def _run_pooled_case(case, out: str) -> dict | None:
     """:func:`run_case` in a pool worker; None (not flown) once the sweep is stopping."""
-    return None if _STOP.is_set() else run_case(case, out_dir)
+    return None if _STOP.is_set() else run_case(case, out)
 
 
-def run_on_processes(cases, sweep_dir: Path, workers: int, progress, rows: list[dict]) -> None:
-    """Fly ``cases`` on ``workers`` local processes, appending each case's row to ``rows`` as it ends.
+def run_on_processes(cases: Iterable[dict], out: str, workers: int, on_row: RowCallback) -> None:
+    """Fly ``cases`` on ``workers`` local processes, calling ``on_row`` with each case's row as it ends.
 
-    On KeyboardInterrupt no further case starts, the flights under way are asked to stop (SIGINT:
-    each ends "interrupted" at its next logged sample), and their rows are taken in before the
-    KeyboardInterrupt goes on.
+    At most ``2 * workers`` cases are handed to the pool at a time, so the cases waiting are never
+    all in memory. A worker that dies (a crash in JSBSim) gives its case a row with the reason, and
+    the remaining cases go on in a new pool. On KeyboardInterrupt no further case starts, the
+    flights under way are asked to stop (SIGINT: each ends "interrupted" at its next logged
+    sample), and their rows are taken in before the KeyboardInterrupt goes on.
     """
+    cases = iter(cases)
     context = _pool_context()
-    stop = context.Event()
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker,
-                                                initargs=(stop,)) as pool:
-        pending: dict[concurrent.futures.Future, dict] = {}
-        try:
-            for case in cases:
-                pending[pool.submit(_run_pooled_case, case, str(sweep_dir))] = case
-            _take_rows(pending, sweep_dir, progress, rows, len(cases))
-        except KeyboardInterrupt:
-            stop.set()
-            for future in pending:
-                future.cancel()
-            for pid in list(pool._processes or {}):  # the pool's workers (there is no public way to them)
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(pid, signal.SIGINT)
-            _take_rows({f: case for f, case in pending.items() if not f.cancelled()}, sweep_dir, progress, rows,
-                       len(cases))
-            raise
+    broken = True
+    while broken:
+        stop = context.Event()
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                                    initializer=_start_worker, initargs=(stop,)) as pool:
+            pending: dict[concurrent.futures.Future, dict] = {}
+            try:
+                broken = _fly_in_pool(pool, cases, pending, out, on_row, 2 * workers)
+            except KeyboardInterrupt:
+                stop.set()
+                for future in pending:
+                    future.cancel()
+                for pid in list(pool._processes or {}):  # the pool's workers (there is no public way to them)
+                    with contextlib.suppress(ProcessLookupError):
+                        os.kill(pid, signal.SIGINT)
+                for future in concurrent.futures.as_completed([f for f in pending if not f.cancelled()]):
+                    _take_row(future, pending[future], out, on_row)
+                raise
 
 
-def _take_rows(pending: dict, sweep_dir: Path, progress, rows: list[dict], total: int) -> None:
-    """Append the row of each future of ``pending`` (future: case) as it ends, taking it out of ``pending``."""
-    for future in concurrent.futures.as_completed(list(pending)):
-        case = pending.pop(future)
-        try:
-            row = future.result()
-        except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
-            row = unreturned_case_row(case, sweep_dir, exc)
-        if row is None:  # not flown: the sweep is stopping
-            continue
-        rows.append(row)
-        if progress:
-            progress(len(rows), total, row)
+def _fly_in_pool(pool, cases: Iterator[dict], pending: dict, out: str, on_row: RowCallback, window: int) -> bool:
+    """Keep ``window`` cases in ``pool`` until ``cases`` runs out; True when the pool broke (a worker died)."""
+    broken = False
+    while True:
+        while not broken and len(pending) < window:
+            case = next(cases, None)
+            if case is None:
+                break
+            try:
+                pending[pool.submit(_run_pooled_case, case, out)] = case
+            except concurrent.futures.process.BrokenProcessPool:
+                cases = itertools.chain([case], cases)
+                broken = True
+        if not pending:
+            return broken
+        done, _ = concurrent.futures.wait(list(pending), return_when=concurrent.futures.FIRST_COMPLETED)
+        for future in done:
+            broken |= isinstance(future.exception(), concurrent.futures.process.BrokenProcessPool)
+            _take_row(future, pending.pop(future), out, on_row)
+
+
+def _take_row(future, case: dict, out: str, on_row: RowCallback) -> None:
+    try:
+        row = future.result()
+    except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
+        row = unreturned_case_row(case, out, exc)
+    if row is not None:  # None: not flown, the sweep is stopping
+        on_row(row)
 
 
 DASK_CONNECT_TIMEOUT_S = 10.0  # how long a Dask scheduler has to answer before the sweep gives up
@@ -111,27 +150,46 @@ def connect_dask(address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S):
     return client
 
 
-def run_on_dask(cases, sweep_dir: Path, address, progress, rows: list[dict]) -> None:
-    """Fly ``cases`` on the Dask cluster at ``address`` (or a ``distributed.Client``), appending each
-    case's row to ``rows`` as it ends; on KeyboardInterrupt the sweep stops waiting (the tasks
-    under way finish on their workers)."""
+DASK_WINDOW_MIN = 64  # cases handed to a Dask cluster at a time, at least (two per worker thread beyond that)
+
+
+def run_on_dask(cases: Iterable[dict], out: str, address, on_row: RowCallback) -> None:
+    """Fly ``cases`` on the Dask cluster at ``address`` (or a ``distributed.Client``), calling
+    ``on_row`` with each case's row as it ends; at most a window of cases is submitted at a time.
+    On KeyboardInterrupt the sweep stops waiting: the tasks not started are cancelled, those under
+    way finish on their workers."""
     from distributed import Client, as_completed
 
     own_client = not isinstance(address, Client) or getattr(address, "_sortie_owned", False)
     client = Client(address, set_as_default=False) if not isinstance(address, Client) else address
+    submitted: dict[str, dict] = {}
     try:
-        token = hashlib.sha256(f"{sweep_dir}{time.time_ns()}".encode()).hexdigest()[:8]
-        futures = {client.submit(run_case, case, str(sweep_dir), pure=False,
-                                 key=f"sortie-sweep-{case['name']}-{token}"): case for case in cases}
-        for future in as_completed(list(futures), loop=client.loop):
+        token = hashlib.sha256(f"{out}{time.time_ns()}".encode()).hexdigest()[:8]
+        window = max(DASK_WINDOW_MIN, 2 * sum(client.nthreads().values()))
+        cases = iter(cases)
+        running = as_completed(loop=client.loop)
+
+        def submit(case: dict) -> None:
+            future = client.submit(run_case, case, out, pure=False, key=f"sortie-sweep-{case['name']}-{token}")
+            submitted[future.key] = case
+            running.add(future)
+
+        for case in itertools.islice(cases, window):
+            submit(case)
+        for future in running:
+            case = submitted.pop(future.key)
             try:
                 row = future.result()
             except Exception as exc:  # noqa: BLE001 -- the worker died or the task was lost
-                row = unreturned_case_row(futures[future], sweep_dir, exc)
-            rows.append(row)
-            if progress:
-                progress(len(rows), len(cases), row)
+                row = unreturned_case_row(case, out, exc)
             future.release()
+            on_row(row)
+            following = next(cases, None)
+            if following is not None:
+                submit(following)
     finally:
+        if submitted:  # interrupted: the cases not started are not flown for no one
+            with contextlib.suppress(Exception):
+                client.cancel([f for f in running.futures if f.key in submitted])
         if own_client:
             client.close()

@@ -12,9 +12,10 @@ import copy
 import dataclasses
 import hashlib
 import itertools
+import json
 import math
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -62,9 +63,15 @@ class SweepCase:
     scenario_text: str
     results: tuple[str, ...]
 
+    def case_hash(self) -> str:
+        """SHA-256 of what the case's row depends on: its scenario as flown (base scenario, parameter
+        values and name) and the results collected. ``--resume`` keeps a case whose hash matches."""
+        blob = json.dumps([self.scenario_text, list(self.results)], ensure_ascii=False)
+        return hashlib.sha256(blob.encode("utf-8")).hexdigest()
+
     def to_dict(self) -> dict:
         return {"index": self.index, "name": self.name, "parameters": dict(self.parameters),
-                "scenario_text": self.scenario_text, "results": list(self.results)}
+                "scenario_text": self.scenario_text, "results": list(self.results), "hash": self.case_hash()}
 
 
 @dataclass(frozen=True)
@@ -100,16 +107,18 @@ class Sweep:
 
     def cases(self) -> tuple[SweepCase, ...]:
         """Every case, in index order (random draws are reproducible from the seed)."""
-        rows = expand_parameters(self.mode, self.parameters, self.case_count, self.seed)
-        cases = []
-        for index, values in enumerate(rows):
+        return tuple(self.iter_cases())
+
+    def iter_cases(self) -> Iterator[SweepCase]:
+        """Every case, in index order, each made when asked for (a large sweep's scenario texts are
+        never all in memory at once)."""
+        for index, values in enumerate(expand_parameters(self.mode, self.parameters, self.case_count, self.seed)):
             name = f"{self.name}-{index:04d}"
             data = copy.deepcopy(dict(self.base))
             for key_path, value in values.items():
                 set_key_path(data, key_path, value, self._where())
             data["scenario"]["name"] = name
-            cases.append(SweepCase(index, name, values, tomli_w.dumps(data), self.results))
-        return tuple(cases)
+            yield SweepCase(index, name, values, tomli_w.dumps(data), self.results)
 
     def _where(self) -> str:
         return str(self.source_path) if self.source_path else f"<sweep {self.name!r}>"
@@ -233,6 +242,10 @@ def _distribution_arguments(distribution: str, arguments: Any, where: str, reade
     first, second = reader.numbers(arguments, where, 2, expected)
     if not (first < second if distribution == "uniform" else second >= 0):
         raise reader.bad_value(where, arguments, "is out of range", expected)
+    spread = second - first if distribution == "uniform" else second
+    if not (math.isfinite(first) and math.isfinite(second) and math.isfinite(spread)):  # numpy's draw overflows
+        raise reader.bad_value(where, arguments, "is too wide to draw from (the spread overflows a float)",
+                               f"{expected}, finite and with a finite spread")
     return first, second
 
 
