@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT
+from sortie.runner.cli.options import OUTPUT_LOCATION, OUTPUT_PATH, PORT
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
@@ -14,7 +14,8 @@ def add_commands(subparsers) -> None:
     run = subparsers.add_parser("run", help="fly scenario files or JSBSim scripts; one run directory each")
     run.add_argument("files", nargs="+", metavar="FILE", help="scenario files (.toml), JSBSim <runscript> files (.xml), or names of scenarios in "
                           "scenarios/ or the shipped examples (`sortie examples`)")
-    run.add_argument("--out", type=OUTPUT_DIR, default="runs", metavar="DIR", help="parent of the run directories (default runs/)")
+    run.add_argument("--out", type=OUTPUT_LOCATION, default="runs", metavar="DIR|URL",
+                     help="parent of the run directories (default runs/): a folder, or a store's URL (s3://bucket/prefix)")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
     run.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
                      help="draw plot.png in each run directory (default: [run] plot in the project's sortie.toml, "
@@ -63,6 +64,9 @@ def _run(args: argparse.Namespace) -> int:
         if not display_available():
             for index in range(len(args.files)):
                 check_port_free(args.port + index)
+    from sortie.runner.record.out_store import RunOutput
+
+    output = RunOutput(args.out)  # a store's URL: flown into a local folder, each run uploaded when it ends
     jobs = []  # (name, duration [s], run) for every file, all checked before anything runs
     for item in args.files:
         path = resolve_file(item)
@@ -72,14 +76,14 @@ def _run(args: argparse.Namespace) -> int:
                       file=sys.stderr)
                 return EXIT_BAD_INPUT
             info = check_script(path)
-            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, args.out, on_progress=report, after=after)))
+            jobs.append((info.name, info.end_s, lambda report, path=path: run_script(path, output.folder, on_progress=report, after=after)))
         else:
             plan = check_scenario(load_scenario(path))
             jobs.append((plan.scenario.name, plan.scenario.duration_s,
-                         lambda report, plan=plan: run_scenario(plan, args.out, on_progress=report, after=after,
+                         lambda report, plan=plan: run_scenario(plan, output.folder, on_progress=report, after=after,
                                                                 sink=sink_for(plan.scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
-    results = []
+    results, kept = [], []  # kept: where each run folder is (its URL in a store)
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
                   TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
         for name, duration_s, run in jobs:
@@ -91,10 +95,11 @@ def _run(args: argparse.Namespace) -> int:
                 progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
 
             results.append(run(report))
+            kept.append(output.keep(results[-1].run_dir))
             progress.remove_task(task)
     print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
                 [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
-                  f"{r.record.wall_time_s:.2f}", str(r.run_dir)) for r in results], quiet=args.quiet)
+                  f"{r.record.wall_time_s:.2f}", str(where)) for r, where in zip(results, kept)], quiet=args.quiet)
     for result in results:  # the figures a take-off or landing scenario reports
         if result.record.field_performance:
             from sortie.runner.studies.field_performance import summary_line
@@ -108,9 +113,10 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"{result.record.scenario_name}: {store_line(entry)}")
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if args.quiet:  # the table is hidden, the reason a run failed is not
-        for result in failed:
-            print(f"sortie run: {result.record.scenario_name}: {result.record.status}: {result.record.stop_reason} "
-                  f"(run directory {result.run_dir})", file=sys.stderr)
+        for result, where in zip(results, kept):
+            if result in failed:
+                print(f"sortie run: {result.record.scenario_name}: {result.record.status}: "
+                      f"{result.record.stop_reason} (run directory {where})", file=sys.stderr)
     if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
         from sortie.runner.viz.rerun_sink import wait_while_serving
 

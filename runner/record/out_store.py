@@ -8,8 +8,11 @@ A plain path or a ``file://`` URL is a local folder (:func:`local_path`): runs a
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures
 import posixpath
+import shutil
+import tempfile
 from pathlib import Path
 from urllib.parse import urlsplit, urlunsplit
 
@@ -126,3 +129,29 @@ def _strip(fs, path: str) -> str:
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())[:300] or type(exc).__name__
+
+
+class RunOutput:
+    """Where ``sortie run --out`` flies: :attr:`folder` to fly into, :meth:`keep` for each finished run folder.
+
+    A local ``out`` is flown into in place; a store's URL is flown into a local staging folder
+    (removed at exit) and each finished run folder uploaded to ``<URL>/<run name>``.
+    """
+
+    def __init__(self, out: str | Path) -> None:
+        folder = local_path(out)
+        self.store = None if folder is not None else OutStore(str(out))
+        if self.store is None:
+            self.folder = folder
+            return
+        self.store.check_writable()
+        self.folder = Path(tempfile.mkdtemp(prefix="sortie-run-"))
+        atexit.register(shutil.rmtree, self.folder, ignore_errors=True)
+
+    def keep(self, run_dir: Path) -> Path | str:
+        """Where the finished run folder ``run_dir`` is kept: itself, or its URL once uploaded."""
+        if self.store is None:
+            return run_dir
+        url = self.store.put_dir(run_dir, Path(run_dir).name)
+        shutil.rmtree(run_dir, ignore_errors=True)
+        return shown_url(url)

@@ -1,0 +1,190 @@
+"""Sweeps and runs into a store by URL (fsspec), rows returned by the workers, --resume by case hash,
+and the sweep's processes ending with it (SIGKILL of its parent)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import fsspec
+import pandas as pd
+import pytest
+
+from sortie.errors import OutputError, SweepError
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.record.out_store import OutStore, shown_url
+from sortie.runner.studies.sweep import run_sweep
+from sortie.runner.studies.sweep_case import CASE_ROW_FILE
+from sortie.runner.studies.sweep_file import TIMING_COLUMNS, parse_sweep
+from sortie.trace import TIME_COLUMN
+from tests.conftest import HANG_GUARD_S
+
+ROOT = Path(__file__).resolve().parents[2]
+SPHERE = ROOT / "scenarios" / "nesc-01-dropped-sphere.toml"
+
+
+def drop_sweep_text(cases: int, name: str = "drop", duration_s: float = 0.2) -> str:
+    """A Monte Carlo of the NESC dropped sphere: no trim, about 0.06 s a case."""
+    return f"""
+[sweep]
+name = "{name}"
+scenario = "{SPHERE.as_posix()}"
+mode = "random"
+seed = 7
+cases = {cases}
+
+[parameters]
+"initial.altitude_ft" = {{ uniform = [29000.0, 31000.0] }}
+"scenario.duration_s" = {duration_s}
+
+[collect]
+results = ["end_time_s", "initial:position/h-sl-ft", "final:position/h-sl-ft"]
+"""
+
+
+def without_timing(table: pd.DataFrame) -> pd.DataFrame:
+    return table.drop(columns=list(TIMING_COLUMNS))
+
+
+@pytest.fixture(scope="module")
+def local_drop(tmp_path_factory):
+    """Six cases flown on two local processes into a plain folder: the table every other way must give."""
+    return run_sweep(parse_sweep(drop_sweep_text(6)), tmp_path_factory.mktemp("local"), workers=2, plot=False)
+
+
+@pytest.mark.jsbsim
+def test_a_sweep_into_a_memory_store_on_dask_threads_gives_the_local_table(local_drop):
+    distributed = pytest.importorskip("distributed")
+    url = "memory://sortie-test-sweeps/run-1"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster, \
+            distributed.Client(cluster, set_as_default=False) as client:
+        stored = run_sweep(parse_sweep(drop_sweep_text(6)), url, dask_address=client, plot=False)
+    assert stored.out_dir == f"{url}/drop" and stored.results_path == f"{url}/drop/results.parquet"
+    pd.testing.assert_frame_equal(without_timing(stored.table), without_timing(local_drop.table))
+    pd.testing.assert_frame_equal(pd.read_parquet(stored.results_path), stored.table)
+    fs = fsspec.filesystem("memory")
+    for name in stored.table["name"]:  # each worker stored its whole run folder, with its row
+        files = {Path(p).name for p in fs.find(f"/sortie-test-sweeps/run-1/drop/cases/{name}")}
+        assert {"run.json", "trace.parquet", "scenario.toml", CASE_ROW_FILE} <= files
+    record = json.loads(fs.cat(f"/sortie-test-sweeps/run-1/drop/sweep.json"))
+    assert record["cases"] == 6 and record["status_counts"] == {"completed": 6}
+
+
+@pytest.mark.jsbsim
+def test_a_sweep_to_a_file_url_is_the_sweep_to_its_folder(local_drop, tmp_path):
+    result = run_sweep(parse_sweep(drop_sweep_text(6)), f"file://{tmp_path}", workers=2, plot=False)
+    assert result.out_dir == tmp_path / "drop"
+    pd.testing.assert_frame_equal(without_timing(result.table), without_timing(local_drop.table))
+
+
+@pytest.mark.jsbsim
+def test_sortie_run_to_a_store_uploads_the_finished_run_folder(tmp_path, capsys):
+    scenario = tmp_path / "drop.toml"
+    scenario.write_text(SPHERE.read_text(encoding="utf-8").replace("duration_s = 30.0", "duration_s = 0.2"),
+                        encoding="utf-8")
+    url = "memory://sortie-test-runs/flights"
+    assert main(["run", str(scenario), "--out", url, "--no-plot"]) == EXIT_OK
+    fs = fsspec.filesystem("memory")
+    files = {Path(p).name for p in fs.find("/sortie-test-runs/flights/nesc-01-dropped-sphere")}
+    assert {"run.json", "trace.parquet"} <= files
+    record = json.loads(fs.cat("/sortie-test-runs/flights/nesc-01-dropped-sphere/run.json"))
+    assert record["status"] == "completed"
+    trace = pd.read_parquet(f"{url}/nesc-01-dropped-sphere/trace.parquet")
+    assert trace[TIME_COLUMN].iloc[-1] == pytest.approx(0.2, abs=1e-3)
+    assert f"{url}/nesc-01-dropped-sphere" in capsys.readouterr().out
+
+
+def test_an_unknown_protocol_is_a_one_line_error(tmp_path, capsys):
+    with pytest.raises(OutputError, match=r"--out: value 'nosuchproto://b/x': .*expected a plain path or a URL"):
+        OutStore("nosuchproto://b/x")
+    with pytest.raises(SystemExit) as exited:
+        main(["sweep", str(tmp_path / "x.toml"), "--out", "s3://"])
+    assert exited.value.code == EXIT_BAD_INPUT
+    assert "names no bucket" in capsys.readouterr().err
+
+
+def test_credentials_in_a_url_are_never_shown():
+    assert shown_url("s3://AKIAKEY:s3cr3t@bucket/prefix") == "s3://bucket/prefix"
+    assert shown_url("s3://bucket/prefix") == "s3://bucket/prefix"
+
+
+@pytest.mark.parametrize("distribution, arguments", [("uniform", "[-1e308, 1e308]"), ("normal", "[0.0, 1e309]")])
+def test_a_distribution_too_wide_to_draw_is_a_one_line_error(distribution, arguments):
+    text = drop_sweep_text(3).replace("{ uniform = [29000.0, 31000.0] }", f"{{ {distribution} = {arguments} }}")
+    with pytest.raises(SweepError) as caught:
+        parse_sweep(text)
+    assert f"parameters.initial.altitude_ft.{distribution}" in str(caught.value) and "\n" not in str(caught.value)
+
+
+# ---------------------------------------------------------------------------- resume and SIGKILL
+
+
+def _processes_of(pid: int):
+    import psutil
+
+    return psutil.Process(pid).children(recursive=True)
+
+
+@pytest.mark.jsbsim
+def test_a_killed_sweep_resumes_to_the_identical_table_and_leaves_no_process(tmp_path):
+    """200 cases on two workers; SIGKILL of the sweep's process once 40 have their rows on disk: its
+    forkserver, resource tracker and workers end with it, and --resume flies only the rest."""
+    import psutil
+
+    sweep_path = tmp_path / "drop.toml"
+    sweep_path.write_text(drop_sweep_text(200, duration_s=0.1), encoding="utf-8")
+    killed_out, whole_out = tmp_path / "killed", tmp_path / "whole"
+    process = subprocess.Popen([sys.executable, "-m", "sortie", "sweep", str(sweep_path), "--out", str(killed_out),
+                                "--workers", "2", "--quiet", "--no-plot"], stderr=subprocess.PIPE,
+                               start_new_session=True)
+    cases = killed_out / "drop" / "cases"
+    try:
+        hung_after = time.monotonic() + HANG_GUARD_S
+        while len(list(cases.glob(f"*/{CASE_ROW_FILE}"))) < 40:
+            assert process.poll() is None, process.communicate()[1]
+            assert time.monotonic() < hung_after, "no 40 cases finished: the sweep hangs"
+            time.sleep(0.05)
+        helpers = _processes_of(process.pid)  # the forkserver, the resource tracker, the workers
+        assert len(helpers) >= 3
+        process.kill()
+        process.wait()
+        # Each worker sees its sweep gone at once and exits within about a second (a flight under
+        # way first closes its files); a worker that waits on its queue for ever fails here.
+        _, alive = psutil.wait_procs(helpers, timeout=15.0)
+        assert not alive, [p.cmdline() for p in alive]
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    finished_before = len(list(cases.glob(f"*/{CASE_ROW_FILE}")))
+    assert 40 <= finished_before < 200
+    assert not (killed_out / "drop" / "results.parquet").exists()
+
+    resumed_rows = []
+    resumed = run_sweep(parse_sweep(sweep_path.read_text(encoding="utf-8"), str(sweep_path), sweep_path),
+                        killed_out, workers=2, plot=False, resume=True,
+                        progress=lambda done, total, row: resumed_rows.append(row["case"]))
+    assert resumed.record.resumed_cases == finished_before
+    assert sorted(resumed_rows) == list(range(200))
+    whole = run_sweep(parse_sweep(sweep_path.read_text(encoding="utf-8"), str(sweep_path), sweep_path),
+                      whole_out, workers=2, plot=False)
+    pd.testing.assert_frame_equal(without_timing(resumed.table), without_timing(whole.table))
+    assert list(resumed.table["status"].unique()) == ["completed"]
+    again = run_sweep(parse_sweep(sweep_path.read_text(encoding="utf-8"), str(sweep_path), sweep_path),
+                      killed_out, workers=2, plot=False, resume=True)
+    assert again.record.resumed_cases == 200  # nothing left to fly
+    pd.testing.assert_frame_equal(again.table, resumed.table)
+
+
+@pytest.mark.jsbsim
+def test_resume_flies_again_a_case_whose_parameters_changed(local_drop, tmp_path):
+    out = local_drop.out_dir.parent
+    changed = drop_sweep_text(6).replace('"scenario.duration_s" = 0.2', '"scenario.duration_s" = 0.3')
+    result = run_sweep(parse_sweep(changed), out, workers=2, plot=False, resume=True)
+    assert result.record.resumed_cases == 0
+    assert list(result.table["end_time_s"]) == pytest.approx([0.3] * 6, abs=1e-3)
