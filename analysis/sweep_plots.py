@@ -118,3 +118,29 @@ def _edges(centres: np.ndarray) -> np.ndarray:
         return np.array([centres[0] - 0.5, centres[0] + 0.5])
     middles = (centres[1:] + centres[:-1]) / 2
     return np.concatenate([[2 * centres[0] - middles[0]], middles, [2 * centres[-1] - middles[-1]]])
+
+
+def plot_convergence(curves: Sequence, title: str, path: Path | str) -> Path | None:
+    """Write the convergence PNG of a Monte Carlo sweep: for each result (a
+    :class:`~sortie.analysis.monte_carlo.Convergence`), its mean and, with a limit, its exceedance
+    probability against the number of cases, each with its confidence band. None without a curve."""
+    panels = [(c, "mean", c.mean) for c in curves if len(c.cases)]
+    panels += [(c, "P(beyond limit)", c.exceedance) for c in curves if c.exceedance is not None and len(c.cases)]
+    if not panels:
+        return None
+    columns = min(len(panels), _MAX_COLUMNS)
+    rows = -(-len(panels) // columns)
+    figure = new_figure((_PANEL_IN[0] * columns, _PANEL_IN[1] * rows + 0.4))
+    axes = figure.subplots(rows, columns, squeeze=False)
+    for ax, (curve, what, values) in zip(axes.flat, panels):
+        ax.fill_between(curve.cases, values[:, 1], values[:, 2], alpha=0.3, linewidth=0, label="interval")
+        ax.plot(curve.cases, values[:, 0], linewidth=1.2, label="estimate")
+        ax.set_xscale("log")
+        ax.set_xlabel("cases")
+        ax.set_title(f"{what}: {curve.result}", fontsize=9)
+        ax.grid(True, **_GRID)
+    axes.flat[0].legend(fontsize=8)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    figure.suptitle(title)
+    return save_figure(figure, path)

@@ -79,9 +79,29 @@ def _sweep(args: argparse.Namespace) -> int:
                 f"not fitted ({scaling.error})" if fit is None else
                 f"p = {fit.exponent:.3f} +- {fit.exponent_std:.3f} (r^2 = {fit.r_squared:.4f}, "
                 f"{fit.n_points} cases) against the expected {scaling.expected_exponent:g}"))
-        plots = [p for p in (record.summary_plot, scaling.plot_path if scaling else None) if p]
+        for stats in record.statistics:
+            print(statistics_line(stats))
+        plots = [p for p in (record.summary_plot, scaling.plot_path if scaling else None, record.convergence_plot) if p]
         if record.resumed_cases:
             print(f"resumed: {record.resumed_cases} cases kept from the earlier run, "
                   f"{len(result.table) - record.resumed_cases} flown")
         print(f"wrote {result.results_path}" + "".join(f", {p}" for p in plots) + f"; runs in {result.out_dir}/cases")
     return EXIT_FAILURE if args.fail_on_error and len(failed) else EXIT_OK
+
+
+def statistics_line(stats) -> str:
+    """One result's Monte Carlo statistics in a line: estimates with their [low, high] intervals."""
+    from sortie.formatting import format_number
+
+    def shown(e) -> str:
+        return f"{format_number(e.value, '.5g')} [{format_number(e.low, '.5g')}, {format_number(e.high, '.5g')}]"
+
+    parts = [f"mean {shown(stats.mean)}", f"sd {shown(stats.std)}"]
+    parts += [f"p{p:g} {shown(e)}" for p, e in stats.percentiles.items()]
+    line = f"{stats.result}: {stats.cases} cases ({stats.missing} without a value), {stats.confidence:.0%} intervals: "
+    line += ", ".join(parts)
+    if stats.exceedance is not None:
+        e = stats.exceedance
+        line += (f"; P({'>' if e.above else '<'} {format_number(e.limit, '.6g')}) {shown(e.probability)} "
+                 f"({e.count} of {e.cases}, Clopper-Pearson)")
+    return line

@@ -30,6 +30,7 @@ from sortie.runner.studies.sweep_case import CASE_ROW_FILE, CASES_DIR, read_case
 from sortie.runner.studies.sweep_executors import connect_dask, run_on_dask, run_on_processes
 from sortie.runner.studies.sweep_file import Sweep
 from sortie.runner.studies.sweep_outputs import (
+    CONVERGENCE_PLOT_FILE,
     RESULTS_FILE,
     SCALING_PLOT_FILE,
     SUMMARY_PLOT_FILE,
@@ -165,7 +166,7 @@ def _fly_sweep(sweep: Sweep, sweep_dir: Path, target: str, store: OutStore | Non
     shown_dir = sweep_dir if store is None else shown_url(store.url)
     result = write_sweep_outputs(sweep, results_path, shown_dir, executor, provenance, started, plot, resumed)
     if store is not None:
-        for name in (RESULTS_FILE, SWEEP_RECORD_FILE, SUMMARY_PLOT_FILE, SCALING_PLOT_FILE):
+        for name in (RESULTS_FILE, SWEEP_RECORD_FILE, SUMMARY_PLOT_FILE, SCALING_PLOT_FILE, CONVERGENCE_PLOT_FILE):
             if (sweep_dir / name).is_file():
                 store.put_file(sweep_dir / name, name)
     if interrupted:

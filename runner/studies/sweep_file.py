@@ -37,7 +37,8 @@ CASE_SUFFIX_CHARS = 8  # "-0042" .. "-9999999": a case's name is its sweep's and
 TIMING_COLUMNS = ("wall_time_s",)  # differ from run to run; everything else is reproducible
 
 _SWEEP_KEYS = {"name": True, "scenario": False, "description": False, "mode": False, "seed": False, "cases": False}
-_TOP_KEYS = {"sweep": True, "parameters": True, "collect": False, "scaling": False}
+_TOP_KEYS = {"sweep": True, "parameters": True, "collect": False, "scaling": False, "statistics": False}
+_STATISTICS_KEYS = {"confidence": False, "percentiles": False, "limits": False}
 _SCALING_KEYS = {"x": True, "y": True, "expected_exponent": True, "x_label": False, "y_label": False}
 _COLLECT_KEYS = {"results": False}
 
@@ -75,6 +76,16 @@ class SweepCase:
 
 
 @dataclass(frozen=True)
+class StatisticsSpec:
+    """``[statistics]`` of a random sweep: the intervals' confidence, the percentiles, and the limits
+    whose probability of being exceeded is estimated (result -> (limit, True for above))."""
+
+    confidence: float = 0.95
+    percentiles: tuple[float, ...] = (5.0, 50.0, 95.0)
+    limits: Mapping[str, tuple[float, bool]] = dataclasses.field(default_factory=dict)
+
+
+@dataclass(frozen=True)
 class Sweep:
     """A validated sweep file."""
 
@@ -90,6 +101,7 @@ class Sweep:
     source_path: Path | None
     source_text: str
     scaling: Mapping[str, Any] | None = None  # [scaling]: a power law y ~ x^p to fit and plot
+    statistics: StatisticsSpec | None = None  # random mode: the Monte Carlo statistics of every result
 
     def sweep_hash(self) -> str:
         """SHA-256 of the sweep file's text and the base scenario's data."""
@@ -184,9 +196,12 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
     case_count = _case_count(parameters, mode, cases, reader)
     results = _results(data.get("collect", {}), reader)
     scaling = _scaling(data["scaling"], parameters, results, reader) if "scaling" in data else None
+    if "statistics" in data and mode != "random":
+        raise reader.fail("statistics", "[statistics] applies only to mode = 'random' (independent draws)")
+    statistics = _statistics(data.get("statistics", {}), results, reader) if mode == "random" else None
     sweep = Sweep(name=name, description=description, mode=mode, seed=seed, case_count=case_count,
                   parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
-                  source_path=source_path, source_text=text, scaling=scaling)
+                  source_path=source_path, source_text=text, scaling=scaling, statistics=statistics)
     _check_key_paths(sweep, reader, str(scenario_path) if scenario_path else source)
     _check_field_performance_results(results, base, reader)
     return sweep
@@ -285,6 +300,28 @@ def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, 
         "x_label": reader.string(table, "x_label", "scaling", table["x"], non_empty=False),
         "y_label": reader.string(table, "y_label", "scaling", table["y"], non_empty=False),
     })
+
+
+def _statistics(table: Any, results: tuple[str, ...], reader: Reader) -> StatisticsSpec:
+    """``[statistics]``: confidence in (0, 1), percentiles in (0, 100), and limits on collected results."""
+    reader.table(table, "statistics", _STATISTICS_KEYS, "[statistics]")
+    confidence = reader.number(table, "confidence", "statistics", 0.95, low=0.0, high=1.0, low_open=True,
+                               high_open=True)
+    percentiles = table.get("percentiles", [5.0, 50.0, 95.0])
+    reader.as_array(percentiles, "statistics.percentiles", "a list of percentiles in (0, 100)")
+    percentiles = tuple(reader.as_number(p, f"statistics.percentiles[{i}]", low=0.0, high=100.0, low_open=True,
+                                         high_open=True) for i, p in enumerate(percentiles))
+    columns = [r for r in results if r not in ("status", "stop_reason")]
+    limits = {}
+    for result, spec in reader.mapping(table.get("limits", {}), "statistics.limits",
+                                       "a table of result = { above = limit } or { below = limit }").items():
+        where = f"statistics.limits.{quote_key_path(result)}"
+        if result not in columns:
+            raise reader.bad_value(where, result, "is not a collected result", f"one of {join_names(columns)}")
+        reader.table(spec, where, {"above": False, "below": False}, "a limit")
+        side = reader.exactly_one(spec, ("above", "below"), where)
+        limits[result] = (reader.number(spec, side, where), side == "above")
+    return StatisticsSpec(confidence, percentiles, MappingProxyType(limits))
 
 
 def _check_field_performance_results(results: tuple[str, ...], base, reader: Reader) -> None:

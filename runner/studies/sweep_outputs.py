@@ -11,6 +11,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import pandas as pd
 
 from sortie.errors import SweepError
@@ -20,11 +21,13 @@ from sortie.runner.studies.sweep_file import TIMING_COLUMNS, Sweep
 
 if TYPE_CHECKING:
     from sortie.analysis.field_performance import PowerLawFit
+    from sortie.analysis.monte_carlo import ResultStatistics
 
 RESULTS_FILE = "results.parquet"
 SUMMARY_PLOT_FILE = "summary.png"
 SCALING_PLOT_FILE = "scaling.png"
 SWEEP_RECORD_FILE = "sweep.json"
+CONVERGENCE_PLOT_FILE = "convergence.png"
 
 
 @dataclass(frozen=True)
@@ -67,11 +70,15 @@ class SweepRecord:
     summary_plot: Path | str | None = None  # a URL when the sweep went to a store
     scaling: SweepScaling | None = None  # only with a [scaling] table
     resumed_cases: int = 0  # cases whose rows were kept from an earlier run (--resume), not flown again
+    statistics: tuple[ResultStatistics, ...] = ()  # random mode: each result's Monte Carlo statistics
+    convergence_plot: Path | str | None = None
 
     def to_dict(self) -> dict:
         data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         if self.scaling is None:
             del data["scaling"]
+        if self.mode != "random":
+            del data["statistics"], data["convergence_plot"]
         return jsonable(data)
 
 
@@ -182,9 +189,12 @@ def write_sweep_outputs(sweep: Sweep, results_path: Path, shown_dir: Path | str,
     if sweep.scaling is not None:
         scaling = _fit_scaling(sweep, table, sweep_dir / SCALING_PLOT_FILE if plot else None)
     record = _sweep_record(sweep, table, executor, provenance, wall_time_s, summary_plot, scaling, resumed_cases)
+    if sweep.statistics is not None:
+        statistics, convergence_plot = _monte_carlo(sweep, table, sweep_dir / CONVERGENCE_PLOT_FILE if plot else None)
+        record = dataclasses.replace(record, statistics=statistics, convergence_plot=convergence_plot)
     if str(shown_dir) != str(sweep_dir):  # the files' names where they are going
         record = dataclasses.replace(record, **{field: _shown(getattr(record, field), sweep_dir, shown_dir)
-                                                for field in ("summary_plot",)})
+                                                for field in ("summary_plot", "convergence_plot")})
         if record.scaling is not None and record.scaling.plot_path is not None:
             record = dataclasses.replace(record, scaling=dataclasses.replace(
                 record.scaling, plot_path=_shown(record.scaling.plot_path, sweep_dir, shown_dir)))
@@ -224,6 +234,29 @@ def _sweep_record(sweep: Sweep, table: pd.DataFrame, executor: str, provenance: 
         status_counts=MappingProxyType({str(k): int(v) for k, v in counts.items()}), executor=executor,
         provenance=provenance, wall_time_s=wall_time_s, summary_plot=summary_plot, scaling=scaling,
         resumed_cases=resumed_cases)
+
+
+def monte_carlo_values(sweep: Sweep, table: pd.DataFrame) -> dict[str, Any]:
+    """Each numeric result's values over the cases, in case order, NaN where a case did not complete."""
+    completed = (table["status"] == "completed").to_numpy()
+    return {spec: np.where(completed, table[spec].to_numpy(dtype=float), np.nan)
+            for spec in sweep.results if spec not in ("status", "stop_reason")}
+
+
+def _monte_carlo(sweep: Sweep, table: pd.DataFrame, path: Path | None):
+    """The statistics of each result (the completed cases') and their convergence plot."""
+    from sortie.analysis.monte_carlo import convergence, result_statistics
+    from sortie.analysis.sweep_plots import plot_convergence
+
+    spec = sweep.statistics
+    statistics, curves = [], []
+    for result, values in monte_carlo_values(sweep, table).items():
+        limit, above = spec.limits.get(result, (None, True))
+        statistics.append(result_statistics(result, values, spec.confidence, spec.percentiles, limit, above))
+        curves.append(convergence(result, values, spec.confidence, limit, above))
+    plot = plot_convergence(curves, f"sweep {sweep.name}: convergence ({spec.confidence:.0%} intervals)",
+                            path) if path is not None else None
+    return tuple(statistics), plot
 
 
 def _fit_scaling(sweep: Sweep, table: pd.DataFrame, path: Path | None) -> SweepScaling:

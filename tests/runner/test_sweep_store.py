@@ -72,7 +72,7 @@ def test_a_sweep_into_a_memory_store_on_dask_threads_gives_the_local_table(local
     for name in stored.table["name"]:  # each worker stored its whole run folder, with its row
         files = {Path(p).name for p in fs.find(f"/sortie-test-sweeps/run-1/drop/cases/{name}")}
         assert {"run.json", "trace.parquet", "scenario.toml", CASE_ROW_FILE} <= files
-    record = json.loads(fs.cat(f"/sortie-test-sweeps/run-1/drop/sweep.json"))
+    record = json.loads(fs.cat("/sortie-test-sweeps/run-1/drop/sweep.json"))
     assert record["cases"] == 6 and record["status_counts"] == {"completed": 6}
 
 
@@ -188,3 +188,51 @@ def test_resume_flies_again_a_case_whose_parameters_changed(local_drop, tmp_path
     result = run_sweep(parse_sweep(changed), out, workers=2, plot=False, resume=True)
     assert result.record.resumed_cases == 0
     assert list(result.table["end_time_s"]) == pytest.approx([0.3] * 6, abs=1e-3)
+
+
+@pytest.mark.jsbsim
+def test_monte_carlo_statistics_of_a_sweep_in_its_record_summary_and_plot(tmp_path, capsys):
+    """The drop's initial altitude is its uniform draw on [29000, 31000] ft: mean 30000 ft, sd 577 ft,
+    P(above 30500 ft) = 0.25; each interval must hold the true value."""
+    text = drop_sweep_text(40, name="mc") + """
+[statistics]
+confidence = 0.95
+percentiles = [50]
+limits = { "initial:position/h-sl-ft" = { above = 30500.0 } }
+"""
+    path = tmp_path / "mc.toml"
+    path.write_text(text, encoding="utf-8")
+    assert main(["sweep", str(path), "--out", str(tmp_path), "--workers", "2"]) == EXIT_OK
+    record = json.loads((tmp_path / "mc" / "sweep.json").read_text())
+    stats = {s["result"]: s for s in record["statistics"]}
+    initial = stats["initial:position/h-sl-ft"]
+    assert initial["cases"] == 40 and initial["missing"] == 0
+    for key, truth in (("mean", 30000.0), ("std", 2000.0 / 12 ** 0.5)):
+        assert initial[key]["low"] <= truth <= initial[key]["high"], key
+    assert initial["percentiles"]["50"]["low"] <= 30000.0 <= initial["percentiles"]["50"]["high"]
+    exceed = initial["exceedance"]
+    assert exceed["side"] == "above" and exceed["probability"]["low"] <= 0.25 <= exceed["probability"]["high"]
+    table = pd.read_parquet(tmp_path / "mc" / "results.parquet")
+    assert exceed["count"] == int((table["initial:position/h-sl-ft"] > 30500.0).sum())
+    # Dropped from rest, 0.2 s of fall: h0 - g t^2 / 2 = h0 - 0.64 ft, the same for every case.
+    final = stats["final:position/h-sl-ft"]
+    assert abs(final["mean"]["value"] - initial["mean"]["value"] + 0.64) < 0.05
+    assert (tmp_path / "mc" / "convergence.png").stat().st_size > 10_000
+    assert record["convergence_plot"] == str(tmp_path / "mc" / "convergence.png")
+    out = capsys.readouterr().out
+    assert "initial:position/h-sl-ft: 40 cases (0 without a value), 95% intervals: mean " in out
+    assert "; P(> 30500) " in out and f"({exceed['count']} of 40, Clopper-Pearson)" in out
+
+
+def test_statistics_only_for_random_sweeps_and_limits_on_collected_results():
+    grid = drop_sweep_text(3).replace('mode = "random"\nseed = 7\ncases = 3\n', 'mode = "grid"\n').replace(
+        '{ uniform = [29000.0, 31000.0] }', '[29000.0, 30000.0]')
+    with pytest.raises(SweepError, match=r"statistics: \[statistics\] applies only to mode = 'random'"):
+        parse_sweep(grid + "[statistics]\nconfidence = 0.9\n")
+    with pytest.raises(SweepError, match=r"statistics.limits.\"max:x\": value 'max:x' is not a collected result"):
+        parse_sweep(drop_sweep_text(3) + '[statistics]\nlimits = { "max:x" = { above = 1.0 } }\n')
+    with pytest.raises(SweepError, match=r"give exactly one of above, below"):
+        parse_sweep(drop_sweep_text(3) + '[statistics]\nlimits = { end_time_s = { above = 1.0, below = 0.0 } }\n')
+    with pytest.raises(SweepError, match=r"statistics.confidence: value 1.5 is out of range"):
+        parse_sweep(drop_sweep_text(3) + '[statistics]\nconfidence = 1.5\n')
+    assert parse_sweep(drop_sweep_text(3)).statistics.confidence == 0.95  # a random sweep always has them
