@@ -36,6 +36,13 @@ def add_commands(subparsers) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from sortie.runner.record.interrupts import keyboard_interrupt_handlers
+
+    with keyboard_interrupt_handlers():  # Ctrl-C is 130 from start-up to the summary, whatever SIGINT was inherited as
+        return _sweep_with_handlers(args)
+
+
+def _sweep_with_handlers(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import (
         BarColumn,

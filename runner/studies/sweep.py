@@ -105,7 +105,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
             dask_address.close()
         raise
     try:
-        return _fly_sweep(sweep, sweep_dir, target, store, workers, dask_address, executor, progress, plot, resume)
+        with keyboard_interrupt_handlers():  # from here to the plots: Ctrl-C is KeyboardInterrupt, even if inherited ignored
+            return _fly_sweep(sweep, sweep_dir, target, store, workers, dask_address, executor, progress, plot, resume)
     finally:
         if store is not None:
             shutil.rmtree(sweep_dir, ignore_errors=True)
@@ -143,13 +144,12 @@ def _fly_sweep(sweep: Sweep, sweep_dir: Path, target: str, store: OutStore | Non
     interrupted = False
     try:
         try:
-            with keyboard_interrupt_handlers():
-                if dask_address is not None:
-                    run_on_dask(to_fly(), target, dask_address, take)
-                else:
-                    workers = workers or os.cpu_count() or 1
-                    executor = f"local processes ({workers})"
-                    run_on_processes(to_fly(), target, workers, take)
+            if dask_address is not None:
+                run_on_dask(to_fly(), target, dask_address, take)
+            else:
+                workers = workers or os.cpu_count() or 1
+                executor = f"local processes ({workers})"
+                run_on_processes(to_fly(), target, workers, take)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the cases flown are kept, the rest marked interrupted
             interrupted = True
             stored = _stored_rows(target)  # the rows of cases that ended as the sweep stopped

@@ -300,6 +300,7 @@ STOPS = [
     pytest.param(signal.SIGINT, "process", False, id="SIGINT"),
     pytest.param(signal.SIGTERM, "process", False, id="SIGTERM"),
     pytest.param(signal.SIGINT, "group", False, id="Ctrl-C-to-the-process-group"),
+    pytest.param(signal.SIGTERM, "group", False, id="SIGTERM-to-the-process-group"),
     pytest.param(signal.SIGINT, "process", True, id="SIGINT-inherited-ignored"),
 ]
 

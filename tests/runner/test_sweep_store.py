@@ -236,3 +236,39 @@ def test_statistics_only_for_random_sweeps_and_limits_on_collected_results():
     with pytest.raises(SweepError, match=r"statistics.confidence: value 1.5 is out of range"):
         parse_sweep(drop_sweep_text(3) + '[statistics]\nconfidence = 1.5\n')
     assert parse_sweep(drop_sweep_text(3)).statistics.confidence == 0.95  # a random sweep always has them
+
+
+@pytest.fixture
+def sigint_ignored():
+    """SIGINT ignored, as a background job inherits it (Python then installs no Ctrl-C handler)."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("when", ["a case ends", "plotting"])
+def test_a_sweep_started_with_sigint_ignored_still_stops_on_ctrl_c(tmp_path, sigint_ignored, monkeypatch, when):
+    """Ctrl-C (here SIGINT sent to the sweep's own process at a known step: no race) is
+    KeyboardInterrupt whether it comes while cases fly or while the plots are drawn."""
+    from sortie.runner.studies import sweep_outputs
+
+    pressed = []
+
+    def ctrl_c(*args):  # once: Ctrl-C pressed at this step
+        if not pressed:
+            pressed.append(True)
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(HANG_GUARD_S)  # the handler raises before this ends; a sweep that ignores SIGINT hangs here
+
+    if when == "plotting":
+        monkeypatch.setattr(sweep_outputs, "_plot_summary", ctrl_c)
+    with pytest.raises(KeyboardInterrupt) as stopped:
+        run_sweep(parse_sweep(drop_sweep_text(4)), tmp_path, workers=1, progress=ctrl_c if when == "a case ends" else None)
+    table = pd.read_parquet(tmp_path / "drop" / "results.parquet")  # nothing lost: every case has its row
+    assert len(table) == 4
+    if when == "a case ends":
+        assert "interrupted after" in str(stopped.value) and table.loc[0, "status"] == "completed"
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # the inherited disposition is given back
+    else:
+        assert list(table["status"]) == ["completed"] * 4
