@@ -64,34 +64,48 @@ def run_on_processes(cases: Iterable[dict], out: str, workers: int, on_row: RowC
     """Fly ``cases`` on ``workers`` local processes, calling ``on_row`` with each case's row as it ends.
 
     At most ``2 * workers`` cases are handed to the pool at a time, so the cases waiting are never
-    all in memory. A worker that dies (a crash in JSBSim) gives its case a row with the reason, and
-    the remaining cases go on in a new pool. On KeyboardInterrupt no further case starts, the
-    flights under way are asked to stop (SIGINT: each ends "interrupted" at its next logged
-    sample), and their rows are taken in before the KeyboardInterrupt goes on.
+    all in memory. A worker that dies (a crash in JSBSim, the OOM killer) breaks the pool and the
+    cases it held: each of those is flown again alone in a pool of its own, so the case that kills
+    its worker again gets a row with the reason and the others their results; the remaining cases
+    go on in a new pool. On KeyboardInterrupt no further case starts, the flights under way are
+    asked to stop (SIGINT: each ends "interrupted" at its next logged sample), and their rows are
+    taken in before the KeyboardInterrupt goes on.
     """
     cases = iter(cases)
+    while True:
+        suspects: list[dict] = []
+        broken = _fly_on_pool(cases, workers, out, on_row, suspects)
+        for case in suspects:
+            _fly_on_pool(iter([case]), 1, out, on_row, None)
+        if not broken:
+            return
+
+
+def _fly_on_pool(cases: Iterator[dict], workers: int, out: str, on_row: RowCallback,
+                 suspects: list[dict] | None) -> bool:
+    """Fly ``cases`` on a new pool until they run out or the pool breaks (True). The cases of a broken
+    pool go to ``suspects`` (None: each gets its row, with the reason)."""
     context = _pool_context()
-    broken = True
-    while broken:
-        stop = context.Event()
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
-                                                    initializer=_start_worker, initargs=(stop,)) as pool:
-            pending: dict[concurrent.futures.Future, dict] = {}
-            try:
-                broken = _fly_in_pool(pool, cases, pending, out, on_row, 2 * workers)
-            except KeyboardInterrupt:
-                stop.set()
-                for future in pending:
-                    future.cancel()
-                for pid in list(pool._processes or {}):  # the pool's workers (there is no public way to them)
-                    with contextlib.suppress(ProcessLookupError):
-                        os.kill(pid, signal.SIGINT)
-                for future in concurrent.futures.as_completed([f for f in pending if not f.cancelled()]):
-                    _take_row(future, pending[future], out, on_row)
-                raise
+    stop = context.Event()
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                                initializer=_start_worker, initargs=(stop,)) as pool:
+        pending: dict[concurrent.futures.Future, dict] = {}
+        try:
+            return _fly_in_pool(pool, cases, pending, out, on_row, 2 * workers, suspects)
+        except KeyboardInterrupt:
+            stop.set()
+            for future in pending:
+                future.cancel()
+            for pid in list(pool._processes or {}):  # the pool's workers (there is no public way to them)
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGINT)
+            for future in concurrent.futures.as_completed([f for f in pending if not f.cancelled()]):
+                _take_row(future, pending[future], out, on_row, None)
+            raise
 
 
-def _fly_in_pool(pool, cases: Iterator[dict], pending: dict, out: str, on_row: RowCallback, window: int) -> bool:
+def _fly_in_pool(pool, cases: Iterator[dict], pending: dict, out: str, on_row: RowCallback, window: int,
+                 suspects: list[dict] | None) -> bool:
     """Keep ``window`` cases in ``pool`` until ``cases`` runs out; True when the pool broke (a worker died)."""
     broken = False
     while True:
@@ -102,20 +116,25 @@ def _fly_in_pool(pool, cases: Iterator[dict], pending: dict, out: str, on_row: R
             try:
                 pending[pool.submit(_run_pooled_case, case, out)] = case
             except concurrent.futures.process.BrokenProcessPool:
-                cases = itertools.chain([case], cases)
+                (suspects if suspects is not None else []).append(case)  # not flown: flown alone
                 broken = True
         if not pending:
             return broken
         done, _ = concurrent.futures.wait(list(pending), return_when=concurrent.futures.FIRST_COMPLETED)
         for future in done:
             broken |= isinstance(future.exception(), concurrent.futures.process.BrokenProcessPool)
-            _take_row(future, pending.pop(future), out, on_row)
+            _take_row(future, pending.pop(future), out, on_row, suspects)
 
 
-def _take_row(future, case: dict, out: str, on_row: RowCallback) -> None:
+def _take_row(future, case: dict, out: str, on_row: RowCallback, suspects: list[dict] | None) -> None:
     try:
         row = future.result()
-    except Exception as exc:  # noqa: BLE001 -- a worker died (e.g. a crash in JSBSim)
+    except concurrent.futures.process.BrokenProcessPool as exc:
+        if suspects is not None:  # which of the pool's cases killed it is not known: each is flown again alone
+            suspects.append(case)
+            return
+        row = unreturned_case_row(case, out, exc)
+    except Exception as exc:  # noqa: BLE001 -- the task itself failed to reach the worker or come back
         row = unreturned_case_row(case, out, exc)
     if row is not None:  # None: not flown, the sweep is stopping
         on_row(row)

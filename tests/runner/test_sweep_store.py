@@ -62,7 +62,8 @@ def local_drop(tmp_path_factory):
 def test_a_sweep_into_a_memory_store_on_dask_threads_gives_the_local_table(local_drop):
     distributed = pytest.importorskip("distributed")
     url = "memory://sortie-test-sweeps/run-1"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster, \
+    # threads of this process (memory:// is per process); one thread: JSBSim is not meant to share a process between threads
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
             distributed.Client(cluster, set_as_default=False) as client:
         stored = run_sweep(parse_sweep(drop_sweep_text(6)), url, dask_address=client, plot=False)
     assert stored.out_dir == f"{url}/drop" and stored.results_path == f"{url}/drop/results.parquet"
@@ -272,3 +273,40 @@ def test_a_sweep_started_with_sigint_ignored_still_stops_on_ctrl_c(tmp_path, sig
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # the inherited disposition is given back
     else:
         assert list(table["status"]) == ["completed"] * 4
+
+
+@pytest.mark.jsbsim
+def test_a_worker_killed_mid_case_loses_no_case_and_the_sweep_goes_on(tmp_path):
+    """SIGKILL of the pool worker flying case 0 (seen mid-flight: its run folder is locked) breaks the pool:
+    the cases it held are flown again, each alone, the rest in a new pool; every case completes."""
+    import psutil
+
+    text = drop_sweep_text(4).replace('mode = "random"\nseed = 7\ncases = 4\n', 'mode = "list"\n').replace(
+        '"initial.altitude_ft" = { uniform = [29000.0, 31000.0] }',
+        '"initial.altitude_ft" = [30000.0, 30100.0, 30200.0, 30300.0]').replace(
+        '"scenario.duration_s" = 0.2', '"scenario.duration_s" = [60.0, 0.2, 0.2, 0.2]')
+    sweep_path = tmp_path / "drop.toml"
+    sweep_path.write_text(text, encoding="utf-8")
+    process = subprocess.Popen([sys.executable, "-m", "sortie", "sweep", str(sweep_path), "--out", str(tmp_path),
+                                "--workers", "1", "--quiet", "--no-plot"], stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        from sortie.runner.record.run_lock import in_use
+
+        hung_after = time.monotonic() + HANG_GUARD_S
+        while not in_use(tmp_path / "drop" / "cases" / "drop-0000"):
+            assert process.poll() is None, process.communicate()[1]
+            assert time.monotonic() < hung_after, "case 0 did not start: the sweep hangs"
+            time.sleep(0.01)
+        workers = [p for p in psutil.Process(process.pid).children(recursive=True)
+                   if "forkserver" in " ".join(p.parent().cmdline()) or "spawn_main" in " ".join(p.cmdline())]
+        assert len(workers) == 1, [p.cmdline() for p in workers]
+        workers[0].kill()
+        _, stderr = process.communicate(timeout=HANG_GUARD_S)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == EXIT_OK, stderr
+    table = pd.read_parquet(tmp_path / "drop" / "results.parquet")
+    assert list(table["status"]) == ["completed"] * 4, table["error"].tolist()
+    assert list(table["end_time_s"]) == pytest.approx([60.0, 0.2, 0.2, 0.2], abs=1e-3)
