@@ -177,7 +177,13 @@ def _collect_results(row: dict[str, Any], case: Mapping[str, Any], record: Mappi
         errors.append(record["stop_reason"].removeprefix("error: "))
     else:
         baseline_dir = run_dir / BASELINE_RUN_NAME
-        context = _CaseContext(record, read_trace(run_dir), read_trace(baseline_dir) if baseline_dir.is_dir() else None)
+        specs = [r for r in case["results"] if r not in ("status", "stop_reason")]
+        if any(spec.startswith("modes.") for spec in specs):  # the mode fits take the whole trace
+            trace = read_trace(run_dir)
+            baseline = read_trace(baseline_dir) if baseline_dir.is_dir() else None
+        else:  # only the signals the results name: most of a short case's read-back is not needed
+            trace, baseline = _read_signals(run_dir, specs), None
+        context = _CaseContext(record, trace, baseline)
         for spec in (r for r in case["results"] if r not in ("status", "stop_reason")):
             try:
                 row[spec] = _collect(spec, context)
@@ -188,6 +194,24 @@ def _collect_results(row: dict[str, Any], case: Mapping[str, Any], record: Mappi
         if errors:
             row["status"] = "error"
     row["error"] = "; ".join(errors) if errors else None
+
+
+def _read_signals(run_dir: Path, specs: list[str]) -> pd.DataFrame:
+    """The time column and the signals ``specs`` name (``max:SIGNAL``, ``at:EVENT:SIGNAL``) from a
+    finished run's ``trace.parquet`` (the whole trace, as :func:`read_trace`, without one); a signal
+    the trace lacks is left out, for the result to say so."""
+    import pyarrow.parquet as pq
+
+    from sortie.runner.record.trace_writer import TRACE_FILE, check_trace, read_trace
+
+    names = {spec.partition(":")[2].rpartition(":")[2] if spec.startswith("at:") else spec.partition(":")[2]
+             for spec in specs if ":" in spec and not spec.startswith("event:")}
+    path = run_dir / TRACE_FILE
+    if not path.is_file():
+        return read_trace(run_dir)
+    available = pq.ParquetFile(path).schema_arrow.names
+    columns = [TIME_COLUMN] + [n for n in available if n in names and n != TIME_COLUMN]
+    return check_trace(pq.read_table(path, columns=columns).to_pandas(), str(path))
 
 
 class _ModesFailed(Exception):
