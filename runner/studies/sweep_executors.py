@@ -27,7 +27,7 @@ def _pool_context():
 
 
 _STOP = None  # in a pool's worker process: the sweep's event "fly no more cases" (from _start_worker)
-PARENT_GONE_GRACE_S = 1.0  # a worker whose sweep died lets a flight under way close its files, then exits
+PARENT_GONE_GRACE_S = 0.5  # a worker whose sweep died lets a flight under way close its files, then exits
 RowCallback = Callable[[dict], None]
 
 
