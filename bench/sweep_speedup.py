@@ -3,7 +3,8 @@ of 2 local worker processes over 1, in one run.
 
 1. Per case (in this process, ``--cases`` of the sweep): the case as the sweep runs it
    (:func:`sortie.runner.studies.sweep_case.run_case`: scenario, model load, trim, flight with its
-   trace and run.json, the trace read back, the results collected), with its parts timed, against
+   trace and run.json, the signals the results name read back, the results collected, its row
+   written beside the run), with its parts timed, against
    a bare ``fdm.run()`` loop of the same case (same model, rate, duration, trimmed state).
    Target: case / bare loop <= 1.2.
 2. The whole sweep (default: the 24-case Monte-Carlo ``sweeps/f18-mach-altitude-dispersion.toml``,
@@ -52,6 +53,7 @@ def timed_case(case: dict, out: Path) -> tuple[float, dict[str, float]]:
         timers.wrap(stack, trace_writer.TraceWriter, "close", "trace merge")
         timers.wrap(stack, run_directory.RunRecord, "write", "run.json")
         timers.wrap(stack, trace_writer, "read_trace", "trace read back")
+        timers.wrap(stack, sweep_case, "_read_signals", "signals read back")
         timers.wrap(stack, sweep_case, "_collect", "collect")
         started = time.perf_counter()
         row = run_case(case, str(out))

@@ -88,7 +88,6 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
         sweep_dir = child_path(folder.absolute(), sweep.name, "sweep name")
         target = str(sweep_dir)
     else:
-        child_path(Path("/"), sweep.name, "sweep name")
         store = OutStore(f"{str(out_dir).rstrip('/')}/{sweep.name}")
         target = store.url
     executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"

@@ -51,6 +51,8 @@ def run_case(case: Mapping[str, Any], out: str) -> dict[str, Any]:
     started = time.perf_counter()
     folder = local_path(out)
     if folder is not None:
+        with contextlib.suppress(OSError):  # an earlier run's row goes before the case flies again
+            (folder / CASES_DIR / case["name"] / CASE_ROW_FILE).unlink(missing_ok=True)
         row = _fly_case(case, folder, started)
         _write_case_row(folder / CASES_DIR / case["name"], case, row)
         return row
