@@ -110,9 +110,14 @@ def test_a_sweep_on_a_dask_cluster_into_s3_gives_the_local_table(s3_env, s3_endp
                                plot=False)
             # each worker flew cases in its own folder: each has left nothing there but Dask's own
             flown_by = client.run(lambda: os.getcwd())
+            # --resume from the store: every case.json is read back from S3, nothing flies again
+            resumed = run_sweep(parse_sweep(drop_sweep_text(6)), "s3://sortie-test/sweeps", dask_address=client,
+                                plot=False, resume=True)
     finally:
         _stop(started)
     pd.testing.assert_frame_equal(without_timing(stored.table), without_timing(local.table))
+    assert resumed.record.resumed_cases == 6
+    pd.testing.assert_frame_equal(resumed.table, stored.table)
     assert len(set(flown_by.values())) == 2
     for name in ("worker-1", "worker-2"):
         assert sorted(p.name for p in (tmp_path / name).iterdir()) == ["dask"]
