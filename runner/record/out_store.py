@@ -63,6 +63,10 @@ class OutStore:
     def __reduce__(self):  # to a worker as its URL: the worker reaches the store with its own credentials
         return OutStore, (self.url,)
 
+    def child(self, name: str) -> OutStore:
+        """The store's folder ``name`` (one path component)."""
+        return OutStore(f"{self.url}/{name}")
+
     def path(self, relative: str) -> str:
         return posixpath.join(self.root, relative) if relative else self.root
 

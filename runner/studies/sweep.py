@@ -88,7 +88,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
         sweep_dir = child_path(folder.absolute(), sweep.name, "sweep name")
         target = str(sweep_dir)
     else:
-        store = OutStore(f"{str(out_dir).rstrip('/')}/{sweep.name}")
+        store = OutStore(str(out_dir)).child(sweep.name)  # the URL as given is checked first
         target = store.url
     executor = f"dask {dask_address if isinstance(dask_address, str) else type(dask_address).__name__}"
     if isinstance(dask_address, str):  # fail fast, before anything is written, when no scheduler answers
