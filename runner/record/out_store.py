@@ -60,9 +60,6 @@ class OutStore:
                               f"gs:// with gcsfs)") from None
         self.root = self.root.rstrip("/")
 
-    def __reduce__(self):  # to a worker as its URL: the worker reaches the store with its own credentials
-        return OutStore, (self.url,)
-
     def child(self, name: str) -> OutStore:
         """The store's folder ``name`` (one path component)."""
         return OutStore(f"{self.url}/{name}")
@@ -114,9 +111,6 @@ class OutStore:
     def put_file(self, local_file: Path, relative: str) -> str:
         self.fs.put_file(str(local_file), self.path(relative))
         return self.child_url(relative)
-
-    def write_bytes(self, relative: str, data: bytes) -> None:
-        self.fs.pipe_file(self.path(relative), data)
 
     def read_many(self, pattern: str) -> dict[str, bytes]:
         """The files matching the glob ``pattern`` (relative), read at once: relative path -> bytes."""
