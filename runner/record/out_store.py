@@ -144,12 +144,28 @@ class RunOutput:
             return
         self.store.check_writable()
         self.folder = Path(tempfile.mkdtemp(prefix="sortie-run-"))
-        atexit.register(shutil.rmtree, self.folder, ignore_errors=True)
+        self._unstored = False  # a run folder the store did not take stays in the staging folder
+        atexit.register(self._remove_staging)
 
     def keep(self, run_dir: Path) -> Path | str:
-        """Where the finished run folder ``run_dir`` is kept: itself, or its URL once uploaded."""
+        """Where the finished run folder ``run_dir`` is kept: itself, or its URL once uploaded.
+
+        Raises
+        ------
+        OutputError
+            The upload failed; the run folder stays where it was flown, and the message says where.
+        """
         if self.store is None:
             return run_dir
-        url = self.store.put_dir(run_dir, Path(run_dir).name)
+        try:
+            url = self.store.put_dir(run_dir, Path(run_dir).name)
+        except Exception as exc:  # noqa: BLE001 -- any store's failure: the run is kept locally, not lost
+            self._unstored = True
+            raise OutputError(f"--out: value {shown_url(self.store.url)!r}: the run folder could not be stored "
+                              f"({type(exc).__name__}: {_one_line(exc)}); it is kept in {run_dir}") from None
         shutil.rmtree(run_dir, ignore_errors=True)
         return shown_url(url)
+
+    def _remove_staging(self) -> None:
+        if not self._unstored:
+            shutil.rmtree(self.folder, ignore_errors=True)

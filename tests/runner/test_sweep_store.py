@@ -311,3 +311,24 @@ def test_a_worker_killed_mid_case_loses_no_case_and_the_sweep_goes_on(tmp_path):
     table = pd.read_parquet(tmp_path / "drop" / "results.parquet")
     assert list(table["status"]) == ["completed"] * 4, table["error"].tolist()
     assert list(table["end_time_s"]) == pytest.approx([60.0, 0.2, 0.2, 0.2], abs=1e-3)
+
+
+def test_a_run_the_store_does_not_take_is_kept_locally_and_said_where(monkeypatch):
+    import shutil
+
+    from sortie.runner.record.out_store import RunOutput
+
+    def refuse(self, local_dir, relative):
+        raise ConnectionError("the store went away")
+
+    output = RunOutput("memory://sortie-test-refused/runs")
+    monkeypatch.setattr(OutStore, "put_dir", refuse)
+    run_dir = output.folder / "a-run"
+    run_dir.mkdir()
+    (run_dir / "run.json").write_text("{}", encoding="utf-8")
+    with pytest.raises(OutputError, match=r"could not be stored \(ConnectionError: the store went away\); "
+                                          r"it is kept in .*a-run"):
+        output.keep(run_dir)
+    output._remove_staging()  # as at exit: the unstored run stays
+    assert (run_dir / "run.json").is_file()
+    shutil.rmtree(output.folder)
