@@ -132,7 +132,7 @@ def _processes_of(pid: int):
     return psutil.Process(pid).children(recursive=True)
 
 
-@pytest.mark.slow  # 400 short cases: about 15 s idle, 114 s measured at load average 19
+@pytest.mark.slow  # 400 short cases: 24 s measured at a lighter load, 114 s at load average 19
 @pytest.mark.jsbsim
 def test_a_killed_sweep_resumes_to_the_identical_table_and_leaves_no_process(tmp_path):
     """200 cases on two workers; SIGKILL of the sweep's process once 40 have their rows on disk: its
