@@ -87,7 +87,7 @@ def s3_env(s3_endpoint, monkeypatch):
     fsspec.filesystem("s3").clear_instance_cache()
 
 
-@pytest.mark.slow  # about 30 s idle (65 s measured on the loaded 2-core machine): processes started and stopped
+@pytest.mark.slow  # 65 s and 126 s measured on the loaded 2-core machine: processes started and stopped
 @pytest.mark.jsbsim
 def test_a_sweep_on_a_dask_cluster_into_s3_gives_the_local_table(s3_env, s3_endpoint, tmp_path):
     local = run_sweep(parse_sweep(drop_sweep_text(6)), tmp_path / "local", workers=2, plot=False)
