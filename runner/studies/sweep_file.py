@@ -12,9 +12,10 @@ import copy
 import dataclasses
 import hashlib
 import itertools
+import json
 import math
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -73,12 +74,23 @@ _SCALING_KEYS = Table("[scaling]", {
     "expected_exponent": Key(Number(), True, doc="the p a formula predicts for y ~ x^p"),
     "x_label": Key(String(non_empty=False)), "y_label": Key(String(non_empty=False)),
 })
+_PERCENT = Number(low=0.0, high=100.0, low_open=True, high_open=True)
+_LIMIT_KEYS = Table("a limit", {"above": Key(Number(), doc="exceeded when the result is above it"),
+                                "below": Key(Number(), doc="exceeded when the result is below it")},
+                    exactly_one=(("above", "below"),))
+_STATISTICS_KEYS = Table("[statistics]", {
+    "confidence": Key(Number(low=0.0, high=1.0, low_open=True, high_open=True), default=0.95,
+                      doc="of every interval"),
+    "percentiles": Key(ArrayOf(_PERCENT, what="a list of percentiles in (0, 100)"), default=(5.0, 50.0, 95.0)),
+    "limits": Key(MapOf(_LIMIT_KEYS, what="a table of result = { above = limit } or { below = limit }"),
+                  doc="mode = 'random' only: the probability of exceeding each, with its interval"),
+})
 _COLLECT_KEYS = Table("[collect]", {"results": Key(ArrayOf(String(non_empty=False, what="a result specification")))})
 _TOP_KEYS = Table("the sweep file", {
     "sweep": Key(_SWEEP_KEYS, True),
     "parameters": Key(MapOf(Anything("a list of values, a distribution or a fixed value"),
                             what="a table of key path = values"), True),
-    "collect": Key(_COLLECT_KEYS), "scaling": Key(_SCALING_KEYS),
+    "collect": Key(_COLLECT_KEYS), "scaling": Key(_SCALING_KEYS), "statistics": Key(_STATISTICS_KEYS),
 })
 
 
@@ -115,9 +127,25 @@ class SweepCase:
     scenario_text: str
     results: tuple[str, ...]
 
+    def case_hash(self) -> str:
+        """SHA-256 of what the case's row depends on: its scenario as flown (base scenario, parameter
+        values and name) and the results collected. ``--resume`` keeps a case whose hash matches."""
+        blob = json.dumps([self.scenario_text, list(self.results)], ensure_ascii=False)
+        return hashlib.sha256(blob.encode("utf-8")).hexdigest()
+
     def to_dict(self) -> dict:
         return {"index": self.index, "name": self.name, "parameters": dict(self.parameters),
-                "scenario_text": self.scenario_text, "results": list(self.results)}
+                "scenario_text": self.scenario_text, "results": list(self.results), "hash": self.case_hash()}
+
+
+@dataclass(frozen=True)
+class StatisticsSpec:
+    """``[statistics]`` of a random sweep: the intervals' confidence, the percentiles, and the limits
+    whose probability of being exceeded is estimated (result -> (limit, True for above))."""
+
+    confidence: float = 0.95
+    percentiles: tuple[float, ...] = (5.0, 50.0, 95.0)
+    limits: Mapping[str, tuple[float, bool]] = dataclasses.field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -136,6 +164,7 @@ class Sweep:
     source_path: Path | None
     source_text: str
     scaling: Mapping[str, Any] | None = None  # [scaling]: a power law y ~ x^p to fit and plot
+    statistics: StatisticsSpec | None = None  # random mode: the Monte Carlo statistics of every result
 
     def sweep_hash(self) -> str:
         """SHA-256 of the sweep file's text and the base scenario's data."""
@@ -153,16 +182,18 @@ class Sweep:
 
     def cases(self) -> tuple[SweepCase, ...]:
         """Every case, in index order (random draws are reproducible from the seed)."""
-        rows = expand_parameters(self.mode, self.parameters, self.case_count, self.seed)
-        cases = []
-        for index, values in enumerate(rows):
+        return tuple(self.iter_cases())
+
+    def iter_cases(self) -> Iterator[SweepCase]:
+        """Every case, in index order, each made when asked for (a large sweep's scenario texts are
+        never all in memory at once)."""
+        for index, values in enumerate(expand_parameters(self.mode, self.parameters, self.case_count, self.seed)):
             name = f"{self.name}-{index:04d}"
             data = copy.deepcopy(dict(self.base))
             for key_path, value in values.items():
                 set_key_path(data, key_path, value, self._where())
             data["scenario"]["name"] = name
-            cases.append(SweepCase(index, name, values, tomli_w.dumps(data), self.results))
-        return tuple(cases)
+            yield SweepCase(index, name, values, tomli_w.dumps(data), self.results)
 
     def _where(self) -> str:
         return str(self.source_path) if self.source_path else f"<sweep {self.name!r}>"
@@ -228,9 +259,12 @@ def parse_sweep(text: str, source: str = "<string>", source_path: Path | None = 
     case_count = _case_count(parameters, mode, cases, reader)
     results = _results(data.get("collect", {}), reader)
     scaling = _scaling(data["scaling"], parameters, results, reader) if "scaling" in data else None
+    if "statistics" in data and mode != "random":
+        raise reader.fail("statistics", "[statistics] applies only to mode = 'random' (independent draws)")
+    statistics = _statistics(data.get("statistics", {}), results, reader) if mode == "random" else None
     sweep = Sweep(name=name, description=description, mode=mode, seed=seed, case_count=case_count,
                   parameters=parameters, results=results, base=base_data, scenario_path=scenario_path,
-                  source_path=source_path, source_text=text, scaling=scaling)
+                  source_path=source_path, source_text=text, scaling=scaling, statistics=statistics)
     _check_key_paths(sweep, reader, str(scenario_path) if scenario_path else source)
     _check_field_performance_results(results, base, reader)
     return sweep
@@ -286,6 +320,10 @@ def _distribution_arguments(distribution: str, arguments: Any, where: str, reade
     first, second = reader.numbers(arguments, where, 2, expected)
     if not (first < second if distribution == "uniform" else second >= 0):
         raise reader.bad_value(where, arguments, "is out of range", expected)
+    spread = second - first if distribution == "uniform" else second
+    if not (math.isfinite(first) and math.isfinite(second) and math.isfinite(spread)):  # numpy's draw overflows
+        raise reader.bad_value(where, arguments, "is too wide to draw from (the spread overflows a float)",
+                               f"{expected}, finite and with a finite spread")
     return first, second
 
 
@@ -325,6 +363,27 @@ def _scaling(table: Any, parameters: tuple[Parameter, ...], results: tuple[str, 
         "x_label": reader.string(table, "x_label", "scaling", table["x"], non_empty=False),
         "y_label": reader.string(table, "y_label", "scaling", table["y"], non_empty=False),
     })
+
+
+def _statistics(table: Any, results: tuple[str, ...], reader: Reader) -> StatisticsSpec:
+    """``[statistics]``: confidence in (0, 1), percentiles in (0, 100), and limits on collected results."""
+    reader.table(table, "statistics", _STATISTICS_KEYS, "[statistics]")
+    confidence = reader.read(table, "confidence", "statistics", _STATISTICS_KEYS)
+    percentiles = table.get("percentiles", _STATISTICS_KEYS.keys["percentiles"].default)
+    reader.as_array(percentiles, "statistics.percentiles", _STATISTICS_KEYS.keys["percentiles"].kind.what)
+    percentiles = tuple(reader.as_number(p, f"statistics.percentiles[{i}]", low=_PERCENT.low, high=_PERCENT.high,
+                                         low_open=True, high_open=True) for i, p in enumerate(percentiles))
+    columns = [r for r in results if r not in ("status", "stop_reason")]
+    limits = {}
+    for result, spec in reader.mapping(table.get("limits", {}), "statistics.limits",
+                                       "a table of result = { above = limit } or { below = limit }").items():
+        where = f"statistics.limits.{quote_key_path(result)}"
+        if result not in columns:
+            raise reader.bad_value(where, result, "is not a collected result", f"one of {join_names(columns)}")
+        reader.table(spec, where, _LIMIT_KEYS, "a limit")
+        side = reader.exactly_one(spec, ("above", "below"), where)
+        limits[result] = (reader.number(spec, side, where), side == "above")
+    return StatisticsSpec(confidence, percentiles, MappingProxyType(limits))
 
 
 def _check_field_performance_results(results: tuple[str, ...], base, reader: Reader) -> None:
