@@ -23,14 +23,15 @@ def add_commands(subparsers) -> None:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from sortie.runner.flight.fdm import WGS84_SEMIMAJOR_FT, WGS84_SEMIMINOR_FT
     from sortie.runner.record.run_record import read_run_record
+    from sortie.runner.scenario.planet import WGS84_SEMIMAJOR_FT, WGS84_SEMIMINOR_FT
     from sortie.runner.viz.flightgear_replay import Ellipsoid, replay_to_flightgear
     from sortie.units import FT
 
     host, port = args.flightgear
     planet = (read_run_record(args.run_dir).scenario or {}).get("planet") or {}
-    minor_ft = WGS84_SEMIMAJOR_FT if planet.get("shape") == "sphere" else WGS84_SEMIMINOR_FT
-    count = replay_to_flightgear(args.run_dir, host, port, args.speed, Ellipsoid(WGS84_SEMIMAJOR_FT * FT, minor_ft * FT))
+    major_ft = planet.get("semimajor_axis_ft", WGS84_SEMIMAJOR_FT)  # the planet flown on (run.json)
+    minor_ft = planet.get("semiminor_axis_ft", major_ft if planet.get("shape") == "sphere" else WGS84_SEMIMINOR_FT)
+    count = replay_to_flightgear(args.run_dir, host, port, args.speed, Ellipsoid(major_ft * FT, minor_ft * FT))
     print(f"sortie replay: {count} packets to {host}:{port} at {args.speed:g}x real time")
     return EXIT_OK
