@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -184,7 +185,7 @@ def load_aircraft_table(name_or_path: str | Path) -> AircraftTable:
     path = Path(name_or_path)
     if path.suffix != ".toml":
         path = AIRCRAFT_DIR / str(name_or_path) / TABLE_FILE_NAME
-    if not path.is_file():
+    if not os.path.isfile(path):  # False, too, for a name no file can have
         raise ModelError(
             f"{path}: no aircraft table file; aircraft with tables: {', '.join(list_aircraft_tables())}"
         )

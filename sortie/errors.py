@@ -13,6 +13,11 @@ class DaveMLError(ModelError):
     """A DAVE-ML file is malformed or uses an element or table form the reader does not translate."""
 
 
+class SettingError(SortieError, ValueError):
+    """An environment variable sortie reads (``SORTIE_PROJECT``, a ``SORTIE_MAX_*`` limit, ``JSBSIM_DEBUG``)
+    holds a value it cannot use."""
+
+
 class TrimError(SortieError, RuntimeError):
     """JSBSim's trimmer found no equilibrium at the requested condition."""
 

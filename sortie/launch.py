@@ -1,11 +1,16 @@
 """The ``sortie`` console script and ``python -m sortie``: Ctrl-C while the command line is still
-importing ends with one line and exit 130, as it does during a command."""
+importing ends with one line and exit 130, as it does during a command; figures are drawn on Agg
+whatever ``MPLBACKEND`` says."""
 
+import os
 import sys
 
 
 def main() -> int:
     """Import the command line, then run it; returns the exit status."""
+    # every figure is drawn on an Agg canvas, never through pyplot: a MPLBACKEND set for other tools
+    # (an uninstalled GUI or notebook backend) would only make matplotlib's import fail
+    os.environ["MPLBACKEND"] = "agg"
     try:
         from sortie.runner.cli import main as run_command_line
     except KeyboardInterrupt:

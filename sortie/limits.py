@@ -31,9 +31,9 @@ class Limit:
         except ValueError:
             value = float("nan")
         if not value > 0:
-            from sortie.errors import SortieError
+            from sortie.errors import SettingError
 
-            raise SortieError(f"environment variable {self.variable}: value {text!r} is not a positive number; "
+            raise SettingError(f"environment variable {self.variable}: value {text!r} is not a positive number; "
                               f"expected the limit on {self.what} (default {self.default:g})")
         return value
 

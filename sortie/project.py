@@ -1,9 +1,17 @@
 """Where a project's files are, and scenarios and sweeps found by name.
 
 A project is a folder holding ``scenarios/``, ``sweeps/`` and ``references/``: the working
-directory, or the folder named by the environment variable ``SORTIE_PROJECT``. Commands that take
-``--scenarios`` or ``--references`` look there only. A name that is not a file is looked up in the
-project's folder first, then among the examples shipped with sortie (:func:`example_files`).
+directory, or the folder named by the environment variable ``SORTIE_PROJECT`` (which must then be
+an existing folder: a missing folder or a file is refused, never created). Commands that take
+``--scenarios`` or ``--references`` look there only.
+
+A name that is not a file is the **file name** of a project scenario or sweep: ``NAME`` is
+``<project>/scenarios/NAME.toml`` (``sweeps/NAME.toml``) whenever that path exists -- even when it
+is broken, a folder or a dangling link, which then fails loudly as it is read -- and only when it
+does not exist, the shipped example of that name (:func:`example_files`). The ``[scenario]`` (or
+``[sweep]``) ``name`` inside the file names its run directory and its reference, not the file: a
+name that only a project file's ``name`` key gives (``scenarios/mine.toml`` saying
+``name = "NAME"``) is refused, naming that file, rather than flying the example of that name.
 
 A project may hold a settings file, ``sortie.toml``, with the defaults of its commands
 (:func:`project_settings`); a command-line option overrides them::
@@ -22,7 +30,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from sortie.errors import ScenarioError, SweepError
+from sortie.errors import ScenarioError, SettingError, SweepError
 from sortie.examples import examples_dir
 from sortie.schema import Boolean, Key, Table
 
@@ -45,8 +53,28 @@ PROJECT_FILE = Table("the project settings file", {
 
 
 def project_dir() -> Path:
-    """The project folder: ``$SORTIE_PROJECT`` when set, else the working directory."""
-    return Path(os.environ.get(PROJECT_ENV) or ".")
+    """The project folder: ``$SORTIE_PROJECT`` when set (and not empty), else the working directory.
+
+    Raises
+    ------
+    SettingError
+        ``$SORTIE_PROJECT`` names no existing folder (a missing path, a file, a NUL in it).
+    """
+    text = os.environ.get(PROJECT_ENV)
+    if not text:
+        return Path(".")
+    path = Path(text)
+    try:
+        problem = None if path.is_dir() else "is a file, not a folder" if path.exists() else "does not exist"
+    except (OSError, ValueError) as exc:  # a NUL, a name too long, a permission denied on the way
+        problem = f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+    if problem:
+        if text.startswith("~") and not path.exists():
+            problem += " (a quoted ~ is not expanded: give the full path)"
+        raise SettingError(f"environment variable {PROJECT_ENV}: value {text!r} {problem}; expected an existing "
+                           f"project folder (holding scenarios/, sweeps/, references/), or unset it to use the "
+                           f"working directory")
+    return path
 
 
 @dataclass(frozen=True)
@@ -111,19 +139,46 @@ def named_files(folder: Path | str, kind: str = SCENARIOS) -> dict[str, Path]:
 
 
 def example_files(kind: str = SCENARIOS) -> dict[str, Path]:
-    """The shipped examples of ``kind``, by name."""
-    return named_files(examples_dir(kind), kind)
+    """The shipped examples of ``kind``, by file name (each file's ``name`` is its file name)."""
+    return {path.stem: path for path in sorted(examples_dir(kind).glob("*.toml"))}
 
 
 def find_file(item: str | Path, kind: str = SCENARIOS, folder: Path | str | None = None) -> Path | None:
-    """The file ``item`` names: itself when it is a file or ends in ``.toml`` / ``.xml``, else the
-    file of that name in ``folder`` (default the project's ``scenarios/`` or ``sweeps/``), else the
-    shipped example of that name; ``None`` when there is none."""
+    """The file ``item`` names: itself when it is a file or ends in ``.toml`` / ``.xml``, else
+    ``folder/<item>.toml`` (default the project's ``scenarios/`` or ``sweeps/``) whenever that path
+    exists, even broken (reading it then fails loudly), else the shipped example of that file name;
+    ``None`` when there is none.
+
+    Raises
+    ------
+    ScenarioError, SweepError
+        ``folder`` is there but is not a folder, or ``item`` is not a file name there but some
+        project file's ``name`` key says ``item`` (a project scenario is found by its file name).
+    """
     path = Path(item)
-    if path.suffix in (".toml", ".xml") or path.is_file():
+    if path.suffix in (".toml", ".xml") or _is_file(path):
         return path
+    error = SweepError if kind == SWEEPS else ScenarioError
     folder = Path(folder) if folder is not None else project_dir() / kind
-    return named_files(folder, kind).get(str(item)) or example_files(kind).get(str(item))
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise error(f"{folder}: not a folder; expected the project's folder of {_TABLES[kind]} files "
+                    f"(looking up {str(item)!r})")
+    own = folder / f"{item}.toml"
+    if "/" not in str(item) and str(item) not in ("", ".", "..") and os.path.lexists(own):
+        return own  # the project's own file wins, broken or not: its reader says what is wrong
+    declared = named_files(folder, kind).get(str(item))
+    if declared is not None:
+        raise error(f"{item}: no {own}, but {declared} has {_TABLES[kind]}.name = {str(item)!r}; expected a "
+                    f"{_TABLES[kind]} name to be its file's name: rename the file to {item}.toml or give its path")
+    return example_files(kind).get(str(item))
+
+
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, false for a name no file can have (a component over 255 bytes)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 def resolve_file(item: str | Path, kind: str = SCENARIOS, folder: Path | str | None = None) -> Path:

@@ -39,6 +39,15 @@ DECLARED: Any = object()  # the default of Reader.read: the key's declared one
 # system once suffixes (sweep case numbers, ".rrd") are added.
 FOLDER_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 FOLDER_NAME_MAX_CHARS = 100
+# The one set of bounds of a flight condition, for scenario files (and so sweeps) and command options alike:
+# Mach up to 10 (the bound `sortie trim` always had), altitude from below the lowest
+# dry land (-1 412 ft, the Dead Sea) to 1e6 ft, above which JSBSim's standard atmosphere no longer
+# changes (its density stays 3.6e-23 slug/ft^3, measured at 1e6, 1e7 and 1e8 ft).
+MACH_RANGE = (0.0, 10.0)
+ALTITUDE_FT_RANGE = (-2000.0, 1.0e6)
+GAMMA_DEG_RANGE = (-90.0, 90.0)  # flight-path angle
+# A scenario's description is a paragraph or a page; run.json keeps it (and the scenario's text) once
+DESCRIPTION_MAX_CHARS = 10_000
 FOLDER_NAME_EXPECTED = (f"a folder name of at most {FOLDER_NAME_MAX_CHARS} letters, digits, '_', '-' and '.', "
                         "starting with a letter or digit")
 
@@ -102,18 +111,19 @@ def read_text(path: Path | str, error: type[SortieError], what: str) -> str:
     """
     path = Path(path)
     try:
-        if path.exists() and not path.is_file():  # a FIFO or a device would block or never end
-            kind = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
-            raise error(f"{path}: cannot read the {what}: it is {kind}; expected a {what}")
-        return path.read_bytes().decode("utf-8")
+        irregular = path.exists() and not path.is_file()  # a FIFO or a device would block or never end
+        if not irregular:
+            return path.read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise error(f"{path}: no such {what}") from None
     except UnicodeDecodeError as exc:
         raise error(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except ValueError as exc:  # a NUL in the path
-        raise error(f"{path!r}: not a file name ({exc}); expected the path of a {what}") from None
+        raise error(f"{str(path)!r}: not a file name ({exc}); expected the path of a {what}") from None
     except OSError as exc:
         raise error(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
+    kind = "a folder" if path.is_dir() else "not a regular file (a FIFO, socket or device)"
+    raise error(f"{path}: cannot read the {what}: it is {kind}; expected a {what}")
 
 
 def read_toml(path: Path | str, error: type[SortieError], what: str) -> tuple[str, dict[str, Any]]:
@@ -517,17 +527,23 @@ class Reader:
         return value
 
     def string(self, table: Mapping[str, Any], key: str, where: str, default: Any = MISSING, *,
-               non_empty: bool = True, expected: str = "a string") -> Any:
-        """A string (not blank, unless ``non_empty`` is false); ``expected`` says what it names."""
+               non_empty: bool = True, expected: str = "a string", max_chars: int | None = None) -> Any:
+        """A string (not blank, unless ``non_empty`` is false; at most ``max_chars`` long); ``expected``
+        says what it names."""
         if key not in table:
             return self._absent(where, key, default)
-        return self.as_string(table[key], key_path(where, key), non_empty=non_empty, expected=expected)
+        return self.as_string(table[key], key_path(where, key), non_empty=non_empty, expected=expected,
+                              max_chars=max_chars)
 
-    def as_string(self, value: Any, where: str, *, non_empty: bool = True, expected: str = "a string") -> str:
+    def as_string(self, value: Any, where: str, *, non_empty: bool = True, expected: str = "a string",
+                  max_chars: int | None = None) -> str:
         if not isinstance(value, str):
             raise self.bad_value(where, value, "is not a string", expected)
         if non_empty and not value.strip():
             raise self.bad_value(where, value, "is empty", "a non-empty string" if expected == "a string" else expected)
+        if max_chars is not None and len(value) > max_chars:
+            raise self.bad_value(where, value, f"is {len(value)} characters long",
+                                 f"{expected} of at most {max_chars} characters")
         return value
 
     def folder_name(self, table: Mapping[str, Any], key: str, where: str) -> str:
@@ -583,7 +599,8 @@ class Reader:
         if kind is FOLDER_NAME:
             return self.folder_name(table, key, where)
         if isinstance(kind, String) and kind.pattern is None:
-            return self.string(table, key, where, default, non_empty=kind.non_empty, expected=kind.what)
+            return self.string(table, key, where, default, non_empty=kind.non_empty, expected=kind.what,
+                               max_chars=kind.max_length)
         raise TypeError(f"{spec.label}: {key} is {type(kind).__name__}, which Reader.read does not read")
 
     # -- arrays --------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ def test_the_project_is_the_working_directory_or_the_environment_variable(tmp_pa
     monkeypatch.chdir(tmp_path)
     assert project.references_dir().resolve() == tmp_path / "references"
     assert project.scenarios_dir().resolve() == tmp_path / "scenarios"
+    (tmp_path / "elsewhere").mkdir()
     monkeypatch.setenv(project.PROJECT_ENV, str(tmp_path / "elsewhere"))
     assert project.references_dir() == tmp_path / "elsewhere" / "references"
 
@@ -49,10 +50,10 @@ def test_names_resolve_to_the_project_first_then_the_examples(tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     example = project.resolve_file("f18-elevator-pulse")
     assert example.resolve() == (ROOT / "scenarios" / "f18-elevator-pulse.toml").resolve()
-    own = tmp_path / "scenarios" / "mine.toml"
+    own = tmp_path / "scenarios" / "f18-elevator-pulse.toml"
     own.parent.mkdir()
-    own.write_text(example.read_text())  # same [scenario] name: the project's file wins
-    assert project.resolve_file("f18-elevator-pulse") == Path("scenarios/mine.toml")
+    own.write_text(example.read_text().replace('name = "f18-elevator-pulse"', 'name = "mine"'))
+    assert project.resolve_file("f18-elevator-pulse") == Path("scenarios/f18-elevator-pulse.toml")  # its file name
     assert project.resolve_file("f18-pulse-amplitude", project.SWEEPS).name == "f18-pulse-amplitude.toml"
     assert project.resolve_file("some/file.toml") == Path("some/file.toml")  # a path stays a path
     with pytest.raises(ScenarioError, match=r"^no-such: neither a file nor the name of a scenario in scenarios "

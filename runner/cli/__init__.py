@@ -16,6 +16,7 @@ from sortie.errors import (
     ModelError,
     OutputError,
     ScenarioError,
+    SettingError,
     SortieError,
     SweepError,
 )
@@ -42,7 +43,7 @@ from sortie.runner.cli import (
 )
 from sortie.runner.cli.json_output import ArgumentParser as JsonArgumentParser
 from sortie.runner.cli.json_output import failure_document, json_only_stdout
-from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_MEANINGS
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
                    compare, roll, equilibria, view, examples, schema, replay, properties)
@@ -84,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _report(command, exc, f"error: {one_line(exc)}", EXIT_BAD_INPUT, as_json)
 
 
-BAD_INPUT_ERRORS = (AnalysisError, ModelError, ScenarioError, SweepError, OutputError)
+BAD_INPUT_ERRORS = (AnalysisError, ModelError, ScenarioError, SweepError, OutputError, SettingError)
 
 
 def _report(command: str, exc: BaseException, line: str, status: int, as_json: bool) -> int:
@@ -141,8 +142,14 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
+def _exit_statuses() -> str:
+    """The epilogue of ``sortie --help``: every exit status and what it means (docs/errors.md)."""
+    return "exit statuses (every command):\n" + "\n".join(f"  {status:<5d} {meaning}" for status, meaning in EXIT_MEANINGS)
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog="sortie", description="Flight scenario runner on JSBSim.")
+    parser = _OneLineParser(prog="sortie", description="Flight scenario runner on JSBSim.", epilog=_exit_statuses(),
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action=_VersionAction, help="show the version and exit")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (anywhere on the line)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

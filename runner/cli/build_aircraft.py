@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
+from sortie.runner.cli.options import OUTPUT_DIR, add_hidden_alias
 from sortie.runner.cli.status import EXIT_FAILURE, EXIT_OK
 
 
@@ -14,7 +16,9 @@ def add_commands(subparsers) -> None:
                        help="aircraft to build (default: all): a name, a daveml.toml, or a DAVE-ML .dml file "
                             "(written as a JSBSim <system> file and its checkData evaluated)")
     build.add_argument("--check", action="store_true", help="only report whether the files are up to date")
-    build.add_argument("--output", type=Path, help="folder to write into (default: beside the source)")
+    build.add_argument("--out", dest="output", type=OUTPUT_DIR, metavar="DIR",
+                       help="folder to write into (default: beside the source)")
+    add_hidden_alias(build, "--output", "output", type=OUTPUT_DIR)
     build.set_defaults(handler=_build_aircraft)
 
 
@@ -51,7 +55,7 @@ def _rendered(name: str) -> tuple[dict[str, str], Path]:
         render_daveml_aircraft_files,
     )
 
-    if name.endswith(DESCRIPTION_FILE_NAME) or (AIRCRAFT_DIR / name / DESCRIPTION_FILE_NAME).is_file():
+    if name.endswith(DESCRIPTION_FILE_NAME) or os.path.isfile(AIRCRAFT_DIR / name / DESCRIPTION_FILE_NAME):
         aircraft = load_daveml_aircraft(name)
         return render_daveml_aircraft_files(aircraft), aircraft.directory
     table = load_aircraft_table(name)

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from sortie.runner.record.csv_import import ColumnMapping
     from sortie.runner.scenario.model import Scenario
     from sortie.runner.studies.check import CheckResult
-from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_FILE
+from sortie.runner.cli.options import INPUT_DIR, OUTPUT_DIR, OUTPUT_FILE, add_hidden_alias
 
 
 def add_commands(subparsers) -> None:
@@ -37,11 +37,12 @@ def add_commands(subparsers) -> None:
                        help="write or rewrite the references instead of checking (with no FILE: the existing ones)")
     check.add_argument("--junit", type=OUTPUT_FILE, metavar="FILE", help="also write a JUnit XML report (for CI)")
     check.add_argument("--references", type=OUTPUT_DIR, metavar="DIR", help="the reference store (default references/ in the project folder: the working directory or $SORTIE_PROJECT)")
-    check.add_argument("--scenarios", type=Path, metavar="DIR",
+    check.add_argument("--scenarios", type=INPUT_DIR, metavar="DIR",
                        help="where scenario names are looked up before the shipped examples (default scenarios/ in the project folder)")
     check.add_argument("--out", type=OUTPUT_DIR, default=Path("runs/check"), metavar="DIR",
                        help="parent of the check runs' directories (default runs/check)")
-    check.add_argument("--no-plots", action="store_true", help="no overlay plots of failing signals")
+    check.add_argument("--no-plot", dest="no_plots", action="store_true", help="no overlay plots of failing signals")
+    add_hidden_alias(check, "--no-plots", "no_plots", action="store_true")
     check.add_argument("--verbose", action="store_true", help="print every signal's row, not only failing ones")
     check.add_argument("--json", action="store_true", help="print the reports as JSON")
     csv = check.add_argument_group("references from other tools (one FILE)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_FILE
+from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_FILE, add_hidden_alias
 
 
 def add_commands(subparsers) -> None:
@@ -28,7 +28,8 @@ def add_commands(subparsers) -> None:
                          help="the reference store whose manifest.toml holds the tolerances (default references/)")
     compare.add_argument("--out", type=OUTPUT_DIR, default=Path("runs/compare"), metavar="DIR",
                          help="where a failing comparison's history and plots go (default runs/compare)")
-    compare.add_argument("--no-plots", action="store_true", help="no overlay plots of failing signals")
+    compare.add_argument("--no-plot", dest="no_plots", action="store_true", help="no overlay plots of failing signals")
+    add_hidden_alias(compare, "--no-plots", "no_plots", action="store_true")
     compare.add_argument("--verbose", action="store_true", help="print every signal's row, not only failing ones")
     compare.add_argument("--junit", type=OUTPUT_FILE, metavar="FILE", help="also write a JUnit XML report")
     compare.add_argument("--json", action="store_true", help="print the report as JSON")

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from sortie.io import to_json, write_json
-from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+from sortie.runner.cli.options import ALTITUDE_FT, MACH, OUTPUT_DIR
 from sortie.runner.cli.status import EXIT_OK
 
 
@@ -14,8 +14,8 @@ def add_commands(subparsers) -> None:
     cont = subparsers.add_parser("elevator-continuation", help="steady flight at fixed throttle against elevator: "
                                  "stability, folds and Hopf points")
     cont.add_argument("aircraft", help="a sortie aircraft, e.g. f18-harv")
-    cont.add_argument("--mach", type=POSITIVE, required=True, help="Mach number of the level trim the branch starts at")
-    cont.add_argument("--altitude-ft", type=FINITE, required=True,
+    cont.add_argument("--mach", type=MACH, required=True, help="Mach number of the level trim the branch starts at")
+    cont.add_argument("--altitude-ft", type=ALTITUDE_FT, required=True,
                       help="altitude [ft] of that trim and of every equilibrium (density frozen)")
     cont.add_argument("--json", action="store_true", help="print the result as JSON")
     cont.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write elevator-continuation.json and .png here")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import shutil
-from pathlib import Path
 
+from sortie.runner.cli.options import OUTPUT_DIR
 from sortie.runner.cli.status import EXIT_OK
 
 
@@ -14,7 +14,7 @@ def add_commands(subparsers) -> None:
         "examples", help="list the shipped example scenarios, sweeps and aircraft (run them by name)",
         description="The examples shipped with sortie. `sortie run NAME`, `sortie sweep NAME`, `sortie check NAME` "
                     "take these names where no file or project scenario of that name exists.")
-    examples.add_argument("--copy", type=Path, metavar="DIR", default=None,
+    examples.add_argument("--copy", type=OUTPUT_DIR, metavar="DIR", default=None,
                           help="copy them into DIR/scenarios and DIR/sweeps (a project to edit), with the schemas their "
                                "'#:schema' lines name in DIR/schemas (rewritten); existing files are kept")
     examples.set_defaults(handler=_examples)

@@ -5,11 +5,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
-from sortie.runner.cli.options import add_flying_qualities_options, add_measured_options, measured_mapping
+from sortie.runner.cli.options import (
+    RUN_DIR,
+    add_flying_qualities_options,
+    add_hidden_alias,
+    add_measured_options,
+    measured_mapping,
+)
 from sortie.runner.cli.status import EXIT_OK
 
 # the difference columns of the comparison table and their widths
@@ -19,12 +24,13 @@ _DIFFERENCE_WIDTHS = (("max_gain_difference_db", 12), ("max_phase_difference_deg
 
 def add_commands(subparsers) -> None:
     freq = subparsers.add_parser("freq", help="frequency responses of a run (a sweep) beside the linearization, with LOES")
-    freq.add_argument("run_dir", type=Path, metavar="RUN_DIR|FILE",
+    freq.add_argument("run_dir", type=RUN_DIR, metavar="RUN_DIR|FILE",
                       help="a run directory (from sortie run), best a chirp; or a CSV or Parquet file with --mapping or --map")
     add_flying_qualities_options(freq)
     add_measured_options(freq)
     freq.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
-    freq.add_argument("--no-plots", action="store_true", help="write no Bode plots")
+    freq.add_argument("--no-plot", dest="no_plots", action="store_true", help="write no Bode plots")
+    add_hidden_alias(freq, "--no-plots", "no_plots", action="store_true")
     freq.add_argument("--json", action="store_true", help="print the result as JSON")
     freq.set_defaults(handler=_freq)
 
@@ -34,9 +40,10 @@ def _freq(args: argparse.Namespace) -> int:
 
     mapping = measured_mapping(args)
     if mapping is None:
+        out = args.run_dir if args.out is None else args.out
         result = analyse_run_frequency(args.run_dir, args.aircraft_class, args.category, not args.no_linearize,
-                                       not args.no_plots).to_dict()
-        written = args.run_dir / FREQUENCY_FILE
+                                       not args.no_plots, out).to_dict()
+        written = out / FREQUENCY_FILE
     else:
         from sortie.runner.studies.measured_analysis import analyse_measured_frequency
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
-from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE, ExactlyN, ExactlyNFormatter
 from sortie.runner.cli.status import EXIT_OK
 
 DEFAULT_OUT = "runs/linear"
@@ -31,8 +31,9 @@ def add_commands(commands) -> None:
     from sortie.analysis.input_kinds import InputKind
 
     quartic = commands.add_parser(
-        "quartic", help="factor a characteristic quartic into its modes (longitudinal, or --lateral)")
-    quartic.add_argument("coefficients", nargs=5, type=FINITE, metavar="C",
+        "quartic", help="factor a characteristic quartic into its modes (longitudinal, or --lateral)",
+        formatter_class=ExactlyNFormatter)
+    quartic.add_argument("coefficients", action=ExactlyN, type=FINITE, metavar=("C4", "C3", "C2", "C1", "C0"),
                          help="the five coefficients C4 C3 C2 C1 C0 of s⁴ … s⁰ (any nonzero C4; negative values as they are)")
     quartic.add_argument("--lateral", action="store_true",
                          help="lateral-directional: Dutch roll, roll and spiral (default: short period and phugoid)")

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from sortie.formatting import format_number
 from sortie.io import to_json
@@ -14,6 +13,7 @@ from sortie.runner.cli.options import (
     ERROR_BARS,
     MAX_OFFSET_S,
     POSITIVE,
+    RUN_DIR,
     add_flying_qualities_options,
     add_measured_options,
     measured_mapping,
@@ -23,7 +23,7 @@ from sortie.runner.cli.status import EXIT_OK
 
 def add_commands(subparsers) -> None:
     modes = subparsers.add_parser("modes", help="identify a run's modes and compare them with the linearization")
-    modes.add_argument("run_dir", type=Path, metavar="RUN_DIR|FILE",
+    modes.add_argument("run_dir", type=RUN_DIR, metavar="RUN_DIR|FILE",
                        help="a run directory (from sortie run), or a CSV or Parquet file with --mapping or --map")
     add_flying_qualities_options(modes)
     add_measured_options(modes)
@@ -48,8 +48,10 @@ def _modes(args: argparse.Namespace) -> int:
     inputs = "bare-airframe" if args.bare_airframe else "pilot"
     mapping = measured_mapping(args)
     if mapping is None:
-        result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs).to_dict()
-        written = args.run_dir / "modes.json"
+        out = args.run_dir if args.out is None else args.out
+        result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs,
+                             out).to_dict()
+        written = out / "modes.json"
     else:
         from sortie.runner.studies.measured_analysis import analyse_measured_modes
 

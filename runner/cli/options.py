@@ -2,7 +2,8 @@
 the options several commands share.
 
 A bad value becomes argparse's one-line ``sortie CMD: error: argument --OPTION: ...`` with exit 2,
-before anything runs.
+before anything runs. An option has one spelling across commands (``--out``, ``--no-plot``); an
+older spelling stays accepted as a hidden alias (:func:`add_hidden_alias`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+
+from sortie.schema import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, range_text
 
 
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
@@ -71,16 +74,46 @@ def host_port(default_host: str) -> Callable[[str], tuple[str, int]]:
 
     parse.__name__ = "address"
     return parse
+
+
+# sortie.runner.viz.rerun_sink.DEFAULT_PORT (Rerun's own), written out so that building the parser
+# imports no numerics (tests/test_fuzz_environment.py compares them)
+RERUN_DEFAULT_PORT = 9876
+MACH = number(*MACH_RANGE, low_open=True)  # a flight condition to trim at: the scenario files' bounds (sortie.schema)
+MACH_TEXT = range_text(*MACH_RANGE, low_open=True)  # " in (0, 10]", for help texts
+ALTITUDE_FT = number(*ALTITUDE_FT_RANGE)
+ALTITUDE_FT_TEXT = range_text(*ALTITUDE_FT_RANGE)
+GAMMA_DEG = number(*GAMMA_DEG_RANGE)
+GAMMA_DEG_TEXT = range_text(*GAMMA_DEG_RANGE)
 worker_count = integer(1)  # local worker processes
+
+
+def _name_problem(path: Path) -> str | None:
+    """Why no file can have the name ``path`` (a NUL, a component over 255 bytes), or None."""
+    if "\0" in str(path):
+        return "holds a NUL character"
+    if any(len(os.fsencode(part)) > 255 for part in path.parts):
+        return "has a component longer than 255 bytes"
+    return None
+
+
+def _run_dir(text: str) -> Path:
+    """The type of a run directory to read (modes, freq, view): a name a folder can have."""
+    problem = _name_problem(Path(text))
+    if problem:
+        raise argparse.ArgumentTypeError(f"value {text!r} {problem}; expected a run directory (or a file)")
+    return Path(text)
+
+
+_run_dir.__name__ = "run directory"
+RUN_DIR = _run_dir
 
 
 def _output_problem(path: Path, kind: str) -> str | None:
     """Why ``path`` cannot be written as ``kind`` ("folder", "file" or "path"), checked before anything runs."""
-    text = str(path)
-    if "\0" in text:
-        return "holds a NUL character"
-    if any(len(os.fsencode(part)) > 255 for part in path.parts):
-        return "has a component longer than 255 bytes"
+    problem = _name_problem(path)
+    if problem:
+        return problem
     if path.exists():
         if kind == "folder" and not path.is_dir():
             return "is a file, not a folder"
@@ -114,16 +147,38 @@ def _output(kind: str) -> Callable[[str], Path]:
     return parse
 
 
+def _existing_folder(text: str) -> Path:
+    """The type of an option naming a folder to read (``check --scenarios``): it must exist, or the
+    lookup would silently fall back to the shipped examples."""
+    path = Path(text)
+    try:
+        problem = None if path.is_dir() else "is a file, not a folder" if path.exists() else "does not exist"
+    except (OSError, ValueError) as exc:
+        problem = f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+    if problem:
+        raise argparse.ArgumentTypeError(f"value {text!r} {problem}; expected an existing folder")
+    return path
+
+
+_existing_folder.__name__ = "folder"
+INPUT_DIR = _existing_folder  # check --scenarios
 OUTPUT_DIR = _output("folder")  # --out: made if absent
 OUTPUT_FILE = _output("file")  # --junit, --rrd
 OUTPUT_PATH = _output("path")  # run --rrd: a file, or a folder of them with several scenarios
 
 
+# sortie.analysis.flying_qualities.CLASSES and CATEGORIES, written out so that building the parser
+# imports no numerics (tests/test_fuzz_environment.py compares them)
+AIRCRAFT_CLASSES = ("I", "II-C", "II-L", "III", "IV")
+FLIGHT_PHASE_CATEGORIES = ("A", "B", "C")
+
+
 def add_flying_qualities_options(parser: argparse.ArgumentParser) -> None:
-    """``--class`` and ``--category``: what the flying qualities are graded as."""
-    parser.add_argument("--class", dest="aircraft_class", default="IV",
+    """``--class`` and ``--category``: what the flying qualities are graded as (checked before anything runs)."""
+    parser.add_argument("--class", dest="aircraft_class", default="IV", choices=AIRCRAFT_CLASSES, metavar="CLASS",
                         help="aircraft class for flying qualities: I, II-C, II-L, III or IV (default IV, fighters)")
-    parser.add_argument("--category", default="A", help="flight-phase category: A, B or C (default A)")
+    parser.add_argument("--category", default="A", choices=FLIGHT_PHASE_CATEGORIES,
+                        help="flight-phase category: A, B or C (default A)")
 
 
 # the measured-data options' defaults and choices (sortie.analysis.measured_identification checks them;
@@ -143,7 +198,9 @@ def add_measured_options(parser: argparse.ArgumentParser) -> None:
                             "'Time=time_s' names the time column")
     group.add_argument("--max-gap", type=POSITIVE, default=MAX_GAP_S, metavar="S",
                        help=f"bridge gaps (NaN, missing samples) up to S seconds by interpolation (default {MAX_GAP_S:g})")
-    group.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write the results (JSON, plots) in DIR")
+    group.add_argument("--out", type=OUTPUT_DIR, metavar="DIR",
+                       help="write the results (JSON, plots) in DIR (default: the run directory, checked writable "
+                            "before the analysis; a FILE's results are written only with --out)")
 
 
 def measured_mapping(args: argparse.Namespace):
@@ -166,3 +223,52 @@ def measured_mapping(args: argparse.Namespace):
                                 f"(--mapping FILE or --map COLUMN=PROPERTY; docs/regression.md)")
         return None  # neither: the run reader says so
     return column_mapping(args.mapping, args.maps)
+
+
+def add_hidden_alias(parser: argparse.ArgumentParser, old: str, dest: str, **options) -> None:
+    """Accept ``old``, an option's former spelling, as the current one (``dest``), unlisted in ``--help``."""
+    parser.add_argument(old, dest=dest, help=argparse.SUPPRESS, **options)
+
+
+class ExactlyN(argparse.Action):
+    """A positional of ``len(metavar)`` values whose error names how many were given and which are missing
+    (argparse's own says only "the following arguments are required: C"); its parser takes
+    ``formatter_class=ExactlyNFormatter`` so that usage and help show the names."""
+
+    def __init__(self, option_strings, dest, metavar: tuple[str, ...], **kwargs):
+        super().__init__(option_strings, dest, nargs="*", metavar=metavar[0], **kwargs)
+        self.names = metavar
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if len(values) != len(self.names):
+            missing = f"; missing {' '.join(self.names[len(values):])}" if len(values) < len(self.names) else ""
+            parser.error(f"argument {self.names[0]}: expected {len(self.names)} values {' '.join(self.names)}, "
+                         f"got {len(values)}{missing}")
+        setattr(namespace, self.dest, values)
+
+
+class ExactlyNFormatter(argparse.HelpFormatter):
+    """argparse's formatter, showing an :class:`ExactlyN` positional as its names (``C4 C3 C2 C1 C0``)."""
+
+    def _format_args(self, action, default_metavar):
+        return " ".join(action.names) if isinstance(action, ExactlyN) else super()._format_args(action, default_metavar)
+
+    def _format_action_invocation(self, action):
+        return " ".join(action.names) if isinstance(action, ExactlyN) else super()._format_action_invocation(action)
+
+
+def aircraft_choices_text() -> str:
+    """The aircraft names a command takes, listed from the folders (no jsbsim import): sortie's
+    built ones, then the jsbsim package's stock ones, as ``runner.flight.fdm.resolve_aircraft`` finds them."""
+    from importlib.util import find_spec
+
+    def built(folder: Path) -> list[str]:
+        return sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.xml").is_file()) if folder.is_dir() else []
+
+    def folder(package: str) -> Path:  # found without importing the package (jsbsim, the builder)
+        spec = find_spec(package)
+        return Path(spec.submodule_search_locations[0]) if spec and spec.submodule_search_locations else Path()
+
+    own = built(folder("sortie.aircraft"))
+    stock = built(folder("jsbsim") / "aircraft")
+    return f"sortie's {', '.join(own)}; or one shipped with jsbsim: {', '.join(stock)}"

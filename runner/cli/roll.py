@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 
 from sortie.formatting import format_number
@@ -13,7 +14,7 @@ from sortie.io import to_json, write_json
 # out so that building the parser imports no numerics (tests/runner/test_steady_roll.py compares them)
 AXIS_CHOICES = ("body", "velocity")
 P_MAX_DEFAULT_RAD_S = 7.0
-from sortie.runner.cli.options import FINITE, OUTPUT_DIR, POSITIVE
+from sortie.runner.cli.options import ALTITUDE_FT, FINITE, MACH, OUTPUT_DIR, POSITIVE
 from sortie.runner.cli.status import EXIT_OK
 
 
@@ -23,7 +24,7 @@ def add_commands(subparsers) -> None:
     steady.add_argument("target", metavar="AIRCRAFT|SCENARIO", help="pss, f18, or a scenario file (its condition)")
     steady.add_argument("--axis", choices=(*AXIS_CHOICES, "both"), default="both", help="roll axis (default both)")
     steady.add_argument("--alphas", type=FINITE, nargs="+", metavar="DEG", help="angles of attack [deg] (aircraft only)")
-    steady.add_argument("--altitude-ft", type=FINITE, help="altitude [ft] of the alpha series (aircraft only)")
+    steady.add_argument("--altitude-ft", type=ALTITUDE_FT, help="altitude [ft] of the alpha series (aircraft only)")
     steady.add_argument("--p-max", type=POSITIVE, default=P_MAX_DEFAULT_RAD_S,
                         help=f"largest roll rate [rad/s] (default {P_MAX_DEFAULT_RAD_S:g})")
     steady.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -31,10 +32,12 @@ def add_commands(subparsers) -> None:
     steady.set_defaults(handler=_steady_roll)
 
     cont = subparsers.add_parser("roll-continuation", help="steady roll rate against aileron: branches, folds, Hopf points")
-    cont.add_argument("--aircraft", default="pss")
-    cont.add_argument("--altitude-ft", type=FINITE, default=25000.0)
-    cont.add_argument("--mach", type=POSITIVE, default=0.6)
-    cont.add_argument("--aileron-max-deg", type=FINITE, default=6.0, help="largest aileron (stick right) [deg]")
+    cont.add_argument("--aircraft", default="pss", help="the aircraft, pss or f18 (default pss)")
+    cont.add_argument("--altitude-ft", type=ALTITUDE_FT, default=25000.0,
+                      help="altitude [ft] of the 1-g trim the elevator is held at (default 25000)")
+    cont.add_argument("--mach", type=MACH, default=0.6, help="Mach number of that trim (default 0.6)")
+    cont.add_argument("--aileron-max-deg", type=FINITE, default=6.0,
+                      help="largest aileron (stick right) [deg] the branches are traced to (default 6)")
     cont.add_argument("--json", action="store_true", help="print the result as JSON")
     cont.add_argument("--out", type=OUTPUT_DIR, metavar="DIR", help="write roll-continuation.json and .png here")
     cont.set_defaults(handler=_roll_continuation)
@@ -53,7 +56,7 @@ def _steady_roll(args: argparse.Namespace) -> int:
     from sortie.runner.studies.steady_roll import reference_from_scenario, steady_roll_study
 
     axes = AXES if args.axis == "both" else (args.axis,)
-    if args.target.endswith(".toml") or Path(args.target).is_file():
+    if args.target.endswith(".toml") or os.path.isfile(args.target):  # False for a name no file can have
         study = steady_roll_study("", axes=axes, p_max=args.p_max,
                                   references=[reference_from_scenario(load_scenario(Path(args.target)))])
     else:

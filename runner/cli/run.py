@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT, host_port
+from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT, RERUN_DEFAULT_PORT, host_port
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 
 
@@ -23,7 +23,8 @@ def add_commands(subparsers) -> None:
                      help="stream into a Rerun viewer: spawned where a display exists, else served on 127.0.0.1")
     run.add_argument("--rrd", type=OUTPUT_PATH, metavar="PATH", default=None,
                      help="save the Rerun recording (with several files: PATH/<scenario>.rrd)")
-    run.add_argument("--port", type=PORT, default=9876, help="Rerun viewer or server port on 127.0.0.1 (default 9876)")
+    run.add_argument("--port", type=PORT, default=None, help=f"with --live: the Rerun viewer or server port on 127.0.0.1 "
+                                                            f"(default {RERUN_DEFAULT_PORT})")
     run.add_argument("--flightgear", type=host_port("127.0.0.1"), nargs="?", const=("127.0.0.1", 5550),
                      default=None, metavar="[HOST:]PORT",
                      help="send the flight to FlightGear by JSBSim's own FlightGear output, FGNetFDM over UDP at the "
@@ -32,6 +33,11 @@ def add_commands(subparsers) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.port is not None and not args.live:  # the port only serves a live viewer: say so rather than ignore it
+        print("sortie run: error: argument --port: only with --live (the port of the Rerun viewer or server)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    args.port = RERUN_DEFAULT_PORT if args.port is None else args.port
+
     from rich.console import Console
     from rich.markup import escape
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn

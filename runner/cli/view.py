@@ -5,19 +5,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sortie.runner.cli.options import OUTPUT_FILE, PORT
+from sortie.runner.cli.options import OUTPUT_FILE, PORT, RERUN_DEFAULT_PORT, RUN_DIR
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 
 
 def add_commands(subparsers) -> None:
     view = subparsers.add_parser("view", help="replay a finished run in a Rerun viewer, or save it as .rrd")
-    view.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json)")
+    view.add_argument("run_dir", type=RUN_DIR, metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json)")
     view.add_argument("--reference", metavar="REF", default=None,
                       help="overlay a reference history: a directory with trace.parquet, or a .parquet file")
     view.add_argument("--rrd", type=OUTPUT_FILE, metavar="PATH", default=None, help="save the recording to this .rrd file")
     view.add_argument("--live", action="store_true",
                       help="also stream to a viewer when --rrd is given (without --rrd a viewer is the default)")
-    view.add_argument("--port", type=PORT, default=9876, help="port of the viewer or server on 127.0.0.1 (default 9876)")
+    view.add_argument("--port", type=PORT, default=None,
+                      help=f"port of the viewer or server on 127.0.0.1 (default {RERUN_DEFAULT_PORT}; not with --rrd alone)")
     view.set_defaults(handler=_view)
 
 
@@ -31,6 +32,11 @@ def _view(args: argparse.Namespace) -> int:
         print(f"sortie view: error: {run_dir}: no trace.parquet (not a finished run directory)", file=sys.stderr)
         return EXIT_BAD_INPUT
     live = args.live or args.rrd is None
+    if args.port is not None and not live:  # the port only serves a viewer: say so rather than ignore it
+        print("sortie view: error: argument --port: not with --rrd alone (add --live to stream to a viewer too)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    args.port = RERUN_DEFAULT_PORT if args.port is None else args.port
     sink = RerunSink(run_dir.name, live=live, rrd_path=args.rrd, port=args.port, linger=True)
     try:
         send_run(sink, run_dir, args.reference)

@@ -14,7 +14,7 @@ from pathlib import Path
 import jsbsim
 
 from sortie.aircraft import AIRCRAFT_DIR
-from sortie.errors import ModelError
+from sortie.errors import ModelError, SettingError
 from sortie.provenance import file_hash
 from sortie.runner.scenario.model import GRAVITY_MODELS, SCENARIO_PLANET, Planet
 
@@ -22,8 +22,19 @@ JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
 DEFAULT_RATE_HZ = 120.0
 _LIBC = ctypes.CDLL(None)
 
+
+def _debug_level() -> int:
+    """JSBSim's debug level: ``$JSBSIM_DEBUG`` when set, else 0 (silent)."""
+    text = os.environ.get("JSBSIM_DEBUG", "0")
+    try:
+        return int(text)
+    except ValueError:
+        raise SettingError(f"environment variable JSBSIM_DEBUG: value {text!r} is not an integer; expected "
+                           f"JSBSim's debug level (0 silent, the default; 1 normal; 2 and up more), or unset it") from None
+
+
 # Quieten JSBSim's start-up banner and model echo for every instance this process creates.
-jsbsim.FGJSBBase().debug_lvl = int(os.environ.get("JSBSIM_DEBUG", "0"))
+jsbsim.FGJSBBase().debug_lvl = _debug_level()
 
 
 @dataclass(frozen=True)
@@ -65,7 +76,7 @@ def resolve_aircraft(name: str) -> AircraftModel:
     """
     for folder, origin in ((AIRCRAFT_DIR, "sortie"), (JSBSIM_ROOT / "aircraft", "jsbsim")):
         xml_path = folder / name / f"{name}.xml"
-        if name and "/" not in name and "\0" not in name and xml_path.is_file():
+        if name and "/" not in name and "\0" not in name and len(name.encode()) <= 255 and xml_path.is_file():
             return AircraftModel(name=name, xml_path=xml_path, origin=origin)
     from difflib import get_close_matches
 

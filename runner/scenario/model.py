@@ -334,8 +334,10 @@ class Scenario:
         return scenario_text_hash(self.source_text)
 
     def to_dict(self) -> dict:
-        """The scenario as JSON data (:mod:`sortie.io`'s policy: an infinite duration is ``null``)."""
-        plain = jsonable({f.name: getattr(self, f.name) for f in dataclasses.fields(self)}, "scenario")
+        """The scenario as JSON data (:mod:`sortie.io`'s policy: an infinite duration is ``null``), with
+        its hash but not its file's text (``run.json`` keeps that once, as ``scenario_text``)."""
+        plain = jsonable({f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "source_text"},
+                         "scenario")
         plain["scenario_hash"] = self.scenario_hash()
         return plain
 

@@ -66,7 +66,11 @@ from sortie.runner.scenario.planet import (
     read_planet_file,
 )
 from sortie.schema import (
+    ALTITUDE_FT_RANGE,
+    DESCRIPTION_MAX_CHARS,
     FOLDER_NAME,
+    GAMMA_DEG_RANGE,
+    MACH_RANGE,
     MISSING,
     Anything,
     ArrayOf,
@@ -107,7 +111,7 @@ _VECTOR = Number()
 
 _SCENARIO_KEYS = Table("[scenario]", {
     "name": Key(FOLDER_NAME, True, doc="the run folder's and the reference's name"),
-    "description": Key(String(non_empty=False), True),
+    "description": Key(String(non_empty=False, max_length=DESCRIPTION_MAX_CHARS), True),
     "aircraft": Key(String(), True, doc="a sortie aircraft or a JSBSim model name"),
     "duration_s": Key(Number(low=0.0, low_open=True), True, doc="how long to fly [s]"),
     "rate_hz": Key(Number(low=1.0, high=1e5), default=120.0, doc="integration rate [Hz]"),
@@ -118,12 +122,12 @@ _SCENARIO_KEYS = Table("[scenario]", {
 })
 _SPEED_KEYS = ("mach", "airspeed_kts", "vt_fps", "velocity_ned_fps")
 _INITIAL_KEYS = Table("[initial]", {
-    "altitude_ft": Key(Number(), True),
-    "mach": Key(Number(low=0.0)),
+    "altitude_ft": Key(Number(low=ALTITUDE_FT_RANGE[0], high=ALTITUDE_FT_RANGE[1]), True),
+    "mach": Key(Number(low=MACH_RANGE[0], high=MACH_RANGE[1])),
     "airspeed_kts": Key(Number(low=0.0)),
     "vt_fps": Key(Number(low=0.0)),
     "heading_deg": Key(Number(), default=0.0),
-    "gamma_deg": Key(Number(low=-90.0, high=90.0), default=0.0),
+    "gamma_deg": Key(Number(low=GAMMA_DEG_RANGE[0], high=GAMMA_DEG_RANGE[1]), default=0.0),
     "latitude_deg": Key(Number(low=-90.0, high=90.0), default=0.0),
     "longitude_deg": Key(Number(low=-180.0, high=360.0), default=0.0),
     "cg_shift_x_in": Key(Number(), default=0.0),

@@ -23,7 +23,7 @@ from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.loes import BAND_RAD_S, LoesFit, fit_dutch_roll, fit_roll, fit_short_period
 from sortie.analysis.mode_names import ModeName
 from sortie.errors import AnalysisError, SortieError
-from sortie.io import jsonable, write_json
+from sortie.io import jsonable, make_dir, write_json
 from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.scenario.model import CHANNEL_TARGETS, SURFACE_CHANNELS
 from sortie.runner.scenario.parse import parse_scenario
@@ -143,10 +143,13 @@ def analyse_frequency(trace: pd.DataFrame, linear: LinearModel | None, aircraft_
 
 
 def analyse_run_frequency(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
-                          linearize: bool = True, plots: bool = True) -> FrequencyAnalysis:
-    """:func:`analyse_frequency` on a run directory; writes ``frequency.json`` (and Bode plots) there."""
+                          linearize: bool = True, plots: bool = True,
+                          out_dir: Path | str | None = None) -> FrequencyAnalysis:
+    """:func:`analyse_frequency` on a run directory; writes ``frequency.json`` (and Bode plots) in
+    ``out_dir`` (default the run directory), which is checked writable before anything is computed."""
     run_dir = Path(run_dir)
     trace, record = read_finished_run(run_dir)
+    out_dir = make_dir(run_dir if out_dir is None else out_dir, f"folder of {FREQUENCY_FILE} (--out names another)")
     linear, notes = None, []
     text, source = run_scenario_text(run_dir, record)
     if linearize and text is not None:
@@ -161,10 +164,10 @@ def analyse_run_frequency(run_dir: Path | str, aircraft_class: str = "IV", categ
     if plots:
         from sortie.analysis.frequency_plots import plot_frequency_analysis
 
-        written = tuple(str(p) for p in plot_frequency_analysis(analysis, run_dir))
+        written = tuple(str(p) for p in plot_frequency_analysis(analysis, out_dir))
     analysis = FrequencyAnalysis(analysis.responses, analysis.comparisons, analysis.equivalent_systems,
                                  analysis.flying_qualities, analysis.time_domain, analysis.notes + tuple(notes), written)
-    write_json(run_dir / FREQUENCY_FILE, analysis)
+    write_json(out_dir / FREQUENCY_FILE, analysis)
     return analysis
 
 

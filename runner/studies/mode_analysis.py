@@ -14,7 +14,7 @@ from sortie.analysis.identification import ModeEstimate, identify_modes
 from sortie.analysis.linear_modes import ModeSet, classify_modes
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.errors import AnalysisError, SortieError
-from sortie.io import jsonable, write_json
+from sortie.io import jsonable, make_dir, write_json
 from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
 from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, read_run_record
@@ -96,16 +96,18 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
 
 
 def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
-                linearize: bool = True, inputs: str = "pilot") -> ModeAnalysis:
-    """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` there."""
+                linearize: bool = True, inputs: str = "pilot", out_dir: Path | str | None = None) -> ModeAnalysis:
+    """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` in
+    ``out_dir`` (default the run directory), which is checked writable before anything is fitted."""
     run_dir = Path(run_dir)
     trace, record = read_finished_run(run_dir)
+    out_dir = make_dir(run_dir if out_dir is None else out_dir, f"folder of {MODES_FILE} (--out names another)")
     baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
     text, source = run_scenario_text(run_dir, record)
     analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
     extra = (NO_LINEARIZATION_OF_SCRIPT,) if linearize and text is None else ()
     analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
-    write_json(run_dir / MODES_FILE, analysis)
+    write_json(out_dir / MODES_FILE, analysis)
     return analysis
 
 
