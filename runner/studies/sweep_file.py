@@ -81,7 +81,7 @@ _LIMIT_KEYS = Table("a limit", {"above": Key(Number(), doc="exceeded when the re
 _STATISTICS_KEYS = Table("[statistics]", {
     "confidence": Key(Number(low=0.0, high=1.0, low_open=True, high_open=True), default=0.95,
                       doc="of every interval"),
-    "percentiles": Key(ArrayOf(_PERCENT, what="a list of percentiles in (0, 100)"), default=(5.0, 50.0, 95.0)),
+    "percentiles": Key(ArrayOf(_PERCENT, what="a list of percentiles in (0, 100)"), default=[5.0, 50.0, 95.0]),
     "limits": Key(MapOf(_LIMIT_KEYS, what="a table of result = { above = limit } or { below = limit }"),
                   doc="mode = 'random' only: the probability of exceeding each, with its interval"),
 })
