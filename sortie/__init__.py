@@ -29,6 +29,7 @@ from sortie.errors import (
     OutputError,
     RegressionMismatch,
     ScenarioError,
+    SettingError,
     SortieError,
     SweepError,
     TrimError,
@@ -69,7 +70,7 @@ _API = {
 
 __all__ = [
     "__version__",
-    "SortieError", "AnalysisError", "DaveMLError", "ModelError", "OutputError", "RegressionMismatch", "ScenarioError", "SweepError", "TrimError",
+    "SortieError", "AnalysisError", "DaveMLError", "ModelError", "OutputError", "RegressionMismatch", "ScenarioError", "SettingError", "SweepError", "TrimError",
     *_API,
 ]
 
