@@ -140,6 +140,12 @@ def _feedback(channel, surface, command, outputs, dt, surface_column, command_co
     share = float(np.ptp(motion) / travel)
     if share < FEEDBACK_SHARE or np.ptp(motion) <= MOVED:
         return None
+    # feedback follows the states within a still stretch; an offset (hysteresis, friction) only
+    # differs between stretches, each of them still: it is not feedback
+    stretch = np.cumsum(np.r_[True, np.diff(np.flatnonzero(still)) > 1])
+    within = max(float(np.ptp(motion[stretch == k])) for k in np.unique(stretch))
+    if within < FEEDBACK_SHARE * travel:
+        return None
     states = np.column_stack(list(outputs.values()))[still]
     states = states - states.mean(axis=0)
     centred = motion - motion.mean()

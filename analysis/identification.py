@@ -33,8 +33,10 @@ from scipy import linalg, optimize, signal
 from threadpoolctl import threadpool_limits
 
 from sortie.analysis.control_inputs import PILOT, Feedback, axis_moved, select_inputs
+from sortie.analysis.equilibrium_check import EquilibriumCheck, check_equilibrium
 from sortie.analysis.mode_names import ModeName
 from sortie.analysis.model_adequacy import POOR_FIT_FRACTION, UNFIT_FRACTION, ResidualTests, residual_tests
+from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
 from sortie.errors import AnalysisError
 from sortie.io import json_complex
 from sortie.trace import TIME_COLUMN, signal_values
@@ -69,11 +71,6 @@ OUTPUT_SET_ZETA = 0.05
 # end through an actuator the modal model has no state for: correlation 0.56 on the F-18 chirps,
 # whose modes still match the linearization within 1 %) does not flag the fit
 SMALL_RESIDUAL_FIT = 0.99
-# A response that ends this far from where it started has flown to another equilibrium (a
-# step), and its modes belong to neither: the shipped pulses end within 0.9 % of their airspeed
-# and 0.03 deg of angle of attack, the F-18's elevator step 14 % and 4.5 deg away.
-MOVED_AIRSPEED_FRACTION = 0.02
-MOVED_ALPHA_RAD = math.radians(1.0)
 FEEDBACK_DOMINATES = 0.5  # a bare-airframe input moved mostly by feedback (share of its travel) has no independent excitation
 
 
@@ -120,6 +117,7 @@ class ModeEstimate:
     identifies: str = PILOT  # "pilot": the aircraft as the pilot flies it; "bare-airframe": from the surfaces
     feedback: tuple[Feedback, ...] = ()  # surfaces a control system moves
     residual_tests: ResidualTests | None = None
+    equilibrium: EquilibriumCheck | None = None  # where the response ends against its start
     standard_errors: str = ("root-sum-square of the Cramér–Rao bound corrected for coloured residuals (Morelli & "
                             f"Klein, residual autocorrelation to {RESIDUAL_LAGS} lags) and the largest bias a "
                             "model-structure error as large as the residual's non-white part can cause "
@@ -176,7 +174,14 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     # one BLAS thread: the matrices are tall and thin, and threads fighting over shared cores
     # made the fit up to ten times slower
     with threadpool_limits(limits=1, user_api="blas"):
-        return [identify_axis(trace, a, inputs) for a in axes]
+        return [_identify_guarded(trace, a, inputs) for a in axes]
+
+
+def _identify_guarded(trace, axis, inputs):
+    """:func:`identify_axis` with numpy's floating-point warnings counted into its diagnostics."""
+    with guarded_numerics() as seen:
+        estimate = identify_axis(trace, axis, inputs)
+    return replace(estimate, diagnostics=estimate.diagnostics + tuple(describe_guarded(seen)))
 
 
 def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEstimate:
@@ -229,7 +234,8 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
     variance = np.var(y, axis=0)
     explained = {n: 1.0 - np.var(residual[:, j]) / variance[j] for j, n in enumerate(names) if variance[j] > 0}
     common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
-    common += _moved_equilibrium(outputs)
+    equilibrium = check_equilibrium(trace, axis)
+    common += list(equilibrium.reasons)
     modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
              for i, (m, era_pole) in enumerate(zip(modes, era))]
     # the response the modes show in: from the input's start (a sweep's forced response counts)
@@ -259,6 +265,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
         identifies=inputs,
         feedback=selection.feedback,
         residual_tests=tests,
+        equilibrium=equilibrium,
     )
 
 
@@ -619,22 +626,6 @@ def _common_flags(explained, tests, feedback, inputs_used):
               f"as a bare-airframe input it carries no independent excitation" for f in feedback
               if f.channel in inputs_used and f.share > FEEDBACK_DOMINATES]
     return flags
-
-
-def _moved_equilibrium(outputs):
-    """A reason that holds for every mode: the response ends at another equilibrium than it started."""
-    if "airspeed" not in outputs:
-        return []
-    airspeed, alpha = outputs["airspeed"], outputs["alpha"]
-    # a trace of perturbations (no trim airspeed) has no airspeed to compare with
-    moved = abs(airspeed[-1] - airspeed[0]) / airspeed[0] if airspeed[0] > 1.0 else 0.0
-    turned = abs(alpha[-1] - alpha[0])
-    if moved <= MOVED_AIRSPEED_FRACTION and turned <= MOVED_ALPHA_RAD:
-        return []
-    return [f"another equilibrium: the response ends {100 * moved:.1f} % of the airspeed and "
-            f"{math.degrees(turned):.2f} deg of angle of attack from where it started (at most "
-            f"{100 * MOVED_AIRSPEED_FRACTION:g} % and {math.degrees(MOVED_ALPHA_RAD):g} deg for a linear model about one "
-            f"trim): the fit averages the modes of both"]
 
 
 def _flagged(mode, era_pole, common, left_out):

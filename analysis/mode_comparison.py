@@ -31,6 +31,10 @@ class ModeDifference:
     difference_in_std: float | None  # |fitted - linearized| / fitted_std
     output_set_spread: float | None = None  # largest change with one output left out of the fit
     flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
+    # the linear model's own response to the trace's inputs, fitted as the trace was: the fit's own
+    # error on this manoeuvre is (linear_response_fitted - linearized)
+    linear_response_fitted: float | None = None
+    reference_describes_flight: bool | None = None  # None: not checked (no trace replay)
 
 
 @dataclass(frozen=True)
@@ -50,11 +54,23 @@ class ModeComparison:
         raise KeyError(f"no {quantity} of '{mode}' in the comparison")
 
 
-def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> ModeComparison:
+def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
+                  response_estimates: list[ModeEstimate] | None = None,
+                  describes_flight: bool | None = None) -> ModeComparison:
     """Fitted modes against the linearization's modes of the same names.
 
     A fitted value more than three of its standard errors from the linearized one is a real
     difference, not estimation noise; the notes say what usually causes it.
+
+    Parameters
+    ----------
+    response_estimates
+        The linear model's response to the trace's inputs, identified as the trace was
+        (:mod:`sortie.analysis.linear_replay`): each row then shows it beside the linearization.
+    describes_flight
+        Whether the linear model, flown with the trace's inputs, reproduces the trace; False
+        marks every row's reference as not describing the flight (its differences are the
+        linearization's, not the fit's).
     """
     rows, notes = [], []
     for estimate in estimates:
@@ -69,12 +85,17 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> Mode
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
                 rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std,
-                                           _spread(fitted, quantity), fitted.flags))
+                                           _spread(fitted, quantity), fitted.flags,
+                                           _response_fitted(response_estimates, estimate.axis, fitted.name, attribute),
+                                           describes_flight))
     flagged = {r.mode: r.flags for r in rows if r.flags}
     for mode, flags in flagged.items():
         notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
+    if describes_flight is False:
+        notes.append("the linear model flown with the trace's inputs does not reproduce the trace (see the replay): "
+                     "its modes are not the flight's, and a difference from them is the linearization's, not the fit's")
     real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0]
-    if real:
+    if real and describes_flight is not False:
         listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
         notes.append(
             f"differences beyond three standard errors: {listed}. The linearization is JSBSim's "
@@ -96,6 +117,17 @@ def _spread(fitted, quantity):
     if "eigenvalue_real" in spread and fitted.eigenvalue_real:
         scale = 1.0 if quantity == "time_constant_s" else math.log(2)
         return scale * spread["eigenvalue_real"] / fitted.eigenvalue_real**2
+    return None
+
+
+def _response_fitted(response_estimates, axis, name, attribute):
+    """The quantity as fitted to the linear model's response (None where that fit lacks it or flags it)."""
+    for estimate in response_estimates or ():
+        if estimate.axis != axis:
+            continue
+        for mode in estimate.modes:
+            if mode.name == name and not mode.flags:
+                return getattr(mode, attribute)
     return None
 
 

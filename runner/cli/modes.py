@@ -25,6 +25,25 @@ def add_commands(subparsers) -> None:
     modes.set_defaults(handler=_modes)
 
 
+def print_reference_check(check: dict | None) -> None:
+    """The linear model flown with the trace's inputs: its fit fraction per output, and the verdict."""
+    from sortie.analysis.linear_replay import format_fraction
+
+    if check is None:
+        return
+    replay = check["replay"]
+    fractions = ", ".join(f"{name} {format_fraction(value)}" for name, value in replay["fit_fraction"].items())
+    print(f"\nlinear model flown with the trace's inputs: fit {fractions}")
+    frozen = check["frozen_replay"]
+    if frozen is not None:
+        fractions = ", ".join(f"{name} {format_fraction(value)}" for name, value in frozen["fit_fraction"].items())
+        print(f"  with {', '.join(replay['extra_states'])} frozen: fit {fractions}")
+    print(f"  reference: {check['reference']}")
+    for reason in replay["reasons"]:
+        print(f"  ! {reason}")
+
+
+
 def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
 
@@ -42,13 +61,16 @@ def _modes(args: argparse.Namespace) -> int:
               f"window {estimate['window_s'][0]:g}-{estimate['window_s'][1]:g} s")
         for line in estimate["diagnostics"]:
             print(f"  ! {line}")
+    print_reference_check(result["reference_check"])
     print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
-          f"{'diff %':>8s} {'diff/std':>8s}")
+          f"{'lin. resp.':>12s} {'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:
         print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
               f"{format_number(row['fitted_std'], '10.2g') if not row['flags'] else format('flagged', '>10s')} "
               f"{format_number(row['output_set_spread'], '10.2g')} {format_number(row['linearized'], '12.5g')} "
-              f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}")
+              f"{format_number(row['linear_response_fitted'], '12.5g')} "
+              f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
+              f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

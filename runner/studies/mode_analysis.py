@@ -10,8 +10,10 @@ from typing import Any
 import pandas as pd
 
 from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, grade_flying_qualities
-from sortie.analysis.identification import ModeEstimate, identify_modes
+from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes
+from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
+from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, write_json
@@ -36,6 +38,8 @@ class ModeAnalysis:
     flying_qualities: FlyingQualities
     notes: tuple[str, ...]
     run_dir: Path | None = None
+    reference_check: ReferenceCheck | None = None  # the linear model flown with the trace's inputs
+    response_estimates: tuple[ModeEstimate, ...] = ()  # that response identified as the trace was
 
     def to_dict(self) -> dict[str, Any]:
         """JSON data, as in ``modes.json``."""
@@ -47,6 +51,8 @@ class ModeAnalysis:
             "n_alpha_g_per_rad": self.n_alpha_g_per_rad,
             "flying_qualities": self.flying_qualities.to_dict(),
             "notes": list(self.notes),
+            "reference_check": self.reference_check.to_dict() if self.reference_check is not None else None,
+            "response_estimates": [e.to_dict() for e in self.response_estimates],
         })
 
 
@@ -79,12 +85,17 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
     if inputs == "bare-airframe" and any(e.feedback for e in estimates):
         notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
                      "differences are the feedback's effect, not errors of the fit")
-    linear = None
+    linear, check, response_estimates = None, None, ()
     if linearize:
-        scenario, linear, note = _linear_modes(scenario_text, source)
+        scenario, model, note = _linear_model(scenario_text, source)
         notes += [note] if note else []
-        notes += _simulation_notes(scenario, estimates, linear) if linear is not None else []
-    comparison = compare_modes(list(estimates), linear)
+        if model is not None:
+            check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs)
+            notes += replay_notes
+            linear = classify_modes(check.reference if check is not None and check.reference is not None else model)
+            notes += _simulation_notes(scenario, estimates, linear)
+    describes = check.reference is not None if check is not None else None
+    comparison = compare_modes(list(estimates), linear, list(response_estimates), describes)
     n_alpha = None
     if any(e.axis == "longitudinal" for e in estimates):
         try:
@@ -92,7 +103,34 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         except AnalysisError as exc:
             notes.append(f"CAP not graded: {exc}")
     qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
-    return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes))
+    return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes),
+                        reference_check=check, response_estimates=tuple(response_estimates))
+
+
+def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[ModeEstimate, ...],
+                    inputs: str = "pilot") -> tuple[ReferenceCheck | None, tuple[ModeEstimate, ...], list[str]]:
+    """Fly the linear model with the trace's inputs (:func:`~sortie.analysis.linear_replay.check_linear_model`),
+    and identify the response of the model that describes the flight (else the model's own) as the trace was."""
+    outputs = {}
+    for estimate in estimates:
+        outputs.update((LONGITUDINAL if estimate.axis == "longitudinal" else LATERAL)["outputs"])
+    try:
+        check = check_linear_model(model, trace, outputs)
+    except AnalysisError as exc:
+        return None, (), [f"the linear model could not be flown with the trace's inputs: {exc}"]
+    notes = [] if check.reference is not None else [
+        "the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
+        "trace (reference_check has the fit per output and the reasons found)"]
+    if check.reference is not None and check.reference is not model:
+        notes.append(f"compared with the {check.reference_name}: {'; '.join(check.replay.reasons)}")
+    replay = check.frozen_replay if check.reference is not None and check.reference is not model else check.replay
+    fitted = []
+    for estimate in estimates:
+        try:
+            fitted += identify_modes(replay.response, axis=estimate.axis, inputs=inputs)
+        except AnalysisError as exc:
+            notes.append(f"the linear model's response ({estimate.axis}) could not be identified: {exc}")
+    return check, tuple(fitted), notes
 
 
 def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
@@ -156,12 +194,12 @@ def _simulation_notes(scenario: Scenario, estimates: tuple[ModeEstimate, ...], l
     return notes
 
 
-def _linear_modes(scenario_text: str | None, source: str) -> tuple[Scenario | None, ModeSet | None, str]:
-    """The scenario the run flew, its linearization's modes, and why not where there are none."""
+def _linear_model(scenario_text: str | None, source: str) -> tuple[Scenario | None, LinearModel | None, str]:
+    """The scenario the run flew, its linearization, and why not where there is none."""
     if scenario_text is None:
         return None, None, ""
     try:
         scenario = parse_scenario(scenario_text, source)
-        return scenario, classify_modes(linearize_scenario(scenario)), ""
+        return scenario, linearize_scenario(scenario), ""
     except SortieError as exc:
         return None, None, f"no linearization: {exc}"

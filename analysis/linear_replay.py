@@ -1,0 +1,257 @@
+"""Does the linear model describe the flight? Fly it with the trace's own inputs and compare.
+
+A mode fitted to a trace is compared with a linearization's; the comparison only means something
+where the linear model, driven by the same pilot inputs, gives the same response as the trace.
+This module simulates ``dx/dt = A x + B u`` (zero initial perturbation, the inputs' change from
+their first sample, linear between samples) and scores each output as an identification fit is
+scored: ``1 - var(trace - linear) / var(trace)``. Where it falls short it says which outputs and
+gives the reasons it can find: the trace starting away from the model's trim point, or states
+the linear model freezes (control-system states it has none for, engine states).
+
+Pure numerics: the model comes from anywhere (:mod:`sortie.analysis.linear_model`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from sortie.analysis.linear_model import LinearModel
+from sortie.errors import AnalysisError
+from sortie.trace import TIME_COLUMN, find_signal
+
+# The linear response must explain this share of each compared output's variance for the linear
+# model to describe the flight (the shipped cases replay at 0.99 and better; see docs/identification.md).
+DESCRIBES_FRACTION = 0.95
+# The trace's first sample against the model's trim point: beyond these the two are not one condition.
+START_TOLERANCE = {"fps": 0.005, "rad": math.radians(0.1), "rad_sec": math.radians(0.1), "ft": 50.0}
+UNSTABLE_ABOVE = 1e-3  # [1/s] a slower divergence (time to double beyond ten minutes) is no flight's concern
+# states of the rigid body (by property stem): any other state (an engine's speed) is extra to it
+RIGID_BODY_STEMS = ("velocities/vt", "aero/alpha", "attitude/theta", "velocities/q", "aero/beta", "attitude/phi",
+                    "velocities/p", "attitude/psi", "velocities/r", "position/lat-gc", "position/long-gc",
+                    "position/h-sl")
+
+
+@dataclass(frozen=True)
+class LinearReplay:
+    """The linear model flown with the trace's inputs, against the trace."""
+
+    fit_fraction: dict[str, float]  # per compared output: 1 - var(trace - linear) / var(trace)
+    describes_flight: bool  # every compared output at DESCRIBES_FRACTION or better
+    reasons: tuple[str, ...]  # why it does not, where found
+    start_offsets: dict[str, float]  # trace's first sample minus the model's trim, per state [the state's unit]
+    inputs: tuple[str, ...]  # the model's inputs driven from the trace
+    extra_states: tuple[str, ...]  # states beyond the rigid body's (engine speeds)
+    response: pd.DataFrame = field(repr=False, compare=False, default=None)  # the linear response, as a trace
+
+    def to_dict(self) -> dict:
+        return {"fit_fraction": dict(self.fit_fraction), "describes_flight": self.describes_flight,
+                "threshold": DESCRIBES_FRACTION, "reasons": list(self.reasons),
+                "start_offsets": dict(self.start_offsets), "inputs": list(self.inputs),
+                "extra_states": list(self.extra_states)}
+
+
+def linear_response(model: LinearModel, trace: pd.DataFrame) -> tuple[pd.DataFrame, tuple[str, ...]]:
+    """The model's response to the trace's inputs as a trace: the trim point (``condition['x0']``)
+    plus the perturbation, under the model's output names; the trace's ``fcs/`` columns copied (so
+    the response can be identified as the trace is). Also the inputs found in the trace.
+
+    Raises
+    ------
+    AnalysisError
+        The trace has no time column, is not uniformly sampled, or holds none of the model's inputs.
+    """
+    if TIME_COLUMN not in trace.columns:
+        raise AnalysisError(f"trace has no {TIME_COLUMN!r} column")
+    time_s = trace[TIME_COLUMN].to_numpy(dtype=float)
+    time_s = time_s - time_s[0]
+    if len(time_s) < 2 or not np.allclose(np.diff(time_s), time_s[1] - time_s[0], rtol=1e-6, atol=1e-9):
+        raise AnalysisError("trace is not uniformly sampled: the linear model cannot be flown on its time base")
+    driven = [name for name in model.input_names if name in trace.columns]
+    if not driven:
+        raise AnalysisError(f"trace holds none of the linear model's inputs ({', '.join(model.input_names)})")
+    u = np.zeros((len(time_s), len(model.input_names)))
+    for k, name in enumerate(model.input_names):
+        if name in trace.columns:
+            values = trace[name].to_numpy(dtype=float)
+            u[:, k] = values - values[0]
+    y = _simulate(model, time_s, u)
+    trim = model.condition.get("x0", {})
+    columns = {TIME_COLUMN: trace[TIME_COLUMN].to_numpy(dtype=float)}
+    for j, name in enumerate(model.output_names):
+        columns[name] = y[:, j] + float(trim.get(name, 0.0))
+    columns.update({c: trace[c].to_numpy() for c in trace.columns if c.startswith("fcs/") and c not in columns})
+    return pd.DataFrame(columns), tuple(driven)
+
+
+def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str]) -> LinearReplay:
+    """Fly ``model`` with the trace's inputs and score its response against the trace.
+
+    Parameters
+    ----------
+    model
+        A linear model whose states, inputs and outputs are JSBSim properties (C = I as
+        JSBSim's linearization gives), with its trim point in ``condition['x0']``.
+    trace
+        The flight, with the model's input columns (the pilot commands).
+    outputs
+        Quantity (``"alpha"``) -> the unit it is compared in (``"rad"``), as
+        :mod:`sortie.analysis.identification` names them.
+    """
+    response, driven = linear_response(model, trace)
+    fractions = {}
+    for quantity, unit in outputs.items():
+        flown, linear = _values(trace, quantity, unit), _values(response, quantity, unit)
+        if flown is None or linear is None:
+            continue
+        flown, linear = flown - flown[0], linear - linear[0]
+        variance = float(np.var(flown))
+        if variance > 0:
+            fractions[quantity] = 1.0 - float(np.var(flown - linear)) / variance
+    offsets = _start_offsets(model, trace)
+    extra = tuple(n for n in model.state_names if not n.startswith(RIGID_BODY_STEMS))
+    poor = {n: f for n, f in fractions.items() if f < DESCRIBES_FRACTION}
+    reasons = []
+    if poor:
+        listed = ", ".join(f"{n} {format_fraction(f)}" for n, f in poor.items())
+        reasons.append(f"the linear model flown with the trace's inputs explains only {listed} of the trace's "
+                       f"variance (at least {100 * DESCRIBES_FRACTION:g} % wanted)")
+        reasons += _start_reasons(offsets, model.condition.get("x0", {}))
+        reasons += _frozen_reasons(model, extra)
+    return LinearReplay(fractions, not poor, tuple(reasons), offsets, driven, extra, response)
+
+
+def format_fraction(fraction: float) -> str:
+    """A fit fraction as a percentage; a response that diverges from the trace reads "< -999 %"."""
+    return "< -999 %" if fraction < -9.99 else f"{100 * fraction:.1f} %"
+
+
+def _simulate(model: LinearModel, time_s: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Outputs of the model from rest under ``u`` (linear between samples: first-order hold)."""
+    n = model.n_states
+    dt = float(time_s[1] - time_s[0])
+    system = signal.StateSpace(model.A, model.B, model.C, model.D).to_discrete(dt, method="foh")
+    x = np.zeros(n)
+    ad, bd = system.A, system.B
+    cd, dd = system.C, system.D
+    # foh discretisation carries the input's slope in its state; scipy's form: x[k+1] = Ad x + Bd u[k]
+    states = np.empty((len(time_s), n))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(len(time_s)):
+            states[k] = x
+            x = ad @ x + bd @ u[k]
+    y = states @ cd.T + u @ dd.T
+    if not np.all(np.isfinite(y)):
+        raise AnalysisError("the linear model's response diverged to non-finite values over the trace")
+    return y
+
+
+def _values(trace, quantity, unit):
+    found = find_signal(trace.columns, quantity, unit)
+    return None if found is None else trace[found.column].to_numpy(dtype=float) * found.factor
+
+
+def _start_offsets(model, trace):
+    """The trace's first sample minus the model's trim point, for each state the trace logs."""
+    trim = model.condition.get("x0", {})
+    offsets = {}
+    for name in model.state_names:
+        if "/" not in name or "-" not in name or name not in trim:
+            continue
+        stem, unit = name.rsplit("-", 1)
+        found = find_signal(trace.columns, stem, unit) if unit in START_TOLERANCE else None
+        if found is not None:
+            start = float(trace[found.column].iloc[0]) * found.factor
+            offset = start - float(trim[name])
+            if stem == "attitude/psi":  # a heading is the same modulo a turn
+                offset = math.remainder(offset, 2 * math.pi)
+            offsets[name] = offset
+    return offsets
+
+
+def _start_reasons(offsets, trim):
+    reasons = []
+    for name, offset in offsets.items():
+        unit = name.rsplit("-", 1)[1]
+        scale = abs(float(trim[name])) if unit == "fps" else 1.0  # airspeed: relative
+        if abs(offset) > START_TOLERANCE[unit] * scale:
+            shown = f"{math.degrees(offset):+.3g} deg" if unit in ("rad", "rad_sec") else f"{offset:+.4g} {unit}"
+            reasons.append(f"the trace starts away from the linearization's trim: {name} {shown}")
+    return reasons
+
+
+def _frozen_reasons(model, extra):
+    """Reasons in states the model holds wrongly: an extra state (an engine's speed) that is unstable
+    in the model, and control-system states the model has none of."""
+    reasons = []
+    values, right = np.linalg.eig(model.A)
+    for name in extra:
+        k = model.state_index(name)
+        # a mode is the extra state's when that state dominates its (scaled) eigenvector
+        scale = np.maximum(np.abs(right), 1e-300)
+        for i in np.flatnonzero(values.real > UNSTABLE_ABOVE):
+            share = scale[k, i] ** 2 / np.sum(scale[:, i] ** 2)
+            if share > 0.5:
+                reasons.append(f"the linear model's {name} state (not a rigid-body state: an engine or propeller "
+                               f"speed) has an unstable eigenvalue {values[i].real:+.4g} 1/s that the flight does "
+                               f"not show")
+    stateful = model.condition.get("stateful_fcs_components") or []
+    if stateful:
+        reasons.append(f"the control system has components with a state ({', '.join(stateful)}) that the linear "
+                       f"model has no states for: it holds them at their trim output")
+    return reasons
+
+
+def freeze_states(model: LinearModel, frozen: tuple[str, ...]) -> LinearModel:
+    """The model with ``frozen`` states held at their trim values (their rows and columns dropped;
+    their outputs read the trim)."""
+    keep = [n for n in model.state_names if n not in frozen]
+    reduced = model.subsystem(keep)
+    condition = dict(reduced.condition)
+    condition["frozen_states"] = list(frozen)
+    return LinearModel(reduced.A, reduced.B, reduced.C, reduced.D, reduced.state_names, reduced.input_names,
+                       reduced.output_names, condition)
+
+
+@dataclass(frozen=True)
+class ReferenceCheck:
+    """Whether a linear model describes a flight, and which model does where it does not."""
+
+    replay: LinearReplay  # the model as given
+    frozen_replay: LinearReplay | None  # with its extra states frozen, tried where the model fails
+    reference: LinearModel | None  # the model that describes the flight (None: neither)
+
+    @property
+    def reference_name(self) -> str:
+        if self.reference is None:
+            return "none: the linear model does not describe the flight"
+        frozen = self.reference.condition.get("frozen_states")
+        return f"linearization with {', '.join(frozen)} frozen" if frozen else "linearization"
+
+    def to_dict(self) -> dict:
+        return {"replay": self.replay.to_dict(),
+                "frozen_replay": self.frozen_replay.to_dict() if self.frozen_replay is not None else None,
+                "reference": self.reference_name}
+
+
+def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str]) -> ReferenceCheck:
+    """Replay ``model`` on the trace; where it does not describe the flight and has states beyond the
+    rigid body's, replay it with those frozen too. The reference is the first that describes the flight."""
+    replay = replay_linear_model(model, trace, outputs)
+    if replay.describes_flight:
+        return ReferenceCheck(replay, None, model)
+    if not replay.extra_states:
+        return ReferenceCheck(replay, None, None)
+    frozen = freeze_states(model, replay.extra_states)
+    frozen_replay = replay_linear_model(frozen, trace, outputs)
+    if frozen_replay.describes_flight:
+        listed = ", ".join(replay.extra_states)
+        fractions = ", ".join(f"{n} {format_fraction(f)}" for n, f in frozen_replay.fit_fraction.items())
+        replay = replace(replay, reasons=replay.reasons + (
+            f"with {listed} frozen at trim the linear model reproduces the trace ({fractions}): the linearization "
+            f"of {listed} is what fails",))
+    return ReferenceCheck(replay, frozen_replay, frozen if frozen_replay.describes_flight else None)

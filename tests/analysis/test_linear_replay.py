@@ -1,0 +1,78 @@
+"""Flying a linear model with a trace's inputs: does it describe the flight, and why not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import signal
+
+from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.linear_replay import DESCRIBES_FRACTION, check_linear_model, replay_linear_model
+
+OUTPUTS = {"alpha": "rad", "q": "rad_sec"}
+STATES = ("aero/alpha-rad", "velocities/q-rad_sec")
+TRIM = {"aero/alpha-rad": 0.05, "velocities/q-rad_sec": 0.0}
+
+
+def _short_period(omega_rad_s, zeta=0.5, extra=None):
+    """A short-period model (alpha, q) driven by the elevator command; ``extra``: an added state
+    (name, eigenvalue) coupled into q, like JSBSim's engine speed."""
+    # trace -2 zeta omega, determinant omega^2
+    a = np.array([[-1.0, 1.0], [-(omega_rad_s**2) + 2 * zeta * omega_rad_s - 1.0, 1.0 - 2 * zeta * omega_rad_s]])
+    b = np.array([[-0.1], [-5.0]])
+    names, trim = STATES, dict(TRIM)
+    if extra is not None:
+        name, eigenvalue = extra
+        a = np.block([[a, np.zeros((2, 1))], [np.zeros((1, 2)), np.array([[eigenvalue]])]])
+        a[1, 2] = 1e-3
+        b = np.vstack([b, [[1.0]]])
+        names, trim = names + (name,), trim | {name: 2000.0}
+    n = len(names)
+    return LinearModel(a, b, np.eye(n), np.zeros((n, 1)), names, ("fcs/elevator-cmd-norm",), names,
+                       {"x0": trim})
+
+
+def _trace(model, duration_s=20.0, dt=0.01):
+    time_s = np.arange(0.0, duration_s, dt)
+    u = np.where((time_s > 1.0) & (time_s < 2.0), 0.05, 0.0)
+    _, y, _ = signal.lsim((model.A, model.B, model.C, model.D), u, time_s)
+    columns = {"time_s": time_s, "fcs/elevator-cmd-norm": u}
+    for j, name in enumerate(model.output_names):
+        columns[name] = y[:, j] + model.condition["x0"][name]
+    return pd.DataFrame(columns)
+
+
+def test_the_model_that_made_the_trace_describes_it():
+    model = _short_period(4.0)
+    replay = replay_linear_model(model, _trace(model), OUTPUTS)
+    assert replay.describes_flight and not replay.reasons
+    assert min(replay.fit_fraction.values()) > 0.9999  # the same model, the same first-order hold: only sampling
+    assert replay.start_offsets == pytest.approx({name: 0.0 for name in STATES}, abs=1e-12)
+
+
+def test_another_model_does_not_and_says_so():
+    replay = replay_linear_model(_short_period(2.5), _trace(_short_period(4.0)), OUTPUTS)
+    assert not replay.describes_flight
+    assert min(replay.fit_fraction.values()) < DESCRIBES_FRACTION
+    assert "explains only" in replay.reasons[0]
+
+
+def test_a_trace_that_starts_away_from_the_trim_is_named():
+    model = _short_period(4.0)
+    trace = _trace(_short_period(2.5))
+    trace["aero/alpha-rad"] += 0.01  # half a degree away from the model's trim
+    reasons = replay_linear_model(model, trace, OUTPUTS).reasons
+    assert any("starts away from the linearization's trim: aero/alpha-rad +0.573 deg" in r for r in reasons)
+
+
+def test_an_unstable_extra_state_is_the_reason_and_freezing_it_describes_the_flight():
+    flown = _short_period(4.0)
+    linear = _short_period(4.0, extra=("Rpm0", 0.5))  # the engine speed diverges in the linear model only
+    check = check_linear_model(linear, _trace(flown), OUTPUTS)
+    assert not check.replay.describes_flight
+    assert any("Rpm0 state" in r and "unstable eigenvalue +0.5 1/s" in r for r in check.replay.reasons)
+    assert check.frozen_replay.describes_flight
+    assert check.reference is not None and check.reference.state_names == STATES
+    assert check.reference_name == "linearization with Rpm0 frozen"
+    assert check.to_dict()["replay"]["extra_states"] == ["Rpm0"]
