@@ -6,7 +6,10 @@ pulse that left the surface off trim) holds the modes of neither point, and a fi
 them. This module checks every state the modes describe (airspeed and angle of attack; bank
 angle, yaw and heading rate, sideslip) for an end that is both off the start and steady, and
 each surface for an offset from its trim once its command is back: an offset (hysteresis,
-friction) stays put while the states move; feedback follows a state.
+friction) stays put while the states move; feedback follows a state. A lateral end off the
+start counts as another equilibrium where a surface offset holds it there: with every surface
+back, a steady bank is a near-neutral spiral's, which the linear model shows too (the F-18's
+aileron pulse ends 3.6 deg banked with a 576-s spiral).
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ class EquilibriumCheck:
     steady: dict[str, bool]  # state -> its end is steady
     surfaces: tuple[SurfaceOffset, ...]
     reasons: tuple[str, ...]  # why the response is at another equilibrium (empty: it came back)
+    notes: tuple[str, ...] = ()  # an end off the start that a linear model shows too
 
     @property
     def moved(self) -> bool:
@@ -92,15 +96,18 @@ def check_equilibrium(trace: pd.DataFrame, axis: str) -> EquilibriumCheck:
     surfaces = tuple(s for s in (_surface_offset(trace, c, end, tail) for c in AXIS_SURFACES[axis]) if s is not None)
     # a longitudinal step's new trim is reached through a slow phugoid: off is enough there
     moved = [s for s, o in offsets.items() if abs(o) > LIMITS[s][1] and (steady[s] or axis == "longitudinal")]
-    reasons = []
-    if moved:
-        listed = ", ".join(_describe(s, offsets[s]) for s in moved)
-        cause = [f"{s.channel} {s.offset_deg:+.3g} deg off its trim and still (an offset: hysteresis or friction, not "
-                 f"feedback)" for s in surfaces if s.kind == "offset"]
+    stuck = [f"{s.channel} {s.offset_deg:+.3g} deg off its trim and still (an offset: hysteresis or friction, not "
+             f"feedback)" for s in surfaces if s.kind == "offset"]
+    reasons, notes = [], []
+    listed = ", ".join(_describe(s, offsets[s]) for s in moved)
+    if moved and (axis == "longitudinal" or stuck):
         reasons.append(f"another equilibrium: the response ends {listed} from where it started (a linear model "
-                       f"about one trim returns to it)"
-                       + (f", with {'; '.join(cause)}" if cause else "") + ": the fit averages the modes of both")
-    return EquilibriumCheck(axis, offsets, steady, surfaces, tuple(reasons))
+                       f"about one trim returns to it)" + (f", with {'; '.join(stuck)}" if stuck else "")
+                       + ": the fit averages the modes of both")
+    elif moved:  # every surface back at trim: a near-neutral spiral holds a bank as a linear model does
+        notes.append(f"the response ends {listed} from where it started, steady, with every surface back at trim: "
+                     f"a near-neutral spiral (the linear model holds such a bank too)")
+    return EquilibriumCheck(axis, offsets, steady, surfaces, tuple(reasons), tuple(notes))
 
 
 def _state(trace, state, time_s):

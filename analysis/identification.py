@@ -236,6 +236,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
     common = _common_flags(explained, tests, selection.feedback if inputs != PILOT else (), inputs_used)
     equilibrium = check_equilibrium(trace, axis)
     common += list(equilibrium.reasons)
+    diagnostics += list(equilibrium.notes)
     modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
              for i, (m, era_pole) in enumerate(zip(modes, era))]
     # the response the modes show in: from the input's start (a sweep's forced response counts)

@@ -1,19 +1,25 @@
-"""Survey: `sortie modes` on JSBSim's stock aircraft, fitted against the linearization.
+"""Survey: `sortie modes` on JSBSim's stock aircraft at random conditions from their envelopes.
 
-Each aircraft is trimmed at one condition (below) and flown twice (fourth-order integrators at
-480 Hz, logged at 120 Hz, so that the simulation's own discretisation stays below the fit's
-bounds: docs/identification.md): a 1-s elevator pulse (0.02 of
-the pilot command) for 300 s and a 2-s rudder pulse (0.05) for 120 s; each run is identified as
-the pilot flies it and compared with JSBSim's linearization of the same scenario. Prints one
-Markdown row per aircraft and axis: the fitted and linearized modes, the surfaces a control
-system moves (found from the trace), flags, or why the aircraft was not identified, then every
-unflagged quantity more than three standard errors from the linearization. Not timed.
-Usage: python bench/stock_identification.py [AIRCRAFT ...]
+Every stock aircraft with a nominal condition below is tried at ``--conditions`` conditions drawn
+at random (seeded: ``--seed``; every condition is printed) from its envelope: altitude 0.4-1.6x the
+nominal (at least 1000 ft), airspeed 0.85-1.2x the nominal. An aircraft that does not trim there
+is listed as such. Each condition is flown three times (fourth-order integrators at 240 Hz, logged
+at 60 Hz): a 1-s elevator pulse (0.02 of the pilot command, 200 s), a 2-s aileron pulse (0.05,
+120 s) and a 2-s rudder pulse (0.05, 120 s); each run is identified as the pilot flies it and
+compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
+inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
+that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
+(zeta, time constants); quantities whose linearization does not describe the flight are counted
+apart. Prints Markdown. Not timed.
+
+Usage: python bench/stock_identification.py --seed 1 --conditions 2 [AIRCRAFT ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import random
+import sys
 import tempfile
 from pathlib import Path
 
@@ -22,30 +28,32 @@ from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
 
-JET, FIGHTER = (20000, "mach = 0.6"), (10000, "mach = 0.6")
-CONDITIONS = {
-    "737": (30000, "vt_fps = 750.0"), "787-8": JET, "A320": JET, "B747": JET, "MD11": JET, "global5000": JET,
-    "Concorde": (20000, "mach = 0.8"), "f16": FIGHTER, "f15": FIGHTER, "f22": (20000, "mach = 0.8"), "T38": FIGHTER,
-    "A4": FIGHTER, "F4N": FIGHTER, "F80C": (10000, "mach = 0.4"), "c172p": (5000, "airspeed_kts = 100.0"),
-    "c172r": (5000, "airspeed_kts = 100.0"), "c172x": (5000, "airspeed_kts = 100.0"), "c182": (5000, "airspeed_kts = 90.0"),
-    "c310": (5000, "airspeed_kts = 130.0"), "pa28": (3000, "airspeed_kts = 90.0"), "J3Cub": (2000, "airspeed_kts = 70.0"),
-    "Camel": (2000, "airspeed_kts = 80.0"), "p51d": (5000, "airspeed_kts = 180.0"), "pc7": (5000, "airspeed_kts = 150.0"),
-    "t6texan2": (5000, "airspeed_kts = 200.0"), "T37": (5000, "airspeed_kts = 200.0"), "DHC6": (5000, "airspeed_kts = 120.0"),
-    "L410": (5000, "airspeed_kts = 130.0"), "C130": (5000, "airspeed_kts = 200.0"), "B17": (5000, "airspeed_kts = 150.0"),
-    "OV10": (5000, "airspeed_kts = 150.0"),
+JET, FIGHTER = (20000, "mach", 0.6), (10000, "mach", 0.6)
+# nominal condition: (altitude [ft], speed key, value); conditions are drawn around it
+NOMINAL = {
+    "737": (30000, "vt_fps", 750.0), "787-8": JET, "A320": JET, "B747": JET, "MD11": JET, "global5000": JET,
+    "Concorde": (20000, "mach", 0.8), "f16": FIGHTER, "f15": FIGHTER, "f22": (20000, "mach", 0.8), "T38": FIGHTER,
+    "A4": FIGHTER, "F4N": FIGHTER, "F80C": (10000, "mach", 0.4), "c172p": (5000, "airspeed_kts", 100.0),
+    "c172r": (5000, "airspeed_kts", 100.0), "c172x": (5000, "airspeed_kts", 100.0), "c182": (5000, "airspeed_kts", 110.0),
+    "c310": (5000, "airspeed_kts", 130.0), "pa28": (3000, "airspeed_kts", 90.0), "J3Cub": (2000, "airspeed_kts", 70.0),
+    "Camel": (2000, "airspeed_kts", 80.0), "p51d": (5000, "airspeed_kts", 180.0), "pc7": (5000, "airspeed_kts", 150.0),
+    "t6texan2": (5000, "airspeed_kts", 200.0), "T37": (5000, "airspeed_kts", 200.0), "DHC6": (5000, "airspeed_kts", 120.0),
+    "L410": (5000, "airspeed_kts", 130.0), "C130": (5000, "airspeed_kts", 200.0), "B17": (5000, "airspeed_kts", 150.0),
+    "OV10": (5000, "airspeed_kts", 150.0), "f104": FIGHTER, "fokker100": JET, "fokker50": (15000, "airspeed_kts", 220.0),
+    "dr1": (2000, "airspeed_kts", 70.0), "XB-70": (30000, "mach", 0.9),
 }
-PULSES = (("elevator", 0.02, 1.0, 300.0), ("rudder", 0.05, 2.0, 120.0))
+PULSES = (("elevator", 0.02, 1.0, 200.0), ("aileron", 0.05, 2.0, 120.0), ("rudder", 0.05, 2.0, 120.0))
 SCENARIO = """[scenario]
 name = "{name}"
 description = "stock-aircraft survey"
 aircraft = "{aircraft}"
 duration_s = {duration}
-rate_hz = 480.0
+rate_hz = 240.0
 integrators = {{ rotational = "adams-bashforth-4", translational = "adams-bashforth-4", rotational_position = "adams-bashforth-4", translational_position = "adams-bashforth-4" }}
 
 [initial]
-altitude_ft = {altitude}.0
-{speed}
+altitude_ft = {altitude:.0f}.0
+{speed_key} = {speed:.4g}
 
 [[inputs]]
 channel = "{channel}"
@@ -55,67 +63,92 @@ duration_s = {width}
 amplitude_norm = {amplitude}
 
 [log]
-rate_hz = 120.0
+rate_hz = 60.0
 """
-COLUMNS = ("short period", "phugoid", "dutch roll", "roll", "spiral")
+RELATIVE_LIMIT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
 
 
-def survey(aircraft: str, out: Path) -> tuple[dict[str, str], list[str], list[str], list[str], int]:
-    """The aircraft's cells (mode -> "fitted / linearized"), the feedback found, why a pulse failed,
-    the unflagged quantities beyond three standard errors, and how many unflagged quantities were compared."""
-    altitude, speed = CONDITIONS[aircraft]
-    cells, loops, failures, beyond, compared = {}, [], [], [], 0
+def draw_conditions(aircraft: str, seed: int, count: int) -> list[tuple[float, str, float]]:
+    """``count`` conditions of the aircraft's envelope, from a generator seeded by (seed, aircraft)."""
+    altitude, key, value = NOMINAL[aircraft]
+    rng = random.Random(f"{seed}:{aircraft}")
+    return [(max(1000.0, round(altitude * rng.uniform(0.4, 1.6), -2)), key, value * rng.uniform(0.85, 1.2))
+            for _ in range(count)]
+
+
+def survey_condition(aircraft, condition, out):
+    """Rows (one per compared quantity) and failures of one condition's three pulses."""
+    altitude, key, speed = condition
+    rows, failures = [], []
     for channel, amplitude, width, duration in PULSES:
-        name = f"{aircraft}-{channel}-pulse"
-        text = SCENARIO.format(name=name, aircraft=aircraft, duration=duration, altitude=altitude, speed=speed,
-                               channel=channel, width=width, amplitude=amplitude)
+        name = f"{aircraft}-{channel}-{altitude:.0f}-{speed:.4g}"
+        text = SCENARIO.format(name=name, aircraft=aircraft, duration=duration, altitude=altitude, speed_key=key,
+                               speed=speed, channel=channel, width=width, amplitude=amplitude)
         try:
             run = run_scenario(parse_scenario(text, name), out)
             if run.record.status != "completed":
-                failures.append(f"{channel} pulse not flown: {run.record.stop_reason}")
+                failures.append(f"{channel}: not flown ({run.record.stop_reason})")
                 continue
             result = analyse_run(run.run_dir).to_dict()
         except SortieError as exc:
-            failures.append(f"{channel} pulse: {str(exc).splitlines()[0]}")
+            failures.append(f"{channel}: {str(exc).splitlines()[0]}")
             continue
-        loops += [f"{f['channel']} ← {f['follows']}" for e in result["estimates"] for f in e["feedback"]]
-        rows = {}
+        check = result["reference_check"]
         for row in result["comparison"]["rows"]:
-            rows.setdefault(row["mode"], []).append(row)
-            compared += not row["flags"] and row["difference_in_std"] is not None
-            if not row["flags"] and (row["difference_in_std"] or 0.0) > 3.0:
-                beyond.append(f"{name} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {row['fitted_std']:.2g} "
-                              f"against {row['linearized']:.5g} ({row['difference_in_std']:.1f} standard errors)")
-        for mode, found in rows.items():
-            fitted = ", ".join(f"{r['fitted']:.4g}" for r in found)
-            linear = ", ".join(f"{r['linearized']:.4g}" if r["linearized"] is not None else "–" for r in found)
-            cells[mode] = f"{fitted} / {linear}" + (" ⚑" if any(r["flags"] for r in found) else "")
-    return cells, sorted(set(loops)), failures, beyond, compared
+            rows.append(dict(row, run=name, reference=check["reference"] if check else "none"))
+    return rows, failures
+
+
+def classify(row) -> str:
+    """'flagged', 'no reference' (the linearization does not describe the flight), 'no linearized value',
+    'wrong' (unflagged, beyond 3 standard errors or the relative limit) or 'right'."""
+    if row["flags"]:
+        return "flagged"
+    if row["reference_describes_flight"] is False:
+        return "no reference"
+    if row["linearized"] is None or row["difference_percent"] is None:
+        return "no linearized value"
+    beyond_std = (row["difference_in_std"] or 0.0) > 3.0
+    beyond_relative = abs(row["difference_percent"]) > RELATIVE_LIMIT[row["quantity"]]
+    return "wrong" if beyond_std or beyond_relative else "right"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("aircraft", nargs="*", help=f"stock aircraft (default all: {', '.join(CONDITIONS)})")
+    parser.add_argument("aircraft", nargs="*", help=f"stock aircraft (default all: {', '.join(NOMINAL)})")
+    parser.add_argument("--seed", type=int, default=1, help="the conditions' seed")
+    parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
     args = parser.parse_args()
-    print("| aircraft | condition | control system (surface ← output) | short period ωn, ζ | phugoid ωn, ζ | "
-          "Dutch roll ωn, ζ | roll τ [s] | spiral τ [s] |")
-    print("|---|---|---|---|---|---|---|---|")
-    notes, beyond, compared = [], [], 0
+    counts, wrong, untrimmed = {}, [], []
+    print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
+    print("| aircraft | condition | run | mode | quantity | fitted | ± std | reference | linearized | verdict |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as out:
-        for aircraft in args.aircraft or CONDITIONS:
-            cells, loops, failures, outside, count = survey(aircraft, Path(out))
-            notes += [f"- {aircraft}: {f}" for f in failures]
-            beyond += outside
-            compared += count
-            if not cells:
-                continue
-            altitude, speed = CONDITIONS[aircraft]
-            row = [aircraft, f"{altitude} ft, {speed.replace(' = ', ' ')}", ", ".join(loops) or "none"]
-            print("| " + " | ".join(row + [cells.get(mode, "–") for mode in COLUMNS]) + " |", flush=True)
-    print("\nfitted / linearized; ⚑ flagged (no error bars: see modes.json for the reasons)")
-    print("\n".join(notes))
-    print(f"\nunflagged quantities more than three standard errors from the linearization: {len(beyond)} of {compared}")
-    print("\n".join(f"- {b}" for b in beyond))
+        for aircraft in args.aircraft or NOMINAL:
+            for condition in draw_conditions(aircraft, args.seed, args.conditions):
+                where = f"{condition[0]:.0f} ft, {condition[1]} {condition[2]:.4g}"
+                print(f"{aircraft} {where}", file=sys.stderr, flush=True)
+                rows, failures = survey_condition(aircraft, condition, Path(out))
+                if failures and not rows:
+                    untrimmed.append(f"- {aircraft} at {where}: {'; '.join(failures)}")
+                    continue
+                untrimmed += [f"- {aircraft} at {where}: {f}" for f in failures]
+                for row in rows:
+                    verdict = classify(row)
+                    counts[verdict] = counts.get(verdict, 0) + 1
+                    std = f"{row['fitted_std']:.2g}" if row["fitted_std"] is not None else "–"
+                    linear = f"{row['linearized']:.4g}" if row["linearized"] is not None else "–"
+                    print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
+                          f"{row['fitted']:.4g} | {std} | {row['reference']} | {linear} | {verdict} |", flush=True)
+                    if verdict == "wrong":
+                        wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
+                                     f"against {linear} ({row['difference_percent']:+.1f} %, "
+                                     f"{row['difference_in_std'] or 0.0:.1f} standard errors)")
+    print("\nnot identified (no trim, or no run):")
+    print("\n".join(untrimmed) or "none")
+    print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
+    print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
+    print("\n".join(wrong))
 
 
 if __name__ == "__main__":

@@ -1,11 +1,14 @@
-"""``sortie linearize SCENARIO``: JSBSim's linear model at the scenario's trim, and its modes."""
+"""``sortie linearize SCENARIO | RUN_DIR``: JSBSim's linear model at the scenario's trim, and its modes;
+given a run directory, the scenario it flew, and the linear model flown with the run's inputs against its trace."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from sortie.io import to_json
 from sortie.runner.cli.status import EXIT_OK
+from sortie.runner.record.run_record import RUN_RECORD_FILE
 
 
 def add_commands(subparsers) -> None:
@@ -14,7 +17,8 @@ def add_commands(subparsers) -> None:
         "linearize",
         help="trim at a scenario's initial condition, take JSBSim's linear model and print its modes",
     )
-    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml) or the name of one (scenarios/, the examples)")
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml) or the name of one (scenarios/, the "
+                        "examples), or a run directory: its scenario, and the linear model checked against its trace")
     parser.add_argument("--json", action="store_true", help="print the linear model's matrices and the modes as JSON")
     parser.set_defaults(handler=_linearize)
 
@@ -22,13 +26,20 @@ def add_commands(subparsers) -> None:
 def _linearize(args: argparse.Namespace) -> int:
     from sortie.analysis.linear_modes import TABLE_COLUMNS, classify_modes
     from sortie.project import resolve_file
+    from sortie.runner.cli.modes import print_reference_check
     from sortie.runner.flight.linearize import linearize_scenario
     from sortie.runner.scenario.parse import load_scenario
+    from sortie.runner.studies.mode_analysis import check_run_reference
 
-    model = linearize_scenario(load_scenario(resolve_file(args.scenario)))
+    run_dir = Path(args.scenario)
+    if (run_dir / RUN_RECORD_FILE).is_file():
+        model, check = check_run_reference(run_dir)
+    else:
+        model, check = linearize_scenario(load_scenario(resolve_file(args.scenario))), None
     modes = classify_modes(model)
     if args.json:
-        print(to_json({"model": model.to_dict(), "modes": modes.to_dict()}), end="")
+        print(to_json({"model": model.to_dict(), "modes": modes.to_dict(),
+                       "reference_check": check.to_dict() if check is not None else None}), end="")
         return EXIT_OK
     condition = model.condition
     trim = condition["trim"]
@@ -47,4 +58,5 @@ def _linearize(args: argparse.Namespace) -> int:
             print("  ".join("-" * width for width in widths))
     for note in modes.notes:
         print(f"note: {note}")
+    print_reference_check(check.to_dict() if check is not None else None)
     return EXIT_OK

@@ -147,6 +147,29 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     return analysis
 
 
+def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceCheck | None]:
+    """The linearization of the scenario a run flew, and that model flown with the run's inputs against
+    its trace (None where the run moved no control surface to identify).
+
+    Raises
+    ------
+    AnalysisError
+        Not a run directory, or the run flew a JSBSim script (no scenario to linearize).
+    """
+    run_dir = Path(run_dir)
+    trace, record = read_finished_run(run_dir)
+    text, source = run_scenario_text(run_dir, record)
+    if text is None:
+        raise AnalysisError(f"{run_dir}: {NO_LINEARIZATION_OF_SCRIPT}")
+    model = linearize_scenario(parse_scenario(text, source))
+    try:
+        estimates = tuple(identify_modes(trace))
+    except AnalysisError:
+        return model, None
+    check, _, _ = check_reference(model, trace, estimates)
+    return model, check
+
+
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
 
 

@@ -66,3 +66,9 @@ def test_an_offset_is_not_reported_as_feedback_by_the_input_selection():
     assert selection.columns["aileron"] == "fcs/left-aileron-pos-rad"  # the surface, offset and all, is the input
     looped = _lateral(0.0, 0.0, feedback=True)
     assert select_inputs(looped, {"aileron": "rad"}, outputs, DT).feedback
+
+
+def test_a_steady_bank_with_every_surface_back_is_a_near_neutral_spiral_not_another_equilibrium():
+    check = check_equilibrium(_lateral(4.0, 0.0), "lateral")
+    assert not check.moved
+    assert "near-neutral spiral" in check.notes[0]

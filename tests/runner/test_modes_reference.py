@@ -1,0 +1,88 @@
+"""The linearization checked against the flight: the linear model flown with the trace's inputs
+(does it describe the flight, and why not), and an aircraft that settles somewhere else."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_OK
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.mode_analysis import analyse_run
+
+pytestmark = pytest.mark.jsbsim
+
+PULSE = """[scenario]
+name = "{name}"
+description = "reference check"
+aircraft = "{aircraft}"
+duration_s = {duration}
+rate_hz = 480.0
+integrators = {{ rotational = "adams-bashforth-4", translational = "adams-bashforth-4", rotational_position = "adams-bashforth-4", translational_position = "adams-bashforth-4" }}
+
+[initial]
+altitude_ft = {altitude}
+airspeed_kts = {airspeed}
+
+[[inputs]]
+channel = "{channel}"
+shape = "pulse"
+start_s = 1.0
+duration_s = {width}
+amplitude_norm = {amplitude}
+
+[log]
+rate_hz = 60.0
+"""
+
+
+def _fly(tmp_path, **values):
+    text = PULSE.format(**values)
+    return run_scenario(parse_scenario(text, values["name"]), tmp_path).run_dir
+
+
+def test_the_shipped_c172p_pulse_is_described_by_its_linearization(flown_scenario, tmp_path):
+    result = analyse_run(flown_scenario("c172p-elevator-pulse", copy_to=tmp_path).run_dir).to_dict()
+    check = result["reference_check"]
+    assert check["reference"] == "linearization"
+    assert min(check["replay"]["fit_fraction"].values()) > 0.99  # measured 0.991 (alpha) to 0.9995
+    for row in result["comparison"]["rows"]:
+        assert row["reference_describes_flight"] is True
+        # the linear model's own response fitted as the trace was gives its modes back
+        assert row["linear_response_fitted"] == pytest.approx(row["linearized"], rel=0.02), row
+
+
+def test_a_light_aircraft_whose_linearization_does_not_describe_the_flight_is_said_so(tmp_path, capsys):
+    # the stock pa28: JSBSim's linear model holds an unstable propeller-speed state (+0.53 1/s), and its
+    # "phugoid" (10.7 s) is not the flight's (22 s)
+    run_dir = _fly(tmp_path, name="pa28-elevator", aircraft="pa28", duration=120.0, altitude=3000.0,
+                   airspeed=90.0, channel="elevator", width=1.0, amplitude=0.02)
+    result = analyse_run(run_dir).to_dict()
+    check = result["reference_check"]
+    assert check["replay"]["describes_flight"] is False
+    assert max(check["replay"]["fit_fraction"].values()) < 0.0  # the linear response diverges
+    assert any("Rpm0 state" in r and "unstable eigenvalue" in r for r in check["replay"]["reasons"])
+    # with the engine speed frozen the linear model reproduces the flight and becomes the reference, said so
+    assert check["frozen_replay"]["describes_flight"] is True
+    assert check["reference"] == "linearization with Rpm0 frozen"
+    assert any(n.startswith("compared with the linearization with Rpm0 frozen") for n in result["notes"])
+    assert main(["linearize", str(run_dir), "--json"]) == EXIT_OK
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["reference_check"]["replay"]["describes_flight"] is False
+
+
+def test_a_steady_turn_after_an_aileron_pulse_flags_the_lateral_modes(tmp_path):
+    # the stock c172x: aileron actuator hysteresis (0.005 rad) leaves the surface 0.14 deg off trim
+    run_dir = _fly(tmp_path, name="c172x-aileron", aircraft="c172x", duration=120.0, altitude=5000.0,
+                   airspeed=100.0, channel="aileron", width=2.0, amplitude=0.05)
+    (estimate,) = analyse_run(run_dir, linearize=False).estimates
+    equilibrium = estimate.equilibrium
+    assert equilibrium.moved and equilibrium.steady["phi"]
+    (surface,) = equilibrium.surfaces
+    assert surface.kind == "offset" and 0.1 < abs(surface.offset_deg) < 0.3  # half the 0.29-deg band
+    assert not estimate.feedback  # the offset is not reported as feedback
+    for mode in estimate.modes:
+        assert any(f.startswith("another equilibrium") for f in mode.flags), mode.name
