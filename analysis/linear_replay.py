@@ -4,7 +4,8 @@ A mode fitted to a trace is compared with a linearization's; the comparison only
 where the linear model, driven by the same pilot inputs, gives the same response as the trace.
 This module simulates ``dx/dt = A x + B u`` (zero initial perturbation, the inputs' change from
 their first sample, linear between samples) and scores each output as an identification fit is
-scored: ``1 - var(trace - linear) / var(trace)``. Where it falls short it says which outputs and
+scored: ``1 - var(trace - linear) / var(trace)``, with the initial perturbation estimated as a
+fit estimates its initial conditions (MATLAB's ``compare`` does the same). Where it falls short it says which outputs and
 gives the reasons it can find: the trace starting away from the model's trim point, or states
 the linear model freezes (control-system states it has none for, engine states).
 
@@ -46,19 +47,26 @@ class LinearReplay:
     start_offsets: dict[str, float]  # trace's first sample minus the model's trim, per state [the state's unit]
     inputs: tuple[str, ...]  # the model's inputs driven from the trace
     extra_states: tuple[str, ...]  # states beyond the rigid body's (engine speeds)
+    initial_state: dict[str, float] = field(default_factory=dict)  # the fitted initial perturbation, per state
     response: pd.DataFrame = field(repr=False, compare=False, default=None)  # the linear response, as a trace
 
     def to_dict(self) -> dict:
         return {"fit_fraction": dict(self.fit_fraction), "describes_flight": self.describes_flight,
                 "threshold": DESCRIBES_FRACTION, "reasons": list(self.reasons),
                 "start_offsets": dict(self.start_offsets), "inputs": list(self.inputs),
-                "extra_states": list(self.extra_states)}
+                "extra_states": list(self.extra_states), "initial_state": dict(self.initial_state)}
 
 
-def linear_response(model: LinearModel, trace: pd.DataFrame) -> tuple[pd.DataFrame, tuple[str, ...]]:
+def linear_response(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str] | None = None
+                    ) -> tuple[pd.DataFrame, tuple[str, ...], dict[str, float]]:
     """The model's response to the trace's inputs as a trace: the trim point (``condition['x0']``)
     plus the perturbation, under the model's output names; the trace's ``fcs/`` columns copied (so
-    the response can be identified as the trace is). Also the inputs found in the trace.
+    the response can be identified as the trace is). With ``outputs`` (quantity -> unit), the
+    initial perturbation that best fits those outputs' change from their first sample is estimated
+    (least squares, each output scaled by its spread), as a fit estimates its initial conditions:
+    a trace that starts a little off the model's trim is not held against the model.
+
+    Returns the response, the model inputs found in the trace, and the initial perturbation per state.
 
     Raises
     ------
@@ -79,13 +87,20 @@ def linear_response(model: LinearModel, trace: pd.DataFrame) -> tuple[pd.DataFra
         if name in trace.columns:
             values = trace[name].to_numpy(dtype=float)
             u[:, k] = values - values[0]
-    y = _simulate(model, time_s, u)
+    y, free = _simulate(model, time_s, u)
+    initial = np.zeros(model.n_states)
+    if outputs:
+        initial = _initial_perturbation(model, trace, outputs, y, free)
+        with np.errstate(over="ignore", invalid="ignore"):
+            y = y + free @ initial
+    if not np.all(np.isfinite(y)):
+        raise AnalysisError("the linear model's response diverged to non-finite values over the trace")
     trim = model.condition.get("x0", {})
     columns = {TIME_COLUMN: trace[TIME_COLUMN].to_numpy(dtype=float)}
     for j, name in enumerate(model.output_names):
         columns[name] = y[:, j] + float(trim.get(name, 0.0))
     columns.update({c: trace[c].to_numpy() for c in trace.columns if c.startswith("fcs/") and c not in columns})
-    return pd.DataFrame(columns), tuple(driven)
+    return pd.DataFrame(columns), tuple(driven), dict(zip(model.state_names, initial.tolist()))
 
 
 def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str]) -> LinearReplay:
@@ -102,7 +117,7 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
         Quantity (``"alpha"``) -> the unit it is compared in (``"rad"``), as
         :mod:`sortie.analysis.identification` names them.
     """
-    response, driven = linear_response(model, trace)
+    response, driven, initial = linear_response(model, trace, outputs)
     fractions = {}
     for quantity, unit in outputs.items():
         flown, linear = _values(trace, quantity, unit), _values(response, quantity, unit)
@@ -122,7 +137,8 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
                        f"variance (at least {100 * DESCRIBES_FRACTION:g} % wanted)")
         reasons += _start_reasons(offsets, model.condition.get("x0", {}))
         reasons += _frozen_reasons(model, extra)
-    return LinearReplay(fractions, not poor, tuple(reasons), offsets, driven, extra, response)
+    return LinearReplay(fractions, not poor, tuple(reasons), offsets, driven, extra, response=response,
+                        initial_state=initial)
 
 
 def format_fraction(fraction: float) -> str:
@@ -130,24 +146,52 @@ def format_fraction(fraction: float) -> str:
     return "< -999 %" if fraction < -9.99 else f"{100 * fraction:.1f} %"
 
 
-def _simulate(model: LinearModel, time_s: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Outputs of the model from rest under ``u`` (linear between samples: first-order hold)."""
-    n = model.n_states
+def _simulate(model: LinearModel, time_s: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outputs of the model from rest under ``u`` (linear between samples: first-order hold), and
+    its free responses (samples x outputs x states) from a unit perturbation of each state."""
     dt = float(time_s[1] - time_s[0])
     system = signal.StateSpace(model.A, model.B, model.C, model.D).to_discrete(dt, method="foh")
-    x = np.zeros(n)
-    ad, bd = system.A, system.B
-    cd, dd = system.C, system.D
-    # foh discretisation carries the input's slope in its state; scipy's form: x[k+1] = Ad x + Bd u[k]
-    states = np.empty((len(time_s), n))
+    ad, bd, cd, dd = system.A, system.B, system.C, system.D
+    n = model.n_states
+    x, transition = np.zeros(n), np.eye(n)
+    states, transitions = np.empty((len(time_s), n)), np.empty((len(time_s), n, n))
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(len(time_s)):
-            states[k] = x
+            states[k], transitions[k] = x, transition
             x = ad @ x + bd @ u[k]
-    y = states @ cd.T + u @ dd.T
-    if not np.all(np.isfinite(y)):
-        raise AnalysisError("the linear model's response diverged to non-finite values over the trace")
-    return y
+            transition = ad @ transition
+        # scipy's foh form: x[k+1] = Ad x[k] + Bd u[k], y = Cd x + Dd u; a state perturbation enters
+        # its state through the transition from the start
+        forced = states @ cd.T + u @ dd.T
+        free = np.einsum("pi,kij->kpj", cd, transitions)
+    return forced, free
+
+
+def _initial_perturbation(model, trace, outputs, forced, free):
+    """The initial state perturbation that best fits the compared outputs' change from their first sample."""
+    rows, targets = [], []
+    for quantity, unit in outputs.items():
+        flown = _values(trace, quantity, unit)
+        found = find_signal(model.output_names, quantity, unit)
+        if flown is None or found is None:
+            continue
+        j = model.output_names.index(found.column)
+        scale = 1.0 / max(float(np.std(flown)), 1e-12)
+        change = flown - flown[0]
+        targets.append((change - found.factor * (forced[:, j] - forced[0, j])) * scale)
+        rows.append(found.factor * (free[:, j, :] - free[0, j, :]) * scale)
+    if not rows:
+        return np.zeros(model.n_states)
+    # only in the model's stable (and neutral) modes: a perturbation of an unstable mode could cancel
+    # the divergence the input starts, and make a model that diverges look like the flight
+    values, vectors = np.linalg.eig(model.A)
+    stable = vectors[:, values.real <= UNSTABLE_ABOVE]
+    subspace = np.linalg.qr(np.hstack([stable.real, stable.imag]))[0][:, :np.linalg.matrix_rank(
+        np.hstack([stable.real, stable.imag]))] if stable.size else np.zeros((model.n_states, 0))
+    basis, target = np.vstack(rows) @ subspace, np.concatenate(targets)
+    if not subspace.size or not np.all(np.isfinite(basis)):
+        return np.zeros(model.n_states)
+    return subspace @ np.linalg.lstsq(basis, target, rcond=1e-10)[0]
 
 
 def _values(trace, quantity, unit):

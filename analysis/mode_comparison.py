@@ -18,6 +18,11 @@ _QUANTITIES = (
 )
 
 
+# the linear model's response, fitted as the trace was, shows the linearization's eigenvalue when
+# it lands this close to it [%] (the shipped cases: within 0.1 %)
+RESPONSE_AGREES_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
+
+
 @dataclass(frozen=True)
 class ModeDifference:
     """One quantity of one mode: fitted (with standard error), linearized, difference."""
@@ -35,6 +40,10 @@ class ModeDifference:
     # error on this manoeuvre is (linear_response_fitted - linearized)
     linear_response_fitted: float | None = None
     reference_describes_flight: bool | None = None  # None: not checked (no trace replay)
+    # what the differences are taken against: "linearization" (its eigenvalue), or "linear response
+    # fitted" where the linearization's own response to this input, fitted as the trace was, does
+    # not show its eigenvalue (beyond RESPONSE_AGREES): the manoeuvre shows another pole there
+    compared_with: str = "linearization"
 
 
 @dataclass(frozen=True)
@@ -66,7 +75,8 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     ----------
     response_estimates
         The linear model's response to the trace's inputs, identified as the trace was
-        (:mod:`sortie.analysis.linear_replay`): each row then shows it beside the linearization.
+        (:mod:`sortie.analysis.linear_replay`): each row then shows it beside the linearization, and
+        is compared with it where it does not show the linearization's eigenvalue.
     describes_flight
         Whether the linear model, flown with the trace's inputs, reproduces the trace; False
         marks every row's reference as not describing the flight (its differences are the
@@ -81,13 +91,19 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 if value is None:
                     continue
                 std = getattr(fitted, std_attribute)
-                other = getattr(reference, attribute) if reference is not None else None
+                linearized = getattr(reference, attribute) if reference is not None else None
+                response = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute)
+                other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
-                rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std,
-                                           _spread(fitted, quantity), fitted.flags,
-                                           _response_fitted(response_estimates, estimate.axis, fitted.name, attribute),
-                                           describes_flight))
+                rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
+                                           _spread(fitted, quantity), fitted.flags, response, describes_flight,
+                                           against))
+    moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
+    if moved:
+        notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "
+                     f"linearization's eigenvalue for {', '.join(moved)} (another pole dominates it in this manoeuvre, "
+                     f"e.g. a control-system filter): those rows are compared with that fitted response")
     flagged = {r.mode: r.flags for r in rows if r.flags}
     for mode, flags in flagged.items():
         notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
@@ -118,6 +134,15 @@ def _spread(fitted, quantity):
         scale = 1.0 if quantity == "time_constant_s" else math.log(2)
         return scale * spread["eigenvalue_real"] / fitted.eigenvalue_real**2
     return None
+
+
+def _reference_value(quantity, linearized, response):
+    """The value a fitted quantity is compared with, and what it is."""
+    if linearized is None or response is None or not linearized:
+        return linearized, "linearization"
+    if abs(response - linearized) / abs(linearized) * 100.0 <= RESPONSE_AGREES_PERCENT[quantity]:
+        return linearized, "linearization"
+    return response, "linear response fitted"
 
 
 def _response_fitted(response_estimates, axis, name, attribute):

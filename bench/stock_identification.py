@@ -138,8 +138,10 @@ def main() -> None:
                     counts[verdict] = counts.get(verdict, 0) + 1
                     std = f"{row['fitted_std']:.2g}" if row["fitted_std"] is not None else "–"
                     linear = f"{row['linearized']:.4g}" if row["linearized"] is not None else "–"
+                    against = "" if row["compared_with"] == "linearization" else (
+                        f" (against its response fitted: {row['linear_response_fitted']:.4g})")
                     print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
-                          f"{row['fitted']:.4g} | {std} | {row['reference']} | {linear} | {verdict} |", flush=True)
+                          f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |", flush=True)
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                      f"against {linear} ({row['difference_percent']:+.1f} %, "

@@ -70,7 +70,8 @@ def _modes(args: argparse.Namespace) -> int:
               f"{format_number(row['output_set_spread'], '10.2g')} {format_number(row['linearized'], '12.5g')} "
               f"{format_number(row['linear_response_fitted'], '12.5g')} "
               f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
-              f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}")
+              f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
+              f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]
