@@ -3,8 +3,9 @@
 Every stock aircraft with a nominal condition below is tried at ``--conditions`` conditions drawn
 at random (seeded: ``--seed``; every condition is printed) from its envelope: altitude 0.4-1.6x the
 nominal (at least 1000 ft), airspeed 0.85-1.2x the nominal. An aircraft that does not trim there
-is listed as such. Each condition is flown three times (fourth-order integrators at 240 Hz, logged
-at 60 Hz): a 1-s elevator pulse (0.02 of the pilot command, 200 s), a 2-s aileron pulse (0.05,
+is listed as such. Each condition is flown three times (fourth-order integrators at 480 Hz, logged
+at 60 Hz; at 240 Hz the 787-8's short period came out +0.29 %, 3.9 standard errors, at 480 Hz +0.15 %:
+a control system reads the state one frame old, docs/identification.md): a 1-s elevator pulse (0.02 of the pilot command, 200 s), a 2-s aileron pulse (0.05,
 120 s) and a 2-s rudder pulse (0.05, 120 s); each run is identified as the pilot flies it and
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
@@ -48,7 +49,7 @@ name = "{name}"
 description = "stock-aircraft survey"
 aircraft = "{aircraft}"
 duration_s = {duration}
-rate_hz = 240.0
+rate_hz = 480.0
 integrators = {{ rotational = "adams-bashforth-4", translational = "adams-bashforth-4", rotational_position = "adams-bashforth-4", translational_position = "adams-bashforth-4" }}
 
 [initial]
