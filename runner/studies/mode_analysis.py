@@ -15,6 +15,7 @@ from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
 from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
+from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
 from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, write_json
 from sortie.runner.flight.linearize import linearize_scenario
@@ -80,29 +81,31 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         "pilot": the aircraft as the pilot flies it (control system included, as in the
         linearization); "bare-airframe": the airframe from the surface positions.
     """
-    estimates = tuple(identify_modes(trace, baseline=baseline, inputs=inputs))
-    notes = [] if baseline is None else ["baseline companion run subtracted"]
-    if inputs == "bare-airframe" and any(e.feedback for e in estimates):
-        notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
-                     "differences are the feedback's effect, not errors of the fit")
-    linear, check, response_estimates = None, None, ()
-    if linearize:
-        scenario, model, note = _linear_model(scenario_text, source)
-        notes += [note] if note else []
-        if model is not None:
-            check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs)
-            notes += replay_notes
-            linear = classify_modes(check.reference if check is not None and check.reference is not None else model)
-            notes += _simulation_notes(scenario, estimates, linear)
-    describes = check.reference is not None if check is not None else None
-    comparison = compare_modes(list(estimates), linear, list(response_estimates), describes)
-    n_alpha = None
-    if any(e.axis == "longitudinal" for e in estimates):
-        try:
-            n_alpha = estimate_n_alpha(trace)
-        except AnalysisError as exc:
-            notes.append(f"CAP not graded: {exc}")
-    qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
+    with guarded_numerics() as seen:  # the replay, its fit, the grades: counted into the notes, not shown
+        estimates = tuple(identify_modes(trace, baseline=baseline, inputs=inputs))
+        notes = [] if baseline is None else ["baseline companion run subtracted"]
+        if inputs == "bare-airframe" and any(e.feedback for e in estimates):
+            notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
+                         "differences are the feedback's effect, not errors of the fit")
+        linear, check, response_estimates = None, None, ()
+        if linearize:
+            scenario, model, note = _linear_model(scenario_text, source)
+            notes += [note] if note else []
+            if model is not None:
+                check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs)
+                notes += replay_notes
+                linear = classify_modes(check.reference if check is not None and check.reference is not None else model)
+                notes += _simulation_notes(scenario, estimates, linear)
+        describes = check.reference is not None if check is not None else None
+        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes)
+        n_alpha = None
+        if any(e.axis == "longitudinal" for e in estimates):
+            try:
+                n_alpha = estimate_n_alpha(trace)
+            except AnalysisError as exc:
+                notes.append(f"CAP not graded: {exc}")
+        qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
+    notes += describe_guarded(seen)
     return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes),
                         reference_check=check, response_estimates=tuple(response_estimates))
 

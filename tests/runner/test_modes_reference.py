@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import pytest
 
@@ -60,7 +61,9 @@ def test_a_light_aircraft_whose_linearization_does_not_describe_the_flight_is_sa
     # "phugoid" (10.7 s) is not the flight's (22 s)
     run_dir = _fly(tmp_path, name="pa28-elevator", aircraft="pa28", duration=120.0, altitude=3000.0,
                    airspeed=90.0, channel="elevator", width=1.0, amplitude=0.02)
-    result = analyse_run(run_dir).to_dict()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # numpy's warnings are counted into notes, never shown
+        result = analyse_run(run_dir).to_dict()
     check = result["reference_check"]
     assert check["replay"]["describes_flight"] is False
     assert max(check["replay"]["fit_fraction"].values()) < 0.0  # the linear response diverges
