@@ -96,8 +96,11 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
+                flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
+                if flags and not fitted.flags:
+                    std, in_std = None, None  # a flagged row keeps no error bar
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
-                                           _spread(fitted, quantity), fitted.flags, response, describes_flight,
+                                           _spread(fitted, quantity), flags, response, describes_flight,
                                            against))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
@@ -143,6 +146,24 @@ def _reference_value(quantity, linearized, response):
     if abs(response - linearized) / abs(linearized) * 100.0 <= RESPONSE_AGREES_PERCENT[quantity]:
         return linearized, "linearization"
     return response, "linear response fitted"
+
+
+def _response_refuses(response_estimates, axis, name):
+    """Why the mode is not determined by this manoeuvre where the linear model's own response, fitted
+    as the trace was, does not give it (flagged, or not found): what the fit cannot recover from the
+    model's response it cannot be trusted to recover from the flight. Empty where it does, or where
+    that response was not fitted."""
+    for estimate in response_estimates or ():
+        if estimate.axis != axis:
+            continue
+        for mode in estimate.modes:
+            if mode.name == name:
+                if not mode.flags:
+                    return ()
+                return (f"the linear model's own response to these inputs, fitted as the trace was, refuses the "
+                        f"{name} ({mode.flags[0]}): this manoeuvre does not determine it",)
+        return (f"the linear model's own response to these inputs, fitted as the trace was, has no {name}",)
+    return ()
 
 
 def _response_fitted(response_estimates, axis, name, attribute):
