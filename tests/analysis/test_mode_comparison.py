@@ -1,0 +1,34 @@
+"""Fitted modes against the reference: the linear model's own fitted response decides what a row is compared with."""
+
+from __future__ import annotations
+
+from sortie.analysis.identification import ModeEstimate, ModeFit
+from sortie.analysis.mode_comparison import compare_modes
+from sortie.analysis.mode_names import ModeName
+
+
+def _estimate(time_constant_s, flags=()):
+    roll = ModeFit(name=ModeName.ROLL, kind="real", eigenvalue_real=-1.0 / time_constant_s, eigenvalue_imag=0.0,
+                   time_constant_s=time_constant_s, time_constant_std_s=0.01, flags=flags)
+    return ModeEstimate(axis="lateral", modes=(roll,), inputs=("aileron",), outputs=("p",), window_s=(0.0, 10.0),
+                        sample_rate_hz=60.0, residual_rms={}, fit_fraction={}, diagnostics=())
+
+
+def test_a_mode_the_models_own_response_refuses_is_flagged():
+    refused = _estimate(0.12, flags=("model structure: the dutch roll came out as a double real pole",))
+    (row,) = compare_modes([_estimate(0.85)], None, [refused]).rows
+    assert row.flags and "refuses the roll" in row.flags[0] and row.fitted_std is None
+
+
+def test_where_the_response_does_not_show_the_eigenvalue_the_row_is_compared_with_the_response():
+    class Linear:  # a ModeSet's by_name, enough for the comparison
+        @staticmethod
+        def by_name(name):
+            return ModeFit(name=ModeName.ROLL, kind="real", eigenvalue_real=-1 / 0.5, eigenvalue_imag=0.0,
+                           time_constant_s=0.5)
+
+    (row,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.81)]).rows
+    assert row.compared_with == "linear response fitted" and not row.flags
+    assert abs(row.difference_percent - 100 * (0.80 - 0.81) / 0.81) < 1e-9
+    (agrees,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.52)]).rows
+    assert agrees.compared_with == "linearization" and agrees.linear_response_fitted == 0.52
