@@ -18,6 +18,11 @@ _QUANTITIES = (
 )
 
 
+# the linear model's response, fitted as the trace was, shows the linearization's eigenvalue when
+# it lands this close to it [%] (the shipped cases: within 0.1 %)
+RESPONSE_AGREES_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
+
+
 @dataclass(frozen=True)
 class ModeDifference:
     """One quantity of one mode: fitted (with standard error), linearized, difference."""
@@ -31,6 +36,14 @@ class ModeDifference:
     difference_in_std: float | None  # |fitted - linearized| / fitted_std
     output_set_spread: float | None = None  # largest change with one output left out of the fit
     flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
+    # the linear model's own response to the trace's inputs, fitted as the trace was: the fit's own
+    # error on this manoeuvre is (linear_response_fitted - linearized)
+    linear_response_fitted: float | None = None
+    reference_describes_flight: bool | None = None  # None: not checked (no trace replay)
+    # what the differences are taken against: "linearization" (its eigenvalue), or "linear response
+    # fitted" where the linearization's own response to this input, fitted as the trace was, does
+    # not show its eigenvalue (beyond RESPONSE_AGREES): the manoeuvre shows another pole there
+    compared_with: str = "linearization"
 
 
 @dataclass(frozen=True)
@@ -50,11 +63,24 @@ class ModeComparison:
         raise KeyError(f"no {quantity} of '{mode}' in the comparison")
 
 
-def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> ModeComparison:
+def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
+                  response_estimates: list[ModeEstimate] | None = None,
+                  describes_flight: bool | None = None) -> ModeComparison:
     """Fitted modes against the linearization's modes of the same names.
 
     A fitted value more than three of its standard errors from the linearized one is a real
     difference, not estimation noise; the notes say what usually causes it.
+
+    Parameters
+    ----------
+    response_estimates
+        The linear model's response to the trace's inputs, identified as the trace was
+        (:mod:`sortie.analysis.linear_replay`): each row then shows it beside the linearization, and
+        is compared with it where it does not show the linearization's eigenvalue.
+    describes_flight
+        Whether the linear model, flown with the trace's inputs, reproduces the trace; False
+        marks every row's reference as not describing the flight (its differences are the
+        linearization's, not the fit's).
     """
     rows, notes = [], []
     for estimate in estimates:
@@ -65,16 +91,30 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None) -> Mode
                 if value is None:
                     continue
                 std = getattr(fitted, std_attribute)
-                other = getattr(reference, attribute) if reference is not None else None
+                linearized = getattr(reference, attribute) if reference is not None else None
+                response = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute)
+                other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
-                rows.append(ModeDifference(fitted.name, quantity, value, std, other, percent, in_std,
-                                           _spread(fitted, quantity), fitted.flags))
+                flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
+                if flags and not fitted.flags:
+                    std, in_std = None, None  # a flagged row keeps no error bar
+                rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
+                                           _spread(fitted, quantity), flags, response, describes_flight,
+                                           against))
+    moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
+    if moved:
+        notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "
+                     f"linearization's eigenvalue for {', '.join(moved)} (another pole dominates it in this manoeuvre, "
+                     f"e.g. a control-system filter): those rows are compared with that fitted response")
     flagged = {r.mode: r.flags for r in rows if r.flags}
     for mode, flags in flagged.items():
         notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
+    if describes_flight is False:
+        notes.append("the linear model flown with the trace's inputs does not reproduce the trace (see the replay): "
+                     "its modes are not the flight's, and a difference from them is the linearization's, not the fit's")
     real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0]
-    if real:
+    if real and describes_flight is not False:
         listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
         notes.append(
             f"differences beyond three standard errors: {listed}. The linearization is JSBSim's "
@@ -96,6 +136,44 @@ def _spread(fitted, quantity):
     if "eigenvalue_real" in spread and fitted.eigenvalue_real:
         scale = 1.0 if quantity == "time_constant_s" else math.log(2)
         return scale * spread["eigenvalue_real"] / fitted.eigenvalue_real**2
+    return None
+
+
+def _reference_value(quantity, linearized, response):
+    """The value a fitted quantity is compared with, and what it is."""
+    if linearized is None or response is None or not linearized:
+        return linearized, "linearization"
+    if abs(response - linearized) / abs(linearized) * 100.0 <= RESPONSE_AGREES_PERCENT[quantity]:
+        return linearized, "linearization"
+    return response, "linear response fitted"
+
+
+def _response_refuses(response_estimates, axis, name):
+    """Why the mode is not determined by this manoeuvre where the linear model's own response, fitted
+    as the trace was, does not give it (flagged, or not found): what the fit cannot recover from the
+    model's response it cannot be trusted to recover from the flight. Empty where it does, or where
+    that response was not fitted."""
+    for estimate in response_estimates or ():
+        if estimate.axis != axis:
+            continue
+        for mode in estimate.modes:
+            if mode.name == name:
+                if not mode.flags:
+                    return ()
+                return (f"the linear model's own response to these inputs, fitted as the trace was, refuses the "
+                        f"{name} ({mode.flags[0]}): this manoeuvre does not determine it",)
+        return (f"the linear model's own response to these inputs, fitted as the trace was, has no {name}",)
+    return ()
+
+
+def _response_fitted(response_estimates, axis, name, attribute):
+    """The quantity as fitted to the linear model's response (None where that fit lacks it or flags it)."""
+    for estimate in response_estimates or ():
+        if estimate.axis != axis:
+            continue
+        for mode in estimate.modes:
+            if mode.name == name and not mode.flags:
+                return getattr(mode, attribute)
     return None
 
 
