@@ -16,14 +16,14 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.io import child_path, make_dir
+from sortie.io import child_path
 from sortie.runner.flight.loop import ScenarioClock, fly_scenario
 from sortie.runner.flight.plan import FlightPlan, plan_flight
 from sortie.runner.flight.runscript import DEFAULT_LOG_RATE_HZ, prepare_script
 from sortie.runner.flight.stores import open_stores
-from sortie.runner.record.run_directory import BASELINE_RUN_NAME, new_run_record, record_run
+from sortie.runner.record.run_directory import BASELINE_RUN_NAME, make_run_dir, new_run_record, record_run
 from sortie.runner.record.run_lock import own_run_directory
-from sortie.runner.record.run_record import RunRecord
+from sortie.runner.record.run_record import RunRecord, RunStatus
 from sortie.runner.scenario.model import Scenario
 
 if TYPE_CHECKING:
@@ -56,6 +56,32 @@ class RunResult:
 
 AfterStep = Callable[[RunResult], RunResult]
 """What is done with a run once flown, in its directory (still owned): returns the result, added to or not."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM once a run was flown (while its trace was closed or its after-steps ran):
+    ``result`` is the run as it stands on disk, whole (the after-steps not done are missing)."""
+
+    def __init__(self, result: RunResult) -> None:
+        super().__init__(f"{result.run_dir}: interrupted once flown ({result.record.status}); "
+                         f"its trace and run.json are kept")
+        self.result = result
+
+
+def _record_and_step(run_dir: Path, record: RunRecord, plan: FlightPlan | None, after: Sequence[AfterStep],
+                     record_flight: Callable[[], RunRecord]) -> RunResult:
+    """Fly and record (``record_flight``), then run ``after`` -- unless the flight was interrupted:
+    Ctrl-C stops what the caller asked for, it does not start the plots or a baseline flight."""
+    try:
+        result = RunResult(run_dir, record_flight(), plan)
+        if result.record.status != RunStatus.INTERRUPTED:
+            for step in after:
+                result = step(result)
+    except KeyboardInterrupt:
+        if record.status == RunStatus.RUNNING:  # stopped before the run ended: nothing to report
+            raise
+        raise RunInterrupted(RunResult(run_dir, record, plan)) from None
+    return result
 
 
 def check_scenario(scenario: Scenario) -> FlightPlan:
@@ -100,6 +126,12 @@ def run_scenario(
     ScenarioError
         The scenario names a property the aircraft does not have, or asks for something the
         aircraft cannot do (degree amplitudes on a stock model); nothing has run.
+    OutputError
+        The run directory cannot be used (another run owns it, it or a path in it is a symbolic
+        link), or the disk filled up (the message names the file; what was written is whole).
+    RunInterrupted
+        Ctrl-C or SIGTERM after the flight (its result is attached). One during the flight ends
+        it ``"interrupted"`` and is returned, without the after-steps.
     """
     plan = scenario if isinstance(scenario, FlightPlan) else plan_flight(scenario)
     scenario, model, fdm = plan.scenario, plan.model, plan.fdm
@@ -112,12 +144,10 @@ def run_scenario(
             fly_scenario(fdm, scenario, model, plan.signals, plan.surface_maps, writer, record, run_dir, clock,
                          on_progress, stores)
 
-    run_dir = make_dir(child_path(out_dir, scenario.name, "scenario name"), "run directory")
+    run_dir = make_run_dir(child_path(out_dir, scenario.name, "scenario name"))
     with own_run_directory(run_dir):  # one run at a time: flying and what comes after
-        result = RunResult(run_dir, record_run(run_dir, record, plan.signals, fly, clock.time_s, sink=sink), plan)
-        for step in after:
-            result = step(result)
-    return result
+        return _record_and_step(run_dir, record, plan, after,
+                                lambda: record_run(run_dir, record, plan.signals, fly, clock.time_s, sink=sink))
 
 
 def fly_baseline(result: RunResult) -> RunResult:
@@ -148,9 +178,8 @@ def run_script(
     the result has no plan).
     """
     flight = prepare_script(path, log_rate_hz, on_progress)
-    run_dir = make_dir(child_path(out_dir, flight.info.name, "script name (its file name)"), "run directory")
+    run_dir = make_run_dir(child_path(out_dir, flight.info.name, "script name (its file name)"))
     with own_run_directory(run_dir):
-        result = RunResult(run_dir, record_run(run_dir, flight.record, flight.signals, flight.fly, flight.sim_time_s))
-        for step in after:
-            result = step(result)
-    return result
+        return _record_and_step(run_dir, flight.record, None, after,
+                                lambda: record_run(run_dir, flight.record, flight.signals, flight.fly,
+                                                   flight.sim_time_s))

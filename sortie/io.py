@@ -13,7 +13,7 @@ written as ``null``; numeric mapping keys become strings (as ``json.dumps`` make
 enums strings, complex numbers ``{"real": …, "imag": …}`` (:func:`json_complex`), objects with
 ``to_dict()`` their dict.
 
-Only the standard library is imported here; pyarrow is imported by the Parquet writer itself.
+Only the standard library (and sortie's errors) is imported here; pyarrow is imported by the Parquet writer itself.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import enum
+import errno
 import json
 import math
 import os
@@ -28,6 +29,8 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
+
+from sortie.errors import OutputError, SortieError
 
 # Parquet written by sortie: no dictionary encoding (sampled floats rarely repeat: measured 6x
 # faster to write and smaller, 20 signals x 8000 samples).
@@ -38,15 +41,42 @@ ARCHIVE_PARQUET_OPTIONS: Mapping[str, Any] = {"compression": "zstd", "compressio
                                               "use_dictionary": False, "use_byte_stream_split": True}
 
 
+DISK_FULL_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT})  # no space left, disk quota exceeded
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """Whether ``exc`` says the disk (or the user's quota) is full."""
+    return isinstance(exc, OSError) and exc.errno in DISK_FULL_ERRNOS
+
+
+def disk_full_error(path: Path | str, exc: OSError) -> OSError:
+    """The project's error for a file that did not fit: one line naming it (errno kept)."""
+    reason = "no space left on device" if exc.errno == errno.ENOSPC else "disk quota exceeded"
+    error = OutputError(f"{path}: {reason}; expected room for it on that disk: free space or write elsewhere "
+                        f"(every file written before is whole)")
+    error.errno = exc.errno
+    return error
+
+
 @contextlib.contextmanager
 def atomic_write(path: Path | str, durable: bool = True) -> Iterator[BinaryIO]:
     """Open a binary file that appears at ``path`` only once the ``with`` block has written it.
 
     If the block raises, the temporary file is removed and ``path`` is left as it was. With
     ``durable`` the file and its folder are fsynced (on disk even if the machine crashes).
+
+    Raises
+    ------
+    OutputError
+        The disk is full (:func:`disk_full_error`: names ``path``).
     """
     path = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        if is_disk_full(exc):
+            raise disk_full_error(path, exc) from None
+        raise
     try:
         with os.fdopen(handle, "wb") as file:
             yield file
@@ -55,9 +85,11 @@ def atomic_write(path: Path | str, durable: bool = True) -> Iterator[BinaryIO]:
             if durable:
                 os.fsync(file.fileno())
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
+        if is_disk_full(exc) and not isinstance(exc, SortieError):  # not one a nested write already named
+            raise disk_full_error(path, exc) from None
         raise
     if durable:
         fsync_dir(path.parent)

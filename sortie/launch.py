@@ -1,11 +1,15 @@
-"""The ``sortie`` console script and ``python -m sortie``: Ctrl-C while the command line is still
-importing ends with one line and exit 130, as it does during a command."""
+"""The ``sortie`` console script and ``python -m sortie``: Ctrl-C (or SIGTERM) while the command
+line is still importing ends with one line and exit 130, as it does during a command -- also in a
+background job, which inherits SIGINT ignored."""
 
+import signal
 import sys
 
 
 def main() -> int:
     """Import the command line, then run it; returns the exit status."""
+    for signum in (signal.SIGINT, signal.SIGTERM):  # explicit, whatever was inherited: raise KeyboardInterrupt
+        signal.signal(signum, signal.default_int_handler)
     try:
         from sortie.runner.cli import main as run_command_line
     except KeyboardInterrupt:

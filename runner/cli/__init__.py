@@ -39,6 +39,7 @@ from sortie.runner.cli import (
 from sortie.runner.cli.json_output import ArgumentParser as JsonArgumentParser
 from sortie.runner.cli.json_output import failure_document, json_only_stdout
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED
+from sortie.runner.record.interrupts import keyboard_interrupt_handlers
 
 COMMAND_MODULES = (build_aircraft, trim, run, validate, linearize, linear, modes, freq, static_margin, sweep, check,
                    roll, equilibria, view, examples)
@@ -50,7 +51,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     The one place user-facing errors are made (docs/errors.md): whatever reaches here becomes one
     line ``sortie COMMAND: error: ...`` on stderr (and, under ``--json``, a failure document on
     stdout) -- exit 2 for bad input (an invalid file, name, value, or an output that cannot be
-    written), 1 for a run or check that failed, 130 for Ctrl-C -- never a traceback, unless
+    written), 1 for a run or check that failed, 130 for Ctrl-C or SIGTERM (whatever disposition
+    of SIGINT the process inherited: a background job's too) -- never a traceback, unless
     ``--debug`` asks for one.
     """
     arguments = list(sys.argv[1:] if argv is None else argv)
@@ -62,12 +64,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser = _parser()
         args = parser.parse_args(arguments)
         command, as_json = args.command, getattr(args, "json", False)
-        with json_only_stdout() if as_json else contextlib.nullcontext():
+        with keyboard_interrupt_handlers(), json_only_stdout() if as_json else contextlib.nullcontext():
             return args.handler(args)
     except KeyboardInterrupt as exc:
         if debug:
             raise
-        said = f": {one_line(exc)}" if str(exc) else " (Ctrl-C); what was written so far is kept"
+        said = f": {' '.join(str(exc).split())}" if str(exc) else " (Ctrl-C); what was written so far is kept"
         return _report(command, exc, f"interrupted{said}", EXIT_INTERRUPTED, as_json)
     except SortieError as exc:
         if debug:

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sortie.errors import AnalysisError, ScenarioError
+from sortie.io import atomic_write
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
 from sortie.trace import TIME_COLUMN
 
@@ -68,12 +69,17 @@ def _check(args: argparse.Namespace) -> int:
     if args.update:
         scenarios = _scenarios(args)
         written = []
-        for scenario in scenarios:
-            meta = update_reference(scenario, args.references, args.out)
-            written.append(meta)
-            print(f"{scenario.name}: wrote reference {args.references / scenario.name} "
-                  f"({meta.samples} samples, {len(meta.signals)} signals, {meta.start_s:g}-{meta.end_s:g} s)",
-                  file=sys.stderr if args.json else sys.stdout, flush=True)
+        try:
+            for scenario in scenarios:
+                meta = update_reference(scenario, args.references, args.out)
+                written.append(meta)
+                print(f"{scenario.name}: wrote reference {args.references / scenario.name} "
+                      f"({meta.samples} samples, {len(meta.signals)} signals, {meta.start_s:g}-{meta.end_s:g} s)",
+                      file=sys.stderr if args.json else sys.stdout, flush=True)
+        except KeyboardInterrupt as stopped:  # the references written are whole, the others as they were
+            raise KeyboardInterrupt("; ".join(
+                [f"{len(written)} of {len(scenarios)} references written", *([str(stopped)] if str(stopped) else []),
+                 "the other references are as they were"])) from None
         if args.json:
             from sortie.io import to_json
 
@@ -88,11 +94,21 @@ def _check(args: argparse.Namespace) -> int:
     results: list[CheckResult | InvalidScenario] = list(invalid)
     for entry in invalid:
         print(f"sortie check: error: {entry.error}", file=sys.stderr)
-    for scenario in scenarios:
-        result = check_scenario_reference(scenario, args.references, args.out, manifest, plots=not args.no_plots)
-        results.append(result)
-        _progress(result, args.json)
-    status = _finish(args, results)
+    checked = []
+    try:
+        for scenario in scenarios:
+            checked.append(check_scenario_reference(scenario, args.references, args.out, manifest,
+                                                    plots=not args.no_plots))
+            _progress(checked[-1], args.json)
+    except KeyboardInterrupt as stopped:  # Ctrl-C stops the check; what was checked is reported as checked
+        unchecked = [UncheckedScenario(s.name) for s in scenarios[len(checked):]]
+        _finish(args, results + checked + unchecked, interrupted=True)
+        names = ", ".join(r.scenario for r in checked)
+        raise KeyboardInterrupt("; ".join(
+            [f"{len(checked)} of {len(scenarios)} scenarios checked" + (f" ({names})" if names else ""),
+             *([str(stopped)] if str(stopped) else []),
+             *([f"not checked: {', '.join(u.scenario for u in unchecked)}"] if unchecked else [])])) from None
+    status = _finish(args, results + checked)
     return EXIT_BAD_INPUT if invalid else status
 
 
@@ -168,9 +184,20 @@ class InvalidScenario:
     error: str
     wall_time_s: float = 0.0
     passed = False
+    verdict = "ERROR"  # in the summary table
+    error_type = "ScenarioError"  # in the JUnit report
 
     def to_dict(self) -> dict:
         return {"scenario": self.scenario, "report": None, "error": self.error, "wall_time_s": self.wall_time_s}
+
+
+@dataclass(frozen=True)
+class UncheckedScenario(InvalidScenario):
+    """A scenario that Ctrl-C (or SIGTERM) left unchecked: in flight then, or not flown yet."""
+
+    error: str = "interrupted before it was checked"
+    verdict = "interrupted"
+    error_type = "Interrupted"
 
 
 def _scenarios(args: argparse.Namespace, invalid: list[InvalidScenario] | None = None) -> list[Scenario]:
@@ -209,9 +236,13 @@ def _progress(result: CheckResult, to_stderr: bool = False) -> None:
           file=sys.stderr if to_stderr else sys.stdout, flush=True)
 
 
-def _finish(args: argparse.Namespace, results: Sequence[CheckResult | InvalidScenario]) -> int:
+def _finish(args: argparse.Namespace, results: Sequence[CheckResult | InvalidScenario], interrupted: bool = False) -> int:
+    """Write the JUnit report, print the summary (or the JSON: not when ``interrupted``, where the
+    failure document is standard output's one document); returns the exit status."""
     if args.junit is not None:
         write_junit(results, args.junit)
+    if args.json and interrupted:
+        return EXIT_FAILURE
     if args.json:
         from sortie.io import to_json
 
@@ -236,15 +267,17 @@ def _print_summary(results: Sequence[CheckResult | InvalidScenario], verbose: bo
     rows = []
     for result in results:
         if isinstance(result, InvalidScenario) or result.error:
-            rows.append((result.scenario, "ERROR", "-", result.error, "-", "-"))
+            rows.append((result.scenario, getattr(result, "verdict", "ERROR"), "-", result.error, "-", "-"))
             continue
         report = result.report
         rows.append((report.scenario, "pass" if report.passed else "FAIL", str(len(report.rows)),
                      ", ".join(report.failing_signals) or "-", _worst(report), "; ".join(report.provenance_flags) or "-"))
     print_table("sortie check", ("scenario", "result", "rows", "failing", "max err / abs tol", "flags"), rows)
-    errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error)
-    failed = sum(not r.passed for r in results) - errors
-    print(f"{len(results) - failed - errors} passed, {failed} failed, {errors} errors")
+    unchecked = sum(isinstance(r, UncheckedScenario) for r in results)
+    errors = sum(1 for r in results if isinstance(r, InvalidScenario) or r.error) - unchecked
+    failed = sum(not r.passed for r in results) - errors - unchecked
+    print(f"{len(results) - failed - errors - unchecked} passed, {failed} failed, {errors} errors"
+          + (f", {unchecked} not checked (interrupted)" if unchecked else ""))
 
 
 def _worst(report: RegressionReport) -> str:
@@ -280,7 +313,7 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
         case = ET.SubElement(suite_element, "testcase", classname="sortie.check", name=result.scenario,
                              time=f"{result.wall_time_s:.3f}")
         if isinstance(result, InvalidScenario):
-            ET.SubElement(case, "error", type="ScenarioError", message=result.error).text = result.error
+            ET.SubElement(case, "error", type=result.error_type, message=result.error).text = result.error
             continue
         report = result.report
         if result.error:
@@ -294,5 +327,6 @@ def write_junit(results: Sequence[CheckResult | InvalidScenario], path: Path | s
         if notes:
             ET.SubElement(case, "system-out").text = "\n".join(notes)
     path.parent.mkdir(parents=True, exist_ok=True)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    with atomic_write(path) as file:  # whole or the old one, even if Ctrl-C comes while it is written
+        ET.ElementTree(root).write(file, encoding="utf-8", xml_declaration=True)
     return path

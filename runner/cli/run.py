@@ -33,10 +33,9 @@ def _run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from sortie.project import project_settings, resolve_file
-    from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.pipeline import run_steps
-    from sortie.runner.run import check_scenario, run_scenario, run_script
+    from sortie.runner.run import RunInterrupted, check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
 
     rerun = args.live or args.rrd is not None
@@ -79,40 +78,78 @@ def _run(args: argparse.Namespace) -> int:
                          lambda report, plan=plan: run_scenario(plan, args.out, on_progress=report, after=after,
                                                                 sink=sink_for(plan.scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
-    results = []
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
-                  TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
-        for name, duration_s, run in jobs:
-            task = progress.add_task(escape(name), total=duration_s, sim="")
-            started = time.perf_counter()
+    results, cut_short = [], []  # cut_short: flown, then Ctrl-C while its plots and figures were made
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
+                      TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
+            for name, duration_s, run in jobs:
+                task = progress.add_task(escape(name), total=duration_s, sim="")
+                started = time.perf_counter()
 
-            def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
-                speed = sim_s / max(time.perf_counter() - started, 1e-9)
-                progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
+                def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
+                    speed = sim_s / max(time.perf_counter() - started, 1e-9)
+                    progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
 
-            results.append(run(report))
-            progress.remove_task(task)
-    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
-                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
-                  f"{r.record.wall_time_s:.2f}", str(r.run_dir)) for r in results], quiet=args.quiet)
-    for result in results:  # the figures a take-off or landing scenario reports
-        if result.record.field_performance:
-            from sortie.runner.studies.field_performance import summary_line
+                try:
+                    results.append(run(report))
+                except RunInterrupted as stopped:  # flown, then stopped while plotting: finished on disk
+                    results.append(stopped.result)
+                    cut_short.append(stopped.result.record.scenario_name)
+                    raise
+                if results[-1].record.status == "interrupted":  # Ctrl-C stops the command, not just this run
+                    raise KeyboardInterrupt(results[-1].record.stop_reason)
+                progress.remove_task(task)
+    except BaseException as stopped:  # the runs that ended are reported before the error or Ctrl-C
+        if results:
+            _print_results(results, args.quiet)
+        if sinks:
+            from sortie.runner.viz.rerun_sink import wait_while_serving
 
-            if not args.quiet:
-                print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
-        for entry in result.record.stores:  # and a bomb drop's
-            from sortie.runner.flight.stores import summary_line as store_line
-
-            if not args.quiet:
-                print(f"{result.record.scenario_name}: {store_line(entry)}")
+            wait_while_serving(sinks, wait=False)
+        if isinstance(stopped, KeyboardInterrupt):
+            raise KeyboardInterrupt(_interrupted_summary(results, [job[0] for job in jobs], cut_short)) from None
+        raise
+    _print_results(results, args.quiet)
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if args.quiet:  # the table is hidden, the reason a run failed is not
         for result in failed:
             print(f"sortie run: {result.record.scenario_name}: {result.record.status}: {result.record.stop_reason} "
                   f"(run directory {result.run_dir})", file=sys.stderr)
-    if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
+    if sinks:  # a served recording stays up for viewers until Ctrl-C
         from sortie.runner.viz.rerun_sink import wait_while_serving
 
-        wait_while_serving(sinks, wait=not any(r.record.status == "interrupted" for r in results))
+        wait_while_serving(sinks)
     return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _interrupted_summary(results: list, names: list[str], cut_short: list[str]) -> str:
+    """What an interrupted ``sortie run`` says: what finished, where the interrupted run stopped, what never flew."""
+    finished = [r.record.scenario_name for r in results if r.record.status != "interrupted"]
+    stopped = [f"{r.record.scenario_name} {r.record.stop_reason} (its trace so far is in {r.run_dir})"
+               for r in results if r.record.status == "interrupted"]
+    unflown = names[len(results):]
+    parts = [f"{len(finished)} of {len(names)} runs finished" + (f" ({', '.join(finished)})" if finished else "")]
+    parts += stopped + [f"{name}: flown, interrupted while its plots and figures were made" for name in cut_short]
+    if unflown:
+        parts.append(f"not flown: {', '.join(unflown)}")
+    return "; ".join(parts)
+
+
+def _print_results(results: list, quiet: bool) -> None:
+    """The summary table of the runs that ended, and the figures a take-off, landing or bomb drop reports."""
+    from sortie.runner.cli.tables import print_table
+
+    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
+                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
+                  f"{r.record.wall_time_s:.2f}", str(r.run_dir)) for r in results], quiet=quiet)
+    if quiet:
+        return
+    for result in results:  # the figures a take-off or landing scenario reports
+        if result.record.field_performance:
+            from sortie.runner.studies.field_performance import summary_line
+
+            print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+        for entry in result.record.stores:  # and a bomb drop's
+            from sortie.runner.flight.stores import summary_line as store_line
+
+            print(f"{result.record.scenario_name}: {store_line(entry)}")

@@ -1,7 +1,11 @@
 """SIGINT and SIGTERM: during a run, noted by a handler and acted on at the next logged sample;
-around a sweep, raised as KeyboardInterrupt. Both installed explicitly, whatever disposition the
-process inherited (a background job, ``nohup ... &``, starts with SIGINT ignored, and Python then
-installs no Ctrl-C handler of its own)."""
+around a sweep and around every ``sortie`` command, raised as KeyboardInterrupt. Both installed
+explicitly, whatever disposition the process inherited (a background job, ``nohup ... &``, starts
+with SIGINT ignored, and Python then installs no Ctrl-C handler of its own).
+
+A signal noted during a run but not acted on (it came after the last sample: while the trace was
+merged or ``run.json`` written) is delivered again once the run's handlers are gone, so the
+command around the run stops as it would have (its own handler, or the inherited disposition)."""
 
 from __future__ import annotations
 
@@ -15,13 +19,13 @@ class Interrupted(Exception):
     """Raised inside the step loop when SIGINT or SIGTERM arrives."""
 
 
-_INTERRUPT: list[str] = []  # the signal that asked the current run to stop, if any
+_INTERRUPT: list[int] = []  # the signals that asked the current run to stop and were not acted on yet
 
 
 def _request_interrupt(signum, frame) -> None:
     """SIGINT/SIGTERM during a run: remembered, acted on at the next logged sample (so the trace
     and every sink hold the same samples: nothing is cut half-way through a row)."""
-    _INTERRUPT.append(signal.Signals(signum).name)
+    _INTERRUPT.append(signum)
 
 
 def _raise_keyboard_interrupt(signum, frame) -> None:
@@ -43,10 +47,16 @@ def _handlers(handler: Callable) -> Iterator[None]:
 
 @contextmanager
 def interrupt_handlers() -> Iterator[None]:
-    """SIGINT and SIGTERM request a clean stop of the run inside the block (:func:`check_interrupt`)."""
+    """SIGINT and SIGTERM request a clean stop of the run inside the block (:func:`check_interrupt`);
+    one that came too late to stop it is delivered again after the block."""
     _INTERRUPT.clear()
-    with _handlers(_request_interrupt):
-        yield
+    try:
+        with _handlers(_request_interrupt):
+            yield
+    finally:
+        late, _INTERRUPT[:] = _INTERRUPT[:1], []
+    if late:
+        signal.raise_signal(late[0])
 
 
 @contextmanager
@@ -57,6 +67,8 @@ def keyboard_interrupt_handlers() -> Iterator[None]:
 
 
 def check_interrupt() -> None:
-    """Raise :class:`Interrupted` if a run's stop was requested by a signal."""
+    """Raise :class:`Interrupted` if a run's stop was requested by a signal (the request is then acted on)."""
     if _INTERRUPT:
-        raise Interrupted(_INTERRUPT[0])
+        signum = _INTERRUPT[0]
+        _INTERRUPT.clear()
+        raise Interrupted(signal.Signals(signum).name)

@@ -1,17 +1,26 @@
-"""A run directory kept whole on any exit: trace writer, run record, live sink, signal handlers."""
+"""A run directory kept whole on any exit: trace writer, run record, live sink, signal handlers.
+
+A run directory and everything a run removes or writes in it are real folders and files, never
+symbolic links: a link there (``runs/NAME -> /elsewhere``, ``runs/NAME/stores -> ~``) is refused
+before anything is removed or written, as it would send the run's deletions and files elsewhere.
+"""
 
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import stat
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sortie.io import make_dir
+from sortie.errors import OutputError
+from sortie.io import is_disk_full, make_dir
 from sortie.provenance import Provenance, file_hash, text_hash
 from sortie.runner.record.interrupts import Interrupted, interrupt_handlers
+from sortie.runner.record.run_lock import LOCK_FILE
 from sortie.runner.record.run_record import EventRecord, RunRecord
 from sortie.trace import TIME_COLUMN
 
@@ -41,8 +50,38 @@ STORES_DIR = "stores"  # stores/<name>/trace.parquet, stores/<name>/model/
 RUN_FOLDERS = ("trace.parts", BASELINE_RUN_NAME, STORES_DIR)
 
 
+def make_run_dir(run_dir: Path) -> Path:
+    """Make the run directory ``run_dir`` unless it exists; refuse it when it, or a path a run
+    removes or writes in it, is a symbolic link.
+
+    Raises
+    ------
+    OutputError
+        A link is in the way (the message names it and its target), or the folder cannot be made.
+    """
+    refuse_link(run_dir)
+    make_dir(run_dir, "run directory")
+    for name in (*RUN_FILES, *RUN_FOLDERS, LOCK_FILE):
+        refuse_link(run_dir / name)
+    return run_dir
+
+
+def refuse_link(path: Path) -> None:
+    """Raise OutputError when ``path`` is a symbolic link (sortie neither follows nor removes one it did not make)."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    if stat.S_ISLNK(mode):
+        raise OutputError(f"{path}: is a symbolic link (to {os.readlink(path)}); expected a real folder or file: "
+                          f"sortie does not write or delete through a link it did not make: remove the link "
+                          f"(rm {path}) or give another --out")
+
+
 def clear_run_directory(run_dir: Path) -> None:
-    """Remove every output of a previous run from ``run_dir`` (and nothing else)."""
+    """Remove every output of a previous run from ``run_dir`` (and nothing else; never through a link)."""
+    for name in (*RUN_FILES, *RUN_FOLDERS):
+        refuse_link(run_dir / name)
     for name in RUN_FILES:
         (run_dir / name).unlink(missing_ok=True)
     for name in RUN_FOLDERS:
@@ -68,33 +107,50 @@ def record_run(
     ``fly`` logs into the writer and sets the record's status and stop reason; an exception,
     Ctrl-C or SIGTERM inside it ends the run as "failed" or "interrupted" with the trace so far.
     With a ``sink`` every logged row and event also goes there, and the sink is closed (its
-    recording complete) on any exit.
+    recording complete) on any exit. From the clearing of the folder to the last ``run.json`` a
+    signal never cuts a write: one that comes after the last sample is delivered again on return.
+
+    Raises
+    ------
+    OutputError
+        The disk filled up (the record says so when it could still be written): the message names
+        the file that did not fit; every file written before is whole, the trace's chunks included.
     """
     from sortie.runner.record.trace_writer import TraceWriter
 
     make_dir(run_dir, "run directory")
-    clear_run_directory(run_dir)
-    record.write(run_dir)
-    started = time.perf_counter()
-    tee = None
-    try:
-        with interrupt_handlers():
+    disk_full: OSError | None = None
+    with interrupt_handlers():
+        clear_run_directory(run_dir)
+        record.write(run_dir)
+        started = time.perf_counter()
+        tee = None
+        try:
             if sink is not None:
                 sink.start(tuple(signals))
             with TraceWriter(run_dir, (TIME_COLUMN,) + tuple(signals), metadata=trace_metadata(record)) as writer:
                 if sink is not None:
                     tee = _SinkTee(writer, sink, record.events)
                 fly(writer if tee is None else tee, run_dir)
-    except (Interrupted, KeyboardInterrupt):
-        record.status, record.stop_reason = "interrupted", f"interrupted at t = {sim_time_s():.3f} s"
-    except Exception as exc:  # the run failed: keep what it had and say why
-        record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
-    finally:
-        record.end_time_s = sim_time_s()
-        record.wall_time_s = time.perf_counter() - started
-        record.write(run_dir)
-        if sink is not None:
-            _close_sink(sink, tee, record)
+        except (Interrupted, KeyboardInterrupt):
+            record.status, record.stop_reason = "interrupted", f"interrupted at t = {sim_time_s():.3f} s"
+        except Exception as exc:  # the run failed: keep what it had and say why
+            record.status, record.stop_reason = "failed", f"error: {type(exc).__name__}: {exc}"
+            disk_full = exc if is_disk_full(exc) else None
+        finally:
+            record.end_time_s = sim_time_s()
+            record.wall_time_s = time.perf_counter() - started
+            try:
+                record.write(run_dir)
+            except OSError as exc:
+                if not is_disk_full(exc):
+                    raise
+                disk_full = disk_full or exc
+            finally:
+                if sink is not None:
+                    _close_sink(sink, tee, record)
+    if disk_full is not None:
+        raise disk_full
     return record
 
 

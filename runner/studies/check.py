@@ -44,6 +44,7 @@ from sortie.runner.record.sources import (
     read_csv_sources,
     read_sources_reference,
 )
+from sortie.runner.record.run_record import RunStatus
 from sortie.runner.run import RunResult, run_scenario
 from sortie.runner.scenario.model import Scenario
 from sortie.runner.studies.after_flight import STUDY_STEPS
@@ -99,7 +100,7 @@ def update_reference(scenario: Scenario, references_dir: Path | str | None = Non
                             f"other tools); re-import it with `sortie check {scenario.name} --against CSV CSV ... "
                             f"--mapping TOML --update`, or remove the folder to make a sortie reference")
     with _run_parent(out_dir) as parent:
-        result = run_scenario(scenario, parent, after=STUDY_STEPS)
+        result = flown_whole(run_scenario(scenario, parent, after=STUDY_STEPS))
         record = result.record
         trace = result.trace
     meta = ReferenceMeta(
@@ -143,7 +144,8 @@ def check_scenario_reference(
     reference = _read_any_reference(references_dir, scenario.name)  # a broken reference fails before the flight
     manifest = manifest if manifest is not None else load_manifest(references_dir / MANIFEST_NAME)
     with _run_parent(out_dir) as parent:
-        checked = _check_against(run_scenario(scenario, parent, after=STUDY_STEPS), reference, manifest, plots, started)
+        checked = _check_against(flown_whole(run_scenario(scenario, parent, after=STUDY_STEPS)), reference, manifest,
+                                 plots, started)
     return replace(checked, run_dir=checked.run_dir if out_dir is not None else None,
                    wall_time_s=time.perf_counter() - started)
 
@@ -210,6 +212,14 @@ def _missing(name: str, references_dir: Path, started: float) -> CheckResult:
                        time.perf_counter() - started)
 
 
+def flown_whole(result: RunResult) -> RunResult:
+    """``result``, unless Ctrl-C or SIGTERM stopped its flight: then KeyboardInterrupt (part of a
+    flight is neither checked nor stored as a reference), saying where the flight stopped."""
+    if result.record.status == RunStatus.INTERRUPTED:
+        raise KeyboardInterrupt(f"{result.record.scenario_name} {result.record.stop_reason}")
+    return result
+
+
 def _run_error(result: RunResult) -> str | None:
     """The run's stop reason when it could not be flown."""
     return result.record.stop_reason if result.record.status == "failed" else None
@@ -262,7 +272,7 @@ def check_against_sources(
     started = time.perf_counter()
     sources = read_csv_sources(csv_files, mapping)
     manifest = manifest if manifest is not None else load_manifest()
-    result = run_scenario(scenario, out_dir, after=STUDY_STEPS)
+    result = flown_whole(run_scenario(scenario, out_dir, after=STUDY_STEPS))
     report = compare_sources(scenario.name, result.trace, sources, manifest,
                              (f"{len(sources)} sources from CSV files: {', '.join(map(str, csv_files.values()))}",))
     obtained_path, plot_paths = write_sources_outputs(report, result.trace, sources, result.run_dir, manifest, plots)
@@ -288,7 +298,7 @@ def check_against_csv(
     started = time.perf_counter()
     reference_trace = import_csv_reference(csv_path, mapping, units, time_column)
     manifest = manifest if manifest is not None else load_manifest()
-    result = run_scenario(scenario, out_dir, after=STUDY_STEPS)
+    result = flown_whole(run_scenario(scenario, out_dir, after=STUDY_STEPS))
     report = compare_traces(result.trace, reference_trace, manifest.tolerances_for(scenario.name),
                             manifest.wrap_angles_for(scenario.name), scenario.name, allow_extra=True)
     report = replace(report, provenance_flags=(f"reference imported from {csv_path}",))

@@ -15,7 +15,7 @@ import pytest
 
 from sortie.errors import ScenarioError
 from sortie.runner.cli import main
-from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
 from sortie.runner.pipeline import RUN_STEPS
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
@@ -86,7 +86,7 @@ def test_sigterm_leaves_trace_and_record(tmp_path, wait_for_trace_chunks):
     parts = tmp_path / "f18-elevator-pulse" / "trace.parts"
     rows_written = wait_for_trace_chunks(process, parts, 1)
     process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=600) == 1  # a hang guard, not a race: the run stops at its next sample
+    assert process.wait(timeout=600) == EXIT_INTERRUPTED  # a hang guard, not a race: the run stops at its next sample
     run_dir = tmp_path / "f18-elevator-pulse"
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")

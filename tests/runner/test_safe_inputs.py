@@ -538,8 +538,10 @@ def test_ctrl_c_while_the_plot_is_drawn_is_one_line_and_keeps_the_run(tmp_path, 
     path = tmp_path / "s.toml"
     path.write_text(scenario_text("s"))
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == EXIT_INTERRUPTED
-    err = capsys.readouterr().err
-    assert err.strip() == "sortie run: interrupted (Ctrl-C); what was written so far is kept"
+    out, err = capsys.readouterr()
+    assert err.strip() == ("sortie run: interrupted: 1 of 1 runs finished (s); "
+                           "s: flown, interrupted while its plots and figures were made")
+    assert re.search(r"^s +completed +end time", out, re.MULTILINE)  # the table says it finished
     assert read_run_record(tmp_path / "out" / "s").status == "completed"
     assert not (tmp_path / "out" / "s" / "run.lock").exists()  # the lock is released on the way out
 
