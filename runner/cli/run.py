@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from sortie.runner.cli.options import OUTPUT_DIR, OUTPUT_PATH, PORT
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
@@ -39,14 +40,14 @@ def _run(args: argparse.Namespace) -> int:
     from sortie.runner.scenario.parse import load_scenario
 
     rerun = args.live or args.rrd is not None
+    if args.rrd is not None:
+        _check_rrd(Path(args.rrd), len(args.files))
     after = run_steps(project_settings().run_plot if args.plot is None else args.plot)
     sinks = []
 
     def sink_for(name: str):  # made when the run starts: a fresh recording per run
         if not rerun:
             return None
-        from pathlib import Path
-
         from sortie.runner.viz.rerun_sink import RerunSink
 
         rrd = None
@@ -120,6 +121,18 @@ def _run(args: argparse.Namespace) -> int:
 
         wait_while_serving(sinks)
     return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _check_rrd(rrd: Path, files: int) -> None:
+    """``--rrd`` is a file path for one scenario file, a folder for several: refuse the other kind before flying."""
+    from sortie.errors import OutputError
+
+    if files == 1 and rrd.is_dir():
+        raise OutputError(f"--rrd: value {rrd}: is a folder; expected the path of the .rrd file to write "
+                          f"(e.g. {rrd / 'run.rrd'}; with several FILEs, a folder)")
+    if files > 1 and rrd.exists() and not rrd.is_dir():
+        raise OutputError(f"--rrd: value {rrd}: is a file; expected a folder for the recordings of {files} "
+                          f"scenario files (PATH/<scenario>.rrd)")
 
 
 def _interrupted_summary(results: list, names: list[str], cut_short: list[str]) -> str:

@@ -11,7 +11,8 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 
 def add_commands(subparsers) -> None:
     view = subparsers.add_parser("view", help="replay a finished run in a Rerun viewer, or save it as .rrd")
-    view.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json)")
+    view.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (with trace.parquet and run.json, or the "
+                      "trace chunks a killed run left)")
     view.add_argument("--reference", metavar="REF", default=None,
                       help="overlay a reference history: a directory with trace.parquet, or a .parquet file")
     view.add_argument("--rrd", type=OUTPUT_FILE, metavar="PATH", default=None, help="save the recording to this .rrd file")
@@ -26,9 +27,12 @@ def _view(args: argparse.Namespace) -> int:
 
     from sortie.runner.viz.rerun_sink import RerunSink, send_run, wait_while_serving
 
+    from sortie.runner.record.trace_writer import PARTS_DIR, TRACE_FILE
+
     run_dir = Path(args.run_dir)
-    if not (run_dir / "trace.parquet").is_file():
-        print(f"sortie view: error: {run_dir}: no trace.parquet (not a finished run directory)", file=sys.stderr)
+    if not (run_dir / TRACE_FILE).is_file() and not (run_dir / PARTS_DIR).is_dir():  # a killed run has its chunks
+        print(f"sortie view: error: {run_dir}: no {TRACE_FILE} and no {PARTS_DIR}/ (not a run directory)",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     live = args.live or args.rrd is None
     sink = RerunSink(run_dir.name, live=live, rrd_path=args.rrd, port=args.port, linger=True)

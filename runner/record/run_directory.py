@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import shlex
 import shutil
 import stat
 import time
@@ -75,7 +76,7 @@ def refuse_link(path: Path) -> None:
     if stat.S_ISLNK(mode):
         raise OutputError(f"{path}: is a symbolic link (to {os.readlink(path)}); expected a real folder or file: "
                           f"sortie does not write or delete through a link it did not make: remove the link "
-                          f"(rm {path}) or give another --out")
+                          f"(rm {shlex.quote(str(path))}) or give another --out")
 
 
 def clear_run_directory(run_dir: Path) -> None:

@@ -146,8 +146,48 @@ def version_mismatch_message(viewer: str | None) -> str | None:
 
 
 def display_available() -> bool:
-    """Whether a native viewer can open a window here (a display and ``rerun`` on PATH)."""
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and rerun_executable() is not None
+    """Whether a native viewer can open a window here: a display that answers, and ``rerun`` on PATH.
+
+    A display is taken to be there only if its socket accepts a connection (X11's ``DISPLAY``, a
+    Wayland compositor's ``WAYLAND_DISPLAY``): a variable naming no reachable display (a stale
+    ``DISPLAY`` after ``ssh -X``, garbage) means serving, always, never a viewer that dies.
+    """
+    return (_x11_display_answers(os.environ.get("DISPLAY", "")) or _wayland_display_answers(
+        os.environ.get("WAYLAND_DISPLAY", ""))) and rerun_executable() is not None
+
+
+def _x11_display_answers(display: str) -> bool:
+    """Whether the X server of ``display`` (``[host]:N[.screen]``) accepts a connection."""
+    match = re.fullmatch(r"(?P<host>[^:]*):(?P<number>\d+)(?:\.\d+)?", display)
+    if match is None:
+        return False
+    host, number = match.group("host"), int(match.group("number"))
+    if host in ("", "unix"):
+        socket_path = f"/tmp/.X11-unix/X{number}"
+        return _unix_socket_answers(socket_path) or _unix_socket_answers("\0" + socket_path)  # file, or abstract
+    try:
+        with socket.create_connection((host, 6000 + number), timeout=0.5):
+            return True
+    except (OSError, ValueError, OverflowError):
+        return False
+
+
+def _wayland_display_answers(name: str) -> bool:
+    """Whether the Wayland compositor ``name`` (in ``$XDG_RUNTIME_DIR``, or an absolute path) accepts a connection."""
+    if not name:
+        return False
+    path = name if name.startswith("/") else os.path.join(os.environ.get("XDG_RUNTIME_DIR", ""), name)
+    return _unix_socket_answers(path)
+
+
+def _unix_socket_answers(path: str) -> bool:
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as probe:
+        probe.settimeout(0.5)
+        try:
+            probe.connect(path)
+        except (OSError, ValueError):
+            return False
+    return True
 
 
 def _port_open(port: int, host: str = LOOPBACK) -> bool:
@@ -396,8 +436,13 @@ class RerunSink:
             self.stop_serving()
 
     def stop_serving(self) -> None:
-        """Disconnect every sink: writes the file footer, stops the server."""
-        self.rec.flush()
+        """Disconnect every sink: writes the file footer, stops the server. A viewer that went away
+        (its window closed, or it could not open one) is said, not raised: the run is on disk."""
+        try:
+            self.rec.flush()
+        except RuntimeError as exc:  # gRPC: the viewer's end of the connection is gone
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            self._say(f"rerun: the viewer at {self.url} went away ({reason}); the run's files are whole")
         self.rec.disconnect()
         self.serving = False
 
