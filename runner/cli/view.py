@@ -25,9 +25,8 @@ def add_commands(subparsers) -> None:
 def _view(args: argparse.Namespace) -> int:
     import sys
 
-    from sortie.runner.viz.rerun_sink import RerunSink, send_run, wait_while_serving
-
     from sortie.runner.record.trace_writer import PARTS_DIR, TRACE_FILE
+    from sortie.runner.viz.rerun_sink import RerunSink, send_run, wait_while_serving
 
     run_dir = Path(args.run_dir)
     if not (run_dir / TRACE_FILE).is_file() and not (run_dir / PARTS_DIR).is_dir():  # a killed run has its chunks

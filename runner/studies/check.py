@@ -38,13 +38,13 @@ from sortie.runner.record.references import (
     read_reference,
     write_reference,
 )
+from sortie.runner.record.run_record import RunStatus
 from sortie.runner.record.sources import (
     SourcesReference,
     is_sources_reference,
     read_csv_sources,
     read_sources_reference,
 )
-from sortie.runner.record.run_record import RunStatus
 from sortie.runner.run import RunResult, run_scenario
 from sortie.runner.scenario.model import Scenario
 from sortie.runner.studies.after_flight import STUDY_STEPS
