@@ -1,8 +1,11 @@
-"""Generated inputs (hypothesis): scenario files, sweep files, reference folders and command lines.
+"""Generated inputs (hypothesis): scenario files, sweep files, reference folders, command lines,
+and hostile run folders: links, locks and full disks.
 
 Each generated input, valid or malformed, is accepted or rejected with the project's error (a
 :class:`~sortie.errors.SortieError` of one line, or argparse's exit 2) -- never another
-exception, never a write outside the output folder. Nothing here flies JSBSim.
+exception, never a write outside the output folder, never a file left half-written. Nothing here
+flies JSBSim: the run-folder families go through what a run does before and around its flight
+(make the run directory, take its lock, clear it, write ``run.json`` and the trace).
 
 The full run (about 11 000 cases, marked ``slow``) is what the figure in docs/errors.md counts; the
 fast suite runs a smoke share of each. ``SORTIE_FUZZ_SCALE`` multiplies the counts.
@@ -35,7 +38,8 @@ from sortie.runner.studies.sweep_file import parse_sweep
 pytestmark = pytest.mark.xdist_group("fuzz_inputs")  # one worker: the counts test reads the other tests' counters
 
 SCALE = float(os.environ.get("SORTIE_FUZZ_SCALE", "1"))
-FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500}  # 11 000 in all
+FULL = {"scenario": 4000, "sweep": 2500, "reference": 2000, "command": 2500,  # 11 000
+        "links": 600, "locks": 600, "disk": 600}
 SMOKE = {name: 40 for name in FULL}
 MESSAGES: Counter[str] = Counter()  # distinct error messages, over every test of this module
 CASES: Counter[str] = Counter()
@@ -371,6 +375,197 @@ def test_generated_command_lines(full, tmp_path, monkeypatch, capsys):
     check()
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # parsing writes nothing
     assert reached or not full
+
+
+# -- run folders: links, locks, full disks ------------------------------------------------------------
+
+RUN_PATHS = ["", "trace.parquet", "run.json", "plot.png", "stores.png", "modes.json", "trace.parts", "baseline",
+             "stores", "run.lock"]
+PATH_KINDS = ["absent", "absent", "file", "folder", "link to a folder outside", "link to a file outside",
+              "dangling link"]
+
+
+def _tree(folder: Path) -> list[tuple[str, bytes]]:
+    return sorted((p.relative_to(folder).as_posix(), p.read_bytes() if p.is_file() else b"")
+                  for p in folder.rglob("*"))
+
+
+def _start_a_run(out: Path) -> Path:
+    """What a run does before and after its flight, without JSBSim: run directory, lock, clear, record, trace."""
+    from sortie.runner.record.run_directory import clear_run_directory, make_run_dir
+    from sortie.runner.record.run_lock import own_run_directory
+    from sortie.runner.record.run_record import RunRecord
+    from sortie.runner.record.trace_writer import TraceWriter
+
+    run_dir = make_run_dir(child_path(out, "r", "scenario name"))
+    with own_run_directory(run_dir):
+        clear_run_directory(run_dir)
+        record = RunRecord("r", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False))
+        record.write(run_dir)
+        with TraceWriter(run_dir, ("time_s", "x"), rows_per_chunk=3) as writer:
+            for i in range(7):
+                writer.append((0.1 * i, float(i)))
+        record.status = "completed"
+        record.write(run_dir)
+    return run_dir
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_links_in_run_folders(full, tmp_path_factory):
+    """Whatever is a link where a run writes: refused with one line, and nothing outside --out is touched."""
+    @profile("links", full)
+    @given(layout=st.dictionaries(st.sampled_from(RUN_PATHS), st.sampled_from(PATH_KINDS), max_size=4))
+    def check(layout):
+        root = tmp_path_factory.mktemp("links")
+        outside, out = root / "outside", root / "out"
+        (outside / "folder").mkdir(parents=True)
+        (outside / "folder" / "keep").write_text("keep")
+        (outside / "file").write_text("file")
+        run_dir = out / "r"
+        for name, kind in sorted(layout.items(), key=lambda item: item[0] != ""):  # the run directory first
+            path = run_dir / name if name else run_dir
+            if kind == "absent" or (name and (run_dir.is_symlink() or run_dir.is_file())):
+                continue
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if kind == "file":
+                path.write_text("old")
+            elif kind == "folder":
+                path.mkdir()
+            else:
+                os.symlink({"link to a folder outside": outside / "folder", "link to a file outside": outside / "file",
+                            "dangling link": outside / "missing"}[kind], path)
+        before = _tree(outside)
+        links = [p for p in [run_dir, *(run_dir / n for n in RUN_PATHS if n)] if p.is_symlink()]
+        try:
+            _start_a_run(out)
+        except Exception as error:  # noqa: BLE001 -- the property: only the project's error
+            check_error(error)
+            assert bool(links) == ("is a symbolic link" in str(error)), (links, error)  # else: a file in the way
+            note("links", error)
+        else:
+            assert not links, links
+            note("links", None)
+        assert _tree(outside) == before
+
+    check()
+
+
+LOCK_TEXTS = st.one_of(
+    st.sampled_from(["", "{", "[]", "null", "garbage", "\xff\xfe"]),
+    st.builds(lambda pid, host, started: json.dumps({"pid": pid, "host": host, "started_utc": started}),
+              st.one_of(st.sampled_from(["own", "dead", 0, -1, "x", None, True, 2**40]), st.integers()),
+              st.sampled_from(["here", "elsewhere.invalid", None, 7]),
+              st.sampled_from(["2026-01-01T00:00:00+00:00", None, "x"])),
+)
+
+
+def _dead_pid() -> int:
+    import subprocess
+    import sys
+
+    process = subprocess.Popen([sys.executable, "-c", "pass"])
+    process.wait()
+    return process.pid
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_run_locks(full, tmp_path_factory):
+    """Any run.lock: a live owner is refused (with the command that clears the lock), anything else is
+    taken over; the lock never outlives the run and never wedges the folder."""
+    import socket
+
+    from sortie.runner.record.run_lock import UNREADABLE_LOCK_STALE_S, owner_alive, own_run_directory
+
+    dead = _dead_pid()
+
+    @profile("locks", full)
+    @given(text=LOCK_TEXTS, age_s=st.sampled_from([0.0, UNREADABLE_LOCK_STALE_S + 1, 1e6]))
+    def check(text, age_s):
+        text = text.replace('"own"', str(os.getpid())).replace('"dead"', str(dead)).replace(
+            '"here"', json.dumps(socket.gethostname()))
+        run_dir = tmp_path_factory.mktemp("lock")
+        lock = run_dir / "run.lock"
+        lock.write_text(text, encoding="utf-8", errors="surrogateescape")
+        then = lock.stat().st_mtime - age_s
+        os.utime(lock, (then, then))
+        try:
+            owner = json.loads(text)
+        except ValueError:
+            owner = None
+        live = isinstance(owner, dict) and owner_alive(owner)
+        unreadable_and_fresh = not isinstance(owner, dict) and age_s < UNREADABLE_LOCK_STALE_S
+        try:
+            with own_run_directory(run_dir):
+                assert json.loads(lock.read_text())["pid"] == os.getpid()
+        except Exception as error:  # noqa: BLE001
+            check_error(error)
+            assert live or unreadable_and_fresh, (text, age_s, error)
+            assert f"remove the lock: rm {lock}" in str(error)
+            assert lock.read_text(encoding="utf-8", errors="surrogateescape") == text  # refused: left as it was
+            note("locks", error)
+            return
+        assert not (live or unreadable_and_fresh), (text, age_s)
+        assert not lock.exists()
+        note("locks", None)
+
+    check()
+
+
+@pytest.mark.parametrize("full", MODES)
+def test_generated_full_disks(full, tmp_path_factory):
+    """The disk fills up after any number of bytes: the error names the file, says "no space left on
+    device", and every file under its final name is whole (the old one or the new one)."""
+    import contextlib
+
+    import sortie.io as sortie_io
+    from sortie.errors import OutputError
+    from sortie.runner.record.trace_writer import read_trace
+
+    class Disk:
+        """A disk with ``budget`` bytes free, for the files sortie opens (``atomic_write``, the lock)."""
+
+        def __init__(self, budget: int):
+            self.budget = budget
+
+        def fdopen(self, fd, mode="r", *args, **kwargs):
+            disk = self
+
+            class Limited(io.BufferedWriter):
+                def write(self, data):
+                    disk.budget -= len(data)
+                    if disk.budget < 0:
+                        raise OSError(28, "No space left on device")
+                    return super().write(data)
+
+            binary = Limited(io.FileIO(fd, "wb", closefd=True))
+            return binary if "b" in mode else io.TextIOWrapper(binary, encoding=kwargs.get("encoding", "utf-8"))
+
+    @profile("disk", full)
+    @given(budget=st.integers(0, 40_000))
+    def check(budget):
+        out = tmp_path_factory.mktemp("disk")
+        disk = Disk(budget)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(sortie_io.os, "fdopen", disk.fdopen)
+            try:
+                run_dir = _start_a_run(out)
+            except Exception as error:  # noqa: BLE001
+                check_error(error)
+                assert isinstance(error, OutputError) and ": no space left on device; expected room" in str(error)
+                assert str(out) in str(error)
+                note("disk", error)
+            else:
+                note("disk", None)
+                assert len(read_trace(run_dir)) == 7
+        run_dir = out / "r"
+        assert not list(out.rglob(".*.tmp"))  # no half-written file
+        with contextlib.suppress(FileNotFoundError):
+            json.loads((run_dir / "run.json").read_text())  # whole
+        with contextlib.suppress(FileNotFoundError):
+            trace = read_trace(run_dir)  # whole chunks: a prefix of the rows
+            assert list(trace["x"]) == [float(i) for i in range(len(trace))]
+
+    check()
 
 
 def test_zz_report_the_counts(capsys):

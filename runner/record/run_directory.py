@@ -83,6 +83,11 @@ def clear_run_directory(run_dir: Path) -> None:
     """Remove every output of a previous run from ``run_dir`` (and nothing else; never through a link)."""
     for name in (*RUN_FILES, *RUN_FOLDERS):
         refuse_link(run_dir / name)
+        path = run_dir / name
+        if path.exists() and path.is_dir() != (name in RUN_FOLDERS):
+            kind, expected = ("a folder", "a file") if path.is_dir() else ("a file", "a folder")
+            raise OutputError(f"{path}: is {kind}, not what a run leaves there; expected {expected} of a "
+                              f"previous run, or none: remove it or give another --out")
     for name in RUN_FILES:
         (run_dir / name).unlink(missing_ok=True)
     for name in RUN_FOLDERS:

@@ -403,3 +403,26 @@ def test_a_viewer_that_went_away_is_said_not_raised(tmp_path):
     sink.rec.flush = severed
     sink.stop_serving()
     assert said and "went away (gRPC connection severed" in said[0]
+
+
+# -- found by the fuzz families (tests/test_fuzz_inputs.py): links, locks, disk ---------------------------
+
+
+def test_a_lock_naming_a_pid_no_process_can_have_is_stale(tmp_path):
+    from sortie.runner.record.run_lock import own_run_directory
+
+    (tmp_path / "run.lock").write_text(json.dumps({"pid": 2**40, "host": socket.gethostname()}))
+    with own_run_directory(tmp_path):  # was: OverflowError from os.kill
+        assert json.loads((tmp_path / "run.lock").read_text())["pid"] == os.getpid()
+
+
+@pytest.mark.parametrize(("name", "kind"), [("trace.parquet", "folder"), ("run.json", "folder"),
+                                            ("trace.parts", "file"), ("stores", "file")])
+def test_a_run_path_of_the_wrong_kind_is_one_line(tmp_path, name, kind):
+    from sortie.runner.record.run_directory import clear_run_directory
+
+    path = tmp_path / name
+    path.mkdir() if kind == "folder" else path.write_text("mine")
+    with pytest.raises(OutputError, match=rf"{re.escape(str(path))}: is a {kind}, not what a run leaves there"):
+        clear_run_directory(tmp_path)  # was: IsADirectoryError, or a file trace.parts silently kept
+    assert path.exists()
