@@ -474,7 +474,7 @@ def test_generated_run_locks(full, tmp_path_factory):
     taken over; the lock never outlives the run and never wedges the folder."""
     import socket
 
-    from sortie.runner.record.run_lock import UNREADABLE_LOCK_STALE_S, owner_alive, own_run_directory
+    from sortie.runner.record.run_lock import UNREADABLE_LOCK_STALE_S, own_run_directory, owner_alive
 
     dead = _dead_pid()
 
