@@ -20,7 +20,7 @@ rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
 from sortie.runner.cli import main  # noqa: E402
-from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK  # noqa: E402
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK  # noqa: E402
 from sortie.runner.record.trace_writer import read_trace  # noqa: E402
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import load_scenario  # noqa: E402
@@ -260,7 +260,7 @@ def test_sigterm_keeps_a_readable_recording(tmp_path, wait_for_trace_chunks):
                                 "--quiet", "--rrd", str(rrd)])
     wait_for_trace_chunks(process, tmp_path / "f18-elevator-pulse" / "trace.parts", 1)
     process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=600) == 1  # a hang guard, not a race: the run stops at its next sample
+    assert process.wait(timeout=600) == EXIT_INTERRUPTED  # a hang guard, not a race: the run stops at its next sample
     run_dir = tmp_path / "f18-elevator-pulse"
     record = json.loads((run_dir / "run.json").read_text())
     assert record["status"] == "interrupted" and record["stop_reason"].startswith("interrupted at t =")
