@@ -62,9 +62,20 @@ def make_run_dir(run_dir: Path) -> Path:
     """
     refuse_link(run_dir)
     make_dir(run_dir, "run directory")
-    for name in (*RUN_FILES, *RUN_FOLDERS, LOCK_FILE):
-        refuse_link(run_dir / name)
+    check_run_paths(run_dir)
     return run_dir
+
+
+def check_run_paths(run_dir: Path) -> None:
+    """Raise OutputError when a path a run removes or writes in ``run_dir`` is a link, or a folder
+    where a run keeps a file (a file where it keeps a folder)."""
+    for name in (*RUN_FILES, *RUN_FOLDERS, LOCK_FILE):
+        path = run_dir / name
+        refuse_link(path)
+        if path.exists() and path.is_dir() != (name in RUN_FOLDERS):
+            kind, expected = ("a folder", "a file") if path.is_dir() else ("a file", "a folder")
+            raise OutputError(f"{path}: is {kind}, not what a run leaves there; expected {expected} of a "
+                              f"previous run, or none: remove it or give another --out")
 
 
 def refuse_link(path: Path) -> None:
@@ -81,13 +92,7 @@ def refuse_link(path: Path) -> None:
 
 def clear_run_directory(run_dir: Path) -> None:
     """Remove every output of a previous run from ``run_dir`` (and nothing else; never through a link)."""
-    for name in (*RUN_FILES, *RUN_FOLDERS):
-        refuse_link(run_dir / name)
-        path = run_dir / name
-        if path.exists() and path.is_dir() != (name in RUN_FOLDERS):
-            kind, expected = ("a folder", "a file") if path.is_dir() else ("a file", "a folder")
-            raise OutputError(f"{path}: is {kind}, not what a run leaves there; expected {expected} of a "
-                              f"previous run, or none: remove it or give another --out")
+    check_run_paths(run_dir)
     for name in RUN_FILES:
         (run_dir / name).unlink(missing_ok=True)
     for name in RUN_FOLDERS:

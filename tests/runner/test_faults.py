@@ -417,12 +417,13 @@ def test_a_lock_naming_a_pid_no_process_can_have_is_stale(tmp_path):
 
 
 @pytest.mark.parametrize(("name", "kind"), [("trace.parquet", "folder"), ("run.json", "folder"),
-                                            ("trace.parts", "file"), ("stores", "file")])
+                                            ("trace.parts", "file"), ("stores", "file"), ("run.lock", "folder")])
 def test_a_run_path_of_the_wrong_kind_is_one_line(tmp_path, name, kind):
-    from sortie.runner.record.run_directory import clear_run_directory
+    from sortie.runner.record.run_directory import clear_run_directory, make_run_dir
 
     path = tmp_path / name
     path.mkdir() if kind == "folder" else path.write_text("mine")
-    with pytest.raises(OutputError, match=rf"{re.escape(str(path))}: is a {kind}, not what a run leaves there"):
-        clear_run_directory(tmp_path)  # was: IsADirectoryError, or a file trace.parts silently kept
+    for call in (make_run_dir, clear_run_directory):  # was: IsADirectoryError, or a file trace.parts silently kept
+        with pytest.raises(OutputError, match=rf"{re.escape(str(path))}: is a {kind}, not what a run leaves there"):
+            call(tmp_path)
     assert path.exists()
