@@ -29,7 +29,7 @@ def _request_interrupt(signum, frame) -> None:
 
 
 def _raise_keyboard_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+    raise KeyboardInterrupt(f"{signal.Signals(signum).name}; what was written so far is kept")
 
 
 @contextmanager

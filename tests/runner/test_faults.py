@@ -427,3 +427,23 @@ def test_a_run_path_of_the_wrong_kind_is_one_line(tmp_path, name, kind):
         with pytest.raises(OutputError, match=rf"{re.escape(str(path))}: is a {kind}, not what a run leaves there"):
             call(tmp_path)
     assert path.exists()
+
+
+SIGTERM_WHILE_READING = """
+import os, signal, sys
+import sortie.project
+from sortie.runner.cli import main
+def terminated(path):  # SIGTERM while the files are read, before any flight
+    os.kill(os.getpid(), signal.SIGTERM)
+    return path
+sortie.project.resolve_file = terminated
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_sigterm_before_anything_flies_is_one_line_naming_it(tmp_path):
+    done = subprocess.run([sys.executable, "-c", SIGTERM_WHILE_READING, "run", str(scenario_file(tmp_path, "a")),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=600)
+    assert done.returncode == EXIT_INTERRUPTED, done.stderr  # was: killed by SIGTERM, nothing said
+    assert one_error_line(done.stderr, "run") == "sortie run: interrupted: SIGTERM; what was written so far is kept"
+    assert not (tmp_path / "out").exists()
