@@ -67,6 +67,9 @@ class RunInterrupted(KeyboardInterrupt):
                          f"its trace and run.json are kept")
         self.result = result
 
+    def __reduce__(self):  # from a sweep's worker process: a plain KeyboardInterrupt with the message
+        return KeyboardInterrupt, (str(self),)
+
 
 def _record_and_step(run_dir: Path, record: RunRecord, plan: FlightPlan | None, after: Sequence[AfterStep],
                      record_flight: Callable[[], RunRecord]) -> RunResult:
@@ -155,7 +158,10 @@ def fly_baseline(result: RunResult) -> RunResult:
     scenario = result.plan.scenario if result.plan is not None else None
     if scenario is None or not scenario.baseline_run:
         return result
-    return replace(result, baseline=run_scenario(baseline_of(scenario), result.run_dir))
+    baseline = run_scenario(baseline_of(scenario), result.run_dir)
+    if baseline.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the baseline flight stops the command too
+        raise KeyboardInterrupt(f"{BASELINE_RUN_NAME} of {scenario.name} {baseline.record.stop_reason}")
+    return replace(result, baseline=baseline)
 
 
 def baseline_of(scenario: Scenario) -> Scenario:

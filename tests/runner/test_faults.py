@@ -178,6 +178,34 @@ def test_an_interrupted_flight_flies_no_baseline(tmp_path, monkeypatch):
     assert not (result.run_dir / "baseline").exists() and not (result.run_dir / "plot.png").exists()
 
 
+@pytest.mark.jsbsim
+def test_ctrl_c_in_the_baseline_flight_stops_the_command(tmp_path, monkeypatch, capsys):
+    first = scenario_file(tmp_path, "a")
+    first.write_text(first.read_text().replace('aircraft = "c172p"', 'aircraft = "c172p"\nbaseline_run = true'))
+    _interrupt_the_flight_of(monkeypatch, "baseline")
+    out = tmp_path / "out"
+    assert main(["run", str(first), str(scenario_file(tmp_path, "c")), "--out", str(out), "--no-plot"]) \
+        == EXIT_INTERRUPTED
+    line = one_error_line(capsys.readouterr().err, "run")
+    assert "1 of 2 runs finished (a); a: flown, interrupted while its plots and figures were made" in line
+    assert read_run_record(out / "a").status == "completed"
+    assert read_run_record(out / "a" / "baseline").status == "interrupted"
+    assert not (out / "c").exists()  # was: flown
+
+
+def test_a_run_interrupted_once_flown_crosses_a_process_boundary_as_keyboard_interrupt():
+    import pickle
+
+    from sortie.provenance import Provenance
+    from sortie.runner.record.run_record import RunRecord
+    from sortie.runner.run import RunInterrupted, RunResult
+
+    record = RunRecord("a", None, {}, "", "c172p", "c172p.xml", Provenance.capture(with_jsbsim=False),
+                       status="completed")
+    sent = pickle.loads(pickle.dumps(RunInterrupted(RunResult(Path("runs/a"), record))))  # a sweep worker's
+    assert type(sent) is KeyboardInterrupt and "runs/a: interrupted once flown (completed)" in str(sent)
+
+
 # -- defects 6, 7: a full disk ------------------------------------------------------------------------
 
 
