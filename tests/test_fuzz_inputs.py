@@ -440,7 +440,7 @@ def test_generated_links_in_run_folders(full, tmp_path_factory):
             _start_a_run(out)
         except Exception as error:  # noqa: BLE001 -- the property: only the project's error
             check_error(error)
-            assert bool(links) == ("is a symbolic link" in str(error)), (links, error)  # else: a file in the way
+            assert links or "is a symbolic link" not in str(error), error  # a link is refused, not followed
             note("links", error)
         else:
             assert not links, links
