@@ -74,6 +74,15 @@ def _lock_holder(run_dir: Path) -> str | None:
     return f"process {owner.get('pid')} on {owner.get('host')}, started {owner.get('started_utc')}"
 
 
+def _identity(lock: Path) -> tuple[int, int, int] | None:
+    """Which file ``lock`` is (device, inode, change time), or None when there is none."""
+    try:
+        status = os.lstat(lock)
+    except FileNotFoundError:
+        return None
+    return status.st_dev, status.st_ino, status.st_mtime_ns
+
+
 def in_use(run_dir: Path) -> bool:
     """Whether a live process owns ``run_dir``."""
     return _lock_holder(run_dir) is not None
@@ -96,13 +105,15 @@ def own_run_directory(run_dir: Path) -> Iterator[None]:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY | os.O_NOFOLLOW, 0o644)
             break
         except FileExistsError:
+            judged = _identity(lock)
             holder = _lock_holder(run_dir)
             if holder is not None:
                 raise OutputError(f"{run_dir}: in use by another run ({holder}); expected a run directory no other "
                                   f"run is writing: wait for it, or give another --out (if no run is writing it, "
                                   f"remove the lock: rm {shlex.quote(str(lock))})") from None
-            with contextlib.suppress(FileNotFoundError):  # stale: its process is gone
-                lock.unlink()
+            if judged is not None and _identity(lock) == judged:  # stale, and not replaced by a run meanwhile
+                with contextlib.suppress(FileNotFoundError):
+                    lock.unlink()
         except OSError as exc:
             if is_disk_full(exc):
                 raise disk_full_error(lock, exc) from None

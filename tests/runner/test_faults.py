@@ -475,3 +475,26 @@ def test_sigterm_before_anything_flies_is_one_line_naming_it(tmp_path):
     assert done.returncode == EXIT_INTERRUPTED, done.stderr  # was: killed by SIGTERM, nothing said
     assert one_error_line(done.stderr, "run") == "sortie run: interrupted: SIGTERM; what was written so far is kept"
     assert not (tmp_path / "out").exists()
+
+
+def test_a_stale_lock_replaced_by_a_run_meanwhile_is_not_removed(tmp_path, monkeypatch):
+    from sortie.runner.record import run_lock
+
+    lock = tmp_path / "run.lock"
+    lock.write_text(json.dumps({"pid": 2**40, "host": socket.gethostname()}))  # stale
+    judge = run_lock._lock_holder
+    fresh = json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "started_utc": "now"})
+
+    def judged_then_replaced(run_dir):  # another run takes the stale lock over between the verdict and the unlink
+        verdict = judge(run_dir)
+        if verdict is None and "now" not in lock.read_text():
+            replacement = tmp_path / "other.lock"
+            replacement.write_text(fresh)
+            replacement.replace(lock)
+        return verdict
+
+    monkeypatch.setattr(run_lock, "_lock_holder", judged_then_replaced)
+    with pytest.raises(OutputError, match="in use by another run"):
+        with run_lock.own_run_directory(tmp_path):
+            pass
+    assert lock.read_text() == fresh  # the other run's lock is kept
