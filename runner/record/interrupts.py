@@ -1,7 +1,8 @@
 """SIGINT and SIGTERM: during a run, noted by a handler and acted on at the next logged sample;
 around a sweep and around every ``sortie`` command, raised as KeyboardInterrupt. Both installed
 explicitly, whatever disposition the process inherited (a background job, ``nohup ... &``, starts
-with SIGINT ignored, and Python then installs no Ctrl-C handler of its own).
+with SIGINT ignored, and Python then installs no Ctrl-C handler of its own). SIGHUP (a closed
+terminal) is handled the same way, unless it was inherited ignored (``nohup``).
 
 A signal noted during a run but not acted on (it came after the last sample: while the trace was
 merged or ``run.json`` written) is delivered again once the run's handlers are gone, so the
@@ -32,12 +33,20 @@ def _raise_keyboard_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f"{signal.Signals(signum).name}; what was written so far is kept")
 
 
+def _stop_signals() -> tuple[signal.Signals, ...]:
+    """SIGINT and SIGTERM always; SIGHUP (the terminal closed, an ssh session dropped) unless it is
+    ignored -- ``nohup`` ignores it on purpose, and that is kept."""
+    hangup = getattr(signal, "SIGHUP", None)
+    keep_hangup = hangup is not None and signal.getsignal(hangup) is not signal.SIG_IGN
+    return (signal.SIGTERM, signal.SIGINT) + ((hangup,) if keep_hangup else ())
+
+
 @contextmanager
 def _handlers(handler: Callable) -> Iterator[None]:
-    """``handler`` for SIGINT and SIGTERM inside the block, on the main thread only (Dask workers
+    """``handler`` for the stop signals inside the block, on the main thread only (Dask workers
     run tasks on other threads, where the worker's own handling stays); the previous ones after."""
     on_main_thread = threading.current_thread() is threading.main_thread()
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGINT)} if on_main_thread else {}
+    previous = {s: signal.signal(s, handler) for s in _stop_signals()} if on_main_thread else {}
     try:
         yield
     finally:

@@ -1,7 +1,7 @@
 """Nothing lost when interrupted, out of disk, or given a hostile folder (issue 27).
 
 Signals are sent once a state is reached (trace chunks on disk, a flight under way), never after
-a time; full disks are a 2 MB tmpfs where the tests may mount one, and a writer that raises
+a time; full disks are a small tmpfs where the tests may mount one, and a writer that raises
 ENOSPC everywhere.
 """
 
@@ -229,12 +229,13 @@ def test_a_full_disk_is_one_line_naming_the_file(tmp_path, monkeypatch, capsys):
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A 2 MB tmpfs (root only), unmounted after the test."""
+    """A 6 MB tmpfs (root only), unmounted after the test: room for two whole trace chunks of the
+    c172p (at most 20 000 rows x 24 columns, 2.4 MB each), not for a 3000-s run (15 MB)."""
     disk = tmp_path / "disk"
     disk.mkdir()
     if os.geteuid() != 0:
         pytest.skip("mounting a small tmpfs needs root")
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True, text=True)
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=6m", "tmpfs", str(disk)], capture_output=True, text=True)
     if done.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
     try:
@@ -246,7 +247,7 @@ def small_disk(tmp_path):
 @pytest.mark.jsbsim
 def test_a_run_that_fills_a_real_disk_keeps_what_it_wrote(tmp_path, small_disk, capsys):
     out = small_disk / "out"
-    assert main(["run", str(scenario_file(tmp_path, "big", 600.0)), "--out", str(out)]) == EXIT_BAD_INPUT
+    assert main(["run", str(scenario_file(tmp_path, "big", 3000.0)), "--out", str(out)]) == EXIT_BAD_INPUT
     line = one_error_line(capsys.readouterr().err, "run")
     assert f"{out / 'big'}" in line and "no space left on device" in line
     run_dir = out / "big"
@@ -263,7 +264,7 @@ def test_a_full_disk_while_the_lock_is_made_leaves_no_lock(tmp_path, small_disk)
     run_dir = small_disk / "run"
     run_dir.mkdir()
     with contextlib.suppress(OSError):  # fill the disk
-        (small_disk / "fill").write_bytes(b"\0" * (4 << 20))
+        (small_disk / "fill").write_bytes(b"\0" * (16 << 20))
     with pytest.raises(OutputError, match=r"run\.lock: no space left on device"):
         with own_run_directory(run_dir):
             pass
@@ -498,3 +499,24 @@ def test_a_stale_lock_replaced_by_a_run_meanwhile_is_not_removed(tmp_path, monke
         with run_lock.own_run_directory(tmp_path):
             pass
     assert lock.read_text() == fresh  # the other run's lock is kept
+
+
+def _ignore_sighup() -> None:  # what nohup does
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("nohup", [False, True], ids=["terminal closed", "under nohup"])
+def test_a_closed_terminal_ends_the_run_cleanly_unless_nohup(tmp_path, wait_for_trace_chunks, nohup):
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "sortie", "run", str(scenario_file(tmp_path, "b", LONG_S)),
+                                "--out", str(out), "--no-plot", "--quiet"], stderr=subprocess.PIPE, text=True,
+                               preexec_fn=_ignore_sighup if nohup else None)
+    wait_for_trace_chunks(process, out / "b" / "trace.parts", 1)
+    process.send_signal(signal.SIGHUP)
+    if nohup:  # ignored, as nohup asks: the run goes on (more chunks come), and SIGINT still stops it
+        wait_for_trace_chunks(process, out / "b" / "trace.parts", 3)
+        process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=600)
+    assert process.returncode == EXIT_INTERRUPTED, stderr  # was: killed by SIGHUP, run.json left "running"
+    assert read_run_record(out / "b").status == "interrupted" and not (out / "b" / "run.lock").exists()
