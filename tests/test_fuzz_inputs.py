@@ -512,7 +512,7 @@ def test_generated_run_locks(full, tmp_path_factory):
 
 
 @pytest.mark.parametrize("full", MODES)
-def test_generated_full_disks(full, tmp_path_factory):
+def test_generated_disks_that_fill_up(full, tmp_path_factory):
     """The disk fills up after any number of bytes: the error names the file, says "no space left on
     device", and every file under its final name is whole (the old one or the new one)."""
     import contextlib
