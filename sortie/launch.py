@@ -1,8 +1,9 @@
-"""The ``sortie`` console script and ``python -m sortie``: Ctrl-C while the command line is still
-importing ends with one line and exit 130, as it does during a command; figures are drawn on Agg
-whatever ``MPLBACKEND`` says."""
+"""The ``sortie`` console script and ``python -m sortie``: Ctrl-C (or SIGTERM) while the command
+line is still importing ends with one line and exit 130, as it does during a command -- also in a
+background job, which inherits SIGINT ignored; figures are drawn on Agg whatever ``MPLBACKEND`` says."""
 
 import os
+import signal
 import sys
 
 
@@ -11,6 +12,8 @@ def main() -> int:
     # every figure is drawn on an Agg canvas, never through pyplot: a MPLBACKEND set for other tools
     # (an uninstalled GUI or notebook backend) would only make matplotlib's import fail
     os.environ["MPLBACKEND"] = "agg"
+    for signum in (signal.SIGINT, signal.SIGTERM):  # explicit, whatever was inherited: raise KeyboardInterrupt
+        signal.signal(signum, signal.default_int_handler)
     try:
         from sortie.runner.cli import main as run_command_line
     except KeyboardInterrupt:

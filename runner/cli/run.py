@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from sortie.runner.cli.options import OUTPUT_LOCATION, OUTPUT_PATH, PORT, RERUN_DEFAULT_PORT, host_port
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK
@@ -44,21 +45,20 @@ def _run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from sortie.project import project_settings, resolve_file
-    from sortie.runner.cli.tables import print_table
     from sortie.runner.flight.runscript import check_script, is_jsbsim_script
     from sortie.runner.pipeline import run_steps
-    from sortie.runner.run import check_scenario, run_scenario, run_script
+    from sortie.runner.run import RunInterrupted, check_scenario, run_scenario, run_script
     from sortie.runner.scenario.parse import load_scenario
 
     rerun = args.live or args.rrd is not None
+    if args.rrd is not None:
+        _check_rrd(Path(args.rrd), len(args.files))
     after = run_steps(project_settings().run_plot if args.plot is None else args.plot)
     sinks = []
 
     def sink_for(name: str):  # made when the run starts: a fresh recording per run
         if not rerun:
             return None
-        from pathlib import Path
-
         from sortie.runner.viz.rerun_sink import RerunSink
 
         rrd = None
@@ -97,42 +97,96 @@ def _run(args: argparse.Namespace) -> int:
                          lambda report, plan=plan: run_scenario(plan, output.folder, on_progress=report, after=after,
                                                                 sink=sink_for(plan.scenario.name))))
     console = Console(stderr=True, quiet=args.quiet)
-    results, kept = [], []  # kept: where each run folder is (its URL in a store)
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
-                  TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
-        for name, duration_s, run in jobs:
-            task = progress.add_task(escape(name), total=duration_s, sim="")
-            started = time.perf_counter()
+    results, kept, cut_short = [], [], []  # kept: where each run folder is (its URL in a store);
+    # cut_short: flown, then Ctrl-C while its plots and figures were made
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[sim]}"),
+                      TimeElapsedColumn(), console=console, transient=True, disable=args.quiet) as progress:
+            for name, duration_s, run in jobs:
+                task = progress.add_task(escape(name), total=duration_s, sim="")
+                started = time.perf_counter()
 
-            def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
-                speed = sim_s / max(time.perf_counter() - started, 1e-9)
-                progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
+                def report(sim_s: float, duration_s: float, task=task, started=started) -> None:
+                    speed = sim_s / max(time.perf_counter() - started, 1e-9)
+                    progress.update(task, completed=sim_s, sim=f"t = {sim_s:6.1f} / {duration_s:g} s, {speed:5.0f}x real time")
 
-            results.append(run(report))
-            kept.append(output.keep(results[-1].run_dir))
-            progress.remove_task(task)
-    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
-                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
-                  f"{r.record.wall_time_s:.2f}", str(where)) for r, where in zip(results, kept)], quiet=args.quiet)
-    for result in results:  # the figures a take-off or landing scenario reports
-        if result.record.field_performance:
-            from sortie.runner.studies.field_performance import summary_line
+                try:
+                    results.append(run(report))
+                except RunInterrupted as stopped:  # flown, then stopped while plotting: finished on disk
+                    results.append(stopped.result)
+                    cut_short.append(stopped.result.record.scenario_name)
+                    raise
+                if results[-1].record.status == "interrupted":  # Ctrl-C stops the command, not just this run
+                    raise KeyboardInterrupt(results[-1].record.stop_reason)
+                kept.append(output.keep(results[-1].run_dir))
+                progress.remove_task(task)
+    except BaseException as stopped:  # the runs that ended are reported before the error or Ctrl-C
+        if len(kept) < len(results):  # the last run (interrupted, or not stored) stays where it was flown
+            kept.append(output.keep_local(results[-1].run_dir))
+        if results:
+            _print_results(results, kept, args.quiet)
+        if sinks:
+            from sortie.runner.viz.rerun_sink import wait_while_serving
 
-            if not args.quiet:
-                print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
-        for entry in result.record.stores:  # and a bomb drop's
-            from sortie.runner.flight.stores import summary_line as store_line
-
-            if not args.quiet:
-                print(f"{result.record.scenario_name}: {store_line(entry)}")
+            wait_while_serving(sinks, wait=False)
+        if isinstance(stopped, KeyboardInterrupt):
+            raise KeyboardInterrupt(_interrupted_summary(results, [job[0] for job in jobs], cut_short)) from None
+        raise
+    _print_results(results, kept, args.quiet)
     failed = [r for r in results if r.record.status in ("failed", "interrupted")]
     if args.quiet:  # the table is hidden, the reason a run failed is not
         for result, where in zip(results, kept):
             if result in failed:
                 print(f"sortie run: {result.record.scenario_name}: {result.record.status}: "
                       f"{result.record.stop_reason} (run directory {where})", file=sys.stderr)
-    if sinks:  # a served recording stays up for viewers until Ctrl-C, unless a run was interrupted
+    if sinks:  # a served recording stays up for viewers until Ctrl-C
         from sortie.runner.viz.rerun_sink import wait_while_serving
 
-        wait_while_serving(sinks, wait=not any(r.record.status == "interrupted" for r in results))
+        wait_while_serving(sinks)
     return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _check_rrd(rrd: Path, files: int) -> None:
+    """``--rrd`` is a file path for one scenario file, a folder for several: refuse the other kind before flying."""
+    from sortie.errors import OutputError
+
+    if files == 1 and rrd.is_dir():
+        raise OutputError(f"--rrd: value {rrd}: is a folder; expected the path of the .rrd file to write "
+                          f"(e.g. {rrd / 'run.rrd'}; with several FILEs, a folder)")
+    if files > 1 and rrd.exists() and not rrd.is_dir():
+        raise OutputError(f"--rrd: value {rrd}: is a file; expected a folder for the recordings of {files} "
+                          f"scenario files (PATH/<scenario>.rrd)")
+
+
+def _interrupted_summary(results: list, names: list[str], cut_short: list[str]) -> str:
+    """What an interrupted ``sortie run`` says: what finished, where the interrupted run stopped, what never flew."""
+    finished = [r.record.scenario_name for r in results if r.record.status != "interrupted"]
+    stopped = [f"{r.record.scenario_name} {r.record.stop_reason} (its trace so far is in {r.run_dir})"
+               for r in results if r.record.status == "interrupted"]
+    unflown = names[len(results):]
+    parts = [f"{len(finished)} of {len(names)} runs finished" + (f" ({', '.join(finished)})" if finished else "")]
+    parts += stopped + [f"{name}: flown, interrupted while its plots and figures were made" for name in cut_short]
+    if unflown:
+        parts.append(f"not flown: {', '.join(unflown)}")
+    return "; ".join(parts)
+
+
+def _print_results(results: list, kept: list, quiet: bool) -> None:
+    """The summary table of the runs that ended (``kept``: where each is), and the figures a take-off,
+    landing or bomb drop reports."""
+    from sortie.runner.cli.tables import print_table
+
+    print_table("sortie run", ("scenario", "status", "stop reason", "sim time [s]", "wall time [s]", "run directory"),
+                [(r.record.scenario_name, r.record.status, r.record.stop_reason, f"{r.record.end_time_s:.2f}",
+                  f"{r.record.wall_time_s:.2f}", str(where)) for r, where in zip(results, kept)], quiet=quiet)
+    if quiet:
+        return
+    for result in results:  # the figures a take-off or landing scenario reports
+        if result.record.field_performance:
+            from sortie.runner.studies.field_performance import summary_line
+
+            print(f"{result.record.scenario_name}: {summary_line(result.record.field_performance)}")
+        for entry in result.record.stores:  # and a bomb drop's
+            from sortie.runner.flight.stores import summary_line as store_line
+
+            print(f"{result.record.scenario_name}: {store_line(entry)}")

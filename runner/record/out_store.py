@@ -166,6 +166,13 @@ class RunOutput:
         shutil.rmtree(run_dir, ignore_errors=True)
         return shown_url(url)
 
+    def keep_local(self, run_dir: Path) -> Path:
+        """Keep ``run_dir`` where it was flown (an interrupted run, or one the store did not take):
+        a staging folder that holds one is not removed at exit."""
+        if self.store is not None:
+            self._unstored = True
+        return run_dir
+
     def _remove_staging(self) -> None:
         if not self._unstored:
             shutil.rmtree(self.folder, ignore_errors=True)
