@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from sortie.io import to_json
+from sortie.runner.cli.options import name_problem
 from sortie.runner.cli.status import EXIT_OK
 from sortie.runner.record.run_record import RUN_RECORD_FILE
 
@@ -32,7 +33,7 @@ def _linearize(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import check_run_reference
 
     run_dir = Path(args.scenario)
-    if (run_dir / RUN_RECORD_FILE).is_file():
+    if name_problem(run_dir) is None and (run_dir / RUN_RECORD_FILE).is_file():  # else a name: resolve_file says why
         model, check = check_run_reference(run_dir)
     else:
         model, check = linearize_scenario(load_scenario(resolve_file(args.scenario))), None

@@ -88,7 +88,7 @@ GAMMA_DEG_TEXT = range_text(*GAMMA_DEG_RANGE)
 worker_count = integer(1)  # local worker processes
 
 
-def _name_problem(path: Path) -> str | None:
+def name_problem(path: Path) -> str | None:
     """Why no file can have the name ``path`` (a NUL, a component over 255 bytes), or None."""
     if "\0" in str(path):
         return "holds a NUL character"
@@ -99,7 +99,7 @@ def _name_problem(path: Path) -> str | None:
 
 def _run_dir(text: str) -> Path:
     """The type of a run directory to read (modes, freq, view): a name a folder can have."""
-    problem = _name_problem(Path(text))
+    problem = name_problem(Path(text))
     if problem:
         raise argparse.ArgumentTypeError(f"value {text!r} {problem}; expected a run directory (or a file)")
     return Path(text)
@@ -111,7 +111,7 @@ RUN_DIR = _run_dir
 
 def _output_problem(path: Path, kind: str) -> str | None:
     """Why ``path`` cannot be written as ``kind`` ("folder", "file" or "path"), checked before anything runs."""
-    problem = _name_problem(path)
+    problem = name_problem(path)
     if problem:
         return problem
     if path.exists():
