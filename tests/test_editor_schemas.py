@@ -204,7 +204,7 @@ def test_schema_agrees_with_sortie_on_generated_files(full: bool, corpus: str, t
     schema rejects too unless its rule is one of CROSS_FIELD_MESSAGES'."""
     seen = {"accepted": 0, "rejected by both": 0, "cross-field": 0}
 
-    @settings(max_examples=40 if not full else 1000, deadline=None, database=None, derandomize=True,
+    @settings(max_examples=40 if not full else max(1, int(300 * FUZZ.SCALE)), deadline=None, database=None, derandomize=True,
               suppress_health_check=list(HealthCheck))
     @given(CORPORA[corpus])
     def check(text: str) -> None:

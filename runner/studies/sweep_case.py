@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from sortie.io import child_path, write_json, write_text
+from sortie.runner.record.run_directory import make_run_dir, refuse_link
 from sortie.schema import show_value
 from sortie.trace import TIME_COLUMN
 
@@ -79,8 +80,10 @@ def _fly_case(case: Mapping[str, Any], folder: Path, started: float) -> dict[str
         from sortie.runner.scenario.parse import parse_scenario
         from sortie.runner.studies.after_flight import STUDY_STEPS
 
-        run_dir = child_path(folder / CASES_DIR, case["name"], "case name")
-        run_dir.mkdir(parents=True, exist_ok=True)
+        refuse_link(folder / CASES_DIR)  # never written through a link sortie did not make
+        run_dir = make_run_dir(child_path(folder / CASES_DIR, case["name"], "case name"))
+        for name in (CASE_SCENARIO_FILE, CASE_ROW_FILE):
+            refuse_link(run_dir / name)
         write_text(run_dir / CASE_SCENARIO_FILE, case["scenario_text"], durable=False)  # as the run's own files
         scenario = parse_scenario(case["scenario_text"], f"sweep case {case['name']}")
         result = run_scenario(scenario, run_dir.parent, after=STUDY_STEPS)
@@ -94,7 +97,8 @@ def _fly_case(case: Mapping[str, Any], folder: Path, started: float) -> dict[str
 def _write_case_row(run_dir: Path, case: Mapping[str, Any], row: Mapping[str, Any]) -> None:
     """``case.json`` in the case's run folder: its hash and its row (a case whose run stopped with
     the sweep is not kept by ``--resume``, so its row is not written)."""
-    if row["status"] in UNFINISHED_STATUSES or not run_dir.is_dir():
+    if row["status"] in UNFINISHED_STATUSES or not run_dir.is_dir() or run_dir.is_symlink() \
+            or (run_dir / CASE_ROW_FILE).is_symlink():  # never through a link sortie did not make
         return
     with contextlib.suppress(OSError):  # a row that cannot be kept is flown again by --resume
         write_json(run_dir / CASE_ROW_FILE, {"hash": case["hash"], "row": row}, durable=False)

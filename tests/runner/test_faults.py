@@ -505,13 +505,17 @@ def _ignore_sighup() -> None:  # what nohup does
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
 
 
+def _default_sighup() -> None:  # a terminal's child, even when this suite itself runs under nohup
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("nohup", [False, True], ids=["terminal closed", "under nohup"])
 def test_a_closed_terminal_ends_the_run_cleanly_unless_nohup(tmp_path, wait_for_trace_chunks, nohup):
     out = tmp_path / "out"
     process = subprocess.Popen([sys.executable, "-m", "sortie", "run", str(scenario_file(tmp_path, "b", LONG_S)),
                                 "--out", str(out), "--no-plot", "--quiet"], stderr=subprocess.PIPE, text=True,
-                               preexec_fn=_ignore_sighup if nohup else None)
+                               preexec_fn=_ignore_sighup if nohup else _default_sighup)
     wait_for_trace_chunks(process, out / "b" / "trace.parts", 1)
     process.send_signal(signal.SIGHUP)
     if nohup:  # ignored, as nohup asks: the run goes on (more chunks come), and SIGINT still stops it

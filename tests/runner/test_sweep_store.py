@@ -332,3 +332,22 @@ def test_a_run_the_store_does_not_take_is_kept_locally_and_said_where(monkeypatc
     output._remove_staging()  # as at exit: the unstored run stays
     assert (run_dir / "run.json").is_file()
     shutil.rmtree(output.folder)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("link", ["cases", "cases/drop-0001"])
+def test_a_sweep_never_writes_through_a_link_it_did_not_make(tmp_path, link):
+    target = tmp_path / "elsewhere"
+    target.mkdir()
+    (target / "keep.txt").write_text("keep")
+    out = tmp_path / "out"
+    (out / "drop" / link).parent.mkdir(parents=True)
+    os.symlink(target, out / "drop" / link)
+    try:
+        result = run_sweep(parse_sweep(drop_sweep_text(2)), out, workers=1, plot=False)
+    except OutputError as error:  # refused as a whole: fine too, as long as nothing went through the link
+        assert "symbolic link" in str(error)
+    else:
+        linked = result.table[result.table["status"] == "error"]
+        assert len(linked) >= 1 and linked["error"].str.contains("is a symbolic link").all()
+    assert sorted(p.name for p in target.iterdir()) == ["keep.txt"]
