@@ -100,16 +100,16 @@ def _check(args: argparse.Namespace) -> int:
         for scenario in scenarios:
             checked.append(check_scenario_reference(scenario, args.references, args.out, manifest,
                                                     plots=not args.no_plots))
-            _progress(checked[-1], args.json)
+            print_check_progress(checked[-1], args.json)
     except KeyboardInterrupt as stopped:  # Ctrl-C stops the check; what was checked is reported as checked
         unchecked = [UncheckedScenario(s.name) for s in scenarios[len(checked):]]
-        _finish(args, results + checked + unchecked, interrupted=True)
+        finish_check_report(args, results + checked + unchecked, interrupted=True)
         names = ", ".join(r.scenario for r in checked)
         raise KeyboardInterrupt("; ".join(
             [f"{len(checked)} of {len(scenarios)} scenarios checked" + (f" ({names})" if names else ""),
              *([str(stopped)] if str(stopped) else []),
              *([f"not checked: {', '.join(u.scenario for u in unchecked)}"] if unchecked else [])])) from None
-    status = _finish(args, results + checked)
+    status = finish_check_report(args, results + checked)
     return EXIT_BAD_INPUT if invalid else status
 
 
@@ -139,8 +139,8 @@ def _check_csv(args: argparse.Namespace) -> int:
         return EXIT_OK
     result = check_against_csv(scenario, args.against, mapping.columns, mapping.units, mapping.time_column,
                                args.out, load_manifest(args.references / MANIFEST_NAME), plots=not args.no_plots)
-    _progress(result, args.json)
-    return _finish(args, [result])
+    print_check_progress(result, args.json)
+    return finish_check_report(args, [result])
 
 
 def _check_sources(args: argparse.Namespace, scenario: Scenario, mapping: ColumnMapping) -> int:
@@ -165,8 +165,8 @@ def _check_sources(args: argparse.Namespace, scenario: Scenario, mapping: Column
         return EXIT_OK
     result = check_against_sources(scenario, files, mapping, args.out, load_manifest(args.references / MANIFEST_NAME),
                                    plots=not args.no_plots)
-    _progress(result, args.json)
-    return _finish(args, [result])
+    print_check_progress(result, args.json)
+    return finish_check_report(args, [result])
 
 
 def column_mapping(mapping_file: Path | None, maps: list[str]) -> ColumnMapping:
@@ -223,7 +223,7 @@ def _scenarios(args: argparse.Namespace, invalid: list[InvalidScenario] | None =
     return scenarios
 
 
-def _progress(result: CheckResult, to_stderr: bool = False) -> None:
+def print_check_progress(result: CheckResult, to_stderr: bool = False) -> None:
     """One line per checked scenario as it finishes (on standard error under --json)."""
     report = result.report
     verdict = "ERROR" if result.error else "pass" if report.passed else "FAIL"
@@ -240,7 +240,7 @@ def _progress(result: CheckResult, to_stderr: bool = False) -> None:
           file=sys.stderr if to_stderr else sys.stdout, flush=True)
 
 
-def _finish(args: argparse.Namespace, results: Sequence[CheckResult | InvalidScenario], interrupted: bool = False) -> int:
+def finish_check_report(args: argparse.Namespace, results: Sequence[CheckResult | InvalidScenario], interrupted: bool = False) -> int:
     """Write the JUnit report, print the summary (or the JSON: not when ``interrupted``, where the
     failure document is standard output's one document); returns the exit status."""
     if args.junit is not None:

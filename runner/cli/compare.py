@@ -38,7 +38,7 @@ def add_commands(subparsers) -> None:
 
 def _compare(args: argparse.Namespace) -> int:
     from sortie import project
-    from sortie.runner.cli.check import _finish, _progress, column_mapping
+    from sortie.runner.cli.check import column_mapping, finish_check_report, print_check_progress
     from sortie.runner.record.manifest import MANIFEST_NAME, load_manifest
     from sortie.runner.studies.compare import compare_sources
 
@@ -46,5 +46,5 @@ def _compare(args: argparse.Namespace) -> int:
     references = args.references or project.references_dir()
     result = compare_sources(args.a, args.b, mapping, args.scenario, args.out, load_manifest(references / MANIFEST_NAME),
                              plots=not args.no_plots)
-    _progress(result, args.json)
-    return _finish(args, [result])
+    print_check_progress(result, args.json)
+    return finish_check_report(args, [result])
