@@ -96,7 +96,7 @@ def coverage(trace, folder, time_offset=False):
 
 
 @pytest.mark.jsbsim
-@pytest.mark.slow  # 20 CSV round trips and fits: about 20 s on the loaded two-core machine
+@pytest.mark.slow  # 20 CSV round trips and fits: 19-60 s on the loaded two-core machine
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "measured 2026-12-22: covered 9, 19, 10, 13 of 20 (Dutch roll omega_n, zeta, roll, spiral tau); "
     "RMS(error / std) 1.12, 0.53, 1.34, 0.95; mean error / std +0.88, -0.03, -0.73, +0.50; roll flagged "
@@ -122,7 +122,7 @@ def test_error_bars_cover_the_noise_free_fit_of_a_flown_trace_with_a_time_skew_e
     hits, rms_z, _, flagged, clean, offsets = coverage(late(recorded, skew_s), tmp_path, time_offset=True)
     found = np.array([o.offset_s for o in offsets])
     # what holds (pytest.fail, not the AssertionError the xfail expects): the noise-free fit finds the
-    # skew plus the model's own delay (the actuators it has no state for), each draw within half a sample
+    # skew plus the model's own effective delay (0.013 s), each draw within half a sample
     if abs(clean.offset_s - skew_s - 0.013) > 0.002 or np.any(np.abs(found - clean.offset_s) > 0.5 / 40.0):
         pytest.fail(f"offsets: noise-free {clean.offset_s}, drawn {found}")
     assert not flagged.any(), flagged
