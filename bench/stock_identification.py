@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import random
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -102,7 +103,10 @@ def survey_condition(aircraft, condition, out):
 
 def classify(row) -> str:
     """'flagged', 'no reference' (the linearization does not describe the flight), 'no linearized value',
-    'wrong' (unflagged, beyond 3 standard errors or the relative limit) or 'right'."""
+    'bar wider than the limit' (within 3 standard errors of the reference, but the standard error itself
+    is beyond the relative limit: the run does not determine the quantity to that precision, e.g. a
+    phugoid zeta of 0.005 that decays 6 % over the record), 'wrong' (unflagged, beyond 3 standard errors
+    or the relative limit) or 'right'."""
     if row["flags"]:
         return "flagged"
     if row["reference_describes_flight"] is False:
@@ -111,7 +115,25 @@ def classify(row) -> str:
         return "no linearized value"
     beyond_std = (row["difference_in_std"] or 0.0) > 3.0
     beyond_relative = abs(row["difference_percent"]) > RELATIVE_LIMIT[row["quantity"]]
+    if beyond_relative and not beyond_std and row["fitted_std"] is not None and (
+            100.0 * row["fitted_std"] / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
+        return "bar wider than the limit"
     return "wrong" if beyond_std or beyond_relative else "right"
+
+
+def flag_kinds(row) -> list[str]:
+    """The kinds of a flagged row's reasons: each reason up to its first ':' or '(' with the numbers,
+    channels and mode names taken out ("aileron is moved by feedback" -> "is moved by feedback")."""
+    kinds = []
+    for reason in row["flags"]:
+        if reason.startswith("the linear model's own response"):
+            kinds.append("the linear model's own response refuses it")
+            continue
+        head = re.split(r"[:(]", reason, maxsplit=1)[0]
+        head = re.sub(r"^the residual of \S+", "the residual", head)
+        head = re.sub(r"^\S+ (is moved by feedback)", r"\1", head)
+        kinds.append(head.strip())
+    return kinds
 
 
 def main() -> None:
@@ -120,7 +142,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1, help="the conditions' seed")
     parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
     args = parser.parse_args()
-    counts, wrong, untrimmed = {}, [], []
+    counts, wrong, untrimmed, flagged = {}, [], [], {}
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
     print("| aircraft | condition | run | mode | quantity | fitted | ± std | reference | linearized | verdict |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -143,6 +165,13 @@ def main() -> None:
                         f" (against its response fitted: {row['linear_response_fitted']:.4g})")
                     print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
                           f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |", flush=True)
+                    if verdict == "flagged":
+                        # within the relative limit of the reference anyway: a flag that may be over-eager
+                        close = row["difference_percent"] is not None and row["reference_describes_flight"] is not False \
+                            and abs(row["difference_percent"]) <= RELATIVE_LIMIT[row["quantity"]]
+                        for kind in dict.fromkeys(flag_kinds(row)):
+                            tally = flagged.setdefault(kind, [0, 0])
+                            tally[0 if close else 1] += 1
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                      f"against {linear} ({row['difference_percent']:+.1f} %, "
@@ -152,6 +181,10 @@ def main() -> None:
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
+    print("\nflag reasons (a flagged quantity counts once per kind of reason it has): quantities within "
+          "the relative limit of the reference anyway / beyond it")
+    for kind, (close, far) in sorted(flagged.items(), key=lambda item: -sum(item[1])):
+        print(f"- {kind}: {close} / {far}")
 
 
 if __name__ == "__main__":
