@@ -30,6 +30,10 @@ from sortie.trace import TIME_COLUMN, find_signal
 DESCRIBES_FRACTION = 0.95
 # The trace's first sample against the model's trim point: beyond these the two are not one condition.
 START_TOLERANCE = {"fps": 0.005, "rad": math.radians(0.1), "rad_sec": math.radians(0.1), "ft": 50.0}
+# an extra state whose 1 % change moves no rigid-body state's derivative by more than this [the
+# state's unit / s] acts on nothing: the linearization has left its effect out (the stock c172p's
+# propeller speed: 2e-11 to 3e-10 per rpm, where the flight's thrust changes 0.26 lbf per rpm)
+DECOUPLED_BELOW = 1e-6
 UNSTABLE_ABOVE = 1e-3  # [1/s] a slower divergence (time to double beyond ten minutes) is no flight's concern
 # states of the rigid body (by property stem): any other state (an engine's speed) is extra to it
 RIGID_BODY_STEMS = ("velocities/vt", "aero/alpha", "attitude/theta", "velocities/q", "aero/beta", "attitude/phi",
@@ -48,13 +52,15 @@ class LinearReplay:
     inputs: tuple[str, ...]  # the model's inputs driven from the trace
     extra_states: tuple[str, ...]  # states beyond the rigid body's (engine speeds)
     initial_state: dict[str, float] = field(default_factory=dict)  # the fitted initial perturbation, per state
+    decoupled_states: tuple[str, ...] = ()  # extra states the model's rigid body does not feel
     response: pd.DataFrame = field(repr=False, compare=False, default=None)  # the linear response, as a trace
 
     def to_dict(self) -> dict:
         return {"fit_fraction": dict(self.fit_fraction), "describes_flight": self.describes_flight,
                 "threshold": DESCRIBES_FRACTION, "reasons": list(self.reasons),
                 "start_offsets": dict(self.start_offsets), "inputs": list(self.inputs),
-                "extra_states": list(self.extra_states), "initial_state": dict(self.initial_state)}
+                "extra_states": list(self.extra_states), "initial_state": dict(self.initial_state),
+                "decoupled_states": list(self.decoupled_states)}
 
 
 def linear_response(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str] | None = None
@@ -138,7 +144,22 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
         reasons += _start_reasons(offsets, model.condition.get("x0", {}))
         reasons += _frozen_reasons(model, extra)
     return LinearReplay(fractions, not poor, tuple(reasons), offsets, driven, extra, response=response,
-                        initial_state=initial)
+                        initial_state=initial, decoupled_states=decoupled_states(model, extra))
+
+
+def decoupled_states(model: LinearModel, extra: tuple[str, ...]) -> tuple[str, ...]:
+    """The extra states (beyond the rigid body's) that act on no rigid-body state in ``model``: a 1 %
+    change of one moves no rigid-body derivative by more than DECOUPLED_BELOW. An engine speed that
+    makes no thrust is a coupling the linearization left out, however well the replay fits."""
+    trim = model.condition.get("x0", {})
+    rigid = [i for i, n in enumerate(model.state_names) if n.startswith(RIGID_BODY_STEMS)]
+    found = []
+    for name in extra:
+        k = model.state_index(name)
+        change = 0.01 * max(abs(float(trim.get(name, 0.0))), 1.0)
+        if rigid and float(np.max(np.abs(model.A[rigid, k]))) * change < DECOUPLED_BELOW:
+            found.append(name)
+    return tuple(found)
 
 
 def format_fraction(fraction: float) -> str:

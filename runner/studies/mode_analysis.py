@@ -124,6 +124,12 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
     notes = [] if check.reference is not None else [
         "the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
         "trace (reference_check has the fit per output and the reasons found)"]
+    if check.replay.decoupled_states:
+        listed = ", ".join(check.replay.decoupled_states)
+        notes.append(f"the linear model's {listed} state acts on no rigid-body state (its column of A is zero): the "
+                     f"linearization leaves its effect on the airframe out (an engine speed that makes no thrust), "
+                     f"so a mode it would move (the phugoid, through thrust) can differ from the flight's "
+                     f"however well the replay fits (docs/identification.md)")
     if check.reference is not None and check.reference is not model:
         notes.append(f"compared with the {check.reference_name}: {'; '.join(check.replay.reasons)}")
     replay = check.frozen_replay if check.reference is not None and check.reference is not model else check.replay

@@ -15,7 +15,7 @@ STATES = ("aero/alpha-rad", "velocities/q-rad_sec")
 TRIM = {"aero/alpha-rad": 0.05, "velocities/q-rad_sec": 0.0}
 
 
-def _short_period(omega_rad_s, zeta=0.5, extra=None):
+def _short_period(omega_rad_s, zeta=0.5, extra=None, coupling=1e-3):
     """A short-period model (alpha, q) driven by the elevator command; ``extra``: an added state
     (name, eigenvalue) coupled into q, like JSBSim's engine speed."""
     # trace -2 zeta omega, determinant omega^2
@@ -25,7 +25,7 @@ def _short_period(omega_rad_s, zeta=0.5, extra=None):
     if extra is not None:
         name, eigenvalue = extra
         a = np.block([[a, np.zeros((2, 1))], [np.zeros((1, 2)), np.array([[eigenvalue]])]])
-        a[1, 2] = 1e-3
+        a[1, 2] = coupling
         b = np.vstack([b, [[1.0]]])
         names, trim = names + (name,), trim | {name: 2000.0}
     n = len(names)
@@ -76,3 +76,15 @@ def test_an_unstable_extra_state_is_the_reason_and_freezing_it_describes_the_fli
     assert check.reference is not None and check.reference.state_names == STATES
     assert check.reference_name == "linearization with Rpm0 frozen"
     assert check.to_dict()["replay"]["extra_states"] == ["Rpm0"]
+
+
+def test_an_extra_state_the_rigid_body_does_not_feel_is_named_decoupled():
+    # the stock c172p's linearization: its propeller speed (Rpm0) acts on no rigid-body state
+    # (2e-11 to 3e-10 per rpm), where the flight's thrust changes 0.26 lbf per rpm
+    flown = _short_period(4.0)
+    coupled = replay_linear_model(_short_period(4.0, extra=("Rpm0", -0.4)), _trace(flown), OUTPUTS)
+    assert coupled.extra_states == ("Rpm0",) and coupled.decoupled_states == ()
+    left_out = replay_linear_model(_short_period(4.0, extra=("Rpm0", -0.4), coupling=1e-11), _trace(flown), OUTPUTS)
+    assert left_out.describes_flight  # the replay fits: only the structure says the coupling is missing
+    assert left_out.decoupled_states == ("Rpm0",)
+    assert left_out.to_dict()["decoupled_states"] == ["Rpm0"]
