@@ -19,8 +19,7 @@ _QUANTITIES = (
 
 
 # the linear model's response, fitted as the trace was, shows the linearization's eigenvalue when
-# it lands this close to it [%] (the shipped cases: within 0.1 %) and within the fit's standard
-# error of it: a larger gap is the fit's own bias on this manoeuvre, which the trace's fit shares
+# it lands this close to it [%] (the shipped cases: within 0.1 %)
 RESPONSE_AGREES_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
 
 
@@ -94,7 +93,7 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 std = getattr(fitted, std_attribute)
                 linearized = getattr(reference, attribute) if reference is not None else None
                 response = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute)
-                other, against = _reference_value(quantity, linearized, response, std)
+                other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
                 in_std = abs(value - other) / std if other is not None and std else None
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
@@ -140,16 +139,11 @@ def _spread(fitted, quantity):
     return None
 
 
-def _reference_value(quantity, linearized, response, std=None):
-    """The value a fitted quantity is compared with, and what it is: the linear model's response fitted
-    as the trace was where it misses the linearization by more than RESPONSE_AGREES_PERCENT or by more
-    than the fit's standard error ``std`` (the fit's bias on this manoeuvre, e.g. a control-system pole
-    the two-mode form lacks, is then larger than its noise: the stock F-15's short period, -2.3 % = 1.8
-    standard errors, docs/identification.md)."""
+def _reference_value(quantity, linearized, response):
+    """The value a fitted quantity is compared with, and what it is."""
     if linearized is None or response is None or not linearized:
         return linearized, "linearization"
-    gap = abs(response - linearized)
-    if gap / abs(linearized) * 100.0 <= RESPONSE_AGREES_PERCENT[quantity] and (not std or gap <= std):
+    if abs(response - linearized) / abs(linearized) * 100.0 <= RESPONSE_AGREES_PERCENT[quantity]:
         return linearized, "linearization"
     return response, "linear response fitted"
 

@@ -30,20 +30,5 @@ def test_where_the_response_does_not_show_the_eigenvalue_the_row_is_compared_wit
     (row,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.81)]).rows
     assert row.compared_with == "linear response fitted" and not row.flags
     assert abs(row.difference_percent - 100 * (0.80 - 0.81) / 0.81) < 1e-9
-    (agrees,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.505)]).rows
-    assert agrees.compared_with == "linearization" and agrees.linear_response_fitted == 0.505
-
-
-def test_a_response_off_its_eigenvalue_by_more_than_the_fits_bar_is_what_the_row_is_compared_with():
-    # the stock F-15's short period: the linear model's own response, fitted as the trace was, lands
-    # -2.3 % (inside the 5 % agreement) but 1.8 standard errors off its eigenvalue: the fit's bias on
-    # this manoeuvre, which the trace's fit shares, so the row is held against that response
-    class Linear:
-        @staticmethod
-        def by_name(name):
-            return ModeFit(name=ModeName.ROLL, kind="real", eigenvalue_real=-1 / 0.5, eigenvalue_imag=0.0,
-                           time_constant_s=0.5)
-
-    (row,) = compare_modes([_estimate(0.52)], Linear, [_estimate(0.515)]).rows  # 3 % off the eigenvalue
-    assert row.compared_with == "linear response fitted"  # the gap 0.015 is beyond the bar 0.01
-    assert row.difference_in_std < 1.0
+    (agrees,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.52)]).rows
+    assert agrees.compared_with == "linearization" and agrees.linear_response_fitted == 0.52
