@@ -33,7 +33,9 @@ class ModeDifference:
     fitted_std: float | None
     linearized: float | None
     difference_percent: float | None
-    difference_in_std: float | None  # |fitted - linearized| / fitted_std
+    # |fitted - reference| / hypot(fitted_std, response_gap): the bar with the fit's own error on
+    # this manoeuvre added (where compared with the linearization and its response was fitted)
+    difference_in_std: float | None
     output_set_spread: float | None = None  # largest change with one output left out of the fit
     flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
     # the linear model's own response to the trace's inputs, fitted as the trace was: the fit's own
@@ -44,6 +46,9 @@ class ModeDifference:
     # fitted" where the linearization's own response to this input, fitted as the trace was, does
     # not show its eigenvalue (beyond RESPONSE_AGREES): the manoeuvre shows another pole there
     compared_with: str = "linearization"
+    # |linear_response_fitted - linearized| where compared with the linearization: what the fit gets
+    # wrong on the linear model's own response to these inputs, a structure error of the fit
+    response_gap: float | None = None
 
 
 @dataclass(frozen=True)
@@ -95,13 +100,18 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 response = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute)
                 other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
-                in_std = abs(value - other) / std if other is not None and std else None
+                gap = abs(response - linearized) if against == "linearization" and response is not None \
+                    and linearized is not None else None
+                # the fit's own error on the linear model's response is a bound the fit of the trace may
+                # also carry (the stock F-15's short period, -2.3 %): it is added to the bar in quadrature
+                bar = math.hypot(std, gap or 0.0) if std else None
+                in_std = abs(value - other) / bar if other is not None and bar else None
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
                 if flags and not fitted.flags:
                     std, in_std = None, None  # a flagged row keeps no error bar
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
                                            _spread(fitted, quantity), flags, response, describes_flight,
-                                           against))
+                                           against, gap))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
         notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "

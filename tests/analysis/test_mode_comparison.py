@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from sortie.analysis.identification import ModeEstimate, ModeFit
 from sortie.analysis.mode_comparison import compare_modes
 from sortie.analysis.mode_names import ModeName
@@ -32,3 +34,19 @@ def test_where_the_response_does_not_show_the_eigenvalue_the_row_is_compared_wit
     assert abs(row.difference_percent - 100 * (0.80 - 0.81) / 0.81) < 1e-9
     (agrees,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.52)]).rows
     assert agrees.compared_with == "linearization" and agrees.linear_response_fitted == 0.52
+
+
+def test_the_fits_own_error_on_the_linear_response_widens_the_bar():
+    # the stock F-15's short period (seed 5): fitted 2.908 +- 0.039 against 3.030; the linear model's own
+    # response, fitted as the trace was, gives 2.959: the fit misses by 0.071 on exact linear data
+    class Linear:
+        @staticmethod
+        def by_name(name):
+            return ModeFit(name=ModeName.ROLL, kind="real", eigenvalue_real=-1 / 0.5, eigenvalue_imag=0.0,
+                           time_constant_s=0.5)
+
+    (row,) = compare_modes([_estimate(0.52)], Linear, [_estimate(0.515)]).rows  # std 0.01, response gap 0.015
+    assert row.compared_with == "linearization" and abs(row.response_gap - 0.015) < 1e-12
+    assert abs(row.difference_in_std - 0.02 / math.hypot(0.01, 0.015)) < 1e-9  # 1.1, not 2.0
+    (alone,) = compare_modes([_estimate(0.52)], Linear).rows  # no fitted response: the fit's bar alone
+    assert alone.response_gap is None and abs(alone.difference_in_std - 2.0) < 1e-9
