@@ -10,8 +10,9 @@ a control system reads the state one frame old, docs/identification.md): a 1-s e
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
-(zeta, time constants); quantities whose linearization does not describe the flight are counted
-apart. Prints Markdown. Not timed.
+(zeta, time constants); quantities whose linearization does not describe the flight, and those
+whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
+Prints Markdown. Not timed.
 
 Usage: python bench/stock_identification.py --seed 1 --conditions 2 [AIRCRAFT ...]
 """
@@ -121,6 +122,14 @@ def classify(row) -> str:
     return "wrong" if beyond_std or beyond_relative else "right"
 
 
+def flag_bin(row) -> int:
+    """A flagged quantity against its reference: 0 within the relative limit anyway (the flag may have
+    been over-eager), 1 beyond it (the flag kept a wrong number out), 2 no reference value to tell."""
+    if row["difference_percent"] is None or row["reference_describes_flight"] is False:
+        return 2
+    return 0 if abs(row["difference_percent"]) <= RELATIVE_LIMIT[row["quantity"]] else 1
+
+
 def flag_kinds(row) -> list[str]:
     """The kinds of a flagged row's reasons: each reason up to its first ':' or '(' with the numbers,
     channels and mode names taken out ("aileron is moved by feedback" -> "is moved by feedback")."""
@@ -166,12 +175,8 @@ def main() -> None:
                     print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
                           f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |", flush=True)
                     if verdict == "flagged":
-                        # within the relative limit of the reference anyway: a flag that may be over-eager
-                        close = row["difference_percent"] is not None and row["reference_describes_flight"] is not False \
-                            and abs(row["difference_percent"]) <= RELATIVE_LIMIT[row["quantity"]]
-                        for kind in dict.fromkeys(flag_kinds(row)):
-                            tally = flagged.setdefault(kind, [0, 0])
-                            tally[0 if close else 1] += 1
+                        for kind in dict.fromkeys(flag_kinds(row)) | {"(any)": None}:
+                            flagged.setdefault(kind, [0, 0, 0])[flag_bin(row)] += 1
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                      f"against {linear} ({row['difference_percent']:+.1f} %, "
@@ -181,10 +186,10 @@ def main() -> None:
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
-    print("\nflag reasons (a flagged quantity counts once per kind of reason it has): quantities within "
-          "the relative limit of the reference anyway / beyond it")
-    for kind, (close, far) in sorted(flagged.items(), key=lambda item: -sum(item[1])):
-        print(f"- {kind}: {close} / {far}")
+    print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "
+          "quantities within the relative limit of the reference anyway / beyond it / with no reference value")
+    for kind, (close, far, none) in sorted(flagged.items(), key=lambda item: -sum(item[1])):
+        print(f"- {kind}: {close} / {far} / {none}")
 
 
 if __name__ == "__main__":

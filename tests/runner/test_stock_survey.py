@@ -41,3 +41,12 @@ def test_flag_reasons_are_tallied_by_kind_without_their_numbers_or_channels():
                                       "refuses the roll (poor fit: ...)"))
     assert survey.flag_kinds(row) == ["is moved by feedback", "not determined",
                                       "the linear model's own response refuses it"]
+
+
+def test_a_flagged_quantity_is_binned_by_whether_its_reference_could_tell():
+    survey = _survey()
+    flags = ("poor fit: the model explains 80 % of q's variance",)
+    assert survey.flag_bin(_row(0.505, None, 0.5, flags=flags)) == 0  # within 10 % anyway
+    assert survey.flag_bin(_row(0.70, None, 0.5, flags=flags)) == 1
+    no_reference = dict(_row(0.70, None, 0.5, flags=flags), linearized=None, difference_percent=None)
+    assert survey.flag_bin(no_reference) == 2  # a mode the linearization has none of by that name
