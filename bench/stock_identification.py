@@ -10,8 +10,9 @@ a control system reads the state one frame old, docs/identification.md): a 1-s e
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
-(zeta, time constants); quantities whose linearization does not describe the flight are counted
-apart. Prints Markdown. Not timed.
+(zeta, time constants); quantities whose linearization does not describe the flight, and those
+whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
+Prints Markdown. Not timed.
 
 Usage: python bench/stock_identification.py --seed 1 --conditions 2 [AIRCRAFT ...]
 """
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import random
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -102,7 +104,10 @@ def survey_condition(aircraft, condition, out):
 
 def classify(row) -> str:
     """'flagged', 'no reference' (the linearization does not describe the flight), 'no linearized value',
-    'wrong' (unflagged, beyond 3 standard errors or the relative limit) or 'right'."""
+    'bar wider than the limit' (within 3 standard errors of the reference, but the standard error itself
+    is beyond the relative limit: the run does not determine the quantity to that precision, e.g. a
+    phugoid zeta of 0.005 that decays 6 % over the record), 'wrong' (unflagged, beyond 3 standard errors
+    or the relative limit) or 'right'."""
     if row["flags"]:
         return "flagged"
     if row["reference_describes_flight"] is False:
@@ -111,7 +116,33 @@ def classify(row) -> str:
         return "no linearized value"
     beyond_std = (row["difference_in_std"] or 0.0) > 3.0
     beyond_relative = abs(row["difference_percent"]) > RELATIVE_LIMIT[row["quantity"]]
+    if beyond_relative and not beyond_std and row["fitted_std"] is not None and (
+            100.0 * row["fitted_std"] / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
+        return "bar wider than the limit"
     return "wrong" if beyond_std or beyond_relative else "right"
+
+
+def flag_bin(row) -> int:
+    """A flagged quantity against its reference: 0 within the relative limit anyway (the flag may have
+    been over-eager), 1 beyond it (the flag kept a wrong number out), 2 no reference value to tell."""
+    if row["difference_percent"] is None or row["reference_describes_flight"] is False:
+        return 2
+    return 0 if abs(row["difference_percent"]) <= RELATIVE_LIMIT[row["quantity"]] else 1
+
+
+def flag_kinds(row) -> list[str]:
+    """The kinds of a flagged row's reasons: each reason up to its first ':' or '(' with the numbers,
+    channels and mode names taken out ("aileron is moved by feedback" -> "is moved by feedback")."""
+    kinds = []
+    for reason in row["flags"]:
+        if reason.startswith("the linear model's own response"):
+            kinds.append("the linear model's own response refuses it")
+            continue
+        head = re.split(r"[:(]", reason, maxsplit=1)[0]
+        head = re.sub(r"^the residual of \S+", "the residual", head)
+        head = re.sub(r"^\S+ (is moved by feedback)", r"\1", head)
+        kinds.append(head.strip())
+    return kinds
 
 
 def main() -> None:
@@ -120,7 +151,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1, help="the conditions' seed")
     parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
     args = parser.parse_args()
-    counts, wrong, untrimmed = {}, [], []
+    counts, wrong, untrimmed, flagged = {}, [], [], {}
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
     print("| aircraft | condition | run | mode | quantity | fitted | ± std | reference | linearized | verdict |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -143,6 +174,9 @@ def main() -> None:
                         f" (against its response fitted: {row['linear_response_fitted']:.4g})")
                     print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
                           f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |", flush=True)
+                    if verdict == "flagged":
+                        for kind in dict.fromkeys(flag_kinds(row)) | {"(any)": None}:
+                            flagged.setdefault(kind, [0, 0, 0])[flag_bin(row)] += 1
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                      f"against {linear} ({row['difference_percent']:+.1f} %, "
@@ -152,6 +186,10 @@ def main() -> None:
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
+    print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "
+          "quantities within the relative limit of the reference anyway / beyond it / with no reference value")
+    for kind, (close, far, none) in sorted(flagged.items(), key=lambda item: -sum(item[1])):
+        print(f"- {kind}: {close} / {far} / {none}")
 
 
 if __name__ == "__main__":
