@@ -439,6 +439,12 @@ def _autocorrelation(x, lags):
 # ----------------------------------------------------------------------------- ERA start
 
 
+# Starting poles where ERA finds none of a kind: (kind, the first of its kind = the fast one) -> pole
+FALLBACK_STARTS = {("complex", True): complex(-1.0, 2.0), ("complex", False): complex(-0.02, 0.1),
+                   ("real", True): complex(-1.0, 0.0), ("real", False): complex(-0.01, 0.0)}
+UNMOVED_RELATIVE = 1e-6  # a fitted pole this close to a fallback start was not moved by the data
+
+
 def _era_start(y, dt, free_from, kinds, ends_off_trim):
     """Starting poles: fast modes from a short window, slow ones from the decimated record.
 
@@ -462,10 +468,8 @@ def _era_start(y, dt, free_from, kinds, ends_off_trim):
     for kind in kinds:
         first = seen[kind] == 0
         seen[kind] += 1
-        if kind == "complex":
-            pole = pick(fast, True, True, complex(-1.0, 2.0)) if first else pick(slow, True, False, complex(-0.02, 0.1))
-        else:
-            pole = pick(fast, False, True, complex(-1.0, 0.0)) if first else pick(slow, False, False, complex(-0.01, 0.0))
+        fallback = FALLBACK_STARTS[(kind, first)]
+        pole = pick(fast if first else slow, kind == "complex", first, fallback)
         start.append(complex(pole.real, abs(pole.imag)))
     return start
 
@@ -632,6 +636,10 @@ def _common_flags(explained, tests, feedback, inputs_used):
 def _flagged(mode, era_pole, common, left_out):
     """The mode with the reasons not to trust it; a flagged mode keeps no standard errors."""
     flags = list(common)
+    fitted = complex(mode.eigenvalue_real, mode.eigenvalue_imag)
+    if era_pole in FALLBACK_STARTS.values() and abs(fitted - era_pole) <= UNMOVED_RELATIVE * abs(era_pole):
+        flags.append(f"not identified: the fit left the pole at its fallback starting guess {era_pole:.4g} "
+                     f"(ERA found no such mode in the free response, and the data did not move it)")
     if mode.excited and (era_pole.real < 0) != (mode.eigenvalue_real < 0):
         flags.append(f"stability flipped: {'stable' if era_pole.real < 0 else 'unstable'} in the ERA start "
                      f"(real part {era_pole.real:.4g}), {'stable' if mode.eigenvalue_real < 0 else 'unstable'} "

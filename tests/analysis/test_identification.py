@@ -3,6 +3,8 @@ self-checks, and the JSBSim cross-check against the linearization."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -275,3 +277,21 @@ def test_a_mode_that_depends_on_the_outputs_is_flagged_without_error_bars():
     short_period = estimate.mode("short period")
     assert any(f.startswith("depends on the outputs: without q") for f in short_period.flags), short_period.flags
     assert short_period.omega_n_std_rad_s is None and short_period.zeta_std is None
+
+
+def test_a_pole_left_at_its_fallback_start_is_flagged_not_identified():
+    """A fit that never moved a pole from the guess used where ERA found none (seen on a noisy
+    rudder_kick trace: a Dutch roll of exactly sqrt(5) rad/s, zeta 1/sqrt(5), a 5e-7 bar) is flagged."""
+    from sortie.analysis.identification import FALLBACK_STARTS, ModeFit, _flagged
+
+    start = FALLBACK_STARTS[("complex", True)]
+    left = ModeFit(name="dutch roll", kind="complex", eigenvalue_real=start.real, eigenvalue_imag=start.imag,
+                   omega_n_rad_s=abs(start), omega_n_std_rad_s=5e-7, zeta=-start.real / abs(start), zeta_std=1e-7)
+    flagged = _flagged(left, start, [], {})
+    assert any(f.startswith("not identified: the fit left the pole at its fallback starting guess") for f in flagged.flags)
+    assert flagged.omega_n_std_rad_s is None  # a flagged mode keeps no error bars
+    moved = replace(left, eigenvalue_real=-0.9)
+    assert _flagged(moved, start, [], {}).flags == ()
+    era_found = complex(-0.5139, 1.55)  # a start ERA found: a fit that keeps it (noise-free data) is not flagged
+    kept = replace(left, eigenvalue_real=era_found.real, eigenvalue_imag=era_found.imag)
+    assert _flagged(kept, era_found, [], {}).flags == ()
