@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sortie.bounds import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, range_text  # noqa: F401 -- re-exported: the readers import them from here
 from sortie.errors import SortieError
 from sortie.limits import Limit
 
@@ -39,13 +40,6 @@ DECLARED: Any = object()  # the default of Reader.read: the key's declared one
 # system once suffixes (sweep case numbers, ".rrd") are added.
 FOLDER_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 FOLDER_NAME_MAX_CHARS = 100
-# The one set of bounds of a flight condition, for scenario files (and so sweeps) and command options alike:
-# Mach up to 10 (the bound `sortie trim` always had), altitude from below the lowest
-# dry land (-1 412 ft, the Dead Sea) to 1e6 ft, above which JSBSim's standard atmosphere no longer
-# changes (its density stays 3.6e-23 slug/ft^3, measured at 1e6, 1e7 and 1e8 ft).
-MACH_RANGE = (0.0, 10.0)
-ALTITUDE_FT_RANGE = (-2000.0, 1.0e6)
-GAMMA_DEG_RANGE = (-90.0, 90.0)  # flight-path angle
 # A scenario's description is a paragraph or a page; run.json keeps it (and the scenario's text) once
 DESCRIPTION_MAX_CHARS = 10_000
 FOLDER_NAME_EXPECTED = (f"a folder name of at most {FOLDER_NAME_MAX_CHARS} letters, digits, '_', '-' and '.', "
@@ -83,17 +77,6 @@ def show_value(value: Any) -> str:
     except RecursionError:
         text = reprlib.repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
-
-
-def range_text(low: float | None, high: float | None, low_open: bool = False, high_open: bool = False) -> str:
-    """`` in [low, high]``, `` > low``, `` <= high``... (empty without bounds): what a number must be."""
-    if low is not None and high is not None:
-        return f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-    if low is not None:
-        return f" {'>' if low_open else '>='} {low:g}"
-    if high is not None:
-        return f" {'<' if high_open else '<='} {high:g}"
-    return ""
 
 
 def join_names(names: Iterable[Any]) -> str:

@@ -9,7 +9,6 @@ from pathlib import Path
 from sortie.io import to_json
 from sortie.runner.cli.options import name_problem
 from sortie.runner.cli.status import EXIT_OK
-from sortie.runner.record.run_record import RUN_RECORD_FILE
 
 
 def add_commands(subparsers) -> None:
@@ -29,6 +28,7 @@ def _linearize(args: argparse.Namespace) -> int:
     from sortie.project import resolve_file
     from sortie.runner.cli.modes import print_reference_check
     from sortie.runner.flight.linearize import linearize_scenario
+    from sortie.runner.record.run_record import RUN_RECORD_FILE
     from sortie.runner.scenario.parse import load_scenario
     from sortie.runner.studies.mode_analysis import check_run_reference
 

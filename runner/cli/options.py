@@ -14,13 +14,12 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from sortie.schema import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, range_text
+from sortie.bounds import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, range_text
 
 
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
            high_open: bool = False) -> Callable[[str], float]:
     """The type of a finite number option in [low, high] (open ends as asked)."""
-    from sortie.schema import range_text
 
     expected = "a finite number" + range_text(low, high, low_open, high_open)
 
