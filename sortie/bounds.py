@@ -4,6 +4,8 @@ the command line's start-up."""
 
 from __future__ import annotations
 
+import os
+
 # The one set of bounds of a flight condition, for scenario files (and so sweeps) and command options alike:
 # Mach up to 10 (the bound `sortie trim` always had), altitude from below the lowest
 # dry land (-1 412 ft, the Dead Sea) to 1e6 ft, above which JSBSim's standard atmosphere no longer
@@ -22,3 +24,13 @@ def range_text(low: float | None, high: float | None, low_open: bool = False, hi
     if high is not None:
         return f" {'<' if high_open else '<='} {high:g}"
     return ""
+
+
+# Local worker processes: each holds its own JSBSim and its case's trace; beyond a few per CPU they
+# only contend for the cores and memory (a mistyped --workers 2000 would fork 2000 interpreters).
+WORKERS_PER_CPU = 4
+
+
+def max_local_workers() -> int:
+    """The most local worker processes a sweep or study starts: :data:`WORKERS_PER_CPU` per CPU."""
+    return WORKERS_PER_CPU * (os.cpu_count() or 1)

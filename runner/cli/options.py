@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from sortie.bounds import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, range_text
+from sortie.bounds import ALTITUDE_FT_RANGE, GAMMA_DEG_RANGE, MACH_RANGE, WORKERS_PER_CPU, max_local_workers, range_text
 
 
 def number(low: float | None = None, high: float | None = None, *, low_open: bool = False,
@@ -84,7 +84,16 @@ ALTITUDE_FT = number(*ALTITUDE_FT_RANGE)
 ALTITUDE_FT_TEXT = range_text(*ALTITUDE_FT_RANGE)
 GAMMA_DEG = number(*GAMMA_DEG_RANGE)
 GAMMA_DEG_TEXT = range_text(*GAMMA_DEG_RANGE)
-worker_count = integer(1)  # local worker processes
+
+
+def worker_count(text: str) -> int:
+    """The type of ``--workers``: local worker processes, 1 to :data:`~sortie.bounds.WORKERS_PER_CPU` per CPU."""
+    most = max_local_workers()
+    count = integer(1, most)
+    try:
+        return count(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} ({WORKERS_PER_CPU} per CPU, {os.cpu_count() or 1} CPUs here)") from None
 
 
 def name_problem(path: Path) -> str | None:

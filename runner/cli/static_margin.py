@@ -25,7 +25,7 @@ def add_commands(subparsers) -> None:
                        help="static margins to fly, fractions of the chord (default 0.10 0.0582 0.03 0.01)")
     study.add_argument("--pulse-deg", type=number(0.0, 10.0, low_open=True), help="elevator pulse [deg] (default 0.25)")
     study.add_argument("--workers", type=worker_count, metavar="N",
-                       help="local processes flying the pulses (default: the CPU count)")
+                       help="local processes flying the pulses (default: the CPU count; at most 4 per CPU)")
     study.add_argument("--json", action="store_true", help="print the result as JSON")
     study.set_defaults(handler=_static_margin)
 

@@ -22,7 +22,7 @@ def add_commands(subparsers) -> None:
                        help="keep the cases an earlier run of this sweep finished (same case hash) and fly the rest")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--workers", type=worker_count, default=None, metavar="N",
-                       help="local worker processes (default: the CPU count)")
+                       help="local worker processes (default: the CPU count; at most 4 per CPU)")
     where.add_argument("--dask", default=None, metavar="ADDRESS",
                        help="run on the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786); --out must be "
                             "a store's URL or a folder on a file system the workers share")

@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+from sortie.bounds import WORKERS_PER_CPU, max_local_workers
 from sortie.errors import OutputError, SweepError
 from sortie.io import child_path, make_dir
 from sortie.provenance import Provenance
@@ -75,13 +76,15 @@ def run_sweep(sweep: Sweep, out_dir: str | Path = "runs", workers: int | None = 
     Raises
     ------
     SweepError
-        ``workers`` is not a positive integer.
+        ``workers`` is not an integer from 1 to :data:`~sortie.bounds.WORKERS_PER_CPU` per CPU.
     OutputError
         The sweep's folder cannot be made, or the store cannot be written (one line, naming the
         URL without credentials).
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise SweepError(f"workers: value {workers!r} is not a positive integer")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or not 1 <= workers <= max_local_workers()):
+        raise SweepError(f"workers: value {workers!r} is not an integer in [1, {max_local_workers()}] "
+                         f"({WORKERS_PER_CPU} per CPU)")
     folder = local_path(out_dir)
     store = None
     if folder is not None:

@@ -295,8 +295,30 @@ def _parameters(table: Mapping[str, Any], mode: str, reader: Reader) -> tuple[Pa
             if not isinstance(spec, list) or not spec:
                 raise reader.bad_value(where, spec, "is not a non-empty list of values",
                                        f"a list (mode = {mode!r}; distributions need mode = 'random')")
-            parameters.append(Parameter(key_path, values=tuple(spec)))
+            parameters.append(Parameter(key_path, values=_of_one_kind(spec, where, reader)))
     return tuple(parameters)
+
+
+def _value_kind(value: Any) -> str:
+    """What a swept value is, as its table column holds it: numbers (integers and floats alike), ..."""
+    if isinstance(value, bool):
+        return "booleans"
+    if isinstance(value, (int, float)):
+        return "numbers"
+    if isinstance(value, str):
+        return "strings"
+    return "tables" if isinstance(value, Mapping) else "lists" if isinstance(value, list) else type(value).__name__
+
+
+def _of_one_kind(values: Sequence[Any], where: str, reader: Reader) -> tuple:
+    """``values`` as a tuple, refused when they mix kinds (a number and a string): each key path is one
+    column of the results table, and a case whose value has the wrong kind is a mistake in the file,
+    not a flight that failed."""
+    kinds = list(dict.fromkeys(_value_kind(v) for v in values))
+    if len(kinds) > 1:
+        raise reader.bad_value(where, list(values), f"mixes {' and '.join(kinds)}",
+                               "values of one kind per key path (e.g. all numbers)")
+    return tuple(values)
 
 
 def _flatten_parameters(table: Mapping[str, Any], prefix: str):
@@ -315,7 +337,7 @@ def _distribution_arguments(distribution: str, arguments: Any, where: str, reade
         values = reader.as_array(arguments, where, "a non-empty list of values")
         if not values:
             raise reader.bad_value(where, values, "is empty", "a non-empty list of values")
-        return tuple(values)
+        return _of_one_kind(values, where, reader)
     expected = "[low, high] with low < high" if distribution == "uniform" else "[mean, std] with std >= 0"
     first, second = reader.numbers(arguments, where, 2, expected)
     if not (first < second if distribution == "uniform" else second >= 0):

@@ -19,6 +19,7 @@ import tomli_w
 from numpy.testing import assert_allclose
 
 from sortie.analysis.sweep_plots import plot_sweep_summary
+from sortie.bounds import WORKERS_PER_CPU, max_local_workers
 from sortie.errors import SweepError
 from sortie.runner.cli import sweep as sweep_cli
 from sortie.runner.record.run_lock import in_use
@@ -138,10 +139,23 @@ def test_set_key_path_edits_nested_data():
     ('"nowhere.mach" = [1.0]', r"no 'nowhere' in the scenario.*keys there"),
     ('"initial..mach" = [1.0]', r"not a key path"),
     ('"initial.mach" = { uniform = [0.3, 0.2] }', r"value .* is not a non-empty list"),
-], ids=["unknown-key", "index-out-of-range", "unknown-table", "malformed", "distribution-outside-random"])
+    # each key path is one column of the table: a list mixing kinds is a typo, refused before flying
+    # (it used to fly, then fail writing the table: "ArrowInvalid: Could not convert '2'")
+    ('"initial.mach" = [0.3, "0.4"]', r"parameters\.initial\.mach: value \[0\.3, '0\.4'\] mixes numbers and strings"),
+    ('"initial.mach" = [0.3, 1]', None),  # integers and floats are both numbers
+], ids=["unknown-key", "index-out-of-range", "unknown-table", "malformed", "distribution-outside-random",
+        "mixed-kinds", "integers-and-floats"])
 def test_bad_key_paths_are_sweep_errors_naming_them(parameter, message):
+    if message is None:
+        assert len(parse_sweep(_sweep_text(parameter)).cases()) == 2
+        return
     with pytest.raises(SweepError, match=message):
         parse_sweep(_sweep_text(parameter))
+
+
+def test_a_choice_mixing_kinds_is_refused():
+    with pytest.raises(SweepError, match=r"initial\.mach\.choice: value \[0\.3, True\] mixes numbers and booleans"):
+        parse_sweep(_sweep_text('"initial.mach" = { choice = [0.3, true] }', mode="random", extra="cases = 2\nseed = 1"))
 
 
 @pytest.mark.parametrize("extra, collect, message", [
@@ -263,11 +277,21 @@ def test_cli_handler_runs_and_writes_the_table(tmp_path, capsys):
     assert (tmp_path / "runs" / "t" / "summary.png").stat().st_size > 10_000
 
 
-def test_cli_rejects_a_bad_worker_count(tmp_path):
+@pytest.mark.parametrize("workers", ["0", str(max_local_workers() + 1), "2000"])
+def test_cli_rejects_a_bad_worker_count(workers, capsys):
     parser = argparse.ArgumentParser()
     sweep_cli.add_commands(parser.add_subparsers(dest="command"))
-    with pytest.raises(SystemExit):
-        parser.parse_args(["sweep", "x.toml", "--workers", "0"])
+    with pytest.raises(SystemExit) as exited:
+        parser.parse_args(["sweep", "x.toml", "--workers", workers])
+    assert exited.value.code == 2
+    assert f"expected an integer in [1, {max_local_workers()}] ({WORKERS_PER_CPU} per CPU" in capsys.readouterr().err
+
+
+def test_the_api_refuses_more_workers_than_the_bound(tmp_path):
+    sweep = parse_sweep(_sweep_text('"initial.mach" = [0.3]'))
+    with pytest.raises(SweepError, match=rf"workers: value {max_local_workers() + 1} is not an integer in \[1, "):
+        run_sweep(sweep, tmp_path, workers=max_local_workers() + 1)
+    assert not any(tmp_path.iterdir())  # refused before anything was made
 
 
 # ---------------------------------------------------------------------------- plot
