@@ -25,6 +25,8 @@ import errno
 import json
 import math
 import os
+import shlex
+import stat
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -311,3 +313,16 @@ def read_parquet(path: Path | str, error: type, what: str = "trace"):
     except (pa.ArrowException, OSError, ValueError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise error(f"{path}: not a readable Parquet {what} ({reason}); expected a trace written by sortie") from None
+
+
+def refuse_link(path: Path, otherwise: str = "give another --out") -> None:
+    """Raise OutputError when ``path`` is a symbolic link (sortie neither follows nor removes one it did
+    not make); the message ends with the remedy besides removing the link, ``otherwise``."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    if stat.S_ISLNK(mode):
+        raise OutputError(f"{path}: is a symbolic link (to {os.readlink(path)}); expected a real folder or file: "
+                          f"sortie does not write or delete through a link it did not make: remove the link "
+                          f"(rm {shlex.quote(str(path))}) or {otherwise}")

@@ -33,6 +33,7 @@ from sortie.io import (
     make_staging_dir,
     read_json,
     read_parquet,
+    refuse_link,
     write_json,
     write_parquet,
 )
@@ -123,6 +124,9 @@ def replace_reference_folder(references_dir: Path | str, name: str, fill: Callab
     On any failure, Ctrl-C included, the new folder is dropped and the old reference is left as it was.
     """
     folder = child_path(references_dir, name, "reference name")
+    # a link there (a reference shared from elsewhere) would be swapped for a local folder, the shared
+    # one left as it was and the link left behind as .NAME.old
+    refuse_link(folder, "update the reference where the link points")
     store = make_dir(references_dir, "reference store")
     staging = make_staging_dir(store, f".{name}.", ".new")
     old = store / f".{name}.old"

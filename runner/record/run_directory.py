@@ -8,17 +8,14 @@ before anything is removed or written, as it would send the run's deletions and 
 from __future__ import annotations
 
 import math
-import os
-import shlex
 import shutil
-import stat
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sortie.errors import OutputError
-from sortie.io import is_disk_full, make_dir, to_json
+from sortie.io import is_disk_full, make_dir, refuse_link, to_json
 from sortie.provenance import Provenance, file_hash, scenario_text_hash
 from sortie.runner.record.interrupts import Interrupted, interrupt_handlers
 from sortie.runner.record.run_lock import LOCK_FILE
@@ -76,18 +73,6 @@ def check_run_paths(run_dir: Path) -> None:
             kind, expected = ("a folder", "a file") if path.is_dir() else ("a file", "a folder")
             raise OutputError(f"{path}: is {kind}, not what a run leaves there; expected {expected} of a "
                               f"previous run, or none: remove it or give another --out")
-
-
-def refuse_link(path: Path) -> None:
-    """Raise OutputError when ``path`` is a symbolic link (sortie neither follows nor removes one it did not make)."""
-    try:
-        mode = os.lstat(path).st_mode
-    except FileNotFoundError:
-        return
-    if stat.S_ISLNK(mode):
-        raise OutputError(f"{path}: is a symbolic link (to {os.readlink(path)}); expected a real folder or file: "
-                          f"sortie does not write or delete through a link it did not make: remove the link "
-                          f"(rm {shlex.quote(str(path))}) or give another --out")
 
 
 def clear_run_directory(run_dir: Path) -> None:

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from sortie.io import child_path, write_json, write_text
-from sortie.runner.record.run_directory import make_run_dir, refuse_link
+from sortie.io import child_path, refuse_link, write_json, write_text
+from sortie.runner.record.run_directory import make_run_dir
 from sortie.schema import show_value
 from sortie.trace import TIME_COLUMN
 

@@ -117,6 +117,19 @@ def test_an_update_that_fails_leaves_the_old_reference(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
 
 
+
+def test_a_reference_that_is_a_link_is_refused_not_swapped_for_a_local_copy(tmp_path):
+    """A reference shared by a link (references/r -> elsewhere): an update would have put a local folder
+    in its place, left the shared one stale and the link behind as .r.old."""
+    shared = write_reference(tmp_path / "shared", TRACE, _meta("r"))
+    store = tmp_path / "refs"
+    store.mkdir()
+    (store / "r").symlink_to(shared, target_is_directory=True)
+    with pytest.raises(OutputError, match=r"refs/r: is a symbolic link \(to .*shared/r\).*update the reference where the link points"):
+        write_reference(store, TRACE.assign(a=[4.0, 5.0, 6.0]), _meta("r"))
+    assert sorted(p.name for p in store.iterdir()) == ["r"] and (store / "r").is_symlink()
+    assert read_reference(tmp_path / "shared", "r").trace["a"].tolist() == [1.0, 2.0, 3.0]
+
 @pytest.mark.jsbsim
 def test_the_run_table_keeps_brackets_as_text(tmp_path, capsys):
     path = tmp_path / "s.toml"
