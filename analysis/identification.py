@@ -62,6 +62,7 @@ RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bo
 # a residual counts as holding model error where its variance exceeds its white part
 # (var(diff r)/2) by more than this many sampling errors (white noise: about 1/sqrt(N) each)
 NON_WHITE_SIGNIFICANCE = 5.0
+WEIGHTINGS = ("residual", "signal")  # the output weightings of the fit: identify_axis
 COARSE_STEP = 0.2  # the first pass of the fit samples the fastest starting pole at |lambda| dt <= this
 # A mode whose numbers move more than this when one output is left out of the fit depends on
 # the chosen outputs: the shipped cases move by at most 1.5 % in omega_n or lambda and 0.01 in zeta.
@@ -140,7 +141,7 @@ class ModeEstimate:
 
 
 def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFrame | None = None,
-                   inputs: str = PILOT) -> list[ModeEstimate]:
+                   inputs: str = PILOT, *, weighting: str = "residual") -> list[ModeEstimate]:
     """Identify the modes a manoeuvre excites.
 
     Parameters
@@ -156,6 +157,8 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
         "pilot" (default): the aircraft as the pilot flies it, control system included;
         "bare-airframe": the airframe alone, from the surface positions (see
         :func:`sortie.analysis.control_inputs.select_inputs`).
+    weighting
+        The fit's output weights, as for :func:`identify_axis`.
 
     Raises
     ------
@@ -174,18 +177,26 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     # one BLAS thread: the matrices are tall and thin, and threads fighting over shared cores
     # made the fit up to ten times slower
     with threadpool_limits(limits=1, user_api="blas"):
-        return [_identify_guarded(trace, a, inputs) for a in axes]
+        return [_identify_guarded(trace, a, inputs, weighting) for a in axes]
 
 
-def _identify_guarded(trace, axis, inputs):
+def _identify_guarded(trace, axis, inputs, weighting):
     """:func:`identify_axis` with numpy's floating-point warnings counted into its diagnostics."""
     with guarded_numerics() as seen:
-        estimate = identify_axis(trace, axis, inputs)
+        estimate = identify_axis(trace, axis, inputs, weighting=weighting)
     return replace(estimate, diagnostics=estimate.diagnostics + tuple(describe_guarded(seen)))
 
 
-def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEstimate:
-    """Identify the modes of one axis ("longitudinal" or "lateral"); ``inputs`` as for :func:`identify_modes`."""
+def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weighting: str = "residual") -> ModeEstimate:
+    """Identify the modes of one axis ("longitudinal" or "lateral"); ``inputs`` as for :func:`identify_modes`.
+
+    ``weighting`` (see :data:`WEIGHTINGS`): "residual" (the default, as for runs) weights each output
+    by 1 / its residual RMS of the pass before; "signal" by 1 / its own standard deviation, fixed by the
+    data, so that the poles the fit converges on (where the model's structure is not exact) do not move
+    with the noise level.
+    """
+    if weighting not in WEIGHTINGS:
+        raise AnalysisError(f"weighting {weighting!r}; expected one of {', '.join(WEIGHTINGS)}")
     spec = {"longitudinal": LONGITUDINAL, "lateral": LATERAL}.get(axis)
     if spec is None:
         raise AnalysisError(f"axis {axis!r}; expected 'longitudinal', 'lateral' or 'auto'")
@@ -224,8 +235,9 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT) -> ModeEs
 
     kinds = [kind for _, kind in spec["modes"]]
     era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))
-    poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era)
-    modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, weights)
+    poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era, weighting=weighting)
+    rms = np.sqrt(np.mean(residual**2, axis=0))  # a mode's contribution is in residual standard deviations
+    modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny))
     modes = _flag_duplicates(modes)
     left_out = _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual)
     modes = [replace(m, output_set_spread=_spread(m, [p[i] for p in left_out.values()])) for i, m in enumerate(modes)]
@@ -349,12 +361,14 @@ def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
     return y - q @ (q.T @ y)
 
 
-def _fit_output_error(time_s, u, y, dt, kinds, start_poles):
+def _fit_output_error(time_s, u, y, dt, kinds, start_poles, *, weighting="residual"):
     """Poles minimising the weighted output error, their covariance, weights, residuals and Jacobian.
 
-    Two passes, each output weighted by its residual standard deviation from the pass before:
-    the first on the record decimated as far as the fastest starting pole allows
-    (|lambda| dt <= :data:`COARSE_STEP`), the second on every sample from there.
+    Two passes: the first on the record decimated as far as the fastest starting pole allows
+    (|lambda| dt <= :data:`COARSE_STEP`), the second on every sample from there. Each output is
+    weighted by 1 / its standard deviation in the first pass; with ``weighting="residual"`` by
+    1 / its residual RMS from the pass before in the second (and in the covariance), with "signal"
+    by 1 / its standard deviation throughout. The covariance is a sandwich, valid for either.
     """
     weights = 1.0 / np.where(np.std(y, axis=0) > 0, np.std(y, axis=0), 1.0)
     params = _params(start_poles, kinds)
@@ -371,8 +385,9 @@ def _fit_output_error(time_s, u, y, dt, kinds, start_poles):
                                         args=(t_pass, u_pass, y_pass, dt_pass))
         params = result.x
         residual = _project(_basis(params, kinds, time_s, u, dt), y)
-        rms = np.sqrt(np.mean(residual**2, axis=0))
-        weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
+        if weighting == "residual":
+            rms = np.sqrt(np.mean(residual**2, axis=0))
+            weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
     jacobian = _jacobian(weighted_residual, params)
     cov = (_cramer_rao(jacobian, residual * weights), _structure_covariance(jacobian, residual * weights))
     return _pole_vector(params, kinds), cov, weights, residual, jacobian

@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import pandas as pd
 
 from sortie.analysis.control_inputs import PILOT, axis_moved
-from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, ModeFit, identify_axis, identify_modes
+from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, ModeFit, identify_modes
 from sortie.analysis.measured_trace import DEFAULT_MAX_GAP_S, RegularTrace, regularise_trace
 from sortie.analysis.time_offset import DEFAULT_MAX_OFFSET_S, STD_FIELDS, TimeOffset, identify_with_time_offset
 from sortie.errors import AnalysisError
@@ -43,7 +43,8 @@ class MeasuredModes:
 
 def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str = PILOT, time_offset: bool = False,
                             max_offset_s: float = DEFAULT_MAX_OFFSET_S, error_bars: str = "residual",
-                            max_gap_s: float = DEFAULT_MAX_GAP_S, label: str = "measured") -> MeasuredModes:
+                            max_gap_s: float = DEFAULT_MAX_GAP_S, label: str = "measured", *,
+                            weighting: str = "signal") -> MeasuredModes:
     """The modes of a measured history.
 
     Parameters
@@ -60,6 +61,9 @@ def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str
         plus the model-structure bound (as for a run).
     max_gap_s
         The longest gap bridged by interpolation [s].
+    weighting
+        The output weights of the fit (:func:`~sortie.analysis.identification.identify_axis`): "signal"
+        (default: each output by 1 / its standard deviation, fixed by the data) or "residual" (as for a run).
     label
         Names the history in messages.
 
@@ -79,11 +83,11 @@ def identify_measured_modes(trace: pd.DataFrame, axis: str = "auto", inputs: str
             raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
         estimates = []
         for name in axes:
-            estimate, offsets[name] = identify_with_time_offset(regular.trace, name, inputs, max_offset_s)
+            estimate, offsets[name] = identify_with_time_offset(regular.trace, name, inputs, max_offset_s,
+                                                                weighting=weighting)
             estimates.append(estimate)
     else:
-        estimates = identify_modes(regular.trace, axis, inputs=inputs) if axis == "auto" \
-            else [identify_axis(regular.trace, axis, inputs)]
+        estimates = identify_modes(regular.trace, axis, inputs=inputs, weighting=weighting)
     if error_bars == "residual":
         estimates = [residual_error_bars(e) for e in estimates]
     return MeasuredModes(tuple(estimates), offsets, regular.notes, regular)

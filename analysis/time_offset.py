@@ -67,14 +67,15 @@ def delay_inputs(trace: pd.DataFrame, offset_s: float) -> pd.DataFrame:
 
 
 def identify_with_time_offset(trace: pd.DataFrame, axis: str, inputs: str = PILOT,
-                              max_offset_s: float = DEFAULT_MAX_OFFSET_S) -> tuple[ModeEstimate, TimeOffset]:
+                              max_offset_s: float = DEFAULT_MAX_OFFSET_S, *,
+                              weighting: str = "residual") -> tuple[ModeEstimate, TimeOffset]:
     """The modes of one axis and the outputs' time offset against the inputs, fitted together.
 
     Parameters
     ----------
     trace
         A uniformly sampled trace (:func:`sortie.analysis.measured_trace.regularise_trace`).
-    axis, inputs
+    axis, inputs, weighting
         As for :func:`sortie.analysis.identification.identify_axis`.
     max_offset_s
         The offset is searched in [-max_offset_s, max_offset_s] [s].
@@ -98,7 +99,7 @@ def identify_with_time_offset(trace: pd.DataFrame, axis: str, inputs: str = PILO
 
     def fit(offset_s: float) -> ModeEstimate:
         if offset_s not in fits:
-            fits[offset_s] = identify_axis(delay_inputs(trace, offset_s), axis, inputs)
+            fits[offset_s] = identify_axis(delay_inputs(trace, offset_s), axis, inputs, weighting=weighting)
         return fits[offset_s]
 
     def cost(offset_s: float) -> float:

@@ -102,8 +102,8 @@ def test_the_binomial_tolerance_is_what_the_comment_says():
 @pytest.mark.slow
 def test_error_bars_cover_the_truth_with_noise_biases_gaps_and_uneven_stamps():
     hits, rms_z, _ = coverage(DRAWS, 0.0, time_offset=False)
-    # measured: covered 13, 13, 11, 9; RMS(error / std) 1.12, 1.09, 1.31, 1.34 (about 20-30 % narrow:
-    # docs/measured-data.md)
+    # measured: covered 14, 14, 11, 10; RMS(error / std) 1.12, 1.07, 1.29, 1.32 (about 20-30 % narrow:
+    # docs/measured-data.md; 13, 13, 11, 9 and 1.12, 1.09, 1.31, 1.34 with the residual weighting)
     assert np.all((hits >= COVERED[0]) & (hits <= COVERED[1])), hits
     assert np.all((rms_z > RMS_Z[0]) & (rms_z < RMS_Z[1])), rms_z
 
@@ -130,8 +130,10 @@ def test_an_unestimated_skew_biases_the_modes_and_the_estimated_one_removes_it()
     (plain,) = identify_measured_modes(trace, "longitudinal").estimates
     measured = identify_measured_modes(trace, "longitudinal", time_offset=True)
     (fitted,) = measured.estimates
-    # measured: unestimated, the short period's zeta +4.7 % and omega_n -1.3 %; estimated, both within 1e-5
-    assert plain.mode("short period").zeta / SHORT_PERIOD[1] - 1 > 0.03
+    # measured: unestimated, the short period's zeta -1.2 % and omega_n +2.0 % (with the residual weighting
+    # +4.7 % and -1.3 %); estimated, both within 1e-5
+    assert abs(plain.mode("short period").zeta / SHORT_PERIOD[1] - 1) > 0.008
+    assert abs(plain.mode("short period").omega_n_rad_s / SHORT_PERIOD[0] - 1) > 0.015
     np.testing.assert_allclose([fitted.mode("short period").omega_n_rad_s, fitted.mode("short period").zeta,
                                 fitted.mode("phugoid").omega_n_rad_s, fitted.mode("phugoid").zeta],
                                [*SHORT_PERIOD, *PHUGOID], rtol=1e-4)
@@ -183,10 +185,11 @@ def test_residual_error_bars_drop_only_the_structure_part():
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"error_bars": "none"}, "error_bars 'none'; expected one of residual, with-structure"),
+    ({"weighting": "none"}, "weighting 'none'; expected one of residual, signal"),
     ({"time_offset": True, "max_offset_s": 0.0}, "max_offset_s 0.0; expected a positive time"),
     ({"time_offset": True, "max_offset_s": 0.02}, "expected at least the sample step"),
     ({"time_offset": True, "max_offset_s": 0.1}, r"at the edge of the 0.1 s searched \(\+0.1 s\)"),
-], ids=["error-bars", "offset-not-positive", "offset-below-a-step", "offset-outside"])
+], ids=["error-bars", "weighting", "offset-not-positive", "offset-below-a-step", "offset-outside"])
 def test_bad_options_are_clear_errors(kwargs, message):
     with pytest.raises(AnalysisError, match=message):
         identify_measured_modes(measured_trace(0, skew_s=0.15), "longitudinal", **kwargs)
