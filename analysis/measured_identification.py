@@ -13,6 +13,11 @@ accounts for, so counting it again as model error widened the error bars about 1
 coverage test (tests/analysis/test_measured_identification.py). ``error_bars="residual"`` (the
 default here) keeps the first part only; ``"with-structure"`` keeps both, as for a run.
 Output biases need no option: the fit solves a constant per output.
+
+Weights. Measured data are fitted with each output weighted by 1 / its own standard deviation
+(``weighting="signal"``), not by the residual of the pass before as a run is: where the model's
+structure is not exact the poles depend on the weights, and residual weights move with the noise
+level, so the noisy fit would converge elsewhere than the noise-free one (docs/measured-data.md).
 """
 
 from __future__ import annotations
