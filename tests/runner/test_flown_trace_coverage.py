@@ -82,12 +82,13 @@ def recorder_csv(trace, seed, folder):
     return folder / f"flight-{seed}.csv", folder / "map.toml"
 
 
-def coverage(trace, folder, time_offset=False):
+def coverage(trace, folder, time_offset=False, max_offset_s=0.1):
     """Per quantity: draws whose one-standard-error bar holds the truth (the fit of ``trace`` without
     noise), the RMS and mean of error / std, the draws in which it was flagged (no error bar); the
-    noise-free and the drawn time offsets, where estimated. The count and the RMS are over the draws
-    with a bar."""
-    clean = identify_measured_modes(trace, "lateral", time_offset=time_offset)
+    noise-free and the drawn time offsets, where estimated (searched over +-``max_offset_s``: 0.1 s
+    holds the 0.05 s found in 9 grid points, against 21 for the default 0.25 s). The count and the RMS
+    are over the draws with a bar."""
+    clean = identify_measured_modes(trace, "lateral", time_offset=time_offset, max_offset_s=max_offset_s)
     (truth,) = clean.estimates
     if any(truth.mode(m).flags for m, _, _ in QUANTITIES):  # pytest.fail: not the coverage the xfail expects
         pytest.fail(f"the noise-free fit is flagged: {truth.modes}")
@@ -95,7 +96,7 @@ def coverage(trace, folder, time_offset=False):
     for seed in SEEDS:
         csv, mapping = recorder_csv(trace, seed, folder)
         measured = identify_measured_modes(read_mapped_trace(csv, load_column_mapping(mapping)), "lateral",
-                                           time_offset=time_offset)
+                                           time_offset=time_offset, max_offset_s=max_offset_s)
         (estimate,) = measured.estimates
         offsets += list(measured.time_offsets.values())
         stds = np.array([getattr(estimate.mode(m), s) or np.nan for m, _, s in QUANTITIES])
@@ -124,7 +125,7 @@ def test_error_bars_cover_the_noise_free_fit_of_a_flown_trace(recorded, tmp_path
 
 
 @pytest.mark.jsbsim
-@pytest.mark.slow  # 20 draws of 22 fits each (the offset's grid): about 1-2.5 min on the loaded two-core machine
+@pytest.mark.slow  # 20 draws of 10 fits each (the offset's grid and its vertex)
 def test_error_bars_cover_the_noise_free_fit_of_a_flown_trace_with_a_time_skew_estimated(recorded, tmp_path):
     skew_s = 0.035  # 1.4 samples late at 40 Hz, as the synthetic test's 0.07 s at 20 Hz
     hits, rms_z, mean_z, flagged, clean, offsets = coverage(late(recorded, skew_s), tmp_path, time_offset=True)
