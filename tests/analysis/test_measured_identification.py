@@ -112,8 +112,8 @@ def test_error_bars_cover_the_truth_with_noise_biases_gaps_and_uneven_stamps():
 def test_error_bars_cover_the_truth_with_a_time_skew_estimated():
     skew_s = 0.07  # 1.4 samples late
     hits, rms_z, offsets = coverage(DRAWS, skew_s, time_offset=True)
-    # measured: covered 14, 15, 11, 10; RMS(error / std) 1.09, 0.91, 1.26, 1.36; offsets 0.0739 s mean,
-    # 0.006 s scatter, 0.0125 s stated standard error
+    # measured: covered 14, 15, 11, 10; RMS(error / std) 1.09, 0.91, 1.24, 1.33; offsets 0.0739 s mean,
+    # 0.006 s scatter, 0.0125 s stated standard error (1.26 and 1.36 with the residual weighting)
     assert np.all((hits >= COVERED[0]) & (hits <= COVERED[1])), hits
     assert np.all((rms_z > RMS_Z[0]) & (rms_z < RMS_Z[1])), rms_z
     found = np.array([o.offset_s for o in offsets])

@@ -2,7 +2,8 @@
 ``737-rudder-pulse``), recorded at 40 Hz as a flight-test recorder gives it (white and coloured
 sensor noise, biases, gaps, dropped samples), written as a CSV and read back through a mapping file.
 The truth is the fit of the same trace without noise (the estimand of the fit, model-structure error
-included: the bars cover the noise, not the structure error). The synthetic counterpart (a two-mode
+included: the bars cover the noise, not the structure error). Measured data are fitted with output
+weights fixed by the data (``weighting="signal"``), so that estimand does not move with the noise. The synthetic counterpart (a two-mode
 linear system) is tests/analysis/test_measured_identification.py, whose draws and bands this reuses.
 The seeds (100-119) were fixed before these tests were first run with them; seeds 0-19 happen to give
 a Dutch roll scatter 0.6 of its 400-draw value (docs/measured-data.md).
