@@ -254,7 +254,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
     # the response the modes show in: from the input's start (a sweep's forced response counts)
     free_s = time_s[-1] - time_s[first_move - start]
     diagnostics += _check_durations(modes, free_s)
-    modes = [_flag_short_record(m, free_s) for m in modes]
+    modes = [_flag_unresolved(_flag_short_record(m, free_s), dt) for m in modes]
     modes = _flag_structure(modes)
     diagnostics += [f"{m.name}: not excited (contribution {m.amplitude:.1f} residual standard deviations, "
                     f"{EXCITED_ABOVE:g} needed, and a pole known to {100 * MAX_RELATIVE_STD:g} %)"
@@ -696,6 +696,21 @@ def _flag_short_record(mode, free_s):
     else:
         return mode
     return _with_flags(mode, [reason])
+
+
+def _flag_unresolved(mode, dt):
+    """A mode the sampling cannot resolve: an oscillation beyond the Nyquist frequency cannot be told
+    from its alias, a real pole faster than it decays by 96 % within a sample (a fit started on the
+    wrong mode can land there: the c172p at 10 Hz, a short period of 120.46 rad/s)."""
+    nyquist_rad_s = math.pi / dt
+    if mode.kind == "complex" and mode.eigenvalue_imag > nyquist_rad_s:
+        what = f"its frequency {mode.eigenvalue_imag:.4g} rad/s lies beyond"
+    elif mode.kind == "real" and abs(mode.eigenvalue_real) > nyquist_rad_s:
+        what = f"its rate {abs(mode.eigenvalue_real):.4g} 1/s is faster than"
+    else:
+        return mode
+    return _with_flags(mode, [f"not identified: {what} the Nyquist frequency of the {1 / dt:.4g}-Hz samples "
+                              f"({nyquist_rad_s:.4g} rad/s): the sampling cannot resolve it (an alias)"])
 
 
 def _with_flags(mode, reasons):

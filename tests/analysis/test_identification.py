@@ -295,3 +295,23 @@ def test_a_pole_left_at_its_fallback_start_is_flagged_not_identified():
     era_found = complex(-0.5139, 1.55)  # a start ERA found: a fit that keeps it (noise-free data) is not flagged
     kept = replace(left, eigenvalue_real=era_found.real, eigenvalue_imag=era_found.imag)
     assert _flagged(kept, era_found, [], {}).flags == ()
+
+
+def test_a_mode_beyond_the_nyquist_frequency_is_flagged_not_identified():
+    """A fit started on the wrong mode can land on an alias (the c172p logged at 10 Hz: a short period
+    of 120.46 rad/s, unflagged, with a bar): beyond pi / dt it is flagged and keeps no bar."""
+    from sortie.analysis.identification import ModeFit, _flag_unresolved
+
+    dt = 0.1  # 10 Hz: Nyquist 31.4 rad/s
+    alias = ModeFit(name="short period", kind="complex", eigenvalue_real=-2.0, eigenvalue_imag=120.46,
+                    omega_n_rad_s=120.48, omega_n_std_rad_s=0.01, zeta=0.0166, zeta_std=0.001)
+    flagged = _flag_unresolved(alias, dt)
+    assert any(f.startswith("not identified: its frequency 120.5 rad/s lies beyond the Nyquist frequency of "
+                            "the 10-Hz samples (31.42 rad/s)") for f in flagged.flags), flagged.flags
+    assert flagged.omega_n_std_rad_s is None
+    resolved = replace(alias, eigenvalue_imag=3.0, omega_n_rad_s=3.6)
+    assert _flag_unresolved(resolved, dt).flags == ()
+    fast_roll = ModeFit(name="roll", kind="real", eigenvalue_real=-40.0, eigenvalue_imag=0.0,
+                        time_constant_s=0.025, time_constant_std_s=0.001)
+    assert _flag_unresolved(fast_roll, dt).flags[0].startswith("not identified: its rate 40 1/s is faster than")
+    assert _flag_unresolved(fast_roll, 0.01).flags == ()  # at 100 Hz it is resolved
