@@ -238,7 +238,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
     poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era, weighting=weighting)
     rms = np.sqrt(np.mean(residual**2, axis=0))  # a mode's contribution is in residual standard deviations
     modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny))
-    modes = _flag_duplicates(modes)
+    modes = _flag_duplicates(_named_by_speed(modes))
     left_out = _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual)
     modes = [replace(m, output_set_spread=_spread(m, [p[i] for p in left_out.values()])) for i, m in enumerate(modes)]
     names = tuple(outputs)
@@ -265,7 +265,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
                            f"variance: the manoeuvre may be too large for a linear model")
     return ModeEstimate(
         axis=axis,
-        modes=tuple(modes),
+        modes=tuple(sorted(modes, key=lambda m: [name for name, _ in spec["modes"]].index(m.name))),  # named order
         inputs=tuple(inputs_used),
         outputs=names,
         window_s=(float(trace[TIME_COLUMN].iloc[start]), float(trace[TIME_COLUMN].iloc[-1])),
@@ -567,6 +567,19 @@ def _modes(spec_modes, poles, covariances, time_s, u, y, dt, weights):
                 structure_std={"time_constant_s" if stable else "time_to_double_s": structure_std * scale},
             ))
     return modes
+
+
+def _named_by_speed(modes):
+    """The modes with the names of each kind given fastest first (short period before phugoid, roll
+    before spiral): a fit can converge with its slots swapped (the c172p at 13 Hz: the short-period
+    slot on the 0.25-rad/s phugoid, the phugoid slot on the 6.5-rad/s short period)."""
+    named = list(modes)
+    for kind in ("complex", "real"):
+        slots = [i for i, m in enumerate(modes) if m.kind == kind]
+        by_speed = sorted(slots, key=lambda i: -abs(complex(modes[i].eigenvalue_real, modes[i].eigenvalue_imag)))
+        for slot, i in zip(slots, by_speed):
+            named[i] = replace(modes[i], name=modes[slot].name)
+    return named
 
 
 def _flag_duplicates(modes):

@@ -159,3 +159,21 @@ def test_the_fits_estimand_does_not_move_with_the_noise_level(recorded):
     # measured (seeds 0-9 of the same recipe): signal mean +0.0 and -0.1 std, residual +11.6 and -9.6
     assert np.all(np.abs(z["signal"]) < 3), z
     assert np.all(np.abs(z["residual"]) > 5), z
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("rate_hz", [10, 13, 20])
+def test_a_noise_free_history_logged_slowly_gives_its_modes_or_flags_them(flown_scenario, rate_hz):
+    """The shipped c172p elevator pulse, without noise, kept at 10, 13 and 20 Hz, fitted as measured
+    data: every mode that keeps its bar is the one the 120-Hz log gives (within 5 % / 10 %). Seen
+    before the checks: at 10 Hz a short period of 120.46 rad/s (its alias), unflagged; at 13 Hz the
+    short-period and phugoid names swapped."""
+    trace = flown_scenario("c172p-elevator-pulse").trace
+    (full,) = identify_measured_modes(trace, "longitudinal").estimates
+    every = int(round(1.0 / (rate_hz * float(trace["time_s"].diff().median()))))
+    (slow,) = identify_measured_modes(trace.iloc[::every].reset_index(drop=True), "longitudinal").estimates
+    for mode in full.modes:
+        fitted = slow.mode(mode.name)
+        if not fitted.flags:
+            assert fitted.omega_n_rad_s == pytest.approx(mode.omega_n_rad_s, rel=0.05), (rate_hz, fitted)
+            assert fitted.zeta == pytest.approx(mode.zeta, rel=0.10), (rate_hz, fitted)
