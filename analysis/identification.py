@@ -572,10 +572,13 @@ def _modes(spec_modes, poles, covariances, time_s, u, y, dt, weights):
 def _named_by_speed(modes):
     """The modes with the names of each kind given fastest first (short period before phugoid, roll
     before spiral): a fit can converge with its slots swapped (the c172p at 13 Hz: the short-period
-    slot on the 0.25-rad/s phugoid, the phugoid slot on the 6.5-rad/s short period)."""
+    slot on the 0.25-rad/s phugoid, the phugoid slot on the 6.5-rad/s short period). Only where every
+    mode of the kind is excited: a slot fitted to noise says nothing about which mode is which."""
     named = list(modes)
     for kind in ("complex", "real"):
         slots = [i for i, m in enumerate(modes) if m.kind == kind]
+        if not all(modes[i].excited for i in slots):
+            continue
         by_speed = sorted(slots, key=lambda i: -abs(complex(modes[i].eigenvalue_real, modes[i].eigenvalue_imag)))
         for slot, i in zip(slots, by_speed):
             named[i] = replace(modes[i], name=modes[slot].name)
