@@ -121,8 +121,9 @@ class ModeEstimate:
     standard_errors: str = ("root-sum-square of the Cramér–Rao bound corrected for coloured residuals (Morelli & "
                             f"Klein, residual autocorrelation to {RESIDUAL_LAGS} lags) and the largest bias a "
                             "model-structure error as large as the residual's non-white part can cause "
-                            "(Cauchy-Schwarz on the fit's sensitivity; structure_std); a mode's change with one "
-                            "output left out is output_set_spread")
+                            "(Cauchy-Schwarz on the fit's sensitivity; structure_std), which cannot see an error the "
+                            "model absorbs as a pole shift; a mode's change with one output left out is "
+                            "output_set_spread")
 
     def mode(self, name: str) -> ModeFit:
         for mode in self.modes:
@@ -421,6 +422,12 @@ def _structure_covariance(jacobian, weighted_residual):
     the residual's non-white part (its variance beyond var(diff r)/2, where that excess is
     significant), which is all of a noise-free simulation's residual and none of white noise.
     So g' C g, with C = (J'J)^-1 |d|^2, is the squared bound, used as a variance.
+
+    The assumption is that the unseen (tangent-space) part of d is no larger than the seen one.
+    It fails where a structure error looks like a pole shift: a frequency that follows a slow
+    state (the short period's airspeed) is, over the mode's few seconds, another frequency, and
+    leaves almost no residual (a synthetic case: bars 0.12x the error; docs/identification.md,
+    error bars, with the per-window and estimated-bias variants tried and not kept).
     """
     n = len(weighted_residual)
     variance = np.var(weighted_residual, axis=0)

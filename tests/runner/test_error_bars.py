@@ -54,7 +54,8 @@ def test_the_short_period_converges_linearly_in_amplitude(series):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 28 item 3 not met: short-period bars 1.6-3.4x the error, phugoid "
-                                       "5-110x (docs/identification.md, error bars)")
+                                       "5-108x; per-window bounds and estimated-bias fits tried and not kept "
+                                       "(docs/identification.md, error bars)")
 def test_the_bars_are_within_three_times_the_error(series):
     ratios = {key: std / abs(error) for key, (error, std, _) in series.items()}
     assert max(ratios.values()) <= 3.0, ratios
