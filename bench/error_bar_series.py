@@ -1,0 +1,105 @@
+"""Survey: how the error bars of `identify_modes` compare with the real error, over amplitude series.
+
+The shipped F-18 elevator pulse scaled to 2, 1, 0.5, 0.25, 0.1 deg (the series the bars were
+tuned on, issue 28), then held-out series: ``--draws`` shipped pulse scenarios drawn at random
+(seeded: ``--seed``), each at its shipped amplitude and ``--scales`` scales drawn log-uniform in
+0.05-1. Every run is identified as the pilot flies it and each unflagged mode quantity compared
+with JSBSim's linearization of the scenario: the error, the bar / error ratio (covered: >= 1;
+tight: <= 3) and the structure part's share of the bar. Prints Markdown, then the counts for
+the tuned and the held-out series apart. Not timed.
+
+Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import re
+import tempfile
+from pathlib import Path
+
+from sortie.analysis.identification import identify_modes
+from sortie.analysis.linear_modes import classify_modes
+from sortie.runner.flight.linearize import linearize_scenario
+from sortie.runner.record.trace_writer import read_trace
+from sortie.runner.run import run_scenario
+from sortie.runner.scenario.parse import parse_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+TUNED = ("f18-elevator-pulse.toml", (2.0, 1.0, 0.5, 0.25, 0.1))
+AMPLITUDE = re.compile(r"amplitude_(deg|norm) = (-?[0-9.]+)")
+QUANTITIES = {"complex": (("omega_n_rad_s", "omega_n_std_rad_s"), ("zeta", "zeta_std")),
+              "real": (("time_constant_s", "time_constant_std_s"),)}
+
+
+def draw_series(seed: int, draws: int, scales: int) -> list[tuple[str, tuple[float, ...]]]:
+    """Shipped pulse scenarios other than the tuned one, each with its amplitude and random scales of it."""
+    names = sorted(p.name for p in SCENARIOS.glob("*.toml")
+                   if 'shape = "pulse"' in p.read_text() and p.name != TUNED[0])
+    rng = random.Random(seed)
+    series = []
+    for name in rng.sample(names, draws):
+        base = float(AMPLITUDE.search((SCENARIOS / name).read_text()).group(2))
+        factors = sorted((round(10 ** rng.uniform(-1.3, 0.0), 3) for _ in range(scales)), reverse=True)
+        series.append((name, (base, *(float(f"{base * f:.4g}") for f in factors))))
+    return series
+
+
+def fly_series(name: str, amplitudes: tuple[float, ...], out: Path) -> list[tuple]:
+    """(scenario, amplitude, mode, quantity, relative error, bar / error, structure share) per unflagged quantity."""
+    path = SCENARIOS / name
+    text = path.read_text()
+    linear = classify_modes(linearize_scenario(parse_scenario(text, str(path))))
+    scenario_name = re.search(r'name = "([^"]+)"', text).group(1)
+    rows = []
+    for amplitude in amplitudes:
+        scaled = AMPLITUDE.sub(lambda m: f"amplitude_{m.group(1)} = {amplitude}", text, count=1).replace(
+            f'name = "{scenario_name}"', f'name = "{scenario_name}-{amplitude}"')
+        run = run_scenario(parse_scenario(scaled, str(path)), out)
+        for estimate in identify_modes(read_trace(run.run_dir)):
+            for mode in estimate.modes:
+                reference = next((m for m in linear.modes if m.name == mode.name), None)
+                if mode.flags or reference is None:
+                    continue
+                for quantity, std_name in QUANTITIES[mode.kind]:
+                    truth, value, std = getattr(reference, quantity, None), getattr(mode, quantity), getattr(mode, std_name)
+                    if truth is None or value is None or std is None or value == truth:
+                        continue
+                    error = abs(value - truth)
+                    rows.append((scenario_name, amplitude, mode.name, quantity, error / abs(truth), std / error,
+                                 mode.structure_std[quantity] / std if std else 0.0))
+    return rows
+
+
+def counts(rows: list[tuple]) -> str:
+    ratios = [r[5] for r in rows]
+    return (f"{len(ratios)} quantities: {sum(x >= 1 for x in ratios)} covered, "
+            f"{sum(1 <= x <= 3 for x in ratios)} covered within 3x")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=28)
+    parser.add_argument("--draws", type=int, default=4)
+    parser.add_argument("--scales", type=int, default=3)
+    args = parser.parse_args()
+    held_out = draw_series(args.seed, args.draws, args.scales)
+    print(f"seed {args.seed}; held-out: " + "; ".join(f"{n} {a}" for n, a in held_out) + "\n")
+    print("| series | scenario | amplitude | mode | quantity | error | bar / error | structure share |")
+    print("|---|---|---|---|---|---|---|---|")
+    found = {}
+    with tempfile.TemporaryDirectory() as out:
+        for label, (name, amplitudes) in [("tuned", TUNED)] + [("held-out", s) for s in held_out]:
+            rows = fly_series(name, amplitudes, Path(out))
+            found.setdefault(label, []).extend(rows)
+            for scenario, amplitude, mode, quantity, error, ratio, share in rows:
+                print(f"| {label} | {scenario} | {amplitude:g} | {mode} | {quantity} | {100 * error:.3g} % | "
+                      f"{ratio:.2f} | {share:.2f} |")
+    print()
+    for label, rows in found.items():
+        print(f"{label}: {counts(rows)}")
+
+
+if __name__ == "__main__":
+    main()
