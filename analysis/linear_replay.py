@@ -5,7 +5,8 @@ where the linear model, driven by the same pilot inputs, gives the same response
 This module simulates ``dx/dt = A x + B u`` (zero initial perturbation, the inputs' change from
 their first sample, linear between samples) and scores each output as an identification fit is
 scored: ``1 - var(trace - linear) / var(trace)``, with the initial perturbation estimated as a
-fit estimates its initial conditions (MATLAB's ``compare`` does the same). Where it falls short it says which outputs and
+fit estimates its initial conditions (MATLAB's ``compare`` does the same), penalised as a small
+perturbation of the trim (and named where it is not one). Where it falls short it says which outputs and
 gives the reasons it can find: the trace starting away from the model's trim point, or states
 the linear model freezes (control-system states it has none for, engine states).
 
@@ -34,6 +35,15 @@ START_TOLERANCE = {"fps": 0.005, "rad": math.radians(0.1), "rad_sec": math.radia
 # state's unit / s] acts on nothing: the linearization has left its effect out (the stock c172p's
 # propeller speed: 2e-11 to 3e-10 per rpm, where the flight's thrust changes 0.26 lbf per rpm)
 DECOUPLED_BELOW = 1e-6
+# The initial perturbation the replay estimates is a small perturbation of the trim: each state's is
+# penalised in units of these [the state's unit; "fps" a share of the trim airspeed, any other unit a
+# share of the trim value, at least 1], and named where it comes out beyond one (the stock c172p's
+# unpenalised estimate moved the airspeed by -309 ft/s to fit a 0.1 ft/s phugoid better)
+PERTURBATION_SCALE = {"fps": 0.01, "rad": math.radians(1.0), "rad_sec": math.radians(1.0), "ft": 50.0}
+OTHER_PERTURBATION_SHARE = 0.01
+# a perturbation of one scale costs as much as a misfit of this share of an output's spread over the
+# whole record (each output's residual is scaled by its spread)
+PERTURBATION_PENALTY = 0.1
 UNSTABLE_ABOVE = 1e-3  # [1/s] a slower divergence (time to double beyond ten minutes) is no flight's concern
 # states of the rigid body (by property stem): any other state (an engine's speed) is extra to it
 RIGID_BODY_STEMS = ("velocities/vt", "aero/alpha", "attitude/theta", "velocities/q", "aero/beta", "attitude/phi",
@@ -53,6 +63,9 @@ class LinearReplay:
     extra_states: tuple[str, ...]  # states beyond the rigid body's (engine speeds)
     initial_state: dict[str, float] = field(default_factory=dict)  # the fitted initial perturbation, per state
     decoupled_states: tuple[str, ...] = ()  # extra states the model's rigid body does not feel
+    # states whose fitted initial perturbation is beyond PERTURBATION_SCALE: the trace does not start
+    # at (a small perturbation of) the trim, per state [the state's unit]
+    large_initial_states: dict[str, float] = field(default_factory=dict)
     response: pd.DataFrame = field(repr=False, compare=False, default=None)  # the linear response, as a trace
 
     def to_dict(self) -> dict:
@@ -60,7 +73,8 @@ class LinearReplay:
                 "threshold": DESCRIBES_FRACTION, "reasons": list(self.reasons),
                 "start_offsets": dict(self.start_offsets), "inputs": list(self.inputs),
                 "extra_states": list(self.extra_states), "initial_state": dict(self.initial_state),
-                "decoupled_states": list(self.decoupled_states)}
+                "decoupled_states": list(self.decoupled_states),
+                "large_initial_states": dict(self.large_initial_states)}
 
 
 def linear_response(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str] | None = None
@@ -136,7 +150,9 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
     offsets = _start_offsets(model, trace)
     extra = tuple(n for n in model.state_names if not n.startswith(RIGID_BODY_STEMS))
     poor = {n: f for n, f in fractions.items() if f < DESCRIBES_FRACTION}
-    reasons = []
+    large = {n: v for n, v in initial.items() if abs(v) > perturbation_scale(model, n)}
+    reasons = [f"the trace does not start at the trim: the fitted initial perturbation is beyond a small one in "
+               f"{', '.join(f'{n} {v:+.4g}' for n, v in large.items())}"] if large else []
     if poor:
         listed = ", ".join(f"{n} {format_fraction(f)}" for n, f in poor.items())
         reasons.append(f"the linear model flown with the trace's inputs explains only {listed} of the trace's "
@@ -144,7 +160,19 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
         reasons += _start_reasons(offsets, model.condition.get("x0", {}))
         reasons += _frozen_reasons(model, extra)
     return LinearReplay(fractions, not poor, tuple(reasons), offsets, driven, extra, response=response,
-                        initial_state=initial, decoupled_states=decoupled_states(model, extra))
+                        initial_state=initial, decoupled_states=decoupled_states(model, extra),
+                        large_initial_states=large)
+
+
+def perturbation_scale(model: LinearModel, name: str) -> float:
+    """What counts as a small initial perturbation of state ``name`` (PERTURBATION_SCALE by its unit)."""
+    trim = abs(float(model.condition.get("x0", {}).get(name, 0.0)))
+    unit = name.rsplit("-", 1)[1] if "/" in name and "-" in name else ""
+    if unit == "fps":
+        return PERTURBATION_SCALE["fps"] * max(trim, 100.0)
+    if unit in PERTURBATION_SCALE:
+        return PERTURBATION_SCALE[unit]
+    return OTHER_PERTURBATION_SHARE * max(trim, 1.0)
 
 
 def decoupled_states(model: LinearModel, extra: tuple[str, ...]) -> tuple[str, ...]:
@@ -212,7 +240,14 @@ def _initial_perturbation(model, trace, outputs, forced, free):
     basis, target = np.vstack(rows) @ subspace, np.concatenate(targets)
     if not subspace.size or not np.all(np.isfinite(basis)):
         return np.zeros(model.n_states)
-    return subspace @ np.linalg.lstsq(basis, target, rcond=1e-10)[0]
+    # a small perturbation of the trim, not any state that fits: each state's perturbation in units of
+    # its scale is penalised (ridge), so a direction the outputs barely see is not driven far to fit noise
+    scales = np.array([perturbation_scale(model, n) for n in model.state_names])
+    weight = math.sqrt(PERTURBATION_PENALTY * len(forced))
+    penalty = weight * (subspace / scales[:, None])
+    solution = np.linalg.lstsq(np.vstack([basis, penalty]), np.concatenate([target, np.zeros(model.n_states)]),
+                               rcond=1e-10)[0]
+    return subspace @ solution
 
 
 def _values(trace, quantity, unit):

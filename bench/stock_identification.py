@@ -103,7 +103,10 @@ def survey_condition(aircraft, condition, out):
 
 
 def classify(row) -> str:
-    """'flagged', 'no reference' (the linearization does not describe the flight), 'no linearized value',
+    """'flagged', 'no reference' (the linearization does not describe the flight), 'reference not
+    reliable' (the linearization is not smooth in the trim point for that mode: linearized again at
+    trims with the airspeed stepped a few tenths of a percent it jumps; decided from the linearizations
+    alone), 'no linearized value',
     'bar wider than the limit' (within 3 standard errors of the reference, but the standard error itself
     is beyond the relative limit: the run does not determine the quantity to that precision, e.g. a
     phugoid zeta of 0.005 that decays 6 % over the record), 'wrong' (unflagged, beyond 3 standard errors
@@ -112,6 +115,8 @@ def classify(row) -> str:
         return "flagged"
     if row["reference_describes_flight"] is False:
         return "no reference"
+    if row.get("reference_reliable") is False:
+        return "reference not reliable"
     if row["linearized"] is None or row["difference_percent"] is None:
         return "no linearized value"
     beyond_std = (row["difference_in_std"] or 0.0) > 3.0
@@ -151,7 +156,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1, help="the conditions' seed")
     parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
     args = parser.parse_args()
-    counts, wrong, untrimmed, flagged = {}, [], [], {}
+    counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
     print("| aircraft | condition | run | mode | quantity | fitted | ± std | reference | linearized | verdict |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -177,6 +182,10 @@ def main() -> None:
                     if verdict == "flagged":
                         for kind in dict.fromkeys(flag_kinds(row)) | {"(any)": None}:
                             flagged.setdefault(kind, [0, 0, 0])[flag_bin(row)] += 1
+                    if verdict == "reference not reliable":  # what it would have been against that reference
+                        unreliable.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
+                                          f"against {linear} ({row['difference_percent']:+.1f} %): would be "
+                                          f"{classify(dict(row, reference_reliable=None))}")
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                      f"against {linear} ({row['difference_percent']:+.1f} %, "
@@ -186,6 +195,8 @@ def main() -> None:
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
+    print(f"\nreference not reliable (the linearization not smooth in the trim point): {len(unreliable)}")
+    print("\n".join(unreliable))
     print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "
           "quantities within the relative limit of the reference anyway / beyond it / with no reference value")
     for kind, (close, far, none) in sorted(flagged.items(), key=lambda item: -sum(item[1])):

@@ -60,6 +60,16 @@ def print_reference_check(check: dict | None) -> None:
         print(f"  ! {reason}")
 
 
+def print_smoothness(smoothness: dict | None) -> None:
+    """The reference linearized again at stepped trims: the modes that are not smooth in the trim point."""
+    if smoothness is None:
+        return
+    steps = ", ".join(f"{100 * f:+g} %" for f in smoothness["fractions"][1:])
+    bad = smoothness["unsmooth"] + [f"{name} (absent at a stepped trim)" for name in smoothness["missing"]]
+    verdict = f"not smooth: {', '.join(bad)} (reference not reliable)" if bad else "smooth"
+    print(f"\nlinearization at the trim with {smoothness['step']} stepped {steps}: {verdict}")
+
+
 
 def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
@@ -91,6 +101,7 @@ def _modes(args: argparse.Namespace) -> int:
         for line in estimate["diagnostics"]:
             print(f"  ! {line}")
     print_reference_check(result["reference_check"])
+    print_smoothness(result.get("smoothness"))
     print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
           f"{'lin. resp.':>12s} {'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:
@@ -100,7 +111,8 @@ def _modes(args: argparse.Namespace) -> int:
               f"{format_number(row['linear_response_fitted'], '12.5g')} "
               f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
               f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
-              f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}")
+              f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
+              f"{'  (reference not reliable: not smooth in the trim)' if row['reference_reliable'] is False else ''}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

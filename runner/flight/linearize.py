@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -182,3 +183,17 @@ def _property_names(names: tuple[str, ...], units: tuple[str, ...]) -> tuple[str
         prop, expected_unit = PROPERTY_OF.get(name, (None, None))
         out.append(prop if prop is not None and unit == expected_unit else name)
     return tuple(out)
+
+
+def linearize_trim_neighbours(scenario: Scenario, fractions: tuple[float, ...]) -> tuple[str, list[LinearModel]]:
+    """The scenario linearized at trims with its airspeed (``vt_fps``, else ``mach``) scaled by
+    ``1 + f`` for each of ``fractions``, to tell whether the linearization is smooth in its trim point
+    (:mod:`sortie.analysis.reference_smoothness`). Returns what was stepped and the models; raises as
+    :func:`linearize_scenario` (``AnalysisError`` where the scenario gives no airspeed to step)."""
+    initial = scenario.initial
+    key = "vt_fps" if initial.vt_fps is not None else "mach" if initial.mach is not None else None
+    if key is None:
+        raise AnalysisError("the scenario gives its state by velocity_ned_fps, not an airspeed to step the trim in")
+    models = [linearize_scenario(replace(scenario, initial=replace(initial, **{key: getattr(initial, key) * (1 + f)})))
+              for f in fractions]
+    return key, models

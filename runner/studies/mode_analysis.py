@@ -13,12 +13,18 @@ from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, 
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
-from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model
+from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, freeze_states
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
+from sortie.analysis.reference_smoothness import (
+    TRIM_STEP_FRACTIONS,
+    SmoothnessCheck,
+    check_smoothness,
+    describe_unsmooth,
+)
 from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, make_dir, write_json
-from sortie.runner.flight.linearize import linearize_scenario
+from sortie.runner.flight.linearize import linearize_scenario, linearize_trim_neighbours
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
 from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, read_run_record
 from sortie.runner.record.trace_writer import read_trace
@@ -41,6 +47,7 @@ class ModeAnalysis:
     run_dir: Path | None = None
     reference_check: ReferenceCheck | None = None  # the linear model flown with the trace's inputs
     response_estimates: tuple[ModeEstimate, ...] = ()  # that response identified as the trace was
+    smoothness: SmoothnessCheck | None = None  # the reference linearized again at stepped trims
 
     def to_dict(self) -> dict[str, Any]:
         """JSON data, as in ``modes.json``."""
@@ -54,6 +61,7 @@ class ModeAnalysis:
             "notes": list(self.notes),
             "reference_check": self.reference_check.to_dict() if self.reference_check is not None else None,
             "response_estimates": [e.to_dict() for e in self.response_estimates],
+            "smoothness": self.smoothness.to_dict() if self.smoothness is not None else None,
         })
 
 
@@ -87,17 +95,20 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         if inputs == "bare-airframe" and any(e.feedback for e in estimates):
             notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
                          "differences are the feedback's effect, not errors of the fit")
-        linear, check, response_estimates = None, None, ()
+        linear, check, response_estimates, smoothness = None, None, (), None
         if linearize:
             scenario, model, note = _linear_model(scenario_text, source)
             notes += [note] if note else []
             if model is not None:
                 check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs)
                 notes += replay_notes
-                linear = classify_modes(check.reference if check is not None and check.reference is not None else model)
+                reference = check.reference if check is not None and check.reference is not None else model
+                linear = classify_modes(reference)
                 notes += _simulation_notes(scenario, estimates, linear)
+                smoothness, smooth_note = reference_smoothness(scenario, reference, linear)
+                notes += [smooth_note] if smooth_note else []
         describes = check.reference is not None if check is not None else None
-        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes)
+        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness)
         n_alpha = None
         if any(e.axis == "longitudinal" for e in estimates):
             try:
@@ -107,7 +118,22 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
     notes += describe_guarded(seen)
     return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes),
-                        reference_check=check, response_estimates=tuple(response_estimates))
+                        reference_check=check, response_estimates=tuple(response_estimates), smoothness=smoothness)
+
+
+def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: ModeSet
+                         ) -> tuple[SmoothnessCheck | None, str]:
+    """The reference's modes linearized again at trims with the airspeed stepped by TRIM_STEP_FRACTIONS
+    (with the reference's frozen states frozen likewise), checked for smoothness
+    (:func:`~sortie.analysis.reference_smoothness.check_smoothness`), and the note on what is not smooth."""
+    try:
+        key, models = linearize_trim_neighbours(scenario, TRIM_STEP_FRACTIONS)
+    except SortieError as exc:
+        return None, f"the linearization's smoothness in the trim point was not checked: {exc}"
+    frozen = tuple(reference.condition.get("frozen_states") or ())
+    stepped = {f: classify_modes(freeze_states(m, frozen) if frozen else m) for f, m in zip(TRIM_STEP_FRACTIONS, models)}
+    check = check_smoothness(modes, stepped, "the trim's mach" if key == "mach" else "the trim's airspeed")
+    return check, describe_unsmooth(check)
 
 
 def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[ModeEstimate, ...],
@@ -158,9 +184,10 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     return analysis
 
 
-def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceCheck | None]:
-    """The linearization of the scenario a run flew, and that model flown with the run's inputs against
-    its trace (None where the run moved no control surface to identify).
+def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceCheck | None, SmoothnessCheck | None]:
+    """The linearization of the scenario a run flew, that model flown with the run's inputs against
+    its trace (None where the run moved no control surface to identify), and the reference's
+    smoothness in the trim point (:func:`reference_smoothness`; None where not checked).
 
     Raises
     ------
@@ -172,13 +199,17 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
     text, source = run_scenario_text(run_dir, record)
     if text is None:
         raise AnalysisError(f"{run_dir}: {NO_LINEARIZATION_OF_SCRIPT}")
-    model = linearize_scenario(parse_scenario(text, source))
+    scenario = parse_scenario(text, source)
+    model = linearize_scenario(scenario)
     try:
         estimates = tuple(identify_modes(trace))
     except AnalysisError:
-        return model, None
-    check, _, _ = check_reference(model, trace, estimates)
-    return model, check
+        check = None
+    else:
+        check, _, _ = check_reference(model, trace, estimates)
+    reference = check.reference if check is not None and check.reference is not None else model
+    smoothness, _ = reference_smoothness(scenario, reference, classify_modes(reference))
+    return model, check, smoothness
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"

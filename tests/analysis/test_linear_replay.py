@@ -88,3 +88,42 @@ def test_an_extra_state_the_rigid_body_does_not_feel_is_named_decoupled():
     assert left_out.describes_flight  # the replay fits: only the structure says the coupling is missing
     assert left_out.decoupled_states == ("Rpm0",)
     assert left_out.to_dict()["decoupled_states"] == ["Rpm0"]
+
+
+def _trace_from(model, initial, noise_rad=0.0, duration_s=20.0, dt=0.01):
+    """``_trace`` started from the perturbation ``initial`` (per state), with white noise on the outputs."""
+    time_s = np.arange(0.0, duration_s, dt)
+    u = np.where((time_s > 1.0) & (time_s < 2.0), 0.05, 0.0)
+    x0 = [initial.get(name, 0.0) for name in model.state_names]
+    _, y, _ = signal.lsim((model.A, model.B, model.C, model.D), u, time_s, X0=x0)
+    y = y + np.random.default_rng(3).normal(0.0, noise_rad, y.shape)
+    columns = {"time_s": time_s, "fcs/elevator-cmd-norm": u}
+    for j, name in enumerate(model.output_names):
+        columns[name] = y[:, j] + model.condition["x0"][name]
+    return pd.DataFrame(columns)
+
+
+def test_a_small_initial_perturbation_is_recovered_and_not_named():
+    model = _short_period(4.0)
+    replay = replay_linear_model(model, _trace_from(model, {"aero/alpha-rad": 0.005}), OUTPUTS)
+    # the penalty (a tenth of an output's spread over the record per degree) biases 0.29 deg little
+    assert replay.initial_state["aero/alpha-rad"] == pytest.approx(0.005, rel=0.05)
+    assert replay.large_initial_states == {} and not replay.reasons
+
+
+def test_a_state_the_outputs_barely_see_is_not_driven_far_to_fit_noise():
+    # an extra slow state that moves q by 1e-6 rad/s per unit: unpenalised, the noise alone sets it
+    # to hundreds of units (the stock c172p's airspeed: -309 ft/s)
+    model = _short_period(4.0, extra=("Rpm0", -0.01), coupling=1e-6)
+    replay = replay_linear_model(model, _trace_from(model, {}, noise_rad=1e-4), OUTPUTS)
+    assert abs(replay.initial_state["Rpm0"]) < 0.2 * 0.01 * 2000.0  # well inside its scale, 1 % of the trim
+    assert replay.large_initial_states == {}
+
+
+def test_a_trace_that_starts_far_from_the_trim_is_said_to():
+    model = _short_period(4.0)
+    replay = replay_linear_model(model, _trace_from(model, {"aero/alpha-rad": 0.1}), OUTPUTS)  # 5.7 deg
+    assert replay.large_initial_states["aero/alpha-rad"] == pytest.approx(0.1, rel=0.05)
+    assert any(r.startswith("the trace does not start at the trim") and "aero/alpha-rad" in r
+               for r in replay.reasons)
+    assert replay.to_dict()["large_initial_states"] == replay.large_initial_states

@@ -1,0 +1,106 @@
+"""Is the linearization smooth in its trim point? A reference that is not cannot be compared with.
+
+A linearization is the Jacobian of a smooth model at the trim: linearized at the trim and at trims
+a small step away (airspeed x (1 + s) for a few s of a few tenths of a percent), each mode quantity
+moves along a straight line to within O(s^2). Where a quantity lies off the line through the
+stepped trims by more than a share of the comparison's relative limit, the Jacobian is not the
+derivative of a smooth model there. JSBSim's (``FGStateSpace``) re-initialises the model after each
+state step of 1e-4: the propeller restarts at twice its idle rpm and ``FGPropulsion::GetSteadyState``
+marches the engine until the thrust changes by less than 1e-4 lbf per step, so the rpm state's own
+step is lost and the engine's part of every column is where that iteration stopped
+(docs/identification.md). The criterion uses only the linearizations, never the fitted modes.
+
+Pure numerics on :class:`~sortie.analysis.linear_modes.ModeSet` values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sortie.analysis.linear_modes import ModeSet
+
+# the trim's airspeed steps, as shares of the airspeed (the stock c172p at 86.82 kt, 7200 ft: its
+# phugoid zeta 0.0772 at the trim, -0.389 at -0.25 %, 0.0833 at +0.25 %, 0.0774 / 0.0770 at -/+ 0.5 %);
+# a smooth model's departure from a straight line over them is O(step^2), ~1e-5 of the value
+TRIM_STEP_FRACTIONS = (-0.005, -0.0025, 0.0025, 0.005)
+# the comparison's relative limits [%] (ωn 5 %, ζ and time constants 10 %); a reference whose value
+# lies off the line through its neighbours by more than this share of the limit does not resolve the
+# quantity to that limit
+LIMIT_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
+UNSMOOTH_SHARE_OF_LIMIT = 0.25
+
+
+@dataclass(frozen=True)
+class SmoothnessCheck:
+    """The reference's modes at the trim and at trims a small step away, and the quantities that are
+    not smooth in the trim."""
+
+    step: str  # what was stepped, e.g. "velocities/vt-fps"
+    fractions: tuple[float, ...]  # the steps, as shares of it (0: the trim itself)
+    values: dict[str, dict[str, list[float]]]  # mode -> quantity -> value at each step
+    # "mode quantity" -> the largest departure of a value from the straight line fitted through all
+    # of them [% of the trim's value]
+    kinks_percent: dict[str, float]
+    unsmooth: tuple[str, ...]  # "mode quantity" beyond UNSMOOTH_SHARE_OF_LIMIT of its limit
+    missing: tuple[str, ...] = field(default=())  # the trim's modes a stepped linearization does not name
+
+    def reliable(self, mode: str) -> bool:
+        """Whether the reference's ``mode`` is smooth in the trim: every quantity within the share of
+        its limit, and the mode named at every step."""
+        return mode not in self.missing and not any(key.startswith(f"{mode} ") for key in self.unsmooth)
+
+    def to_dict(self) -> dict:
+        return {"step": self.step, "fractions": list(self.fractions), "values": self.values,
+                "kinks_percent": dict(self.kinks_percent), "unsmooth": list(self.unsmooth),
+                "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT}
+
+
+def check_smoothness(at_trim: ModeSet, stepped: dict[float, ModeSet], step: str) -> SmoothnessCheck:
+    """Each named mode quantity of ``at_trim`` against the straight line fitted (least squares) through
+    its values at the trim and at each stepped trim (share of the stepped quantity -> its modes): the
+    largest departure, as a share of the trim's value, beyond UNSMOOTH_SHARE_OF_LIMIT of the quantity's
+    relative limit flags it; a mode a stepped linearization does not name is ``missing``."""
+    fractions = (0.0, *stepped)
+    values, kinks, unsmooth, missing = {}, {}, [], []
+    for mode in at_trim.modes:
+        name = str(mode.name)
+        if name.startswith("other"):
+            continue
+        found = [mode, *(_named(s, name) for s in stepped.values())]
+        if any(m is None for m in found):
+            missing.append(name)
+            continue
+        for quantity, limit in LIMIT_PERCENT.items():
+            series = [getattr(m, quantity) for m in found]
+            if any(v is None or not math.isfinite(v) for v in series) or series[0] == 0:
+                continue
+            values.setdefault(name, {})[quantity] = series
+            line = np.polyval(np.polyfit(fractions, series, 1), fractions)
+            kink = 100.0 * float(np.max(np.abs(np.asarray(series) - line))) / abs(series[0])
+            kinks[f"{name} {quantity}"] = kink
+            if kink > UNSMOOTH_SHARE_OF_LIMIT * limit:
+                unsmooth.append(f"{name} {quantity}")
+    return SmoothnessCheck(step, fractions, values, kinks, tuple(unsmooth), tuple(missing))
+
+
+def describe_unsmooth(check: SmoothnessCheck) -> str:
+    """A note naming the modes whose linearization is not smooth in the trim point ('' where none)."""
+    if not check.unsmooth and not check.missing:
+        return ""
+    listed = [f"{key} (off the line through the stepped trims by {check.kinks_percent[key]:.2g} %)"
+              for key in check.unsmooth] + [f"{name} (absent at a stepped trim)" for name in check.missing]
+    steps = ", ".join(f"{100 * f:+g} %" for f in check.fractions[1:])
+    return (f"the linearization is not smooth in the trim point: linearized again with {check.step} stepped "
+            f"{steps}, {'; '.join(listed)}; a smooth model moves along a line over such steps, so these "
+            f"references do not resolve the mode to the comparison's limit (JSBSim re-settles the engine after "
+            f"each state step of its Jacobian: docs/identification.md): reference not reliable")
+
+
+def _named(modes: ModeSet, name: str):
+    for mode in modes.modes:
+        if str(mode.name) == name:
+            return mode
+    return None

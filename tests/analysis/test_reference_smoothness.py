@@ -1,0 +1,94 @@
+"""Is the linearization smooth in its trim point: synthetic families of linear models stepped in the trim."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sortie.analysis.identification import ModeEstimate, ModeFit
+from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.linear_modes import classify_modes
+from sortie.analysis.mode_comparison import compare_modes
+from sortie.analysis.mode_names import ModeName
+from sortie.analysis.reference_smoothness import TRIM_STEP_FRACTIONS, check_smoothness, describe_unsmooth
+
+STATES = ("aero/alpha-rad", "velocities/q-rad_sec", "velocities/vt-fps", "attitude/theta-rad")
+
+
+def _pair(omega_n, zeta):
+    sigma, omega = -zeta * omega_n, omega_n * math.sqrt(1.0 - zeta**2)
+    return np.array([[sigma, omega], [-omega, sigma]])
+
+
+def _longitudinal(sp=(3.0, 0.4), ph=(0.28, 0.077), phugoid_roots=None):
+    """A short period in (alpha, q) and a phugoid in (vt, theta), mixed a little; ``phugoid_roots``: two
+    real roots in its place (a phugoid split)."""
+    a = np.zeros((4, 4))
+    a[:2, :2] = _pair(*sp)
+    a[2:, 2:] = np.diag(phugoid_roots) if phugoid_roots is not None else _pair(*ph)
+    mix = np.eye(4) + 0.05 * np.random.default_rng(1).uniform(-1.0, 1.0, (4, 4))
+    a = mix @ a @ np.linalg.inv(mix)
+    return classify_modes(LinearModel(a, np.ones((4, 1)), np.eye(4), np.zeros((4, 1)), STATES,
+                                      ("fcs/elevator-cmd-norm",), STATES, {}))
+
+
+def _stepped(at):
+    """Each of TRIM_STEP_FRACTIONS -> the modes ``at(fraction)`` gives."""
+    return {f: at(f) for f in TRIM_STEP_FRACTIONS}
+
+
+def _smooth(f):
+    # a smooth model: the phugoid's zeta with an elasticity of 3 to the airspeed, its omega_n falling as
+    # 1/V, the short period's omega_n rising with V, with curvature
+    return _longitudinal(sp=(3.0 * (1 + f + 5 * f**2), 0.4), ph=(0.28 / (1 + f), 0.077 * (1 + 3 * f)))
+
+
+def test_a_smooth_family_is_smooth():
+    check = check_smoothness(_smooth(0.0), _stepped(_smooth), "the trim's airspeed")
+    assert check.unsmooth == () and check.missing == ()
+    assert check.reliable("phugoid") and check.reliable("short period")
+    assert max(check.kinks_percent.values()) < 0.01  # O(step^2): 5 f^2 at 0.5 % is 1e-4 of the value
+    assert describe_unsmooth(check) == ""
+
+
+def test_a_jump_at_one_stepped_trim_makes_the_mode_not_reliable():
+    # the stock c172p at 86.82 kt: its phugoid zeta 0.0772 at the trim, 0.0833 at +0.25 %
+    def jumpy(f):
+        return _longitudinal(ph=(0.28, 0.0833 if f == 0.0025 else 0.0772))
+
+    check = check_smoothness(jumpy(0.0), _stepped(jumpy), "the trim's airspeed")
+    assert "phugoid zeta" in check.unsmooth and not check.reliable("phugoid")
+    assert check.reliable("short period")
+    # a spike d at one of five points lies 0.7 d off their least-squares line (1 - 1/5 - x^2 / sum x^2 = 0.7)
+    assert check.kinks_percent["phugoid zeta"] == pytest.approx(100 * 0.7 * 0.0061 / 0.0772, rel=1e-6)
+    assert "phugoid zeta" in describe_unsmooth(check) and "not reliable" in describe_unsmooth(check)
+
+
+def test_a_mode_absent_at_a_stepped_trim_is_not_reliable():
+    def split(f):
+        return _longitudinal(phugoid_roots=(-0.05, -0.01)) if f == -0.005 else _longitudinal()
+
+    check = check_smoothness(split(0.0), _stepped(split), "the trim's airspeed")
+    assert check.missing == ("phugoid",) and not check.reliable("phugoid") and check.reliable("short period")
+
+
+def test_the_comparison_marks_the_rows_of_a_mode_whose_reference_is_not_smooth():
+    def jumpy(f):
+        return _longitudinal(ph=(0.28, 0.0833 if f == 0.0025 else 0.0772))
+
+    linear = jumpy(0.0)
+    check = check_smoothness(linear, _stepped(jumpy), "the trim's airspeed")
+    phugoid, short = linear.by_name("phugoid"), linear.by_name("short period")
+    fits = tuple(ModeFit(name=m.name, kind="oscillatory", eigenvalue_real=m.eigenvalue.real,
+                         eigenvalue_imag=abs(m.eigenvalue.imag), omega_n_rad_s=m.omega_n_rad_s, zeta=0.85 * m.zeta,
+                         omega_n_std_rad_s=1e-3, zeta_std=1e-3) for m in (phugoid, short))
+    estimate = ModeEstimate(axis="longitudinal", modes=fits, inputs=("elevator",), outputs=("alpha",),
+                            window_s=(0.0, 10.0), sample_rate_hz=60.0, residual_rms={}, fit_fraction={},
+                            diagnostics=())
+    comparison = compare_modes([estimate], linear, smoothness=check)
+    assert comparison.row(ModeName.PHUGOID, "zeta").reference_reliable is False
+    assert comparison.row(ModeName.SHORT_PERIOD, "zeta").reference_reliable is True
+    assert any(n.startswith("reference not reliable for phugoid") for n in comparison.notes)
+    assert compare_modes([estimate], linear).row(ModeName.PHUGOID, "zeta").reference_reliable is None
