@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 from sortie.analysis.identification import ModeEstimate
 from sortie.analysis.linear_modes import ModeSet
 from sortie.analysis.mode_names import ModeName
-from sortie.analysis.reference_smoothness import SmoothnessCheck
+from sortie.analysis.reference_reliability import ColumnCheck, SmoothnessCheck
 
 # (quantity, ModeFit attribute, its standard error)
 _QUANTITIES = (
@@ -51,9 +51,11 @@ class ModeDifference:
     # wrong on the linear model's own response to these inputs, a structure error of the fit
     response_gap: float | None = None
     # whether the linearization is smooth in its trim point for this mode (None: not checked); False:
-    # linearized again at stepped trims the mode jumps (:mod:`sortie.analysis.reference_smoothness`),
+    # linearized again at stepped trims the mode jumps (:mod:`sortie.analysis.reference_reliability`),
     # so the reference does not resolve it: "reference not reliable", whatever the difference
     reference_reliable: bool | None = None
+    # the quantity of the reference with its airspeed column differentiated again (None: not checked)
+    redifferentiated: float | None = None
 
 
 @dataclass(frozen=True)
@@ -76,7 +78,8 @@ class ModeComparison:
 def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                   response_estimates: list[ModeEstimate] | None = None,
                   describes_flight: bool | None = None,
-                  smoothness: SmoothnessCheck | None = None) -> ModeComparison:
+                  smoothness: SmoothnessCheck | None = None,
+                  column: ColumnCheck | None = None) -> ModeComparison:
     """Fitted modes against the linearization's modes of the same names.
 
     A fitted value more than three of its standard errors from the linearized one is a real
@@ -92,9 +95,10 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
         Whether the linear model, flown with the trace's inputs, reproduces the trace; False
         marks every row's reference as not describing the flight (its differences are the
         linearization's, not the fit's).
-    smoothness
-        The linearization at stepped trims: a mode it finds not smooth has ``reference_reliable``
-        False (decided from the linearizations alone, not from the fitted modes).
+    smoothness, column
+        The linearization at stepped trims, and with its airspeed column differentiated again
+        (:mod:`sortie.analysis.reference_reliability`): a mode either finds unreliable has
+        ``reference_reliable`` False (decided from the linearizations alone, not from the fitted modes).
     """
     rows, notes = [], []
     for estimate in estimates:
@@ -118,10 +122,13 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
                 if flags and not fitted.flags:
                     std, in_std = None, None  # a flagged row keeps no error bar
-                reliable = None if smoothness is None or reference is None else smoothness.reliable(str(fitted.name))
+                checks = [c for c in (smoothness, column) if c is not None]
+                reliable = None if not checks or reference is None else all(
+                    c.reliable(str(fitted.name)) for c in checks)
+                again = column.value(str(fitted.name), attribute) if column is not None else None
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
                                            _spread(fitted, quantity), flags, response, describes_flight,
-                                           against, gap, reliable))
+                                           against, gap, reliable, again))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
         notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "
@@ -135,8 +142,9 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                      "its modes are not the flight's, and a difference from them is the linearization's, not the fit's")
     unreliable = list(dict.fromkeys(str(r.mode) for r in rows if r.reference_reliable is False))
     if unreliable:
-        notes.append(f"reference not reliable for {', '.join(unreliable)}: the linearization is not smooth in the trim "
-                     f"point (see smoothness), so a difference from it is not the fit's")
+        notes.append(f"reference not reliable for {', '.join(unreliable)}: JSBSim's linearization does not determine "
+                     f"it (not smooth in the trim point, or moved by its airspeed column differentiated again: see "
+                     f"smoothness and airspeed_column), so a difference from it is not the fit's")
     real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0
             and r.reference_reliable is not False]
     if real and describes_flight is not False:

@@ -27,6 +27,7 @@ import tempfile
 from pathlib import Path
 
 from sortie.errors import SortieError
+from sortie.formatting import format_number
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
@@ -184,7 +185,9 @@ def main() -> None:
                             flagged.setdefault(kind, [0, 0, 0])[flag_bin(row)] += 1
                     if verdict == "reference not reliable":  # what it would have been against that reference
                         unreliable.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
-                                          f"against {linear} ({row['difference_percent']:+.1f} %): would be "
+                                          f"against {linear} ({row['difference_percent']:+.1f} %; the linearization with "
+                                          f"its airspeed column differentiated again: "
+                                          f"{format_number(row.get('redifferentiated'), '.4g')}): would be "
                                           f"{classify(dict(row, reference_reliable=None))}")
                     if verdict == "wrong":
                         wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "

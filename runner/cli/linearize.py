@@ -26,7 +26,7 @@ def add_commands(subparsers) -> None:
 def _linearize(args: argparse.Namespace) -> int:
     from sortie.analysis.linear_modes import TABLE_COLUMNS, classify_modes
     from sortie.project import resolve_file
-    from sortie.runner.cli.modes import print_reference_check, print_smoothness
+    from sortie.runner.cli.modes import print_airspeed_column, print_reference_check, print_smoothness
     from sortie.runner.flight.linearize import linearize_scenario
     from sortie.runner.record.run_record import RUN_RECORD_FILE
     from sortie.runner.scenario.parse import load_scenario
@@ -34,14 +34,15 @@ def _linearize(args: argparse.Namespace) -> int:
 
     run_dir = Path(args.scenario)
     if name_problem(run_dir) is None and (run_dir / RUN_RECORD_FILE).is_file():  # else a name: resolve_file says why
-        model, check, smoothness = check_run_reference(run_dir)
+        model, check, smoothness, column = check_run_reference(run_dir)
     else:
-        model, check, smoothness = linearize_scenario(load_scenario(resolve_file(args.scenario))), None, None
+        model, check, smoothness, column = linearize_scenario(load_scenario(resolve_file(args.scenario))), None, None, None
     modes = classify_modes(model)
     if args.json:
         print(to_json({"model": model.to_dict(), "modes": modes.to_dict(),
                        "reference_check": check.to_dict() if check is not None else None,
-                       "smoothness": smoothness.to_dict() if smoothness is not None else None}), end="")
+                       "smoothness": smoothness.to_dict() if smoothness is not None else None,
+                       "airspeed_column": column.to_dict() if column is not None else None}), end="")
         return EXIT_OK
     condition = model.condition
     trim = condition["trim"]
@@ -62,4 +63,5 @@ def _linearize(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     print_reference_check(check.to_dict() if check is not None else None)
     print_smoothness(smoothness.to_dict() if smoothness is not None else None)
+    print_airspeed_column(column.to_dict() if column is not None else None)
     return EXIT_OK

@@ -70,6 +70,16 @@ def print_smoothness(smoothness: dict | None) -> None:
     print(f"\nlinearization at the trim with {smoothness['step']} stepped {steps}: {verdict}")
 
 
+def print_airspeed_column(column: dict | None) -> None:
+    """The reference with its airspeed column differentiated again: the modes that move beyond half their limit."""
+    if column is None:
+        return
+    moved = [f"{key} {percent:+.1f} %" for key, percent in column["differences_percent"].items()
+             if key in column["unreliable"]] + [f"{name} (absent)" for name in column["missing"]]
+    verdict = f"moves {', '.join(moved)} (reference not reliable)" if moved else "no mode moves beyond half its limit"
+    print(f"linearization with its airspeed column differentiated again ({column['step_fps']:g} ft/s): {verdict}")
+
+
 
 def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
@@ -102,6 +112,7 @@ def _modes(args: argparse.Namespace) -> int:
             print(f"  ! {line}")
     print_reference_check(result["reference_check"])
     print_smoothness(result.get("smoothness"))
+    print_airspeed_column(result.get("airspeed_column"))
     print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
           f"{'lin. resp.':>12s} {'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:

@@ -123,7 +123,67 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
         "trim": trim.to_dict(),
         "stateful_fcs_components": list(stateful_fcs_components(model.xml_path)),
     }
-    return linearize_fdm(fdm, condition)
+    model = linearize_fdm(fdm, condition)
+    model.condition["airspeed_column"] = {"step_fps": AIRSPEED_STEP_FPS,
+                                          "column": airspeed_column(fdm, AIRSPEED_STEP_FPS)}
+    return model
+
+
+# The airspeed step of the re-differentiated column [ft/s]: a thousand times JSBSim's 1e-4, so the
+# engine's settled thrust (to 1e-4 lbf) moves by far more than its tolerance over the step; on the
+# stock c172p at 86.82 kt the column came out the same to 7 digits at 1e-4 and 0.1 ft/s here
+AIRSPEED_STEP_FPS = 0.1
+# each rigid-body state's derivative as JSBSim's FGStateSpace reads it (Vt's from u, v, w and their rates)
+_DERIVATIVE_OF = {"aero/alpha-rad": "aero/alphadot-rad_sec", "velocities/q-rad_sec": "accelerations/qdot-rad_sec2",
+                  "aero/beta-rad": "aero/betadot-rad_sec", "velocities/p-rad_sec": "accelerations/pdot-rad_sec2",
+                  "velocities/r-rad_sec": "accelerations/rdot-rad_sec2"}
+
+
+def airspeed_column(fdm: jsbsim.FGFDMExec, step_fps: float) -> dict[str, float]:
+    """The derivative of each rigid-body state's rate with respect to the true airspeed, by central
+    differences of ``fdm`` about its initial condition (its trim), each side re-initialised and its
+    engines settled as FGStateSpace settles them; the trim is restored (and settled) afterwards.
+
+    JSBSim's own column (its step 1e-4 ft/s) can carry the engine's thrust wrongly: the stock c172p at
+    86.82 kt, 7200 ft gives -0.0585 1/s in d(vt)/dt where this gives -0.0517, the difference the
+    propeller's rpm following the airspeed makes (docs/identification.md)."""
+    trim_fps = fdm["ic/vt-fps"]
+    sides = []
+    try:
+        for sign in (1.0, -1.0):
+            fdm["ic/vt-fps"] = trim_fps + sign * step_fps
+            _settle(fdm)
+            vtdot = sum(fdm[f"velocities/{c}-fps"] * fdm[f"accelerations/{c}dot-ft_sec2"] for c in "uvw")
+            sides.append({"velocities/vt-fps": vtdot / fdm["velocities/vt-fps"]}
+                         | {state: fdm[rate] for state, rate in _DERIVATIVE_OF.items()})
+    finally:
+        fdm["ic/vt-fps"] = trim_fps
+        _settle(fdm)
+    return {state: (sides[0][state] - sides[1][state]) / (2.0 * step_fps) for state in sides[0]}
+
+
+def _settle(fdm: jsbsim.FGFDMExec, passes: int = 1000) -> None:
+    """Re-initialise from the initial condition and settle the engines, as FGStateSpace does after each
+    state step: models run with the integration suspended until the rigid body's state stops changing."""
+    dt = fdm.get_delta_t()
+    with captured_native_output():
+        fdm.run_ic()
+        propulsion = fdm.get_propulsion()
+        for k in range(propulsion.get_num_engines()):
+            propulsion.get_engine(k).init_running()
+        last = None
+        for _ in range(passes):
+            propulsion.get_steady_state()
+            fdm.set_trim_status(True)
+            fdm.suspend_integration()
+            fdm.run()
+            fdm.set_trim_status(False)
+            fdm.resume_integration()
+            now = (fdm["velocities/vt-fps"], fdm["aero/alpha-rad"], fdm["accelerations/qdot-rad_sec2"])
+            if now == last:
+                break
+            last = now
+    fdm.set_dt(dt)
 
 
 def linearize_fdm(fdm: jsbsim.FGFDMExec, condition: dict[str, Any] | None = None) -> LinearModel:
@@ -188,7 +248,7 @@ def _property_names(names: tuple[str, ...], units: tuple[str, ...]) -> tuple[str
 def linearize_trim_neighbours(scenario: Scenario, fractions: tuple[float, ...]) -> tuple[str, list[LinearModel]]:
     """The scenario linearized at trims with its airspeed (``vt_fps``, else ``mach``) scaled by
     ``1 + f`` for each of ``fractions``, to tell whether the linearization is smooth in its trim point
-    (:mod:`sortie.analysis.reference_smoothness`). Returns what was stepped and the models; raises as
+    (:mod:`sortie.analysis.reference_reliability`). Returns what was stepped and the models; raises as
     :func:`linearize_scenario` (``AnalysisError`` where the scenario gives no airspeed to step)."""
     initial = scenario.initial
     key = "vt_fps" if initial.vt_fps is not None else "mach" if initial.mach is not None else None

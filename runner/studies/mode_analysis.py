@@ -16,10 +16,13 @@ from sortie.analysis.linear_modes import ModeSet, classify_modes
 from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, freeze_states
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
-from sortie.analysis.reference_smoothness import (
+from sortie.analysis.reference_reliability import (
     TRIM_STEP_FRACTIONS,
+    ColumnCheck,
     SmoothnessCheck,
+    check_airspeed_column,
     check_smoothness,
+    describe_column,
     describe_unsmooth,
 )
 from sortie.errors import AnalysisError, SortieError
@@ -48,6 +51,7 @@ class ModeAnalysis:
     reference_check: ReferenceCheck | None = None  # the linear model flown with the trace's inputs
     response_estimates: tuple[ModeEstimate, ...] = ()  # that response identified as the trace was
     smoothness: SmoothnessCheck | None = None  # the reference linearized again at stepped trims
+    airspeed_column: ColumnCheck | None = None  # the reference with its airspeed column differentiated again
 
     def to_dict(self) -> dict[str, Any]:
         """JSON data, as in ``modes.json``."""
@@ -62,6 +66,7 @@ class ModeAnalysis:
             "reference_check": self.reference_check.to_dict() if self.reference_check is not None else None,
             "response_estimates": [e.to_dict() for e in self.response_estimates],
             "smoothness": self.smoothness.to_dict() if self.smoothness is not None else None,
+            "airspeed_column": self.airspeed_column.to_dict() if self.airspeed_column is not None else None,
         })
 
 
@@ -95,7 +100,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         if inputs == "bare-airframe" and any(e.feedback for e in estimates):
             notes.append("bare airframe identified, but JSBSim's linearization includes the control system: their "
                          "differences are the feedback's effect, not errors of the fit")
-        linear, check, response_estimates, smoothness = None, None, (), None
+        linear, check, response_estimates, smoothness, column = None, None, (), None, None
         if linearize:
             scenario, model, note = _linear_model(scenario_text, source)
             notes += [note] if note else []
@@ -106,9 +111,10 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
                 linear = classify_modes(reference)
                 notes += _simulation_notes(scenario, estimates, linear)
                 smoothness, smooth_note = reference_smoothness(scenario, reference, linear)
-                notes += [smooth_note] if smooth_note else []
+                column = check_airspeed_column(reference, linear)
+                notes += [n for n in (smooth_note, describe_column(column) if column is not None else "") if n]
         describes = check.reference is not None if check is not None else None
-        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness)
+        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column)
         n_alpha = None
         if any(e.axis == "longitudinal" for e in estimates):
             try:
@@ -118,14 +124,15 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         qualities = grade_flying_qualities(list(estimates), aircraft_class, category, n_alpha)
     notes += describe_guarded(seen)
     return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes),
-                        reference_check=check, response_estimates=tuple(response_estimates), smoothness=smoothness)
+                        reference_check=check, response_estimates=tuple(response_estimates), smoothness=smoothness,
+                        airspeed_column=column)
 
 
 def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: ModeSet
                          ) -> tuple[SmoothnessCheck | None, str]:
     """The reference's modes linearized again at trims with the airspeed stepped by TRIM_STEP_FRACTIONS
     (with the reference's frozen states frozen likewise), checked for smoothness
-    (:func:`~sortie.analysis.reference_smoothness.check_smoothness`), and the note on what is not smooth."""
+    (:func:`~sortie.analysis.reference_reliability.check_smoothness`), and the note on what is not smooth."""
     try:
         key, models = linearize_trim_neighbours(scenario, TRIM_STEP_FRACTIONS)
     except SortieError as exc:
@@ -184,10 +191,12 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     return analysis
 
 
-def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceCheck | None, SmoothnessCheck | None]:
+def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceCheck | None, SmoothnessCheck | None,
+                                                       ColumnCheck | None]:
     """The linearization of the scenario a run flew, that model flown with the run's inputs against
     its trace (None where the run moved no control surface to identify), and the reference's
-    smoothness in the trim point (:func:`reference_smoothness`; None where not checked).
+    smoothness in the trim point (:func:`reference_smoothness`) and its modes with the airspeed column
+    differentiated again (None where not checked).
 
     Raises
     ------
@@ -208,8 +217,9 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
     else:
         check, _, _ = check_reference(model, trace, estimates)
     reference = check.reference if check is not None and check.reference is not None else model
-    smoothness, _ = reference_smoothness(scenario, reference, classify_modes(reference))
-    return model, check, smoothness
+    modes = classify_modes(reference)
+    smoothness, _ = reference_smoothness(scenario, reference, modes)
+    return model, check, smoothness, check_airspeed_column(reference, modes)
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"

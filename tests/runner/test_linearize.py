@@ -203,3 +203,40 @@ def test_cli_table(capsys):
 def test_cli_missing_scenario_is_bad_input(capsys, tmp_path):
     assert main(["linearize", str(tmp_path / "nope.toml")]) == EXIT_BAD_INPUT
     assert "no such scenario file" in capsys.readouterr().err
+
+
+STOCK_AT = """[scenario]
+name = "{aircraft}-column"
+description = "the airspeed column differentiated again"
+aircraft = "{aircraft}"
+duration_s = 10.0
+rate_hz = 480.0
+
+[initial]
+altitude_ft = {altitude}
+{speed}
+"""
+
+
+@pytest.mark.jsbsim
+def test_the_airspeed_column_differentiated_again_finds_what_jsbsims_misses_on_the_c172p():
+    from sortie.analysis.reference_reliability import check_airspeed_column
+
+    # the stock c172p at 7200 ft, 86.82 kt (the survey's seed 5): JSBSim's d(vt)/dt per ft/s carries the
+    # propeller's thrust wrongly, and its phugoid zeta (0.0772) is not the flight's (0.0658, fitted)
+    c172p = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft="c172p", altitude=7200.0,
+                                                              speed="airspeed_kts = 86.82"), "c172p"))
+    check = check_airspeed_column(c172p, classify_modes(c172p))
+    vt = check.column["velocities/vt-fps"]
+    assert abs(vt["redifferentiated"] - vt["jsbsim"]) > 0.1 * abs(vt["jsbsim"])  # measured -0.0517 against -0.0585
+    for state in ("aero/alpha-rad", "velocities/q-rad_sec"):  # what the thrust barely moves agrees
+        assert check.column[state]["redifferentiated"] == pytest.approx(check.column[state]["jsbsim"], rel=0.01)
+    assert "phugoid zeta" in check.unreliable and check.value("phugoid", "zeta") < 0.9 * \
+        check.values["phugoid"]["zeta"][0]
+    assert check.reliable("short period") and check.reliable("dutch roll")
+    # a jet: the same column to 1e-6, nothing moved
+    b747 = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft="B747", altitude=14300.0,
+                                                             speed="mach = 0.5656"), "B747"))
+    jet = check_airspeed_column(b747, classify_modes(b747))
+    assert jet.unreliable == () and jet.column["velocities/vt-fps"]["redifferentiated"] == pytest.approx(
+        jet.column["velocities/vt-fps"]["jsbsim"], rel=1e-6)

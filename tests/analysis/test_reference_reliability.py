@@ -12,7 +12,13 @@ from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import classify_modes
 from sortie.analysis.mode_comparison import compare_modes
 from sortie.analysis.mode_names import ModeName
-from sortie.analysis.reference_smoothness import TRIM_STEP_FRACTIONS, check_smoothness, describe_unsmooth
+from sortie.analysis.reference_reliability import (
+    TRIM_STEP_FRACTIONS,
+    check_airspeed_column,
+    check_smoothness,
+    describe_column,
+    describe_unsmooth,
+)
 
 STATES = ("aero/alpha-rad", "velocities/q-rad_sec", "velocities/vt-fps", "attitude/theta-rad")
 
@@ -22,7 +28,7 @@ def _pair(omega_n, zeta):
     return np.array([[sigma, omega], [-omega, sigma]])
 
 
-def _longitudinal(sp=(3.0, 0.4), ph=(0.28, 0.077), phugoid_roots=None):
+def _model(sp=(3.0, 0.4), ph=(0.28, 0.077), phugoid_roots=None, condition=None):
     """A short period in (alpha, q) and a phugoid in (vt, theta), mixed a little; ``phugoid_roots``: two
     real roots in its place (a phugoid split)."""
     a = np.zeros((4, 4))
@@ -30,8 +36,12 @@ def _longitudinal(sp=(3.0, 0.4), ph=(0.28, 0.077), phugoid_roots=None):
     a[2:, 2:] = np.diag(phugoid_roots) if phugoid_roots is not None else _pair(*ph)
     mix = np.eye(4) + 0.05 * np.random.default_rng(1).uniform(-1.0, 1.0, (4, 4))
     a = mix @ a @ np.linalg.inv(mix)
-    return classify_modes(LinearModel(a, np.ones((4, 1)), np.eye(4), np.zeros((4, 1)), STATES,
-                                      ("fcs/elevator-cmd-norm",), STATES, {}))
+    return LinearModel(a, np.ones((4, 1)), np.eye(4), np.zeros((4, 1)), STATES, ("fcs/elevator-cmd-norm",), STATES,
+                       condition or {})
+
+
+def _longitudinal(**kwargs):
+    return classify_modes(_model(**kwargs))
 
 
 def _stepped(at):
@@ -54,15 +64,15 @@ def test_a_smooth_family_is_smooth():
 
 
 def test_a_jump_at_one_stepped_trim_makes_the_mode_not_reliable():
-    # the stock c172p at 86.82 kt: its phugoid zeta 0.0772 at the trim, 0.0833 at +0.25 %
+    # the stock c172p at 7200 ft: its phugoid zeta 0.0772 at 86.82 kt, 0.0838 at 87.32 kt
     def jumpy(f):
-        return _longitudinal(ph=(0.28, 0.0833 if f == 0.0025 else 0.0772))
+        return _longitudinal(ph=(0.28, 0.0838 if f == 0.0025 else 0.0772))
 
     check = check_smoothness(jumpy(0.0), _stepped(jumpy), "the trim's airspeed")
     assert "phugoid zeta" in check.unsmooth and not check.reliable("phugoid")
     assert check.reliable("short period")
     # a spike d at one of five points lies 0.7 d off their least-squares line (1 - 1/5 - x^2 / sum x^2 = 0.7)
-    assert check.kinks_percent["phugoid zeta"] == pytest.approx(100 * 0.7 * 0.0061 / 0.0772, rel=1e-6)
+    assert check.kinks_percent["phugoid zeta"] == pytest.approx(100 * 0.7 * 0.0066 / 0.0772, rel=1e-6)
     assert "phugoid zeta" in describe_unsmooth(check) and "not reliable" in describe_unsmooth(check)
 
 
@@ -76,7 +86,7 @@ def test_a_mode_absent_at_a_stepped_trim_is_not_reliable():
 
 def test_the_comparison_marks_the_rows_of_a_mode_whose_reference_is_not_smooth():
     def jumpy(f):
-        return _longitudinal(ph=(0.28, 0.0833 if f == 0.0025 else 0.0772))
+        return _longitudinal(ph=(0.28, 0.0838 if f == 0.0025 else 0.0772))
 
     linear = jumpy(0.0)
     check = check_smoothness(linear, _stepped(jumpy), "the trim's airspeed")
@@ -92,3 +102,51 @@ def test_the_comparison_marks_the_rows_of_a_mode_whose_reference_is_not_smooth()
     assert comparison.row(ModeName.SHORT_PERIOD, "zeta").reference_reliable is True
     assert any(n.startswith("reference not reliable for phugoid") for n in comparison.notes)
     assert compare_modes([estimate], linear).row(ModeName.PHUGOID, "zeta").reference_reliable is None
+
+
+def _with_column(model, vt_rate_change):
+    """``model`` carrying a re-differentiated airspeed column: its own, with d(vt)/dt per ft/s changed by
+    ``vt_rate_change`` (as the runner records it in ``condition['airspeed_column']``)."""
+    k = model.state_index("velocities/vt-fps")
+    column = {name: float(model.A[i, k]) for i, name in enumerate(model.state_names)}
+    column["velocities/vt-fps"] += vt_rate_change
+    return LinearModel(model.A, model.B, model.C, model.D, model.state_names, model.input_names, model.output_names,
+                       {"airspeed_column": {"step_fps": 0.1, "column": column}})
+
+
+def test_a_column_that_differentiates_the_same_leaves_the_reference_reliable():
+    model = _with_column(_model(), 0.0)
+    check = check_airspeed_column(model, classify_modes(model))
+    assert check.unreliable == () and check.reliable("phugoid") and describe_column(check) == ""
+    assert check.value("phugoid", "zeta") == pytest.approx(0.077, rel=1e-6)
+
+
+def test_a_column_that_moves_the_phugoid_beyond_half_its_limit_makes_it_not_reliable():
+    # the stock c172p at 86.82 kt: d(vt)/dt per ft/s -0.0585 in JSBSim's, -0.0517 re-differentiated; the
+    # phugoid's damping is mostly that entry (2 zeta omega_n ~ -A[vt, vt]), so +0.0068 moves zeta by ~ -15 %
+    model = _with_column(_model(), 0.0068)
+    check = check_airspeed_column(model, classify_modes(model))
+    assert "phugoid zeta" in check.unreliable and not check.reliable("phugoid")
+    assert check.reliable("short period")  # a 0.0068 change in d(vt)/dt does not move a 3 rad/s short period
+    assert check.differences_percent["phugoid zeta"] < -5.0
+    assert "phugoid zeta" in describe_column(check) and check.column["velocities/vt-fps"]["redifferentiated"] == \
+        pytest.approx(check.column["velocities/vt-fps"]["jsbsim"] + 0.0068)
+
+
+def test_no_recorded_column_no_check():
+    model = _model()
+    assert check_airspeed_column(model, classify_modes(model)) is None
+
+
+def test_the_comparison_shows_the_redifferentiated_value_and_marks_the_moved_mode():
+    model = _with_column(_model(), 0.0068)
+    linear = classify_modes(model)
+    check = check_airspeed_column(model, linear)
+    phugoid = linear.by_name("phugoid")
+    fit = ModeFit(name=phugoid.name, kind="oscillatory", eigenvalue_real=phugoid.eigenvalue.real,
+                  eigenvalue_imag=abs(phugoid.eigenvalue.imag), omega_n_rad_s=phugoid.omega_n_rad_s,
+                  zeta=phugoid.zeta, omega_n_std_rad_s=1e-3, zeta_std=1e-3)
+    estimate = ModeEstimate(axis="longitudinal", modes=(fit,), inputs=("elevator",), outputs=("alpha",),
+                            window_s=(0.0, 10.0), sample_rate_hz=60.0, residual_rms={}, fit_fraction={}, diagnostics=())
+    row = compare_modes([estimate], linear, column=check).row(ModeName.PHUGOID, "zeta")
+    assert row.reference_reliable is False and row.redifferentiated == check.value("phugoid", "zeta")

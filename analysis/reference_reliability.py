@@ -1,0 +1,198 @@
+"""Is the linearization a reliable reference? Two checks that use the linearizations only, never the fitted modes.
+
+**Its airspeed column, differentiated again.** The runner differentiates each rigid-body rate with
+respect to the airspeed itself (central differences over a step a thousand times JSBSim's, the
+engines settled at each side as JSBSim settles them: ``condition['airspeed_column']``); the model
+with that column in place of JSBSim's gives each mode again. Where a mode quantity moves by more than
+half the comparison's limit, JSBSim's Jacobian does not determine it (the stock c172p at 86.82 kt,
+7200 ft: JSBSim's d(vt)/dt per ft/s is -0.0585, the re-differentiated -0.0517; the phugoid zeta 0.0772
+against 0.0651, the flight's 0.0658).
+
+**Smoothness in the trim point.**
+A linearization is the Jacobian of a smooth model at the trim: linearized at the trim and at trims
+a small step away (airspeed x (1 + s) for a few s of a few tenths of a percent), each mode quantity
+moves along a straight line to within O(s^2). Where a quantity lies off the line through the
+stepped trims by more than a share of the comparison's relative limit, the Jacobian is not the
+derivative of a smooth model there. JSBSim's (``FGStateSpace``) re-initialises the model after each
+state step of 1e-4: the propeller restarts at twice its idle rpm and ``FGPropulsion::GetSteadyState``
+marches the engine until the thrust changes by less than 1e-4 lbf per step (so the rpm state's own
+step is lost: its column of A is ~0); on the stock c172p at 7200 ft its phugoid zeta is 0.0772 at
+86.82 kt and -0.249 at 86.84 kt
+(docs/identification.md). The criterion uses only the linearizations, never the fitted modes.
+
+Pure numerics on linear models and their :class:`~sortie.analysis.linear_modes.ModeSet` values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.linear_modes import ModeSet, classify_modes
+
+# the trim's airspeed steps, as shares of the airspeed (the stock c172p at 86.82 kt, 7200 ft: its
+# phugoid zeta 0.0772 at the trim, -0.389 at -0.25 %, 0.0833 at +0.25 %, 0.0774 / 0.0770 at -/+ 0.5 %);
+# a smooth model's departure from a straight line over them is O(step^2), ~1e-5 of the value
+TRIM_STEP_FRACTIONS = (-0.005, -0.0025, 0.0025, 0.005)
+# the comparison's relative limits [%] (ωn 5 %, ζ and time constants 10 %); a reference whose values
+# lie off their line by more than half the limit can by its own error alone turn a difference of half
+# the limit into one beyond it (the shipped c172p at 100 kt, 5000 ft: its phugoid zeta 4.3 % off)
+LIMIT_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
+UNSMOOTH_SHARE_OF_LIMIT = 0.5
+RIGID_BODY_PREFIXES = ("velocities/", "aero/", "attitude/", "position/")
+
+
+@dataclass(frozen=True)
+class ColumnCheck:
+    """The reference's modes with its airspeed column differentiated again, against JSBSim's."""
+
+    step_fps: float
+    column: dict[str, dict[str, float]]  # state rate -> {"jsbsim": ..., "redifferentiated": ...} [1/s per ft/s]
+    # mode -> quantity -> (JSBSim's, with the re-differentiated column)
+    values: dict[str, dict[str, tuple[float, float]]]
+    differences_percent: dict[str, float]  # "mode quantity" -> (re-differentiated - JSBSim's) / JSBSim's [%]
+    unreliable: tuple[str, ...]  # "mode quantity" beyond UNSMOOTH_SHARE_OF_LIMIT of its limit
+    missing: tuple[str, ...] = ()  # modes the re-differentiated model does not name
+
+    def reliable(self, mode: str) -> bool:
+        return mode not in self.missing and not any(key.startswith(f"{mode} ") for key in self.unreliable)
+
+    def value(self, mode: str, quantity: str) -> float | None:
+        """The quantity of the model with the re-differentiated column (None where not compared)."""
+        pair = self.values.get(mode, {}).get(quantity)
+        return pair[1] if pair is not None else None
+
+    def to_dict(self) -> dict:
+        return {"step_fps": self.step_fps, "column": self.column,
+                "values": {m: {q: list(v) for q, v in qs.items()} for m, qs in self.values.items()},
+                "differences_percent": dict(self.differences_percent), "unreliable": list(self.unreliable),
+                "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT}
+
+
+def check_airspeed_column(model: LinearModel, modes: ModeSet) -> ColumnCheck | None:
+    """``model`` (whose modes are ``modes``) with its airspeed column replaced, in the rigid-body rates
+    the runner differentiated again (``condition['airspeed_column']``), and the modes that move by
+    more than UNSMOOTH_SHARE_OF_LIMIT of their limit. None where the model carries no such column or
+    has no airspeed state."""
+    record = model.condition.get("airspeed_column")
+    if not record or "velocities/vt-fps" not in model.state_names:
+        return None
+    k = model.state_index("velocities/vt-fps")
+    a = model.A.copy()
+    column = {}
+    for state, value in record["column"].items():
+        if state in model.state_names and state.startswith(RIGID_BODY_PREFIXES):
+            i = model.state_index(state)
+            column[state] = {"jsbsim": float(model.A[i, k]), "redifferentiated": float(value)}
+            a[i, k] = value
+    again = classify_modes(LinearModel(a, model.B, model.C, model.D, model.state_names, model.input_names,
+                                       model.output_names, model.condition))
+    values, differences, unreliable, missing = {}, {}, [], []
+    for mode in modes.modes:
+        name = str(mode.name)
+        if name.startswith("other"):
+            continue
+        other = _named(again, name)
+        if other is None:
+            missing.append(name)
+            continue
+        for quantity, limit in LIMIT_PERCENT.items():
+            pair = (getattr(mode, quantity), getattr(other, quantity))
+            if any(v is None or not math.isfinite(v) for v in pair) or pair[0] == 0:
+                continue
+            values.setdefault(name, {})[quantity] = pair
+            difference = 100.0 * (pair[1] - pair[0]) / abs(pair[0])
+            differences[f"{name} {quantity}"] = difference
+            if abs(difference) > UNSMOOTH_SHARE_OF_LIMIT * limit:
+                unreliable.append(f"{name} {quantity}")
+    return ColumnCheck(float(record["step_fps"]), column, values, differences, tuple(unreliable), tuple(missing))
+
+
+def describe_column(check: ColumnCheck) -> str:
+    """A note naming the modes the re-differentiated airspeed column moves beyond half their limit ('' where none)."""
+    if not check.unreliable and not check.missing:
+        return ""
+    listed = [f"{key} {check.values[key.rsplit(' ', 1)[0]][key.rsplit(' ', 1)[1]][0]:.4g} -> "
+              f"{check.values[key.rsplit(' ', 1)[0]][key.rsplit(' ', 1)[1]][1]:.4g} ({check.differences_percent[key]:+.1f} %)"
+              for key in check.unreliable] + [f"{name} (absent)" for name in check.missing]
+    moved = ", ".join(f"{state} {v['jsbsim']:.4g} -> {v['redifferentiated']:.4g}" for state, v in check.column.items()
+                      if abs(v["redifferentiated"] - v["jsbsim"]) > 1e-3 * max(abs(v["jsbsim"]), 1e-9))
+    return (f"JSBSim's linearization does not determine {'; '.join(listed)}: with its airspeed column differentiated "
+            f"again ({check.step_fps:g} ft/s central differences, the engines settled at each side; {moved or 'no entry moved by 0.1 %'}) "
+            f"the mode moves beyond half the comparison's limit (docs/identification.md): reference not reliable")
+
+
+@dataclass(frozen=True)
+class SmoothnessCheck:
+    """The reference's modes at the trim and at trims a small step away, and the quantities that are
+    not smooth in the trim."""
+
+    step: str  # what was stepped, e.g. "velocities/vt-fps"
+    fractions: tuple[float, ...]  # the steps, as shares of it (0: the trim itself)
+    values: dict[str, dict[str, list[float]]]  # mode -> quantity -> value at each step
+    # "mode quantity" -> the largest departure of a value from the straight line fitted through all
+    # of them [% of the trim's value]
+    kinks_percent: dict[str, float]
+    unsmooth: tuple[str, ...]  # "mode quantity" beyond UNSMOOTH_SHARE_OF_LIMIT of its limit
+    missing: tuple[str, ...] = field(default=())  # the trim's modes a stepped linearization does not name
+
+    def reliable(self, mode: str) -> bool:
+        """Whether the reference's ``mode`` is smooth in the trim: every quantity within the share of
+        its limit, and the mode named at every step."""
+        return mode not in self.missing and not any(key.startswith(f"{mode} ") for key in self.unsmooth)
+
+    def to_dict(self) -> dict:
+        return {"step": self.step, "fractions": list(self.fractions), "values": self.values,
+                "kinks_percent": dict(self.kinks_percent), "unsmooth": list(self.unsmooth),
+                "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT}
+
+
+def check_smoothness(at_trim: ModeSet, stepped: dict[float, ModeSet], step: str) -> SmoothnessCheck:
+    """Each named mode quantity of ``at_trim`` against the straight line fitted (least squares) through
+    its values at the trim and at each stepped trim (share of the stepped quantity -> its modes): the
+    largest departure, as a share of the trim's value, beyond UNSMOOTH_SHARE_OF_LIMIT of the quantity's
+    relative limit flags it; a mode a stepped linearization does not name is ``missing``."""
+    fractions = (0.0, *stepped)
+    values, kinks, unsmooth, missing = {}, {}, [], []
+    for mode in at_trim.modes:
+        name = str(mode.name)
+        if name.startswith("other"):
+            continue
+        found = [mode, *(_named(s, name) for s in stepped.values())]
+        if any(m is None for m in found):
+            missing.append(name)
+            continue
+        for quantity, limit in LIMIT_PERCENT.items():
+            series = [getattr(m, quantity) for m in found]
+            if any(v is None or not math.isfinite(v) for v in series) or series[0] == 0:
+                continue
+            values.setdefault(name, {})[quantity] = series
+            line = np.polyval(np.polyfit(fractions, series, 1), fractions)
+            kink = 100.0 * float(np.max(np.abs(np.asarray(series) - line))) / abs(series[0])
+            kinks[f"{name} {quantity}"] = kink
+            if kink > UNSMOOTH_SHARE_OF_LIMIT * limit:
+                unsmooth.append(f"{name} {quantity}")
+    return SmoothnessCheck(step, fractions, values, kinks, tuple(unsmooth), tuple(missing))
+
+
+def describe_unsmooth(check: SmoothnessCheck) -> str:
+    """A note naming the modes whose linearization is not smooth in the trim point ('' where none)."""
+    if not check.unsmooth and not check.missing:
+        return ""
+    listed = [f"{key} (off the line through the stepped trims by {check.kinks_percent[key]:.2g} %)"
+              for key in check.unsmooth] + [f"{name} (absent at a stepped trim)" for name in check.missing]
+    steps = ", ".join(f"{100 * f:+g} %" for f in check.fractions[1:])
+    return (f"the linearization is not smooth in the trim point: linearized again with {check.step} stepped "
+            f"{steps}, {'; '.join(listed)}; a smooth model moves along a line over such steps, so these "
+            f"references do not resolve the mode to the comparison's limit (JSBSim re-settles the engine after "
+            f"each state step of its Jacobian: docs/identification.md): reference not reliable")
+
+
+def _named(modes: ModeSet, name: str):
+    for mode in modes.modes:
+        if str(mode.name) == name:
+            return mode
+    return None
