@@ -123,7 +123,7 @@ def _modes(args: argparse.Namespace) -> int:
               f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
               f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
               f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
-              f"{'  (reference not reliable: not smooth in the trim)' if row['reference_reliable'] is False else ''}")
+              f"{'  (reference not reliable: see the checks above)' if row['reference_reliable'] is False else ''}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

@@ -52,6 +52,9 @@ def test_the_shipped_c172p_pulse_is_described_by_its_linearization(flown_scenari
     assert min(check["replay"]["fit_fraction"].values()) > 0.99  # measured 0.991 (alpha) to 0.9995
     for row in result["comparison"]["rows"]:
         assert row["reference_describes_flight"] is True
+        # JSBSim's linearization determines these modes here: its phugoid zeta lies 4.3 % off its stepped
+        # trims' line and moves -2.2 % with the airspeed column differentiated again (half the limit: 5 %)
+        assert row["reference_reliable"] is True, row
         # the linear model's own response fitted as the trace was gives its modes back
         assert row["linear_response_fitted"] == pytest.approx(row["linearized"], rel=0.02), row
 
