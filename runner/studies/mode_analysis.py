@@ -160,9 +160,10 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
     if check.replay.decoupled_states:
         listed = ", ".join(check.replay.decoupled_states)
         notes.append(f"the linear model's {listed} state acts on no rigid-body state (its column of A is zero): the "
-                     f"linearization leaves its effect on the airframe out (an engine speed that makes no thrust), "
-                     f"so a mode it would move (the phugoid, through thrust) can differ from the flight's "
-                     f"however well the replay fits (docs/identification.md)")
+                     f"linearization leaves its effect on the airframe out (JSBSim re-settles the engine after each "
+                     f"state step), so a mode it would move (the phugoid, through thrust) can differ from the "
+                     f"flight's however well the replay fits: the airspeed column differentiated again says whether "
+                     f"it does (docs/identification.md)")
     if check.reference is not None and check.reference is not model:
         notes.append(f"compared with the {check.reference_name}: {'; '.join(check.replay.reasons)}")
     replay = check.frozen_replay if check.reference is not None and check.reference is not model else check.replay
