@@ -10,8 +10,10 @@ a control system reads the state one frame old, docs/identification.md): a 1-s e
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
-(zeta, time constants); quantities whose linearization does not describe the flight, and those
-whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
+(zeta, time constants); quantities whose linearization does not describe the flight, those whose
+reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
+trim point, or moved by its airspeed column differentiated again; decided from the linearizations
+alone), and those whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
 Prints Markdown. Not timed.
 
 Usage: python bench/stock_identification.py --seed 1 --conditions 2 [AIRCRAFT ...]

@@ -50,3 +50,13 @@ def test_a_flagged_quantity_is_binned_by_whether_its_reference_could_tell():
     assert survey.flag_bin(_row(0.70, None, 0.5, flags=flags)) == 1
     no_reference = dict(_row(0.70, None, 0.5, flags=flags), linearized=None, difference_percent=None)
     assert survey.flag_bin(no_reference) == 2  # a mode the linearization has none of by that name
+
+
+def test_a_reference_the_linearization_does_not_determine_is_counted_apart():
+    survey = _survey()
+    # the c172p's phugoid zeta (seed 5): 0.0658 +- 0.0009 against JSBSim's 0.0772, whose airspeed column
+    # differentiated again gives 0.0651: neither right nor wrong against that reference
+    unreliable = dict(_row(0.0658, 0.0009, 0.0772), reference_reliable=False)
+    assert survey.classify(unreliable) == "reference not reliable"
+    assert survey.classify(dict(unreliable, reference_reliable=True)) == "wrong"
+    assert survey.classify(dict(unreliable, flags=["not excited: x"])) == "flagged"  # a flag comes first
