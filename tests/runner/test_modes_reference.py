@@ -78,6 +78,11 @@ def test_a_light_aircraft_whose_linearization_does_not_describe_the_flight_is_sa
     assert main(["linearize", str(run_dir), "--json"]) == EXIT_OK
     printed = json.loads(capsys.readouterr().out)
     assert printed["reference_check"]["replay"]["describes_flight"] is False
+    # the reference's reliability checks are printed with it: its airspeed column differentiated again, and
+    # its modes at trims with the airspeed stepped
+    assert printed["airspeed_column"]["column"]["velocities/vt-fps"]["redifferentiated"] < 0.0
+    assert printed["smoothness"]["fractions"] == [0.0, -0.005, -0.0025, 0.0025, 0.005]
+    assert result["airspeed_column"] is not None and result["smoothness"] is not None
 
 
 def test_a_steady_turn_after_an_aileron_pulse_flags_the_lateral_modes(tmp_path):
