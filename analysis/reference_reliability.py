@@ -15,9 +15,11 @@ moves along a straight line to within O(s^2). Where a quantity lies off the line
 stepped trims by more than a share of the comparison's relative limit, the Jacobian is not the
 derivative of a smooth model there. JSBSim's (``FGStateSpace``) re-initialises the model after each
 state step of 1e-4: the propeller restarts at twice its idle rpm and ``FGPropulsion::GetSteadyState``
-marches the engine until the thrust changes by less than 1e-4 lbf per step (so the rpm state's own
-step is lost: its column of A is ~0); on the stock c172p at 7200 ft its phugoid zeta is 0.0772 at
-86.82 kt and -0.249 at 86.84 kt
+marches the engine until the thrust changes by less than 1e-4 lbf per step, and its settling stops
+after two such passes (its test, the sum of all states unchanged to machine epsilon, is met at once):
+the thrust is left unconverged by up to ~1e-4 lbf, an error of ~0.01 1/s in d(vt)/dt over its step
+(and the rpm state's own step is lost: its column of A is ~0); on the stock c172p at 7200 ft its
+phugoid zeta is 0.0772 at 86.82 kt and -0.249 at 86.84 kt
 (docs/identification.md). The criterion uses only the linearizations, never the fitted modes.
 
 Pure numerics on linear models and their :class:`~sortie.analysis.linear_modes.ModeSet` values.
