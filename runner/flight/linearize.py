@@ -142,7 +142,7 @@ _DERIVATIVE_OF = {"aero/alpha-rad": "aero/alphadot-rad_sec", "velocities/q-rad_s
 def airspeed_column(fdm: jsbsim.FGFDMExec, step_fps: float) -> dict[str, float]:
     """The derivative of each rigid-body state's rate with respect to the true airspeed, by central
     differences of ``fdm`` about its initial condition (its trim), each side re-initialised and its
-    engines settled as FGStateSpace settles them; the trim is restored (and settled) afterwards.
+    engines settled (:func:`_settle`); the trim is restored (and settled) afterwards.
 
     JSBSim's own column (its step 1e-4 ft/s) can carry the engine's thrust wrongly: the stock c172p at
     86.82 kt, 7200 ft gives -0.0585 1/s in d(vt)/dt where this gives -0.0517, the difference the
@@ -163,8 +163,10 @@ def airspeed_column(fdm: jsbsim.FGFDMExec, step_fps: float) -> dict[str, float]:
 
 
 def _settle(fdm: jsbsim.FGFDMExec, passes: int = 1000) -> None:
-    """Re-initialise from the initial condition and settle the engines, as FGStateSpace does after each
-    state step: models run with the integration suspended until the rigid body's state stops changing."""
+    """Re-initialise from the initial condition and settle the engines as FGStateSpace does after each
+    state step (``GetSteadyState``, then the models run with the integration suspended), but until the
+    rigid body's state stops changing: FGStateSpace stops once the sum of all its states is unchanged to
+    machine epsilon, after two passes as a rule, with the thrust unconverged by up to ~1e-4 lbf."""
     dt = fdm.get_delta_t()
     with captured_native_output():
         fdm.run_ic()
