@@ -60,6 +60,26 @@ def print_reference_check(check: dict | None) -> None:
         print(f"  ! {reason}")
 
 
+def print_smoothness(smoothness: dict | None) -> None:
+    """The reference linearized again at stepped trims: the modes that are not smooth in the trim point."""
+    if smoothness is None:
+        return
+    steps = ", ".join(f"{100 * f:+g} %" for f in smoothness["fractions"][1:])
+    bad = smoothness["unsmooth"] + [f"{name} (absent at a stepped trim)" for name in smoothness["missing"]]
+    verdict = f"not smooth: {', '.join(bad)} (reference not reliable)" if bad else "smooth"
+    print(f"\nlinearization at the trim with {smoothness['step']} stepped {steps}: {verdict}")
+
+
+def print_airspeed_column(column: dict | None) -> None:
+    """The reference with its airspeed column differentiated again: the modes that move beyond half their limit."""
+    if column is None:
+        return
+    moved = [f"{key} {percent:+.1f} %" for key, percent in column["differences_percent"].items()
+             if key in column["unreliable"]] + [f"{name} (absent)" for name in column["missing"]]
+    verdict = f"moves {', '.join(moved)} (reference not reliable)" if moved else "no mode moves beyond half its limit"
+    print(f"linearization with its airspeed column differentiated again ({column['step_fps']:g} ft/s): {verdict}")
+
+
 
 def _modes(args: argparse.Namespace) -> int:
     from sortie.runner.studies.mode_analysis import analyse_run
@@ -91,6 +111,8 @@ def _modes(args: argparse.Namespace) -> int:
         for line in estimate["diagnostics"]:
             print(f"  ! {line}")
     print_reference_check(result["reference_check"])
+    print_smoothness(result.get("smoothness"))
+    print_airspeed_column(result.get("airspeed_column"))
     print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
           f"{'lin. resp.':>12s} {'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:
@@ -100,7 +122,8 @@ def _modes(args: argparse.Namespace) -> int:
               f"{format_number(row['linear_response_fitted'], '12.5g')} "
               f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
               f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
-              f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}")
+              f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
+              f"{'  (reference not reliable: see the checks above)' if row['reference_reliable'] is False else ''}")
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]
