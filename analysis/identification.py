@@ -482,7 +482,9 @@ def _era_start(y, dt, free_from, kinds, ends_off_trim):
     slow = _era_poles(free[::step], dt * step, order)
 
     def pick(poles, oscillatory, fastest, fallback):
-        chosen = [p for p in poles if (p.imag > 1e-6) == oscillatory and (oscillatory or p.real < 0)]
+        # an oscillation's upper pole, or a stable real one (not the lower pole of a pair: its imaginary
+        # part is negative, and a roll slot started on the Dutch roll's real part)
+        chosen = [p for p in poles if (p.imag > 1e-6 if oscillatory else abs(p.imag) <= 1e-6 and p.real < 0)]
         chosen.sort(key=abs, reverse=fastest)
         return chosen[0] if chosen else fallback
 

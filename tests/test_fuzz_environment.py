@@ -545,6 +545,10 @@ def test_the_written_out_choices_match_their_owners():
 
     assert (options.AIRCRAFT_CLASSES, options.FLIGHT_PHASE_CATEGORIES) == (CLASSES, CATEGORIES)
     assert options.RERUN_DEFAULT_PORT == DEFAULT_PORT
+    from sortie.analysis.identification import WEIGHTINGS
+    from sortie.analysis.measured_identification import ERROR_BARS
+
+    assert options.ERROR_BARS == ERROR_BARS and set(options.WEIGHTINGS) == set(WEIGHTINGS)
 
 
 def test_errors_of_the_environment_are_bad_input():

@@ -14,6 +14,7 @@ from sortie.runner.cli.options import (
     MAX_OFFSET_S,
     POSITIVE,
     RUN_DIR,
+    WEIGHTINGS,
     add_flying_qualities_options,
     add_measured_options,
     measured_mapping,
@@ -34,6 +35,10 @@ def add_commands(subparsers) -> None:
     modes.add_argument("--error-bars", choices=ERROR_BARS, default="residual",
                        help="FILE: 'residual' (default): the Cramer-Rao bound corrected for coloured residuals; "
                             "'with-structure': plus the model-structure bound, as for a run")
+    modes.add_argument("--weighting", choices=WEIGHTINGS, default="signal",
+                       help="FILE: the fit's output weights: 'signal' (default): 1 / each output's standard "
+                            "deviation, so the result does not move with the noise level; 'residual': 1 / its "
+                            "residual, as for a run (for a noise-free history, e.g. another simulator's)")
     modes.add_argument("--bare-airframe", action="store_true",
                        help="identify the airframe alone, from the surface positions (default: the aircraft as the "
                             "pilot flies it, from the pilot commands where a control system moves a surface)")
@@ -96,7 +101,7 @@ def _modes(args: argparse.Namespace) -> int:
 
         result = analyse_measured_modes(args.run_dir, mapping, args.aircraft_class, args.category, inputs,
                                         args.time_offset, args.max_offset, args.error_bars, args.max_gap,
-                                        args.out).to_dict()
+                                        args.out, weighting=args.weighting).to_dict()
         written = args.out / "modes.json" if args.out is not None else None
     if mapping is None and not args.no_linearize and result["linearized"] is None:  # the comparison column stays empty: say so
         reasons = [n for n in result["notes"] if n.startswith("no linearization")] or ["no linearization"]

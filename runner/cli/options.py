@@ -210,6 +210,7 @@ def add_flying_qualities_options(parser: argparse.ArgumentParser) -> None:
 MAX_GAP_S = 0.5  # sortie.analysis.measured_trace.DEFAULT_MAX_GAP_S
 MAX_OFFSET_S = 0.25  # sortie.analysis.time_offset.DEFAULT_MAX_OFFSET_S
 ERROR_BARS = ("residual", "with-structure")  # sortie.analysis.measured_identification.ERROR_BARS
+WEIGHTINGS = ("signal", "residual")  # sortie.analysis.identification.WEIGHTINGS, the measured default first
 
 
 def add_measured_options(parser: argparse.ArgumentParser) -> None:

@@ -28,14 +28,16 @@ NO_SCENARIO = "no linearization: a history from outside sortie has no scenario t
 def analyse_measured_modes(path: Path | str, mapping: ColumnMapping, aircraft_class: str = "IV", category: str = "A",
                            inputs: str = PILOT, time_offset: bool = False,
                            max_offset_s: float = DEFAULT_MAX_OFFSET_S, error_bars: str = "residual",
-                           max_gap_s: float = DEFAULT_MAX_GAP_S, out_dir: Path | str | None = None) -> ModeAnalysis:
+                           max_gap_s: float = DEFAULT_MAX_GAP_S, out_dir: Path | str | None = None, *,
+                           weighting: str = "signal") -> ModeAnalysis:
     """Identify and grade the modes of a mapped CSV or Parquet history; with ``out_dir``, write ``modes.json`` there.
 
     Parameters are those of :func:`~sortie.analysis.measured_identification.identify_measured_modes`
     and :func:`~sortie.runner.studies.mode_analysis.analyse_modes`.
     """
     trace = read_mapped_trace(path, mapping)
-    measured = identify_measured_modes(trace, "auto", inputs, time_offset, max_offset_s, error_bars, max_gap_s, str(path))
+    measured = identify_measured_modes(trace, "auto", inputs, time_offset, max_offset_s, error_bars, max_gap_s, str(path),
+                                       weighting=weighting)
     notes = [*measured.notes, NO_SCENARIO]
     n_alpha = None
     if any(e.axis == "longitudinal" for e in measured.estimates):

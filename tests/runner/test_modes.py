@@ -213,7 +213,9 @@ def test_the_737_aileron_pulse_fitted_from_the_surfaces_is_flagged(flown_scenari
     modes = {m["name"]: m for m in estimate["modes"]}
     unstable = [m for m in modes.values() if m["eigenvalue_real"] > 0]
     assert unstable and all(m["flags"] for m in unstable)
-    assert any("stability flipped" in f for f in modes["dutch roll"]["flags"])
+    # the unstable pole lands in the Dutch roll's slot or (with the roll slot started on ERA's real
+    # pole, not on the Dutch roll's lower pole) in the spiral's: flagged as flipped either way
+    assert all(any("stability flipped" in f for f in m["flags"]) for m in unstable)
     assert all(m["flags"] and m["omega_n_std_rad_s"] is None and m["time_constant_std_s"] is None
                for m in modes.values())
     assert not any(r["difference_in_std"] for r in result["comparison"]["rows"])

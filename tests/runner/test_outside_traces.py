@@ -69,15 +69,18 @@ def modes_json(capsys, *arguments):
 def test_jsbsims_own_csv_gives_the_modes_of_sorties_run(two_flights, capsys):
     run_dir, csv, mapping = two_flights
     ours = modes_json(capsys, run_dir, "--no-linearize")
-    theirs = modes_json(capsys, csv, "--mapping", mapping, "--error-bars", "with-structure")
+    # the run's estimator: its residual weighting and structure bars (the measured default weights by
+    # the signals, another estimand where the model is not exact: 2e-7 apart on the spiral here)
+    theirs = modes_json(capsys, csv, "--mapping", mapping, "--error-bars", "with-structure", "--weighting", "residual")
     assert [e["axis"] for e in theirs["estimates"]] == [e["axis"] for e in ours["estimates"]] == ["lateral"]
     mine, other = ours["estimates"][0], theirs["estimates"][0]
     assert [m["name"] for m in mine["modes"]] == [m["name"] for m in other["modes"]]
     for a, b in zip(mine["modes"], other["modes"]):
         # the same samples: JSBSim prints values in full and time to 1e-6 s, and beta went through
-        # radians and back; the poles agree to 1e-7 (measured: 2e-10)
+        # radians and back; the poles agree to 1e-6 (measured: 4.4e-7 on the spiral, whose pole the fit
+        # holds to its tolerance only: 2e-10 when the roll slot started on the Dutch roll's lower pole)
         np.testing.assert_allclose([b["eigenvalue_real"], b["eigenvalue_imag"]],
-                                   [a["eigenvalue_real"], a["eigenvalue_imag"]], rtol=1e-7, atol=1e-9, err_msg=a["name"])
+                                   [a["eigenvalue_real"], a["eigenvalue_imag"]], rtol=1e-6, atol=1e-9, err_msg=a["name"])
         assert bool(a["flags"]) == bool(b["flags"]) and a["excited"] == b["excited"], a["name"]
     dutch_roll = next(m for m in other["modes"] if m["name"] == "dutch roll")
     assert not dutch_roll["flags"] and 1.0 < dutch_roll["omega_n_rad_s"] < 2.5
