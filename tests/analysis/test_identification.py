@@ -315,3 +315,22 @@ def test_a_mode_beyond_the_nyquist_frequency_is_flagged_not_identified():
                         time_constant_s=0.025, time_constant_std_s=0.001)
     assert _flag_unresolved(fast_roll, dt).flags[0].startswith("not identified: its rate 40 1/s is faster than")
     assert _flag_unresolved(fast_roll, 0.01).flags == ()  # at 100 Hz it is resolved
+
+
+def test_the_roll_slot_starts_on_a_real_pole_not_on_the_dutch_rolls_lower_one():
+    """ERA's poles come in conjugate pairs; the lower pole of the Dutch roll (imaginary part negative)
+    once passed as 'not oscillatory' and, faster than the roll, became the roll slot's start: on the
+    f15's rudder pulse the roll converged to 33.7 +- 11 s against 0.30 s, unflagged."""
+    from sortie.analysis.identification import _era_start
+
+    dt = 1.0 / 60.0
+    time_s = np.arange(0.0, 60.0, dt)
+    dutch_roll, roll, spiral = complex(-0.30, 2.52), -2.15, -0.026  # the f15's, |dutch roll| > |roll|
+    modes = [np.exp(dutch_roll * time_s).real, np.exp(dutch_roll * time_s).imag, np.exp(roll * time_s),
+             np.exp(spiral * time_s)]
+    mixing = np.array([[1.0, 0.3, 0.2, 0.1], [0.5, -1.0, 1.0, 0.2], [0.8, 0.4, -0.3, 0.5], [0.2, 0.6, 0.7, 1.0]])
+    y = np.column_stack(modes) @ mixing
+    start = _era_start(y, dt, 0, ["complex", "real", "real"], False)
+    assert start[0] == pytest.approx(dutch_roll, rel=1e-3)
+    assert start[1] == pytest.approx(roll, rel=1e-3) and start[1].imag == 0.0
+    assert start[2].real == pytest.approx(spiral, rel=1e-2)
