@@ -63,6 +63,7 @@ RESIDUAL_LAGS = 200  # autocorrelation lags used to correct the Cramér–Rao bo
 # (var(diff r)/2) by more than this many sampling errors (white noise: about 1/sqrt(N) each)
 NON_WHITE_SIGNIFICANCE = 5.0
 WEIGHTINGS = ("residual", "signal")  # the output weightings of the fit: identify_axis
+DEPENDENT_BELOW = 1e-10  # basis directions this far below the largest singular value are dependences, dropped
 COARSE_STEP = 0.2  # the first pass of the fit samples the fastest starting pole at |lambda| dt <= this
 # A mode whose numbers move more than this when one output is left out of the fit depends on
 # the chosen outputs: the shipped cases move by at most 1.5 % in omega_n or lambda and 0.01 in zeta.
@@ -252,6 +253,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
     diagnostics += list(equilibrium.notes)
     modes = [_flagged(m, era_pole, common, {names[j]: p[i] for j, p in left_out.items()})
              for i, (m, era_pole) in enumerate(zip(modes, era))]
+    modes = _flag_stalled(modes, era)
     # the response the modes show in: from the input's start (a sweep's forced response counts)
     free_s = time_s[-1] - time_s[first_move - start]
     diagnostics += _check_durations(modes, free_s)
@@ -355,11 +357,26 @@ def _project(basis: np.ndarray, y: np.ndarray) -> np.ndarray:
     for _ in range(2):
         try:
             r = linalg.cholesky(q.T @ q, lower=False, check_finite=False)
-        except linalg.LinAlgError:  # numerically dependent columns: fall back to pivoted QR
-            coefficients, *_ = linalg.lstsq(q, y, lapack_driver="gelsy", check_finite=False)
-            return y - q @ coefficients
+        except linalg.LinAlgError:  # numerically dependent columns: project on the others
+            return _project_dependent(q, y)
         q = q @ linalg.solve_triangular(r, identity, lower=False, check_finite=False)
     return y - q @ (q.T @ y)
+
+
+def _project_dependent(q: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Residual of ``y`` on the span of columns ``q`` some of which depend on the others.
+
+    By SVD, dropping the directions below :data:`DEPENDENT_BELOW` of the largest singular value: an
+    exact dependence (two inputs of one shape: a mode's responses to both) sits at 1e-16, where a
+    cutoff at machine precision (pivoted QR's) flips the rank from one evaluation to the next and
+    makes the residual jump with the poles; rudder_kick.xml with noise: finite-difference
+    sensitivities 40-260 times apart at steps 1e-6 and 1e-4, error bars of 1e-6.
+    """
+    if not np.isfinite(q).all():  # a pole so unstable that its response overflowed: it explains nothing
+        return y
+    u_, singular, _ = linalg.svd(q, full_matrices=False, check_finite=False)
+    span = u_[:, singular > DEPENDENT_BELOW * singular[0]]
+    return y - span @ (span.T @ y)
 
 
 def _fit_output_error(time_s, u, y, dt, kinds, start_poles, *, weighting="residual"):
@@ -676,8 +693,7 @@ def _common_flags(explained, tests, feedback, inputs_used):
 def _flagged(mode, era_pole, common, left_out):
     """The mode with the reasons not to trust it; a flagged mode keeps no standard errors."""
     flags = list(common)
-    fitted = complex(mode.eigenvalue_real, mode.eigenvalue_imag)
-    if era_pole in FALLBACK_STARTS.values() and abs(fitted - era_pole) <= UNMOVED_RELATIVE * abs(era_pole):
+    if _left_at_fallback(mode, era_pole):
         flags.append(f"not identified: the fit left the pole at its fallback starting guess {era_pole:.4g} "
                      f"(ERA found no such mode in the free response, and the data did not move it)")
     if mode.excited and (era_pole.real < 0) != (mode.eigenvalue_real < 0):
@@ -690,6 +706,27 @@ def _flagged(mode, era_pole, common, left_out):
             flags.append(f"depends on the outputs: without {output}, {moved}")
             break
     return _with_flags(mode, flags) if flags else mode
+
+
+def _left_at_fallback(mode, era_pole):
+    """Whether the fit left the mode's pole where it started, on a fallback guess (no ERA pole of its kind)."""
+    fitted = complex(mode.eigenvalue_real, mode.eigenvalue_imag)
+    return era_pole in FALLBACK_STARTS.values() and abs(fitted - era_pole) <= UNMOVED_RELATIVE * abs(era_pole)
+
+
+def _flag_stalled(modes, era):
+    """Every mode, when one left on its fallback start carries a large part of the response: the data
+    would have moved a pole they hold, so the fit stalled, and the other poles (and their bars) are
+    wherever it stopped. Seen: rudder_kick.xml with sensor noise, its Dutch roll on the fallback
+    -1 +- 2j with a contribution of 4947 residual standard deviations, the roll at 1.31 s against 0.77 s
+    with a bar of 2e-6 s."""
+    stalled = [m.name for m, pole in zip(modes, era) if _left_at_fallback(m, pole) and m.amplitude > EXCITED_ABOVE]
+    if not stalled:
+        return modes
+    reason = (f"the fit stalled: the {', '.join(stalled)} carries a large part of the response (over "
+              f"{EXCITED_ABOVE:g} residual standard deviations) yet never left its fallback start, so no pole "
+              f"of this fit is where the data put it")
+    return [_with_flags(m, [reason]) for m in modes]
 
 
 def _flag_structure(modes):

@@ -334,3 +334,36 @@ def test_the_roll_slot_starts_on_a_real_pole_not_on_the_dutch_rolls_lower_one():
     assert start[0] == pytest.approx(dutch_roll, rel=1e-3)
     assert start[1] == pytest.approx(roll, rel=1e-3) and start[1].imag == 0.0
     assert start[2].real == pytest.approx(spiral, rel=1e-2)
+
+
+def test_dependent_basis_columns_are_dropped_smoothly():
+    """Two inputs of one shape make a mode's responses to them one column twice: the projection must be
+    that on the independent columns, and move smoothly with them (pivoted QR's rank flipped at machine
+    precision: rudder_kick.xml's sensitivities 40-260 times apart at two finite-difference steps)."""
+    from sortie.analysis.identification import _project
+
+    rng = np.random.default_rng(3)
+    time_s = np.linspace(0.0, 10.0, 800)
+    independent = np.column_stack([np.exp(-0.5 * time_s) * np.cos(2 * time_s), np.exp(-time_s), np.ones_like(time_s)])
+    y = independent @ rng.normal(size=(3, 2)) + 0.01 * rng.normal(size=(800, 2))
+    expected = y - independent @ np.linalg.lstsq(independent, y, rcond=None)[0]
+    for scale in (1.0, 1.0 + 1e-9, 1.0 - 1e-9):
+        dependent = np.column_stack([independent, 0.7 * scale * independent[:, :2]])  # a second input's responses
+        np.testing.assert_allclose(_project(dependent, y), expected, atol=1e-12)
+
+
+def test_a_fit_stalled_on_a_fallback_pole_flags_every_mode():
+    """A pole left on its fallback start while carrying a large part of the response (the data would have
+    moved it): no pole of that fit is where the data put it, so every mode is flagged."""
+    from sortie.analysis.identification import FALLBACK_STARTS, ModeFit, _flag_stalled
+
+    start = FALLBACK_STARTS[("complex", True)]
+    stuck = ModeFit(name="dutch roll", kind="complex", eigenvalue_real=start.real, eigenvalue_imag=start.imag,
+                    amplitude=4947.0)
+    roll = ModeFit(name="roll", kind="real", eigenvalue_real=-0.76, eigenvalue_imag=0.0, time_constant_s=1.31,
+                   time_constant_std_s=2e-6, amplitude=5817.0)
+    flagged = _flag_stalled([stuck, roll], [start, complex(-0.76, 0.0)])
+    assert all(any(f.startswith("the fit stalled: the dutch roll carries") for f in m.flags) for m in flagged)
+    assert flagged[1].time_constant_std_s is None
+    quiet = replace(stuck, amplitude=3.0)  # a fallback pole the data has nothing for: only it is not identified
+    assert _flag_stalled([quiet, roll], [start, complex(-0.76, 0.0)])[1].flags == ()

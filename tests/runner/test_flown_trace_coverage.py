@@ -8,10 +8,9 @@ linear system) is tests/analysis/test_measured_identification.py, whose draws an
 The seeds (100-119) were fixed before these tests were first run with them; seeds 0-19 happen to give
 a Dutch roll scatter 0.6 of its 400-draw value (docs/measured-data.md).
 
-Why this trace and not ``rudder_kick.xml`` (the stock script of tests/runner/test_outside_traces.py):
-with this noise its lateral fit stays on the fallback starting pole -1 +- 2j (Dutch roll 2.2360680 rad/s,
-zeta 0.4472136, against 1.5803 without noise) with an error bar of 5e-7, unflagged: no coverage can be
-read from it.
+The stock script of tests/runner/test_outside_traces.py, ``rudder_kick.xml`` (20 s), is covered too,
+for its Dutch roll (the last test): its fit once stalled on the fallback start -1 +- 2j with bars of
+5e-7, the projection's rank flipping on the exactly dependent columns of its two like-shaped inputs.
 The 737 pulse's three lateral modes are identified unflagged with and without the noise.
 """
 
@@ -24,8 +23,11 @@ import tomli_w
 from scipy import signal
 
 from sortie.analysis.measured_identification import identify_measured_modes
+from sortie.runner.flight.fdm import JSBSIM_ROOT
+from sortie.runner.flight.runscript import load_script_info
 from sortie.runner.record.csv_import import load_column_mapping
 from sortie.runner.record.trace_import import read_mapped_trace
+from sortie.runner.run import run_script
 
 SCENARIO = "737-rudder-pulse"  # stock 737, 30 000 ft, 2-s pedal pulse, 120 s logged at 120 Hz
 EVERY = 3  # the recorder keeps every third sample: 40 Hz, 4800 samples (a fit takes about 0.1 s)
@@ -177,3 +179,44 @@ def test_a_noise_free_history_logged_slowly_gives_its_modes_or_flags_them(flown_
         if not fitted.flags:
             assert fitted.omega_n_rad_s == pytest.approx(mode.omega_n_rad_s, rel=0.05), (rate_hz, fitted)
             assert fitted.zeta == pytest.approx(mode.zeta, rel=0.10), (rate_hz, fitted)
+
+
+SCRIPT = JSBSIM_ROOT / "scripts" / "rudder_kick.xml"  # the stock 737 script of tests/runner/test_outside_traces.py
+SCRIPT_SEEDS = range(300, 320)  # fixed before the first run with them (seeds 100 and 118 were looked at: the fix)
+
+
+@pytest.fixture(scope="module")
+def kicked(tmp_path_factory):
+    """``rudder_kick.xml`` flown by sortie at 40 Hz (20 s: rudder and aileron ramps held to the end)."""
+    dt_s = load_script_info(SCRIPT).dt_s
+    trace = run_script(SCRIPT, tmp_path_factory.mktemp("kick"), log_rate_hz=1.0 / (3 * dt_s)).trace
+    return trace[["time_s", *[c for c in trace.columns if c.startswith("fcs/")], *OUTPUTS.values()]]
+
+
+@pytest.mark.jsbsim
+def test_error_bars_cover_the_dutch_roll_of_the_stock_script_with_sensor_noise(kicked, tmp_path):
+    """Issue 31 3(b) on the trace of 3(a) itself, with the recipe above. Its aileron and rudder commands
+    have one shape, so the fit's basis has exactly dependent columns; until they were dropped by SVD
+    (analysis/identification.py, _project_dependent) the residual jumped with the poles, the fit stalled
+    on its fallback Dutch roll -1 +- 2j and the roll came out 1.31 s against 0.77 s with a 2e-6-s bar.
+    20 s do not determine the roll and spiral: flagged, or within three of their bars."""
+    (truth,) = identify_measured_modes(kicked, "lateral").estimates
+    dutch_roll = truth.mode("dutch roll")
+    assert not dutch_roll.flags, dutch_roll.flags
+    z = []
+    for seed in SCRIPT_SEEDS:
+        csv, mapping = recorder_csv(kicked, seed, tmp_path)
+        (estimate,) = identify_measured_modes(read_mapped_trace(csv, load_column_mapping(mapping)), "lateral").estimates
+        fitted = estimate.mode("dutch roll")
+        assert not fitted.flags, (seed, fitted.flags)
+        z.append([(fitted.omega_n_rad_s - dutch_roll.omega_n_rad_s) / fitted.omega_n_std_rad_s,
+                  (fitted.zeta - dutch_roll.zeta) / fitted.zeta_std])
+        for name, quantity, std in QUANTITIES[2:]:
+            mode = estimate.mode(name)
+            assert mode.flags or abs(getattr(mode, quantity) - getattr(truth.mode(name), quantity)) <= 3 * getattr(
+                mode, std), (seed, mode)
+    z = np.array(z)
+    covered, rms_z, mean_z = np.mean(np.abs(z) <= 1, axis=0), np.sqrt(np.mean(z**2, axis=0)), np.mean(z, axis=0)
+    assert np.all((covered >= COVERED[0]) & (covered <= COVERED[1])), covered
+    assert np.all((rms_z > RMS_Z[0]) & (rms_z < RMS_Z[1])), rms_z
+    assert np.all(np.abs(mean_z) < MEAN_Z), mean_z
