@@ -34,8 +34,9 @@ class ModeDifference:
     fitted_std: float | None
     linearized: float | None
     difference_percent: float | None
-    # |fitted - reference| / hypot(fitted_std, response_gap): the bar with the fit's own error on
-    # this manoeuvre added (where compared with the linearization and its response was fitted)
+    # |fitted - reference| / hypot(fitted_std, response_gap): the bar with the fit's own error on this
+    # manoeuvre added (where its response was fitted); against the linear response fitted, that fit's
+    # own standard error too
     difference_in_std: float | None
     output_set_spread: float | None = None  # largest change with one output left out of the fit
     flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
@@ -47,8 +48,8 @@ class ModeDifference:
     # fitted" where the linearization's own response to this input, fitted as the trace was, does
     # not show its eigenvalue (beyond RESPONSE_AGREES): the manoeuvre shows another pole there
     compared_with: str = "linearization"
-    # |linear_response_fitted - linearized| where compared with the linearization: what the fit gets
-    # wrong on the linear model's own response to these inputs, a structure error of the fit
+    # |linear_response_fitted - linearized|: what the fit gets wrong on the linear model's own response
+    # to these inputs, a structure error of the fit (in the bar whichever the row is compared with)
     response_gap: float | None = None
     # whether the linearization is smooth in its trim point for this mode (None: not checked); False:
     # linearized again at stepped trims the mode jumps (:mod:`sortie.analysis.reference_reliability`),
@@ -56,6 +57,9 @@ class ModeDifference:
     reference_reliable: bool | None = None
     # the quantity of the reference with its airspeed column differentiated again (None: not checked)
     redifferentiated: float | None = None
+    # the standard error the difference is measured in (difference_in_std's denominator): fitted_std
+    # with the fit's own error on the linear response (and that fit's bar) added
+    comparison_std: float | None = None
 
 
 @dataclass(frozen=True)
@@ -110,25 +114,29 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                     continue
                 std = getattr(fitted, std_attribute)
                 linearized = getattr(reference, attribute) if reference is not None else None
-                response = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute)
+                response, response_std = _response_fitted(response_estimates, estimate.axis, fitted.name, attribute,
+                                                          std_attribute)
                 other, against = _reference_value(quantity, linearized, response)
                 percent = 100.0 * (value - other) / other if other else None
-                gap = abs(response - linearized) if against == "linearization" and response is not None \
-                    and linearized is not None else None
-                # the fit's own error on the linear model's response is a bound the fit of the trace may
-                # also carry (the stock F-15's short period, -2.3 %): it is added to the bar in quadrature
-                bar = math.hypot(std, gap or 0.0) if std else None
+                gap = abs(response - linearized) if response is not None and linearized is not None else None
+                # the fit's own error on the linear model's response is a bound the fit of the trace may also
+                # carry (the stock F-15's short period, -2.3 %), whichever it is compared with; against that
+                # fitted response two estimates are compared, and its own bar counts too (the c172p's spiral,
+                # survey seed 37: 57.7 +- 1.3 s against a fitted response of 65.5 +- 2.1 s whose eigenvalue is
+                # 55.5 s: the fit misses by 10 s on exact linear data, where its bars said 2)
+                spread = response_std if against != "linearization" else None
+                bar = math.hypot(std, gap or 0.0, spread or 0.0) if std else None
                 in_std = abs(value - other) / bar if other is not None and bar else None
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
                 if flags and not fitted.flags:
-                    std, in_std = None, None  # a flagged row keeps no error bar
+                    std, in_std, bar = None, None, None  # a flagged row keeps no error bar
                 checks = [c for c in (smoothness, column) if c is not None]
                 reliable = None if not checks or reference is None else all(
                     c.reliable(str(fitted.name)) for c in checks)
                 again = column.value(str(fitted.name), attribute) if column is not None else None
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
                                            _spread(fitted, quantity), flags, response, describes_flight,
-                                           against, gap, reliable, again))
+                                           against, gap, reliable, again, bar))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
         notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "
@@ -199,15 +207,16 @@ def _response_refuses(response_estimates, axis, name):
     return ()
 
 
-def _response_fitted(response_estimates, axis, name, attribute):
-    """The quantity as fitted to the linear model's response (None where that fit lacks it or flags it)."""
+def _response_fitted(response_estimates, axis, name, attribute, std_attribute):
+    """The quantity as fitted to the linear model's response and its standard error ((None, None) where
+    that fit lacks it or flags it)."""
     for estimate in response_estimates or ():
         if estimate.axis != axis:
             continue
         for mode in estimate.modes:
             if mode.name == name and not mode.flags:
-                return getattr(mode, attribute)
-    return None
+                return getattr(mode, attribute), getattr(mode, std_attribute)
+    return None, None
 
 
 def _linear_mode(linear: ModeSet | None, name: str):

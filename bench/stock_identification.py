@@ -124,8 +124,9 @@ def classify(row) -> str:
         return "no linearized value"
     beyond_std = (row["difference_in_std"] or 0.0) > 3.0
     beyond_relative = abs(row["difference_percent"]) > RELATIVE_LIMIT[row["quantity"]]
-    if beyond_relative and not beyond_std and row["fitted_std"] is not None and (
-            100.0 * row["fitted_std"] / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
+    bar = row.get("comparison_std") or row["fitted_std"]  # the bar the difference is measured in
+    if beyond_relative and not beyond_std and bar is not None and (
+            100.0 * bar / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
         return "bar wider than the limit"
     return "wrong" if beyond_std or beyond_relative else "right"
 
@@ -161,7 +162,7 @@ def main() -> None:
     args = parser.parse_args()
     counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
-    print("| aircraft | condition | run | mode | quantity | fitted | ± std | reference | linearized | verdict |")
+    print("| aircraft | condition | run | mode | quantity | fitted | ± std (as compared) | reference | linearized | verdict |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as out:
         for aircraft in args.aircraft or NOMINAL:
@@ -176,7 +177,8 @@ def main() -> None:
                 for row in rows:
                     verdict = classify(row)
                     counts[verdict] = counts.get(verdict, 0) + 1
-                    std = f"{row['fitted_std']:.2g}" if row["fitted_std"] is not None else "–"
+                    bar = row.get("comparison_std") or row["fitted_std"]  # the fit's bar widened as compared
+                    std = f"{bar:.2g}" if bar is not None else "–"
                     linear = f"{row['linearized']:.4g}" if row["linearized"] is not None else "–"
                     against = "" if row["compared_with"] == "linearization" else (
                         f" (against its response fitted: {row['linear_response_fitted']:.4g})")

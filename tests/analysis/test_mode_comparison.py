@@ -32,6 +32,10 @@ def test_where_the_response_does_not_show_the_eigenvalue_the_row_is_compared_wit
     (row,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.81)]).rows
     assert row.compared_with == "linear response fitted" and not row.flags
     assert abs(row.difference_percent - 100 * (0.80 - 0.81) / 0.81) < 1e-9
+    # two estimates compared: each bar counts (0.01 each), and the fit's own miss on the linear
+    # response (0.31 from the eigenvalue), as against the linearization
+    assert abs(row.response_gap - 0.31) < 1e-12
+    assert abs(row.difference_in_std - 0.01 / math.hypot(0.01, 0.01, 0.31)) < 1e-9
     (agrees,) = compare_modes([_estimate(0.80)], Linear, [_estimate(0.52)]).rows
     assert agrees.compared_with == "linearization" and agrees.linear_response_fitted == 0.52
 
