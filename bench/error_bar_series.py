@@ -8,12 +8,19 @@ with JSBSim's linearization of the scenario: the error, the bar / error ratio (c
 tight: <= 3) and the structure part's share of the bar. Prints Markdown, then the counts for
 the tuned and the held-out series apart. Not timed.
 
-Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3
+``--amplitude-check``: each run is analysed as ``sortie modes --amplitude-check`` does (flown again at
+half its inputs); the bar is then the comparison's, hypot(noise, 2.4·|b|, response_gap), against the
+value the comparison takes (the linearization, or the linear response fitted), and the last column
+is b / error instead of the structure share; quantities whose half-amplitude fit gives no bias are
+counted apart.
+
+Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3 [--amplitude-check]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import random
 import re
 import tempfile
@@ -25,6 +32,7 @@ from sortie.runner.flight.linearize import linearize_scenario
 from sortie.runner.record.trace_writer import read_trace
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.mode_analysis import analyse_run
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TUNED = ("f18-elevator-pulse.toml", (2.0, 1.0, 0.5, 0.25, 0.1))
@@ -46,17 +54,21 @@ def draw_series(seed: int, draws: int, scales: int) -> list[tuple[str, tuple[flo
     return series
 
 
-def fly_series(name: str, amplitudes: tuple[float, ...], out: Path) -> list[tuple]:
-    """(scenario, amplitude, mode, quantity, relative error, bar / error, structure share) per unflagged quantity."""
+def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_check: bool = False) -> list[tuple]:
+    """(scenario, amplitude, mode, quantity, relative error, bar / error, structure share or b / error)
+    per unflagged quantity (with the check, b / error is None where the half-amplitude fit gave no bias)."""
     path = SCENARIOS / name
     text = path.read_text()
-    linear = classify_modes(linearize_scenario(parse_scenario(text, str(path))))
+    linear = None if amplitude_check else classify_modes(linearize_scenario(parse_scenario(text, str(path))))
     scenario_name = re.search(r'name = "([^"]+)"', text).group(1)
     rows = []
     for amplitude in amplitudes:
         scaled = AMPLITUDE.sub(lambda m: f"amplitude_{m.group(1)} = {amplitude}", text, count=1).replace(
             f'name = "{scenario_name}"', f'name = "{scenario_name}-{amplitude}"')
         run = run_scenario(parse_scenario(scaled, str(path)), out)
+        if amplitude_check:
+            rows += [(scenario_name, amplitude, *row) for row in checked_rows(run.run_dir)]
+            continue
         for estimate in identify_modes(read_trace(run.run_dir)):
             for mode in estimate.modes:
                 reference = next((m for m in linear.modes if m.name == mode.name), None)
@@ -72,10 +84,28 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path) -> list[tupl
     return rows
 
 
+def checked_rows(run_dir: Path) -> list[tuple]:
+    """(mode, quantity, relative error, bar / error, b / error) per unflagged compared quantity, with the check."""
+    analysis = analyse_run(run_dir, amplitude_check=True)
+    rows = []
+    for row in analysis.comparison.rows:
+        reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
+        if row.flags or row.fitted_std is None or reference is None or row.fitted == reference:
+            continue
+        error = abs(row.fitted - reference)
+        bias = analysis.amplitude_check.row(row.mode, row.quantity).bias
+        rows.append((row.mode, row.quantity, error / abs(reference),
+                     math.hypot(row.fitted_std, row.response_gap or 0.0) / error,
+                     None if bias is None else bias / (row.fitted - reference)))
+    return rows
+
+
 def counts(rows: list[tuple]) -> str:
     ratios = [r[5] for r in rows]
+    unchecked = sum(r[6] is None for r in rows)
     return (f"{len(ratios)} quantities: {sum(x >= 1 for x in ratios)} covered, "
-            f"{sum(1 <= x <= 3 for x in ratios)} covered within 3x")
+            f"{sum(1 <= x <= 3 for x in ratios)} covered within 3x"
+            + (f"; {unchecked} without an amplitude bias (single-trace bar kept)" if unchecked else ""))
 
 
 def main() -> None:
@@ -83,19 +113,22 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=28)
     parser.add_argument("--draws", type=int, default=4)
     parser.add_argument("--scales", type=int, default=3)
+    parser.add_argument("--amplitude-check", action="store_true",
+                        help="analyse each run with the amplitude check (flown again at half its inputs)")
     args = parser.parse_args()
     held_out = draw_series(args.seed, args.draws, args.scales)
     print(f"seed {args.seed}; held-out: " + "; ".join(f"{n} {a}" for n, a in held_out) + "\n")
-    print("| series | scenario | amplitude | mode | quantity | error | bar / error | structure share |")
+    last = "b / error" if args.amplitude_check else "structure share"
+    print(f"| series | scenario | amplitude | mode | quantity | error | bar / error | {last} |")
     print("|---|---|---|---|---|---|---|---|")
     found = {}
     with tempfile.TemporaryDirectory() as out:
         for label, (name, amplitudes) in [("tuned", TUNED)] + [("held-out", s) for s in held_out]:
-            rows = fly_series(name, amplitudes, Path(out))
+            rows = fly_series(name, amplitudes, Path(out), args.amplitude_check)
             found.setdefault(label, []).extend(rows)
             for scenario, amplitude, mode, quantity, error, ratio, share in rows:
                 print(f"| {label} | {scenario} | {amplitude:g} | {mode} | {quantity} | {100 * error:.3g} % | "
-                      f"{ratio:.2f} | {share:.2f} |")
+                      f"{ratio:.2f} | {'-' if share is None else format(share, '.2f')} |")
     print()
     for label, rows in found.items():
         print(f"{label}: {counts(rows)}")

@@ -43,6 +43,9 @@ def add_commands(subparsers) -> None:
                        help="identify the airframe alone, from the surface positions (default: the aircraft as the "
                             "pilot flies it, from the pilot commands where a control system moves a surface)")
     modes.add_argument("--no-linearize", action="store_true", help="skip JSBSim's linearization")
+    modes.add_argument("--amplitude-check", action="store_true",
+                       help="RUN_DIR: fly the scenario again at half its input amplitudes and put each quantity's "
+                            "amplitude bias into its bar (the flight-test linearity check)")
     modes.add_argument("--json", action="store_true", help="print the result as JSON")
     modes.set_defaults(handler=_modes)
 
@@ -85,8 +88,23 @@ def print_airspeed_column(column: dict | None) -> None:
     print(f"linearization with its airspeed column differentiated again ({column['step_fps']:g} ft/s): {verdict}")
 
 
+def print_amplitude_check(check: dict | None) -> None:
+    """Each quantity at the amplitude flown and at the check's, the bias b and the small-amplitude value q0."""
+    if check is None:
+        return
+    print(f"\namplitude check (inputs x{check['scale']:g}): b = amplitude bias to first order, q0 = small-amplitude "
+          f"value; ± std with the check = {check['bar']}")
+    print(f"{'mode':14s} {'quantity':18s} {'fitted':>12s} {'at x' + format(check['scale'], 'g'):>12s} {'b':>10s} "
+          f"{'q0':>12s} {'± noise':>10s} {'± ampl.':>10s}")
+    for row in check["rows"]:
+        print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
+              f"{format_number(row['fitted_smaller'], '12.5g')} {format_number(row['bias'], '10.2g')} "
+              f"{format_number(row['small_amplitude_value'], '12.5g')} {row['noise_std']:10.2g} "
+              f"{format_number(row['amplitude_std'], '10.2g')}{'  ' + row['note'] if row['note'] else ''}")
+
 
 def _modes(args: argparse.Namespace) -> int:
+    from sortie.errors import AnalysisError
     from sortie.runner.studies.mode_analysis import analyse_run
 
     inputs = "bare-airframe" if args.bare_airframe else "pilot"
@@ -94,8 +112,11 @@ def _modes(args: argparse.Namespace) -> int:
     if mapping is None:
         out = args.run_dir if args.out is None else args.out
         result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs,
-                             out).to_dict()
+                             out, args.amplitude_check).to_dict()
         written = out / "modes.json"
+    elif args.amplitude_check:
+        raise AnalysisError(f"{args.run_dir}: --amplitude-check needs a run directory sortie flew (it flies the "
+                            f"scenario again at half amplitude); a measured history cannot be flown again")
     else:
         from sortie.runner.studies.measured_analysis import analyse_measured_modes
 
@@ -129,6 +150,7 @@ def _modes(args: argparse.Namespace) -> int:
               f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
               f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
               f"{'  (reference not reliable: see the checks above)' if row['reference_reliable'] is False else ''}")
+    print_amplitude_check(result["amplitude_check"])
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

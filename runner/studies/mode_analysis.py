@@ -3,12 +3,16 @@ graded for flying qualities, written to ``modes.json`` in the run directory."""
 
 from __future__ import annotations
 
+import tempfile
+import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import tomli_w
 
+from sortie.analysis.amplitude_check import HALF, AmplitudeCheck, apply_amplitude_check, check_amplitude
 from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, grade_flying_qualities
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes
 from sortie.analysis.linear_model import LinearModel
@@ -29,10 +33,12 @@ from sortie.errors import AnalysisError, SortieError
 from sortie.io import jsonable, make_dir, write_json
 from sortie.runner.flight.linearize import linearize_scenario, linearize_trim_neighbours
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
-from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, read_run_record
+from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, RunStatus, read_run_record
 from sortie.runner.record.trace_writer import read_trace
+from sortie.runner.run import run_scenario
 from sortie.runner.scenario.model import JSBSIM_INTEGRATORS, Scenario
 from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.sweep_key_paths import set_key_path
 
 MODES_FILE = "modes.json"
 
@@ -52,6 +58,7 @@ class ModeAnalysis:
     response_estimates: tuple[ModeEstimate, ...] = ()  # that response identified as the trace was
     smoothness: SmoothnessCheck | None = None  # the reference linearized again at stepped trims
     airspeed_column: ColumnCheck | None = None  # the reference with its airspeed column differentiated again
+    amplitude_check: AmplitudeCheck | None = None  # the run flown again at half its inputs (opt-in)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON data, as in ``modes.json``."""
@@ -67,6 +74,7 @@ class ModeAnalysis:
             "response_estimates": [e.to_dict() for e in self.response_estimates],
             "smoothness": self.smoothness.to_dict() if self.smoothness is not None else None,
             "airspeed_column": self.airspeed_column.to_dict() if self.airspeed_column is not None else None,
+            "amplitude_check": self.amplitude_check.to_dict() if self.amplitude_check is not None else None,
         })
 
 
@@ -177,15 +185,27 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
 
 
 def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
-                linearize: bool = True, inputs: str = "pilot", out_dir: Path | str | None = None) -> ModeAnalysis:
+                linearize: bool = True, inputs: str = "pilot", out_dir: Path | str | None = None,
+                amplitude_check: bool = False) -> ModeAnalysis:
     """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` in
-    ``out_dir`` (default the run directory), which is checked writable before anything is fitted."""
+    ``out_dir`` (default the run directory), which is checked writable before anything is fitted.
+
+    ``amplitude_check``: fly the run's scenario again with every input at half its amplitude and
+    put each mode quantity's amplitude bias into its bar (:func:`check_run_amplitude`).
+    """
     run_dir = Path(run_dir)
     trace, record = read_finished_run(run_dir)
     out_dir = make_dir(run_dir if out_dir is None else out_dir, f"folder of {MODES_FILE} (--out names another)")
     baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
     text, source = run_scenario_text(run_dir, record)
+    if amplitude_check and text is None:
+        raise AnalysisError(f"{run_dir}: {NO_AMPLITUDE_CHECK_OF_SCRIPT}")
+    smaller_text = scaled_inputs_text(text, source, HALF) if amplitude_check else None  # refused before any fit
     analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
+    if smaller_text is not None:
+        check, notes = check_run_amplitude(smaller_text, source, analysis.estimates, baseline, inputs)
+        analysis = replace(analysis, amplitude_check=check, comparison=apply_amplitude_check(analysis.comparison, check),
+                           notes=analysis.notes + notes)
     extra = (NO_LINEARIZATION_OF_SCRIPT,) if linearize and text is None else ()
     analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
     write_json(out_dir / MODES_FILE, analysis)
@@ -224,6 +244,55 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
+NO_AMPLITUDE_CHECK_OF_SCRIPT = ("no amplitude check: the run flew a JSBSim script, whose inputs sortie cannot scale "
+                                "(a scenario's [[inputs]] it can)")
+
+
+def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEstimate, ...],
+                        baseline: pd.DataFrame | None = None, inputs: str = "pilot",
+                        scale: float = HALF) -> tuple[AmplitudeCheck, tuple[str, ...]]:
+    """The flight-test linearity check: ``smaller_text``, the run's scenario with every input's
+    amplitude times ``scale`` (:func:`scaled_inputs_text`), flown and identified as ``estimates``
+    were, and each mode quantity's amplitude bias to first order
+    (:func:`~sortie.analysis.amplitude_check.check_amplitude`)."""
+    scenario = parse_scenario(smaller_text, source)
+    with tempfile.TemporaryDirectory(prefix="sortie-amplitude-check-") as out, guarded_numerics() as seen:
+        run = run_scenario(scenario, out)
+        if run.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the check's flight stops the command too
+            raise KeyboardInterrupt(f"the amplitude check's flight {run.record.stop_reason}")
+        if run.record.status == RunStatus.FAILED:
+            raise AnalysisError(f"{source}: the amplitude check's flight at {scale:g} of the inputs ended "
+                                f"{run.record.status.value}: {run.record.stop_reason}")
+        try:
+            smaller = identify_modes(read_trace(run.run_dir), baseline=baseline, inputs=inputs)
+        except AnalysisError as exc:
+            smaller = []
+            notes = [f"amplitude check: the flight at {scale:g} of the inputs could not be identified: {exc}"]
+        else:
+            notes = []
+    return check_amplitude(list(estimates), smaller, scale), tuple(notes + describe_guarded(seen))
+
+
+def scaled_inputs_text(scenario_text: str, source: str, scale: float) -> str:
+    """The scenario with every input's amplitude (or piecewise values) times ``scale``, named for the check.
+
+    Raises
+    ------
+    AnalysisError
+        The scenario has no inputs to scale.
+    """
+    data = tomllib.loads(scenario_text)
+    entries = data.get("inputs", [])
+    if not entries:
+        raise AnalysisError(f"{source}: no amplitude check: the scenario has no [[inputs]] to scale")
+    for i, entry in enumerate(entries):
+        for key in ("amplitude_deg", "amplitude_norm", "values_deg", "values_norm"):
+            if key in entry:
+                value = entry[key]
+                set_key_path(data, f"inputs[{i}].{key}",
+                             [scale * v for v in value] if isinstance(value, list) else scale * value, source)
+    set_key_path(data, "scenario.name", f"{data['scenario']['name']}-amplitude-{scale:g}", source)
+    return tomli_w.dumps(data)
 
 
 def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, RunRecord]:

@@ -1,0 +1,137 @@
+"""The flight-test linearity check: the same manoeuvre flown again at a smaller amplitude, and from
+the two fits each mode quantity's amplitude bias to first order.
+
+With q = q0 + k·a over the amplitude a, the fits at a and at s·a give the bias of the fit at a,
+b = k·a = (q(a) − q(s·a)) / (1 − s), and the small-amplitude value q0 = q(a) − b (at s = 1/2:
+b = 2·(q(a) − q(a/2)), q0 = 2·q(a/2) − q(a)). That is the error a pole shift following the
+amplitude causes, which no residual of one trace shows (docs/identification.md, error bars).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+from sortie.analysis.identification import ModeEstimate, ModeFit
+from sortie.analysis.mode_comparison import ModeComparison
+
+HALF = 0.5  # the check's amplitude scale
+# The bar with the check is hypot(noise, AMPLITUDE_BAR_FACTOR·|b|). An error growing as a^p gives
+# b = 2·(1 − 2^-p)·error: the first-order bias understates an error that grows slower than the
+# amplitude (the F-18 short period's ωn: +1.49 % at 2°, +1.15 % at 1°, b = 0.68 %, p ≈ 0.37) and
+# overstates a faster one. 2.4 covers p >= 0.34 and stays within 3x for p <= 1.5 (tuned on the
+# F-18 elevator-pulse series; docs/identification.md has the figures)
+AMPLITUDE_BAR_FACTOR = 2.4
+
+_QUANTITIES = (  # (quantity, its standard error on ModeFit)
+    ("omega_n_rad_s", "omega_n_std_rad_s"),
+    ("zeta", "zeta_std"),
+    ("time_constant_s", "time_constant_std_s"),
+    ("time_to_double_s", "time_to_double_std_s"),
+)
+
+
+@dataclass(frozen=True)
+class AmplitudeBias:
+    """One mode quantity fitted at the amplitude flown and at the check's smaller one."""
+
+    mode: str
+    quantity: str
+    fitted: float  # q(a)
+    fitted_smaller: float | None  # q(s·a); None: the mode is flagged, not excited or changed kind there
+    bias: float | None  # b = (q(a) − q(s·a)) / (1 − s), the amplitude's part of q(a) to first order
+    small_amplitude_value: float | None  # q0 = q(a) − b
+    noise_std: float  # the fit's noise part of the bar at a
+    structure_std: float  # the single-trace structure bound at a (structure_std), replaced by the amplitude part
+    amplitude_std: float | None  # AMPLITUDE_BAR_FACTOR·|b|
+    bar_std: float | None  # hypot(noise_std, amplitude_std): the bar with the check; None: no bias found
+    note: str = ""  # why there is no bias
+
+
+@dataclass(frozen=True)
+class AmplitudeCheck:
+    """Every unflagged mode quantity of a run against the same run at ``scale`` times its inputs."""
+
+    scale: float
+    rows: tuple[AmplitudeBias, ...]
+    bar: str = (f"hypot(noise_std, amplitude_std), amplitude_std = {AMPLITUDE_BAR_FACTOR:g}·|bias|: the amplitude "
+                "bias replaces the single-trace structure bound (structure_std, kept for reference); where "
+                "compared with the linearization the comparison adds response_gap in quadrature")
+
+    def to_dict(self) -> dict:
+        return {"scale": self.scale, "bar": self.bar, "rows": [asdict(r) for r in self.rows]}
+
+    def row(self, mode: str, quantity: str) -> AmplitudeBias:
+        for row in self.rows:
+            if row.mode == mode and row.quantity == quantity:
+                return row
+        raise KeyError(f"no {quantity} of '{mode}' in the amplitude check")
+
+
+def check_amplitude(estimates: list[ModeEstimate], smaller: list[ModeEstimate], scale: float = HALF) -> AmplitudeCheck:
+    """The amplitude bias of each unflagged mode quantity in ``estimates`` (fitted at amplitude a),
+    from ``smaller``: the same manoeuvre at ``scale``·a, identified the same way."""
+    if not 0.0 < scale < 1.0:
+        raise ValueError(f"amplitude check scale {scale!r}: expected between 0 and 1")
+    rows = []
+    for estimate in estimates:
+        for mode in estimate.modes:
+            if mode.flags or not mode.excited:
+                continue
+            other, why = _mode_at(smaller, estimate.axis, mode)
+            for quantity, std_attribute in _QUANTITIES:
+                value, std = getattr(mode, quantity), getattr(mode, std_attribute)
+                if value is None or std is None:
+                    continue
+                structure = mode.structure_std.get(quantity, 0.0)
+                noise = math.sqrt(max(std**2 - structure**2, 0.0))
+                half = getattr(other, quantity) if other is not None else None
+                note = why if other is None else ("" if half is not None else
+                                                  f"the {mode.name} changes stability at {scale:g} of the amplitude")
+                if half is None:
+                    rows.append(AmplitudeBias(mode.name, quantity, value, None, None, None, noise, structure,
+                                              None, None, note))
+                    continue
+                bias = (value - half) / (1.0 - scale)
+                amplitude_std = AMPLITUDE_BAR_FACTOR * abs(bias)
+                rows.append(AmplitudeBias(mode.name, quantity, value, half, bias, value - bias, noise, structure,
+                                          amplitude_std, math.hypot(noise, amplitude_std)))
+    return AmplitudeCheck(scale, tuple(rows))
+
+
+def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> ModeComparison:
+    """The comparison with each checked row's bar (``fitted_std``) the check's, and its
+    ``difference_in_std`` against hypot(that bar, response_gap); rows without a bias keep theirs."""
+    rows = []
+    for row in comparison.rows:
+        try:
+            checked = check.row(row.mode, row.quantity)
+        except KeyError:
+            checked = None
+        if checked is None or checked.bar_std is None or row.fitted_std is None:
+            rows.append(row)
+            continue
+        reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
+        bar = math.hypot(checked.bar_std, row.response_gap or 0.0)
+        in_std = abs(row.fitted - reference) / bar if reference is not None and bar else None
+        rows.append(replace(row, fitted_std=checked.bar_std, difference_in_std=in_std))
+    unchecked = [f"{r.mode} {r.quantity} ({r.note})" for r in check.rows if r.bias is None]
+    notes = comparison.notes + ((f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the "
+                                 f"single-trace bar",) if unchecked else ())
+    return replace(comparison, rows=tuple(rows), notes=notes)
+
+
+def _mode_at(smaller: list[ModeEstimate], axis: str, mode: ModeFit) -> tuple[ModeFit | None, str]:
+    """The same mode in the smaller manoeuvre's fit, or why there is none to take a bias from."""
+    for estimate in smaller:
+        if estimate.axis != axis:
+            continue
+        for other in estimate.modes:
+            if other.name == mode.name:
+                if other.flags:
+                    return None, f"flagged at the smaller amplitude: {other.flags[0]}"
+                if not other.excited:
+                    return None, "not excited at the smaller amplitude"
+                return other, ""
+        return None, "not found at the smaller amplitude"
+    return None, f"no {axis} fit at the smaller amplitude"

@@ -1,0 +1,52 @@
+"""``sortie modes RUN_DIR --amplitude-check``: the run flown again at half its inputs, the bias b and the
+small-amplitude value q0 in the output and the JSON; a one-line refusal where the inputs cannot be scaled."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sortie.runner.cli import main
+from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
+from sortie.runner.flight.fdm import JSBSIM_ROOT
+from sortie.runner.run import run_script
+
+
+@pytest.mark.jsbsim
+def test_the_check_puts_the_amplitude_bias_into_the_bars(tmp_path, capsys, flown_scenario):
+    run = flown_scenario("f18-elevator-pulse", copy_to=tmp_path)
+    assert main(["modes", str(run.run_dir), "--amplitude-check", "--json", "--out", str(tmp_path)]) == EXIT_OK
+    result = json.loads(capsys.readouterr().out)
+    check = result["amplitude_check"]
+    assert check["scale"] == 0.5 and "amplitude_std" in check["bar"]
+    rows = {(r["mode"], r["quantity"]): r for r in check["rows"]}
+    short = rows[("short period", "omega_n_rad_s")]
+    # the 2-deg pulse's short period is +1.49 % off the linearization, +1.15 % at 1 deg (tests/runner/test_error_bars.py)
+    assert short["bias"] == pytest.approx(2 * (short["fitted"] - short["fitted_smaller"]))
+    assert 0.004 < short["bias"] / short["fitted"] < 0.012
+    compared = {(r["mode"], r["quantity"]): r for r in result["comparison"]["rows"]}
+    assert compared[("short period", "omega_n_rad_s")]["fitted_std"] == short["bar_std"]
+    single = {m["name"]: m for m in result["estimates"][0]["modes"]}["short period"]
+    assert single["structure_std"]["omega_n_rad_s"] == short["structure_std"]  # structure_std keeps its meaning
+    assert json.loads((tmp_path / "modes.json").read_text())["amplitude_check"] == check
+
+    assert main(["modes", str(run.run_dir), "--amplitude-check", "--out", str(tmp_path)]) == EXIT_OK
+    printed = capsys.readouterr().out
+    assert "amplitude check (inputs x0.5)" in printed and " q0 " in printed
+
+
+def test_a_measured_history_is_refused_in_one_line(tmp_path, capsys):
+    csv = tmp_path / "a.csv"
+    csv.write_text("Time,x\n0,1\n1,2\n")
+    assert main(["modes", str(csv), "--map", "Time=time_s", "--map", "x=aero/alpha-deg", "--amplitude-check"]) == EXIT_BAD_INPUT
+    error = capsys.readouterr().err
+    assert "cannot be flown again" in error and len(error.strip().splitlines()) == 1, error
+
+
+@pytest.mark.jsbsim
+def test_a_jsbsim_script_run_is_refused_in_one_line(tmp_path, capsys):
+    run_script(JSBSIM_ROOT / "scripts" / "c1722.xml", tmp_path)
+    assert main(["modes", str(tmp_path / "c1722"), "--amplitude-check"]) == EXIT_BAD_INPUT
+    error = capsys.readouterr().err
+    assert "whose inputs sortie cannot scale" in error and len(error.strip().splitlines()) == 1, error
