@@ -10,8 +10,9 @@ the tuned and the held-out series apart. Not timed.
 
 ``--amplitude-check``: each run is analysed as ``sortie modes --amplitude-check`` does (flown again at
 half its inputs); the bar is then the comparison's, hypot(noise, 2.4·|b|, response_gap), against the
-value the comparison takes (the linearization, or the linear response fitted), and the last column
-is b / error instead of the structure share; quantities whose half-amplitude fit gives no bias are
+value the comparison takes (the linearization, or the linear response fitted); the last columns are
+b / error, response_gap / error and the single-trace bar (hypot(noise, structure, response_gap))
+/ error instead of the structure share; quantities whose half-amplitude fit gives no bias are
 counted apart.
 
 Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3 [--amplitude-check]
@@ -85,27 +86,33 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_ch
 
 
 def checked_rows(run_dir: Path) -> list[tuple]:
-    """(mode, quantity, relative error, bar / error, b / error) per unflagged compared quantity, with the check."""
+    """(mode, quantity, relative error, bar / error, b / error, response_gap / error, the single-trace
+    bar / error) per unflagged compared quantity, with the check."""
     analysis = analyse_run(run_dir, amplitude_check=True)
     rows = []
     for row in analysis.comparison.rows:
         reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
         if row.flags or row.fitted_std is None or reference is None or row.fitted == reference:
             continue
-        error = abs(row.fitted - reference)
-        bias = analysis.amplitude_check.row(row.mode, row.quantity).bias
-        rows.append((row.mode, row.quantity, error / abs(reference),
-                     math.hypot(row.fitted_std, row.response_gap or 0.0) / error,
-                     None if bias is None else bias / (row.fitted - reference)))
+        error, gap = abs(row.fitted - reference), row.response_gap or 0.0
+        checked = analysis.amplitude_check.row(row.mode, row.quantity)
+        single = math.hypot(checked.noise_std, checked.structure_std, gap)  # the bar without the check
+        rows.append((row.mode, row.quantity, error / abs(reference), math.hypot(row.fitted_std, gap) / error,
+                     None if checked.bias is None else checked.bias / (row.fitted - reference), gap / error,
+                     single / error))
     return rows
 
 
 def counts(rows: list[tuple]) -> str:
-    ratios = [r[5] for r in rows]
-    unchecked = sum(r[6] is None for r in rows)
-    return (f"{len(ratios)} quantities: {sum(x >= 1 for x in ratios)} covered, "
-            f"{sum(1 <= x <= 3 for x in ratios)} covered within 3x"
-            + (f"; {unchecked} without an amplitude bias (single-trace bar kept)" if unchecked else ""))
+    def covered(ratios):
+        return f"{sum(x >= 1 for x in ratios)} covered, {sum(1 <= x <= 3 for x in ratios)} covered within 3x"
+
+    text = f"{len(rows)} quantities: {covered([r[5] for r in rows])}"
+    if rows and len(rows[0]) > 7:  # with the check: the same rows' single-trace bars beside
+        unchecked = sum(r[6] is None for r in rows)
+        text += (f" (single-trace bars on the same rows: {covered([r[8] for r in rows])})"
+                 + (f"; {unchecked} without an amplitude bias (single-trace bar kept)" if unchecked else ""))
+    return text
 
 
 def main() -> None:
@@ -118,17 +125,18 @@ def main() -> None:
     args = parser.parse_args()
     held_out = draw_series(args.seed, args.draws, args.scales)
     print(f"seed {args.seed}; held-out: " + "; ".join(f"{n} {a}" for n, a in held_out) + "\n")
-    last = "b / error" if args.amplitude_check else "structure share"
+    last = "b / error | response_gap / error | single-trace bar / error" if args.amplitude_check else "structure share"
     print(f"| series | scenario | amplitude | mode | quantity | error | bar / error | {last} |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|" + ("---|---|" if args.amplitude_check else ""))
     found = {}
     with tempfile.TemporaryDirectory() as out:
         for label, (name, amplitudes) in [("tuned", TUNED)] + [("held-out", s) for s in held_out]:
             rows = fly_series(name, amplitudes, Path(out), args.amplitude_check)
             found.setdefault(label, []).extend(rows)
-            for scenario, amplitude, mode, quantity, error, ratio, share in rows:
+            for scenario, amplitude, mode, quantity, error, ratio, share, *gap in rows:
                 print(f"| {label} | {scenario} | {amplitude:g} | {mode} | {quantity} | {100 * error:.3g} % | "
-                      f"{ratio:.2f} | {'-' if share is None else format(share, '.2f')} |")
+                      f"{ratio:.2f} | {'-' if share is None else format(share, '.2f')} |"
+                      + "".join(f" {g:.2f} |" for g in gap))
     print()
     for label, rows in found.items():
         print(f"{label}: {counts(rows)}")

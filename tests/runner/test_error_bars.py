@@ -70,7 +70,7 @@ def test_the_amplitude_bias_has_the_short_periods_sign_and_size(series):
 
 
 def test_with_the_amplitude_check_the_comparison_covers_every_error(series):
-    # hypot(noise, 2.4 |b|, response_gap): 1.3-3.3x on this series (measured)
+    # hypot(noise, 2.4 |b|, response_gap): 1.3-16x on this series (measured)
     for key, found in series.items():
         assert found["compared"] >= abs(found["error"]), (key, found)
 
@@ -83,8 +83,8 @@ def test_with_the_amplitude_check_the_short_period_bars_are_within_three_times_t
 
 
 @pytest.mark.xfail(strict=True, reason="issue 28 item 3 not met for the phugoid: its omega_n error is 0.002-0.02 %, "
-                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 2.4-15x "
-                                       "with the amplitude check (docs/identification.md, error bars)")
+                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 2.6-16x "
+                                       "with the amplitude check (docs/identification.md, the amplitude check)")
 def test_with_the_amplitude_check_the_phugoid_bars_are_within_three_times_the_error(series):
     ratios = {key: found["compared"] / abs(found["error"]) for key, found in series.items() if key[1] == "phugoid"}
     assert max(ratios.values()) <= 3.0, ratios
