@@ -4,13 +4,18 @@ small-amplitude value q0 in the output and the JSON; a one-line refusal where th
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import pytest
 
+from sortie.errors import AnalysisError
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import JSBSIM_ROOT
 from sortie.runner.run import run_script
+from sortie.runner.scenario.parse import parse_scenario
+from sortie.runner.studies.mode_analysis import scaled_inputs_text
+from tests.conftest import SCENARIOS_DIR
 
 
 @pytest.mark.jsbsim
@@ -50,3 +55,26 @@ def test_a_jsbsim_script_run_is_refused_in_one_line(tmp_path, capsys):
     assert main(["modes", str(tmp_path / "c1722"), "--amplitude-check"]) == EXIT_BAD_INPUT
     error = capsys.readouterr().err
     assert "whose inputs sortie cannot scale" in error and len(error.strip().splitlines()) == 1, error
+
+
+def test_every_shipped_scenarios_inputs_are_halved_and_nothing_else_changes():
+    for path in sorted(SCENARIOS_DIR.glob("*.toml")):
+        text = path.read_text()
+        if "[[inputs]]" not in text:
+            with pytest.raises(AnalysisError, match="no \\[\\[inputs\\]\\] to scale"):
+                scaled_inputs_text(text, str(path), 0.5)
+            continue
+        scenario, halved = parse_scenario(text, str(path)), parse_scenario(scaled_inputs_text(text, str(path), 0.5), str(path))
+        assert halved.name == f"{scenario.name}-amplitude-0.5"
+        for mine, theirs in zip(scenario.inputs, halved.inputs, strict=True):
+            assert theirs == replace(mine, amplitude=mine.amplitude / 2, values=tuple(v / 2 for v in mine.values)), path.name
+        assert replace(halved, inputs=scenario.inputs, name=scenario.name, source_text="") == \
+            replace(scenario, source_text=""), path.name
+
+
+def test_piecewise_values_are_halved():
+    path = SCENARIOS_DIR / "f18-elevator-pulse.toml"
+    text = path.read_text().replace('shape = "pulse"', 'shape = "piecewise"').replace(
+        "duration_s = 2.0\namplitude_deg = 2.0", "times_s = [0.0, 1.0, 2.0]\nvalues_deg = [0.0, 3.0, -1.0]")
+    (entry,) = parse_scenario(scaled_inputs_text(text, str(path), 0.5), str(path)).inputs
+    assert entry.shape == "piecewise" and entry.values == (0.0, 1.5, -0.5)
