@@ -256,6 +256,9 @@ def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEst
     were, and each mode quantity's amplitude bias to first order
     (:func:`~sortie.analysis.amplitude_check.check_amplitude`)."""
     scenario = parse_scenario(smaller_text, source)
+    set_by_events = sorted({name for event in scenario.events for name in (*event.set_properties, *event.set_trimmed)})
+    unscaled = [f"amplitude check: events set {', '.join(set_by_events)}, which the check does not scale: a "
+                f"response they cause counts as the inputs' at both amplitudes"] if set_by_events else []
     with tempfile.TemporaryDirectory(prefix="sortie-amplitude-check-") as out, guarded_numerics() as seen:
         run = run_scenario(scenario, out)
         if run.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the check's flight stops the command too
@@ -270,7 +273,7 @@ def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEst
             notes = [f"amplitude check: the flight at {scale:g} of the inputs could not be identified: {exc}"]
         else:
             notes = []
-    return check_amplitude(list(estimates), smaller, scale), tuple(notes + describe_guarded(seen))
+    return check_amplitude(list(estimates), smaller, scale), tuple(unscaled + notes + describe_guarded(seen))
 
 
 def scaled_inputs_text(scenario_text: str, source: str, scale: float) -> str:

@@ -14,7 +14,7 @@ from sortie.runner.cli.status import EXIT_BAD_INPUT, EXIT_OK
 from sortie.runner.flight.fdm import JSBSIM_ROOT
 from sortie.runner.run import run_script
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.mode_analysis import scaled_inputs_text
+from sortie.runner.studies.mode_analysis import check_run_amplitude, scaled_inputs_text
 from tests.conftest import SCENARIOS_DIR
 
 
@@ -78,3 +78,13 @@ def test_piecewise_values_are_halved():
         "duration_s = 2.0\namplitude_deg = 2.0", "times_s = [0.0, 1.0, 2.0]\nvalues_deg = [0.0, 3.0, -1.0]")
     (entry,) = parse_scenario(scaled_inputs_text(text, str(path), 0.5), str(path)).inputs
     assert entry.shape == "piecewise" and entry.values == (0.0, 1.5, -0.5)
+
+
+@pytest.mark.jsbsim
+def test_what_events_set_is_not_scaled_and_the_check_says_so():
+    path = SCENARIOS_DIR / "f18-elevator-pulse.toml"
+    text = path.read_text().replace("duration_s = 200.0", "duration_s = 10.0") + (
+        '\n[[events]]\nname = "throttle"\nat_s = 5.0\nset = { "fcs/throttle-cmd-norm" = 0.9 }\n')
+    check, notes = check_run_amplitude(scaled_inputs_text(text, str(path), 0.5), str(path), ())
+    assert check.rows == () and any("events set fcs/throttle-cmd-norm, which the check does not scale" in n
+                                    for n in notes), notes
