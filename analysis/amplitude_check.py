@@ -5,6 +5,8 @@ With q = q0 + k·a over the amplitude a, the fits at a and at s·a give the bias
 b = k·a = (q(a) − q(s·a)) / (1 − s), and the small-amplitude value q0 = q(a) − b (at s = 1/2:
 b = 2·(q(a) − q(a/2)), q0 = 2·q(a/2) − q(a)). That is the error a pole shift following the
 amplitude causes, which no residual of one trace shows (docs/identification.md, error bars).
+The error of q(a) is b plus the error of q0, so the bar is hypot(AMPLITUDE_BAR_FACTOR·|b|, the
+noise part of q0), q0's from both fits' noise parts (at s = 1/2: hypot(noise(a), 2·noise(a/2))).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from sortie.analysis.identification import ModeEstimate, ModeFit
 from sortie.analysis.mode_comparison import ModeComparison
 
 HALF = 0.5  # the check's amplitude scale
-# The bar with the check is hypot(noise, AMPLITUDE_BAR_FACTOR·|b|). An error growing as a^p gives
+# The amplitude part of the bar is AMPLITUDE_BAR_FACTOR·|b|. An error growing as a^p gives
 # b = 2·(1 − 2^-p)·error: the first-order bias understates an error that grows slower than the
 # amplitude (the F-18 short period's ωn: +1.49 % at 2°, +1.15 % at 1°, b = 0.68 %, p ≈ 0.37) and
 # overstates a faster one. 2.4 covers p >= 0.34 and stays within 3x for p <= 1.5 (tuned on the
@@ -43,8 +45,9 @@ class AmplitudeBias:
     small_amplitude_value: float | None  # q0 = q(a) − b
     noise_std: float  # the fit's noise part of the bar at a
     structure_std: float  # the single-trace structure bound at a (structure_std), replaced by the amplitude part
+    small_amplitude_noise_std: float | None  # the noise part of q0, from both fits' noise parts
     amplitude_std: float | None  # AMPLITUDE_BAR_FACTOR·|b|
-    bar_std: float | None  # hypot(noise_std, amplitude_std): the bar with the check; None: no bias found
+    bar_std: float | None  # hypot(small_amplitude_noise_std, amplitude_std): the bar with the check; None: no bias
     note: str = ""  # why there is no bias
 
 
@@ -54,9 +57,10 @@ class AmplitudeCheck:
 
     scale: float
     rows: tuple[AmplitudeBias, ...]
-    bar: str = (f"hypot(noise_std, amplitude_std), amplitude_std = {AMPLITUDE_BAR_FACTOR:g}·|bias|: the amplitude "
-                "bias replaces the single-trace structure bound (structure_std, kept for reference); where "
-                "compared with the linearization the comparison adds response_gap in quadrature")
+    bar: str = (f"hypot(small_amplitude_noise_std, amplitude_std), amplitude_std = {AMPLITUDE_BAR_FACTOR:g}·|bias|, "
+                "small_amplitude_noise_std the noise part of q0 (both fits' noise parts): the amplitude bias "
+                "replaces the single-trace structure bound (structure_std, kept for reference); where compared "
+                "with the linearization the comparison adds response_gap in quadrature")
 
     def to_dict(self) -> dict:
         return {"scale": self.scale, "bar": self.bar, "rows": [asdict(r) for r in self.rows]}
@@ -84,18 +88,21 @@ def check_amplitude(estimates: list[ModeEstimate], smaller: list[ModeEstimate], 
                 if value is None or std is None:
                     continue
                 structure = mode.structure_std.get(quantity, 0.0)
-                noise = math.sqrt(max(std**2 - structure**2, 0.0))
+                noise = _noise_std(mode, quantity, std)
                 half = getattr(other, quantity) if other is not None else None
                 note = why if other is None else ("" if half is not None else
                                                   f"the {mode.name} changes stability at {scale:g} of the amplitude")
                 if half is None:
                     rows.append(AmplitudeBias(mode.name, quantity, value, None, None, None, noise, structure,
-                                              None, None, note))
+                                              None, None, None, note))
                     continue
                 bias = (value - half) / (1.0 - scale)
+                # q0 = (q(s·a) − s·q(a)) / (1 − s): its noise from both fits' (independent) noise parts
+                half_noise = _noise_std(other, quantity, getattr(other, std_attribute))
+                q0_noise = math.hypot(scale * noise, half_noise) / (1.0 - scale)
                 amplitude_std = AMPLITUDE_BAR_FACTOR * abs(bias)
                 rows.append(AmplitudeBias(mode.name, quantity, value, half, bias, value - bias, noise, structure,
-                                          amplitude_std, math.hypot(noise, amplitude_std)))
+                                          q0_noise, amplitude_std, math.hypot(q0_noise, amplitude_std)))
     return AmplitudeCheck(scale, tuple(rows))
 
 
@@ -119,6 +126,11 @@ def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> 
     notes = comparison.notes + ((f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the "
                                  f"single-trace bar",) if unchecked else ())
     return replace(comparison, rows=tuple(rows), notes=notes)
+
+
+def _noise_std(mode: ModeFit, quantity: str, std: float) -> float:
+    """The noise part of a quantity's standard error (the total without its structure part)."""
+    return math.sqrt(max(std**2 - mode.structure_std.get(quantity, 0.0) ** 2, 0.0))
 
 
 def _mode_at(smaller: list[ModeEstimate], axis: str, mode: ModeFit) -> tuple[ModeFit | None, str]:

@@ -70,21 +70,23 @@ def test_the_amplitude_bias_has_the_short_periods_sign_and_size(series):
 
 
 def test_with_the_amplitude_check_the_comparison_covers_every_error(series):
-    # hypot(noise, 2.4 |b|, response_gap): 1.3-16x on this series (measured)
+    # hypot(noise of q0, 2.4 |b|, response_gap): 1.1-16x on this series (measured)
     for key, found in series.items():
         assert found["compared"] >= abs(found["error"]), (key, found)
 
 
-def test_with_the_amplitude_check_the_short_period_bars_are_within_three_times_the_error(series):
-    # hypot(noise, 2.4 |b|): 1.1-2.9x (measured); the single-trace bar was 1.6-3.4x
+def test_with_the_amplitude_check_the_short_period_and_phugoid_zeta_bars_are_within_three_times_the_error(series):
+    # hypot(noise of q0, 2.4 |b|): short period 1.1-2.9x, phugoid zeta 1.2-2.9x (measured); the
+    # single-trace bars were 1.6-3.4x and 5-20x
     for (amplitude, mode, quantity), found in series.items():
-        if mode == "short period":
+        if mode == "short period" or quantity == "zeta":
             assert abs(found["error"]) <= found["checked"] <= 3.0 * abs(found["error"]), (amplitude, quantity, found)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 28 item 3 not met for the phugoid: its omega_n error is 0.002-0.02 %, "
-                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 2.6-16x "
+@pytest.mark.xfail(strict=True, reason="issue 28 item 3 not met for the phugoid's omega_n: its error is 0.002-0.02 %, "
+                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 3.5-16x "
                                        "with the amplitude check (docs/identification.md, the amplitude check)")
-def test_with_the_amplitude_check_the_phugoid_bars_are_within_three_times_the_error(series):
-    ratios = {key: found["compared"] / abs(found["error"]) for key, found in series.items() if key[1] == "phugoid"}
+def test_with_the_amplitude_check_the_phugoid_omega_n_bars_are_within_three_times_the_error(series):
+    ratios = {key: found["compared"] / abs(found["error"]) for key, found in series.items()
+              if key[1] == "phugoid" and key[2] == "omega_n_rad_s"}
     assert max(ratios.values()) <= 3.0, ratios
