@@ -6,7 +6,11 @@ b = k·a = (q(a) − q(s·a)) / (1 − s), and the small-amplitude value q0 = q(
 b = 2·(q(a) − q(a/2)), q0 = 2·q(a/2) − q(a)). That is the error a pole shift following the
 amplitude causes, which no residual of one trace shows (docs/identification.md, error bars).
 The error of q(a) is b plus the error of q0, so the bar is hypot(AMPLITUDE_BAR_FACTOR·|b|, the
-noise part of q0), q0's from both fits' noise parts (at s = 1/2: hypot(noise(a), 2·noise(a/2))).
+noise part of q0, the structure floor): q0's noise from both fits' noise parts (at s = 1/2:
+hypot(noise(a), 2·noise(a/2))); the structure floor is the single-trace structure bound's part
+that does not scale with the amplitude, split as q is (2·structure(a/2) − structure(a), at least
+0): an unmodelled lag or engine state leaves a residual of the same relative size at every
+amplitude, a nonlinearity one that shrinks with it, and b has taken the place of the latter.
 """
 
 from __future__ import annotations
@@ -46,8 +50,10 @@ class AmplitudeBias:
     noise_std: float  # the fit's noise part of the bar at a
     structure_std: float  # the single-trace structure bound at a (structure_std), replaced by the amplitude part
     small_amplitude_noise_std: float | None  # the noise part of q0, from both fits' noise parts
+    structure_floor_std: float | None  # the part of structure_std that does not scale with the amplitude
     amplitude_std: float | None  # AMPLITUDE_BAR_FACTOR·|b|
-    bar_std: float | None  # hypot(small_amplitude_noise_std, amplitude_std): the bar with the check; None: no bias
+    # hypot(small_amplitude_noise_std, amplitude_std, structure_floor_std): the bar with the check; None: no bias
+    bar_std: float | None
     note: str = ""  # why there is no bias
 
 
@@ -57,10 +63,11 @@ class AmplitudeCheck:
 
     scale: float
     rows: tuple[AmplitudeBias, ...]
-    bar: str = (f"hypot(small_amplitude_noise_std, amplitude_std), amplitude_std = {AMPLITUDE_BAR_FACTOR:g}·|bias|, "
-                "small_amplitude_noise_std the noise part of q0 (both fits' noise parts): the amplitude bias "
-                "replaces the single-trace structure bound (structure_std, kept for reference); where compared "
-                "with the linearization the comparison adds response_gap in quadrature")
+    bar: str = (f"hypot(small_amplitude_noise_std, amplitude_std, structure_floor_std), amplitude_std = "
+                f"{AMPLITUDE_BAR_FACTOR:g}·|bias|, small_amplitude_noise_std the noise part of q0 (both fits' "
+                "noise parts), structure_floor_std the part of the single-trace structure bound (structure_std, "
+                "kept) that does not shrink with the amplitude; where compared with the linearization the "
+                "comparison adds response_gap in quadrature")
 
     def to_dict(self) -> dict:
         return {"scale": self.scale, "bar": self.bar, "rows": [asdict(r) for r in self.rows]}
@@ -94,15 +101,17 @@ def check_amplitude(estimates: list[ModeEstimate], smaller: list[ModeEstimate], 
                                                   f"the {mode.name} changes stability at {scale:g} of the amplitude")
                 if half is None:
                     rows.append(AmplitudeBias(mode.name, quantity, value, None, None, None, noise, structure,
-                                              None, None, None, note))
+                                              None, None, None, None, note))
                     continue
                 bias = (value - half) / (1.0 - scale)
                 # q0 = (q(s·a) − s·q(a)) / (1 − s): its noise from both fits' (independent) noise parts
                 half_noise = _noise_std(other, quantity, getattr(other, std_attribute))
                 q0_noise = math.hypot(scale * noise, half_noise) / (1.0 - scale)
+                # structure(a) = floor + (the nonlinearity's part, proportional to a), split as q is
+                floor = max((other.structure_std.get(quantity, 0.0) - scale * structure) / (1.0 - scale), 0.0)
                 amplitude_std = AMPLITUDE_BAR_FACTOR * abs(bias)
                 rows.append(AmplitudeBias(mode.name, quantity, value, half, bias, value - bias, noise, structure,
-                                          q0_noise, amplitude_std, math.hypot(q0_noise, amplitude_std)))
+                                          q0_noise, floor, amplitude_std, math.hypot(q0_noise, amplitude_std, floor)))
     return AmplitudeCheck(scale, tuple(rows))
 
 

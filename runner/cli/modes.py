@@ -95,12 +95,13 @@ def print_amplitude_check(check: dict | None) -> None:
     print(f"\namplitude check (inputs x{check['scale']:g}): b = amplitude bias to first order, q0 = small-amplitude "
           f"value; ± std with the check = {check['bar']}")
     print(f"{'mode':14s} {'quantity':18s} {'fitted':>12s} {'at x' + format(check['scale'], 'g'):>12s} {'b':>10s} "
-          f"{'q0':>12s} {'± q0 noise':>10s} {'± ampl.':>10s}")
+          f"{'q0':>12s} {'± q0 noise':>10s} {'± ampl.':>10s} {'± floor':>10s}")
     for row in check["rows"]:
         print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
               f"{format_number(row['fitted_smaller'], '12.5g')} {format_number(row['bias'], '10.2g')} "
               f"{format_number(row['small_amplitude_value'], '12.5g')} {format_number(row['small_amplitude_noise_std'], '10.2g')} "
-              f"{format_number(row['amplitude_std'], '10.2g')}{'  ' + row['note'] if row['note'] else ''}")
+              f"{format_number(row['amplitude_std'], '10.2g')} {format_number(row['structure_floor_std'], '10.2g')}"
+              f"{'  ' + row['note'] if row['note'] else ''}")
 
 
 def _modes(args: argparse.Namespace) -> int:
