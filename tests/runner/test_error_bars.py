@@ -70,21 +70,21 @@ def test_the_amplitude_bias_has_the_short_periods_sign_and_size(series):
 
 
 def test_with_the_amplitude_check_the_comparison_covers_every_error(series):
-    # hypot(noise of q0, 2.4 |b|, response_gap): 1.1-16x on this series (measured)
+    # hypot(noise of q0, 2.4 |b|, structure floor, response_gap): 1.1-27x on this series (measured)
     for key, found in series.items():
         assert found["compared"] >= abs(found["error"]), (key, found)
 
 
 def test_with_the_amplitude_check_the_short_period_and_phugoid_zeta_bars_are_within_three_times_the_error(series):
-    # hypot(noise of q0, 2.4 |b|): short period 1.1-2.9x, phugoid zeta 1.2-2.9x (measured); the
-    # single-trace bars were 1.6-3.4x and 5-20x
+    # hypot(noise of q0, 2.4 |b|, structure floor): short period 1.1-2.9x, phugoid zeta 1.9-3.0x
+    # (measured: 3.00 at 0.1 deg, at the limit); the single-trace bars were 1.6-3.4x and 5-20x
     for (amplitude, mode, quantity), found in series.items():
         if mode == "short period" or quantity == "zeta":
             assert abs(found["error"]) <= found["checked"] <= 3.0 * abs(found["error"]), (amplitude, quantity, found)
 
 
 @pytest.mark.xfail(strict=True, reason="issue 28 item 3 not met for the phugoid's omega_n: its error is 0.002-0.02 %, "
-                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 3.5-16x "
+                                       "below the fit's noise part alone (0.007-0.07 %), so its bars stay 6-27x "
                                        "with the amplitude check (docs/identification.md, the amplitude check)")
 def test_with_the_amplitude_check_the_phugoid_omega_n_bars_are_within_three_times_the_error(series):
     ratios = {key: found["compared"] / abs(found["error"]) for key, found in series.items()
