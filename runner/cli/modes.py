@@ -93,7 +93,7 @@ def print_amplitude_check(check: dict | None) -> None:
     if check is None:
         return
     print(f"\namplitude check (inputs x{check['scale']:g}): b = amplitude bias to first order, q0 = small-amplitude "
-          f"value; ± std with the check = {check['bar']}")
+          f"value; ± std above = hypot(± q0 noise, ± ampl., ± floor) (modes.json: amplitude_check.bar)")
     print(f"{'mode':14s} {'quantity':18s} {'fitted':>12s} {'at x' + format(check['scale'], 'g'):>12s} {'b':>10s} "
           f"{'q0':>12s} {'± q0 noise':>10s} {'± ampl.':>10s} {'± floor':>10s}")
     for row in check["rows"]:
