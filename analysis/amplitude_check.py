@@ -117,7 +117,9 @@ def check_amplitude(estimates: list[ModeEstimate], smaller: list[ModeEstimate], 
 
 def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> ModeComparison:
     """The comparison with each checked row's bar (``fitted_std``) the check's, and its
-    ``difference_in_std`` against hypot(that bar, response_gap); rows without a bias keep theirs."""
+    ``comparison_std`` and ``difference_in_std`` with that bar in place of the single-trace one (what
+    the row's comparison added to it, response_gap and a fitted response's own bar, stays); rows
+    without a bias keep theirs."""
     rows = []
     for row in comparison.rows:
         try:
@@ -128,9 +130,10 @@ def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> 
             rows.append(row)
             continue
         reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
-        bar = math.hypot(checked.bar_std, row.response_gap or 0.0)
+        added_sq = max((row.comparison_std or row.fitted_std) ** 2 - row.fitted_std**2, 0.0)
+        bar = math.sqrt(checked.bar_std**2 + added_sq)
         in_std = abs(row.fitted - reference) / bar if reference is not None and bar else None
-        rows.append(replace(row, fitted_std=checked.bar_std, difference_in_std=in_std))
+        rows.append(replace(row, fitted_std=checked.bar_std, difference_in_std=in_std, comparison_std=bar))
     unchecked = [f"{r.mode} {r.quantity} ({r.note})" for r in check.rows if r.bias is None]
     notes = comparison.notes + ((f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the "
                                  f"single-trace bar",) if unchecked else ())

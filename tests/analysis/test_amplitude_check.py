@@ -63,3 +63,19 @@ def test_a_mode_flagged_or_not_excited_at_half_amplitude_gets_no_bias(pair):
     comparison = apply_amplitude_check(compare_modes(list(full), None), check_amplitude(full, quiet))
     assert comparison.row("phugoid", "zeta").fitted_std == full[0].mode("phugoid").zeta_std  # kept, and said so
     assert any("amplitude check: no bias" in note and "phugoid zeta (not excited" in note for note in comparison.notes)
+
+
+def test_the_checked_bar_keeps_what_the_comparison_added(pair):
+    """A row's comparison_std adds the fit's own error on the linear response (response_gap) and, against
+    that fitted response, its bar: the check replaces only the single-trace part."""
+    full, half = pair
+    check = check_amplitude(full, half)
+    compared = compare_modes(list(full), None)
+    row = compared.row("short period", "omega_n_rad_s")
+    gap, spread = 0.05, 0.03
+    widened = replace(row, compared_with="linear response fitted", linear_response_fitted=SHORT_PERIOD[0],
+                      response_gap=gap, comparison_std=(row.fitted_std**2 + gap**2 + spread**2) ** 0.5)
+    checked = apply_amplitude_check(replace(compared, rows=(widened,)), check).rows[0]
+    bar = check.row("short period", "omega_n_rad_s").bar_std
+    assert checked.comparison_std == pytest.approx((bar**2 + gap**2 + spread**2) ** 0.5)
+    assert checked.difference_in_std == pytest.approx(abs(row.fitted - SHORT_PERIOD[0]) / checked.comparison_std)
