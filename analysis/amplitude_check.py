@@ -29,7 +29,7 @@ HALF = 0.5  # the check's amplitude scale
 # F-18 elevator-pulse series; docs/identification.md has the figures)
 AMPLITUDE_BAR_FACTOR = 2.4
 
-_QUANTITIES = (  # (quantity, its standard error on ModeFit)
+QUANTITIES = (  # (quantity, its standard error on ModeFit)
     ("omega_n_rad_s", "omega_n_std_rad_s"),
     ("zeta", "zeta_std"),
     ("time_constant_s", "time_constant_std_s"),
@@ -89,8 +89,8 @@ def check_amplitude(estimates: list[ModeEstimate], smaller: list[ModeEstimate], 
         for mode in estimate.modes:
             if mode.flags or not mode.excited:
                 continue
-            other, why = _mode_at(smaller, estimate.axis, mode)
-            for quantity, std_attribute in _QUANTITIES:
+            other, why = same_mode(smaller, estimate.axis, mode, "at the smaller amplitude")
+            for quantity, std_attribute in QUANTITIES:
                 value, std = getattr(mode, quantity), getattr(mode, std_attribute)
                 if value is None or std is None:
                     continue
@@ -129,15 +129,15 @@ def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> 
         if checked is None or checked.bar_std is None or row.fitted_std is None:
             rows.append(row)
             continue
-        reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
+        reference = row.compared_value
         added_sq = max((row.comparison_std or row.fitted_std) ** 2 - row.fitted_std**2, 0.0)
         bar = math.sqrt(checked.bar_std**2 + added_sq)
         in_std = abs(row.fitted - reference) / bar if reference is not None and bar else None
         rows.append(replace(row, fitted_std=checked.bar_std, difference_in_std=in_std, comparison_std=bar))
     unchecked = [f"{r.mode} {r.quantity} ({r.note})" for r in check.rows if r.bias is None]
-    notes = comparison.notes + ((f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the "
-                                 f"single-trace bar",) if unchecked else ())
-    return replace(comparison, rows=tuple(rows), notes=notes)
+    notes = (f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the single-trace bar",
+             ) if unchecked else ()
+    return comparison.rebarred(tuple(rows), notes)
 
 
 def _noise_std(mode: ModeFit, quantity: str, std: float) -> float:
@@ -145,17 +145,18 @@ def _noise_std(mode: ModeFit, quantity: str, std: float) -> float:
     return math.sqrt(max(std**2 - mode.structure_std.get(quantity, 0.0) ** 2, 0.0))
 
 
-def _mode_at(smaller: list[ModeEstimate], axis: str, mode: ModeFit) -> tuple[ModeFit | None, str]:
-    """The same mode in the smaller manoeuvre's fit, or why there is none to take a bias from."""
-    for estimate in smaller:
+def same_mode(others: list[ModeEstimate], axis: str, mode: ModeFit, where: str) -> tuple[ModeFit | None, str]:
+    """The same mode in another flight's fit (``where`` names that flight in the reason), or why
+    there is none to take a bias from."""
+    for estimate in others:
         if estimate.axis != axis:
             continue
         for other in estimate.modes:
             if other.name == mode.name:
                 if other.flags:
-                    return None, f"flagged at the smaller amplitude: {other.flags[0]}"
+                    return None, f"flagged {where}: {other.flags[0]}"
                 if not other.excited:
-                    return None, "not excited at the smaller amplitude"
+                    return None, f"not excited {where}"
                 return other, ""
-        return None, "not found at the smaller amplitude"
-    return None, f"no {axis} fit at the smaller amplitude"
+        return None, f"not found {where}"
+    return None, f"no {axis} fit {where}"

@@ -11,6 +11,7 @@ from sortie.analysis.mode_names import ModeName
 from sortie.analysis.reference_reliability import ColumnCheck, SmoothnessCheck
 
 # (quantity, ModeFit attribute, its standard error)
+BEYOND_THREE_STD = "differences beyond three standard errors"  # the note that lists them begins so
 _QUANTITIES = (
     ("omega_n_rad_s", "omega_n_rad_s", "omega_n_std_rad_s"),
     ("zeta", "zeta", "zeta_std"),
@@ -61,6 +62,11 @@ class ModeDifference:
     # with the fit's own error on the linear response (and that fit's bar) added
     comparison_std: float | None = None
 
+    @property
+    def compared_value(self) -> float | None:
+        """The value the difference is taken against (``compared_with``'s)."""
+        return self.linearized if self.compared_with == "linearization" else self.linear_response_fitted
+
 
 @dataclass(frozen=True)
 class ModeComparison:
@@ -77,6 +83,13 @@ class ModeComparison:
             if row.mode == mode and row.quantity == quantity:
                 return row
         raise KeyError(f"no {quantity} of '{mode}' in the comparison")
+
+    def rebarred(self, rows: tuple[ModeDifference, ...], notes: tuple[str, ...] = ()) -> ModeComparison:
+        """The comparison with ``rows`` whose bars a check changed: the note on differences beyond three
+        standard errors said again from them, and ``notes`` added."""
+        kept = tuple(n for n in self.notes if not n.startswith(BEYOND_THREE_STD))
+        beyond = _beyond_note(rows)
+        return ModeComparison(rows, kept + notes + ((beyond,) if beyond else ()))
 
 
 def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
@@ -153,20 +166,25 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
         notes.append(f"reference not reliable for {', '.join(unreliable)}: JSBSim's linearization does not determine "
                      f"it (not smooth in the trim point, or moved by its airspeed column differentiated again: see "
                      f"smoothness and airspeed_column), so a difference from it is not the fit's")
-    real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0
-            and r.reference_reliable is not False]
-    if real and describes_flight is not False:
-        listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
-        notes.append(
-            f"differences beyond three standard errors: {listed}. The linearization is JSBSim's "
-            f"finite-difference Jacobian of the continuous model at the trim point; the fit sees the "
-            f"simulation as flown: discretised by its integrators and frame rate, and the nonlinear "
-            f"aircraft over the manoeuvre's amplitude (and the trim drifting, e.g. altitude in a phugoid). "
-            f"Fourth-order integrators, a higher rate, a smaller input or a baseline run show which."
-        )
+    beyond = _beyond_note(rows)
+    notes += [beyond] if beyond else []
     if linear is None:
         notes.append("no linear model to compare with")
     return ModeComparison(rows=tuple(rows), notes=tuple(notes))
+
+
+def _beyond_note(rows: list[ModeDifference] | tuple[ModeDifference, ...]) -> str | None:
+    """The note on the differences beyond three standard errors (a reliable reference that describes the flight)."""
+    real = [r for r in rows if r.difference_in_std is not None and r.difference_in_std > 3.0
+            and r.reference_reliable is not False and r.reference_describes_flight is not False]
+    if not real:
+        return None
+    listed = ", ".join(f"{r.mode} {r.quantity} {r.difference_percent:+.2f} %" for r in real)
+    return (f"{BEYOND_THREE_STD}: {listed}. The linearization is JSBSim's finite-difference Jacobian of the "
+            f"continuous model at the trim point; the fit sees the simulation as flown: discretised by its "
+            f"integrators and frame rate, and the nonlinear aircraft over the manoeuvre's amplitude (and the trim "
+            f"drifting, e.g. altitude in a phugoid). --rate-check and --amplitude-check measure the first two; "
+            f"fourth-order integrators or a baseline run show the others.")
 
 
 def _spread(fitted, quantity):

@@ -14,9 +14,11 @@ that describes the flight, those beyond 3 standard errors and those beyond 5 % (
 reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
 trim point, or moved by its airspeed column differentiated again; decided from the linearizations
 alone), and those whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
+With ``--rate-check`` each run is also flown at twice its frame rate and every verdict is given a
+second time with the frame-rate check in the bar (``sortie modes --rate-check``), both counted.
 Prints Markdown. Not timed.
 
-Usage: python bench/stock_identification.py --seed 1 --conditions 2 [AIRCRAFT ...]
+Usage: python bench/stock_identification.py --seed 1 --conditions 2 [--rate-check] [AIRCRAFT ...]
 """
 
 from __future__ import annotations
@@ -28,11 +30,12 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
 from sortie.errors import SortieError
 from sortie.formatting import format_number
 from sortie.runner.run import run_scenario
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.mode_analysis import analyse_run
+from sortie.runner.studies.mode_analysis import analyse_run, check_run_frame_rate, finer_rate_text
 
 JET, FIGHTER = (20000, "mach", 0.6), (10000, "mach", 0.6)
 # nominal condition: (altitude [ft], speed key, value); conditions are drawn around it
@@ -82,8 +85,9 @@ def draw_conditions(aircraft: str, seed: int, count: int) -> list[tuple[float, s
             for _ in range(count)]
 
 
-def survey_condition(aircraft, condition, out):
-    """Rows (one per compared quantity) and failures of one condition's three pulses."""
+def survey_condition(aircraft, condition, out, rate_check=False):
+    """Rows (one per compared quantity) and failures of one condition's three pulses; with
+    ``rate_check`` each row also holds the row with the frame-rate check applied ("checked")."""
     altitude, key, speed = condition
     rows, failures = [], []
     for channel, amplitude, width, duration in PULSES:
@@ -95,13 +99,20 @@ def survey_condition(aircraft, condition, out):
             if run.record.status != "completed":
                 failures.append(f"{channel}: not flown ({run.record.stop_reason})")
                 continue
-            result = analyse_run(run.run_dir).to_dict()
+            analysis = analyse_run(run.run_dir)
+            checked = None
+            if rate_check:
+                frame_rate, _ = check_run_frame_rate(finer_rate_text(text, name, FINER), name, analysis.estimates)
+                checked = apply_frame_rate_check(analysis.comparison, frame_rate).to_dict()["rows"]
+            result = analysis.to_dict()
         except SortieError as exc:
             failures.append(f"{channel}: {str(exc).splitlines()[0]}")
             continue
         check = result["reference_check"]
-        for row in result["comparison"]["rows"]:
-            rows.append(dict(row, run=name, reference=check["reference"] if check else "none"))
+        reference = check["reference"] if check else "none"
+        for i, row in enumerate(result["comparison"]["rows"]):
+            rows.append(dict(row, run=name, reference=reference,
+                             checked=dict(checked[i], run=name, reference=reference) if checked else None))
     return rows, failures
 
 
@@ -129,6 +140,12 @@ def classify(row) -> str:
             100.0 * bar / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
         return "bar wider than the limit"
     return "wrong" if beyond_std or beyond_relative else "right"
+
+
+def _wrong_line(row, linear) -> str:
+    bar = row.get("comparison_std") or row["fitted_std"]
+    return (f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {format_number(bar, '.2g')} "
+            f"against {linear} ({row['difference_percent']:+.1f} %, {row['difference_in_std'] or 0.0:.1f} standard errors)")
 
 
 def flag_bin(row) -> int:
@@ -159,17 +176,22 @@ def main() -> None:
     parser.add_argument("aircraft", nargs="*", help=f"stock aircraft (default all: {', '.join(NOMINAL)})")
     parser.add_argument("--seed", type=int, default=1, help="the conditions' seed")
     parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
+    parser.add_argument("--rate-check", action="store_true",
+                        help="also give every verdict with the frame-rate check (sortie modes --rate-check)")
     args = parser.parse_args()
     counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
-    print(f"seed {args.seed}, {args.conditions} conditions per aircraft\n")
-    print("| aircraft | condition | run | mode | quantity | fitted | ± std (as compared) | reference | linearized | verdict |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    counts_checked, wrong_checked = {}, []
+    print(f"seed {args.seed}, {args.conditions} conditions per aircraft{', with the frame-rate check' if args.rate_check else ''}\n")
+    extra = (" ± std with the rate check | verdict with the rate check |", "---|---|") if args.rate_check else ("", "")
+    print("| aircraft | condition | run | mode | quantity | fitted | ± std (as compared) | reference | linearized | verdict |"
+          + extra[0])
+    print("|---|---|---|---|---|---|---|---|---|---|" + extra[1])
     with tempfile.TemporaryDirectory() as out:
         for aircraft in args.aircraft or NOMINAL:
             for condition in draw_conditions(aircraft, args.seed, args.conditions):
                 where = f"{condition[0]:.0f} ft, {condition[1]} {condition[2]:.4g}"
                 print(f"{aircraft} {where}", file=sys.stderr, flush=True)
-                rows, failures = survey_condition(aircraft, condition, Path(out))
+                rows, failures = survey_condition(aircraft, condition, Path(out), args.rate_check)
                 if failures and not rows:
                     untrimmed.append(f"- {aircraft} at {where}: {'; '.join(failures)}")
                     continue
@@ -182,8 +204,16 @@ def main() -> None:
                     linear = f"{row['linearized']:.4g}" if row["linearized"] is not None else "–"
                     against = "" if row["compared_with"] == "linearization" else (
                         f" (against its response fitted: {row['linear_response_fitted']:.4g})")
-                    print(f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
-                          f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |", flush=True)
+                    line = (f"| {aircraft} | {where} | {row['run'].split('-')[-3]} | {row['mode']} | {row['quantity']} | "
+                            f"{row['fitted']:.4g} | {std} | {row['reference']}{against} | {linear} | {verdict} |")
+                    if row["checked"] is not None:
+                        checked = row["checked"]
+                        verdict_checked = classify(checked)
+                        counts_checked[verdict_checked] = counts_checked.get(verdict_checked, 0) + 1
+                        line += f" {format_number(checked['comparison_std'], '.2g')} | {verdict_checked} |"
+                        if verdict_checked == "wrong":
+                            wrong_checked.append(_wrong_line(checked, linear))
+                    print(line, flush=True)
                     if verdict == "flagged":
                         for kind in dict.fromkeys(flag_kinds(row)) | {"(any)": None}:
                             flagged.setdefault(kind, [0, 0, 0])[flag_bin(row)] += 1
@@ -194,14 +224,16 @@ def main() -> None:
                                           f"{format_number(row.get('redifferentiated'), '.4g')}): would be "
                                           f"{classify(dict(row, reference_reliable=None))}")
                     if verdict == "wrong":
-                        wrong.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
-                                     f"against {linear} ({row['difference_percent']:+.1f} %, "
-                                     f"{row['difference_in_std'] or 0.0:.1f} standard errors)")
+                        wrong.append(_wrong_line(row, linear))
     print("\nnot identified (no trim, or no run):")
     print("\n".join(untrimmed) or "none")
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
+    if args.rate_check:
+        print(f"\nwith the frame-rate check: {', '.join(f'{k} {v}' for k, v in sorted(counts_checked.items()))}")
+        print(f"unflagged quantities beyond 3 standard errors or the relative limit: {len(wrong_checked)}")
+        print("\n".join(wrong_checked))
     print(f"\nreference not reliable (the linearization not smooth in the trim point): {len(unreliable)}")
     print("\n".join(unreliable))
     print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "

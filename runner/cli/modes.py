@@ -46,6 +46,10 @@ def add_commands(subparsers) -> None:
     modes.add_argument("--amplitude-check", action="store_true",
                        help="RUN_DIR: fly the scenario again at half its input amplitudes and put each quantity's "
                             "amplitude bias into its bar (the flight-test linearity check)")
+    modes.add_argument("--rate-check", action="store_true",
+                       help="RUN_DIR: fly the scenario again at twice its frame rate and put each quantity's "
+                            "frame-rate bias into the bar its difference from the linearization is measured in "
+                            "(the simulation's discretisation, e.g. a control system reading the state a frame old)")
     modes.add_argument("--json", action="store_true", help="print the result as JSON")
     modes.set_defaults(handler=_modes)
 
@@ -104,6 +108,20 @@ def print_amplitude_check(check: dict | None) -> None:
               f"{'  ' + row['note'] if row['note'] else ''}")
 
 
+def print_frame_rate_check(check: dict | None) -> None:
+    """Each quantity at the run's frame rate and at twice it, the bias b and the zero-step value."""
+    if check is None:
+        return
+    print(f"\nframe-rate check ({check['rate_hz']:g} and {check['finer_rate_hz']:g} Hz): b = frame-rate bias to first "
+          f"order, in the bar diff/std is measured in (modes.json: frame_rate_check.bar)")
+    print(f"{'mode':14s} {'quantity':18s} {'fitted':>12s} {'at ' + format(check['finer_rate_hz'], 'g') + ' Hz':>12s} "
+          f"{'b':>10s} {'zero step':>12s}")
+    for row in check["rows"]:
+        print(f"{row['mode']:14s} {row['quantity']:18s} {row['fitted']:12.5g} "
+              f"{format_number(row['fitted_finer'], '12.5g')} {format_number(row['bias'], '10.2g')} "
+              f"{format_number(row['continuous_value'], '12.5g')}{'  ' + row['note'] if row['note'] else ''}")
+
+
 def _modes(args: argparse.Namespace) -> int:
     from sortie.errors import AnalysisError
     from sortie.runner.studies.mode_analysis import analyse_run
@@ -113,11 +131,12 @@ def _modes(args: argparse.Namespace) -> int:
     if mapping is None:
         out = args.run_dir if args.out is None else args.out
         result = analyse_run(args.run_dir, args.aircraft_class, args.category, not args.no_linearize, inputs,
-                             out, args.amplitude_check).to_dict()
+                             out, args.amplitude_check, args.rate_check).to_dict()
         written = out / "modes.json"
-    elif args.amplitude_check:
-        raise AnalysisError(f"{args.run_dir}: --amplitude-check needs a run directory sortie flew (it flies the "
-                            f"scenario again at half amplitude); a measured history cannot be flown again")
+    elif args.amplitude_check or args.rate_check:
+        option = "--amplitude-check" if args.amplitude_check else "--rate-check"
+        raise AnalysisError(f"{args.run_dir}: {option} needs a run directory sortie flew (it flies the scenario "
+                            f"again); a measured history cannot be flown again")
     else:
         from sortie.runner.studies.measured_analysis import analyse_measured_modes
 
@@ -152,6 +171,7 @@ def _modes(args: argparse.Namespace) -> int:
               f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
               f"{'  (reference not reliable: see the checks above)' if row['reference_reliable'] is False else ''}")
     print_amplitude_check(result["amplitude_check"])
+    print_frame_rate_check(result["frame_rate_check"])
     for note in result["comparison"]["notes"] + result["notes"]:
         print(f"note: {note}")
     qualities = result["flying_qualities"]

@@ -14,6 +14,7 @@ import tomli_w
 
 from sortie.analysis.amplitude_check import HALF, AmplitudeCheck, apply_amplitude_check, check_amplitude
 from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, grade_flying_qualities
+from sortie.analysis.frame_rate_check import FINER, FrameRateCheck, apply_frame_rate_check, check_frame_rate
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
@@ -59,6 +60,7 @@ class ModeAnalysis:
     smoothness: SmoothnessCheck | None = None  # the reference linearized again at stepped trims
     airspeed_column: ColumnCheck | None = None  # the reference with its airspeed column differentiated again
     amplitude_check: AmplitudeCheck | None = None  # the run flown again at half its inputs (opt-in)
+    frame_rate_check: FrameRateCheck | None = None  # the run flown again at twice its frame rate (opt-in)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON data, as in ``modes.json``."""
@@ -75,6 +77,7 @@ class ModeAnalysis:
             "smoothness": self.smoothness.to_dict() if self.smoothness is not None else None,
             "airspeed_column": self.airspeed_column.to_dict() if self.airspeed_column is not None else None,
             "amplitude_check": self.amplitude_check.to_dict() if self.amplitude_check is not None else None,
+            "frame_rate_check": self.frame_rate_check.to_dict() if self.frame_rate_check is not None else None,
         })
 
 
@@ -186,25 +189,34 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
 
 def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str = "A",
                 linearize: bool = True, inputs: str = "pilot", out_dir: Path | str | None = None,
-                amplitude_check: bool = False) -> ModeAnalysis:
+                amplitude_check: bool = False, frame_rate_check: bool = False) -> ModeAnalysis:
     """:func:`analyse_modes` on a run directory's trace and scenario text; writes ``modes.json`` in
     ``out_dir`` (default the run directory), which is checked writable before anything is fitted.
 
     ``amplitude_check``: fly the run's scenario again with every input at half its amplitude and
     put each mode quantity's amplitude bias into its bar (:func:`check_run_amplitude`).
+    ``frame_rate_check``: fly it again at twice its frame rate and put each mode quantity's frame-rate
+    bias into the bar its difference from the reference is measured in (:func:`check_run_frame_rate`).
     """
     run_dir = Path(run_dir)
     trace, record = read_finished_run(run_dir)
     out_dir = make_dir(run_dir if out_dir is None else out_dir, f"folder of {MODES_FILE} (--out names another)")
     baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
     text, source = run_scenario_text(run_dir, record)
-    if amplitude_check and text is None:
-        raise AnalysisError(f"{run_dir}: {NO_AMPLITUDE_CHECK_OF_SCRIPT}")
-    smaller_text = scaled_inputs_text(text, source, HALF) if amplitude_check else None  # refused before any fit
+    if (amplitude_check or frame_rate_check) and text is None:
+        raise AnalysisError(f"{run_dir}: {NO_CHECK_OF_SCRIPT}")
+    # refused before any fit
+    smaller_text = scaled_inputs_text(text, source, HALF) if amplitude_check else None
+    finer_text = finer_rate_text(text, source, FINER) if frame_rate_check else None
     analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
     if smaller_text is not None:
         check, notes = check_run_amplitude(smaller_text, source, analysis.estimates, baseline, inputs)
         analysis = replace(analysis, amplitude_check=check, comparison=apply_amplitude_check(analysis.comparison, check),
+                           notes=analysis.notes + notes)
+    if finer_text is not None:
+        rate_check, notes = check_run_frame_rate(finer_text, source, analysis.estimates, baseline, inputs)
+        analysis = replace(analysis, frame_rate_check=rate_check,
+                           comparison=apply_frame_rate_check(analysis.comparison, rate_check),
                            notes=analysis.notes + notes)
     extra = (NO_LINEARIZATION_OF_SCRIPT,) if linearize and text is None else ()
     analysis = replace(analysis, run_dir=run_dir, notes=analysis.notes + extra)
@@ -244,8 +256,8 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
-NO_AMPLITUDE_CHECK_OF_SCRIPT = ("no amplitude check: the run flew a JSBSim script, whose inputs sortie cannot scale "
-                                "(a scenario's [[inputs]] it can)")
+NO_CHECK_OF_SCRIPT = ("no amplitude or frame-rate check: the run flew a JSBSim script, which sortie cannot fly "
+                      "again with its inputs scaled or its rate changed (a scenario it can)")
 
 
 def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEstimate, ...],
@@ -259,21 +271,43 @@ def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEst
     set_by_events = sorted({name for event in scenario.events for name in (*event.set_properties, *event.set_trimmed)})
     unscaled = [f"amplitude check: events set {', '.join(set_by_events)}, which the check does not scale: a "
                 f"response they cause counts as the inputs' at both amplitudes"] if set_by_events else []
-    with tempfile.TemporaryDirectory(prefix="sortie-amplitude-check-") as out, guarded_numerics() as seen:
+    smaller, notes = fly_again(scenario, f"the amplitude check's flight at {scale:g} of the inputs", source,
+                               baseline, inputs)
+    return check_amplitude(list(estimates), smaller, scale), tuple(unscaled) + notes
+
+
+def check_run_frame_rate(finer_text: str, source: str, estimates: tuple[ModeEstimate, ...],
+                         baseline: pd.DataFrame | None = None,
+                         inputs: str = "pilot") -> tuple[FrameRateCheck, tuple[str, ...]]:
+    """The simulation's own check: ``finer_text``, the run's scenario at FINER times its frame rate
+    (:func:`finer_rate_text`), flown and identified as ``estimates`` were, and each
+    mode quantity's frame-rate bias to first order (:func:`~sortie.analysis.frame_rate_check.check_frame_rate`)."""
+    scenario = parse_scenario(finer_text, source)
+    finer, notes = fly_again(scenario, f"the frame-rate check's flight at {scenario.rate_hz:g} Hz", source,
+                             baseline, inputs)
+    return check_frame_rate(list(estimates), finer, scenario.rate_hz / FINER), notes
+
+
+def fly_again(scenario: Scenario, what: str, source: str, baseline: pd.DataFrame | None,
+              inputs: str) -> tuple[list[ModeEstimate], tuple[str, ...]]:
+    """A check's flight of ``scenario`` (``what`` names it in messages), identified as the run was: its
+    modes (none where they could not be identified, said in the notes) and the notes. The flight's own
+    baseline companion is subtracted where it flew one, else ``baseline``."""
+    with tempfile.TemporaryDirectory(prefix="sortie-check-") as out, guarded_numerics() as seen:
         run = run_scenario(scenario, out)
         if run.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the check's flight stops the command too
-            raise KeyboardInterrupt(f"the amplitude check's flight {run.record.stop_reason}")
+            raise KeyboardInterrupt(f"{what} {run.record.stop_reason}")
         if run.record.status == RunStatus.FAILED:
-            raise AnalysisError(f"{source}: the amplitude check's flight at {scale:g} of the inputs ended "
-                                f"{run.record.status.value}: {run.record.stop_reason}")
+            raise AnalysisError(f"{source}: {what} ended {run.record.status.value}: {run.record.stop_reason}")
+        own = run.run_dir / BASELINE_RUN_NAME
         try:
-            smaller = identify_modes(read_trace(run.run_dir), baseline=baseline, inputs=inputs)
+            found = identify_modes(read_trace(run.run_dir), baseline=read_trace(own) if own.is_dir() else baseline,
+                                   inputs=inputs)
         except AnalysisError as exc:
-            smaller = []
-            notes = [f"amplitude check: the flight at {scale:g} of the inputs could not be identified: {exc}"]
+            found, notes = [], [f"{what} could not be identified: {exc}"]
         else:
             notes = []
-    return check_amplitude(list(estimates), smaller, scale), tuple(unscaled + notes + describe_guarded(seen))
+    return found, tuple(notes) + tuple(describe_guarded(seen))
 
 
 def scaled_inputs_text(scenario_text: str, source: str, scale: float) -> str:
@@ -296,6 +330,28 @@ def scaled_inputs_text(scenario_text: str, source: str, scale: float) -> str:
                              [scale * v for v in value] if isinstance(value, list) else scale * value, source)
     set_key_path(data, "scenario.name", f"{data['scenario']['name']}-amplitude-{scale:g}", source)
     return tomli_w.dumps(data)
+
+
+def finer_rate_text(scenario_text: str, source: str, factor: float) -> str:
+    """The scenario at ``factor`` times its frame rate, logged at the same rate, named for the check.
+
+    Raises
+    ------
+    AnalysisError
+        The scenario at that rate is refused (e.g. beyond the step limit).
+    """
+    scenario = parse_scenario(scenario_text, source)
+    data = tomllib.loads(scenario_text)
+    set_key_path(data, "scenario.rate_hz", factor * scenario.rate_hz, source)
+    data.setdefault("log", {})["rate_hz"] = scenario.log.rate_hz  # the default would follow the new rate
+    set_key_path(data, "scenario.name", f"{scenario.name}-rate-x{factor:g}", source)
+    text = tomli_w.dumps(data)
+    try:
+        parse_scenario(text, source)
+    except SortieError as exc:
+        raise AnalysisError(f"{source}: no frame-rate check at {factor * scenario.rate_hz:g} Hz: "
+                            f"{str(exc).splitlines()[0]}") from None
+    return text
 
 
 def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, RunRecord]:

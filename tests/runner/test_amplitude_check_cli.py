@@ -41,20 +41,23 @@ def test_the_check_puts_the_amplitude_bias_into_the_bars(tmp_path, capsys, flown
     assert "amplitude check (inputs x0.5)" in printed and " q0 " in printed
 
 
-def test_a_measured_history_is_refused_in_one_line(tmp_path, capsys):
+@pytest.mark.parametrize("option", ["--amplitude-check", "--rate-check"])
+def test_a_measured_history_is_refused_in_one_line(tmp_path, capsys, option):
     csv = tmp_path / "a.csv"
     csv.write_text("Time,x\n0,1\n1,2\n")
-    assert main(["modes", str(csv), "--map", "Time=time_s", "--map", "x=aero/alpha-deg", "--amplitude-check"]) == EXIT_BAD_INPUT
+    assert main(["modes", str(csv), "--map", "Time=time_s", "--map", "x=aero/alpha-deg", option]) == EXIT_BAD_INPUT
     error = capsys.readouterr().err
-    assert "cannot be flown again" in error and len(error.strip().splitlines()) == 1, error
+    assert option in error and "cannot be flown again" in error and len(error.strip().splitlines()) == 1, error
 
 
 @pytest.mark.jsbsim
-def test_a_jsbsim_script_run_is_refused_in_one_line(tmp_path, capsys):
+@pytest.mark.parametrize("option", ["--amplitude-check", "--rate-check"])
+def test_a_jsbsim_script_run_is_refused_in_one_line(tmp_path, capsys, option):
     run_script(JSBSIM_ROOT / "scripts" / "c1722.xml", tmp_path)
-    assert main(["modes", str(tmp_path / "c1722"), "--amplitude-check"]) == EXIT_BAD_INPUT
+    assert main(["modes", str(tmp_path / "c1722"), option]) == EXIT_BAD_INPUT
     error = capsys.readouterr().err
-    assert "whose inputs sortie cannot scale" in error and len(error.strip().splitlines()) == 1, error
+    assert "the run flew a JSBSim script, which sortie cannot fly again" in error, error
+    assert len(error.strip().splitlines()) == 1, error
 
 
 def test_every_shipped_scenarios_inputs_are_halved_and_nothing_else_changes():
