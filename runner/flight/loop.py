@@ -12,7 +12,7 @@ from sortie.runner.flight.fdm import INTEGRATOR_PROPERTIES, AircraftModel, load_
 from sortie.runner.flight.inputs import input_offset
 from sortie.runner.flight.trim import (
     THRUST_SCALE_PROPERTY,
-    start_engines,
+    initialize_with_engines,
     trim_fdm,
 )
 from sortie.runner.record.interrupts import check_interrupt
@@ -327,14 +327,13 @@ def apply_initial_condition(fdm, scenario: Scenario, model: AircraftModel) -> No
             fdm[prop] = value  # JSBSim's initial body rates are relative to the Earth
     for prop, value in ic.properties.items():
         fdm[prop] = value
-    start_engines(fdm)
-    fdm.run_ic()
+    initialize_with_engines(fdm)
     if rates_rad_s is not None and ic.body_rates_frame == "inertial":
         # the Earth's rotation in body axes, as JSBSim has it at this state: inertial minus Earth-relative
         earth_b = [fdm[i] - fdm[e] for i, e in zip(_INERTIAL_RATES, _EARTH_RATES)]
         for prop, value, earth in zip(_RATE_PROPERTIES, rates_rad_s, earth_b):
             fdm[prop] = value - earth
-        fdm.run_ic()
+        initialize_with_engines(fdm)
     apply_wind(fdm, scenario)
 
 

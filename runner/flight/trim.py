@@ -168,8 +168,7 @@ def trim_aircraft(
     fdm["ic/mach"] = mach
     fdm["ic/gamma-deg"] = gamma_deg
     fdm["ic/psi-true-deg"] = heading_deg
-    start_engines(fdm)
-    fdm.run_ic()
+    initialize_with_engines(fdm)
     condition = f"Mach {mach:g}, {altitude_ft:g} ft, flight-path angle {gamma_deg:g} deg"
     return trim_fdm(fdm, mode, model.name, condition)
 
@@ -177,6 +176,18 @@ def trim_aircraft(
 def start_engines(fdm: jsbsim.FGFDMExec) -> None:
     """Start every engine (stock piston and turbine models begin stopped)."""
     fdm["propulsion/set-running"] = -1
+
+
+def initialize_with_engines(fdm: jsbsim.FGFDMExec) -> None:
+    """``run_ic()`` with every engine running: started before it, and again after it where it left one
+    stopped (the stock c182's piston engine: stopped by ``run_ic()``, it leaves no trim, "udot doesn't
+    appear to be trimmable"). An engine that runs is not started again, so its state is not reset."""
+    start_engines(fdm)
+    fdm.run_ic()
+    propulsion = fdm.get_propulsion()
+    for k in range(propulsion.get_num_engines()):
+        if not fdm[f"propulsion/engine[{k}]/set-running"]:
+            propulsion.init_running(k)
 
 
 def _explain_failure(

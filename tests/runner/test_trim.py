@@ -129,3 +129,18 @@ def test_stock_aircraft_trim(aircraft, mach, altitude_ft):
 def test_airborne_trim_with_the_wheels_on_the_ground_says_so():
     with pytest.raises(TrimError, match=r"the wheels are on the ground there .*trim = \"ground\""):
         trim_aircraft("f18", 0.3, 0.0)
+
+
+@pytest.mark.jsbsim
+def test_an_engine_run_ic_leaves_stopped_is_started_again(tmp_path):
+    """The stock c182's piston engine, started before ``run_ic()``, is stopped by it; without starting it
+    again no trim exists ("udot doesn't appear to be trimmable", the survey's c182 at every condition)."""
+    from sortie.runner.run import run_scenario
+    from sortie.runner.scenario.parse import parse_scenario
+
+    result = trim_aircraft("c182", 0.15, 2900.0)
+    assert 0.3 < result.commands["fcs/throttle-cmd-norm"] < 1.0  # a powered trim: the engine gives thrust
+    text = ('[scenario]\nname = "c182-level"\ndescription = "level flight"\naircraft = "c182"\nduration_s = 2.0\n\n'
+            '[initial]\naltitude_ft = 2900.0\nairspeed_kts = 97.7\n')
+    run = run_scenario(parse_scenario(text, "c182.toml"), tmp_path)
+    assert run.record.status == "completed", run.record.stop_reason
