@@ -16,7 +16,7 @@ amplitude, a nonlinearity one that shrinks with it, and b has taken the place of
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 from sortie.analysis.identification import ModeEstimate, ModeFit
 from sortie.analysis.mode_comparison import ModeComparison
@@ -120,20 +120,15 @@ def apply_amplitude_check(comparison: ModeComparison, check: AmplitudeCheck) -> 
     ``comparison_std`` and ``difference_in_std`` with that bar in place of the single-trace one (what
     the row's comparison added to it, response_gap and a fitted response's own bar, stays); rows
     without a bias keep theirs."""
+    biases = {(r.mode, r.quantity): r for r in check.rows}
     rows = []
     for row in comparison.rows:
-        try:
-            checked = check.row(row.mode, row.quantity)
-        except KeyError:
-            checked = None
+        checked = biases.get((row.mode, row.quantity))
         if checked is None or checked.bar_std is None or row.fitted_std is None:
             rows.append(row)
             continue
-        reference = row.compared_value
         added_sq = max((row.comparison_std or row.fitted_std) ** 2 - row.fitted_std**2, 0.0)
-        bar = math.sqrt(checked.bar_std**2 + added_sq)
-        in_std = abs(row.fitted - reference) / bar if reference is not None and bar else None
-        rows.append(replace(row, fitted_std=checked.bar_std, difference_in_std=in_std, comparison_std=bar))
+        rows.append(row.measured_in(math.sqrt(checked.bar_std**2 + added_sq), fitted_std=checked.bar_std))
     unchecked = [f"{r.mode} {r.quantity} ({r.note})" for r in check.rows if r.bias is None]
     notes = (f"amplitude check: no bias for {', '.join(unchecked)}; those rows keep the single-trace bar",
              ) if unchecked else ()

@@ -14,7 +14,7 @@ the difference is measured in (``comparison_std``) in quadrature, and the fit's 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 from sortie.analysis.amplitude_check import QUANTITIES, same_mode
 from sortie.analysis.identification import ModeEstimate
@@ -85,20 +85,15 @@ def check_frame_rate(estimates: list[ModeEstimate], finer: list[ModeEstimate], r
 def apply_frame_rate_check(comparison: ModeComparison, check: FrameRateCheck) -> ModeComparison:
     """The comparison with each checked row's ``comparison_std`` widened by |bias| in quadrature and its
     ``difference_in_std`` measured in that; rows without a bias or a bar keep theirs, and a note says which."""
+    biases = {(r.mode, r.quantity): r for r in check.rows}
     rows = []
     for row in comparison.rows:
-        try:
-            checked = check.row(row.mode, row.quantity)
-        except KeyError:
-            checked = None
+        checked = biases.get((row.mode, row.quantity))
         bar = row.comparison_std if row.comparison_std is not None else row.fitted_std
         if checked is None or checked.bias is None or bar is None:
             rows.append(row)
             continue
-        bar = math.hypot(bar, checked.bias)
-        reference = row.compared_value
-        in_std = abs(row.fitted - reference) / bar if reference is not None and bar else None
-        rows.append(replace(row, comparison_std=bar, difference_in_std=in_std))
+        rows.append(row.measured_in(math.hypot(bar, checked.bias)))
     unchecked = [f"{r.mode} {r.quantity} ({r.note})" for r in check.rows if r.bias is None]
     notes = (f"frame-rate check: no bias for {', '.join(unchecked)}; those rows keep their bar",
              ) if unchecked else ()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from sortie.analysis.identification import ModeEstimate
 from sortie.analysis.linear_modes import ModeSet
@@ -66,6 +66,12 @@ class ModeDifference:
     def compared_value(self) -> float | None:
         """The value the difference is taken against (``compared_with``'s)."""
         return self.linearized if self.compared_with == "linearization" else self.linear_response_fitted
+
+    def measured_in(self, bar: float, **changes) -> ModeDifference:
+        """The row with its difference measured in ``bar`` (``comparison_std``), and ``changes``."""
+        reference = self.compared_value
+        in_std = abs(self.fitted - reference) / bar if reference is not None and bar else None
+        return replace(self, comparison_std=bar, difference_in_std=in_std, **changes)
 
 
 @dataclass(frozen=True)
