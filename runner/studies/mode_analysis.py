@@ -389,7 +389,7 @@ def _simulation_notes(scenario: Scenario, estimates: tuple[ModeEstimate, ...], l
         notes.append(f"a control system in the loop reads the state one frame ({1000 / scenario.rate_hz:.1f} ms) old, "
                      f"which the linearization does not: at {scenario.rate_hz:g} Hz that can move the augmented modes "
                      f"beyond the fit's bounds (the B747's Dutch roll omega_n by +0.09 % at 120 Hz); fly at "
-                     f"{FEEDBACK_RATE_HZ:g} Hz to compare (docs/identification.md)")
+                     f"{FEEDBACK_RATE_HZ:g} Hz to compare, and --rate-check measures it (docs/identification.md)")
     stateful = linear.condition.get("stateful_fcs_components") or []
     if feedback and stateful:
         notes.append(f"the control system has components with a state ({', '.join(stateful)}), for which JSBSim's "

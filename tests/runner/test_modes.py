@@ -275,5 +275,5 @@ def test_the_notes_say_where_the_simulation_is_not_what_the_linearization_descri
     run = run_scenario(parse_scenario(F16_RUDDER_PULSE, "f16-rudder-pulse"), tmp_path)
     notes = analyse_run(run.run_dir).to_dict()["notes"]
     assert any("integrates rotational_position with rectangular" in n for n in notes), notes
-    assert any("one frame (8.3 ms) old" in n for n in notes), notes
+    assert any("one frame (8.3 ms) old" in n and "--rate-check measures it" in n for n in notes), notes
     assert any("pid fcs/roll-rate-pid" in n and "no states" in n for n in notes), notes
