@@ -172,7 +172,7 @@ def identify_modes(trace: pd.DataFrame, axis: str = "auto", baseline: pd.DataFra
     if len(trace) < 2:
         raise AnalysisError(f"trace has {len(trace)} samples; expected a sampled response (many samples)")
     if baseline is not None:
-        trace = _remove_drift(trace, baseline)
+        trace = remove_drift(trace, baseline)
     axes = _moved_axes(trace, inputs) if axis == "auto" else [axis]
     if not axes:
         raise AnalysisError("no control surface moved in this trace: nothing excites a mode")
@@ -828,7 +828,9 @@ def _moved_axes(trace, inputs):
             if axis_moved(trace, spec["inputs"], inputs)]
 
 
-def _remove_drift(trace, baseline):
+def remove_drift(trace: pd.DataFrame, baseline: pd.DataFrame) -> pd.DataFrame:
+    """The trace with the baseline companion's drift from its start taken out of every state column
+    (commands, ``fcs/``, kept): the response to the inputs alone."""
     if len(baseline) != len(trace) or not np.allclose(baseline[TIME_COLUMN], trace[TIME_COLUMN]):
         raise AnalysisError("baseline trace has another time base than the trace")
     corrected = trace.copy()

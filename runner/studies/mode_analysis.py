@@ -15,7 +15,7 @@ import tomli_w
 from sortie.analysis.amplitude_check import HALF, AmplitudeCheck, apply_amplitude_check, check_amplitude
 from sortie.analysis.flying_qualities import FlyingQualities, estimate_n_alpha, grade_flying_qualities
 from sortie.analysis.frame_rate_check import FINER, FrameRateCheck, apply_frame_rate_check, check_frame_rate
-from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes
+from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes, remove_drift
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
 from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, freeze_states
@@ -36,7 +36,7 @@ from sortie.runner.flight.linearize import linearize_scenario, linearize_trim_ne
 from sortie.runner.record.run_directory import BASELINE_RUN_NAME
 from sortie.runner.record.run_record import RUN_RECORD_FILE, RunRecord, RunStatus, read_run_record
 from sortie.runner.record.trace_writer import read_trace
-from sortie.runner.run import run_scenario
+from sortie.runner.run import fly_baseline, run_scenario
 from sortie.runner.scenario.model import JSBSIM_INTEGRATORS, Scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.sweep_key_paths import set_key_path
@@ -116,8 +116,13 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
             scenario, model, note = _linear_model(scenario_text, source)
             notes += [note] if note else []
             if model is not None:
-                check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs)
+                # the linear model answers the inputs alone: the baseline's drift (fuel burn, an imperfect trim)
+                # is no more in the trace it is compared with than in the one fitted
+                response = trace if baseline is None else remove_drift(trace, baseline)
+                check, response_estimates, replay_notes = check_reference(model, response, estimates, inputs)
                 notes += replay_notes
+                if baseline is None and check is not None and check.reference is None:
+                    notes.append(NO_BASELINE_HINT)
                 reference = check.reference if check is not None and check.reference is not None else model
                 linear = classify_modes(reference)
                 notes += _simulation_notes(scenario, estimates, linear)
@@ -201,7 +206,7 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     run_dir = Path(run_dir)
     trace, record = read_finished_run(run_dir)
     out_dir = make_dir(run_dir if out_dir is None else out_dir, f"folder of {MODES_FILE} (--out names another)")
-    baseline = read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
+    baseline = read_baseline(run_dir)
     text, source = run_scenario_text(run_dir, record)
     if (amplitude_check or frame_rate_check) and text is None:
         raise AnalysisError(f"{run_dir}: {NO_CHECK_OF_SCRIPT}")
@@ -243,12 +248,13 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
         raise AnalysisError(f"{run_dir}: {NO_LINEARIZATION_OF_SCRIPT}")
     scenario = parse_scenario(text, source)
     model = linearize_scenario(scenario)
+    baseline = read_baseline(run_dir)
     try:
-        estimates = tuple(identify_modes(trace))
+        estimates = tuple(identify_modes(trace, baseline=baseline))
     except AnalysisError:
         check = None
     else:
-        check, _, _ = check_reference(model, trace, estimates)
+        check, _, _ = check_reference(model, trace if baseline is None else remove_drift(trace, baseline), estimates)
     reference = check.reference if check is not None and check.reference is not None else model
     modes = classify_modes(reference)
     smoothness, _ = reference_smoothness(scenario, reference, modes)
@@ -256,6 +262,10 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
+NO_BASELINE_HINT = ("the run has no baseline companion: a drift the inputs did not cause (fuel burn, a trim not quite "
+                    "steady) is in the trace and not in the linear model's response; scenario.baseline_run = true "
+                    "flies one and takes it out of both (the stock B747's elevator pulse: airspeed 90 % explained "
+                    "without, 100 % with)")
 NO_CHECK_OF_SCRIPT = ("no amplitude or frame-rate check: the run flew a JSBSim script, which sortie cannot fly "
                       "again with its inputs scaled or its rate changed (a scenario it can)")
 
@@ -291,10 +301,11 @@ def check_run_frame_rate(finer_text: str, source: str, estimates: tuple[ModeEsti
 def fly_again(scenario: Scenario, what: str, source: str, baseline: pd.DataFrame | None,
               inputs: str) -> tuple[list[ModeEstimate], tuple[str, ...]]:
     """A check's flight of ``scenario`` (``what`` names it in messages), identified as the run was: its
-    modes (none where they could not be identified, said in the notes) and the notes. The flight's own
-    baseline companion is subtracted where it flew one, else ``baseline``."""
+    modes (none where they could not be identified, said in the notes) and the notes. Where the scenario
+    asks for a baseline companion the check flies its own (the frame rate moves the drift too) and
+    subtracts it, else ``baseline``."""
     with tempfile.TemporaryDirectory(prefix="sortie-check-") as out, guarded_numerics() as seen:
-        run = run_scenario(scenario, out)
+        run = run_scenario(scenario, out, after=(fly_baseline,))
         if run.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the check's flight stops the command too
             raise KeyboardInterrupt(f"{what} {run.record.stop_reason}")
         if run.record.status == RunStatus.FAILED:
@@ -360,6 +371,11 @@ def read_finished_run(run_dir: Path) -> tuple[pd.DataFrame, RunRecord]:
         return read_trace(run_dir), read_run_record(run_dir)
     except (FileNotFoundError, ValueError) as exc:
         raise AnalysisError(f"{run_dir}: not a run directory ({exc})") from None
+
+
+def read_baseline(run_dir: Path) -> pd.DataFrame | None:
+    """The trace of the run's baseline companion (flown without its inputs), or None where it has none."""
+    return read_trace(run_dir / BASELINE_RUN_NAME) if (run_dir / BASELINE_RUN_NAME).is_dir() else None
 
 
 def run_scenario_text(run_dir: Path, record: RunRecord) -> tuple[str | None, str]:

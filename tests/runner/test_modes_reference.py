@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 import json
+import shutil
 import warnings
 
 import pytest
 
 from sortie.runner.cli import main
 from sortie.runner.cli.status import EXIT_OK
-from sortie.runner.run import run_scenario
+from sortie.runner.run import fly_baseline, run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run
 
@@ -97,3 +98,28 @@ def test_a_steady_turn_after_an_aileron_pulse_flags_the_lateral_modes(tmp_path):
     assert not estimate.feedback  # the offset is not reported as feedback
     for mode in estimate.modes:
         assert any(f.startswith("another equilibrium") for f in mode.flags), mode.name
+
+
+def test_the_replay_is_compared_with_the_trace_less_its_baseline_drift(tmp_path):
+    """The stock B747 drifts without inputs (1 ft/s of airspeed over 200 s at 12 500 ft, Mach 0.566): the
+    linear model answers the elevator pulse alone, so with a baseline run it is compared with the trace
+    less that drift, as the fit is (compared with the raw trace it explained 90 % of the airspeed and
+    the reference was refused)."""
+    text = (PULSE.replace("airspeed_kts = {airspeed}", "mach = 0.5658")
+            .replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
+            .format(name="b747-elevator-pulse", aircraft="B747", duration=200.0, altitude=12500.0,
+                    channel="elevator", width=1.0, amplitude=0.02))
+    run = run_scenario(parse_scenario(text, "b747.toml"), tmp_path, after=(fly_baseline,))
+    result = analyse_run(run.run_dir).to_dict()
+    assert "baseline companion run subtracted" in result["notes"]
+    replay = result["reference_check"]["replay"]
+    assert min(replay["fit_fraction"].values()) > 0.99, replay["fit_fraction"]
+    assert result["reference_check"]["reference"] == "linearization"
+    rows = {(r["mode"], r["quantity"]): r for r in result["comparison"]["rows"]}
+    assert all(r["reference_describes_flight"] for r in rows.values())
+    assert rows[("short period", "omega_n_rad_s")]["difference_in_std"] < 3
+    assert not any("no baseline companion" in n for n in result["notes"])
+    shutil.rmtree(run.run_dir / "baseline")  # the same run without its companion: refused, and why
+    without = analyse_run(run.run_dir).to_dict()
+    assert without["reference_check"]["reference"].startswith("none: the linear model does not describe")
+    assert any("no baseline companion" in n and "baseline_run = true" in n for n in without["notes"]), without["notes"]
