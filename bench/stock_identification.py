@@ -6,7 +6,9 @@ nominal (at least 1000 ft), airspeed 0.85-1.2x the nominal. An aircraft that doe
 is listed as such. Each condition is flown three times (fourth-order integrators at 480 Hz, logged
 at 60 Hz; at 240 Hz the 787-8's short period came out +0.29 %, 3.9 standard errors, at 480 Hz +0.15 %:
 a control system reads the state one frame old, docs/identification.md): a 1-s elevator pulse (0.02 of the pilot command, 200 s), a 2-s aileron pulse (0.05,
-120 s) and a 2-s rudder pulse (0.05, 120 s); each run is identified as the pilot flies it and
+120 s) and a 2-s rudder pulse (0.05, 120 s), each with its baseline companion (the same flight
+without the input, whose drift is taken out of the trace: fuel burn, a trim not quite steady);
+each run is identified as the pilot flies it and
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
@@ -33,7 +35,7 @@ from pathlib import Path
 from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
 from sortie.errors import SortieError
 from sortie.formatting import format_number
-from sortie.runner.run import run_scenario
+from sortie.runner.run import fly_baseline, run_scenario
 from sortie.runner.scenario.parse import parse_scenario
 from sortie.runner.studies.mode_analysis import analyse_run, check_run_frame_rate, finer_rate_text
 
@@ -55,6 +57,7 @@ PULSES = (("elevator", 0.02, 1.0, 200.0), ("aileron", 0.05, 2.0, 120.0), ("rudde
 SCENARIO = """[scenario]
 name = "{name}"
 description = "stock-aircraft survey"
+baseline_run = true
 aircraft = "{aircraft}"
 duration_s = {duration}
 rate_hz = 480.0
@@ -95,7 +98,7 @@ def survey_condition(aircraft, condition, out, rate_check=False):
         text = SCENARIO.format(name=name, aircraft=aircraft, duration=duration, altitude=altitude, speed_key=key,
                                speed=speed, channel=channel, width=width, amplitude=amplitude)
         try:
-            run = run_scenario(parse_scenario(text, name), out)
+            run = run_scenario(parse_scenario(text, name), out, after=(fly_baseline,))
             if run.record.status != "completed":
                 failures.append(f"{channel}: not flown ({run.record.stop_reason})")
                 continue
