@@ -35,10 +35,7 @@ class ModeDifference:
     fitted_std: float | None
     linearized: float | None
     difference_percent: float | None
-    # |fitted - reference| / hypot(fitted_std, response_gap): the bar with the fit's own error on this
-    # manoeuvre added (where its response was fitted); against the linear response fitted, that fit's
-    # own standard error too
-    difference_in_std: float | None
+    difference_in_std: float | None  # |fitted - compared_value| / comparison_std
     output_set_spread: float | None = None  # largest change with one output left out of the fit
     flags: tuple[str, ...] = ()  # why the model does not support the mode (then no standard error)
     # the linear model's own response to the trace's inputs, fitted as the trace was: the fit's own

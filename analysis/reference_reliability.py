@@ -60,7 +60,7 @@ class ColumnCheck:
     missing: tuple[str, ...] = ()  # modes the re-differentiated model does not name
 
     def reliable(self, mode: str) -> bool:
-        return mode not in self.missing and not any(key.startswith(f"{mode} ") for key in self.unreliable)
+        return _reliable(mode, self.unreliable, self.missing)
 
     def value(self, mode: str, quantity: str) -> float | None:
         """The quantity of the model with the re-differentiated column (None where not compared)."""
@@ -144,7 +144,7 @@ class SmoothnessCheck:
     def reliable(self, mode: str) -> bool:
         """Whether the reference's ``mode`` is smooth in the trim: every quantity within the share of
         its limit, and the mode named at every step."""
-        return mode not in self.missing and not any(key.startswith(f"{mode} ") for key in self.unsmooth)
+        return _reliable(mode, self.unsmooth, self.missing)
 
     def to_dict(self) -> dict:
         return {"step": self.step, "fractions": list(self.fractions), "values": self.values,
@@ -193,8 +193,10 @@ def describe_unsmooth(check: SmoothnessCheck) -> str:
             f"each state step of its Jacobian: docs/identification.md): reference not reliable")
 
 
+def _reliable(mode: str, flagged: tuple[str, ...], missing: tuple[str, ...]) -> bool:
+    """A mode is reliable where it is named throughout and none of its "mode quantity" keys is flagged."""
+    return mode not in missing and not any(key.startswith(f"{mode} ") for key in flagged)
+
+
 def _named(modes: ModeSet, name: str):
-    for mode in modes.modes:
-        if str(mode.name) == name:
-            return mode
-    return None
+    return next(iter(modes.all_by_name(name)), None)

@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
+from sortie.analysis.reference_reliability import LIMIT_PERCENT
 from sortie.errors import SortieError
 from sortie.formatting import format_number
 from sortie.runner.run import fly_baseline, run_scenario
@@ -77,7 +78,6 @@ amplitude_norm = {amplitude}
 [log]
 rate_hz = 60.0
 """
-RELATIVE_LIMIT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
 
 
 def draw_conditions(aircraft: str, seed: int, count: int) -> list[tuple[float, str, float]]:
@@ -137,10 +137,10 @@ def classify(row) -> str:
     if row["linearized"] is None or row["difference_percent"] is None:
         return "no linearized value"
     beyond_std = (row["difference_in_std"] or 0.0) > 3.0
-    beyond_relative = abs(row["difference_percent"]) > RELATIVE_LIMIT[row["quantity"]]
+    beyond_relative = abs(row["difference_percent"]) > LIMIT_PERCENT[row["quantity"]]
     bar = row.get("comparison_std") or row["fitted_std"]  # the bar the difference is measured in
     if beyond_relative and not beyond_std and bar is not None and (
-            100.0 * bar / abs(row["fitted"]) > RELATIVE_LIMIT[row["quantity"]]):
+            100.0 * bar / abs(row["fitted"]) > LIMIT_PERCENT[row["quantity"]]):
         return "bar wider than the limit"
     return "wrong" if beyond_std or beyond_relative else "right"
 
@@ -156,7 +156,7 @@ def flag_bin(row) -> int:
     been over-eager), 1 beyond it (the flag kept a wrong number out), 2 no reference value to tell."""
     if row["difference_percent"] is None or row["reference_describes_flight"] is False:
         return 2
-    return 0 if abs(row["difference_percent"]) <= RELATIVE_LIMIT[row["quantity"]] else 1
+    return 0 if abs(row["difference_percent"]) <= LIMIT_PERCENT[row["quantity"]] else 1
 
 
 def flag_kinds(row) -> list[str]:

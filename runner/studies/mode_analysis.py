@@ -116,10 +116,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
             scenario, model, note = _linear_model(scenario_text, source)
             notes += [note] if note else []
             if model is not None:
-                # the linear model answers the inputs alone: the baseline's drift (fuel burn, an imperfect trim)
-                # is no more in the trace it is compared with than in the one fitted
-                response = trace if baseline is None else remove_drift(trace, baseline)
-                check, response_estimates, replay_notes = check_reference(model, response, estimates, inputs)
+                check, response_estimates, replay_notes = check_reference(model, trace, estimates, inputs, baseline)
                 notes += replay_notes
                 if baseline is None and check is not None and check.reference is None:
                     notes.append(NO_BASELINE_HINT)
@@ -160,9 +157,14 @@ def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: Mode
 
 
 def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[ModeEstimate, ...],
-                    inputs: str = "pilot") -> tuple[ReferenceCheck | None, tuple[ModeEstimate, ...], list[str]]:
+                    inputs: str = "pilot", baseline: pd.DataFrame | None = None
+                    ) -> tuple[ReferenceCheck | None, tuple[ModeEstimate, ...], list[str]]:
     """Fly the linear model with the trace's inputs (:func:`~sortie.analysis.linear_replay.check_linear_model`),
-    and identify the response of the model that describes the flight (else the model's own) as the trace was."""
+    and identify the response of the model that describes the flight (else the model's own) as the trace was.
+    The linear model answers the inputs alone, so a ``baseline`` companion's drift (fuel burn, a trim not
+    quite steady) is taken out of the trace it is compared with, as out of the one fitted."""
+    if baseline is not None:
+        trace = remove_drift(trace, baseline)
     outputs = {}
     for estimate in estimates:
         outputs.update((LONGITUDINAL if estimate.axis == "longitudinal" else LATERAL)["outputs"])
@@ -215,11 +217,11 @@ def analyse_run(run_dir: Path | str, aircraft_class: str = "IV", category: str =
     finer_text = finer_rate_text(text, source, FINER) if frame_rate_check else None
     analysis = analyse_modes(trace, text, source, baseline, aircraft_class, category, linearize, inputs)
     if smaller_text is not None:
-        check, notes = check_run_amplitude(smaller_text, source, analysis.estimates, baseline, inputs)
+        check, notes = check_run_amplitude(smaller_text, source, analysis.estimates, inputs)
         analysis = replace(analysis, amplitude_check=check, comparison=apply_amplitude_check(analysis.comparison, check),
                            notes=analysis.notes + notes)
     if finer_text is not None:
-        rate_check, notes = check_run_frame_rate(finer_text, source, analysis.estimates, baseline, inputs)
+        rate_check, notes = check_run_frame_rate(finer_text, source, analysis.estimates, inputs)
         analysis = replace(analysis, frame_rate_check=rate_check,
                            comparison=apply_frame_rate_check(analysis.comparison, rate_check),
                            notes=analysis.notes + notes)
@@ -254,7 +256,7 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
     except AnalysisError:
         check = None
     else:
-        check, _, _ = check_reference(model, trace if baseline is None else remove_drift(trace, baseline), estimates)
+        check, _, _ = check_reference(model, trace, estimates, baseline=baseline)
     reference = check.reference if check is not None and check.reference is not None else model
     modes = classify_modes(reference)
     smoothness, _ = reference_smoothness(scenario, reference, modes)
@@ -270,8 +272,7 @@ NO_CHECK_OF_SCRIPT = ("no amplitude or frame-rate check: the run flew a JSBSim s
                       "again with its inputs scaled or its rate changed (a scenario it can)")
 
 
-def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEstimate, ...],
-                        baseline: pd.DataFrame | None = None, inputs: str = "pilot",
+def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEstimate, ...], inputs: str = "pilot",
                         scale: float = HALF) -> tuple[AmplitudeCheck, tuple[str, ...]]:
     """The flight-test linearity check: ``smaller_text``, the run's scenario with every input's
     amplitude times ``scale`` (:func:`scaled_inputs_text`), flown and identified as ``estimates``
@@ -281,39 +282,33 @@ def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEst
     set_by_events = sorted({name for event in scenario.events for name in (*event.set_properties, *event.set_trimmed)})
     unscaled = [f"amplitude check: events set {', '.join(set_by_events)}, which the check does not scale: a "
                 f"response they cause counts as the inputs' at both amplitudes"] if set_by_events else []
-    smaller, notes = fly_again(scenario, f"the amplitude check's flight at {scale:g} of the inputs", source,
-                               baseline, inputs)
+    smaller, notes = fly_again(scenario, f"the amplitude check's flight at {scale:g} of the inputs", source, inputs)
     return check_amplitude(list(estimates), smaller, scale), tuple(unscaled) + notes
 
 
 def check_run_frame_rate(finer_text: str, source: str, estimates: tuple[ModeEstimate, ...],
-                         baseline: pd.DataFrame | None = None,
                          inputs: str = "pilot") -> tuple[FrameRateCheck, tuple[str, ...]]:
     """The simulation's own check: ``finer_text``, the run's scenario at FINER times its frame rate
     (:func:`finer_rate_text`), flown and identified as ``estimates`` were, and each
     mode quantity's frame-rate bias to first order (:func:`~sortie.analysis.frame_rate_check.check_frame_rate`)."""
     scenario = parse_scenario(finer_text, source)
-    finer, notes = fly_again(scenario, f"the frame-rate check's flight at {scenario.rate_hz:g} Hz", source,
-                             baseline, inputs)
+    finer, notes = fly_again(scenario, f"the frame-rate check's flight at {scenario.rate_hz:g} Hz", source, inputs)
     return check_frame_rate(list(estimates), finer, scenario.rate_hz / FINER), notes
 
 
-def fly_again(scenario: Scenario, what: str, source: str, baseline: pd.DataFrame | None,
-              inputs: str) -> tuple[list[ModeEstimate], tuple[str, ...]]:
+def fly_again(scenario: Scenario, what: str, source: str, inputs: str) -> tuple[list[ModeEstimate], tuple[str, ...]]:
     """A check's flight of ``scenario`` (``what`` names it in messages), identified as the run was: its
     modes (none where they could not be identified, said in the notes) and the notes. Where the scenario
-    asks for a baseline companion the check flies its own (the frame rate moves the drift too) and
-    subtracts it, else ``baseline``."""
+    asks for a baseline companion, as the run's did, the check flies its own (the frame rate moves the
+    drift too) and subtracts it."""
     with tempfile.TemporaryDirectory(prefix="sortie-check-") as out, guarded_numerics() as seen:
         run = run_scenario(scenario, out, after=(fly_baseline,))
         if run.record.status == RunStatus.INTERRUPTED:  # Ctrl-C in the check's flight stops the command too
             raise KeyboardInterrupt(f"{what} {run.record.stop_reason}")
         if run.record.status == RunStatus.FAILED:
             raise AnalysisError(f"{source}: {what} ended {run.record.status.value}: {run.record.stop_reason}")
-        own = run.run_dir / BASELINE_RUN_NAME
         try:
-            found = identify_modes(read_trace(run.run_dir), baseline=read_trace(own) if own.is_dir() else baseline,
-                                   inputs=inputs)
+            found = identify_modes(read_trace(run.run_dir), baseline=read_baseline(run.run_dir), inputs=inputs)
         except AnalysisError as exc:
             found, notes = [], [f"{what} could not be identified: {exc}"]
         else:
