@@ -238,8 +238,8 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
     kinds = [kind for _, kind in spec["modes"]]
     era = _era_start(y, dt, free_from, kinds, np.any(np.abs(u[-1]) > INPUT_MOVED_RAD))
     poles, cov, weights, residual, jacobian = _fit_output_error(time_s, u, y, dt, kinds, era, weighting=weighting)
-    rms = np.sqrt(np.mean(residual**2, axis=0))  # a mode's contribution is in residual standard deviations
-    modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny))
+    # a mode's contribution is in residual standard deviations, whatever the fit's weights
+    modes = _modes(spec["modes"], poles, cov, time_s, u, y, dt, _inverse_rms(residual))
     modes = _flag_duplicates(_named_by_speed(modes))
     left_out = _output_set_poles(time_s, u, y, dt, kinds, poles, weights, jacobian, residual)
     modes = [replace(m, output_set_spread=_spread(m, [p[i] for p in left_out.values()])) for i, m in enumerate(modes)]
@@ -379,6 +379,12 @@ def _project_dependent(q: np.ndarray, y: np.ndarray) -> np.ndarray:
     return y - span @ (span.T @ y)
 
 
+def _inverse_rms(residual: np.ndarray) -> np.ndarray:
+    """1 / each output's residual RMS (an exact fit's outputs get the largest finite weight)."""
+    rms = np.sqrt(np.mean(residual**2, axis=0))
+    return 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
+
+
 def _fit_output_error(time_s, u, y, dt, kinds, start_poles, *, weighting="residual"):
     """Poles minimising the weighted output error, their covariance, weights, residuals and Jacobian.
 
@@ -404,8 +410,7 @@ def _fit_output_error(time_s, u, y, dt, kinds, start_poles, *, weighting="residu
         params = result.x
         residual = _project(_basis(params, kinds, time_s, u, dt), y)
         if weighting == "residual":
-            rms = np.sqrt(np.mean(residual**2, axis=0))
-            weights = 1.0 / np.where(rms > 0, rms, np.finfo(float).tiny)
+            weights = _inverse_rms(residual)
     jacobian = _jacobian(weighted_residual, params)
     cov = (_cramer_rao(jacobian, residual * weights), _structure_covariance(jacobian, residual * weights))
     return _pole_vector(params, kinds), cov, weights, residual, jacobian
