@@ -53,10 +53,11 @@ class ModeDifference:
     # linearized again at stepped trims the mode jumps (:mod:`sortie.analysis.reference_reliability`),
     # so the reference does not resolve it: "reference not reliable", whatever the difference
     reference_reliable: bool | None = None
-    # the quantity of the reference with its airspeed column differentiated again (None: not checked)
+    # the quantity of the reference with its rigid-body columns differentiated again (None: not checked)
     redifferentiated: float | None = None
     # the standard error the difference is measured in (difference_in_std's denominator): fitted_std
-    # with the fit's own error on the linear response (and that fit's bar) added
+    # with the fit's own error on the linear response (and that fit's bar) and the reference's own
+    # (|redifferentiated - linearized|) added
     comparison_std: float | None = None
 
     @property
@@ -116,9 +117,10 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
         marks every row's reference as not describing the flight (its differences are the
         linearization's, not the fit's).
     smoothness, column
-        The linearization at stepped trims, and with its airspeed column differentiated again
+        The linearization at stepped trims, and with its rigid-body columns differentiated again
         (:mod:`sortie.analysis.reference_reliability`): a mode either finds unreliable has
-        ``reference_reliable`` False (decided from the linearizations alone, not from the fitted modes).
+        ``reference_reliable`` False (decided from the linearizations alone, not from the fitted modes);
+        what the second moves a quantity by is in its bar.
     """
     rows, notes = [], []
     for estimate in estimates:
@@ -141,7 +143,12 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 # survey seed 37: 57.7 +- 1.3 s against a fitted response of 65.5 +- 2.1 s whose eigenvalue is
                 # 55.5 s: the fit misses by 10 s on exact linear data, where its bars said 2)
                 spread = response_std if against != "linearization" else None
-                bar = math.hypot(std, gap or 0.0, spread or 0.0) if std else None
+                # the reference's own error is at least what differentiating its columns again moves it by
+                # (the stock f15's short-period zeta: 0.8568 against 0.8416, where the fit's bar is 0.0035);
+                # the fitted response is the linear model's too, so it carries the same error
+                again = column.value(str(fitted.name), attribute) if column is not None else None
+                unsure = abs(again - linearized) if again is not None and linearized is not None else None
+                bar = math.hypot(std, gap or 0.0, spread or 0.0, unsure or 0.0) if std else None
                 in_std = abs(value - other) / bar if other is not None and bar else None
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
                 if flags and not fitted.flags:
@@ -149,7 +156,6 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 checks = [c for c in (smoothness, column) if c is not None]
                 reliable = None if not checks or reference is None else all(
                     c.reliable(str(fitted.name)) for c in checks)
-                again = column.value(str(fitted.name), attribute) if column is not None else None
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
                                            _spread(fitted, quantity), flags, response, describes_flight,
                                            against, gap, reliable, again, bar))
@@ -167,8 +173,8 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     unreliable = list(dict.fromkeys(str(r.mode) for r in rows if r.reference_reliable is False))
     if unreliable:
         notes.append(f"reference not reliable for {', '.join(unreliable)}: JSBSim's linearization does not determine "
-                     f"it (not smooth in the trim point, or moved by its airspeed column differentiated again: see "
-                     f"smoothness and airspeed_column), so a difference from it is not the fit's")
+                     f"it (not smooth in the trim point, or moved by its rigid-body columns differentiated again: see "
+                     f"smoothness and redifferentiated_columns), so a difference from it is not the fit's")
     beyond = _beyond_note(rows)
     notes += [beyond] if beyond else []
     if linear is None:
@@ -222,8 +228,8 @@ def _response_refuses(response_estimates, axis, name):
             if mode.name == name:
                 if not mode.flags:
                     return ()
-                return (f"the linear model's own response to these inputs, fitted as the trace was, refuses the "
-                        f"{name} ({mode.flags[0]}): this manoeuvre does not determine it",)
+                return ((f"the linear model's own response to these inputs, fitted as the trace was, refuses the "
+                        f"{name} ({mode.flags[0]}): this manoeuvre does not determine it"),)
         return (f"the linear model's own response to these inputs, fitted as the trace was, has no {name}",)
     return ()
 

@@ -1,12 +1,15 @@
 """Is the linearization a reliable reference? Two checks that use the linearizations only, never the fitted modes.
 
-**Its airspeed column, differentiated again.** The runner differentiates each rigid-body rate with
-respect to the airspeed itself (central differences over a step a thousand times JSBSim's, the
-engines settled at each side as JSBSim settles them: ``condition['airspeed_column']``); the model
-with that column in place of JSBSim's gives each mode again. Where a mode quantity moves by more than
-half the comparison's limit, JSBSim's Jacobian does not determine it (the stock c172p at 86.82 kt,
-7200 ft: JSBSim's d(vt)/dt per ft/s is -0.0585, the re-differentiated -0.0517; the phugoid zeta 0.0772
-against 0.0651, the flight's 0.0658).
+**Its rigid-body columns, differentiated again.** The runner differentiates each rigid-body rate with
+respect to each rigid-body state itself (airspeed, angle of attack and sideslip, body rates: central
+differences, each side settled until the rates stop changing: ``condition['redifferentiated_columns']``);
+the model with those columns in place of JSBSim's gives each mode again. JSBSim's settling stops early,
+which leaves the engine's thrust and the loop through a lift that depends on alphadot unconverged (the
+stock c172p at 86.82 kt, 7200 ft: d(vt)/dt per ft/s -0.0585 against -0.0517, the phugoid zeta 0.0772
+against 0.0651, the flight's 0.0658; the stock f15 at 13400 ft, mach 0.575: d(alphadot)/dq 1.064
+against 1.000, the short period 2.81 rad/s against 2.72, the flight's 2.73). Where a mode quantity
+moves by more than half the comparison's limit, JSBSim's Jacobian does not determine it; whatever it
+moves by is a bound on the reference's own error, and goes into the comparison's bar.
 
 **Smoothness in the trim point.**
 A linearization is the Jacobian of a smooth model at the trim: linearized at the trim and at trims
@@ -49,11 +52,13 @@ RIGID_BODY_PREFIXES = ("velocities/", "aero/", "attitude/", "position/")
 
 @dataclass(frozen=True)
 class ColumnCheck:
-    """The reference's modes with its airspeed column differentiated again, against JSBSim's."""
+    """The reference's modes with its rigid-body columns differentiated again, against JSBSim's."""
 
-    step_fps: float
-    column: dict[str, dict[str, float]]  # state rate -> {"jsbsim": ..., "redifferentiated": ...} [1/s per ft/s]
-    # mode -> quantity -> (JSBSim's, with the re-differentiated column)
+    steps: dict[str, float]  # state -> the step it was differentiated over [its unit]
+    # state -> state rate -> {"jsbsim": ..., "redifferentiated": ...} [rate's unit per state's unit],
+    # the entries that differ from JSBSim's by more than 0.1 %
+    moved: dict[str, dict[str, dict[str, float]]]
+    # mode -> quantity -> (JSBSim's, with the re-differentiated columns)
     values: dict[str, dict[str, tuple[float, float]]]
     differences_percent: dict[str, float]  # "mode quantity" -> (re-differentiated - JSBSim's) / JSBSim's [%]
     unreliable: tuple[str, ...]  # "mode quantity" beyond UNSMOOTH_SHARE_OF_LIMIT of its limit
@@ -63,32 +68,43 @@ class ColumnCheck:
         return _reliable(mode, self.unreliable, self.missing)
 
     def value(self, mode: str, quantity: str) -> float | None:
-        """The quantity of the model with the re-differentiated column (None where not compared)."""
+        """The quantity of the model with the re-differentiated columns (None where not compared)."""
         pair = self.values.get(mode, {}).get(quantity)
         return pair[1] if pair is not None else None
 
     def to_dict(self) -> dict:
-        return {"step_fps": self.step_fps, "column": self.column,
+        return {"steps": dict(self.steps), "moved": self.moved,
                 "values": {m: {q: list(v) for q, v in qs.items()} for m, qs in self.values.items()},
                 "differences_percent": dict(self.differences_percent), "unreliable": list(self.unreliable),
                 "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT}
 
 
-def check_airspeed_column(model: LinearModel, modes: ModeSet) -> ColumnCheck | None:
-    """``model`` (whose modes are ``modes``) with its airspeed column replaced, in the rigid-body rates
-    the runner differentiated again (``condition['airspeed_column']``), and the modes that move by
-    more than UNSMOOTH_SHARE_OF_LIMIT of their limit. None where the model carries no such column or
-    has no airspeed state."""
-    record = model.condition.get("airspeed_column")
-    if not record or "velocities/vt-fps" not in model.state_names:
+# an entry of A the re-differentiation moves by more than this share is listed as moved
+MOVED_SHARE = 1e-3
+
+
+def check_columns(model: LinearModel, modes: ModeSet) -> ColumnCheck | None:
+    """``model`` (whose modes are ``modes``) with its rigid-body columns replaced, in the rigid-body rates,
+    by the ones the runner differentiated again (``condition['redifferentiated_columns']``), and the modes
+    that move by more than UNSMOOTH_SHARE_OF_LIMIT of their limit. None where the model carries no
+    such columns."""
+    record = model.condition.get("redifferentiated_columns")
+    if not record:
         return None
-    k = model.state_index("velocities/vt-fps")
     a = model.A.copy()
-    column = {}
-    for state, value in record["column"].items():
-        if state in model.state_names and state.startswith(RIGID_BODY_PREFIXES):
-            i = model.state_index(state)
-            column[state] = {"jsbsim": float(model.A[i, k]), "redifferentiated": float(value)}
+    moved = {}
+    for state, column in record["columns"].items():
+        if state not in model.state_names:
+            continue
+        k = model.state_index(state)
+        rows = {model.state_index(row): value for row, value in column.items()
+                if row in model.state_names and row.startswith(RIGID_BODY_PREFIXES)}
+        # an entry is compared with its own size, or with the column's largest where it is nearly zero
+        floor = MOVED_SHARE * max((abs(model.A[i, k]) for i in rows), default=0.0)
+        for i, value in rows.items():
+            if abs(value - model.A[i, k]) > max(MOVED_SHARE * abs(model.A[i, k]), floor):
+                moved.setdefault(state, {})[model.state_names[i]] = {"jsbsim": float(model.A[i, k]),
+                                                                     "redifferentiated": float(value)}
             a[i, k] = value
     again = classify_modes(LinearModel(a, model.B, model.C, model.D, model.state_names, model.input_names,
                                        model.output_names, model.condition))
@@ -110,21 +126,25 @@ def check_airspeed_column(model: LinearModel, modes: ModeSet) -> ColumnCheck | N
             differences[f"{name} {quantity}"] = difference
             if abs(difference) > UNSMOOTH_SHARE_OF_LIMIT * limit:
                 unreliable.append(f"{name} {quantity}")
-    return ColumnCheck(float(record["step_fps"]), column, values, differences, tuple(unreliable), tuple(missing))
+    return ColumnCheck(dict(record["steps"]), moved, values, differences, tuple(unreliable), tuple(missing))
 
 
 def describe_column(check: ColumnCheck) -> str:
-    """A note naming the modes the re-differentiated airspeed column moves beyond half their limit ('' where none)."""
+    """A note naming the modes the re-differentiated columns move beyond half their limit ('' where none)."""
     if not check.unreliable and not check.missing:
         return ""
-    listed = [f"{key} {check.values[key.rsplit(' ', 1)[0]][key.rsplit(' ', 1)[1]][0]:.4g} -> "
-              f"{check.values[key.rsplit(' ', 1)[0]][key.rsplit(' ', 1)[1]][1]:.4g} ({check.differences_percent[key]:+.1f} %)"
-              for key in check.unreliable] + [f"{name} (absent)" for name in check.missing]
-    moved = ", ".join(f"{state} {v['jsbsim']:.4g} -> {v['redifferentiated']:.4g}" for state, v in check.column.items()
-                      if abs(v["redifferentiated"] - v["jsbsim"]) > 1e-3 * max(abs(v["jsbsim"]), 1e-9))
-    return (f"JSBSim's linearization does not determine {'; '.join(listed)}: with its airspeed column differentiated "
-            f"again ({check.step_fps:g} ft/s central differences, the engines settled at each side; {moved or 'no entry moved by 0.1 %'}) "
-            f"the mode moves beyond half the comparison's limit (docs/identification.md): reference not reliable")
+    listed = []
+    for key in check.unreliable:
+        mode, quantity = key.rsplit(" ", 1)
+        before, after = check.values[mode][quantity]
+        listed.append(f"{key} {before:.4g} -> {after:.4g} ({check.differences_percent[key]:+.1f} %)")
+    listed += [f"{name} (absent)" for name in check.missing]
+    moved = ", ".join(f"d({row})/d({state}) {v['jsbsim']:.4g} -> {v['redifferentiated']:.4g}"
+                      for state, rows in check.moved.items() for row, v in rows.items())
+    return (f"JSBSim's linearization does not determine {'; '.join(listed)}: with its rigid-body columns "
+            f"differentiated again (central differences, each side settled until the rates stop changing; "
+            f"{moved or 'no entry moved by 0.1 %'}) the mode moves beyond half the comparison's limit "
+            f"(docs/identification.md): reference not reliable")
 
 
 @dataclass(frozen=True)

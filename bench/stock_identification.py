@@ -14,7 +14,7 @@ inputs: docs/identification.md). Counts, over the unflagged quantities compared 
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
 (zeta, time constants); quantities whose linearization does not describe the flight, those whose
 reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
-trim point, or moved by its airspeed column differentiated again; decided from the linearizations
+trim point, or moved by its rigid-body columns differentiated again; decided from the linearizations
 alone), and those whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
 With ``--rate-check`` each run is also flown at twice its frame rate and every verdict is given a
 second time with the frame-rate check in the bar (``sortie modes --rate-check``), both counted.
@@ -223,7 +223,7 @@ def main() -> None:
                     if verdict == "reference not reliable":  # what it would have been against that reference
                         unreliable.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
                                           f"against {linear} ({row['difference_percent']:+.1f} %; the linearization with "
-                                          f"its airspeed column differentiated again: "
+                                          f"its rigid-body columns differentiated again: "
                                           f"{format_number(row.get('redifferentiated'), '.4g')}): would be "
                                           f"{classify(dict(row, reference_reliable=None))}")
                     if verdict == "wrong":

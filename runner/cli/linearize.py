@@ -26,7 +26,7 @@ def add_commands(subparsers) -> None:
 def _linearize(args: argparse.Namespace) -> int:
     from sortie.analysis.linear_modes import TABLE_COLUMNS, classify_modes
     from sortie.project import resolve_file
-    from sortie.runner.cli.modes import print_airspeed_column, print_reference_check, print_smoothness
+    from sortie.runner.cli.modes import print_redifferentiated_columns, print_reference_check, print_smoothness
     from sortie.runner.flight.linearize import linearize_scenario
     from sortie.runner.record.run_record import RUN_RECORD_FILE
     from sortie.runner.scenario.parse import load_scenario
@@ -42,7 +42,7 @@ def _linearize(args: argparse.Namespace) -> int:
         print(to_json({"model": model.to_dict(), "modes": modes.to_dict(),
                        "reference_check": check.to_dict() if check is not None else None,
                        "smoothness": smoothness.to_dict() if smoothness is not None else None,
-                       "airspeed_column": column.to_dict() if column is not None else None}), end="")
+                       "redifferentiated_columns": column.to_dict() if column is not None else None}), end="")
         return EXIT_OK
     condition = model.condition
     trim = condition["trim"]
@@ -63,5 +63,5 @@ def _linearize(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     print_reference_check(check.to_dict() if check is not None else None)
     print_smoothness(smoothness.to_dict() if smoothness is not None else None)
-    print_airspeed_column(column.to_dict() if column is not None else None)
+    print_redifferentiated_columns(column.to_dict() if column is not None else None)
     return EXIT_OK

@@ -82,14 +82,18 @@ def print_smoothness(smoothness: dict | None) -> None:
     print(f"\nlinearization at the trim with {smoothness['step']} stepped {steps}: {verdict}")
 
 
-def print_airspeed_column(column: dict | None) -> None:
-    """The reference with its airspeed column differentiated again: the modes that move beyond half their limit."""
-    if column is None:
+def print_redifferentiated_columns(columns: dict | None) -> None:
+    """The reference with its rigid-body columns differentiated again: the entries of A that moved, and the
+    modes that move beyond half their limit."""
+    if columns is None:
         return
-    moved = [f"{key} {percent:+.1f} %" for key, percent in column["differences_percent"].items()
-             if key in column["unreliable"]] + [f"{name} (absent)" for name in column["missing"]]
+    moved = [f"{key} {percent:+.1f} %" for key, percent in columns["differences_percent"].items()
+             if key in columns["unreliable"]] + [f"{name} (absent)" for name in columns["missing"]]
     verdict = f"moves {', '.join(moved)} (reference not reliable)" if moved else "no mode moves beyond half its limit"
-    print(f"linearization with its airspeed column differentiated again ({column['step_fps']:g} ft/s): {verdict}")
+    entries = [f"d({row})/d({state}) {v['jsbsim']:.4g} -> {v['redifferentiated']:.4g}"
+               for state, rows in columns["moved"].items() for row, v in rows.items()]
+    print(f"linearization with its rigid-body columns differentiated again: {verdict}"
+          + (f"\n  moved by over 0.1 %: {', '.join(entries)}" if entries else ""))
 
 
 def print_amplitude_check(check: dict | None) -> None:
@@ -158,7 +162,7 @@ def _modes(args: argparse.Namespace) -> int:
             print(f"  ! {line}")
     print_reference_check(result["reference_check"])
     print_smoothness(result.get("smoothness"))
-    print_airspeed_column(result.get("airspeed_column"))
+    print_redifferentiated_columns(result.get("redifferentiated_columns"))
     print(f"\n{'mode':14s} {'quantity':18s} {'fitted':>12s} {'± std':>10s} {'± outputs':>10s} {'linearized':>12s} "
           f"{'lin. resp.':>12s} {'diff %':>8s} {'diff/std':>8s}")
     for row in result["comparison"]["rows"]:

@@ -124,49 +124,74 @@ def linearize_scenario(scenario: Scenario) -> LinearModel:
         "stateful_fcs_components": list(stateful_fcs_components(model.xml_path)),
     }
     model = linearize_fdm(fdm, condition)
-    model.condition["airspeed_column"] = {"step_fps": AIRSPEED_STEP_FPS,
-                                          "column": airspeed_column(fdm, AIRSPEED_STEP_FPS)}
+    model.condition["redifferentiated_columns"] = {"steps": {s: step for s, (_, step, _) in COLUMN_STEPS.items()},
+                                                   "columns": redifferentiated_columns(fdm)}
     return model
 
 
-# The airspeed step of the re-differentiated column [ft/s]: a thousand times JSBSim's 1e-4, so the
-# engine's settled thrust (to 1e-4 lbf) moves by far more than its tolerance over the step; on the
-# stock c172p at 86.82 kt the column came out the same to 7 digits at 1e-4 and 0.1 ft/s here
-AIRSPEED_STEP_FPS = 0.1
+# Each rigid-body state whose column of A the runner differentiates again: the initial-condition
+# property it is stepped in, the step, and the initial-condition angles held while it is set (as
+# JSBSim's FGStateSpace holds them). The airspeed's step is a thousand times JSBSim's 1e-4 ft/s, so the
+# engine's settled thrust (to 1e-4 lbf) moves by far more than its tolerance over it (the stock c172p at
+# 86.82 kt: its column the same to 7 digits at 1e-4 and 0.1 ft/s); the angles' and rates' steps, 1e-3
+# rad and rad/s, are ten times JSBSim's: a nonlinear term's share over them is ~1e-6 of the slope
+COLUMN_STEPS = {
+    "velocities/vt-fps": ("ic/vt-fps", 0.1, ()),
+    "aero/alpha-rad": ("ic/alpha-rad", 1e-3, ("ic/beta-rad", "ic/psi-true-rad", "ic/theta-rad")),
+    "velocities/q-rad_sec": ("ic/q-rad_sec", 1e-3, ()),
+    "aero/beta-rad": ("ic/beta-rad", 1e-3, ("ic/psi-true-rad",)),
+    "velocities/p-rad_sec": ("ic/p-rad_sec", 1e-3, ()),
+    "velocities/r-rad_sec": ("ic/r-rad_sec", 1e-3, ()),
+}
 # each rigid-body state's derivative as JSBSim's FGStateSpace reads it (Vt's from u, v, w and their rates)
 _DERIVATIVE_OF = {"aero/alpha-rad": "aero/alphadot-rad_sec", "velocities/q-rad_sec": "accelerations/qdot-rad_sec2",
                   "aero/beta-rad": "aero/betadot-rad_sec", "velocities/p-rad_sec": "accelerations/pdot-rad_sec2",
                   "velocities/r-rad_sec": "accelerations/rdot-rad_sec2"}
 
 
-def airspeed_column(fdm: jsbsim.FGFDMExec, step_fps: float) -> dict[str, float]:
-    """The derivative of each rigid-body state's rate with respect to the true airspeed, by central
-    differences of ``fdm`` about its initial condition (its trim), each side re-initialised and its
-    engines settled (:func:`_settle`); the trim is restored (and settled) afterwards.
+def redifferentiated_columns(fdm: jsbsim.FGFDMExec) -> dict[str, dict[str, float]]:
+    """Each rigid-body state's column of A (the derivative of each rigid-body rate with respect to it),
+    by central differences of ``fdm`` about its initial condition (its trim) over COLUMN_STEPS, each side
+    re-initialised and settled until the state's rates stop changing (:func:`_settle`), divided by the
+    state's change as flown; the initial condition is restored (and settled) afterwards.
 
-    JSBSim's own column (its step 1e-4 ft/s) can carry the engine's thrust wrongly: the stock c172p at
-    86.82 kt, 7200 ft gives -0.0585 1/s in d(vt)/dt where this gives -0.0517, the difference the
-    propeller's rpm following the airspeed makes (docs/identification.md)."""
-    trim_fps = fdm["ic/vt-fps"]
-    sides = []
-    try:
-        for sign in (1.0, -1.0):
-            fdm["ic/vt-fps"] = trim_fps + sign * step_fps
-            _settle(fdm)
-            vtdot = sum(fdm[f"velocities/{c}-fps"] * fdm[f"accelerations/{c}dot-ft_sec2"] for c in "uvw")
-            sides.append({"velocities/vt-fps": vtdot / fdm["velocities/vt-fps"]}
-                         | {state: fdm[rate] for state, rate in _DERIVATIVE_OF.items()})
-    finally:
-        fdm["ic/vt-fps"] = trim_fps
-        _settle(fdm)
-    return {state: (sides[0][state] - sides[1][state]) / (2.0 * step_fps) for state in sides[0]}
+    JSBSim's own columns come from settlings that stop after one or two passes, which leaves two
+    things unconverged (docs/identification.md): the engine's thrust (the stock c172p at 86.82 kt,
+    7200 ft: -0.0585 1/s in d(vt)/dt where this gives -0.0517) and, where the lift depends on the rate
+    of the angle of attack (CLadot), the loop alphadot -> lift -> alphadot (the stock f15 at 13400 ft,
+    mach 0.575: d(alphadot)/dq 1.064 where this gives 1.000, its short period 2.81 rad/s against 2.72)."""
+    columns = {}
+    for state, (prop, step, held) in COLUMN_STEPS.items():
+        trim = {name: fdm[name] for name in (prop, *held)}
+        sides = []
+        try:
+            for sign in (1.0, -1.0):
+                fdm[prop] = trim[prop] + sign * step
+                for name in held:
+                    fdm[name] = trim[name]
+                _settle(fdm)
+                sides.append(_rigid_body_rates(fdm) | {"": fdm[state]})
+        finally:
+            for name, value in trim.items():
+                fdm[name] = value
+        change = sides[0][""] - sides[1][""]
+        columns[state] = {row: (sides[0][row] - sides[1][row]) / change for row in sides[0] if row}
+    _settle(fdm)
+    return columns
+
+
+def _rigid_body_rates(fdm: jsbsim.FGFDMExec) -> dict[str, float]:
+    """The rigid-body states' rates of the settled ``fdm``, as FGStateSpace reads them."""
+    vtdot = sum(fdm[f"velocities/{c}-fps"] * fdm[f"accelerations/{c}dot-ft_sec2"] for c in "uvw")
+    return {"velocities/vt-fps": vtdot / fdm["velocities/vt-fps"]} | {s: fdm[r] for s, r in _DERIVATIVE_OF.items()}
 
 
 def _settle(fdm: jsbsim.FGFDMExec, passes: int = 1000) -> None:
     """Re-initialise from the initial condition and settle the engines as FGStateSpace does after each
     state step (``GetSteadyState``, then the models run with the integration suspended), but until the
-    rigid body's state stops changing: FGStateSpace stops once the sum of all its states is unchanged to
-    machine epsilon, after two passes as a rule, with the thrust unconverged by up to ~1e-4 lbf."""
+    rigid body's rates stop changing: FGStateSpace stops once the sum of all its states is unchanged to
+    machine epsilon, after one or two passes as a rule, with the thrust unconverged by up to ~1e-4 lbf
+    and a lift that depends on alphadot read with the alphadot of the pass before."""
     dt = fdm.get_delta_t()
     with captured_native_output():
         fdm.run_ic()
@@ -181,7 +206,7 @@ def _settle(fdm: jsbsim.FGFDMExec, passes: int = 1000) -> None:
             fdm.run()
             fdm.set_trim_status(False)
             fdm.resume_integration()
-            now = (fdm["velocities/vt-fps"], fdm["aero/alpha-rad"], fdm["accelerations/qdot-rad_sec2"])
+            now = tuple(_rigid_body_rates(fdm).values())
             if now == last:
                 break
             last = now

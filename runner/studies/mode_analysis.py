@@ -25,7 +25,7 @@ from sortie.analysis.reference_reliability import (
     TRIM_STEP_FRACTIONS,
     ColumnCheck,
     SmoothnessCheck,
-    check_airspeed_column,
+    check_columns,
     check_smoothness,
     describe_column,
     describe_unsmooth,
@@ -58,7 +58,7 @@ class ModeAnalysis:
     reference_check: ReferenceCheck | None = None  # the linear model flown with the trace's inputs
     response_estimates: tuple[ModeEstimate, ...] = ()  # that response identified as the trace was
     smoothness: SmoothnessCheck | None = None  # the reference linearized again at stepped trims
-    airspeed_column: ColumnCheck | None = None  # the reference with its airspeed column differentiated again
+    redifferentiated_columns: ColumnCheck | None = None  # the reference with its rigid-body columns differentiated again
     amplitude_check: AmplitudeCheck | None = None  # the run flown again at half its inputs (opt-in)
     frame_rate_check: FrameRateCheck | None = None  # the run flown again at twice its frame rate (opt-in)
 
@@ -75,7 +75,8 @@ class ModeAnalysis:
             "reference_check": self.reference_check.to_dict() if self.reference_check is not None else None,
             "response_estimates": [e.to_dict() for e in self.response_estimates],
             "smoothness": self.smoothness.to_dict() if self.smoothness is not None else None,
-            "airspeed_column": self.airspeed_column.to_dict() if self.airspeed_column is not None else None,
+            "redifferentiated_columns": (self.redifferentiated_columns.to_dict()
+                                         if self.redifferentiated_columns is not None else None),
             "amplitude_check": self.amplitude_check.to_dict() if self.amplitude_check is not None else None,
             "frame_rate_check": self.frame_rate_check.to_dict() if self.frame_rate_check is not None else None,
         })
@@ -124,7 +125,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
                 linear = classify_modes(reference)
                 notes += _simulation_notes(scenario, estimates, linear)
                 smoothness, smooth_note = reference_smoothness(scenario, reference, linear)
-                column = check_airspeed_column(reference, linear)
+                column = check_columns(reference, linear)
                 notes += [n for n in (smooth_note, describe_column(column) if column is not None else "") if n]
         describes = check.reference is not None if check is not None else None
         comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column)
@@ -138,7 +139,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
     notes += describe_guarded(seen)
     return ModeAnalysis(estimates, linear, comparison, n_alpha, qualities, tuple(notes),
                         reference_check=check, response_estimates=tuple(response_estimates), smoothness=smoothness,
-                        airspeed_column=column)
+                        redifferentiated_columns=column)
 
 
 def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: ModeSet
@@ -173,14 +174,14 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
     except AnalysisError as exc:
         return None, (), [f"the linear model could not be flown with the trace's inputs: {exc}"]
     notes = [] if check.reference is not None else [
-        "the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
-        "trace (reference_check has the fit per output and the reasons found)"]
+        ("the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
+        "trace (reference_check has the fit per output and the reasons found)")]
     if check.replay.decoupled_states:
         listed = ", ".join(check.replay.decoupled_states)
         notes.append(f"the linear model's {listed} state acts on no rigid-body state (its column of A is zero): the "
                      f"linearization leaves its effect on the airframe out (JSBSim re-settles the engine after each "
                      f"state step), so a mode it would move (the phugoid, through thrust) can differ from the "
-                     f"flight's however well the replay fits: the airspeed column differentiated again says whether "
+                     f"flight's however well the replay fits: its columns differentiated again say whether "
                      f"it does (docs/identification.md)")
     if check.reference is not None and check.reference is not model:
         notes.append(f"compared with the {check.reference_name}: {'; '.join(check.replay.reasons)}")
@@ -235,7 +236,7 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
                                                        ColumnCheck | None]:
     """The linearization of the scenario a run flew, that model flown with the run's inputs against
     its trace (None where the run moved no control surface to identify), and the reference's
-    smoothness in the trim point (:func:`reference_smoothness`) and its modes with the airspeed column
+    smoothness in the trim point (:func:`reference_smoothness`) and its modes with the rigid-body columns
     differentiated again (None where not checked).
 
     Raises
@@ -260,7 +261,7 @@ def check_run_reference(run_dir: Path | str) -> tuple[LinearModel, ReferenceChec
     reference = check.reference if check is not None and check.reference is not None else model
     modes = classify_modes(reference)
     smoothness, _ = reference_smoothness(scenario, reference, modes)
-    return model, check, smoothness, check_airspeed_column(reference, modes)
+    return model, check, smoothness, check_columns(reference, modes)
 
 
 NO_LINEARIZATION_OF_SCRIPT = "no linearization: the run flew a JSBSim script, not a scenario"
@@ -280,8 +281,8 @@ def check_run_amplitude(smaller_text: str, source: str, estimates: tuple[ModeEst
     (:func:`~sortie.analysis.amplitude_check.check_amplitude`)."""
     scenario = parse_scenario(smaller_text, source)
     set_by_events = sorted({name for event in scenario.events for name in (*event.set_properties, *event.set_trimmed)})
-    unscaled = [f"amplitude check: events set {', '.join(set_by_events)}, which the check does not scale: a "
-                f"response they cause counts as the inputs' at both amplitudes"] if set_by_events else []
+    unscaled = [(f"amplitude check: events set {', '.join(set_by_events)}, which the check does not scale: a "
+                f"response they cause counts as the inputs' at both amplitudes")] if set_by_events else []
     smaller, notes = fly_again(scenario, f"the amplitude check's flight at {scale:g} of the inputs", source, inputs)
     return check_amplitude(list(estimates), smaller, scale), tuple(unscaled) + notes
 

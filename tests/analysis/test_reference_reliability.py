@@ -14,7 +14,7 @@ from sortie.analysis.mode_comparison import compare_modes
 from sortie.analysis.mode_names import ModeName
 from sortie.analysis.reference_reliability import (
     TRIM_STEP_FRACTIONS,
-    check_airspeed_column,
+    check_columns,
     check_smoothness,
     describe_column,
     describe_unsmooth,
@@ -105,18 +105,19 @@ def test_the_comparison_marks_the_rows_of_a_mode_whose_reference_is_not_smooth()
 
 
 def _with_column(model, vt_rate_change):
-    """``model`` carrying a re-differentiated airspeed column: its own, with d(vt)/dt per ft/s changed by
-    ``vt_rate_change`` (as the runner records it in ``condition['airspeed_column']``)."""
+    """``model`` carrying its airspeed column differentiated again (the one column): its own, with d(vt)/dt per ft/s changed
+    by ``vt_rate_change`` (as the runner records it in ``condition['redifferentiated_columns']``)."""
     k = model.state_index("velocities/vt-fps")
     column = {name: float(model.A[i, k]) for i, name in enumerate(model.state_names)}
     column["velocities/vt-fps"] += vt_rate_change
     return LinearModel(model.A, model.B, model.C, model.D, model.state_names, model.input_names, model.output_names,
-                       {"airspeed_column": {"step_fps": 0.1, "column": column}})
+                       {"redifferentiated_columns": {"steps": {"velocities/vt-fps": 0.1},
+                                                     "columns": {"velocities/vt-fps": column}}})
 
 
 def test_a_column_that_differentiates_the_same_leaves_the_reference_reliable():
     model = _with_column(_model(), 0.0)
-    check = check_airspeed_column(model, classify_modes(model))
+    check = check_columns(model, classify_modes(model))
     assert check.unreliable == () and check.reliable("phugoid") and describe_column(check) == ""
     assert check.value("phugoid", "zeta") == pytest.approx(0.077, rel=1e-6)
 
@@ -125,23 +126,24 @@ def test_a_column_that_moves_the_phugoid_beyond_half_its_limit_makes_it_not_reli
     # the stock c172p at 86.82 kt: d(vt)/dt per ft/s -0.0585 in JSBSim's, -0.0517 re-differentiated; the
     # phugoid's damping is mostly that entry (2 zeta omega_n ~ -A[vt, vt]), so +0.0068 moves zeta by ~ -15 %
     model = _with_column(_model(), 0.0068)
-    check = check_airspeed_column(model, classify_modes(model))
+    check = check_columns(model, classify_modes(model))
     assert "phugoid zeta" in check.unreliable and not check.reliable("phugoid")
     assert check.reliable("short period")  # a 0.0068 change in d(vt)/dt does not move a 3 rad/s short period
     assert check.differences_percent["phugoid zeta"] < -5.0
-    assert "phugoid zeta" in describe_column(check) and check.column["velocities/vt-fps"]["redifferentiated"] == \
-        pytest.approx(check.column["velocities/vt-fps"]["jsbsim"] + 0.0068)
+    moved = check.moved["velocities/vt-fps"]["velocities/vt-fps"]
+    assert "phugoid zeta" in describe_column(check) and moved["redifferentiated"] == pytest.approx(moved["jsbsim"] + 0.0068)
+    assert list(check.moved) == ["velocities/vt-fps"] and list(check.moved["velocities/vt-fps"]) == ["velocities/vt-fps"]
 
 
 def test_no_recorded_column_no_check():
     model = _model()
-    assert check_airspeed_column(model, classify_modes(model)) is None
+    assert check_columns(model, classify_modes(model)) is None
 
 
 def test_the_comparison_shows_the_redifferentiated_value_and_marks_the_moved_mode():
     model = _with_column(_model(), 0.0068)
     linear = classify_modes(model)
-    check = check_airspeed_column(model, linear)
+    check = check_columns(model, linear)
     phugoid = linear.by_name("phugoid")
     fit = ModeFit(name=phugoid.name, kind="oscillatory", eigenvalue_real=phugoid.eigenvalue.real,
                   eigenvalue_imag=abs(phugoid.eigenvalue.imag), omega_n_rad_s=phugoid.omega_n_rad_s,
@@ -150,3 +152,9 @@ def test_the_comparison_shows_the_redifferentiated_value_and_marks_the_moved_mod
                             window_s=(0.0, 10.0), sample_rate_hz=60.0, residual_rms={}, fit_fraction={}, diagnostics=())
     row = compare_modes([estimate], linear, column=check).row(ModeName.PHUGOID, "zeta")
     assert row.reference_reliable is False and row.redifferentiated == check.value("phugoid", "zeta")
+    # what the reference moves by is a bound on its own error: in the bar the difference is measured in
+    assert row.comparison_std == pytest.approx(math.hypot(1e-3, row.redifferentiated - row.linearized))
+    assert row.difference_in_std == pytest.approx(0.0, abs=1e-6)  # fitted at the linearized value
+    unmoved = _with_column(_model(), 0.0)
+    same = compare_modes([estimate], classify_modes(unmoved), column=check_columns(unmoved, classify_modes(unmoved)))
+    assert same.row(ModeName.PHUGOID, "zeta").comparison_std == pytest.approx(1e-3)

@@ -207,7 +207,7 @@ def test_cli_missing_scenario_is_bad_input(capsys, tmp_path):
 
 STOCK_AT = """[scenario]
 name = "{aircraft}-column"
-description = "the airspeed column differentiated again"
+description = "the rigid-body columns differentiated again"
 aircraft = "{aircraft}"
 duration_s = 10.0
 rate_hz = 480.0
@@ -219,24 +219,63 @@ altitude_ft = {altitude}
 
 
 @pytest.mark.jsbsim
-def test_the_airspeed_column_differentiated_again_finds_what_jsbsims_misses_on_the_c172p():
-    from sortie.analysis.reference_reliability import check_airspeed_column
+def test_the_columns_differentiated_again_find_the_thrust_jsbsims_misses_on_the_c172p():
+    from sortie.analysis.reference_reliability import check_columns
 
     # the stock c172p at 7200 ft, 86.82 kt (the survey's seed 5): JSBSim's d(vt)/dt per ft/s carries the
     # propeller's thrust wrongly, and its phugoid zeta (0.0772) is not the flight's (0.0658, fitted)
     c172p = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft="c172p", altitude=7200.0,
                                                               speed="airspeed_kts = 86.82"), "c172p"))
-    check = check_airspeed_column(c172p, classify_modes(c172p))
-    vt = check.column["velocities/vt-fps"]
+    check = check_columns(c172p, classify_modes(c172p))
+    vt = check.moved["velocities/vt-fps"]["velocities/vt-fps"]
     assert abs(vt["redifferentiated"] - vt["jsbsim"]) > 0.1 * abs(vt["jsbsim"])  # measured -0.0517 against -0.0585
-    for state in ("aero/alpha-rad", "velocities/q-rad_sec"):  # what the thrust barely moves agrees
-        assert check.column[state]["redifferentiated"] == pytest.approx(check.column[state]["jsbsim"], rel=0.01)
+    assert "aero/alpha-rad" not in check.moved and "velocities/q-rad_sec" not in check.moved  # no thrust in them
     assert "phugoid zeta" in check.unreliable and check.value("phugoid", "zeta") < 0.9 * \
         check.values["phugoid"]["zeta"][0]
     assert check.reliable("short period") and check.reliable("dutch roll")
-    # a jet: the same column to 1e-6, nothing moved
+    # a jet without a lift that depends on alphadot: the same columns, nothing moved
     b747 = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft="B747", altitude=14300.0,
                                                              speed="mach = 0.5656"), "B747"))
-    jet = check_airspeed_column(b747, classify_modes(b747))
-    assert jet.unreliable == () and jet.column["velocities/vt-fps"]["redifferentiated"] == pytest.approx(
-        jet.column["velocities/vt-fps"]["jsbsim"], rel=1e-6)
+    jet = check_columns(b747, classify_modes(b747))
+    assert jet.unreliable == () and jet.moved == {}
+
+
+F15_AT_SEED_61 = {"altitude": 13400.0, "speed": "mach = 0.575"}
+
+
+def _f15_without_lift_from_alphadot(folder: Path) -> str:
+    """A copy of the stock f15 in ``folder`` with its CLadot coefficient (17.2232) set to zero."""
+    from sortie.runner.flight.fdm import JSBSIM_ROOT
+
+    text = (JSBSIM_ROOT / "aircraft" / "f15" / "f15.xml").read_text()
+    start = text.index('name="aero/coefficient/CLadot"')
+    end = text.index("<value>17.2232</value>", start)
+    (folder / "f15-no-cladot").mkdir()
+    (folder / "f15-no-cladot" / "f15-no-cladot.xml").write_text(text[:end] + "<value>0.0</value>" +
+                                                                 text[end + len("<value>17.2232</value>"):])
+    return "f15-no-cladot"
+
+
+@pytest.mark.jsbsim
+def test_the_columns_differentiated_again_converge_the_f15s_lift_from_alphadot(tmp_path, monkeypatch):
+    from sortie.analysis.reference_reliability import check_columns
+    from sortie.runner.flight import fdm as fdm_module
+
+    # the stock f15's lift depends on alphadot (CLadot 17.2), which depends on the lift: JSBSim's settling
+    # stops before that loop converges, and its d(alphadot)/dq comes out 1.064 where it is 1 (alphadot = q
+    # + lift terms); its short period 2.81 rad/s, the columns differentiated again 2.724, flown at small
+    # amplitude 2.731 (survey seed 61)
+    f15 = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft="f15", **F15_AT_SEED_61), "f15"))
+    check = check_columns(f15, classify_modes(f15))
+    alphadot_per_q = check.moved["velocities/q-rad_sec"]["aero/alpha-rad"]
+    assert alphadot_per_q["jsbsim"] > 1.03 and alphadot_per_q["redifferentiated"] == pytest.approx(1.0, abs=1e-6)
+    assert "short period omega_n_rad_s" in check.unreliable
+    assert check.value("short period", "omega_n_rad_s") == pytest.approx(2.724, abs=0.005)
+    # the same aircraft without CLadot: JSBSim's columns and the runner's agree, the short period reliable
+    monkeypatch.setattr(fdm_module, "AIRCRAFT_DIR", tmp_path)
+    name = _f15_without_lift_from_alphadot(tmp_path)
+    plain = linearize_scenario(parse_scenario(STOCK_AT.format(aircraft=name, **F15_AT_SEED_61), name))
+    control = check_columns(plain, classify_modes(plain))
+    assert "aero/alpha-rad" not in control.moved and "velocities/q-rad_sec" not in control.moved
+    assert control.reliable("short period")
+    assert abs(control.differences_percent["short period omega_n_rad_s"]) < 1e-4

@@ -54,7 +54,7 @@ def test_the_shipped_c172p_pulse_is_described_by_its_linearization(flown_scenari
     for row in result["comparison"]["rows"]:
         assert row["reference_describes_flight"] is True
         # JSBSim's linearization determines these modes here: its phugoid zeta lies 4.3 % off its stepped
-        # trims' line and moves -2.2 % with the airspeed column differentiated again (half the limit: 5 %)
+        # trims' line and moves little with its columns differentiated again (half the limit: 5 %)
         assert row["reference_reliable"] is True, row
         # the linear model's own response fitted as the trace was gives its modes back
         assert row["linear_response_fitted"] == pytest.approx(row["linearized"], rel=0.02), row
@@ -79,11 +79,11 @@ def test_a_light_aircraft_whose_linearization_does_not_describe_the_flight_is_sa
     assert main(["linearize", str(run_dir), "--json"]) == EXIT_OK
     printed = json.loads(capsys.readouterr().out)
     assert printed["reference_check"]["replay"]["describes_flight"] is False
-    # the reference's reliability checks are printed with it: its airspeed column differentiated again, and
-    # its modes at trims with the airspeed stepped
-    assert printed["airspeed_column"]["column"]["velocities/vt-fps"]["redifferentiated"] < 0.0
+    # the reference's reliability checks are printed with it: its rigid-body columns differentiated again
+    # (the airspeed's by 0.1 ft/s), and its modes at trims with the airspeed stepped
+    assert printed["redifferentiated_columns"]["steps"]["velocities/vt-fps"] == 0.1
     assert printed["smoothness"]["fractions"] == [0.0, -0.005, -0.0025, 0.0025, 0.005]
-    assert result["airspeed_column"] is not None and result["smoothness"] is not None
+    assert result["redifferentiated_columns"] is not None and result["smoothness"] is not None
 
 
 def test_a_steady_turn_after_an_aileron_pulse_flags_the_lateral_modes(tmp_path):

@@ -54,7 +54,7 @@ def test_a_flagged_quantity_is_binned_by_whether_its_reference_could_tell():
 
 def test_a_reference_the_linearization_does_not_determine_is_counted_apart():
     survey = _survey()
-    # the c172p's phugoid zeta (seed 5): 0.0658 +- 0.0009 against JSBSim's 0.0772, whose airspeed column
+    # the c172p's phugoid zeta (seed 5): 0.0658 +- 0.0009 against JSBSim's 0.0772, whose columns
     # differentiated again gives 0.0651: neither right nor wrong against that reference
     unreliable = dict(_row(0.0658, 0.0009, 0.0772), reference_reliable=False)
     assert survey.classify(unreliable) == "reference not reliable"
