@@ -16,11 +16,12 @@ that describes the flight, those beyond 3 standard errors and those beyond 5 % (
 reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
 trim point, or moved by its rigid-body columns differentiated again; decided from the linearizations
 alone), and those whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
-With ``--rate-check`` each run is also flown at twice its frame rate and every verdict is given a
-second time with the frame-rate check in the bar (``sortie modes --rate-check``), both counted.
+With ``--rate-check`` each run is also flown at twice its frame rate, with ``--amplitude-check`` at
+half its input amplitude, and every verdict is given a second time with those checks in the bar
+(``sortie modes --rate-check --amplitude-check``), both counted.
 Prints Markdown. Not timed.
 
-Usage: python bench/stock_identification.py --seed 1 --conditions 2 [--rate-check] [AIRCRAFT ...]
+Usage: python bench/stock_identification.py --seed 1 --conditions 2 [--rate-check] [--amplitude-check] [AIRCRAFT ...]
 """
 
 from __future__ import annotations
@@ -32,13 +33,20 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sortie.analysis.amplitude_check import HALF, apply_amplitude_check
 from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
 from sortie.analysis.reference_reliability import LIMIT_PERCENT
 from sortie.errors import SortieError
 from sortie.formatting import format_number
 from sortie.runner.run import fly_baseline, run_scenario
 from sortie.runner.scenario.parse import parse_scenario
-from sortie.runner.studies.mode_analysis import analyse_run, check_run_frame_rate, finer_rate_text
+from sortie.runner.studies.mode_analysis import (
+    analyse_run,
+    check_run_amplitude,
+    check_run_frame_rate,
+    finer_rate_text,
+    scaled_inputs_text,
+)
 
 JET, FIGHTER = (20000, "mach", 0.6), (10000, "mach", 0.6)
 # nominal condition: (altitude [ft], speed key, value); conditions are drawn around it
@@ -88,9 +96,9 @@ def draw_conditions(aircraft: str, seed: int, count: int) -> list[tuple[float, s
             for _ in range(count)]
 
 
-def survey_condition(aircraft, condition, out, rate_check=False):
+def survey_condition(aircraft, condition, out, rate_check=False, amplitude_check=False):
     """Rows (one per compared quantity) and failures of one condition's three pulses; with
-    ``rate_check`` each row also holds the row with the frame-rate check applied ("checked")."""
+    ``rate_check`` or ``amplitude_check`` each row also holds the row with those checks applied ("checked")."""
     altitude, key, speed = condition
     rows, failures = [], []
     for channel, amplitude, width, duration in PULSES:
@@ -103,10 +111,14 @@ def survey_condition(aircraft, condition, out, rate_check=False):
                 failures.append(f"{channel}: not flown ({run.record.stop_reason})")
                 continue
             analysis = analyse_run(run.run_dir)
-            checked = None
+            comparison = analysis.comparison
+            if amplitude_check:
+                amplitude, _ = check_run_amplitude(scaled_inputs_text(text, name, HALF), name, analysis.estimates)
+                comparison = apply_amplitude_check(comparison, amplitude)
             if rate_check:
                 frame_rate, _ = check_run_frame_rate(finer_rate_text(text, name, FINER), name, analysis.estimates)
-                checked = apply_frame_rate_check(analysis.comparison, frame_rate).to_dict()["rows"]
+                comparison = apply_frame_rate_check(comparison, frame_rate)
+            checked = comparison.to_dict()["rows"] if amplitude_check or rate_check else None
             result = analysis.to_dict()
         except SortieError as exc:
             failures.append(f"{channel}: {str(exc).splitlines()[0]}")
@@ -181,11 +193,16 @@ def main() -> None:
     parser.add_argument("--conditions", type=int, default=2, help="conditions per aircraft")
     parser.add_argument("--rate-check", action="store_true",
                         help="also give every verdict with the frame-rate check (sortie modes --rate-check)")
+    parser.add_argument("--amplitude-check", action="store_true",
+                        help="also give every verdict with the amplitude check (sortie modes --amplitude-check)")
     args = parser.parse_args()
+    checks = " and ".join(name for name, on in (("frame-rate", args.rate_check), ("amplitude", args.amplitude_check))
+                          if on)
+    checks = f"the {checks} check{'s' if ' and ' in checks else ''}" if checks else ""
     counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
     counts_checked, wrong_checked = {}, []
-    print(f"seed {args.seed}, {args.conditions} conditions per aircraft{', with the frame-rate check' if args.rate_check else ''}\n")
-    extra = (" ± std with the rate check | verdict with the rate check |", "---|---|") if args.rate_check else ("", "")
+    print(f"seed {args.seed}, {args.conditions} conditions per aircraft{f', with {checks}' if checks else ''}\n")
+    extra = (f" ± std with {checks} | verdict with {checks} |", "---|---|") if checks else ("", "")
     print("| aircraft | condition | run | mode | quantity | fitted | ± std (as compared) | reference | linearized | verdict |"
           + extra[0])
     print("|---|---|---|---|---|---|---|---|---|---|" + extra[1])
@@ -194,7 +211,7 @@ def main() -> None:
             for condition in draw_conditions(aircraft, args.seed, args.conditions):
                 where = f"{condition[0]:.0f} ft, {condition[1]} {condition[2]:.4g}"
                 print(f"{aircraft} {where}", file=sys.stderr, flush=True)
-                rows, failures = survey_condition(aircraft, condition, Path(out), args.rate_check)
+                rows, failures = survey_condition(aircraft, condition, Path(out), args.rate_check, args.amplitude_check)
                 if failures and not rows:
                     untrimmed.append(f"- {aircraft} at {where}: {'; '.join(failures)}")
                     continue
@@ -233,8 +250,8 @@ def main() -> None:
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
     print(f"unflagged quantities beyond 3 standard errors or 5 % (omega_n) / 10 % (zeta, time constants): {len(wrong)}")
     print("\n".join(wrong))
-    if args.rate_check:
-        print(f"\nwith the frame-rate check: {', '.join(f'{k} {v}' for k, v in sorted(counts_checked.items()))}")
+    if checks:
+        print(f"\nwith {checks}: {', '.join(f'{k} {v}' for k, v in sorted(counts_checked.items()))}")
         print(f"unflagged quantities beyond 3 standard errors or the relative limit: {len(wrong_checked)}")
         print("\n".join(wrong_checked))
     print(f"\nreference not reliable (the linearization not smooth in the trim point): {len(unreliable)}")
