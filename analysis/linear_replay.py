@@ -29,6 +29,8 @@ from sortie.trace import TIME_COLUMN, find_signal
 # The linear response must explain this share of each compared output's variance for the linear
 # model to describe the flight (the shipped cases replay at 0.99 and better; see docs/identification.md).
 DESCRIBES_FRACTION = 0.95
+# the reference named where the flight without inputs (the baseline companion) leaves the trim
+LEFT_THE_TRIM = "none: the flight without inputs leaves the trim"
 # The trace's first sample against the model's trim point: beyond these the two are not one condition.
 START_TOLERANCE = {"fps": 0.005, "rad": math.radians(0.1), "rad_sec": math.radians(0.1), "ft": 50.0}
 # an extra state whose 1 % change moves no rigid-body state's derivative by more than this [the
@@ -151,8 +153,8 @@ def replay_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[s
     extra = tuple(n for n in model.state_names if not n.startswith(RIGID_BODY_STEMS))
     poor = {n: f for n, f in fractions.items() if f < DESCRIBES_FRACTION}
     large = {n: v for n, v in initial.items() if abs(v) > perturbation_scale(model, n)}
-    reasons = [f"the trace does not start at the trim: the fitted initial perturbation is beyond a small one in "
-               f"{', '.join(f'{n} {v:+.4g}' for n, v in large.items())}"] if large else []
+    reasons = [(f"the trace does not start at the trim: the fitted initial perturbation is beyond a small one in "
+               f"{', '.join(f'{n} {v:+.4g}' for n, v in large.items())}")] if large else []
     if poor:
         listed = ", ".join(f"{n} {format_fraction(f)}" for n, f in poor.items())
         reasons.append(f"the linear model flown with the trace's inputs explains only {listed} of the trace's "
@@ -324,9 +326,15 @@ class ReferenceCheck:
     replay: LinearReplay  # the model as given
     frozen_replay: LinearReplay | None  # with its extra states frozen, tried where the model fails
     reference: LinearModel | None  # the model that describes the flight (None: neither)
+    # the flight without inputs (the baseline companion): each state's largest departure from its first
+    # sample [the state's unit], and the states beyond a small perturbation (perturbation_scale)
+    baseline_departure: dict[str, float] = field(default_factory=dict)
+    departed: tuple[str, ...] = ()
 
     @property
     def reference_name(self) -> str:
+        if self.departed:
+            return LEFT_THE_TRIM
         if self.reference is None:
             return "none: the linear model does not describe the flight"
         frozen = self.reference.condition.get("frozen_states")
@@ -335,23 +343,66 @@ class ReferenceCheck:
     def to_dict(self) -> dict:
         return {"replay": self.replay.to_dict(),
                 "frozen_replay": self.frozen_replay.to_dict() if self.frozen_replay is not None else None,
-                "reference": self.reference_name}
+                "reference": self.reference_name, "baseline_departure": dict(self.baseline_departure),
+                "departed": list(self.departed)}
 
 
-def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str]) -> ReferenceCheck:
+# the states whose departure in the flight without inputs matters to the modes (a heading, a position
+# or the altitude over a record's few hundred feet do not move them)
+DEPARTURE_STEMS = ("velocities/vt", "aero/alpha", "attitude/theta", "velocities/q", "aero/beta", "attitude/phi",
+                   "velocities/p", "velocities/r")
+
+
+def baseline_departure(model: LinearModel, baseline: pd.DataFrame) -> tuple[dict[str, float], tuple[str, ...]]:
+    """How far the flight without inputs goes from its start: each of the model's DEPARTURE_STEMS states
+    the baseline logs, its largest departure from its first sample [the state's unit], and the states
+    whose departure is beyond a small perturbation (:func:`perturbation_scale`, the replay's own: 1 % of
+    the airspeed, 1 deg, 1 deg/s). A linearization at the trim describes small perturbations of the trim;
+    where the aircraft leaves it without any input, the inputs' response is one about somewhere else."""
+    departure, departed = {}, []
+    for name in model.state_names:
+        if "/" not in name or "-" not in name or not name.startswith(DEPARTURE_STEMS):
+            continue
+        stem, unit = name.rsplit("-", 1)
+        found = find_signal(baseline.columns, stem, unit) if unit in START_TOLERANCE else None
+        if found is None:
+            continue
+        values = baseline[found.column].to_numpy(dtype=float) * found.factor
+        departure[name] = float(np.max(np.abs(values - values[0])))
+        if departure[name] > perturbation_scale(model, name):
+            departed.append(name)
+    return departure, tuple(departed)
+
+
+def describe_departure(departure: dict[str, float], departed: tuple[str, ...]) -> str:
+    """The reason a flight that leaves its trim without inputs gives no reference."""
+    shown = ", ".join(f"{n} {math.degrees(departure[n]):.3g} deg" if n.rsplit("-", 1)[1] in ("rad", "rad_sec")
+                      else f"{n} {departure[n]:.4g} {n.rsplit('-', 1)[1]}" for n in departed)
+    return (f"the flight without inputs (the baseline companion) leaves the trim by more than a small perturbation "
+            f"({shown}; 1 % of the airspeed, 1 deg or 1 deg/s is one): the trim is not an equilibrium the aircraft "
+            f"holds, and the linearization there does not describe the condition the inputs were flown about")
+
+
+def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str],
+                       baseline: pd.DataFrame | None = None) -> ReferenceCheck:
     """Replay ``model`` on the trace; where it does not describe the flight and has states beyond the
-    rigid body's, replay it with those frozen too. The reference is the first that describes the flight."""
+    rigid body's, replay it with those frozen too. The reference is the first that describes the flight;
+    none where the flight without inputs (``baseline``) leaves the trim (:func:`baseline_departure`)."""
     replay = replay_linear_model(model, trace, outputs)
+    departure, departed = baseline_departure(model, baseline) if baseline is not None else ({}, ())
+    if departed:
+        return ReferenceCheck(replace(replay, reasons=replay.reasons + (describe_departure(departure, departed),)),
+                              None, None, departure, departed)
     if replay.describes_flight:
-        return ReferenceCheck(replay, None, model)
+        return ReferenceCheck(replay, None, model, departure)
     if not replay.extra_states:
-        return ReferenceCheck(replay, None, None)
+        return ReferenceCheck(replay, None, None, departure)
     frozen = freeze_states(model, replay.extra_states)
     frozen_replay = replay_linear_model(frozen, trace, outputs)
     if frozen_replay.describes_flight:
         listed = ", ".join(replay.extra_states)
         fractions = ", ".join(f"{n} {format_fraction(f)}" for n, f in frozen_replay.fit_fraction.items())
         replay = replace(replay, reasons=replay.reasons + (
-            f"with {listed} frozen at trim the linear model reproduces the trace ({fractions}): the linearization "
-            f"of {listed} is what fails",))
-    return ReferenceCheck(replay, frozen_replay, frozen if frozen_replay.describes_flight else None)
+            (f"with {listed} frozen at trim the linear model reproduces the trace ({fractions}): the linearization "
+            f"of {listed} is what fails"),))
+    return ReferenceCheck(replay, frozen_replay, frozen if frozen_replay.describes_flight else None, departure)

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from sortie.analysis.amplitude_check import HALF, apply_amplitude_check
 from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
+from sortie.analysis.linear_replay import LEFT_THE_TRIM
 from sortie.analysis.reference_reliability import LIMIT_PERCENT
 from sortie.errors import SortieError
 from sortie.formatting import format_number
@@ -132,7 +133,8 @@ def survey_condition(aircraft, condition, out, rate_check=False, amplitude_check
 
 
 def classify(row) -> str:
-    """'flagged', 'no reference' (the linearization does not describe the flight), 'reference not
+    """'flagged', 'left the trim' (the flight without inputs leaves the trim: no linearization there
+    describes it), 'no reference' (the linearization does not describe the flight), 'reference not
     reliable' (the linearization is not smooth in the trim point for that mode: linearized again at
     trims with the airspeed stepped a few tenths of a percent it jumps; decided from the linearizations
     alone), 'no linearized value',
@@ -143,7 +145,7 @@ def classify(row) -> str:
     if row["flags"]:
         return "flagged"
     if row["reference_describes_flight"] is False:
-        return "no reference"
+        return "left the trim" if row.get("reference", "").startswith(LEFT_THE_TRIM) else "no reference"
     if row.get("reference_reliable") is False:
         return "reference not reliable"
     if row["linearized"] is None or row["difference_percent"] is None:

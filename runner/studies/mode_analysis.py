@@ -18,7 +18,7 @@ from sortie.analysis.frame_rate_check import FINER, FrameRateCheck, apply_frame_
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes, remove_drift
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
-from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, freeze_states
+from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, describe_departure, freeze_states
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
 from sortie.analysis.reference_reliability import (
@@ -163,17 +163,18 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
     """Fly the linear model with the trace's inputs (:func:`~sortie.analysis.linear_replay.check_linear_model`),
     and identify the response of the model that describes the flight (else the model's own) as the trace was.
     The linear model answers the inputs alone, so a ``baseline`` companion's drift (fuel burn, a trim not
-    quite steady) is taken out of the trace it is compared with, as out of the one fitted."""
-    if baseline is not None:
-        trace = remove_drift(trace, baseline)
+    quite steady) is taken out of the trace it is compared with, as out of the one fitted; where that
+    companion leaves the trim by more than a small perturbation, no model describes the flight."""
+    flown = remove_drift(trace, baseline) if baseline is not None else trace
     outputs = {}
     for estimate in estimates:
         outputs.update((LONGITUDINAL if estimate.axis == "longitudinal" else LATERAL)["outputs"])
     try:
-        check = check_linear_model(model, trace, outputs)
+        check = check_linear_model(model, flown, outputs, baseline)
     except AnalysisError as exc:
         return None, (), [f"the linear model could not be flown with the trace's inputs: {exc}"]
-    notes = [] if check.reference is not None else [
+    notes = [] if check.reference is not None else [describe_departure(check.baseline_departure, check.departed)
+                                                    if check.departed else
         ("the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
         "trace (reference_check has the fit per output and the reasons found)")]
     if check.replay.decoupled_states:

@@ -127,3 +127,26 @@ def test_a_trace_that_starts_far_from_the_trim_is_said_to():
     assert any(r.startswith("the trace does not start at the trim") and "aero/alpha-rad" in r
                for r in replay.reasons)
     assert replay.to_dict()["large_initial_states"] == replay.large_initial_states
+
+
+def _baseline(model, alpha_drift_rad=0.0, duration_s=20.0, dt=0.01):
+    """The flight without inputs: the trim, with the angle of attack drifting linearly by ``alpha_drift_rad``."""
+    time_s = np.arange(0.0, duration_s, dt)
+    return pd.DataFrame({"time_s": time_s, "fcs/elevator-cmd-norm": np.zeros_like(time_s),
+                         "aero/alpha-rad": TRIM["aero/alpha-rad"] + alpha_drift_rad * time_s / time_s[-1],
+                         "velocities/q-rad_sec": np.zeros_like(time_s)})
+
+
+def test_a_flight_that_leaves_its_trim_without_inputs_has_no_reference():
+    model = _short_period(4.0)
+    trace = _trace(model)
+    # a drift within a small perturbation (1 deg) leaves the model the reference, its departure recorded
+    steady = check_linear_model(model, trace, OUTPUTS, _baseline(model, np.radians(0.5)))
+    assert steady.reference is model and steady.departed == ()
+    assert steady.baseline_departure["aero/alpha-rad"] == pytest.approx(np.radians(0.5))
+    # beyond it the aircraft does not hold the trim: no model describes the condition the pulse was flown about,
+    # however well the replay fits, and the reason says by how much
+    away = check_linear_model(model, trace, OUTPUTS, _baseline(model, np.radians(2.0)))
+    assert away.replay.describes_flight and away.reference is None
+    assert away.departed == ("aero/alpha-rad",) and away.reference_name.startswith("none: the flight without inputs")
+    assert "aero/alpha-rad 2 deg" in away.replay.reasons[-1] and away.to_dict()["departed"] == ["aero/alpha-rad"]

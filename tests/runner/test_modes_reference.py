@@ -123,3 +123,20 @@ def test_the_replay_is_compared_with_the_trace_less_its_baseline_drift(tmp_path)
     without = analyse_run(run.run_dir).to_dict()
     assert without["reference_check"]["reference"].startswith("none: the linear model does not describe")
     assert any("no baseline companion" in n and "baseline_run = true" in n for n in without["notes"]), without["notes"]
+
+
+def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_reference(tmp_path):
+    """The stock DHC6 at 2800 ft, 124 kt (survey seed 61): without any input it banks 29 deg and gains
+    21 ft/s in 200 s, so its elevator pulse's phugoid (zeta 0.095) is not the trim's (0.129, -26 %,
+    3.1 SE, once counted wrong) however well the replay fits (97 %): no reference, and why."""
+    text = (PULSE.replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
+            .format(name="dhc6-elevator-pulse", aircraft="DHC6", duration=200.0, altitude=2800.0, airspeed=124.0,
+                    channel="elevator", width=1.0, amplitude=0.02))
+    run = run_scenario(parse_scenario(text, "dhc6.toml"), tmp_path, after=(fly_baseline,))
+    result = analyse_run(run.run_dir).to_dict()
+    check = result["reference_check"]
+    assert check["replay"]["describes_flight"] is True  # the replay alone would have let it through
+    assert check["reference"] == "none: the flight without inputs leaves the trim"
+    assert "attitude/phi-rad" in check["departed"] and check["baseline_departure"]["attitude/phi-rad"] > 0.3
+    assert any(n.startswith("the flight without inputs (the baseline companion) leaves the trim") for n in result["notes"])
+    assert all(r["reference_describes_flight"] is False for r in result["comparison"]["rows"])

@@ -37,8 +37,8 @@ def test_flag_reasons_are_tallied_by_kind_without_their_numbers_or_channels():
     survey = _survey()
     row = _row(0.5, None, 0.5, flags=("aileron is moved by feedback (40 % of its travel with its command still): x",
                                       "not determined: 199 s of response from the input's start, less than two",
-                                      "the linear model's own response to these inputs, fitted as the trace was, "
-                                      "refuses the roll (poor fit: ...)"))
+                                      ("the linear model's own response to these inputs, fitted as the trace was, "
+                                      "refuses the roll (poor fit: ...)")))
     assert survey.flag_kinds(row) == ["is moved by feedback", "not determined",
                                       "the linear model's own response refuses it"]
 
@@ -60,3 +60,11 @@ def test_a_reference_the_linearization_does_not_determine_is_counted_apart():
     assert survey.classify(unreliable) == "reference not reliable"
     assert survey.classify(dict(unreliable, reference_reliable=True)) == "wrong"
     assert survey.classify(dict(unreliable, flags=["not excited: x"])) == "flagged"  # a flag comes first
+
+
+def test_a_flight_that_leaves_its_trim_is_counted_apart_from_a_replay_that_fails():
+    survey = _survey()
+    # the DHC6's phugoid zeta (seed 61): 0.0951 +- 0.011 against 0.1294, its flight without inputs banked 29 deg
+    row = dict(_row(0.0951, 0.011, 0.1294), reference_describes_flight=False)
+    assert survey.classify(dict(row, reference="none: the flight without inputs leaves the trim")) == "left the trim"
+    assert survey.classify(dict(row, reference="none: the linear model does not describe the flight")) == "no reference"
