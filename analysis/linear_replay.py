@@ -374,6 +374,16 @@ def baseline_departure(model: LinearModel, baseline: pd.DataFrame) -> tuple[dict
     return departure, tuple(departed)
 
 
+def mean_drift_share(baseline: pd.DataFrame, column: str) -> float | None:
+    """The flight without inputs' mean departure of ``column`` from its first sample over the record, as a
+    share of that sample (None where the baseline does not log it or it starts at zero): where the
+    aircraft drifts, a pulse's response is one about the drifted condition, on average this far off."""
+    if column not in baseline.columns:
+        return None
+    values = baseline[column].to_numpy(dtype=float)
+    return float(np.mean(values - values[0]) / values[0]) if values[0] else None
+
+
 def describe_departure(departure: dict[str, float], departed: tuple[str, ...]) -> str:
     """The reason a flight that leaves its trim without inputs gives no reference."""
     shown = ", ".join(f"{n} {math.degrees(departure[n]):.3g} deg" if n.rsplit("-", 1)[1] in ("rad", "rad_sec")

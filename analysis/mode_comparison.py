@@ -56,9 +56,12 @@ class ModeDifference:
     # the quantity of the reference with its rigid-body columns differentiated again (None: not checked)
     redifferentiated: float | None = None
     # the standard error the difference is measured in (difference_in_std's denominator): fitted_std
-    # with the fit's own error on the linear response (and that fit's bar) and the reference's own
-    # (|redifferentiated - linearized|) added
+    # with the fit's own error on the linear response (and that fit's bar), the reference's own
+    # (|redifferentiated - linearized|) and |drift_shift| added
     comparison_std: float | None = None
+    # what the reference moves by at the condition the flight drifted to without inputs (its mean
+    # departure times the slope through the stepped trims; None: no baseline or no smoothness check)
+    drift_shift: float | None = None
 
     @property
     def compared_value(self) -> float | None:
@@ -100,7 +103,7 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                   response_estimates: list[ModeEstimate] | None = None,
                   describes_flight: bool | None = None,
                   smoothness: SmoothnessCheck | None = None,
-                  column: ColumnCheck | None = None) -> ModeComparison:
+                  column: ColumnCheck | None = None, drift_share: float | None = None) -> ModeComparison:
     """Fitted modes against the linearization's modes of the same names.
 
     A fitted value more than three of its standard errors from the linearized one is a real
@@ -121,6 +124,9 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
         (:mod:`sortie.analysis.reference_reliability`): a mode either finds unreliable has
         ``reference_reliable`` False (decided from the linearizations alone, not from the fitted modes);
         what the second moves a quantity by is in its bar.
+    drift_share
+        The flight without inputs' mean departure from the trim in what ``smoothness`` stepped (a share):
+        the quantity moves by that times the slope through the stepped trims, which goes into the bar.
     """
     rows, notes = [], []
     for estimate in estimates:
@@ -148,7 +154,10 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 # the fitted response is the linear model's too, so it carries the same error
                 again = column.value(str(fitted.name), attribute) if column is not None else None
                 unsure = abs(again - linearized) if again is not None and linearized is not None else None
-                bar = math.hypot(std, gap or 0.0, spread or 0.0, unsure or 0.0) if std else None
+                # the aircraft drifting without inputs flies the pulse about another condition (the stock 737 at
+                # 28000 ft, survey seed 71: airspeed -0.58 % over 200 s, the phugoid omega_n +0.24 % off the trim's)
+                drifted = smoothness.shift(str(fitted.name), attribute, drift_share) if smoothness is not None else None
+                bar = math.hypot(std, gap or 0.0, spread or 0.0, unsure or 0.0, drifted or 0.0) if std else None
                 in_std = abs(value - other) / bar if other is not None and bar else None
                 flags = fitted.flags or _response_refuses(response_estimates, estimate.axis, fitted.name)
                 if flags and not fitted.flags:
@@ -158,7 +167,7 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                     c.reliable(str(fitted.name)) for c in checks)
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
                                            _spread(fitted, quantity), flags, response, describes_flight,
-                                           against, gap, reliable, again, bar))
+                                           against, gap, reliable, again, bar, drifted))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
         notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "

@@ -160,16 +160,24 @@ class SmoothnessCheck:
     kinks_percent: dict[str, float]
     unsmooth: tuple[str, ...]  # "mode quantity" beyond UNSMOOTH_SHARE_OF_LIMIT of its limit
     missing: tuple[str, ...] = field(default=())  # the trim's modes a stepped linearization does not name
+    # "mode quantity" -> the slope of that line: the quantity's change per unit share of the stepped quantity
+    slopes: dict[str, float] = field(default_factory=dict)
 
     def reliable(self, mode: str) -> bool:
         """Whether the reference's ``mode`` is smooth in the trim: every quantity within the share of
         its limit, and the mode named at every step."""
         return _reliable(mode, self.unsmooth, self.missing)
 
+    def shift(self, mode: str, quantity: str, fraction: float | None) -> float | None:
+        """What the quantity moves by where the stepped quantity is ``fraction`` (a share) off the trim's,
+        along the line through the stepped trims (None where not checked)."""
+        slope = self.slopes.get(f"{mode} {quantity}")
+        return slope * fraction if slope is not None and fraction is not None else None
+
     def to_dict(self) -> dict:
         return {"step": self.step, "fractions": list(self.fractions), "values": self.values,
                 "kinks_percent": dict(self.kinks_percent), "unsmooth": list(self.unsmooth),
-                "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT}
+                "missing": list(self.missing), "share_of_limit": UNSMOOTH_SHARE_OF_LIMIT, "slopes": dict(self.slopes)}
 
 
 def check_smoothness(at_trim: ModeSet, stepped: dict[float, ModeSet], step: str) -> SmoothnessCheck:
@@ -178,7 +186,7 @@ def check_smoothness(at_trim: ModeSet, stepped: dict[float, ModeSet], step: str)
     largest departure, as a share of the trim's value, beyond UNSMOOTH_SHARE_OF_LIMIT of the quantity's
     relative limit flags it; a mode a stepped linearization does not name is ``missing``."""
     fractions = (0.0, *stepped)
-    values, kinks, unsmooth, missing = {}, {}, [], []
+    values, kinks, unsmooth, missing, slopes = {}, {}, [], [], {}
     for mode in at_trim.modes:
         name = str(mode.name)
         if name.startswith("other"):
@@ -192,12 +200,14 @@ def check_smoothness(at_trim: ModeSet, stepped: dict[float, ModeSet], step: str)
             if any(v is None or not math.isfinite(v) for v in series) or series[0] == 0:
                 continue
             values.setdefault(name, {})[quantity] = series
-            line = np.polyval(np.polyfit(fractions, series, 1), fractions)
+            coefficients = np.polyfit(fractions, series, 1)
+            line = np.polyval(coefficients, fractions)
             kink = 100.0 * float(np.max(np.abs(np.asarray(series) - line))) / abs(series[0])
             kinks[f"{name} {quantity}"] = kink
+            slopes[f"{name} {quantity}"] = float(coefficients[0])
             if kink > UNSMOOTH_SHARE_OF_LIMIT * limit:
                 unsmooth.append(f"{name} {quantity}")
-    return SmoothnessCheck(step, fractions, values, kinks, tuple(unsmooth), tuple(missing))
+    return SmoothnessCheck(step, fractions, values, kinks, tuple(unsmooth), tuple(missing), slopes)
 
 
 def describe_unsmooth(check: SmoothnessCheck) -> str:

@@ -18,7 +18,13 @@ from sortie.analysis.frame_rate_check import FINER, FrameRateCheck, apply_frame_
 from sortie.analysis.identification import LATERAL, LONGITUDINAL, ModeEstimate, identify_modes, remove_drift
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_modes import ModeSet, classify_modes
-from sortie.analysis.linear_replay import ReferenceCheck, check_linear_model, describe_departure, freeze_states
+from sortie.analysis.linear_replay import (
+    ReferenceCheck,
+    check_linear_model,
+    describe_departure,
+    freeze_states,
+    mean_drift_share,
+)
 from sortie.analysis.mode_comparison import ModeComparison, compare_modes
 from sortie.analysis.numerics_guard import describe_guarded, guarded_numerics
 from sortie.analysis.reference_reliability import (
@@ -128,7 +134,11 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
                 column = check_columns(reference, linear)
                 notes += [n for n in (smooth_note, describe_column(column) if column is not None else "") if n]
         describes = check.reference is not None if check is not None else None
-        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column)
+        column_of = {label: logged for label, logged in STEPPED.values()}
+        drift = (mean_drift_share(baseline, column_of[smoothness.step])
+                 if baseline is not None and smoothness is not None else None)
+        comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column,
+                                   drift)
         n_alpha = None
         if any(e.axis == "longitudinal" for e in estimates):
             try:
@@ -153,8 +163,13 @@ def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: Mode
         return None, f"the linearization's smoothness in the trim point was not checked: {exc}"
     frozen = tuple(reference.condition.get("frozen_states") or ())
     stepped = {f: classify_modes(freeze_states(m, frozen) if frozen else m) for f, m in zip(TRIM_STEP_FRACTIONS, models)}
-    check = check_smoothness(modes, stepped, "the trim's mach" if key == "mach" else "the trim's airspeed")
+    check = check_smoothness(modes, stepped, STEPPED[key][0])
     return check, describe_unsmooth(check)
+
+
+# what reference_smoothness steps the trim in (the scenario's initial key): its label, and the column a
+# trace logs it in
+STEPPED = {"mach": ("the trim's mach", "velocities/mach"), "vt_fps": ("the trim's airspeed", "velocities/vt-fps")}
 
 
 def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[ModeEstimate, ...],

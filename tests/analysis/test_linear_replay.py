@@ -8,7 +8,7 @@ import pytest
 from scipy import signal
 
 from sortie.analysis.linear_model import LinearModel
-from sortie.analysis.linear_replay import DESCRIBES_FRACTION, check_linear_model, replay_linear_model
+from sortie.analysis.linear_replay import DESCRIBES_FRACTION, check_linear_model, mean_drift_share, replay_linear_model
 
 OUTPUTS = {"alpha": "rad", "q": "rad_sec"}
 STATES = ("aero/alpha-rad", "velocities/q-rad_sec")
@@ -150,3 +150,9 @@ def test_a_flight_that_leaves_its_trim_without_inputs_has_no_reference():
     assert away.replay.describes_flight and away.reference is None
     assert away.departed == ("aero/alpha-rad",) and away.reference_name.startswith("none: the flight without inputs")
     assert "aero/alpha-rad 2 deg" in away.replay.reasons[-1] and away.to_dict()["departed"] == ["aero/alpha-rad"]
+
+
+def test_the_mean_drift_of_a_flight_without_inputs_is_a_share_of_its_start():
+    baseline = pd.DataFrame({"time_s": np.arange(5.0), "velocities/vt-fps": [600.0, 599.0, 598.0, 597.0, 596.0]})
+    assert mean_drift_share(baseline, "velocities/vt-fps") == pytest.approx(-2.0 / 600.0)
+    assert mean_drift_share(baseline, "velocities/mach") is None  # not logged

@@ -158,3 +158,26 @@ def test_the_comparison_shows_the_redifferentiated_value_and_marks_the_moved_mod
     unmoved = _with_column(_model(), 0.0)
     same = compare_modes([estimate], classify_modes(unmoved), column=check_columns(unmoved, classify_modes(unmoved)))
     assert same.row(ModeName.PHUGOID, "zeta").comparison_std == pytest.approx(1e-3)
+
+
+def test_a_flight_that_drifts_carries_the_stepped_trims_slope_into_the_bar():
+    # the smooth family's phugoid omega_n falls as 1/V: at a mean airspeed drift of -0.58 % (the stock 737 at
+    # 28000 ft, survey seed 71) the reference moves by +0.58 % of it, and the bar holds that
+    linear = _smooth(0.0)
+    check = check_smoothness(linear, _stepped(_smooth), "the trim's airspeed")
+    assert check.slopes["phugoid omega_n_rad_s"] == pytest.approx(-0.28, rel=1e-3)  # d(0.28 / (1 + f)) / df at 0
+    assert check.shift("phugoid", "omega_n_rad_s", -0.0058) == pytest.approx(0.28 * 0.0058, rel=1e-3)
+    assert check.shift("phugoid", "omega_n_rad_s", None) is None
+    phugoid = linear.by_name("phugoid")
+    fit = ModeFit(name=phugoid.name, kind="oscillatory", eigenvalue_real=phugoid.eigenvalue.real,
+                  eigenvalue_imag=abs(phugoid.eigenvalue.imag), omega_n_rad_s=phugoid.omega_n_rad_s * 1.0058,
+                  zeta=phugoid.zeta, omega_n_std_rad_s=1e-4, zeta_std=1e-4)
+    estimate = ModeEstimate(axis="longitudinal", modes=(fit,), inputs=("elevator",), outputs=("alpha",),
+                            window_s=(0.0, 10.0), sample_rate_hz=60.0, residual_rms={}, fit_fraction={}, diagnostics=())
+    drifted = compare_modes([estimate], linear, smoothness=check, drift_share=-0.0058).row(ModeName.PHUGOID,
+                                                                                            "omega_n_rad_s")
+    assert drifted.drift_shift == pytest.approx(0.28 * 0.0058, rel=1e-3)
+    assert drifted.comparison_std == pytest.approx(math.hypot(1e-4, drifted.drift_shift))
+    assert drifted.difference_in_std < 1.1  # the drift's own size: within the bar
+    steady = compare_modes([estimate], linear, smoothness=check).row(ModeName.PHUGOID, "omega_n_rad_s")
+    assert steady.drift_shift is None and steady.difference_in_std > 10  # 16 bars of 1e-4 off without it

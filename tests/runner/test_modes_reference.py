@@ -140,3 +140,21 @@ def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_refere
     assert "attitude/phi-rad" in check["departed"] and check["baseline_departure"]["attitude/phi-rad"] > 0.3
     assert any(n.startswith("the flight without inputs (the baseline companion) leaves the trim") for n in result["notes"])
     assert all(r["reference_describes_flight"] is False for r in result["comparison"]["rows"])
+
+
+def test_a_flight_that_drifts_without_inputs_moves_the_reference_by_the_stepped_trims_slope(tmp_path):
+    """The stock 737 at 28000 ft, 649.7 ft/s (survey seed 71) slows by 3.8 ft/s in 200 s without inputs
+    (0.58 %, within a small perturbation): its elevator pulse's phugoid omega_n comes out +0.24 % off the
+    trim's, as the trims stepped in airspeed say it moves at the mean airspeed flown (-0.29 %)."""
+    text = (PULSE.replace("airspeed_kts = {airspeed}", "vt_fps = 649.7")
+            .replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
+            .format(name="737-elevator-pulse", aircraft="737", duration=200.0, altitude=28000.0,
+                    channel="elevator", width=1.0, amplitude=0.02))
+    run = run_scenario(parse_scenario(text, "737.toml"), tmp_path, after=(fly_baseline,))
+    result = analyse_run(run.run_dir).to_dict()
+    assert result["reference_check"]["reference"] == "linearization"
+    phugoid = next(r for r in result["comparison"]["rows"] if (r["mode"], r["quantity"]) == ("phugoid", "omega_n_rad_s"))
+    difference = phugoid["fitted"] - phugoid["linearized"]
+    assert difference > 0.0015 * phugoid["linearized"]  # measured +0.24 %
+    assert phugoid["drift_shift"] == pytest.approx(difference, rel=0.3)  # measured +0.26 %
+    assert phugoid["comparison_std"] >= phugoid["drift_shift"]
