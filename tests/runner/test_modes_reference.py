@@ -46,6 +46,16 @@ def _fly(tmp_path, **values):
     return run_scenario(parse_scenario(text, values["name"]), tmp_path).run_dir
 
 
+def _elevator_pulse_with_baseline(tmp_path, speed, **values):
+    """A 200-s elevator pulse (0.02 for 1 s) flown with its baseline companion (``speed``: the [initial]
+    speed line), and its modes analysed."""
+    text = (PULSE.replace("airspeed_kts = {airspeed}", speed)
+            .replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
+            .format(duration=200.0, channel="elevator", width=1.0, amplitude=0.02, **values))
+    run = run_scenario(parse_scenario(text, f"{values['name']}.toml"), tmp_path, after=(fly_baseline,))
+    return run, analyse_run(run.run_dir).to_dict()
+
+
 def test_the_shipped_c172p_pulse_is_described_by_its_linearization(flown_scenario, tmp_path):
     result = analyse_run(flown_scenario("c172p-elevator-pulse", copy_to=tmp_path).run_dir).to_dict()
     check = result["reference_check"]
@@ -105,12 +115,8 @@ def test_the_replay_is_compared_with_the_trace_less_its_baseline_drift(tmp_path)
     linear model answers the elevator pulse alone, so with a baseline run it is compared with the trace
     less that drift, as the fit is (compared with the raw trace it explained 90 % of the airspeed and
     the reference was refused)."""
-    text = (PULSE.replace("airspeed_kts = {airspeed}", "mach = 0.5658")
-            .replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
-            .format(name="b747-elevator-pulse", aircraft="B747", duration=200.0, altitude=12500.0,
-                    channel="elevator", width=1.0, amplitude=0.02))
-    run = run_scenario(parse_scenario(text, "b747.toml"), tmp_path, after=(fly_baseline,))
-    result = analyse_run(run.run_dir).to_dict()
+    run, result = _elevator_pulse_with_baseline(tmp_path, "mach = 0.5658", name="b747-elevator-pulse", aircraft="B747",
+                                                altitude=12500.0)
     assert "baseline companion run subtracted" in result["notes"]
     replay = result["reference_check"]["replay"]
     assert min(replay["fit_fraction"].values()) > 0.99, replay["fit_fraction"]
@@ -129,11 +135,8 @@ def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_refere
     """The stock DHC6 at 2800 ft, 124 kt (survey seed 61): without any input it banks 29 deg and gains
     21 ft/s in 200 s, so its elevator pulse's phugoid (zeta 0.095) is not the trim's (0.129, -26 %,
     3.1 SE, once counted wrong) however well the replay fits (97 %): no reference, and why."""
-    text = (PULSE.replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
-            .format(name="dhc6-elevator-pulse", aircraft="DHC6", duration=200.0, altitude=2800.0, airspeed=124.0,
-                    channel="elevator", width=1.0, amplitude=0.02))
-    run = run_scenario(parse_scenario(text, "dhc6.toml"), tmp_path, after=(fly_baseline,))
-    result = analyse_run(run.run_dir).to_dict()
+    _, result = _elevator_pulse_with_baseline(tmp_path, "airspeed_kts = 124.0", name="dhc6-elevator-pulse",
+                                              aircraft="DHC6", altitude=2800.0)
     check = result["reference_check"]
     assert check["replay"]["describes_flight"] is True  # the replay alone would have let it through
     assert check["reference"] == "none: the flight without inputs leaves the trim"
@@ -146,12 +149,8 @@ def test_a_flight_that_drifts_without_inputs_moves_the_reference_by_the_stepped_
     """The stock 737 at 28000 ft, 649.7 ft/s (survey seed 71) slows by 3.8 ft/s in 200 s without inputs
     (0.58 %, within a small perturbation): its elevator pulse's phugoid omega_n comes out +0.24 % off the
     trim's, as the trims stepped in airspeed say it moves at the mean airspeed flown (-0.29 %)."""
-    text = (PULSE.replace("airspeed_kts = {airspeed}", "vt_fps = 649.7")
-            .replace('description = "reference check"', 'description = "reference check"\nbaseline_run = true')
-            .format(name="737-elevator-pulse", aircraft="737", duration=200.0, altitude=28000.0,
-                    channel="elevator", width=1.0, amplitude=0.02))
-    run = run_scenario(parse_scenario(text, "737.toml"), tmp_path, after=(fly_baseline,))
-    result = analyse_run(run.run_dir).to_dict()
+    _, result = _elevator_pulse_with_baseline(tmp_path, "vt_fps = 649.7", name="737-elevator-pulse", aircraft="737",
+                                              altitude=28000.0)
     assert result["reference_check"]["reference"] == "linearization"
     phugoid = next(r for r in result["comparison"]["rows"] if (r["mode"], r["quantity"]) == ("phugoid", "omega_n_rad_s"))
     difference = phugoid["fitted"] - phugoid["linearized"]
