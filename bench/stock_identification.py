@@ -12,7 +12,8 @@ each run is identified as the pilot flies it and
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
-(zeta, time constants); quantities whose linearization does not describe the flight, those whose
+(zeta, time constants); quantities whose flight without inputs leaves the trim ("left the trim"),
+those whose linearization does not describe the flight, those whose
 reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
 trim point, or moved by its rigid-body columns differentiated again; decided from the linearizations
 alone), and those whose bar is itself wider than that limit, are counted apart. Tallies the flag reasons by kind.
