@@ -177,8 +177,9 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     for mode, flags in flagged.items():
         notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
     if describes_flight is False:
-        notes.append("the linear model flown with the trace's inputs does not reproduce the trace (see the replay): "
-                     "its modes are not the flight's, and a difference from them is the linearization's, not the fit's")
+        notes.append("the linear model does not describe this flight (the reference check says why: its replay, or "
+                     "the flight without inputs leaving the trim): its modes are not the flight's, and a difference "
+                     "from them is the linearization's, not the fit's")
     unreliable = list(dict.fromkeys(str(r.mode) for r in rows if r.reference_reliable is False))
     if unreliable:
         notes.append(f"reference not reliable for {', '.join(unreliable)}: JSBSim's linearization does not determine "
