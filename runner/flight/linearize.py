@@ -170,12 +170,13 @@ def redifferentiated_columns(fdm: jsbsim.FGFDMExec) -> dict[str, dict[str, float
                 for name in held:
                     fdm[name] = trim[name]
                 _settle(fdm)
-                sides.append(_rigid_body_rates(fdm) | {"": fdm[state]})
+                sides.append((fdm[state], _rigid_body_rates(fdm)))
         finally:
             for name, value in trim.items():
                 fdm[name] = value
-        change = sides[0][""] - sides[1][""]
-        columns[state] = {row: (sides[0][row] - sides[1][row]) / change for row in sides[0] if row}
+        (above, rates_above), (below, rates_below) = sides
+        if above != below:  # a state the initial condition did not move has no column to give
+            columns[state] = {row: (rates_above[row] - rates_below[row]) / (above - below) for row in rates_above}
     _settle(fdm)
     return columns
 
