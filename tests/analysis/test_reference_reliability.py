@@ -105,8 +105,8 @@ def test_the_comparison_marks_the_rows_of_a_mode_whose_reference_is_not_smooth()
 
 
 def _with_column(model, vt_rate_change):
-    """``model`` carrying its airspeed column differentiated again (the one column): its own, with d(vt)/dt per ft/s changed
-    by ``vt_rate_change`` (as the runner records it in ``condition['redifferentiated_columns']``)."""
+    """``model`` carrying its airspeed column alone differentiated again: its own, with d(vt)/dt per ft/s
+    changed by ``vt_rate_change`` (recorded as the runner records it, ``condition['redifferentiated_columns']``)."""
     k = model.state_index("velocities/vt-fps")
     column = {name: float(model.A[i, k]) for i, name in enumerate(model.state_names)}
     column["velocities/vt-fps"] += vt_rate_change
