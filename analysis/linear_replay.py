@@ -262,17 +262,23 @@ def _start_offsets(model, trace):
     trim = model.condition.get("x0", {})
     offsets = {}
     for name in model.state_names:
-        if "/" not in name or "-" not in name or name not in trim:
-            continue
-        stem, unit = name.rsplit("-", 1)
-        found = find_signal(trace.columns, stem, unit) if unit in START_TOLERANCE else None
-        if found is not None:
-            start = float(trace[found.column].iloc[0]) * found.factor
-            offset = start - float(trim[name])
-            if stem == "attitude/psi":  # a heading is the same modulo a turn
+        values = _state_signal(trace, name) if name in trim else None
+        if values is not None:
+            offset = float(values[0]) - float(trim[name])
+            if name.startswith("attitude/psi"):  # a heading is the same modulo a turn
                 offset = math.remainder(offset, 2 * math.pi)
             offsets[name] = offset
     return offsets
+
+
+def _state_signal(trace, name):
+    """State ``name`` (a property with its unit, ``aero/alpha-rad``) as the trace logs it, in that unit;
+    None where the trace does not log it or the unit is not one START_TOLERANCE knows."""
+    if "/" not in name or "-" not in name:
+        return None
+    stem, unit = name.rsplit("-", 1)
+    found = find_signal(trace.columns, stem, unit) if unit in START_TOLERANCE else None
+    return trace[found.column].to_numpy(dtype=float) * found.factor if found is not None else None
 
 
 def _start_reasons(offsets, trim):
@@ -361,13 +367,9 @@ def baseline_departure(model: LinearModel, baseline: pd.DataFrame) -> tuple[dict
     where the aircraft leaves it without any input, the inputs' response is one about somewhere else."""
     departure, departed = {}, []
     for name in model.state_names:
-        if "/" not in name or "-" not in name or not name.startswith(DEPARTURE_STEMS):
+        values = _state_signal(baseline, name) if name.startswith(DEPARTURE_STEMS) else None
+        if values is None:
             continue
-        stem, unit = name.rsplit("-", 1)
-        found = find_signal(baseline.columns, stem, unit) if unit in START_TOLERANCE else None
-        if found is None:
-            continue
-        values = baseline[found.column].to_numpy(dtype=float) * found.factor
         departure[name] = float(np.max(np.abs(values - values[0])))
         if departure[name] > perturbation_scale(model, name):
             departed.append(name)

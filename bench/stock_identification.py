@@ -199,9 +199,8 @@ def main() -> None:
     parser.add_argument("--amplitude-check", action="store_true",
                         help="also give every verdict with the amplitude check (sortie modes --amplitude-check)")
     args = parser.parse_args()
-    checks = " and ".join(name for name, on in (("frame-rate", args.rate_check), ("amplitude", args.amplitude_check))
-                          if on)
-    checks = f"the {checks} check{'s' if ' and ' in checks else ''}" if checks else ""
+    names = [name for name, on in (("frame-rate", args.rate_check), ("amplitude", args.amplitude_check)) if on]
+    checks = f"the {' and '.join(names)} check{'s' if len(names) > 1 else ''}" if names else ""
     counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
     counts_checked, wrong_checked = {}, []
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft{f', with {checks}' if checks else ''}\n")

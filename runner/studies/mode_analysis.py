@@ -134,8 +134,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
                 column = check_columns(reference, linear)
                 notes += [n for n in (smooth_note, describe_column(column) if column is not None else "") if n]
         describes = check.reference is not None if check is not None else None
-        column_of = {label: logged for label, logged in STEPPED.values()}
-        drift = (mean_drift_share(baseline, column_of[smoothness.step])
+        drift = (mean_drift_share(baseline, STEPPED_COLUMN[smoothness.step])
                  if baseline is not None and smoothness is not None else None)
         comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column,
                                    drift)
@@ -170,6 +169,7 @@ def reference_smoothness(scenario: Scenario, reference: LinearModel, modes: Mode
 # what reference_smoothness steps the trim in (the scenario's initial key): its label, and the column a
 # trace logs it in
 STEPPED = {"mach": ("the trim's mach", "velocities/mach"), "vt_fps": ("the trim's airspeed", "velocities/vt-fps")}
+STEPPED_COLUMN = dict(STEPPED.values())  # label -> the column it is logged in
 
 
 def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[ModeEstimate, ...],
