@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import io
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -116,12 +117,24 @@ def create_fdm(aircraft: str | AircraftModel, rate_hz: float = DEFAULT_RATE_HZ, 
     if not load:
         return fdm
     fdm.set_dt(1.0 / rate_hz)  # before loading: each FCS component (actuator, filter, integrator) keeps the dt it loads with
-    if not fdm.load_model(model.name):
-        raise ModelError(f"{model.xml_path}: JSBSim could not load this model")
+    load_said_apart(lambda: fdm.load_model(model.name), model.xml_path, ModelError, "this model")
     fdm.disable_output()
     if not network_input:
         close_network_input(fdm)
     return fdm
+
+
+def load_said_apart(load: Callable[[], bool], path: Path, error: type[Exception], what: str) -> None:
+    """Call one of JSBSim's loaders (``load``, of ``path``) with what it prints kept out of standard output,
+    where a command's own output goes (a stock Camel's system file warns on every load): in ``error``'s
+    one line where it fails, folded onto one line of standard error where it loads and still says something."""
+    with captured_native_output() as jsbsim_words:
+        loaded = load()
+    said = " ".join(jsbsim_words[0].split())
+    if not loaded:
+        raise error(f"{path}: JSBSim could not load {what}" + (f": {said}" if said else ""))
+    if said:
+        print(f"JSBSim, loading {path}: {said}", file=sys.stderr)
 
 
 def close_network_input(fdm: jsbsim.FGFDMExec) -> None:
@@ -181,12 +194,14 @@ def freeze_state(fdm: jsbsim.FGFDMExec) -> None:
 def captured_native_output() -> Iterator[list[str]]:
     """Capture what JSBSim's C++ code prints to standard output (the trimmer talks there).
 
+    The jsbsim module sends its C++ standard output through Python's ``sys.stdout``, which is file
+    descriptor 1 only where nothing replaced it (pytest's capture and Jupyter do), so both are captured.
     Yields a list that holds the captured text once the block ends.
     """
     captured: list[str] = []
     sys.stdout.flush()
     saved = os.dup(1)
-    with tempfile.TemporaryFile(mode="w+b") as sink:
+    with tempfile.TemporaryFile(mode="w+b") as sink, contextlib.redirect_stdout(io.StringIO()) as through_python:
         os.dup2(sink.fileno(), 1)
         try:
             yield captured
@@ -195,4 +210,4 @@ def captured_native_output() -> Iterator[list[str]]:
             os.dup2(saved, 1)
             os.close(saved)
             sink.seek(0)
-            captured.append(sink.read().decode("utf-8", "replace"))
+            captured.append(through_python.getvalue() + sink.read().decode("utf-8", "replace"))

@@ -24,6 +24,7 @@ from sortie.runner.flight.fdm import (
     captured_native_output,
     close_network_input,
     create_fdm,
+    load_said_apart,
     resolve_aircraft,
 )
 from sortie.runner.flight.plan import catalogue_of, default_signals
@@ -195,11 +196,9 @@ def _load(info: ScriptInfo) -> tuple[jsbsim.FGFDMExec, AircraftModel]:
     with tempfile.TemporaryDirectory(prefix="sortie-jsbsim-output-") as discarded:
         fdm.set_output_path(discarded)
         try:
-            loaded = fdm.load_script(str(info.path.resolve()))
+            load_said_apart(lambda: fdm.load_script(str(info.path.resolve())), info.path, ScenarioError, "the script")
         except jsbsim.BaseError as exc:
             raise ScenarioError(f"{info.path}: JSBSim could not load the script: {exc}") from None
-        if not loaded:
-            raise ScenarioError(f"{info.path}: JSBSim could not load the script")
         fdm.disable_output()  # the script's own output files are not sortie's run directory
     close_network_input(fdm)  # nor do its model's input sockets open (nothing is asked to listen)
     properties = fdm.get_property_manager()
