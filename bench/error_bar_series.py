@@ -13,7 +13,9 @@ half its inputs); the bar is then the comparison's, hypot(noise, 2.4·|b|, respo
 value the comparison takes (the linearization, or the linear response fitted); the last columns are
 b / error, response_gap / error and the single-trace bar (hypot(noise, structure, response_gap))
 / error instead of the structure share; quantities whose half-amplitude fit gives no bias are
-counted apart.
+counted apart. The last column, the half-amplitude fit's error over the error, tells what the error is
+made of: an amplitude part alone (c + k·a^p with c = 0) gives 2^-p, at most 1; a floor that does not
+shrink with the amplitude gives about 1; above 1, or negative, parts of both signs.
 
 Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3 [--amplitude-check]
 """
@@ -64,7 +66,7 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_ch
     scenario_name = re.search(r'name = "([^"]+)"', text).group(1)
     rows = []
     for amplitude in amplitudes:
-        scaled = AMPLITUDE.sub(lambda m: f"amplitude_{m.group(1)} = {amplitude}", text, count=1).replace(
+        scaled = AMPLITUDE.sub(lambda m, a=amplitude: f"amplitude_{m.group(1)} = {a}", text, count=1).replace(
             f'name = "{scenario_name}"', f'name = "{scenario_name}-{amplitude}"')
         run = run_scenario(parse_scenario(scaled, str(path)), out)
         if amplitude_check:
@@ -87,7 +89,7 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_ch
 
 def checked_rows(run_dir: Path) -> list[tuple]:
     """(mode, quantity, relative error, bar / error, b / error, response_gap / error, the single-trace
-    bar / error) per unflagged compared quantity, with the check."""
+    bar / error, the half-amplitude fit's error / error) per unflagged compared quantity, with the check."""
     analysis = analyse_run(run_dir, amplitude_check=True)
     rows = []
     for row in analysis.comparison.rows:
@@ -97,9 +99,10 @@ def checked_rows(run_dir: Path) -> list[tuple]:
         error, gap = abs(row.fitted - reference), row.response_gap or 0.0
         checked = analysis.amplitude_check.row(row.mode, row.quantity)
         single = math.hypot(checked.noise_std, checked.structure_std, gap)  # the bar without the check
+        half = None if checked.fitted_smaller is None else (checked.fitted_smaller - reference) / (row.fitted - reference)
         rows.append((row.mode, row.quantity, error / abs(reference), math.hypot(row.fitted_std, gap) / error,
                      None if checked.bias is None else checked.bias / (row.fitted - reference), gap / error,
-                     single / error))
+                     single / error, half))
     return rows
 
 
@@ -125,9 +128,10 @@ def main() -> None:
     args = parser.parse_args()
     held_out = draw_series(args.seed, args.draws, args.scales)
     print(f"seed {args.seed}; held-out: " + "; ".join(f"{n} {a}" for n, a in held_out) + "\n")
-    last = "b / error | response_gap / error | single-trace bar / error" if args.amplitude_check else "structure share"
+    last = ("b / error | response_gap / error | single-trace bar / error | half-amplitude error / error"
+            if args.amplitude_check else "structure share")
     print(f"| series | scenario | amplitude | mode | quantity | error | bar / error | {last} |")
-    print("|---|---|---|---|---|---|---|---|" + ("---|---|" if args.amplitude_check else ""))
+    print("|---|---|---|---|---|---|---|---|" + ("---|---|---|" if args.amplitude_check else ""))
     found = {}
     with tempfile.TemporaryDirectory() as out:
         for label, (name, amplitudes) in [("tuned", TUNED)] + [("held-out", s) for s in held_out]:
@@ -136,7 +140,7 @@ def main() -> None:
             for scenario, amplitude, mode, quantity, error, ratio, share, *gap in rows:
                 print(f"| {label} | {scenario} | {amplitude:g} | {mode} | {quantity} | {100 * error:.3g} % | "
                       f"{ratio:.2f} | {'-' if share is None else format(share, '.2f')} |"
-                      + "".join(f" {g:.2f} |" for g in gap))
+                      + "".join(" - |" if g is None else f" {g:.2f} |" for g in gap))
     print()
     for label, rows in found.items():
         print(f"{label}: {counts(rows)}")
