@@ -23,6 +23,7 @@ import pandas as pd
 from scipy import signal
 
 from sortie.analysis.linear_model import LinearModel
+from sortie.analysis.linear_modes import classify_modes
 from sortie.errors import AnalysisError
 from sortie.trace import TIME_COLUMN, find_signal
 
@@ -336,6 +337,7 @@ class ReferenceCheck:
     # sample [the state's unit], and the states beyond a small perturbation (perturbation_scale)
     baseline_departure: dict[str, float] = field(default_factory=dict)
     departed: tuple[str, ...] = ()
+    departure_cause: str = ""  # why it leaves the trim, where that can be told (departure_cause)
 
     @property
     def reference_name(self) -> str:
@@ -350,7 +352,7 @@ class ReferenceCheck:
         return {"replay": self.replay.to_dict(),
                 "frozen_replay": self.frozen_replay.to_dict() if self.frozen_replay is not None else None,
                 "reference": self.reference_name, "baseline_departure": dict(self.baseline_departure),
-                "departed": list(self.departed)}
+                "departed": list(self.departed), "departure_cause": self.departure_cause}
 
 
 # the states whose departure in the flight without inputs matters to the modes (a heading, a position
@@ -386,13 +388,60 @@ def mean_drift_share(baseline: pd.DataFrame, column: str) -> float | None:
     return float(np.mean(values - values[0]) / values[0]) if values[0] else None
 
 
-def describe_departure(departure: dict[str, float], departed: tuple[str, ...]) -> str:
-    """The reason a flight that leaves its trim without inputs gives no reference."""
+# the start of the flight without inputs its rate of leaving the trim is read over [s]
+DEPARTURE_START_S = 1.0
+_RATE_SHOWN = {"fps": (1.0, "ft/s^2"), "rad": (math.degrees(1.0), "deg/s"), "rad_sec": (math.degrees(1.0), "deg/s^2")}
+
+
+def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[str, ...]) -> str:
+    """Why the flight without inputs leaves the trim, where the baseline and the model tell it ("" where
+    neither does). At the rate each departed state changes over the first DEPARTURE_START_S (a quadratic
+    through those samples), held for the record, it would leave by more than a small perturbation: the
+    trim is not the flight's start (the stock T38 at 9100 ft, mach 0.71: +0.23 ft/s^2 of airspeed from
+    the first frame, against the trim's 1e-5, its engines giving 1630 lbf each in flight and 1589 at the
+    trim). An unstable mode of the model doubling within the record grows the trim's residual into the
+    departure. With neither, the model leaves out what takes the aircraft away (a slow state, a
+    nonlinearity: the stock Concorde loses 75 ft/s in 200 s from no rate at the start, with every mode
+    of its linearization stable)."""
+    time_s = baseline[TIME_COLUMN].to_numpy(dtype=float) - float(baseline[TIME_COLUMN].iloc[0])
+    record_s = float(time_s[-1])
+    start = time_s <= DEPARTURE_START_S
+    from_start = []
+    for name in departed:
+        values = _state_signal(baseline, name)
+        if values is None or np.count_nonzero(start) < 3:
+            continue
+        rate = float(np.polynomial.polynomial.polyfit(time_s[start], values[start], 2)[1])
+        if abs(rate) * record_s > perturbation_scale(model, name):
+            factor, rate_unit = _RATE_SHOWN[name.rsplit("-", 1)[1]]
+            from_start.append(f"{name} {factor * rate:+.3g} {rate_unit}")
+    causes = []
+    if from_start:
+        causes.append(f"it leaves from the first frame ({', '.join(from_start)} over the first {DEPARTURE_START_S:g} s, "
+                      f"beyond a small perturbation within the record's {record_s:.0f} s at that rate): the trim is "
+                      f"not the flight's start (a state the trim settles otherwise than the flight does: an engine's "
+                      f"thrust, a control system's integrator)")
+    growing = sorted((m for m in classify_modes(model).modes
+                      if m.time_to_double_s is not None and m.time_to_double_s < record_s), key=lambda m: m.time_to_double_s)
+    if growing:
+        shown = ", ".join(f"{m.name} (time to double {m.time_to_double_s:.3g} s)" for m in growing)
+        causes.append(f"the linearization has modes that double within the record, {shown}: they grow the trim's "
+                      f"small residual into the departure")
+    if not causes:
+        causes.append("it has no rate of leaving at the start and the linearization no unstable mode within the "
+                      "record: what takes it away is something the linearization leaves out (a slow state, a "
+                      "nonlinearity)")
+    return "; ".join(causes)
+
+
+def describe_departure(departure: dict[str, float], departed: tuple[str, ...], cause: str = "") -> str:
+    """The reason a flight that leaves its trim without inputs gives no reference (and why it leaves, ``cause``)."""
     shown = ", ".join(f"{n} {math.degrees(departure[n]):.3g} deg" if n.rsplit("-", 1)[1] in ("rad", "rad_sec")
                       else f"{n} {departure[n]:.4g} {n.rsplit('-', 1)[1]}" for n in departed)
     return (f"the flight without inputs (the baseline companion) leaves the trim by more than a small perturbation "
             f"({shown}; 1 % of the airspeed, 1 deg or 1 deg/s is one): the trim is not an equilibrium the aircraft "
-            f"holds, and the linearization there does not describe the condition the inputs were flown about")
+            f"holds, and the linearization there does not describe the condition the inputs were flown about"
+            + (f"; why: {cause}" if cause else ""))
 
 
 def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str],
@@ -403,8 +452,9 @@ def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[st
     replay = replay_linear_model(model, trace, outputs)
     departure, departed = baseline_departure(model, baseline) if baseline is not None else ({}, ())
     if departed:
-        return ReferenceCheck(replace(replay, reasons=replay.reasons + (describe_departure(departure, departed),)),
-                              None, None, departure, departed)
+        cause = departure_cause(model, baseline, departed)
+        return ReferenceCheck(replace(replay, reasons=replay.reasons + (describe_departure(departure, departed, cause),)),
+                              None, None, departure, departed, cause)
     if replay.describes_flight:
         return ReferenceCheck(replay, None, model, departure)
     if not replay.extra_states:

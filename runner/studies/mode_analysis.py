@@ -188,7 +188,7 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
         check = check_linear_model(model, flown, outputs, baseline)
     except AnalysisError as exc:
         return None, (), [f"the linear model could not be flown with the trace's inputs: {exc}"]
-    notes = [] if check.reference is not None else [describe_departure(check.baseline_departure, check.departed)
+    notes = [] if check.reference is not None else [describe_departure(check.baseline_departure, check.departed, check.departure_cause)
                                                     if check.departed else
         ("the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
         "trace (reference_check has the fit per output and the reasons found)")]

@@ -8,7 +8,13 @@ import pytest
 from scipy import signal
 
 from sortie.analysis.linear_model import LinearModel
-from sortie.analysis.linear_replay import DESCRIBES_FRACTION, check_linear_model, mean_drift_share, replay_linear_model
+from sortie.analysis.linear_replay import (
+    DESCRIBES_FRACTION,
+    check_linear_model,
+    departure_cause,
+    mean_drift_share,
+    replay_linear_model,
+)
 
 OUTPUTS = {"alpha": "rad", "q": "rad_sec"}
 STATES = ("aero/alpha-rad", "velocities/q-rad_sec")
@@ -150,6 +156,36 @@ def test_a_flight_that_leaves_its_trim_without_inputs_has_no_reference():
     assert away.replay.describes_flight and away.reference is None
     assert away.departed == ("aero/alpha-rad",) and away.reference_name.startswith("none: the flight without inputs")
     assert "aero/alpha-rad 2 deg" in away.replay.reasons[-1] and away.to_dict()["departed"] == ["aero/alpha-rad"]
+
+
+def _baseline_of(alpha_offset_rad):
+    """The flight without inputs over 20 s with the angle of attack off its trim by ``alpha_offset_rad(t)``."""
+    time_s = np.arange(0.0, 20.0, 0.01)
+    return pd.DataFrame({"time_s": time_s, "aero/alpha-rad": TRIM["aero/alpha-rad"] + alpha_offset_rad(time_s),
+                         "velocities/q-rad_sec": np.zeros_like(time_s)})
+
+
+def test_why_a_flight_leaves_its_trim_is_told_from_its_start_and_the_models_modes():
+    stable = _short_period(4.0)
+    # 2 deg at a steady rate from t = 0: the trim is not the flight's start
+    steady_rate = _baseline_of(lambda t: np.radians(2.0) * t / 20.0)
+    cause = departure_cause(stable, steady_rate, ("aero/alpha-rad",))
+    assert cause.startswith("it leaves from the first frame (aero/alpha-rad +0.1 deg/s")
+    assert "time to double" not in cause
+    # 2 deg grown from 1e-4 rad by a mode doubling in 2.3 s, which the model has: its rate at the start is
+    # 3e-5 rad/s, 0.03 deg in the record
+    growing = _baseline_of(lambda t: 1e-4 * np.expm1(0.3 * t))
+    unstable = _short_period(4.0, extra=("propulsion/engine/thrust-lbs", 0.3))
+    cause = departure_cause(unstable, growing, ("aero/alpha-rad",))
+    assert "first frame" not in cause and "double within the record" in cause and "time to double 2.31 s" in cause
+    # the same departure with every mode of the model stable, and no rate at the start: the model leaves it out
+    cause = departure_cause(stable, growing, ("aero/alpha-rad",))
+    assert cause.startswith("it has no rate of leaving at the start") and "leaves out" in cause
+    # and the check says it beside the departure
+    away = check_linear_model(stable, _trace(stable), OUTPUTS, steady_rate)
+    assert away.departure_cause.startswith("it leaves from the first frame")
+    assert away.replay.reasons[-1].endswith("why: " + away.departure_cause)
+    assert away.to_dict()["departure_cause"] == away.departure_cause
 
 
 def test_the_mean_drift_of_a_flight_without_inputs_is_a_share_of_its_start():

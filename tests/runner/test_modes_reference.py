@@ -143,6 +143,22 @@ def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_refere
     assert "attitude/phi-rad" in check["departed"] and check["baseline_departure"]["attitude/phi-rad"] > 0.3
     assert any(n.startswith("the flight without inputs (the baseline companion) leaves the trim") for n in result["notes"])
     assert all(r["reference_describes_flight"] is False for r in result["comparison"]["rows"])
+    # and why: from the first frame (-0.74 ft/s^2 of airspeed, -0.63 deg/s^2 of roll, measured), where the
+    # trim's residuals are 1e-5, and its linearization's spiral doubles in 35 s
+    cause = check["departure_cause"]
+    assert cause.startswith("it leaves from the first frame (velocities/vt-fps -0.") and "spiral (time to double" in cause
+    assert any(n.endswith("why: " + cause) for n in result["notes"])
+
+
+def test_a_flight_that_leaves_its_trim_slowly_with_a_stable_linearization_is_said_to_leave_out_the_cause(tmp_path):
+    """The stock t6texan2 at 2400 ft, 217.6 kt (survey seed 73) banks 12 deg in 200 s without inputs, from no
+    rate at the start, while every mode of its linearization is stable: what takes it away is not in the model."""
+    _, result = _elevator_pulse_with_baseline(tmp_path, "airspeed_kts = 217.6", name="t6texan2-elevator-pulse",
+                                              aircraft="t6texan2", altitude=2400.0)
+    check = result["reference_check"]
+    assert check["departed"] == ["attitude/phi-rad"]
+    assert check["departure_cause"].startswith("it has no rate of leaving at the start and the linearization no "
+                                               "unstable mode within the record")
 
 
 def test_a_flight_that_drifts_without_inputs_moves_the_reference_by_the_stepped_trims_slope(tmp_path):
