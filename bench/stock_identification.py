@@ -127,8 +127,10 @@ def survey_condition(aircraft, condition, out, rate_check=False, amplitude_check
             continue
         check = result["reference_check"]
         reference = check["reference"] if check else "none"
+        departure = (f"{', '.join(check['departed'])}; why: {check['departure_cause']}"
+                     if check and check["departed"] else "")
         for i, row in enumerate(result["comparison"]["rows"]):
-            rows.append(dict(row, run=name, reference=reference,
+            rows.append(dict(row, run=name, reference=reference, departure=departure,
                              checked=dict(checked[i], run=name, reference=reference) if checked else None))
     return rows, failures
 
@@ -201,7 +203,7 @@ def main() -> None:
     args = parser.parse_args()
     names = [name for name, on in (("frame-rate", args.rate_check), ("amplitude", args.amplitude_check)) if on]
     checks = f"the {' and '.join(names)} check{'s' if len(names) > 1 else ''}" if names else ""
-    counts, wrong, untrimmed, flagged, unreliable = {}, [], [], {}, []
+    counts, wrong, untrimmed, flagged, unreliable, left = {}, [], [], {}, [], {}
     counts_checked, wrong_checked = {}, []
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft{f', with {checks}' if checks else ''}\n")
     extra = (f" ± std with {checks} | verdict with {checks} |", "---|---|") if checks else ("", "")
@@ -247,6 +249,8 @@ def main() -> None:
                                           f"{classify(dict(row, reference_reliable=None))}")
                     if verdict == "wrong":
                         wrong.append(_wrong_line(row, linear))
+                    if row["departure"]:
+                        left[row["run"]] = row["departure"]
     print("\nnot identified (no trim, or no run):")
     print("\n".join(untrimmed) or "none")
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
@@ -256,6 +260,8 @@ def main() -> None:
         print(f"\nwith {checks}: {', '.join(f'{k} {v}' for k, v in sorted(counts_checked.items()))}")
         print(f"unflagged quantities beyond 3 standard errors or the relative limit: {len(wrong_checked)}")
         print("\n".join(wrong_checked))
+    print(f"\nleft the trim without inputs (the states beyond a small perturbation, and why): {len(left)} runs")
+    print("\n".join(f"- {run}: {departure}" for run, departure in left.items()))
     print(f"\nreference not reliable (the linearization not smooth in the trim point): {len(unreliable)}")
     print("\n".join(unreliable))
     print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "
