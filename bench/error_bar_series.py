@@ -17,7 +17,10 @@ counted apart. The last column, the half-amplitude fit's error over the error, t
 made of: an amplitude part alone (c + k·a^p with c = 0) gives 2^-p, at most 1; a floor that does not
 shrink with the amplitude gives about 1; above 1, or negative, parts of both signs.
 
-Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3 [--amplitude-check]
+``--rate-check`` (with ``--amplitude-check``): each run is also flown at twice its frame rate, and the bar adds
+that frame-rate bias in quadrature, as the comparison does (``sortie modes --rate-check``).
+
+Usage: python bench/error_bar_series.py --seed 28 --draws 4 --scales 3 [--amplitude-check [--rate-check]]
 """
 
 from __future__ import annotations
@@ -57,7 +60,8 @@ def draw_series(seed: int, draws: int, scales: int) -> list[tuple[str, tuple[flo
     return series
 
 
-def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_check: bool = False) -> list[tuple]:
+def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_check: bool = False,
+               rate_check: bool = False) -> list[tuple]:
     """(scenario, amplitude, mode, quantity, relative error, bar / error, structure share or b / error)
     per unflagged quantity (with the check, b / error is None where the half-amplitude fit gave no bias)."""
     path = SCENARIOS / name
@@ -70,7 +74,7 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_ch
             f'name = "{scenario_name}"', f'name = "{scenario_name}-{amplitude}"')
         run = run_scenario(parse_scenario(scaled, str(path)), out)
         if amplitude_check:
-            rows += [(scenario_name, amplitude, *row) for row in checked_rows(run.run_dir)]
+            rows += [(scenario_name, amplitude, *row) for row in checked_rows(run.run_dir, rate_check)]
             continue
         for estimate in identify_modes(read_trace(run.run_dir)):
             for mode in estimate.modes:
@@ -87,10 +91,10 @@ def fly_series(name: str, amplitudes: tuple[float, ...], out: Path, amplitude_ch
     return rows
 
 
-def checked_rows(run_dir: Path) -> list[tuple]:
+def checked_rows(run_dir: Path, rate_check: bool = False) -> list[tuple]:
     """(mode, quantity, relative error, bar / error, b / error, response_gap / error, the single-trace
     bar / error, the half-amplitude fit's error / error) per unflagged compared quantity, with the check."""
-    analysis = analyse_run(run_dir, amplitude_check=True)
+    analysis = analyse_run(run_dir, amplitude_check=True, frame_rate_check=rate_check)
     rows = []
     for row in analysis.comparison.rows:
         reference = row.linearized if row.compared_with == "linearization" else row.linear_response_fitted
@@ -100,7 +104,9 @@ def checked_rows(run_dir: Path) -> list[tuple]:
         checked = analysis.amplitude_check.row(row.mode, row.quantity)
         single = math.hypot(checked.noise_std, checked.structure_std, gap)  # the bar without the check
         half = None if checked.fitted_smaller is None else (checked.fitted_smaller - reference) / (row.fitted - reference)
-        rows.append((row.mode, row.quantity, error / abs(reference), math.hypot(row.fitted_std, gap) / error,
+        rate = analysis.frame_rate_check.row(row.mode, row.quantity).bias if rate_check else None
+        bar = math.hypot(row.fitted_std, gap, rate or 0.0)  # with the rate check, its |b| as the comparison adds it
+        rows.append((row.mode, row.quantity, error / abs(reference), bar / error,
                      None if checked.bias is None else checked.bias / (row.fitted - reference), gap / error,
                      single / error, half))
     return rows
@@ -123,6 +129,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=28)
     parser.add_argument("--draws", type=int, default=4)
     parser.add_argument("--scales", type=int, default=3)
+    parser.add_argument("--rate-check", action="store_true",
+                        help="with --amplitude-check: also fly each run at twice its frame rate and add that bias to the bar")
     parser.add_argument("--amplitude-check", action="store_true",
                         help="analyse each run with the amplitude check (flown again at half its inputs)")
     args = parser.parse_args()
@@ -135,7 +143,7 @@ def main() -> None:
     found = {}
     with tempfile.TemporaryDirectory() as out:
         for label, (name, amplitudes) in [("tuned", TUNED)] + [("held-out", s) for s in held_out]:
-            rows = fly_series(name, amplitudes, Path(out), args.amplitude_check)
+            rows = fly_series(name, amplitudes, Path(out), args.amplitude_check, args.rate_check)
             found.setdefault(label, []).extend(rows)
             for scenario, amplitude, mode, quantity, error, ratio, share, *gap in rows:
                 print(f"| {label} | {scenario} | {amplitude:g} | {mode} | {quantity} | {100 * error:.3g} % | "
