@@ -394,9 +394,10 @@ _RATE_SHOWN = {"fps": (1.0, "ft/s^2"), "rad": (math.degrees(1.0), "deg/s"), "rad
 
 
 def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[str, ...]) -> str:
-    """Why the flight without inputs leaves the trim, where the baseline and the model tell it ("" where
-    neither does). At the rate each departed state changes over the first DEPARTURE_START_S (a quadratic
-    through those samples), held for the record, it would leave by more than a small perturbation: the
+    """Why the flight without inputs leaves the trim (``departed``: its states beyond a small perturbation),
+    from the baseline and the model. At the rate each departed state changes over the first
+    DEPARTURE_START_S (a quadratic through those samples), held for the record, it would leave by more
+    than a small perturbation: the
     trim is not the flight's start (the stock T38 at 9100 ft, mach 0.71: +0.23 ft/s^2 of airspeed from
     the first frame, against the trim's 1e-5, its engines giving 1630 lbf each in flight and 1589 at the
     trim). An unstable mode of the model doubling within the record grows the trim's residual into the
@@ -408,8 +409,8 @@ def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[
     start = time_s <= DEPARTURE_START_S
     from_start = []
     for name in departed:
-        values = _state_signal(baseline, name)
-        if values is None or np.count_nonzero(start) < 3:
+        values = _state_signal(baseline, name) if np.count_nonzero(start) >= 3 else None  # a quadratic needs three
+        if values is None:
             continue
         rate = float(np.polynomial.polynomial.polyfit(time_s[start], values[start], 2)[1])
         if abs(rate) * record_s > perturbation_scale(model, name):
