@@ -203,7 +203,7 @@ def main() -> None:
     args = parser.parse_args()
     names = [name for name, on in (("frame-rate", args.rate_check), ("amplitude", args.amplitude_check)) if on]
     checks = f"the {' and '.join(names)} check{'s' if len(names) > 1 else ''}" if names else ""
-    counts, wrong, untrimmed, flagged, unreliable, left = {}, [], [], {}, [], {}
+    counts, wrong, untrimmed, flagged, unreliable, left, left_rows = {}, [], [], {}, [], {}, []
     counts_checked, wrong_checked = {}, []
     print(f"seed {args.seed}, {args.conditions} conditions per aircraft{f', with {checks}' if checks else ''}\n")
     extra = (f" ± std with {checks} | verdict with {checks} |", "---|---|") if checks else ("", "")
@@ -251,6 +251,11 @@ def main() -> None:
                         wrong.append(_wrong_line(row, linear))
                     if row["departure"]:
                         left[row["run"]] = row["departure"]
+                    if verdict == "left the trim":  # what it would have been against the trim's linearization
+                        left_rows.append(f"- {row['run']} {row['mode']} {row['quantity']}: {row['fitted']:.5g} ± {std} "
+                                         f"against {linear} ({format_number(row['difference_percent'], '+.1f')} %, "
+                                         f"{format_number(row['difference_in_std'], '.1f')} standard errors): would be "
+                                         f"{classify(dict(row, reference_describes_flight=None))}")
     print("\nnot identified (no trim, or no run):")
     print("\n".join(untrimmed) or "none")
     print(f"\nquantities: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}")
@@ -262,6 +267,8 @@ def main() -> None:
         print("\n".join(wrong_checked))
     print(f"\nleft the trim without inputs (the states beyond a small perturbation, and why): {len(left)} runs")
     print("\n".join(f"- {run}: {departure}" for run, departure in left.items()))
+    print("what those runs' unflagged quantities would have been against the trim's linearization:")
+    print("\n".join(left_rows) or "none")
     print(f"\nreference not reliable (the linearization not smooth in the trim point): {len(unreliable)}")
     print("\n".join(unreliable))
     print("\nflag reasons (a flagged quantity counts once per kind of reason it has; '(any)' counts each once): "
