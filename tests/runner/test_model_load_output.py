@@ -5,17 +5,26 @@ from __future__ import annotations
 import pytest
 
 from sortie.errors import ModelError
-from sortie.runner.flight.fdm import AircraftModel, create_fdm
+from sortie.runner.flight.fdm import JSBSIM_ROOT, AircraftModel, create_fdm
 
 pytestmark = pytest.mark.jsbsim
 
 
-def test_a_model_files_warnings_go_to_standard_error_on_one_line(capfd):
-    create_fdm("Camel")  # its Systems/automixture.xml has a one-argument <product>, which JSBSim warns of
+WARNING_SYSTEM = ('<system name="warns"><channel name="c"><fcs_function name="systems/warns"><function>'
+                  '<product><value>1.0</value></product></function></fcs_function></channel></system>\n')
+
+
+def test_a_model_files_warnings_go_to_standard_error_on_one_line(tmp_path, capfd):
+    # a one-argument <product>, which JSBSim warns of on every load (the stock Camel's automixture has one)
+    path = tmp_path / "warns" / "warns.xml"
+    path.parent.mkdir()
+    stock = (JSBSIM_ROOT / "aircraft" / "c172p" / "c172p.xml").read_text()
+    path.write_text(stock.replace("</fdm_config>", WARNING_SYSTEM + "</fdm_config>"))
+    create_fdm(AircraftModel("warns", path, origin="derived"))
     out, err = capfd.readouterr()
     assert "no-op" not in out
     (line,) = [line for line in err.splitlines() if "no-op" in line]
-    assert line.startswith("JSBSim, loading ") and "Camel.xml" in line and "automixture.xml: line 11" in line
+    assert line.startswith(f"JSBSim, loading {path}: ") and "<product> only has one argument" in line
 
 
 def test_a_quiet_model_says_nothing(capfd):
