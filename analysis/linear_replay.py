@@ -397,10 +397,9 @@ def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[
     """Why the flight without inputs leaves the trim (``departed``: its states beyond a small perturbation),
     from the baseline and the model. At the rate each departed state changes over the first
     DEPARTURE_START_S (a quadratic through those samples), held for the record, it would leave by more
-    than a small perturbation: the
-    trim is not the flight's start (the stock T38 at 9100 ft, mach 0.71: +0.23 ft/s^2 of airspeed from
-    the first frame, against the trim's 1e-5, its engines giving 1630 lbf each in flight and 1589 at the
-    trim). An unstable mode of the model doubling within the record grows the trim's residual into the
+    than a small perturbation: the trim is not the flight's start (the stock T38 at 9100 ft, mach 0.71:
+    +0.23 ft/s^2 of airspeed from the first frame, against the trim's 1e-5, its engines giving 1630 lbf
+    each in flight and 1589 at the trim). An unstable mode of the model doubling within the record grows the trim's residual into the
     departure. With neither, the model leaves out what takes the aircraft away (a slow state, a
     nonlinearity: the stock Concorde loses 75 ft/s in 200 s from no rate at the start, with every mode
     of its linearization stable)."""
@@ -408,8 +407,8 @@ def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[
     record_s = float(time_s[-1])
     start = time_s <= DEPARTURE_START_S
     from_start = []
-    for name in departed:
-        values = _state_signal(baseline, name) if np.count_nonzero(start) >= 3 else None  # a quadratic needs three
+    for name in departed if np.count_nonzero(start) >= 3 else ():  # a quadratic needs three samples
+        values = _state_signal(baseline, name)
         if values is None:
             continue
         rate = float(np.polynomial.polynomial.polyfit(time_s[start], values[start], 2)[1])
