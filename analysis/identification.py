@@ -226,7 +226,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
     steps = np.abs(np.diff(u, axis=0))
     moving = steps > np.maximum(INPUT_MOVED_RAD * dt, 1e-3 * steps.max(axis=0))
     last_move = len(u) - 1 - int(np.argmax(np.any(moving, axis=1)[::-1]))
-    start = max(0, first_move - int(round(1.0 / dt)))  # a second of trim before the input
+    start = max(0, first_move - round(1.0 / dt))  # a second of trim before the input
     diagnostics += _check_trim_before(y[:first_move], y[first_move:], dt, list(outputs))
     diagnostics += _check_input_back(u, first_move, last_move, dt)
     time_s, u, y = time_s[start:] - time_s[start], u[start:], y[start:]
@@ -499,7 +499,7 @@ def _era_start(y, dt, free_from, kinds, ends_off_trim):
     if ends_off_trim or len(free) < 20:  # a step: its differenced response is a free decay
         free = np.diff(y[free_from:] if len(free) >= 20 else y, axis=0) / dt
     order = 2 * kinds.count("complex") + kinds.count("real")
-    step = max(1, int(round(1.0 / (SLOW_SAMPLE_HZ * dt))))
+    step = max(1, round(1.0 / (SLOW_SAMPLE_HZ * dt)))
     fast = _era_poles(free[: int(FAST_WINDOW_S / dt)], dt, order)
     slow = _era_poles(free[::step], dt * step, order)
 
@@ -776,8 +776,8 @@ def _flag_unresolved(mode, dt):
         what = f"its rate {abs(mode.eigenvalue_real):.4g} 1/s is faster than"
     else:
         return mode
-    return _with_flags(mode, [f"not identified: {what} the Nyquist frequency of the {1 / dt:.4g}-Hz samples "
-                              f"({nyquist_rad_s:.4g} rad/s): the sampling cannot resolve it (an alias)"])
+    return _with_flags(mode, [(f"not identified: {what} the Nyquist frequency of the {1 / dt:.4g}-Hz samples "
+                              f"({nyquist_rad_s:.4g} rad/s): the sampling cannot resolve it (an alias)")])
 
 
 def _with_flags(mode, reasons):
@@ -870,7 +870,7 @@ def _check_input_back(u, first_move, last_move, dt):
     if np.any(np.abs(u[-1]) > INPUT_MOVED_RAD):
         notes.append("surface not back at trim at the end (a step or hysteresis): the fit is forced "
                      "input-output, not free decay")
-    if last_move >= len(u) - 1 - int(round(5.0 / dt)):
+    if last_move >= len(u) - 1 - round(5.0 / dt):
         notes.append("forcing still active within 5 s of the end of the trace")
     return notes
 
