@@ -120,6 +120,7 @@ class ModeEstimate:
     feedback: tuple[Feedback, ...] = ()  # surfaces a control system moves
     residual_tests: ResidualTests | None = None
     equilibrium: EquilibriumCheck | None = None  # where the response ends against its start
+    input_start_s: float | None = None  # when the input first moves [s, the trace's time]
     standard_errors: str = ("root-sum-square of the Cramér–Rao bound corrected for coloured residuals (Morelli & "
                             f"Klein, residual autocorrelation to {RESIDUAL_LAGS} lags) and the largest bias a "
                             "model-structure error as large as the residual's non-white part can cause "
@@ -282,6 +283,7 @@ def identify_axis(trace: pd.DataFrame, axis: str, inputs: str = PILOT, *, weight
         feedback=selection.feedback,
         residual_tests=tests,
         equilibrium=equilibrium,
+        input_start_s=float(trace[TIME_COLUMN].iloc[first_move]),
     )
 
 

@@ -332,27 +332,36 @@ class ReferenceCheck:
 
     replay: LinearReplay  # the model as given
     frozen_replay: LinearReplay | None  # with its extra states frozen, tried where the model fails
-    reference: LinearModel | None  # the model that describes the flight (None: neither)
+    # the model that describes the flight (None: neither); where the flight without inputs leaves the trim,
+    # only until it does (departs_at_s): a mode whose response lasts longer has no reference
+    reference: LinearModel | None
     # the flight without inputs (the baseline companion): each state's largest departure from its first
     # sample [the state's unit], and the states beyond a small perturbation (perturbation_scale)
     baseline_departure: dict[str, float] = field(default_factory=dict)
     departed: tuple[str, ...] = ()
     departure_cause: str = ""  # why it leaves the trim, where that can be told (departure_cause)
+    departs_at_s: float | None = None  # when the first of ``departed`` goes beyond a small perturbation [s]
 
     @property
     def reference_name(self) -> str:
-        if self.departed:
+        if self.departed and self.reference is None:
             return LEFT_THE_TRIM
         if self.reference is None:
             return "none: the linear model does not describe the flight"
         frozen = self.reference.condition.get("frozen_states")
-        return f"linearization with {', '.join(frozen)} frozen" if frozen else "linearization"
+        name = f"linearization with {', '.join(frozen)} frozen" if frozen else "linearization"
+        return name + (f" {UNTIL_DEPARTURE.format(self.departs_at_s)}" if self.departed else "")
 
     def to_dict(self) -> dict:
         return {"replay": self.replay.to_dict(),
                 "frozen_replay": self.frozen_replay.to_dict() if self.frozen_replay is not None else None,
                 "reference": self.reference_name, "baseline_departure": dict(self.baseline_departure),
-                "departed": list(self.departed), "departure_cause": self.departure_cause}
+                "departed": list(self.departed), "departure_cause": self.departure_cause,
+                "departs_at_s": self.departs_at_s}
+
+
+# how a reference that holds only until the flight without inputs leaves the trim is named
+UNTIL_DEPARTURE = "until {:.3g} s, where the flight without inputs leaves the trim"
 
 
 # the states whose departure in the flight without inputs matters to the modes (a heading, a position
@@ -361,21 +370,28 @@ DEPARTURE_STEMS = ("velocities/vt", "aero/alpha", "attitude/theta", "velocities/
                    "velocities/p", "velocities/r")
 
 
-def baseline_departure(model: LinearModel, baseline: pd.DataFrame) -> tuple[dict[str, float], tuple[str, ...]]:
+def baseline_departure(model: LinearModel, baseline: pd.DataFrame
+                       ) -> tuple[dict[str, float], tuple[str, ...], float | None]:
     """How far the flight without inputs goes from its start: each of the model's DEPARTURE_STEMS states
-    the baseline logs, its largest departure from its first sample [the state's unit], and the states
+    the baseline logs, its largest departure from its first sample [the state's unit], the states
     whose departure is beyond a small perturbation (:func:`perturbation_scale`, the replay's own: 1 % of
-    the airspeed, 1 deg, 1 deg/s). A linearization at the trim describes small perturbations of the trim;
-    where the aircraft leaves it without any input, the inputs' response is one about somewhere else."""
-    departure, departed = {}, []
+    the airspeed, 1 deg, 1 deg/s), and when the first of them goes beyond it [s, the baseline's time; None:
+    none does]. A linearization at the trim describes small perturbations of the trim; where the aircraft
+    leaves it without any input, the inputs' response from then on is one about somewhere else."""
+    time_s = baseline[TIME_COLUMN].to_numpy(dtype=float)
+    departure, departed, departs_at = {}, [], None
     for name in model.state_names:
         values = _state_signal(baseline, name) if name.startswith(DEPARTURE_STEMS) else None
         if values is None:
             continue
-        departure[name] = float(np.max(np.abs(values - values[0])))
-        if departure[name] > perturbation_scale(model, name):
+        away = np.abs(values - values[0])
+        departure[name] = float(np.max(away))
+        beyond = away > perturbation_scale(model, name)
+        if beyond.any():
             departed.append(name)
-    return departure, tuple(departed)
+            first = float(time_s[np.argmax(beyond)])
+            departs_at = first if departs_at is None else min(departs_at, first)
+    return departure, tuple(departed), departs_at
 
 
 def mean_drift_share(baseline: pd.DataFrame, column: str) -> float | None:
@@ -434,31 +450,35 @@ def departure_cause(model: LinearModel, baseline: pd.DataFrame, departed: tuple[
     return "; ".join(causes)
 
 
-def describe_departure(departure: dict[str, float], departed: tuple[str, ...], cause: str = "") -> str:
-    """The reason a flight that leaves its trim without inputs gives no reference (and why it leaves, ``cause``)."""
+def describe_departure(departure: dict[str, float], departed: tuple[str, ...], cause: str = "",
+                       departs_at_s: float | None = None) -> str:
+    """Why a flight that leaves its trim without inputs has no reference from ``departs_at_s`` on (and why it
+    leaves, ``cause``)."""
     shown = ", ".join(f"{n} {math.degrees(departure[n]):.3g} deg" if n.rsplit("-", 1)[1] in ("rad", "rad_sec")
                       else f"{n} {departure[n]:.4g} {n.rsplit('-', 1)[1]}" for n in departed)
-    return (f"the flight without inputs (the baseline companion) leaves the trim by more than a small perturbation "
-            f"({shown}; 1 % of the airspeed, 1 deg or 1 deg/s is one): the trim is not an equilibrium the aircraft "
-            f"holds, and the linearization there does not describe the condition the inputs were flown about"
-            + (f"; why: {cause}" if cause else ""))
+    when = f" from {departs_at_s:.3g} s" if departs_at_s is not None else ""
+    return (f"the flight without inputs (the baseline companion) leaves the trim by more than a small perturbation"
+            f"{when} ({shown}; 1 % of the airspeed, 1 deg or 1 deg/s is one): the trim is not an equilibrium the "
+            f"aircraft holds, and the linearization there does not describe the condition a response lasting "
+            f"past that was flown about" + (f"; why: {cause}" if cause else ""))
 
 
 def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[str, str],
                        baseline: pd.DataFrame | None = None) -> ReferenceCheck:
     """Replay ``model`` on the trace; where it does not describe the flight and has states beyond the
     rigid body's, replay it with those frozen too. The reference is the first that describes the flight;
-    none where the flight without inputs (``baseline``) leaves the trim (:func:`baseline_departure`)."""
+    where the flight without inputs (``baseline``) leaves the trim (:func:`baseline_departure`), only until
+    it does."""
     replay = replay_linear_model(model, trace, outputs)
-    departure, departed = baseline_departure(model, baseline) if baseline is not None else ({}, ())
+    departure, departed, departs_at = baseline_departure(model, baseline) if baseline is not None else ({}, (), None)
+    cause = departure_cause(model, baseline, departed) if departed else ""
     if departed:
-        cause = departure_cause(model, baseline, departed)
-        return ReferenceCheck(replace(replay, reasons=replay.reasons + (describe_departure(departure, departed, cause),)),
-                              None, None, departure, departed, cause)
+        replay = replace(replay, reasons=replay.reasons + (describe_departure(departure, departed, cause, departs_at),))
+    found = {"baseline_departure": departure, "departed": departed, "departure_cause": cause, "departs_at_s": departs_at}
     if replay.describes_flight:
-        return ReferenceCheck(replay, None, model, departure)
+        return ReferenceCheck(replay, None, model, **found)
     if not replay.extra_states:
-        return ReferenceCheck(replay, None, None, departure)
+        return ReferenceCheck(replay, None, None, **found)
     frozen = freeze_states(model, replay.extra_states)
     frozen_replay = replay_linear_model(frozen, trace, outputs)
     if frozen_replay.describes_flight:
@@ -467,4 +487,4 @@ def check_linear_model(model: LinearModel, trace: pd.DataFrame, outputs: dict[st
         replay = replace(replay, reasons=replay.reasons + (
             (f"with {listed} frozen at trim the linear model reproduces the trace ({fractions}): the linearization "
             f"of {listed} is what fails"),))
-    return ReferenceCheck(replay, frozen_replay, frozen if frozen_replay.describes_flight else None, departure)
+    return ReferenceCheck(replay, frozen_replay, frozen if frozen_replay.describes_flight else None, **found)

@@ -24,6 +24,12 @@ _QUANTITIES = (
 # it lands this close to it [%] (the shipped cases: within 0.1 %)
 RESPONSE_AGREES_PERCENT = {"omega_n_rad_s": 5.0, "zeta": 10.0, "time_constant_s": 10.0, "time_to_double_s": 10.0}
 
+# A fit learns a decaying mode's rate from t e^(sigma t) (its response's sensitivity to sigma): the share of
+# that information within x time constants of the input is 1 - e^(-2x) (1 + 2x + 2x^2), 99 % at x = 4.2.
+# Past that the mode's response is over, and where the aircraft leaves its trim later the mode was
+# flown about the trim.
+RESPONSE_TIME_CONSTANTS = 4.2
+
 
 @dataclass(frozen=True)
 class ModeDifference:
@@ -62,6 +68,10 @@ class ModeDifference:
     # what the reference moves by at the condition the flight drifted to without inputs (its mean
     # departure times the slope through the stepped trims; None: no baseline or no smoothness check)
     drift_shift: float | None = None
+    # whether the flight without inputs leaves the trim while this mode's response lasts (its input's start
+    # plus RESPONSE_TIME_CONSTANTS of its decay; an undamped or growing mode: the record): then the
+    # reference does not describe the condition it was flown about (None: no reference check)
+    left_the_trim: bool | None = None
 
     @property
     def compared_value(self) -> float | None:
@@ -103,7 +113,8 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                   response_estimates: list[ModeEstimate] | None = None,
                   describes_flight: bool | None = None,
                   smoothness: SmoothnessCheck | None = None,
-                  column: ColumnCheck | None = None, drift_share: float | None = None) -> ModeComparison:
+                  column: ColumnCheck | None = None, drift_share: float | None = None,
+                  departs_at_s: float | None = None) -> ModeComparison:
     """Fitted modes against the linearization's modes of the same names.
 
     A fitted value more than three of its standard errors from the linearized one is a real
@@ -127,11 +138,18 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     drift_share
         The flight without inputs' mean departure from the trim in what ``smoothness`` stepped (a share):
         the quantity moves by that times the slope through the stepped trims, which goes into the bar.
+    departs_at_s
+        When the flight without inputs leaves the trim (the reference check's; None: it does not, or
+        no baseline companion was checked, where ``describes_flight`` is None): a mode whose response
+        lasts past then (:func:`response_ends_s`) has ``left_the_trim`` and no reference that describes it.
     """
     rows, notes = [], []
     for estimate in estimates:
         for fitted in estimate.modes:
             reference = _linear_mode(linear, fitted.name)
+            outlasts_trim = (departs_at_s is not None and response_ends_s(estimate, fitted) > departs_at_s
+                             if describes_flight is not None else None)
+            describes = describes_flight and not outlasts_trim if describes_flight is not None else None
             for quantity, attribute, std_attribute in _QUANTITIES:
                 value = getattr(fitted, attribute)
                 if value is None:
@@ -166,8 +184,8 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
                 reliable = None if not checks or reference is None else all(
                     c.reliable(str(fitted.name)) for c in checks)
                 rows.append(ModeDifference(fitted.name, quantity, value, std, linearized, percent, in_std,
-                                           _spread(fitted, quantity), flags, response, describes_flight,
-                                           against, gap, reliable, again, bar, drifted))
+                                           _spread(fitted, quantity), flags, response, describes,
+                                           against, gap, reliable, again, bar, drifted, outlasts_trim))
     moved = [f"{r.mode} {r.quantity}" for r in rows if r.compared_with != "linearization"]
     if moved:
         notes.append(f"the linear model's own response to these inputs, fitted as the trace was, does not show the "
@@ -176,6 +194,11 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     flagged = {r.mode: r.flags for r in rows if r.flags}
     for mode, flags in flagged.items():
         notes.append(f"{mode} flagged, no error bars: {'; '.join(flags)}")
+    left = list(dict.fromkeys(str(r.mode) for r in rows if r.left_the_trim))
+    if left and describes_flight:
+        notes.append(f"{', '.join(left)}: the response lasts past {departs_at_s:.3g} s, where the flight without "
+                     f"inputs leaves the trim (the reference check says by how much and why): flown about another "
+                     f"condition than the linearization's, compared with no reference")
     if describes_flight is False:
         notes.append("the linear model does not describe this flight (the reference check says why: its replay, or "
                      "the flight without inputs leaving the trim): its modes are not the flight's, and a difference "
@@ -190,6 +213,13 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     if linear is None:
         notes.append("no linear model to compare with")
     return ModeComparison(rows=tuple(rows), notes=tuple(notes))
+
+
+def response_ends_s(estimate: ModeEstimate, mode) -> float:
+    """When ``mode``'s response to the input is over [s, the trace's time]: RESPONSE_TIME_CONSTANTS of its
+    decay after the input's first move; never (inf) for a mode that does not decay."""
+    start = estimate.input_start_s if estimate.input_start_s is not None else estimate.window_s[0]
+    return start + RESPONSE_TIME_CONSTANTS / -mode.eigenvalue_real if mode.eigenvalue_real < 0 else math.inf
 
 
 def _beyond_note(rows: list[ModeDifference] | tuple[ModeDifference, ...]) -> str | None:

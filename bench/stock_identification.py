@@ -12,7 +12,8 @@ each run is identified as the pilot flies it and
 compared with the linearization that describes it (JSBSim's, checked by flying it with the run's
 inputs: docs/identification.md). Counts, over the unflagged quantities compared with a reference
 that describes the flight, those beyond 3 standard errors and those beyond 5 % (omega_n) / 10 %
-(zeta, time constants); quantities whose flight without inputs leaves the trim ("left the trim"),
+(zeta, time constants); quantities of a mode whose response lasts past the time the flight without inputs
+leaves the trim ("left the trim"; a mode whose response is over by then is compared as any other),
 those whose linearization does not describe the flight, those whose
 reference JSBSim's linearization does not determine ("reference not reliable": not smooth in the
 trim point, or moved by its rigid-body columns differentiated again; decided from the linearizations
@@ -36,7 +37,6 @@ from pathlib import Path
 
 from sortie.analysis.amplitude_check import HALF, apply_amplitude_check
 from sortie.analysis.frame_rate_check import FINER, apply_frame_rate_check
-from sortie.analysis.linear_replay import LEFT_THE_TRIM
 from sortie.analysis.reference_reliability import LIMIT_PERCENT
 from sortie.errors import SortieError
 from sortie.formatting import format_number
@@ -127,7 +127,7 @@ def survey_condition(aircraft, condition, out, rate_check=False, amplitude_check
             continue
         check = result["reference_check"]
         reference = check["reference"] if check else "none"
-        departure = (f"{', '.join(check['departed'])}; why: {check['departure_cause']}"
+        departure = (f"{', '.join(check['departed'])} from {check['departs_at_s']:.3g} s; why: {check['departure_cause']}"
                      if check and check["departed"] else "")
         for i, row in enumerate(result["comparison"]["rows"]):
             rows.append(dict(row, run=name, reference=reference, departure=departure,
@@ -148,7 +148,7 @@ def classify(row) -> str:
     if row["flags"]:
         return "flagged"
     if row["reference_describes_flight"] is False:
-        return "left the trim" if row.get("reference", "").startswith(LEFT_THE_TRIM) else "no reference"
+        return "left the trim" if row.get("left_the_trim") else "no reference"
     if row.get("reference_reliable") is False:
         return "reference not reliable"
     if row["linearized"] is None or row["difference_percent"] is None:

@@ -172,6 +172,7 @@ def _modes(args: argparse.Namespace) -> int:
               f"{format_number(row['linear_response_fitted'], '12.5g')} "
               f"{format_number(row['difference_percent'], '8.2f')} {format_number(row['difference_in_std'], '8.1f')}"
               f"{'' if row['reference_describes_flight'] is not False else '  (reference does not describe the flight)'}"
+              f"{'  (response outlasts the trim: see the notes)' if row['left_the_trim'] else ''}"
               f"{'' if row['compared_with'] == 'linearization' else '  (against lin. resp.)'}"
               f"{'  (reference not reliable: see the checks above)' if row['reference_reliable'] is False else ''}")
     print_amplitude_check(result["amplitude_check"])

@@ -137,7 +137,7 @@ def analyse_modes(trace: pd.DataFrame, scenario_text: str | None = None, source:
         drift = (mean_drift_share(baseline, STEPPED_COLUMN[smoothness.step])
                  if baseline is not None and smoothness is not None else None)
         comparison = compare_modes(list(estimates), linear, list(response_estimates), describes, smoothness, column,
-                                   drift)
+                                   drift, check.departs_at_s if check is not None else None)
         n_alpha = None
         if any(e.axis == "longitudinal" for e in estimates):
             try:
@@ -179,7 +179,7 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
     and identify the response of the model that describes the flight (else the model's own) as the trace was.
     The linear model answers the inputs alone, so a ``baseline`` companion's drift (fuel burn, a trim not
     quite steady) is taken out of the trace it is compared with, as out of the one fitted; where that
-    companion leaves the trim by more than a small perturbation, no model describes the flight."""
+    companion leaves the trim by more than a small perturbation, no model describes the flight from then on."""
     flown = remove_drift(trace, baseline) if baseline is not None else trace
     outputs = {}
     for estimate in estimates:
@@ -188,10 +188,13 @@ def check_reference(model: LinearModel, trace: pd.DataFrame, estimates: tuple[Mo
         check = check_linear_model(model, flown, outputs, baseline)
     except AnalysisError as exc:
         return None, (), [f"the linear model could not be flown with the trace's inputs: {exc}"]
-    notes = [] if check.reference is not None else [describe_departure(check.baseline_departure, check.departed, check.departure_cause)
-                                                    if check.departed else
-        ("the linear model does not describe the flight: flown with the trace's inputs it does not reproduce the "
-        "trace (reference_check has the fit per output and the reasons found)")]
+    notes = []
+    if check.departed:
+        notes.append(describe_departure(check.baseline_departure, check.departed, check.departure_cause,
+                                        check.departs_at_s))
+    elif check.reference is None:
+        notes.append("the linear model does not describe the flight: flown with the trace's inputs it does not "
+                     "reproduce the trace (reference_check has the fit per output and the reasons found)")
     if check.replay.decoupled_states:
         listed = ", ".join(check.replay.decoupled_states)
         notes.append(f"the linear model's {listed} state acts on no rigid-body state (its column of A is zero): the "

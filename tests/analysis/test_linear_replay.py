@@ -10,6 +10,7 @@ from scipy import signal
 from sortie.analysis.linear_model import LinearModel
 from sortie.analysis.linear_replay import (
     DESCRIBES_FRACTION,
+    LEFT_THE_TRIM,
     check_linear_model,
     departure_cause,
     mean_drift_share,
@@ -143,19 +144,25 @@ def _baseline(model, alpha_drift_rad=0.0, duration_s=20.0, dt=0.01):
                          "velocities/q-rad_sec": np.zeros_like(time_s)})
 
 
-def test_a_flight_that_leaves_its_trim_without_inputs_has_no_reference():
+def test_a_flight_that_leaves_its_trim_without_inputs_has_a_reference_only_until_it_does():
     model = _short_period(4.0)
     trace = _trace(model)
     # a drift within a small perturbation (1 deg) leaves the model the reference, its departure recorded
     steady = check_linear_model(model, trace, OUTPUTS, _baseline(model, np.radians(0.5)))
-    assert steady.reference is model and steady.departed == ()
+    assert steady.reference is model and steady.departed == () and steady.departs_at_s is None
     assert steady.baseline_departure["aero/alpha-rad"] == pytest.approx(np.radians(0.5))
-    # beyond it the aircraft does not hold the trim: no model describes the condition the pulse was flown about,
-    # however well the replay fits, and the reason says by how much
+    assert steady.reference_name == "linearization"
+    # beyond it the aircraft does not hold the trim: from the time it goes beyond (2 deg over 20 s: 1 deg at
+    # 10 s) the model does not describe the condition the pulse was flown about, and the reason says by how much
     away = check_linear_model(model, trace, OUTPUTS, _baseline(model, np.radians(2.0)))
-    assert away.replay.describes_flight and away.reference is None
-    assert away.departed == ("aero/alpha-rad",) and away.reference_name.startswith("none: the flight without inputs")
-    assert "aero/alpha-rad 2 deg" in away.replay.reasons[-1] and away.to_dict()["departed"] == ["aero/alpha-rad"]
+    assert away.replay.describes_flight and away.reference is model
+    assert away.departed == ("aero/alpha-rad",) and away.departs_at_s == pytest.approx(10.0, abs=0.02)
+    assert away.reference_name == "linearization until 10 s, where the flight without inputs leaves the trim"
+    assert "aero/alpha-rad 2 deg" in away.replay.reasons[-1] and "from 10 s" in away.replay.reasons[-1]
+    assert away.to_dict()["departed"] == ["aero/alpha-rad"] and away.to_dict()["departs_at_s"] == away.departs_at_s
+    # where no model describes the flight either, the departure names the reference
+    broken = check_linear_model(_short_period(9.0), trace, OUTPUTS, _baseline(model, np.radians(2.0)))
+    assert broken.reference is None and broken.reference_name == LEFT_THE_TRIM
 
 
 def _baseline_of(alpha_offset_rad):

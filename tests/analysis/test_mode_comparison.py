@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+
+import pytest
 
 from sortie.analysis.identification import ModeEstimate, ModeFit
-from sortie.analysis.mode_comparison import compare_modes
+from sortie.analysis.mode_comparison import RESPONSE_TIME_CONSTANTS, compare_modes, response_ends_s
 from sortie.analysis.mode_names import ModeName
 
 
@@ -54,3 +57,20 @@ def test_the_fits_own_error_on_the_linear_response_widens_the_bar():
     assert abs(row.difference_in_std - 0.02 / math.hypot(0.01, 0.015)) < 1e-9  # 1.1, not 2.0
     (alone,) = compare_modes([_estimate(0.52)], Linear).rows  # no fitted response: the fit's bar alone
     assert alone.response_gap is None and abs(alone.difference_in_std - 2.0) < 1e-9
+
+
+def test_a_mode_whose_response_is_over_before_the_flight_leaves_its_trim_is_compared_and_a_slower_one_not():
+    # the input at 2 s; a 0.5-s roll is over by 2 + 4.2 x 0.5 = 4.1 s (99 % of what the fit learns of its rate),
+    # a 50-s one not: with the flight without inputs leaving the trim at 30 s, only the first is compared
+    fast, slow = (replace(_estimate(tau), input_start_s=2.0) for tau in (0.5, 50.0))
+    assert response_ends_s(fast, fast.modes[0]) == pytest.approx(2.0 + RESPONSE_TIME_CONSTANTS * 0.5)
+    (compared,) = compare_modes([fast], None, describes_flight=True, departs_at_s=30.0).rows
+    (left,) = (comparison := compare_modes([slow], None, describes_flight=True, departs_at_s=30.0)).rows
+    assert compared.reference_describes_flight is True and compared.left_the_trim is False
+    assert left.reference_describes_flight is False and left.left_the_trim is True
+    assert any(n.startswith("roll: the response lasts past 30 s") for n in comparison.notes)
+    # a mode that does not decay lasts the record; with no departure, or no check at all, nothing is left
+    growing = replace(slow, modes=(replace(slow.modes[0], eigenvalue_real=0.02),))
+    assert response_ends_s(growing, growing.modes[0]) == math.inf
+    assert compare_modes([slow], None, describes_flight=True).rows[0].left_the_trim is False
+    assert compare_modes([slow], None, departs_at_s=30.0).rows[0].left_the_trim is None

@@ -134,15 +134,17 @@ def test_the_replay_is_compared_with_the_trace_less_its_baseline_drift(tmp_path)
 def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_reference(tmp_path):
     """The stock DHC6 at 2800 ft, 124 kt (survey seed 61): without any input it banks 29 deg and gains
     21 ft/s in 200 s, so its elevator pulse's phugoid (zeta 0.095) is not the trim's (0.129, -26 %,
-    3.1 SE, once counted wrong) however well the replay fits (97 %): no reference, and why."""
+    3.1 SE, once counted wrong) however well the replay fits (97 %): no reference, and why. It leaves
+    within 1.35 s (measured), before the short period's response to the pulse at 1 s is over."""
     _, result = _elevator_pulse_with_baseline(tmp_path, "airspeed_kts = 124.0", name="dhc6-elevator-pulse",
                                               aircraft="DHC6", altitude=2800.0)
     check = result["reference_check"]
     assert check["replay"]["describes_flight"] is True  # the replay alone would have let it through
-    assert check["reference"] == "none: the flight without inputs leaves the trim"
+    assert check["reference"].startswith("linearization until ") and check["departs_at_s"] < 2.0
     assert "attitude/phi-rad" in check["departed"] and check["baseline_departure"]["attitude/phi-rad"] > 0.3
-    assert any(n.startswith("the flight without inputs (the baseline companion) leaves the trim") for n in result["notes"])
-    assert all(r["reference_describes_flight"] is False for r in result["comparison"]["rows"])
+    assert any(n.startswith("the flight without inputs (the baseline companion) leaves the trim by more than a "
+                            "small perturbation from ") for n in result["notes"])
+    assert all(r["reference_describes_flight"] is False and r["left_the_trim"] for r in result["comparison"]["rows"])
     # and why: from the first frame (-0.74 ft/s^2 of airspeed, -0.63 deg/s^2 of roll, measured), where the
     # trim's residuals are 1e-5, and its linearization's spiral doubles in 35 s
     cause = check["departure_cause"]
@@ -152,13 +154,20 @@ def test_a_flight_that_leaves_its_trim_without_inputs_is_compared_with_no_refere
 
 def test_a_flight_that_leaves_its_trim_slowly_with_a_stable_linearization_is_said_to_leave_out_the_cause(tmp_path):
     """The stock t6texan2 at 2400 ft, 217.6 kt (survey seed 73) banks 12 deg in 200 s without inputs, from no
-    rate at the start, while every mode of its linearization is stable: what takes it away is not in the model."""
+    rate at the start, while every mode of its linearization is stable: what takes it away is not in the model.
+    It goes beyond 1 deg at 34 s (measured): the short period's response to the pulse is over by then and is
+    compared with the trim's linearization (+0.16 %, 0.85 SE), the phugoid's lasts past it and is not."""
     _, result = _elevator_pulse_with_baseline(tmp_path, "airspeed_kts = 217.6", name="t6texan2-elevator-pulse",
                                               aircraft="t6texan2", altitude=2400.0)
     check = result["reference_check"]
-    assert check["departed"] == ["attitude/phi-rad"]
+    assert check["departed"] == ["attitude/phi-rad"] and 20.0 < check["departs_at_s"] < 60.0
     assert check["departure_cause"].startswith("it has no rate of leaving at the start and the linearization no "
                                                "unstable mode within the record")
+    for row in result["comparison"]["rows"]:
+        fast = row["mode"] == "short period"
+        assert row["left_the_trim"] is not fast and row["reference_describes_flight"] is fast, row
+        assert not fast or (not row["flags"] and row["difference_in_std"] < 3.0), row
+    assert any(n.startswith("phugoid: the response lasts past 34 s") for n in result["comparison"]["notes"])
 
 
 def test_a_flight_that_drifts_without_inputs_moves_the_reference_by_the_stepped_trims_slope(tmp_path):

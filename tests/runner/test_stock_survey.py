@@ -66,5 +66,7 @@ def test_a_flight_that_leaves_its_trim_is_counted_apart_from_a_replay_that_fails
     survey = _survey()
     # the DHC6's phugoid zeta (seed 61): 0.0951 +- 0.011 against 0.1294, its flight without inputs banked 29 deg
     row = dict(_row(0.0951, 0.011, 0.1294), reference_describes_flight=False)
-    assert survey.classify(dict(row, reference="none: the flight without inputs leaves the trim")) == "left the trim"
-    assert survey.classify(dict(row, reference="none: the linear model does not describe the flight")) == "no reference"
+    assert survey.classify(dict(row, left_the_trim=True)) == "left the trim"
+    assert survey.classify(dict(row, left_the_trim=False)) == "no reference"
+    # a mode whose response is over before the flight without inputs leaves is compared as any other
+    assert survey.classify(dict(row, left_the_trim=False, reference_describes_flight=True)) == "wrong"
