@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from sortie.analysis.identification import ModeEstimate
+from sortie.analysis.identification import ModeEstimate, ModeFit
 from sortie.analysis.linear_modes import ModeSet
 from sortie.analysis.mode_names import ModeName
 from sortie.analysis.reference_reliability import ColumnCheck, SmoothnessCheck
@@ -215,7 +215,7 @@ def compare_modes(estimates: list[ModeEstimate], linear: ModeSet | None,
     return ModeComparison(rows=tuple(rows), notes=tuple(notes))
 
 
-def response_ends_s(estimate: ModeEstimate, mode) -> float:
+def response_ends_s(estimate: ModeEstimate, mode: ModeFit) -> float:
     """When ``mode``'s response to the input is over [s, the trace's time]: RESPONSE_TIME_CONSTANTS of its
     decay after the input's first move; never (inf) for a mode that does not decay."""
     start = estimate.input_start_s if estimate.input_start_s is not None else estimate.window_s[0]
